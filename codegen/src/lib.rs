@@ -1,0 +1,18 @@
+//! poekin-codegen: spec parsing, validation and the kinematic model of poekin, plus (in
+//! [`emit`]) the generator of specialised Rust code, callable from any crate's `build.rs`.
+//!
+//! Data flows one way: spec text ([`spec`]) → validated [`model::Model`] → Rust tokens.
+//!
+//! Conventions: twists `[omega; v]`, metres and radians, poses as 4x4 homogeneous matrices
+//! expressed in the robot's base (space) frame.
+#![warn(missing_docs)]
+
+pub mod angle;
+pub mod dh;
+pub mod error;
+pub mod model;
+pub mod se3;
+pub mod spec;
+
+pub use error::{Location, SpecError, SpecErrorKind};
+pub use model::Model;

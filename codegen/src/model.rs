@@ -1,0 +1,918 @@
+//! The validated kinematic model: the second stage, shared by the runtime evaluator and the
+//! code emitter.
+//!
+//! Building a [`Model`] checks everything a spec can get wrong and derives what the spec left
+//! out: a spec with DH rows only gets its screws and home poses from the DH table at q = 0;
+//! every DH row that is not a declared PoE frame becomes a derived frame.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use nalgebra::{Matrix4, Vector3};
+use toml::Spanned;
+
+use crate::angle::Angle;
+use crate::dh;
+pub use crate::error::{Location, SpecError, SpecErrorKind};
+use crate::se3;
+use crate::spec::{self, RawAngle, RawDrive, RawSpec};
+pub use crate::spec::{DhConvention, DhKind, JointKind};
+
+/// Tolerance on `|omega| = 1`, `omega · v = 0` (revolute), `omega = 0` and `|v| = 1`
+/// (prismatic). Spec values are decimals of exact unit vectors, so 1e-9 admits 9+ digit input
+/// while rejecting any real modelling error.
+pub const AXIS_TOL: f64 = 1e-9;
+/// Tolerance on `R^T R = I` and `det R = 1` for home poses and fixed transforms.
+pub const SE3_TOL: f64 = 1e-9;
+
+/// A joint: one entry of the joint vector q.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Name from the spec.
+    pub name: String,
+    /// Revolute (rad) or prismatic (m).
+    pub kind: JointKind,
+    /// Lower limit (rad or m).
+    pub lower: f64,
+    /// Upper limit (rad or m).
+    pub upper: f64,
+    /// Velocity limit (rad/s or m/s), if given.
+    pub velocity: Option<f64>,
+}
+
+/// One term of a coupling: `gain * q[joint]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gain {
+    /// Index into [`Model::joints`].
+    pub joint: usize,
+    /// Dimensionless gain.
+    pub gain: f64,
+}
+
+/// Where a screw or frame came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// Written in the spec's `[[screws]]` / `[[frames]]`.
+    Spec,
+    /// Derived from the DH table at q = 0.
+    Dh,
+}
+
+/// A space-frame screw axis `S = [omega; v]` at q = 0, driven by
+/// `theta = sum(gain * q[joint]) + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Screw {
+    /// Name (the DH row it belongs to, when there is one).
+    pub name: String,
+    /// Revolute (`|omega| = 1`) or prismatic (`omega = 0`, `|v| = 1`).
+    pub kind: JointKind,
+    /// Angular part, space frame.
+    pub omega: Vector3<f64>,
+    /// Linear part (m), space frame.
+    pub v: Vector3<f64>,
+    /// Coupling to the joints (at least one term).
+    pub drive: Vec<Gain>,
+    /// Constant added to theta (rad or m).
+    pub offset: f64,
+    /// Spec or DH.
+    pub origin: Origin,
+}
+
+/// An output frame: `T(q) = prod_{i in path} exp([S_i] theta_i) * home`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Name from the spec (or of the DH row).
+    pub name: String,
+    /// Parent frame in the tree (`None`: the base).
+    pub parent: Option<usize>,
+    /// Indices into [`Model::screws`] from the base to this frame, base side first.
+    pub path: Vec<usize>,
+    /// Home pose M in the space (base) frame at theta = 0.
+    pub home: Matrix4<f64>,
+    /// Spec or DH.
+    pub origin: Origin,
+}
+
+/// A validated DH row. The joint offset is folded into `theta` (revolute) or `d` (prismatic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DhRow {
+    /// Frame name of the row.
+    pub name: String,
+    /// Parent row (`None`: the base).
+    pub parent: Option<usize>,
+    /// Revolute, prismatic or fixed.
+    pub kind: DhKind,
+    /// a (m).
+    pub a: f64,
+    /// alpha (rad).
+    pub alpha: Angle,
+    /// d (m), including the prismatic offset.
+    pub d: f64,
+    /// theta (rad), including the revolute offset.
+    pub theta: Angle,
+    /// Joint gains (empty for fixed rows).
+    pub drive: Vec<Gain>,
+    /// A constant transform replacing the DH parameters (fixed rows only).
+    pub transform: Option<Matrix4<f64>>,
+}
+
+/// The DH model of the robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dh {
+    /// Modified or standard.
+    pub convention: DhConvention,
+    /// Rows in spec order.
+    pub rows: Vec<DhRow>,
+}
+
+impl Dh {
+    /// Index of the row named `name`.
+    pub fn row_index(&self, name: &str) -> Option<usize> {
+        self.rows.iter().position(|r| r.name == name)
+    }
+
+    /// Rows from the base to `row`, base side first.
+    pub fn chain(&self, row: usize) -> Vec<usize> {
+        let mut chain = vec![row];
+        let mut r = row;
+        while let Some(p) = self.rows[r].parent {
+            chain.push(p);
+            r = p;
+        }
+        chain.reverse();
+        chain
+    }
+}
+
+/// A validated robot model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// Robot name (an identifier).
+    pub robot: String,
+    /// Free text from the spec.
+    pub description: Option<String>,
+    /// The spec file name as given.
+    pub file: String,
+    /// Joints in joint-vector order.
+    pub joints: Vec<Joint>,
+    /// Screws: the spec's, then the ones derived from DH rows.
+    pub screws: Vec<Screw>,
+    /// Frames: the spec's, then the ones derived from DH rows.
+    pub frames: Vec<Frame>,
+    /// Index of the default frame.
+    pub default_frame: usize,
+    /// DH model, if the spec has one.
+    pub dh: Option<Dh>,
+}
+
+impl Model {
+    /// Reads and validates a spec file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Model, SpecError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let source = std::fs::read_to_string(path).map_err(|e| SpecError {
+            file: file.clone(),
+            field: String::new(),
+            location: None,
+            kind: SpecErrorKind::Io(e.to_string()),
+        })?;
+        Model::from_source(&source, &file)
+    }
+
+    /// Validates spec text; `file` names it in error messages.
+    pub fn from_source(source: &str, file: &str) -> Result<Model, SpecError> {
+        let raw = spec::parse(source, file)?;
+        Builder { file, source }.build(raw)
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Index of the joint named `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Index of the frame named `name`.
+    pub fn frame_index(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// Comma-separated frame names, for messages.
+    pub fn frame_names(&self) -> String {
+        self.frames
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+struct Builder<'a> {
+    file: &'a str,
+    source: &'a str,
+}
+
+type Res<T> = Result<T, SpecError>;
+
+fn names_of<'n>(it: impl Iterator<Item = &'n str>) -> String {
+    let v: Vec<&str> = it.collect();
+    if v.is_empty() {
+        "(none)".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+impl Builder<'_> {
+    fn err<T>(
+        &self,
+        field: impl Into<String>,
+        span: Option<std::ops::Range<usize>>,
+        kind: SpecErrorKind,
+    ) -> Res<T> {
+        Err(SpecError {
+            file: self.file.to_string(),
+            field: field.into(),
+            location: span.map(|s| Location::of_offset(self.source, s.start)),
+            kind,
+        })
+    }
+
+    fn name(&self, field: &str, n: &Spanned<String>) -> Res<String> {
+        let s = n.get_ref();
+        let mut chars = s.chars();
+        let ok = matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return self.err(field, Some(n.span()), SpecErrorKind::InvalidName(s.clone()));
+        }
+        Ok(s.clone())
+    }
+
+    fn finite(&self, field: &str, span: std::ops::Range<usize>, x: f64) -> Res<f64> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            self.err(field, Some(span), SpecErrorKind::NotFinite(x))
+        }
+    }
+
+    fn angle(&self, field: &str, a: &Option<Spanned<RawAngle>>, allow_expr: bool) -> Res<Angle> {
+        let Some(a) = a else { return Ok(Angle::ZERO) };
+        match a.get_ref() {
+            RawAngle::Number(x) => Ok(Angle::from_rad(self.finite(field, a.span(), *x)?)),
+            RawAngle::Expr(e) if allow_expr => Angle::parse(e)
+                .or_else(|m| self.err(field, Some(a.span()), SpecErrorKind::Invalid(m))),
+            RawAngle::Expr(e) => self.err(
+                field,
+                Some(a.span()),
+                SpecErrorKind::Invalid(format!("a length (m) must be a number, found {e:?}")),
+            ),
+        }
+    }
+
+    fn matrix(&self, field: &str, m: &Spanned<[[f64; 4]; 4]>) -> Res<Matrix4<f64>> {
+        let r = m.get_ref();
+        let t = Matrix4::from_fn(|i, j| r[i][j]);
+        se3::check_se3(&t, SE3_TOL)
+            .or_else(|e| self.err(field, Some(m.span()), SpecErrorKind::NotSe3(e)))?;
+        Ok(t)
+    }
+
+    fn drive(
+        &self,
+        field: &str,
+        d: &Spanned<RawDrive>,
+        joints: &[Joint],
+        kind: JointKind,
+    ) -> Res<Vec<Gain>> {
+        if d.get_ref().is_empty() {
+            return self.err(
+                field,
+                Some(d.span()),
+                SpecErrorKind::Invalid(
+                    "must name at least one joint with its gain, e.g. { yaw = 1 }".into(),
+                ),
+            );
+        }
+        let mut out = Vec::new();
+        for (name, &gain) in d.get_ref() {
+            let Some(joint) = joints.iter().position(|j| &j.name == name) else {
+                return self.err(
+                    format!("{field}.{name}"),
+                    Some(d.span()),
+                    SpecErrorKind::Unknown {
+                        what: "joint",
+                        name: name.clone(),
+                        known: names_of(joints.iter().map(|j| j.name.as_str())),
+                    },
+                );
+            };
+            self.finite(&format!("{field}.{name}"), d.span(), gain)?;
+            if gain == 0.0 {
+                return self.err(
+                    format!("{field}.{name}"),
+                    Some(d.span()),
+                    SpecErrorKind::Invalid(
+                        "gain 0: remove the joint from the drive instead".into(),
+                    ),
+                );
+            }
+            if joints[joint].kind != kind {
+                return self.err(
+                    format!("{field}.{name}"),
+                    Some(d.span()),
+                    SpecErrorKind::Invalid(
+                        format!(
+                            "a {:?} joint cannot drive a {:?} axis",
+                            joints[joint].kind, kind
+                        )
+                        .to_lowercase(),
+                    ),
+                );
+            }
+            out.push(Gain { joint, gain });
+        }
+        out.sort_by_key(|g| g.joint);
+        Ok(out)
+    }
+
+    fn build(&self, raw: RawSpec) -> Res<Model> {
+        if *raw.format_version.get_ref() != spec::FORMAT_VERSION {
+            return self.err(
+                "format_version",
+                Some(raw.format_version.span()),
+                SpecErrorKind::FormatVersion {
+                    found: *raw.format_version.get_ref(),
+                    supported: spec::FORMAT_VERSION,
+                },
+            );
+        }
+        let robot = self.name("robot", &raw.robot)?;
+        let joints = self.joints(&raw)?;
+        let mut screws = self.screws(&raw, &joints)?;
+        let mut frames = self.frames(&raw, &screws)?;
+        let dh = match &raw.dh {
+            Some(d) => Some(self.dh(d, &joints, &mut screws, &mut frames)?),
+            None => None,
+        };
+        if frames.is_empty() {
+            return self.err(
+                "frames",
+                None,
+                SpecErrorKind::Invalid(
+                    "the spec defines no output frame: give [[frames]] or [dh] rows".into(),
+                ),
+            );
+        }
+        let default_frame = match &raw.default_frame {
+            Some(n) => match frames.iter().position(|f| &f.name == n.get_ref()) {
+                Some(i) => i,
+                None => {
+                    return self.err(
+                        "default_frame",
+                        Some(n.span()),
+                        SpecErrorKind::Unknown {
+                            what: "frame",
+                            name: n.get_ref().clone(),
+                            known: names_of(frames.iter().map(|f| f.name.as_str())),
+                        },
+                    );
+                }
+            },
+            None if frames.len() == 1 => 0,
+            None => {
+                return self.err(
+                    "default_frame",
+                    None,
+                    SpecErrorKind::Invalid(format!(
+                        "required when the spec has more than one frame ({} frames)",
+                        frames.len()
+                    )),
+                );
+            }
+        };
+        Ok(Model {
+            robot,
+            description: raw.description,
+            file: self.file.to_string(),
+            joints,
+            screws,
+            frames,
+            default_frame,
+            dh,
+        })
+    }
+
+    fn joints(&self, raw: &RawSpec) -> Res<Vec<Joint>> {
+        let mut joints: Vec<Joint> = Vec::new();
+        for (i, j) in raw.joints.iter().enumerate() {
+            let f = format!("joints[{i}]");
+            let name = self.name(&format!("{f}.name"), &j.name)?;
+            if let Some(k) = joints.iter().position(|o| o.name == name) {
+                return self.err(
+                    format!("{f}.name"),
+                    Some(j.name.span()),
+                    SpecErrorKind::Duplicate {
+                        what: "joint",
+                        name,
+                        first: format!("joints[{k}]"),
+                    },
+                );
+            }
+            let lower = self.finite(&format!("{f}.lower"), j.lower.span(), *j.lower.get_ref())?;
+            let upper = self.finite(&format!("{f}.upper"), j.upper.span(), *j.upper.get_ref())?;
+            if lower >= upper {
+                return self.err(
+                    format!("{f}.lower"),
+                    Some(j.lower.span()),
+                    SpecErrorKind::LimitOrder { lower, upper },
+                );
+            }
+            let velocity = match &j.velocity {
+                Some(v) => {
+                    let x = self.finite(&format!("{f}.velocity"), v.span(), *v.get_ref())?;
+                    if x <= 0.0 {
+                        return self.err(
+                            format!("{f}.velocity"),
+                            Some(v.span()),
+                            SpecErrorKind::Invalid(format!(
+                                "velocity limit must be positive, found {x}"
+                            )),
+                        );
+                    }
+                    Some(x)
+                }
+                None => None,
+            };
+            joints.push(Joint {
+                name,
+                kind: *j.kind.get_ref(),
+                lower,
+                upper,
+                velocity,
+            });
+        }
+        if joints.is_empty() {
+            return self.err(
+                "joints",
+                None,
+                SpecErrorKind::Invalid("the spec defines no joints".into()),
+            );
+        }
+        Ok(joints)
+    }
+
+    fn screws(&self, raw: &RawSpec, joints: &[Joint]) -> Res<Vec<Screw>> {
+        let mut screws: Vec<Screw> = Vec::new();
+        for (i, s) in raw.screws.iter().enumerate() {
+            let f = format!("screws[{i}]");
+            let name = self.name(&format!("{f}.name"), &s.name)?;
+            if let Some(k) = screws.iter().position(|o| o.name == name) {
+                return self.err(
+                    format!("{f}.name"),
+                    Some(s.name.span()),
+                    SpecErrorKind::Duplicate {
+                        what: "screw",
+                        name,
+                        first: format!("screws[{k}]"),
+                    },
+                );
+            }
+            for (field, val) in [("omega", &s.omega), ("v", &s.v)] {
+                for x in val.get_ref() {
+                    self.finite(&format!("{f}.{field}"), val.span(), *x)?;
+                }
+            }
+            let omega = Vector3::from(*s.omega.get_ref());
+            let v = Vector3::from(*s.v.get_ref());
+            let kind = *s.kind.get_ref();
+            match kind {
+                JointKind::Revolute => {
+                    let n = omega.norm();
+                    if (n - 1.0).abs() > AXIS_TOL {
+                        return self.err(format!("{f}.omega"), Some(s.omega.span()), SpecErrorKind::BadScrew(format!("revolute screw axis must be a unit vector: |omega| = {n} (tolerance {AXIS_TOL:e})")));
+                    }
+                    let dot = omega.dot(&v);
+                    if dot.abs() > AXIS_TOL {
+                        return self.err(format!("{f}.v"), Some(s.v.span()), SpecErrorKind::BadScrew(format!("revolute screw must have zero pitch: omega . v = {dot:e} (tolerance {AXIS_TOL:e}); v = -omega x p for a point p on the axis")));
+                    }
+                }
+                JointKind::Prismatic => {
+                    if omega.norm() > AXIS_TOL {
+                        return self.err(
+                            format!("{f}.omega"),
+                            Some(s.omega.span()),
+                            SpecErrorKind::BadScrew(format!(
+                                "prismatic screw must have omega = 0, found |omega| = {}",
+                                omega.norm()
+                            )),
+                        );
+                    }
+                    let n = v.norm();
+                    if (n - 1.0).abs() > AXIS_TOL {
+                        return self.err(format!("{f}.v"), Some(s.v.span()), SpecErrorKind::BadScrew(format!("prismatic screw direction must be a unit vector: |v| = {n} (tolerance {AXIS_TOL:e})")));
+                    }
+                }
+            }
+            let drive = self.drive(&format!("{f}.drive"), &s.drive, joints, kind)?;
+            let offset = self
+                .angle(
+                    &format!("{f}.offset"),
+                    &s.offset,
+                    kind == JointKind::Revolute,
+                )?
+                .rad;
+            screws.push(Screw {
+                name,
+                kind,
+                omega,
+                v,
+                drive,
+                offset,
+                origin: Origin::Spec,
+            });
+        }
+        Ok(screws)
+    }
+
+    fn frames(&self, raw: &RawSpec, screws: &[Screw]) -> Res<Vec<Frame>> {
+        let mut index: BTreeMap<&str, usize> = BTreeMap::new();
+        for (i, fr) in raw.frames.iter().enumerate() {
+            let name = self.name(&format!("frames[{i}].name"), &fr.name)?;
+            if name == "base" {
+                return self.err(
+                    format!("frames[{i}].name"),
+                    Some(fr.name.span()),
+                    SpecErrorKind::Invalid(
+                        "\"base\" is the space frame and cannot be redefined".into(),
+                    ),
+                );
+            }
+            if let Some(&k) = index.get(fr.name.get_ref().as_str()) {
+                return self.err(
+                    format!("frames[{i}].name"),
+                    Some(fr.name.span()),
+                    SpecErrorKind::Duplicate {
+                        what: "frame",
+                        name,
+                        first: format!("frames[{k}]"),
+                    },
+                );
+            }
+            index.insert(fr.name.get_ref(), i);
+        }
+        let known = || {
+            names_of(
+                std::iter::once("base").chain(raw.frames.iter().map(|f| f.name.get_ref().as_str())),
+            )
+        };
+        let mut parents = Vec::new();
+        for (i, fr) in raw.frames.iter().enumerate() {
+            let p = match &fr.parent {
+                None => None,
+                Some(p) if p.get_ref() == "base" => None,
+                Some(p) => match index.get(p.get_ref().as_str()) {
+                    Some(&k) => Some(k),
+                    None => {
+                        return self.err(
+                            format!("frames[{i}].parent"),
+                            Some(p.span()),
+                            SpecErrorKind::Unknown {
+                                what: "parent frame",
+                                name: p.get_ref().clone(),
+                                known: known(),
+                            },
+                        );
+                    }
+                },
+            };
+            parents.push(p);
+        }
+        for i in 0..raw.frames.len() {
+            let mut seen = vec![i];
+            let mut cur = i;
+            while let Some(p) = parents[cur] {
+                if seen.contains(&p) {
+                    seen.push(p);
+                    let cycle = seen
+                        .iter()
+                        .map(|&k| raw.frames[k].name.get_ref().as_str())
+                        .collect::<Vec<_>>()
+                        .join(" -> ");
+                    let span = raw.frames[i].parent.as_ref().map(|s| s.span());
+                    return self.err(
+                        format!("frames[{i}].parent"),
+                        span,
+                        SpecErrorKind::Cycle(cycle),
+                    );
+                }
+                seen.push(p);
+                cur = p;
+            }
+        }
+        let mut frames = Vec::new();
+        for (i, fr) in raw.frames.iter().enumerate() {
+            let f = format!("frames[{i}]");
+            let mut own = Vec::new();
+            for name in fr.screws.get_ref() {
+                match screws.iter().position(|s| &s.name == name) {
+                    Some(k) => own.push(k),
+                    None => {
+                        return self.err(
+                            format!("{f}.screws"),
+                            Some(fr.screws.span()),
+                            SpecErrorKind::Unknown {
+                                what: "screw",
+                                name: name.clone(),
+                                known: names_of(screws.iter().map(|s| s.name.as_str())),
+                            },
+                        );
+                    }
+                }
+            }
+            let mut chain = vec![i];
+            let mut cur = i;
+            while let Some(p) = parents[cur] {
+                chain.push(p);
+                cur = p;
+            }
+            let mut path = Vec::new();
+            for &k in chain.iter().rev() {
+                for name in raw.frames[k].screws.get_ref() {
+                    path.push(
+                        screws
+                            .iter()
+                            .position(|s| &s.name == name)
+                            .unwrap_or(usize::MAX),
+                    );
+                }
+            }
+            if path.contains(&usize::MAX) {
+                // An ancestor names an unknown screw; its own entry reports it with its place.
+                continue;
+            }
+            for (a, &s) in path.iter().enumerate() {
+                if path[..a].contains(&s) {
+                    return self.err(
+                        format!("{f}.screws"),
+                        Some(fr.screws.span()),
+                        SpecErrorKind::Invalid(format!(
+                            "screw {:?} appears twice on the path from the base to frame {:?}",
+                            screws[s].name,
+                            fr.name.get_ref()
+                        )),
+                    );
+                }
+            }
+            let home = self.matrix(&format!("{f}.home"), &fr.home)?;
+            frames.push(Frame {
+                name: fr.name.get_ref().clone(),
+                parent: parents[i],
+                path,
+                home,
+                origin: Origin::Spec,
+            });
+        }
+        Ok(frames)
+    }
+
+    fn dh(
+        &self,
+        raw: &spec::RawDh,
+        joints: &[Joint],
+        screws: &mut Vec<Screw>,
+        frames: &mut Vec<Frame>,
+    ) -> Res<Dh> {
+        let conv = *raw.convention.get_ref();
+        let mut rows: Vec<DhRow> = Vec::new();
+        let mut parent_names = Vec::new();
+        for (i, r) in raw.rows.iter().enumerate() {
+            let f = format!("dh.rows[{i}]");
+            let name = self.name(&format!("{f}.name"), &r.name)?;
+            if name == "base" {
+                return self.err(
+                    format!("{f}.name"),
+                    Some(r.name.span()),
+                    SpecErrorKind::Invalid(
+                        "\"base\" is the space frame and cannot be redefined".into(),
+                    ),
+                );
+            }
+            if let Some(k) = rows.iter().position(|o| o.name == name) {
+                return self.err(
+                    format!("{f}.name"),
+                    Some(r.name.span()),
+                    SpecErrorKind::Duplicate {
+                        what: "DH row",
+                        name,
+                        first: format!("dh.rows[{k}]"),
+                    },
+                );
+            }
+            let kind = *r.kind.get_ref();
+            let drive = match (kind, &r.drive) {
+                (DhKind::Fixed, Some(d)) => {
+                    return self.err(
+                        format!("{f}.drive"),
+                        Some(d.span()),
+                        SpecErrorKind::Invalid("a fixed row has no drive".into()),
+                    );
+                }
+                (DhKind::Fixed, None) => Vec::new(),
+                (_, None) => {
+                    return self.err(
+                        format!("{f}.drive"),
+                        Some(r.kind.span()),
+                        SpecErrorKind::Invalid(
+                            "a jointed row needs a drive, e.g. drive = { yaw = 1 }".into(),
+                        ),
+                    );
+                }
+                (k, Some(d)) => {
+                    let jk = if k == DhKind::Prismatic {
+                        JointKind::Prismatic
+                    } else {
+                        JointKind::Revolute
+                    };
+                    self.drive(&format!("{f}.drive"), d, joints, jk)?
+                }
+            };
+            let transform = match &r.transform {
+                Some(t) => {
+                    if kind != DhKind::Fixed {
+                        return self.err(
+                            format!("{f}.transform"),
+                            Some(t.span()),
+                            SpecErrorKind::Invalid("only fixed rows may give a transform".into()),
+                        );
+                    }
+                    if r.a.is_some()
+                        || r.alpha.is_some()
+                        || r.d.is_some()
+                        || r.theta.is_some()
+                        || r.offset.is_some()
+                    {
+                        return self.err(format!("{f}.transform"), Some(t.span()), SpecErrorKind::Invalid("give either a transform or DH parameters (a, alpha, d, theta, offset), not both".into()));
+                    }
+                    Some(self.matrix(&format!("{f}.transform"), t)?)
+                }
+                None => None,
+            };
+            let a = match &r.a {
+                Some(a) => self.finite(&format!("{f}.a"), a.span(), *a.get_ref())?,
+                None => 0.0,
+            };
+            let d0 = match &r.d {
+                Some(d) => self.finite(&format!("{f}.d"), d.span(), *d.get_ref())?,
+                None => 0.0,
+            };
+            let alpha = self.angle(&format!("{f}.alpha"), &r.alpha, true)?;
+            let theta0 = self.angle(&format!("{f}.theta"), &r.theta, true)?;
+            let (theta, d) = match kind {
+                DhKind::Prismatic => (
+                    theta0,
+                    d0 + self.angle(&format!("{f}.offset"), &r.offset, false)?.rad,
+                ),
+                _ => (
+                    theta0.add(&self.angle(&format!("{f}.offset"), &r.offset, true)?),
+                    d0,
+                ),
+            };
+            parent_names.push(&r.parent);
+            rows.push(DhRow {
+                name,
+                parent: None,
+                kind,
+                a,
+                alpha,
+                d,
+                theta,
+                drive,
+                transform,
+            });
+        }
+        for (i, p) in parent_names.iter().enumerate() {
+            if p.get_ref() == "base" {
+                continue;
+            }
+            match rows.iter().position(|r| &r.name == p.get_ref()) {
+                Some(k) => rows[i].parent = Some(k),
+                None => {
+                    return self.err(
+                        format!("dh.rows[{i}].parent"),
+                        Some(p.span()),
+                        SpecErrorKind::Unknown {
+                            what: "parent row",
+                            name: p.get_ref().clone(),
+                            known: names_of(
+                                std::iter::once("base").chain(rows.iter().map(|r| r.name.as_str())),
+                            ),
+                        },
+                    );
+                }
+            }
+        }
+        for i in 0..rows.len() {
+            let mut seen = vec![i];
+            let mut cur = i;
+            while let Some(p) = rows[cur].parent {
+                seen.push(p);
+                if p == i || seen[..seen.len() - 1].contains(&p) {
+                    let cycle = seen
+                        .iter()
+                        .map(|&k| rows[k].name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" -> ");
+                    return self.err(
+                        format!("dh.rows[{i}].parent"),
+                        Some(parent_names[i].span()),
+                        SpecErrorKind::Cycle(cycle),
+                    );
+                }
+                cur = p;
+            }
+        }
+        let dh = Dh {
+            convention: conv,
+            rows,
+        };
+        // World poses at q = 0 with exact right angles, then the implied screws and frames.
+        let mut world = vec![Matrix4::identity(); dh.rows.len()];
+        let mut done = vec![false; dh.rows.len()];
+        for i in 0..dh.rows.len() {
+            for &k in &dh.chain(i) {
+                if !done[k] {
+                    let parent = dh.rows[k].parent.map_or(Matrix4::identity(), |p| world[p]);
+                    world[k] = parent * dh::row_transform(conv, &dh.rows[k], 0.0);
+                    done[k] = true;
+                }
+            }
+        }
+        let mut row_screw = vec![None; dh.rows.len()];
+        for (i, row) in dh.rows.iter().enumerate() {
+            if row.kind == DhKind::Fixed {
+                continue;
+            }
+            let parent = row.parent.map_or(Matrix4::identity(), |p| world[p]);
+            let (z, p) = dh::joint_axis(conv, &parent, &world[i]);
+            let (omega, v) = dh::screw_of_axis(row.kind, &z, &p);
+            let kind = if row.kind == DhKind::Prismatic {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            };
+            let f = format!("dh.rows[{i}]");
+            match screws.iter().position(|s| s.name == row.name) {
+                Some(k) => {
+                    // The declared screw of the same name stands for this row; `check` compares
+                    // the two numerically, here only what must match exactly.
+                    if screws[k].kind != kind || screws[k].drive != row.drive {
+                        return self.err(format!("{f}.drive"), Some(raw.rows[i].kind.span()), SpecErrorKind::Invalid(format!("screw {:?} has another kind or drive than the DH row of the same name", row.name)));
+                    }
+                    row_screw[i] = Some(k);
+                }
+                None => {
+                    screws.push(Screw {
+                        name: row.name.clone(),
+                        kind,
+                        omega,
+                        v,
+                        drive: row.drive.clone(),
+                        offset: 0.0,
+                        origin: Origin::Dh,
+                    });
+                    row_screw[i] = Some(screws.len() - 1);
+                }
+            }
+        }
+        let declared = frames.len();
+        for (i, row) in dh.rows.iter().enumerate() {
+            if frames[..declared].iter().any(|f| f.name == row.name) {
+                continue;
+            }
+            let path = dh.chain(i).iter().filter_map(|&k| row_screw[k]).collect();
+            let parent = row
+                .parent
+                .and_then(|p| frames.iter().position(|f| f.name == dh.rows[p].name));
+            frames.push(Frame {
+                name: row.name.clone(),
+                parent,
+                path,
+                home: world[i],
+                origin: Origin::Dh,
+            });
+        }
+        // Parents listed after their child get their index once every frame exists.
+        for i in declared..frames.len() {
+            let row = &dh.rows[dh.row_index(&frames[i].name).unwrap_or(0)];
+            frames[i].parent = row
+                .parent
+                .and_then(|p| frames.iter().position(|f| f.name == dh.rows[p].name));
+        }
+        Ok(dh)
+    }
+}

@@ -1,0 +1,77 @@
+//! Shared test support: the independent reference vectors, a seeded RNG, comparisons.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use nalgebra::{DMatrix, Matrix4};
+use poekin::Robot;
+use serde_json::Value;
+
+/// `../shared/reference` next to the checkout (or `$POEKIN_REFERENCE`).
+pub fn reference_dir() -> PathBuf {
+    std::env::var_os("POEKIN_REFERENCE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference"))
+}
+
+/// Loads a reference JSON file; panics (failing the test) with the path if it is missing.
+pub fn load_reference(name: &str) -> Vec<Value> {
+    let path = reference_dir().join(name);
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("reference vectors {} not readable: {e}", path.display()));
+    serde_json::from_str(&text).expect("reference JSON")
+}
+
+pub fn spec_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
+pub fn robot(name: &str) -> Robot {
+    Robot::from_file(spec_path(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn vec_f64(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+pub fn matrix(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().expect("rows").iter().map(vec_f64).collect();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+pub fn max_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    assert_eq!(a.shape(), b.shape(), "shape mismatch");
+    (a - b).abs().max()
+}
+
+pub fn dyn4(t: &Matrix4<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(4, 4, |i, j| t[(i, j)])
+}
+
+/// SplitMix64: a tiny seeded generator, so tests need no RNG dependency.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    pub fn q_within_limits(&mut self, robot: &Robot) -> Vec<f64> {
+        robot
+            .model()
+            .joints
+            .iter()
+            .map(|j| self.uniform(j.lower, j.upper))
+            .collect()
+    }
+}
