@@ -1,6 +1,10 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// Spec errors carry file, field and location; they are built once per failed load, so their
+// size is irrelevant next to the clarity of a plain struct.
+#![allow(clippy::result_large_err)]
 
+pub mod cli;
 pub mod dh_eval;
 pub mod error;
 pub mod poe;

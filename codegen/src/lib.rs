@@ -6,6 +6,9 @@
 //! Conventions: twists `[omega; v]`, metres and radians, poses as 4x4 homogeneous matrices
 //! expressed in the robot's base (space) frame.
 #![warn(missing_docs)]
+// Spec errors carry file, field and location; they are built once per failed load, so their
+// size is irrelevant next to the clarity of a plain struct.
+#![allow(clippy::result_large_err)]
 
 pub mod angle;
 pub mod dh;

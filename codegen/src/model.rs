@@ -816,7 +816,7 @@ impl Builder<'_> {
                 }
             }
         }
-        for i in 0..rows.len() {
+        for (i, parent_name) in parent_names.iter().enumerate() {
             let mut seen = vec![i];
             let mut cur = i;
             while let Some(p) = rows[cur].parent {
@@ -829,7 +829,7 @@ impl Builder<'_> {
                         .join(" -> ");
                     return self.err(
                         format!("dh.rows[{i}].parent"),
-                        Some(parent_names[i].span()),
+                        Some(parent_name.span()),
                         SpecErrorKind::Cycle(cycle),
                     );
                 }

@@ -1,0 +1,97 @@
+//! `poekin check`: validation, then PoE against DH on random configurations.
+
+use std::process::ExitCode;
+
+use poekin_codegen::model::Origin;
+
+use crate::{Engine, JacobianKind, Robot};
+
+/// SplitMix64, so that `check` samples the same configurations for the same seed everywhere.
+pub(crate) struct SplitMix(pub u64);
+
+impl SplitMix {
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A configuration drawn uniformly within the joint limits.
+    pub(crate) fn q(&mut self, robot: &Robot) -> Vec<f64> {
+        robot
+            .model()
+            .joints
+            .iter()
+            .map(|j| j.lower + (j.upper - j.lower) * self.next_f64())
+            .collect()
+    }
+}
+
+pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<ExitCode, String> {
+    let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
+    let m = robot.model();
+    let from_spec = m.frames.iter().filter(|f| f.origin == Origin::Spec).count();
+    println!(
+        "{spec}: ok: robot {}, {} joints ({}), {} screws, {} frames ({} from the spec, {} derived from DH), default frame {}",
+        m.robot,
+        m.dof(),
+        m.joints
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        m.screws.len(),
+        m.frames.len(),
+        from_spec,
+        m.frames.len() - from_spec,
+        m.frames[m.default_frame].name,
+    );
+    let Some(dh) = &m.dh else {
+        println!("no [dh] table: nothing to cross-check");
+        return Ok(ExitCode::SUCCESS);
+    };
+    let mut rng = SplitMix(seed);
+    let qs: Vec<Vec<f64>> = (0..samples).map(|_| rng.q(&robot)).collect();
+    let mut worst = (0.0f64, 0.0f64);
+    let mut failed = false;
+    for (f, frame) in m.frames.iter().enumerate() {
+        if dh.row_index(&frame.name).is_none() {
+            println!("frame {}: no DH row of that name, not compared", frame.name);
+            continue;
+        }
+        let (mut dt, mut dj) = (0.0f64, 0.0f64);
+        for q in &qs {
+            let a = robot
+                .fk_with(Engine::Runtime, f, q)
+                .map_err(|e| e.to_string())?;
+            let b = robot.fk_with(Engine::Dh, f, q).map_err(|e| e.to_string())?;
+            dt = dt.max((a - b).abs().max());
+            let ja = robot
+                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, q)
+                .map_err(|e| e.to_string())?;
+            let jb = robot
+                .jacobian_with(Engine::Dh, JacobianKind::Space, f, q)
+                .map_err(|e| e.to_string())?;
+            dj = dj.max((ja - jb).abs().max());
+        }
+        let bad = dt > tol || dj > tol;
+        failed |= bad;
+        println!(
+            "frame {}: PoE vs DH over {samples} configurations: max |dT| {dt:.3e}, max |dJ_space| {dj:.3e}{}",
+            frame.name,
+            if bad { "  DISAGREE" } else { "" }
+        );
+        worst = (worst.0.max(dt), worst.1.max(dj));
+    }
+    println!(
+        "largest disagreement: pose {:.3e}, space Jacobian {:.3e} (tolerance {tol:e})",
+        worst.0, worst.1
+    );
+    if failed {
+        eprintln!("error: {spec}: PoE and DH models disagree beyond {tol:e}");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}

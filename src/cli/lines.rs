@@ -1,0 +1,140 @@
+//! One query per `--q` or per JSON line on stdin, one JSON line out per query.
+
+use std::io::{BufRead, Write};
+use std::process::ExitCode;
+
+use serde_json::{Value, json};
+
+use super::EngineArg;
+use crate::{Engine, JacobianKind, Robot};
+
+/// Rows of a matrix as JSON arrays (row-major), floats in shortest round-trip form.
+pub(crate) fn rows_json(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> Value {
+    Value::Array(
+        (0..rows)
+            .map(|i| Value::Array((0..cols).map(|j| json!(at(i, j))).collect()))
+            .collect(),
+    )
+}
+
+/// Parses `--q 0.1,-0.2,…`.
+pub(crate) fn parse_q(text: &str) -> Result<Vec<f64>, String> {
+    text.split(',')
+        .map(|s| {
+            let s = s.trim();
+            s.parse::<f64>()
+                .map_err(|_| format!("--q: cannot read {s:?} as a number"))
+        })
+        .collect()
+}
+
+/// Reads `"q"` of one input line.
+pub(crate) fn q_of_line(v: &Value, key: &str) -> Result<Vec<f64>, String> {
+    let arr = v
+        .get(key)
+        .and_then(Value::as_array)
+        .ok_or_else(|| format!("line has no array \"{key}\""))?;
+    arr.iter()
+        .enumerate()
+        .map(|(i, x)| {
+            x.as_f64()
+                .ok_or_else(|| format!("\"{key}\"[{i}] is not a number: {x}"))
+        })
+        .collect()
+}
+
+/// A robot, a frame and an engine, resolved once for all queries.
+pub(crate) struct Evaluator<'a> {
+    robot: &'a Robot,
+    frame: usize,
+    engine: Engine,
+}
+
+impl<'a> Evaluator<'a> {
+    pub(crate) fn new(
+        robot: &'a Robot,
+        _spec: &str,
+        frame: Option<&str>,
+        engine: EngineArg,
+    ) -> Result<Self, String> {
+        let frame = robot.frame(frame).map_err(|e| e.to_string())?;
+        let engine = match engine {
+            EngineArg::Runtime => Engine::Runtime,
+            EngineArg::Dh => Engine::Dh,
+            EngineArg::Generated => {
+                return Err("the generated engine is not available in this build".into());
+            }
+        };
+        Ok(Evaluator {
+            robot,
+            frame,
+            engine,
+        })
+    }
+
+    pub(crate) fn fk(&self, q: &[f64]) -> Result<Value, String> {
+        let t = self
+            .robot
+            .fk_with(self.engine, self.frame, q)
+            .map_err(|e| e.to_string())?;
+        Ok(rows_json(4, 4, |i, j| t[(i, j)]))
+    }
+
+    pub(crate) fn jacobian(&self, kind: JacobianKind, q: &[f64]) -> Result<Value, String> {
+        let j = self
+            .robot
+            .jacobian_with(self.engine, kind, self.frame, q)
+            .map_err(|e| e.to_string())?;
+        Ok(rows_json(j.nrows(), j.ncols(), |r, c| j[(r, c)]))
+    }
+}
+
+/// Answers `--q` once, or every stdin line; a bad line gets `{"error": …}` and exit code 1,
+/// the other lines are still answered.
+pub(crate) fn serve(
+    q: Option<&str>,
+    key: &str,
+    eval: impl Fn(&[f64]) -> Result<Value, String>,
+) -> ExitCode {
+    let answer = |q: Result<Vec<f64>, String>| -> (Value, bool) {
+        match q.and_then(|q| eval(&q)) {
+            Ok(v) => (json!({ key: v }), true),
+            Err(e) => (json!({ "error": e }), false),
+        }
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut ok = true;
+    match q {
+        Some(text) => {
+            let (v, good) = answer(parse_q(text));
+            ok &= good;
+            let _ = writeln!(out, "{v}");
+        }
+        None => {
+            for (n, line) in std::io::stdin().lock().lines().enumerate() {
+                let (v, good) = match line {
+                    Err(e) => (
+                        json!({ "error": format!("line {}: cannot read: {e}", n + 1) }),
+                        false,
+                    ),
+                    Ok(l) if l.trim().is_empty() => continue,
+                    Ok(l) => answer(
+                        serde_json::from_str::<Value>(&l)
+                            .map_err(|e| format!("line {}: not JSON: {e}", n + 1))
+                            .and_then(|v| q_of_line(&v, "q")),
+                    ),
+                };
+                ok &= good;
+                if writeln!(out, "{v}").is_err() {
+                    return ExitCode::from(1);
+                }
+            }
+        }
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}

@@ -1,0 +1,142 @@
+//! The `poekin` command line: `check`, `fk`, `jacobian`, … over spec files.
+//!
+//! Exit codes: 0 success, 1 any error (bad spec, bad input line, disagreement), 2 usage.
+
+mod check;
+mod lines;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::{JacobianKind, Robot};
+
+#[derive(Parser)]
+#[command(
+    name = "poekin",
+    version,
+    about = "Product-of-exponentials kinematics from a robot spec (dVRK PSM and others)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Evaluation engines selectable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum EngineArg {
+    /// Generic PoE evaluator.
+    Runtime,
+    /// DH table.
+    Dh,
+    /// Code generated at build time (compiled-in specs only).
+    Generated,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum KindArg {
+    Space,
+    Body,
+    Analytic,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a spec; where it has PoE and DH, compare them on random configurations.
+    Check {
+        /// Spec file (TOML).
+        spec: String,
+        /// Number of random configurations within the joint limits.
+        #[arg(long, default_value_t = 1000)]
+        samples: usize,
+        /// Largest accepted disagreement per matrix entry (m, rad, dimensionless).
+        #[arg(long, default_value_t = 1e-9)]
+        tol: f64,
+        /// Seed of the random configurations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Forward kinematics: the frame's pose in the base frame, {"T": 4x4 row-major}.
+    Fk {
+        /// Spec file (TOML).
+        spec: String,
+        /// Output frame (default: the spec's default_frame).
+        #[arg(long)]
+        frame: Option<String>,
+        #[arg(long, value_enum, default_value_t = EngineArg::Runtime)]
+        engine: EngineArg,
+        /// Joint values, comma-separated, in the spec's joint order (rad, m). Without it,
+        /// JSON lines {"q": [...]} are read from stdin.
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+    },
+    /// Jacobian of a frame: {"J": rows}, 6×n (space, body) or 3×n (analytic).
+    Jacobian {
+        /// Spec file (TOML).
+        spec: String,
+        /// Output frame (default: the spec's default_frame).
+        #[arg(long)]
+        frame: Option<String>,
+        /// space: base-frame twist; body: twist in the frame; analytic: origin velocity.
+        #[arg(long, value_enum, default_value_t = KindArg::Space)]
+        kind: KindArg,
+        #[arg(long, value_enum, default_value_t = EngineArg::Runtime)]
+        engine: EngineArg,
+        /// Joint values, comma-separated (rad, m). Without it, JSON lines from stdin.
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+    },
+}
+
+/// Entry point of the `poekin` binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(code) => code,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn load(spec: &str) -> Result<Robot, String> {
+    Robot::from_file(spec).map_err(|e| e.to_string())
+}
+
+fn run(command: Command) -> Result<ExitCode, String> {
+    match command {
+        Command::Check {
+            spec,
+            samples,
+            tol,
+            seed,
+        } => check::run(&spec, samples, tol, seed),
+        Command::Fk {
+            spec,
+            frame,
+            engine,
+            q,
+        } => {
+            let robot = load(&spec)?;
+            let eval = lines::Evaluator::new(&robot, &spec, frame.as_deref(), engine)?;
+            Ok(lines::serve(q.as_deref(), "T", |q| eval.fk(q)))
+        }
+        Command::Jacobian {
+            spec,
+            frame,
+            kind,
+            engine,
+            q,
+        } => {
+            let robot = load(&spec)?;
+            let eval = lines::Evaluator::new(&robot, &spec, frame.as_deref(), engine)?;
+            let kind = match kind {
+                KindArg::Space => JacobianKind::Space,
+                KindArg::Body => JacobianKind::Body,
+                KindArg::Analytic => JacobianKind::Analytic,
+            };
+            Ok(lines::serve(q.as_deref(), "J", |q| eval.jacobian(kind, q)))
+        }
+    }
+}
