@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod dh_eval;
 pub mod error;
+pub mod generated;
 pub mod poe;
 pub mod robot;
 

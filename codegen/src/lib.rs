@@ -11,11 +11,16 @@
 #![allow(clippy::result_large_err)]
 
 pub mod angle;
+pub mod config;
 pub mod dh;
+pub mod emit;
 pub mod error;
+pub mod fold;
 pub mod model;
 pub mod se3;
+pub mod sha256;
 pub mod spec;
 
+pub use config::{Config, Error, SpecSource, compile_specs, generate_to_string};
 pub use error::{Location, SpecError, SpecErrorKind};
 pub use model::Model;

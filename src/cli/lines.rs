@@ -6,7 +6,31 @@ use std::process::ExitCode;
 use serde_json::{Value, json};
 
 use super::EngineArg;
-use crate::{Engine, JacobianKind, Robot};
+use crate::generated::{self, Compiled};
+use crate::{Engine, JacobianKind, Robot, poe};
+
+/// The compiled-in code for this spec, refusing a spec file whose bytes differ from the one
+/// the code was generated from (the generated engine would silently answer for another robot).
+pub(crate) fn compiled_for(robot: &Robot, spec: &str) -> Result<&'static Compiled, String> {
+    let name = &robot.model().robot;
+    let known = generated::ALL
+        .iter()
+        .map(|c| c.robot)
+        .collect::<Vec<_>>()
+        .join(", ");
+    let c = generated::by_robot(name)
+        .ok_or_else(|| format!("--engine generated: no compiled-in code for robot {name:?} (compiled in: {known}); use --engine runtime"))?;
+    let sha = poekin_codegen::SpecSource::read(spec)
+        .map_err(|e| e.to_string())?
+        .sha256();
+    if sha != c.sha256 {
+        return Err(format!(
+            "--engine generated: {spec} (sha256 {sha}) is not the spec the compiled-in code for {name:?} was generated from (sha256 {}); rebuild poekin with this spec or use --engine runtime",
+            c.sha256
+        ));
+    }
+    Ok(c)
+}
 
 /// Rows of a matrix as JSON arrays (row-major), floats in shortest round-trip form.
 pub(crate) fn rows_json(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> Value {
@@ -43,51 +67,80 @@ pub(crate) fn q_of_line(v: &Value, key: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
+enum Backend {
+    Model(Engine),
+    Generated(&'static Compiled),
+}
+
 /// A robot, a frame and an engine, resolved once for all queries.
 pub(crate) struct Evaluator<'a> {
     robot: &'a Robot,
     frame: usize,
-    engine: Engine,
+    backend: Backend,
 }
 
 impl<'a> Evaluator<'a> {
     pub(crate) fn new(
         robot: &'a Robot,
-        _spec: &str,
+        spec: &str,
         frame: Option<&str>,
         engine: EngineArg,
     ) -> Result<Self, String> {
         let frame = robot.frame(frame).map_err(|e| e.to_string())?;
-        let engine = match engine {
-            EngineArg::Runtime => Engine::Runtime,
-            EngineArg::Dh => Engine::Dh,
-            EngineArg::Generated => {
-                return Err("the generated engine is not available in this build".into());
-            }
+        let backend = match engine {
+            EngineArg::Runtime => Backend::Model(Engine::Runtime),
+            EngineArg::Dh => Backend::Model(Engine::Dh),
+            EngineArg::Generated => Backend::Generated(compiled_for(robot, spec)?),
         };
         Ok(Evaluator {
             robot,
             frame,
-            engine,
+            backend,
         })
     }
 
     pub(crate) fn fk(&self, q: &[f64]) -> Result<Value, String> {
-        let t = self
-            .robot
-            .fk_with(self.engine, self.frame, q)
-            .map_err(|e| e.to_string())?;
+        let t = match self.backend {
+            Backend::Model(engine) => self
+                .robot
+                .fk_with(engine, self.frame, q)
+                .map_err(|e| e.to_string())?,
+            Backend::Generated(c) => {
+                self.robot.check_q(q).map_err(|e| e.to_string())?;
+                c.fk(self.frame, q).ok_or(REFUSED)?
+            }
+        };
         Ok(rows_json(4, 4, |i, j| t[(i, j)]))
     }
 
     pub(crate) fn jacobian(&self, kind: JacobianKind, q: &[f64]) -> Result<Value, String> {
-        let j = self
-            .robot
-            .jacobian_with(self.engine, kind, self.frame, q)
-            .map_err(|e| e.to_string())?;
-        Ok(rows_json(j.nrows(), j.ncols(), |r, c| j[(r, c)]))
+        let c = match self.backend {
+            Backend::Generated(c) => c,
+            Backend::Model(engine) => {
+                let j = self
+                    .robot
+                    .jacobian_with(engine, kind, self.frame, q)
+                    .map_err(|e| e.to_string())?;
+                return Ok(rows_json(j.nrows(), j.ncols(), |r, k| j[(r, k)]));
+            }
+        };
+        self.robot.check_q(q).map_err(|e| e.to_string())?;
+        let j = match kind {
+            JacobianKind::Space => c.fk_jacobian(self.frame, q).ok_or(REFUSED)?.1,
+            JacobianKind::Body => c.jacobian_body(self.frame, q).ok_or(REFUSED)?,
+            JacobianKind::Analytic => {
+                let (t, js) = c.fk_jacobian(self.frame, q).ok_or(REFUSED)?;
+                let ja = poe::space_to_analytic(&t, &js);
+                return Ok(rows_json(3, ja.ncols(), |r, k| ja[(r, k)]));
+            }
+        };
+        Ok(rows_json(6, j.ncols(), |r, k| j[(r, k)]))
     }
 }
+
+/// The generated functions return `None` only for a frame index or q length they do not
+/// have, which the checks before every call rule out.
+const REFUSED: &str = "internal error: generated code refused a checked query";
 
 /// Answers `--q` once, or every stdin line; a bad line gets `{"error": …}` and exit code 1,
 /// the other lines are still answered.

@@ -70,6 +70,11 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         q: Option<String>,
     },
+    /// Print the generated Rust module for a spec (what build.rs writes into OUT_DIR).
+    Gen {
+        /// Spec file (TOML).
+        spec: String,
+    },
     /// Jacobian of a frame: {"J": rows}, 6×n (space, body) or 3×n (analytic).
     Jacobian {
         /// Spec file (TOML).
@@ -112,6 +117,12 @@ fn run(command: Command) -> Result<ExitCode, String> {
             tol,
             seed,
         } => check::run(&spec, samples, tol, seed),
+        Command::Gen { spec } => {
+            let source = poekin_codegen::SpecSource::read(&spec).map_err(|e| e.to_string())?;
+            let code = poekin_codegen::generate_to_string(&source).map_err(|e| e.to_string())?;
+            print!("{code}");
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Fk {
             spec,
             frame,

@@ -1,0 +1,248 @@
+//! A hash-consed scalar expression graph with constant folding.
+//!
+//! Every node is built through the smart constructors below, which fold the zeros and ones of
+//! screws and home poses away (`0 * x`, `1 * x`, `x + 0`, `-(-x)`) and reuse an existing node
+//! for an identical expression (common-subexpression elimination for free). Signs are pulled
+//! out of products so that `-1` costs a negation, not a multiplication.
+
+use std::collections::HashMap;
+
+/// Index of a node in a [`Graph`].
+pub type Id = usize;
+
+/// One node of the expression graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A non-negative constant, stored as f64 bits (negative constants are `Neg(Const)`).
+    Const(u64),
+    /// Joint value `q[j]`.
+    Joint(usize),
+    /// Sine of the angle node.
+    Sin(Id),
+    /// Cosine of the angle node.
+    Cos(Id),
+    /// Sum (operands ordered).
+    Add(Id, Id),
+    /// Difference.
+    Sub(Id, Id),
+    /// Product (operands ordered).
+    Mul(Id, Id),
+    /// Negation.
+    Neg(Id),
+}
+
+/// The graph: nodes in creation order, so operands always precede their users.
+#[derive(Debug, Default)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    memo: HashMap<Node, Id>,
+}
+
+impl Graph {
+    /// The node behind an id.
+    pub fn node(&self, id: Id) -> Node {
+        self.nodes[id]
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the graph is empty.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    fn intern(&mut self, n: Node) -> Id {
+        if let Some(&id) = self.memo.get(&n) {
+            return id;
+        }
+        self.nodes.push(n);
+        self.memo.insert(n, self.nodes.len() - 1);
+        self.nodes.len() - 1
+    }
+
+    /// The constant `x` (finite).
+    pub fn konst(&mut self, x: f64) -> Id {
+        if x < 0.0 {
+            let c = self.konst(-x);
+            return self.intern(Node::Neg(c));
+        }
+        // -0.0 and 0.0 are the same constant.
+        let x = if x == 0.0 { 0.0 } else { x };
+        self.intern(Node::Const(x.to_bits()))
+    }
+
+    /// Joint value `q[j]`.
+    pub fn joint(&mut self, j: usize) -> Id {
+        self.intern(Node::Joint(j))
+    }
+
+    /// `(sin x, cos x)`.
+    pub fn sin_cos(&mut self, x: Id) -> (Id, Id) {
+        (self.intern(Node::Sin(x)), self.intern(Node::Cos(x)))
+    }
+
+    /// Value of a constant node (`Const` or `Neg(Const)`).
+    pub fn value(&self, id: Id) -> Option<f64> {
+        match self.nodes[id] {
+            Node::Const(b) => Some(f64::from_bits(b)),
+            Node::Neg(a) => match self.nodes[a] {
+                Node::Const(b) => Some(-f64::from_bits(b)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
+    fn is(&self, id: Id, x: f64) -> bool {
+        self.value(id) == Some(x)
+    }
+
+    fn negated(&self, id: Id) -> Option<Id> {
+        match self.nodes[id] {
+            Node::Neg(a) => Some(a),
+            _ => None,
+        }
+    }
+
+    /// `-a`.
+    pub fn neg(&mut self, a: Id) -> Id {
+        if let Some(x) = self.value(a) {
+            return self.konst(-x);
+        }
+        match self.nodes[a] {
+            Node::Neg(inner) => inner,
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    /// `a + b`.
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        if self.is(a, 0.0) {
+            return b;
+        }
+        if self.is(b, 0.0) {
+            return a;
+        }
+        if let (Some(x), Some(y)) = (self.value(a), self.value(b)) {
+            return self.konst(x + y);
+        }
+        if let Some(nb) = self.negated(b) {
+            return self.sub(a, nb);
+        }
+        if let Some(na) = self.negated(a) {
+            return self.sub(b, na);
+        }
+        if self.is_pythagorean(a, b) {
+            // cos² x + sin² x: rotations about one axis by x and -x cancel exactly.
+            return self.konst(1.0);
+        }
+        self.intern(Node::Add(a.min(b), a.max(b)))
+    }
+
+    /// Whether `a + b` is `cos(x)·cos(x) + sin(x)·sin(x)` (in either order).
+    fn is_pythagorean(&self, a: Id, b: Id) -> bool {
+        let square_of = |id: Id| match self.nodes[id] {
+            Node::Mul(x, y) if x == y => Some(self.nodes[x]),
+            _ => None,
+        };
+        matches!(
+            (square_of(a), square_of(b)),
+            (Some(Node::Cos(x)), Some(Node::Sin(y))) | (Some(Node::Sin(y)), Some(Node::Cos(x))) if x == y
+        )
+    }
+
+    /// `a - b`.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        if self.is(b, 0.0) {
+            return a;
+        }
+        if self.is(a, 0.0) {
+            return self.neg(b);
+        }
+        if a == b {
+            return self.konst(0.0);
+        }
+        if let (Some(x), Some(y)) = (self.value(a), self.value(b)) {
+            return self.konst(x - y);
+        }
+        if let Some(nb) = self.negated(b) {
+            return self.add(a, nb);
+        }
+        if let Some(na) = self.negated(a) {
+            let s = self.add(na, b);
+            return self.neg(s);
+        }
+        self.intern(Node::Sub(a, b))
+    }
+
+    /// `a * b`.
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        if self.is(a, 0.0) || self.is(b, 0.0) {
+            return self.konst(0.0);
+        }
+        if self.is(a, 1.0) {
+            return b;
+        }
+        if self.is(b, 1.0) {
+            return a;
+        }
+        if let (Some(x), Some(y)) = (self.value(a), self.value(b)) {
+            return self.konst(x * y);
+        }
+        if let Some(na) = self.negated(a) {
+            let m = self.mul(na, b);
+            return self.neg(m);
+        }
+        if let Some(nb) = self.negated(b) {
+            let m = self.mul(a, nb);
+            return self.neg(m);
+        }
+        self.intern(Node::Mul(a.min(b), a.max(b)))
+    }
+
+    /// `sum_k a_k * b_k`, folded term by term.
+    pub fn dot(&mut self, terms: &[(Id, Id)]) -> Id {
+        let mut acc = self.konst(0.0);
+        for &(a, b) in terms {
+            let m = self.mul(a, b);
+            acc = self.add(acc, m);
+        }
+        acc
+    }
+
+    /// `c * x` for a constant `c`.
+    pub fn scale(&mut self, c: f64, x: Id) -> Id {
+        let k = self.konst(c);
+        self.mul(k, x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_identities_and_shares_nodes() {
+        let mut g = Graph::default();
+        let q = g.joint(0);
+        let zero = g.konst(0.0);
+        let one = g.konst(1.0);
+        let m1 = g.konst(-1.0);
+        assert_eq!(g.mul(one, q), q);
+        assert_eq!(g.mul(zero, q), zero);
+        assert_eq!(g.add(q, zero), q);
+        let nq = g.mul(m1, q);
+        assert_eq!(g.node(nq), Node::Neg(q));
+        assert_eq!(g.neg(nq), q);
+        let (s, c) = g.sin_cos(q);
+        assert_eq!(g.mul(s, c), g.mul(c, s));
+        assert_eq!(g.sub(s, s), zero);
+        let a = g.add(s, nq);
+        assert_eq!(g.node(a), Node::Sub(s, q));
+        let (cc, ss) = (g.mul(c, c), g.mul(s, s));
+        assert_eq!(g.add(ss, cc), one);
+    }
+}

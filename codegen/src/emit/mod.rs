@@ -1,0 +1,294 @@
+//! The emitter: validated model → symbolic kinematics → formatted Rust source.
+
+pub mod expr;
+pub mod kinematics;
+pub mod rust;
+
+use std::collections::BTreeMap;
+
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::quote;
+
+use crate::fold;
+use crate::model::{JointKind, Model};
+use kinematics::Kin;
+use rust::{Counts, f64_tokens, lower};
+
+/// The generator's version, written into every generated header.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// What can stop code generation for a valid model.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EmitError {
+    /// Two names map to the same Rust identifier.
+    #[error("{what} names {a:?} and {b:?} both become the Rust identifier `{ident}`")]
+    NameClash {
+        /// joint or frame.
+        what: &'static str,
+        /// First name.
+        a: String,
+        /// Second name.
+        b: String,
+        /// The identifier.
+        ident: String,
+    },
+    /// A name is a Rust keyword once lower-cased.
+    #[error("{what} name {name:?} is a Rust keyword once lower-cased")]
+    Keyword {
+        /// joint or frame.
+        what: &'static str,
+        /// The name.
+        name: String,
+    },
+}
+
+const KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
+    "priv", "try", "typeof", "unsized", "virtual", "yield",
+];
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+fn check_names<'a>(
+    what: &'static str,
+    names: impl Iterator<Item = &'a str>,
+) -> Result<(), EmitError> {
+    let mut seen: BTreeMap<String, &str> = BTreeMap::new();
+    for n in names {
+        let id = n.to_lowercase();
+        if KEYWORDS.contains(&id.as_str()) {
+            return Err(EmitError::Keyword {
+                what,
+                name: n.to_string(),
+            });
+        }
+        if let Some(first) = seen.insert(id.clone(), n) {
+            return Err(EmitError::NameClash {
+                what,
+                a: first.to_string(),
+                b: n.to_string(),
+                ident: id,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// One generated function's name and what it executes.
+#[derive(Debug, Clone)]
+pub struct FnCounts {
+    /// Function name.
+    pub name: String,
+    /// Its operation counts.
+    pub counts: Counts,
+}
+
+/// Generated items (unformatted) and per-function counts.
+pub struct Generated {
+    /// The items.
+    pub tokens: TokenStream,
+    /// Counts, in emission order.
+    pub counts: Vec<FnCounts>,
+}
+
+/// Emits the module body for `model`; `sha256` is the spec file's digest.
+pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
+    check_names("joint", model.joints.iter().map(|j| j.name.as_str()))?;
+    check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
+    let n = model.dof();
+    let joint_names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
+    let robot = &model.robot;
+    let names = model.joints.iter().map(|j| j.name.as_str());
+    let lower_limits = model.joints.iter().map(|j| f64_tokens(j.lower));
+    let upper_limits = model.joints.iter().map(|j| f64_tokens(j.upper));
+    let frames = model.frames.iter().map(|f| f.name.as_str());
+    let nf = proc_macro2::Literal::usize_unsuffixed(model.frames.len());
+    let default = proc_macro2::Literal::usize_unsuffixed(model.default_frame);
+    let n_lit = proc_macro2::Literal::usize_unsuffixed(n);
+    let units = model
+        .joints
+        .iter()
+        .map(|j| {
+            format!(
+                "{} [{}]",
+                j.name,
+                if j.kind == JointKind::Revolute {
+                    "rad"
+                } else {
+                    "m"
+                }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    let q_doc = format!(" Joint values `q` are, in order: {units}.");
+    let mut items = quote! {
+        /// Robot name from the spec.
+        pub const ROBOT: &str = #robot;
+        /// SHA-256 of the spec file this code was generated from.
+        pub const SPEC_SHA256: &str = #sha256;
+        /// Number of joints.
+        pub const N: usize = #n_lit;
+        /// Joint names, in the order of `q`.
+        pub const JOINT_NAMES: [&str; N] = [#(#names),*];
+        /// Lower joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
+        pub const LOWER: [f64; N] = [#(#lower_limits),*];
+        /// Upper joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
+        pub const UPPER: [f64; N] = [#(#upper_limits),*];
+        /// Output frames; the index of a name is its `frame` in [`fk_jacobian`].
+        pub const FRAMES: [&str; #nf] = [#(#frames),*];
+        /// Index of the spec's default frame in [`FRAMES`].
+        pub const DEFAULT_FRAME: usize = #default;
+        /// A 6 x N Jacobian: rows are the twist [omega; v], columns the joints in the order of `q`.
+        pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
+    };
+    let mut counts = Vec::new();
+    let mut dispatch_fk = Vec::new();
+    let mut dispatch_fkj = Vec::new();
+    let mut dispatch_body = Vec::new();
+    let mut dispatch_space = Vec::new();
+    let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
+    let jac_ty = quote!(Jacobian<T>);
+    for (fi, frame) in model.frames.iter().enumerate() {
+        let chain = fold::chain(model, fi);
+        let fname = frame.name.to_lowercase();
+        let folded = chain.iter().filter(|l| l.screws.len() > 1).count();
+        let fold_doc = if folded > 0 {
+            format!(
+                " {folded} planar joint group(s) on this path are folded into single screws (exact)."
+            )
+        } else {
+            String::new()
+        };
+        let mut emit =
+            |kind: &str,
+             doc: String,
+             ret: TokenStream,
+             build: &dyn Fn(&mut Kin) -> Vec<kinematics::SymPoseOrJ>| {
+                let mut kin = Kin::new(model);
+                let outs = build(&mut kin);
+                let flat: Vec<usize> = outs.iter().flat_map(|o| o.ids()).collect();
+                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names);
+                let pattern = (0..n).map(|j| {
+                    if body.joints.contains(&j) {
+                        let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
+                        quote!(#id)
+                    } else {
+                        quote!(_)
+                    }
+                });
+                let mut it = body.outputs.into_iter();
+                let values: Vec<TokenStream> = outs.iter().map(|o| o.assemble(&mut it)).collect();
+                let result = if values.len() == 1 {
+                    values[0].clone()
+                } else {
+                    quote!((#(#values),*))
+                };
+                let name = format!("{kind}_{fname}");
+                let fn_ident = ident(&name);
+                let stmts = body.stmts;
+                let doc = format!("{doc}{q_doc}{fold_doc}");
+                counts.push(FnCounts {
+                    name,
+                    counts: body.counts,
+                });
+                quote! {
+                    #[doc = #doc]
+                    #[inline]
+                    pub fn #fn_ident #generic (q: &[T; N]) -> #ret {
+                        let [#(#pattern),*] = *q;
+                        #stmts
+                        #result
+                    }
+                }
+            };
+        let fr = &frame.name;
+        let home = frame.home;
+        let f_fk = emit(
+            "fk",
+            format!(
+                " Pose of frame `{fr}` in the base frame: 4x4 homogeneous transform, translation in m."
+            ),
+            quote!(::nalgebra::Matrix4<T>),
+            &|k: &mut Kin| vec![kinematics::SymPoseOrJ::Pose(k.fk(&chain, &home).0)],
+        );
+        let f_js = emit(
+            "jacobian_space",
+            format!(
+                " Space Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1."
+            ),
+            jac_ty.clone(),
+            &|k: &mut Kin| {
+                let (_, pre) = k.fk(&chain, &home);
+                vec![kinematics::SymPoseOrJ::Jacobian(
+                    k.jacobian_space(&chain, &pre),
+                )]
+            },
+        );
+        let f_jb = emit(
+            "jacobian_body",
+            format!(
+                " Body Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist [omega; v] in frame `{fr}` itself, [V_b] = T^-1 Tdot."
+            ),
+            jac_ty.clone(),
+            &|k: &mut Kin| {
+                let (pose, pre) = k.fk(&chain, &home);
+                let js = k.jacobian_space(&chain, &pre);
+                vec![kinematics::SymPoseOrJ::Jacobian(k.to_body(&pose, &js))]
+            },
+        );
+        let f_fkj = emit(
+            "fk_jacobian",
+            format!(
+                " Pose of frame `{fr}` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry."
+            ),
+            quote!((::nalgebra::Matrix4<T>, #jac_ty)),
+            &|k: &mut Kin| {
+                let (pose, pre) = k.fk(&chain, &home);
+                let js = k.jacobian_space(&chain, &pre);
+                vec![
+                    kinematics::SymPoseOrJ::Pose(pose),
+                    kinematics::SymPoseOrJ::Jacobian(js),
+                ]
+            },
+        );
+        items.extend(quote!(#f_fk #f_js #f_jb #f_fkj));
+        let i_fk = ident(&format!("fk_{fname}"));
+        let i_fkj = ident(&format!("fk_jacobian_{fname}"));
+        let i_jb = ident(&format!("jacobian_body_{fname}"));
+        let i_js = ident(&format!("jacobian_space_{fname}"));
+        let fi = proc_macro2::Literal::usize_unsuffixed(fi);
+        dispatch_fk.push(quote!(#fi => Some(#i_fk(q)),));
+        dispatch_fkj.push(quote!(#fi => Some(#i_fkj(q)),));
+        dispatch_body.push(quote!(#fi => Some(#i_jb(q)),));
+        dispatch_space.push(quote!(#fi => Some(#i_js(q)),));
+    }
+    items.extend(quote! {
+        /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        pub fn fk #generic (frame: usize, q: &[T; N]) -> Option<::nalgebra::Matrix4<T>> {
+            match frame { #(#dispatch_fk)* _ => None }
+        }
+        /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        pub fn fk_jacobian #generic (frame: usize, q: &[T; N]) -> Option<(::nalgebra::Matrix4<T>, #jac_ty)> {
+            match frame { #(#dispatch_fkj)* _ => None }
+        }
+        /// Space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        pub fn jacobian_space #generic (frame: usize, q: &[T; N]) -> Option<#jac_ty> {
+            match frame { #(#dispatch_space)* _ => None }
+        }
+        /// Body Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        pub fn jacobian_body #generic (frame: usize, q: &[T; N]) -> Option<#jac_ty> {
+            match frame { #(#dispatch_body)* _ => None }
+        }
+    });
+    Ok(Generated {
+        tokens: items,
+        counts,
+    })
+}

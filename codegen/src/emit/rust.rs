@@ -1,0 +1,279 @@
+//! Lowering of expression graphs to Rust tokens: one straight-line function per output.
+//!
+//! Bound names: joints `q_<joint>`, sines/cosines `s_<angle>`/`c_<angle>`, constants
+//! `k_<value>` (0 and 1 as `zero`, `one`), shared subexpressions `t<k>`. A node used once is
+//! written inline, so every node is evaluated exactly once and the operation counts in the
+//! header are exactly what the function executes.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::quote;
+
+use super::expr::{Graph, Id, Node};
+
+/// Operations a generated function executes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Additions and subtractions.
+    pub adds: usize,
+    /// Multiplications.
+    pub muls: usize,
+    /// Negations.
+    pub negs: usize,
+    /// `sin_cos` calls (a lone `sin` or `cos` counts as one).
+    pub sincos: usize,
+}
+
+/// A function body: statements, the output expressions, its counts and the joints it reads.
+pub struct Body {
+    /// `let` statements.
+    pub stmts: TokenStream,
+    /// One expression per requested output.
+    pub outputs: Vec<TokenStream>,
+    /// What it executes.
+    pub counts: Counts,
+    /// Joint indices read.
+    pub joints: BTreeSet<usize>,
+}
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+/// A constant as a Rust expression of type f64: named `std` constants where the value is one
+/// (so that the `approx_constant` lint never fires on generated code), else a literal.
+pub fn f64_tokens(x: f64) -> TokenStream {
+    use std::f64::consts as c;
+    let named: [(f64, &str); 12] = [
+        (c::PI, "PI"),
+        (c::FRAC_PI_2, "FRAC_PI_2"),
+        (c::FRAC_PI_3, "FRAC_PI_3"),
+        (c::FRAC_PI_4, "FRAC_PI_4"),
+        (c::FRAC_PI_6, "FRAC_PI_6"),
+        (c::FRAC_PI_8, "FRAC_PI_8"),
+        (c::TAU, "TAU"),
+        (c::FRAC_1_PI, "FRAC_1_PI"),
+        (c::FRAC_2_PI, "FRAC_2_PI"),
+        (c::SQRT_2, "SQRT_2"),
+        (c::FRAC_1_SQRT_2, "FRAC_1_SQRT_2"),
+        (c::E, "E"),
+    ];
+    let mag = x.abs();
+    let body = match named.iter().find(|(v, _)| *v == mag) {
+        Some((_, n)) => {
+            let n = ident(n);
+            quote!(::core::f64::consts::#n)
+        }
+        None => {
+            let lit = Literal::f64_unsuffixed(mag);
+            quote!(#lit)
+        }
+    };
+    if x < 0.0 { quote!(-#body) } else { body }
+}
+
+fn const_name(x: f64) -> String {
+    match x {
+        0.0 => "zero".into(),
+        1.0 => "one".into(),
+        -1.0 => "minus_one".into(),
+        _ => {
+            let sign = if x < 0.0 { "m" } else { "" };
+            let s: String = format!("{:?}", x.abs())
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            format!("k_{sign}{s}")
+        }
+    }
+}
+
+/// Lowers the graph nodes needed for `outputs`.
+pub fn lower(
+    g: &Graph,
+    outputs: &[Id],
+    joint_names: &[String],
+    angle_names: &BTreeMap<Id, String>,
+) -> Body {
+    let mut reach = vec![false; g.len()];
+    let mut uses = vec![0usize; g.len()];
+    let mut stack: Vec<Id> = outputs.to_vec();
+    for &o in outputs {
+        uses[o] += 1;
+    }
+    while let Some(id) = stack.pop() {
+        if reach[id] {
+            continue;
+        }
+        reach[id] = true;
+        if g.value(id).is_some() {
+            // A negative constant is one named constant, not a negation of a positive one.
+            continue;
+        }
+        for a in operands(g.node(id)) {
+            uses[a] += 1;
+            stack.push(a);
+        }
+    }
+    let mut names: BTreeMap<Id, TokenStream> = BTreeMap::new();
+    let mut counts = Counts::default();
+    let mut joints = BTreeSet::new();
+    let mut consts = TokenStream::new();
+    let mut stmts = TokenStream::new();
+    let mut temp = 0;
+    let mut taken_angle_names: BTreeSet<String> = BTreeSet::new();
+    for id in (0..g.len()).filter(|&i| reach[i]) {
+        if let Some(x) = g.value(id) {
+            let n = ident(&const_name(x));
+            let v = f64_tokens(x);
+            consts.extend(quote!(let #n: T = ::nalgebra::convert::<f64, T>(#v);));
+            names.insert(id, quote!(#n));
+            continue;
+        }
+        match g.node(id) {
+            Node::Joint(j) => {
+                joints.insert(j);
+                let n = ident(&format!("q_{}", joint_names[j].to_lowercase()));
+                names.insert(id, quote!(#n));
+            }
+            Node::Sin(x) | Node::Cos(x) => {
+                if names.contains_key(&id) {
+                    continue;
+                }
+                let base = angle_names
+                    .get(&x)
+                    .cloned()
+                    .unwrap_or_else(|| format!("a{x}"));
+                let mut stem = base.clone();
+                let mut k = 1;
+                while !taken_angle_names.insert(stem.clone()) {
+                    k += 1;
+                    stem = format!("{base}_{k}");
+                }
+                let arg = expr(g, x, &names);
+                let (sin, cos) = g_sin_cos(g, x);
+                let s_used = sin.is_some_and(|s| reach[s]);
+                let c_used = cos.is_some_and(|c| reach[c]);
+                let sn = ident(&format!("s_{stem}"));
+                let cn = ident(&format!("c_{stem}"));
+                counts.sincos += 1;
+                match (s_used, c_used) {
+                    (true, true) => stmts.extend(
+                        quote!(let (#sn, #cn) = ::nalgebra::SimdComplexField::simd_sin_cos(#arg);),
+                    ),
+                    (true, false) => stmts
+                        .extend(quote!(let #sn = ::nalgebra::SimdComplexField::simd_sin(#arg);)),
+                    _ => stmts
+                        .extend(quote!(let #cn = ::nalgebra::SimdComplexField::simd_cos(#arg);)),
+                }
+                if let Some(s) = sin.filter(|_| s_used) {
+                    names.insert(s, quote!(#sn));
+                }
+                if let Some(c) = cos.filter(|_| c_used) {
+                    names.insert(c, quote!(#cn));
+                }
+            }
+            n => {
+                match n {
+                    Node::Add(..) | Node::Sub(..) => counts.adds += 1,
+                    Node::Mul(..) => counts.muls += 1,
+                    Node::Neg(..) => counts.negs += 1,
+                    _ => {}
+                }
+                if uses[id] >= 2 {
+                    let e = inline(g, id, &names);
+                    let t = ident(&format!("t{temp}"));
+                    temp += 1;
+                    stmts.extend(quote!(let #t = #e;));
+                    names.insert(id, quote!(#t));
+                }
+            }
+        }
+    }
+    let outputs = outputs.iter().map(|&o| expr(g, o, &names)).collect();
+    consts.extend(stmts);
+    Body {
+        stmts: consts,
+        outputs,
+        counts,
+        joints,
+    }
+}
+
+/// Sin and cos nodes of angle `x`, if the graph has them.
+fn g_sin_cos(g: &Graph, x: Id) -> (Option<Id>, Option<Id>) {
+    let mut s = None;
+    let mut c = None;
+    for id in x..g.len() {
+        match g.node(id) {
+            Node::Sin(a) if a == x => s = Some(id),
+            Node::Cos(a) if a == x => c = Some(id),
+            _ => {}
+        }
+    }
+    (s, c)
+}
+
+fn operands(n: Node) -> Vec<Id> {
+    match n {
+        Node::Const(_) | Node::Joint(_) => vec![],
+        Node::Sin(a) | Node::Cos(a) | Node::Neg(a) => vec![a],
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => vec![a, b],
+    }
+}
+
+fn expr(g: &Graph, id: Id, names: &BTreeMap<Id, TokenStream>) -> TokenStream {
+    match names.get(&id) {
+        Some(n) => n.clone(),
+        None => inline(g, id, names),
+    }
+}
+
+/// Whether `id` is written inline as a sum or difference (needs parentheses as an operand).
+fn is_sum(g: &Graph, id: Id, names: &BTreeMap<Id, TokenStream>) -> bool {
+    !names.contains_key(&id) && matches!(g.node(id), Node::Add(..) | Node::Sub(..))
+}
+
+fn is_inline(g: &Graph, id: Id, names: &BTreeMap<Id, TokenStream>, pred: fn(Node) -> bool) -> bool {
+    !names.contains_key(&id) && pred(g.node(id))
+}
+
+fn inline(g: &Graph, id: Id, names: &BTreeMap<Id, TokenStream>) -> TokenStream {
+    let paren = |e: TokenStream, yes: bool| if yes { quote!((#e)) } else { e };
+    match g.node(id) {
+        Node::Add(a, b) => {
+            let (x, y) = (
+                expr(g, a, names),
+                paren(expr(g, b, names), is_sum(g, b, names)),
+            );
+            quote!(#x + #y)
+        }
+        Node::Sub(a, b) => {
+            let (x, y) = (
+                expr(g, a, names),
+                paren(expr(g, b, names), is_sum(g, b, names)),
+            );
+            quote!(#x - #y)
+        }
+        Node::Mul(a, b) => {
+            let x = paren(expr(g, a, names), is_sum(g, a, names));
+            let y = paren(
+                expr(g, b, names),
+                is_sum(g, b, names)
+                    || is_inline(g, b, names, |n| matches!(n, Node::Mul(..) | Node::Neg(_))),
+            );
+            quote!(#x * #y)
+        }
+        Node::Neg(a) => {
+            let x = paren(
+                expr(g, a, names),
+                is_inline(g, a, names, |n| {
+                    matches!(n, Node::Add(..) | Node::Sub(..) | Node::Mul(..))
+                }),
+            );
+            quote!(-#x)
+        }
+        _ => expr(g, id, names),
+    }
+}

@@ -1,0 +1,79 @@
+//! Kinematics generated at build time from the shipped specs by `build.rs` (byte-identical to
+//! the reviewed files in `generated/`, which a test keeps true), and a registry of them so the
+//! CLI can serve `--engine generated`.
+
+use nalgebra::{Matrix4, Matrix6xX};
+
+/// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
+pub mod psm {
+    include!(concat!(env!("OUT_DIR"), "/psm.rs"));
+}
+
+/// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
+pub mod psm_classic {
+    include!(concat!(env!("OUT_DIR"), "/psm_classic.rs"));
+}
+
+/// A pose (base frame, m) with its space Jacobian (6×n, `[omega; v]`).
+pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
+
+/// A compiled-in robot, seen through f64 slices.
+#[derive(Debug, Clone, Copy)]
+pub struct Compiled {
+    /// Robot name of the spec.
+    pub robot: &'static str,
+    /// SHA-256 of the spec file the code was generated from.
+    pub sha256: &'static str,
+    /// Frame names; the index is the frame argument below.
+    pub frames: &'static [&'static str],
+    /// Number of joints.
+    pub dof: usize,
+    fk: fn(usize, &[f64]) -> Option<Matrix4<f64>>,
+    fk_jacobian: fn(usize, &[f64]) -> Option<PoseJacobian>,
+    jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
+}
+
+impl Compiled {
+    /// Pose of frame `frame` in the base frame; `None` for a wrong frame index or q length.
+    pub fn fk(&self, frame: usize, q: &[f64]) -> Option<Matrix4<f64>> {
+        (self.fk)(frame, q)
+    }
+
+    /// Pose and space Jacobian; `None` for a wrong frame index or q length.
+    pub fn fk_jacobian(&self, frame: usize, q: &[f64]) -> Option<PoseJacobian> {
+        (self.fk_jacobian)(frame, q)
+    }
+
+    /// Body Jacobian; `None` for a wrong frame index or q length.
+    pub fn jacobian_body(&self, frame: usize, q: &[f64]) -> Option<Matrix6xX<f64>> {
+        (self.jacobian_body)(frame, q)
+    }
+}
+
+macro_rules! compiled {
+    ($m:ident) => {
+        Compiled {
+            robot: $m::ROBOT,
+            sha256: $m::SPEC_SHA256,
+            frames: &$m::FRAMES,
+            dof: $m::N,
+            fk: |f, q| $m::fk(f, <&[f64; $m::N]>::try_from(q).ok()?),
+            fk_jacobian: |f, q| {
+                let (t, j) = $m::fk_jacobian(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
+                Some((t, Matrix6xX::from_column_slice(j.as_slice())))
+            },
+            jacobian_body: |f, q| {
+                let j = $m::jacobian_body(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
+                Some(Matrix6xX::from_column_slice(j.as_slice()))
+            },
+        }
+    };
+}
+
+/// Every compiled-in robot.
+pub const ALL: [Compiled; 2] = [compiled!(psm), compiled!(psm_classic)];
+
+/// The compiled-in robot of this name.
+pub fn by_robot(robot: &str) -> Option<&'static Compiled> {
+    ALL.iter().find(|c| c.robot == robot)
+}
