@@ -2,7 +2,11 @@
 //! the reviewed files in `generated/`, which a test keeps true), and a registry of them so the
 //! CLI can serve `--engine generated`.
 
+use std::hint::black_box;
+
 use nalgebra::{Matrix4, Matrix6xX};
+
+use crate::bench::{Timing, time_per_call};
 
 /// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
 pub mod psm {
@@ -16,6 +20,9 @@ pub mod psm_classic {
 
 /// A pose (base frame, m) with its space Jacobian (6×n, `[omega; v]`).
 pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
+
+/// Times `fk`, `jacobian_space`, `fk_jacobian` of a frame over configurations.
+type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 3]>;
 
 /// A compiled-in robot, seen through f64 slices.
 #[derive(Debug, Clone, Copy)]
@@ -31,6 +38,7 @@ pub struct Compiled {
     fk: fn(usize, &[f64]) -> Option<Matrix4<f64>>,
     fk_jacobian: fn(usize, &[f64]) -> Option<PoseJacobian>,
     jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
+    bench: BenchFn,
 }
 
 impl Compiled {
@@ -42,6 +50,12 @@ impl Compiled {
     /// Pose and space Jacobian; `None` for a wrong frame index or q length.
     pub fn fk_jacobian(&self, frame: usize, q: &[f64]) -> Option<PoseJacobian> {
         (self.fk_jacobian)(frame, q)
+    }
+
+    /// Median time per call (ns) of the generated `fk`, `jacobian_space` and `fk_jacobian` of
+    /// `frame` over `qs`, called with fixed-size arrays (no conversion in the timed loop).
+    pub fn bench(&self, frame: usize, qs: &[Vec<f64>], passes: usize) -> Option<[Timing; 3]> {
+        (self.bench)(frame, qs, passes)
     }
 
     /// Body Jacobian; `None` for a wrong frame index or q length.
@@ -65,6 +79,31 @@ macro_rules! compiled {
             jacobian_body: |f, q| {
                 let j = $m::jacobian_body(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
                 Some(Matrix6xX::from_column_slice(j.as_slice()))
+            },
+            bench: |f, qs, passes| {
+                let arrays: Vec<[f64; $m::N]> = qs
+                    .iter()
+                    .map(|q| <[f64; $m::N]>::try_from(q.as_slice()).ok())
+                    .collect::<Option<_>>()?;
+                $m::fk(f, &arrays[0])?;
+                let n = arrays.len();
+                Some([
+                    time_per_call(n, passes, || {
+                        arrays.iter().for_each(|q| {
+                            black_box($m::fk(f, black_box(q)));
+                        })
+                    }),
+                    time_per_call(n, passes, || {
+                        arrays.iter().for_each(|q| {
+                            black_box($m::jacobian_space(f, black_box(q)));
+                        })
+                    }),
+                    time_per_call(n, passes, || {
+                        arrays.iter().for_each(|q| {
+                            black_box($m::fk_jacobian(f, black_box(q)));
+                        })
+                    }),
+                ])
             },
         }
     };

@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 1 any error (bad spec, bad input line, disagreement), 2 usage.
 
+mod bench;
 mod check;
 mod lines;
 
@@ -70,6 +71,23 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         q: Option<String>,
     },
+    /// Time FK, space Jacobian and fused FK + Jacobian per engine (median ns per call).
+    Bench {
+        /// Spec file (TOML).
+        spec: String,
+        /// Output frame (default: the spec's default_frame).
+        #[arg(long)]
+        frame: Option<String>,
+        /// Number of seeded configurations within the joint limits.
+        #[arg(long, default_value_t = 10_000)]
+        configs: usize,
+        /// Timed passes over the configurations (the median is reported).
+        #[arg(long, default_value_t = 31)]
+        passes: usize,
+        /// One JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the generated Rust module for a spec (what build.rs writes into OUT_DIR).
     Gen {
         /// Spec file (TOML).
@@ -117,6 +135,13 @@ fn run(command: Command) -> Result<ExitCode, String> {
             tol,
             seed,
         } => check::run(&spec, samples, tol, seed),
+        Command::Bench {
+            spec,
+            frame,
+            configs,
+            passes,
+            json,
+        } => bench::run(&spec, frame.as_deref(), configs, passes, json),
         Command::Gen { spec } => {
             let source = poekin_codegen::SpecSource::read(&spec).map_err(|e| e.to_string())?;
             let code = poekin_codegen::generate_to_string(&source).map_err(|e| e.to_string())?;

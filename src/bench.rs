@@ -1,0 +1,203 @@
+//! Timing of the evaluators, shared by `poekin bench` and the criterion benches: median
+//! nanoseconds per call over a fixed seeded set of configurations within the joint limits.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use crate::{Engine, JacobianKind, Robot, dh_eval, poe};
+
+/// Median and minimum time per call over repeated passes (ns).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Median over passes of (pass time / calls per pass), ns.
+    pub median_ns: f64,
+    /// Fastest pass, ns per call.
+    pub min_ns: f64,
+}
+
+/// Runs `pass` (which makes `calls` calls) `passes` times after one warm-up pass.
+pub fn time_per_call(calls: usize, passes: usize, mut pass: impl FnMut()) -> Timing {
+    pass();
+    let mut per_call: Vec<f64> = (0..passes.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            pass();
+            start.elapsed().as_secs_f64() * 1e9 / calls as f64
+        })
+        .collect();
+    per_call.sort_by(f64::total_cmp);
+    Timing {
+        median_ns: per_call[per_call.len() / 2],
+        min_ns: per_call[0],
+    }
+}
+
+/// SplitMix64 configurations within the limits: the fixed benchmark set for a seed.
+pub fn configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..count)
+        .map(|_| {
+            robot
+                .model()
+                .joints
+                .iter()
+                .map(|j| j.lower + (j.upper - j.lower) * next())
+                .collect()
+        })
+        .collect()
+}
+
+/// One benchmark row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// runtime, dh, generated, or libm for the trigonometry alone.
+    pub engine: &'static str,
+    /// fk, jacobian_space, fk_jacobian, or sin_cos.
+    pub function: String,
+    /// Its timing.
+    pub timing: Timing,
+}
+
+/// FK, space Jacobian and fused FK + Jacobian of `frame` by the runtime and DH evaluators.
+pub fn model_rows(robot: &Robot, frame: usize, qs: &[Vec<f64>], passes: usize) -> Vec<Row> {
+    let m = robot.model();
+    let mut rows = Vec::new();
+    let n = qs.len();
+    let mut row = |engine, function: &str, timing| {
+        rows.push(Row {
+            engine,
+            function: function.into(),
+            timing,
+        })
+    };
+    row(
+        "runtime",
+        "fk",
+        time_per_call(n, passes, || {
+            qs.iter().for_each(|q| {
+                black_box(poe::fk_space(m, frame, black_box(q)));
+            })
+        }),
+    );
+    row(
+        "runtime",
+        "jacobian_space",
+        time_per_call(n, passes, || {
+            qs.iter().for_each(|q| {
+                black_box(poe::fk_jacobian_space(m, frame, black_box(q)).1);
+            })
+        }),
+    );
+    row(
+        "runtime",
+        "fk_jacobian",
+        time_per_call(n, passes, || {
+            qs.iter().for_each(|q| {
+                black_box(poe::fk_jacobian_space(m, frame, black_box(q)));
+            })
+        }),
+    );
+    if let Some(row_index) =
+        m.dh.as_ref()
+            .and_then(|d| d.row_index(&m.frames[frame].name))
+    {
+        row(
+            "dh",
+            "fk",
+            time_per_call(n, passes, || {
+                qs.iter().for_each(|q| {
+                    black_box(dh_eval::fk(m, row_index, black_box(q)));
+                })
+            }),
+        );
+        row(
+            "dh",
+            "jacobian_space",
+            time_per_call(n, passes, || {
+                qs.iter().for_each(|q| {
+                    black_box(dh_eval::fk_jacobian_space(m, row_index, black_box(q)).1);
+                })
+            }),
+        );
+        row(
+            "dh",
+            "fk_jacobian",
+            time_per_call(n, passes, || {
+                qs.iter().for_each(|q| {
+                    black_box(dh_eval::fk_jacobian_space(m, row_index, black_box(q)));
+                })
+            }),
+        );
+    }
+    rows
+}
+
+/// The distinct revolute angles the generated FK of `frame` takes the sine and cosine of
+/// (theta and -theta count once), evaluated at each configuration.
+pub fn trig_angles(robot: &Robot, frame: usize, qs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let m = robot.model();
+    let chain = poekin_codegen::fold::chain(m, frame);
+    let mut keys: Vec<&poekin_codegen::fold::Link> = Vec::new();
+    for l in chain
+        .iter()
+        .filter(|l| l.kind == poekin_codegen::model::JointKind::Revolute)
+    {
+        let same = |a: &poekin_codegen::fold::Link| {
+            let pos = a.drive == l.drive && a.offset == l.offset;
+            let neg = a.drive.len() == l.drive.len()
+                && a.drive
+                    .iter()
+                    .zip(&l.drive)
+                    .all(|(x, y)| x.joint == y.joint && x.gain == -y.gain)
+                && a.offset == -l.offset;
+            pos || neg
+        };
+        if !keys.iter().any(|k| same(k)) {
+            keys.push(l);
+        }
+    }
+    qs.iter()
+        .map(|q| {
+            keys.iter()
+                .map(|l| {
+                    l.drive
+                        .iter()
+                        .fold(l.offset, |acc, g| acc + g.gain * q[g.joint])
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The cost of the generated FK's `sin_cos` calls alone: libm `sin_cos` of each distinct angle.
+pub fn sin_cos_row(robot: &Robot, frame: usize, qs: &[Vec<f64>], passes: usize) -> Row {
+    let angles = trig_angles(robot, frame, qs);
+    let k = angles.first().map_or(0, Vec::len);
+    let timing = time_per_call(qs.len(), passes, || {
+        for a in &angles {
+            for &x in a {
+                black_box(black_box(x).sin_cos());
+            }
+        }
+    });
+    Row {
+        engine: "libm",
+        function: format!("sin_cos x{k}"),
+        timing,
+    }
+}
+
+/// Checks a frame and q set once, so that benchmarks time valid work only.
+pub fn validate(robot: &Robot, frame: usize, qs: &[Vec<f64>]) -> Result<(), crate::EvalError> {
+    for q in qs.iter().take(1) {
+        robot.jacobian_with(Engine::Runtime, JacobianKind::Space, frame, q)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! `poekin bench`: median ns per call of FK, space Jacobian and fused FK + Jacobian for each
+//! engine, and the cost of the generated FK's sin/cos calls measured alone in the same run.
+
+use std::process::ExitCode;
+
+use serde_json::json;
+
+use super::lines::compiled_for;
+use crate::Robot;
+use crate::bench::{self, Row};
+
+pub(crate) fn run(
+    spec: &str,
+    frame: Option<&str>,
+    configs: usize,
+    passes: usize,
+    json_out: bool,
+) -> Result<ExitCode, String> {
+    let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
+    let f = robot.frame(frame).map_err(|e| e.to_string())?;
+    let frame_name = robot.model().frames[f].name.clone();
+    let qs = bench::configurations(&robot, configs.max(1), 1);
+    bench::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
+    let mut rows = bench::model_rows(&robot, f, &qs, passes);
+    let generated = compiled_for(&robot, spec);
+    match &generated {
+        Ok(c) => {
+            let [fk, js, fkj] = c
+                .bench(f, &qs, passes)
+                .ok_or("internal error: generated bench refused")?;
+            for (function, timing) in [("fk", fk), ("jacobian_space", js), ("fk_jacobian", fkj)] {
+                rows.push(Row {
+                    engine: "generated",
+                    function: function.into(),
+                    timing,
+                });
+            }
+        }
+        Err(e) => eprintln!("note: no generated rows: {e}"),
+    }
+    let trig = bench::sin_cos_row(&robot, f, &qs, passes);
+    let ratio = |name: &str| {
+        rows.iter()
+            .find(|r| r.engine == "generated" && r.function == name)
+            .map(|r| r.timing.median_ns / trig.timing.median_ns)
+    };
+    let (r_fk, r_fkj) = (ratio("fk"), ratio("fk_jacobian"));
+    rows.push(trig);
+    if json_out {
+        let out = json!({
+            "spec": spec,
+            "robot": robot.model().robot,
+            "frame": frame_name,
+            "configurations": qs.len(),
+            "passes": passes,
+            "optimized": !cfg!(debug_assertions),
+            "rows": rows.iter().map(|r| json!({
+                "engine": r.engine, "function": r.function,
+                "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
+            })).collect::<Vec<_>>(),
+            "generated_fk_over_sin_cos": r_fk,
+            "generated_fk_jacobian_over_sin_cos": r_fkj,
+        });
+        println!("{out}");
+    } else {
+        if cfg!(debug_assertions) {
+            println!(
+                "warning: this poekin is an unoptimised build; time a release build (cargo run --release)"
+            );
+        }
+        println!(
+            "{} frame {frame_name}: {} configurations within limits (seed 1), median of {passes} passes",
+            robot.model().robot,
+            qs.len()
+        );
+        println!(
+            "{:<10} {:<16} {:>12} {:>12}",
+            "engine", "function", "median ns", "min ns"
+        );
+        for r in &rows {
+            println!(
+                "{:<10} {:<16} {:>12.1} {:>12.1}",
+                r.engine, r.function, r.timing.median_ns, r.timing.min_ns
+            );
+        }
+        if let (Some(a), Some(b)) = (r_fk, r_fkj) {
+            println!("generated fk / its sin_cos calls: {a:.2}x; fk_jacobian / sin_cos: {b:.2}x");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
