@@ -46,16 +46,21 @@ impl Angle {
         Angle {
             rad: self.rad + other.rad,
             quarters: match (self.quarters, other.quarters) {
-                (Some(a), Some(b)) => Some(a + b),
+                (Some(a), Some(b)) => a.checked_add(b),
                 _ => None,
             },
         }
     }
 
-    /// Parses `pi`, `-pi/2`, `3*pi/4`, `2 * pi / 3`, or a plain number of radians.
+    /// Parses `pi`, `-pi/2`, `3*pi/4`, `2 * pi / 3`, or a plain number of radians. Rejects
+    /// anything else, non-finite numbers (`"nan"`, `"inf"`, `"1e999"`) and multiples `k` too
+    /// large to compute with (`|2k|` must fit in an `i64`).
     pub fn parse(text: &str) -> Result<Angle, String> {
         let s: String = text.chars().filter(|c| !c.is_whitespace()).collect();
         if let Ok(x) = s.parse::<f64>() {
+            if !x.is_finite() {
+                return Err(format!("angle {text:?} is not a finite number"));
+            }
             return Ok(Angle::from_rad(x));
         }
         let bad = || {
@@ -81,10 +86,15 @@ impl Angle {
         if den <= 0 {
             return Err(bad());
         }
-        let k = sign * k;
+        let (Some(k), Some(two_k)) = (
+            sign.checked_mul(k),
+            sign.checked_mul(k).and_then(|k| k.checked_mul(2)),
+        ) else {
+            return Err(format!("angle {text:?}: the multiple of pi is too large"));
+        };
         let rad = PI * k as f64 / den as f64;
-        let quarters = if (2 * k) % den == 0 {
-            Some(2 * k / den)
+        let quarters = if two_k % den == 0 {
+            Some(two_k / den)
         } else {
             None
         };
@@ -109,5 +119,20 @@ mod tests {
         assert_eq!(Angle::parse("0.25").unwrap().rad, 0.25);
         assert!(Angle::parse("tau").is_err());
         assert!(Angle::parse("pi/0").is_err());
+        assert!(Angle::parse("pi/-2").is_err());
+        for bad in [
+            "nan",
+            "inf",
+            "-inf",
+            "1e999",
+            "4611686018427387904*pi",
+            "9223372036854775807*pi",
+        ] {
+            assert!(Angle::parse(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            Angle::parse("-4611686018427387903*pi/2").unwrap().quarters,
+            Some(-4611686018427387903)
+        );
     }
 }

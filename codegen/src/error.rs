@@ -12,9 +12,13 @@ pub struct Location {
 }
 
 impl Location {
-    /// Location of byte `offset` in `source`.
+    /// Location of byte `offset` in `source` (clamped to the text, and moved back to the start
+    /// of the character it falls in).
     pub fn of_offset(source: &str, offset: usize) -> Location {
-        let offset = offset.min(source.len());
+        let mut offset = offset.min(source.len());
+        while !source.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let before = &source[..offset];
         let line = before.matches('\n').count() + 1;
         let line_start = before.rfind('\n').map_or(0, |i| i + 1);
@@ -30,7 +34,10 @@ pub enum SpecErrorKind {
     /// The file could not be read.
     #[error("cannot read file: {0}")]
     Io(String),
-    /// TOML syntax error, wrong type or unknown key, as reported by the TOML parser.
+    /// The text is not valid TOML, as reported by the TOML parser.
+    #[error("TOML syntax error: {0}")]
+    Syntax(String),
+    /// Valid TOML that does not fit the spec format: wrong type, unknown key, missing key.
     #[error("{0}")]
     Parse(String),
     /// `format_version` is not one this version of poekin reads.

@@ -226,6 +226,18 @@ fn names_of<'n>(it: impl Iterator<Item = &'n str>) -> String {
     }
 }
 
+/// A drive as it would be written: `{ yaw = 1, jaw = -0.5 }`.
+fn drive_text(drive: &[Gain], joints: &[Joint]) -> String {
+    let terms: Vec<String> = drive
+        .iter()
+        .map(|g| {
+            let name = joints.get(g.joint).map_or("?", |j| j.name.as_str());
+            format!("{name} = {}", g.gain)
+        })
+        .collect();
+    format!("{{ {} }}", terms.join(", "))
+}
+
 impl Builder<'_> {
     fn err<T>(
         &self,
@@ -282,6 +294,8 @@ impl Builder<'_> {
         Ok(t)
     }
 
+    /// Checks a drive (`{ joint = gain, … }`) of an axis of kind `kind`. Entries are checked in
+    /// the order they are written; errors point at the joint name or at the gain.
     fn drive(
         &self,
         field: &str,
@@ -299,23 +313,24 @@ impl Builder<'_> {
             );
         }
         let mut out = Vec::new();
-        for (name, &gain) in d.get_ref() {
-            let Some(joint) = joints.iter().position(|j| &j.name == name) else {
+        for (name, gain) in spec::drive_entries(d.get_ref()) {
+            let entry = format!("{field}.{}", spec::key_segment(name.get_ref()));
+            let Some(joint) = joints.iter().position(|j| &j.name == name.get_ref()) else {
                 return self.err(
-                    format!("{field}.{name}"),
-                    Some(d.span()),
+                    entry,
+                    Some(name.span()),
                     SpecErrorKind::Unknown {
                         what: "joint",
-                        name: name.clone(),
+                        name: name.get_ref().clone(),
                         known: names_of(joints.iter().map(|j| j.name.as_str())),
                     },
                 );
             };
-            self.finite(&format!("{field}.{name}"), d.span(), gain)?;
-            if gain == 0.0 {
+            let g = self.finite(&entry, gain.span(), *gain.get_ref())?;
+            if g == 0.0 {
                 return self.err(
-                    format!("{field}.{name}"),
-                    Some(d.span()),
+                    entry,
+                    Some(gain.span()),
                     SpecErrorKind::Invalid(
                         "gain 0: remove the joint from the drive instead".into(),
                     ),
@@ -323,18 +338,17 @@ impl Builder<'_> {
             }
             if joints[joint].kind != kind {
                 return self.err(
-                    format!("{field}.{name}"),
-                    Some(d.span()),
-                    SpecErrorKind::Invalid(
-                        format!(
-                            "a {:?} joint cannot drive a {:?} axis",
-                            joints[joint].kind, kind
-                        )
-                        .to_lowercase(),
-                    ),
+                    entry,
+                    Some(name.span()),
+                    SpecErrorKind::Invalid(format!(
+                        "joint {:?} is {} and cannot drive a {} axis",
+                        joints[joint].name,
+                        joints[joint].kind.as_str(),
+                        kind.as_str()
+                    )),
                 );
             }
-            out.push(Gain { joint, gain });
+            out.push(Gain { joint, gain: g });
         }
         out.sort_by_key(|g| g.joint);
         Ok(out)
@@ -483,12 +497,12 @@ impl Builder<'_> {
                 );
             }
             for (field, val) in [("omega", &s.omega), ("v", &s.v)] {
-                for x in val.get_ref() {
-                    self.finite(&format!("{f}.{field}"), val.span(), *x)?;
+                for (k, x) in val.get_ref().iter().enumerate() {
+                    self.finite(&format!("{f}.{field}[{k}]"), x.span(), *x.get_ref())?;
                 }
             }
-            let omega = Vector3::from(*s.omega.get_ref());
-            let v = Vector3::from(*s.v.get_ref());
+            let omega = Vector3::from_fn(|k, _| *s.omega.get_ref()[k].get_ref());
+            let v = Vector3::from_fn(|k, _| *s.v.get_ref()[k].get_ref());
             let kind = *s.kind.get_ref();
             match kind {
                 JointKind::Revolute => {
@@ -614,52 +628,51 @@ impl Builder<'_> {
                 cur = p;
             }
         }
-        let mut frames = Vec::new();
+        // Every frame's own screws, resolved before any path is composed from them.
+        let mut own: Vec<Vec<usize>> = Vec::new();
         for (i, fr) in raw.frames.iter().enumerate() {
-            let f = format!("frames[{i}]");
-            let mut own = Vec::new();
-            for name in fr.screws.get_ref() {
-                match screws.iter().position(|s| &s.name == name) {
-                    Some(k) => own.push(k),
+            let mut list = Vec::new();
+            for (j, name) in fr.screws.get_ref().iter().enumerate() {
+                match screws.iter().position(|s| &s.name == name.get_ref()) {
+                    Some(k) => list.push(k),
                     None => {
                         return self.err(
-                            format!("{f}.screws"),
-                            Some(fr.screws.span()),
+                            format!("frames[{i}].screws[{j}]"),
+                            Some(name.span()),
                             SpecErrorKind::Unknown {
                                 what: "screw",
-                                name: name.clone(),
+                                name: name.get_ref().clone(),
                                 known: names_of(screws.iter().map(|s| s.name.as_str())),
                             },
                         );
                     }
                 }
             }
+            own.push(list);
+        }
+        let mut frames = Vec::new();
+        for (i, fr) in raw.frames.iter().enumerate() {
+            let f = format!("frames[{i}]");
+            // Ancestors first (the parent chain is acyclic, checked above).
             let mut chain = vec![i];
             let mut cur = i;
             while let Some(p) = parents[cur] {
                 chain.push(p);
                 cur = p;
             }
-            let mut path = Vec::new();
-            for &k in chain.iter().rev() {
-                for name in raw.frames[k].screws.get_ref() {
-                    path.push(
-                        screws
-                            .iter()
-                            .position(|s| &s.name == name)
-                            .unwrap_or(usize::MAX),
-                    );
-                }
-            }
-            if path.contains(&usize::MAX) {
-                // An ancestor names an unknown screw; its own entry reports it with its place.
-                continue;
-            }
-            for (a, &s) in path.iter().enumerate() {
-                if path[..a].contains(&s) {
+            let path: Vec<usize> = chain
+                .iter()
+                .rev()
+                .flat_map(|&k| own[k].iter().copied())
+                .collect();
+            // A screw repeated on the path is reported at its second occurrence, by the frame
+            // whose own list holds it (an ancestor's repeat is reported by that ancestor).
+            let inherited = path.len() - own[i].len();
+            for (j, &s) in own[i].iter().enumerate() {
+                if path[..inherited + j].contains(&s) {
                     return self.err(
-                        format!("{f}.screws"),
-                        Some(fr.screws.span()),
+                        format!("{f}.screws[{j}]"),
+                        fr.screws.get_ref().get(j).map(|n| n.span()),
                         SpecErrorKind::Invalid(format!(
                             "screw {:?} appears twice on the path from the base to frame {:?}",
                             screws[s].name,
@@ -723,13 +736,14 @@ impl Builder<'_> {
                     );
                 }
                 (DhKind::Fixed, None) => Vec::new(),
-                (_, None) => {
+                (k, None) => {
                     return self.err(
                         format!("{f}.drive"),
                         Some(r.kind.span()),
-                        SpecErrorKind::Invalid(
-                            "a jointed row needs a drive, e.g. drive = { yaw = 1 }".into(),
-                        ),
+                        SpecErrorKind::Invalid(format!(
+                            "a {} row needs a drive, e.g. drive = {{ yaw = 1 }} (kind = \"fixed\" for a row without a joint)",
+                            if k == DhKind::Prismatic { "prismatic" } else { "revolute" }
+                        )),
                     );
                 }
                 (k, Some(d)) => {
@@ -870,8 +884,32 @@ impl Builder<'_> {
                 Some(k) => {
                     // The declared screw of the same name stands for this row; `check` compares
                     // the two numerically, here only what must match exactly.
-                    if screws[k].kind != kind || screws[k].drive != row.drive {
-                        return self.err(format!("{f}.drive"), Some(raw.rows[i].kind.span()), SpecErrorKind::Invalid(format!("screw {:?} has another kind or drive than the DH row of the same name", row.name)));
+                    if screws[k].kind != kind {
+                        return self.err(
+                            format!("{f}.kind"),
+                            Some(raw.rows[i].kind.span()),
+                            SpecErrorKind::Invalid(format!(
+                                "the DH row is {} but screws[{k}] of the same name {:?}, which \
+                                 stands for it in the PoE model, is {}",
+                                kind.as_str(),
+                                row.name,
+                                screws[k].kind.as_str()
+                            )),
+                        );
+                    }
+                    if screws[k].drive != row.drive {
+                        let span = raw.rows[i].drive.as_ref().map(|d| d.span());
+                        return self.err(
+                            format!("{f}.drive"),
+                            span,
+                            SpecErrorKind::Invalid(format!(
+                                "the DH row is driven by {} but screws[{k}] of the same name {:?}, \
+                                 which stands for it in the PoE model, by {}",
+                                drive_text(&row.drive, joints),
+                                row.name,
+                                drive_text(&screws[k].drive, joints)
+                            )),
+                        );
                     }
                     row_screw[i] = Some(k);
                 }
@@ -890,28 +928,28 @@ impl Builder<'_> {
             }
         }
         let declared = frames.len();
+        // (frame index, row index) of every derived frame.
+        let mut derived = Vec::new();
         for (i, row) in dh.rows.iter().enumerate() {
             if frames[..declared].iter().any(|f| f.name == row.name) {
                 continue;
             }
             let path = dh.chain(i).iter().filter_map(|&k| row_screw[k]).collect();
-            let parent = row
-                .parent
-                .and_then(|p| frames.iter().position(|f| f.name == dh.rows[p].name));
+            derived.push((frames.len(), i));
             frames.push(Frame {
                 name: row.name.clone(),
-                parent,
+                parent: None,
                 path,
                 home: world[i],
                 origin: Origin::Dh,
             });
         }
-        // Parents listed after their child get their index once every frame exists.
-        for i in declared..frames.len() {
-            let row = &dh.rows[dh.row_index(&frames[i].name).unwrap_or(0)];
-            frames[i].parent = row
+        // Parents once every frame exists: the frame named after the parent row (a row listed
+        // after its child, or a declared frame, may be the parent).
+        for (f, i) in derived {
+            frames[f].parent = dh.rows[i]
                 .parent
-                .and_then(|p| frames.iter().position(|f| f.name == dh.rows[p].name));
+                .and_then(|p| frames.iter().position(|fr| fr.name == dh.rows[p].name));
         }
         Ok(dh)
     }

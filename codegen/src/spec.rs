@@ -5,8 +5,11 @@
 
 use std::collections::BTreeMap;
 
+use std::ops::Range;
+
 use serde::Deserialize;
 use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
 use crate::error::{Location, SpecError, SpecErrorKind};
 
@@ -21,6 +24,16 @@ pub enum JointKind {
     Revolute,
     /// Translation; values in m.
     Prismatic,
+}
+
+impl JointKind {
+    /// `"revolute"` or `"prismatic"`, as written in a spec.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
 }
 
 /// DH row kinds.
@@ -46,8 +59,7 @@ pub enum DhConvention {
 }
 
 /// A number of radians or an angle expression such as `"pi/2"`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum RawAngle {
     /// Plain number (rad, or m for a prismatic offset).
     Number(f64),
@@ -55,8 +67,44 @@ pub enum RawAngle {
     Expr(String),
 }
 
-/// Joint gains: joint name → gain.
-pub type RawDrive = BTreeMap<String, f64>;
+impl<'de> Deserialize<'de> for RawAngle {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = RawAngle;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number (rad) or an angle expression such as \"pi/2\"")
+            }
+            fn visit_f64<E>(self, x: f64) -> Result<RawAngle, E> {
+                Ok(RawAngle::Number(x))
+            }
+            fn visit_i64<E>(self, x: i64) -> Result<RawAngle, E> {
+                Ok(RawAngle::Number(x as f64))
+            }
+            fn visit_u64<E>(self, x: u64) -> Result<RawAngle, E> {
+                Ok(RawAngle::Number(x as f64))
+            }
+            fn visit_str<E>(self, s: &str) -> Result<RawAngle, E> {
+                Ok(RawAngle::Expr(s.to_string()))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+/// Joint gains: joint name → gain, both with their place in the file (iterate in file order
+/// with [`drive_entries`]).
+pub type RawDrive = BTreeMap<Spanned<String>, Spanned<f64>>;
+
+/// The entries of a drive in the order they are written.
+pub fn drive_entries(d: &RawDrive) -> Vec<(&Spanned<String>, &Spanned<f64>)> {
+    let mut v: Vec<_> = d.iter().collect();
+    v.sort_by_key(|(k, _)| k.span().start);
+    v
+}
+
+/// A 3-vector whose entries keep their place in the file.
+pub type RawVec3 = [Spanned<f64>; 3];
 
 /// Top level of a spec file.
 #[derive(Debug, Deserialize)]
@@ -115,9 +163,9 @@ pub struct RawScrew {
     /// revolute or prismatic.
     pub kind: Spanned<JointKind>,
     /// Angular part, space frame, at q = 0.
-    pub omega: Spanned<[f64; 3]>,
+    pub omega: Spanned<RawVec3>,
     /// Linear part (m), space frame, at q = 0.
-    pub v: Spanned<[f64; 3]>,
+    pub v: Spanned<RawVec3>,
     /// `theta = sum gain * q_joint + offset`.
     pub drive: Spanned<RawDrive>,
     /// Constant added to theta (rad or m).
@@ -135,7 +183,7 @@ pub struct RawFrame {
     #[serde(default)]
     pub parent: Option<Spanned<String>>,
     /// Screws between the parent and this frame, base side first.
-    pub screws: Spanned<Vec<String>>,
+    pub screws: Spanned<Vec<Spanned<String>>>,
     /// Home pose M of this frame in the space frame at q = 0 (4x4, row-major, m).
     pub home: Spanned<[[f64; 4]; 4]>,
 }
@@ -184,50 +232,272 @@ pub struct RawDhRow {
 }
 
 /// Parses TOML text into a [`RawSpec`]; `file` is used in error messages only.
+///
+/// TOML syntax errors become [`SpecErrorKind::Syntax`]; wrong types, unknown keys and missing
+/// keys (reported by serde) become [`SpecErrorKind::Parse`]. Either way the error carries the
+/// field path at the parser's position, e.g. `screws[1].omgea` or `frames[0].home[2][1]`
+/// (see [`field_at`]).
 pub fn parse(source: &str, file: &str) -> Result<RawSpec, SpecError> {
-    toml::from_str::<RawSpec>(source).map_err(|e| {
-        let offset = e.span().map(|s| s.start);
-        SpecError {
-            file: file.to_string(),
-            field: offset.map(|o| field_at(source, o)).unwrap_or_default(),
-            location: offset.map(|o| Location::of_offset(source, o)),
-            kind: SpecErrorKind::Parse(e.message().trim().to_string()),
+    let (doc, syntax_errors) = DeTable::parse_recoverable(source);
+    let (e, syntax) = match syntax_errors.into_iter().next() {
+        Some(e) => (e, true),
+        None => match toml::from_str::<RawSpec>(source) {
+            Ok(raw) => return Ok(raw),
+            Err(e) => (e, false),
+        },
+    };
+    let offset = e.span().map(|s| {
+        let mut o = s.start.min(source.len());
+        while !source.is_char_boundary(o) {
+            o -= 1;
         }
+        o
+    });
+    let message = e.message().trim().to_string();
+    let missing = message
+        .strip_prefix("missing field `")
+        .and_then(|r| r.strip_suffix('`'));
+    let field = match (offset, missing) {
+        // serde reports a missing key with the span of its table (the whole document for a
+        // top-level key): name the table and the key.
+        (_, Some(key)) => {
+            let table = e
+                .span()
+                .and_then(|span| table_with_span(doc.get_ref(), &span))
+                .unwrap_or_default();
+            join(&table, &key_segment(key))
+        }
+        (Some(o), None) if syntax => syntax_field_at(source, doc.get_ref(), o).unwrap_or_default(),
+        (Some(o), None) => field_at(source, doc.get_ref(), o).unwrap_or_default(),
+        (None, None) => String::new(),
+    };
+    Err(SpecError {
+        file: file.to_string(),
+        field,
+        location: offset.map(|o| Location::of_offset(source, o)),
+        kind: if syntax {
+            SpecErrorKind::Syntax(message)
+        } else {
+            SpecErrorKind::Parse(message)
+        },
     })
 }
 
-/// Best-effort field path (`screws[2].omega`) for a byte offset, from the table headers above it.
-fn field_at(source: &str, offset: usize) -> String {
-    let offset = offset.min(source.len());
-    let mut table = String::new();
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-    let mut line_start = 0;
-    let mut key = String::new();
-    for line in source.split_inclusive('\n') {
-        let end = line_start + line.len();
-        let t = line.trim();
-        if let Some(h) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-            let h = h.trim().to_string();
-            let n = counts.entry(h.clone()).or_insert(0);
-            table = format!("{h}[{n}]");
-            *n += 1;
-            key.clear();
-        } else if let Some(h) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
-            table = h.trim().to_string();
-            key.clear();
-        } else if let Some((k, _)) = t.split_once('=') {
-            if !t.starts_with('#') {
-                key = k.trim().to_string();
+fn join(table: &str, key: &str) -> String {
+    if table.is_empty() {
+        key.to_string()
+    } else {
+        format!("{table}.{key}")
+    }
+}
+
+fn contains(span: &Range<usize>, offset: usize) -> bool {
+    span.start <= offset && offset < span.end.max(span.start + 1)
+}
+
+fn is_bare_key(key: &str) -> bool {
+    !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// A key as a path segment: bare keys as written, others quoted.
+pub(crate) fn key_segment(key: &str) -> String {
+    if is_bare_key(key) {
+        key.to_string()
+    } else {
+        format!("{key:?}")
+    }
+}
+
+/// Whether a table value has a `[header]` of its own: such tables span their header, inline
+/// tables (`{ … }`) their braces, implicit ones nothing.
+fn is_header_table(source: &str, v: &Spanned<DeValue>) -> bool {
+    let span = v.span();
+    matches!(v.get_ref(), DeValue::Table(_))
+        && span.end > span.start
+        && source.as_bytes().get(span.start) == Some(&b'[')
+}
+
+/// Field path of a data error (the document is valid TOML): the innermost key or value at byte
+/// `offset` (`screws[1].omgea`, `frames[0].home[2][1]`, or `screws[1]` for the header of a
+/// table that misses a key), else the header table last before `offset`.
+fn field_at(source: &str, doc: &DeTable, offset: usize) -> Option<String> {
+    inner_in_table(source, doc, offset, true).or_else(|| header_before(source, doc, offset))
+}
+
+/// Field path of a syntax error. The parser's recovered tree is only trusted for keys and
+/// values that contain `offset` (text before the first error); otherwise the path is the header
+/// table last before the error line (from the text before that line) plus the key written on
+/// the error line, if any. A broken header names itself.
+fn syntax_field_at(source: &str, doc: &DeTable, offset: usize) -> Option<String> {
+    let line_start = source[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = source[line_start..].lines().next().unwrap_or("");
+    let t = line.trim_start();
+    let header = t.trim_start_matches('[');
+    if t.starts_with('[')
+        && header
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_' || c == '"')
+    {
+        let name = header.split(']').next().unwrap_or(header).trim();
+        return Some(name.to_string());
+    }
+    if let Some(found) = inner_in_table(source, doc, offset, false) {
+        return Some(found);
+    }
+    let (prefix, _) = DeTable::parse_recoverable(&source[..line_start]);
+    let table = header_before(source, prefix.get_ref(), offset);
+    let key = line
+        .split_once('=')
+        .map(|(k, _)| k.trim())
+        .filter(|k| is_bare_key(k))
+        .map(str::to_string);
+    match (table, key) {
+        (Some(t), Some(k)) => Some(join(&t, &k)),
+        (t, k) => t.or(k),
+    }
+}
+
+/// The innermost key or value of `t` at `offset`; header tables count only when `headers`.
+fn inner_in_table(source: &str, t: &DeTable, offset: usize, headers: bool) -> Option<String> {
+    for (k, v) in t.iter() {
+        let key = key_segment(k.get_ref());
+        if contains(&k.span(), offset) {
+            return Some(key);
+        }
+        if let Some(sub) = inner_in_value(source, v, offset, headers) {
+            return Some(format!("{key}{sub}"));
+        }
+    }
+    None
+}
+
+/// The path from `v` (`""`, `.key`, `[i]`…) to the innermost item at `offset`.
+fn inner_in_value(
+    source: &str,
+    v: &Spanned<DeValue>,
+    offset: usize,
+    headers: bool,
+) -> Option<String> {
+    let below = match v.get_ref() {
+        DeValue::Table(t) => inner_in_table(source, t, offset, headers).map(|s| format!(".{s}")),
+        DeValue::Array(a) => a.iter().enumerate().find_map(|(i, e)| {
+            inner_in_value(source, e, offset, headers).map(|sub| format!("[{i}]{sub}"))
+        }),
+        _ => None,
+    };
+    below.or_else(|| {
+        (contains(&v.span(), offset) && (headers || !is_header_table(source, v))).then(String::new)
+    })
+}
+
+/// Path of the table (header or inline) spanning exactly `span`; `None` for the document.
+fn table_with_span(t: &DeTable, span: &Range<usize>) -> Option<String> {
+    fn in_value(v: &Spanned<DeValue>, span: &Range<usize>) -> Option<String> {
+        match v.get_ref() {
+            DeValue::Table(_) if v.span() == *span => Some(String::new()),
+            DeValue::Table(t) => table_with_span(t, span).map(|s| format!(".{s}")),
+            DeValue::Array(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, e)| in_value(e, span).map(|s| format!("[{i}]{s}"))),
+            _ => None,
+        }
+    }
+    t.iter()
+        .find_map(|(k, v)| in_value(v, span).map(|s| format!("{}{s}", key_segment(k.get_ref()))))
+}
+
+/// The header table (`dh`, `screws[1]`) whose header starts last at or before `offset`.
+fn header_before(source: &str, doc: &DeTable, offset: usize) -> Option<String> {
+    fn walk(
+        source: &str,
+        t: &DeTable,
+        offset: usize,
+        prefix: &str,
+        best: &mut Option<(usize, String)>,
+    ) {
+        for (k, v) in t.iter() {
+            let path = join(prefix, &key_segment(k.get_ref()));
+            let tables: Vec<(String, &Spanned<DeValue>)> = match v.get_ref() {
+                DeValue::Table(_) => vec![(path, v)],
+                DeValue::Array(a) => a
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| (format!("{path}[{i}]"), e))
+                    .collect(),
+                _ => Vec::new(),
+            };
+            for (path, v) in tables {
+                let DeValue::Table(sub) = v.get_ref() else {
+                    continue;
+                };
+                let start = v.span().start;
+                if is_header_table(source, v)
+                    && start <= offset
+                    && best.as_ref().is_none_or(|(s, _)| start > *s)
+                {
+                    *best = Some((start, path.clone()));
+                }
+                walk(source, sub, offset, &path, best);
             }
         }
-        if offset < end {
-            break;
-        }
-        line_start = end;
     }
-    match (table.is_empty(), key.is_empty()) {
-        (true, _) => key,
-        (false, true) => table,
-        (false, false) => format!("{table}.{key}"),
+    let mut best = None;
+    walk(source, doc, offset, "", &mut best);
+    best.map(|(_, path)| path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(source: &str) -> SpecError {
+        parse(source, "t.toml").expect_err("must be rejected")
+    }
+
+    #[test]
+    fn field_paths_of_syntax_errors() {
+        let e = err("format_version = 1\n[[joints]]\nname = \"a\"\nlower = 0\nlower = 1\n");
+        assert_eq!(
+            (e.field.as_str(), e.location.map(|l| l.line)),
+            ("joints[0].lower", Some(5))
+        );
+        assert!(matches!(e.kind, SpecErrorKind::Syntax(_)));
+        let e = err("[[joints]]\nname = \"a\"\n[[joints]\nname = \"b\"\n");
+        assert_eq!(e.field, "joints");
+        let e = err("[[joints]]\nname = \"a\n");
+        assert_eq!(e.field, "joints[0].name");
+        let e = err("a = [\n  [1, 2],\n  [3 4],\n]\n");
+        assert_eq!(e.field, "a[1][0]");
+    }
+
+    #[test]
+    fn field_paths_of_data_errors() {
+        let e = err(
+            "format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nkind = \"revolute\"\nlower = 0\nupper = true\n",
+        );
+        assert_eq!(e.field, "joints[0].upper");
+        assert!(matches!(e.kind, SpecErrorKind::Parse(_)));
+        let e = err(
+            "format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nkind = \"revolute\"\nlower = 0\n",
+        );
+        assert_eq!(e.field, "joints[0].upper");
+        assert_eq!(e.location.map(|l| (l.line, l.column)), Some((3, 1)));
+        let e = err("robot = \"r\"\n");
+        assert_eq!(e.field, "format_version");
+    }
+
+    #[test]
+    fn locations_are_character_columns() {
+        let e = err("robot = \"é\"\nformat_version = 1\nwhat = 1\n");
+        assert_eq!(e.field, "what");
+        let l = Location::of_offset("é = 1", 1);
+        assert_eq!((l.line, l.column), (1, 1));
+        let l = Location::of_offset("ab\ncd", 99);
+        assert_eq!((l.line, l.column), (2, 3));
     }
 }
