@@ -6,6 +6,11 @@ use poekin_codegen::model::Origin;
 
 use crate::{Engine, JacobianKind, Robot};
 
+/// Largest absolute entry; NaN if any entry is NaN.
+fn max_abs<'a>(m: impl IntoIterator<Item = &'a f64>) -> f64 {
+    m.into_iter().fold(0.0, |acc, x| worse(acc, x.abs()))
+}
+
 /// SplitMix64, so that `check` samples the same configurations for the same seed everywhere.
 pub(crate) struct SplitMix(pub u64);
 
@@ -29,12 +34,24 @@ impl SplitMix {
     }
 }
 
+/// The larger of two disagreements; NaN (which `f64::max` would drop) wins.
+fn worse(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<ExitCode, String> {
+    if !(tol.is_finite() && tol >= 0.0) {
+        return Err(format!("--tol must be a finite number >= 0, found {tol}"));
+    }
     let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
     let m = robot.model();
     let from_spec = m.frames.iter().filter(|f| f.origin == Origin::Spec).count();
     println!(
-        "{spec}: ok: robot {}, {} joints ({}), {} screws, {} frames ({} from the spec, {} derived from DH), default frame {}",
+        "{spec}: valid: robot {}, {} joints ({}), {} screws, {} frames ({} from the spec, {} derived from DH), default frame {}",
         m.robot,
         m.dof(),
         m.joints
@@ -67,23 +84,23 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
                 .fk_with(Engine::Runtime, f, q)
                 .map_err(|e| e.to_string())?;
             let b = robot.fk_with(Engine::Dh, f, q).map_err(|e| e.to_string())?;
-            dt = dt.max((a - b).abs().max());
+            dt = worse(dt, max_abs(&(a - b)));
             let ja = robot
                 .jacobian_with(Engine::Runtime, JacobianKind::Space, f, q)
                 .map_err(|e| e.to_string())?;
             let jb = robot
                 .jacobian_with(Engine::Dh, JacobianKind::Space, f, q)
                 .map_err(|e| e.to_string())?;
-            dj = dj.max((ja - jb).abs().max());
+            dj = worse(dj, max_abs(&(ja - jb)));
         }
-        let bad = dt > tol || dj > tol;
+        let bad = !(dt <= tol && dj <= tol);
         failed |= bad;
         println!(
             "frame {}: PoE vs DH over {samples} configurations: max |dT| {dt:.3e}, max |dJ_space| {dj:.3e}{}",
             frame.name,
             if bad { "  DISAGREE" } else { "" }
         );
-        worst = (worst.0.max(dt), worst.1.max(dj));
+        worst = (worse(worst.0, dt), worse(worst.1, dj));
     }
     println!(
         "largest disagreement: pose {:.3e}, space Jacobian {:.3e} (tolerance {tol:e})",
@@ -94,4 +111,20 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_disagreement_is_not_dropped() {
+        // f64::max(0.0, NaN) is 0.0: a NaN pose would have passed the tolerance test.
+        assert_eq!(0.0f64.max(f64::NAN), 0.0);
+        assert!(worse(0.0, f64::NAN).is_nan());
+        assert!(worse(f64::NAN, 1.0).is_nan());
+        assert_eq!(worse(1e-3, 2e-3), 2e-3);
+        assert!(max_abs(&[0.0, -f64::NAN, 1.0]).is_nan());
+        assert_eq!(max_abs(&[0.5, -2.0]), 2.0);
+    }
 }

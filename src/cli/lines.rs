@@ -8,13 +8,28 @@ use serde_json::{Value, json};
 use super::EngineArg;
 use crate::{Engine, JacobianKind, Robot};
 
-/// Rows of a matrix as JSON arrays (row-major), floats in shortest round-trip form.
-pub(crate) fn rows_json(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> Value {
-    Value::Array(
-        (0..rows)
-            .map(|i| Value::Array((0..cols).map(|j| json!(at(i, j))).collect()))
-            .collect(),
-    )
+/// Rows of a matrix as JSON arrays (row-major), floats in shortest round-trip form. JSON has no
+/// NaN or infinity (serde_json would print `null`), so a non-finite entry is an error.
+pub(crate) fn rows_json(
+    rows: usize,
+    cols: usize,
+    at: impl Fn(usize, usize) -> f64,
+) -> Result<Value, String> {
+    let mut out = Vec::with_capacity(rows);
+    for i in 0..rows {
+        let mut row = Vec::with_capacity(cols);
+        for j in 0..cols {
+            let x = at(i, j);
+            if !x.is_finite() {
+                return Err(format!(
+                    "result entry [{i}][{j}] is not finite ({x}): joint values too large?"
+                ));
+            }
+            row.push(json!(x));
+        }
+        out.push(Value::Array(row));
+    }
+    Ok(Value::Array(out))
 }
 
 /// Parses `--q 0.1,-0.2,…`.
@@ -33,7 +48,7 @@ pub(crate) fn q_of_line(v: &Value, key: &str) -> Result<Vec<f64>, String> {
     let arr = v
         .get(key)
         .and_then(Value::as_array)
-        .ok_or_else(|| format!("line has no array \"{key}\""))?;
+        .ok_or_else(|| format!("expected an object with an array \"{key}\""))?;
     arr.iter()
         .enumerate()
         .map(|(i, x)| {
@@ -77,7 +92,7 @@ impl<'a> Evaluator<'a> {
             .robot
             .fk_with(self.engine, self.frame, q)
             .map_err(|e| e.to_string())?;
-        Ok(rows_json(4, 4, |i, j| t[(i, j)]))
+        rows_json(4, 4, |i, j| t[(i, j)])
     }
 
     pub(crate) fn jacobian(&self, kind: JacobianKind, q: &[f64]) -> Result<Value, String> {
@@ -85,7 +100,7 @@ impl<'a> Evaluator<'a> {
             .robot
             .jacobian_with(self.engine, kind, self.frame, q)
             .map_err(|e| e.to_string())?;
-        Ok(rows_json(j.nrows(), j.ncols(), |r, c| j[(r, c)]))
+        rows_json(j.nrows(), j.ncols(), |r, c| j[(r, c)])
     }
 }
 
@@ -119,11 +134,17 @@ pub(crate) fn serve(
                         false,
                     ),
                     Ok(l) if l.trim().is_empty() => continue,
-                    Ok(l) => answer(
-                        serde_json::from_str::<Value>(&l)
-                            .map_err(|e| format!("line {}: not JSON: {e}", n + 1))
-                            .and_then(|v| q_of_line(&v, "q")),
-                    ),
+                    Ok(l) => {
+                        let (v, good) = answer(
+                            serde_json::from_str::<Value>(&l)
+                                .map_err(|e| format!("not JSON: {e}"))
+                                .and_then(|v| q_of_line(&v, "q")),
+                        );
+                        match v.get("error").and_then(Value::as_str) {
+                            Some(e) => (json!({ "error": format!("line {}: {e}", n + 1) }), good),
+                            None => (v, good),
+                        }
+                    }
                 };
                 ok &= good;
                 if writeln!(out, "{v}").is_err() {
@@ -136,5 +157,36 @@ pub(crate) fn serve(
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_results_are_errors_not_null() {
+        let ok = rows_json(1, 2, |_, j| j as f64 + 0.1).unwrap();
+        assert_eq!(ok.to_string(), "[[0.1,1.1]]");
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let e = rows_json(2, 2, |i, j| if (i, j) == (1, 0) { x } else { 0.0 }).unwrap_err();
+            assert!(e.starts_with("result entry [1][0] is not finite"), "{e}");
+        }
+    }
+
+    #[test]
+    fn q_parsing() {
+        assert_eq!(parse_q(" 0.5, -1e-3 ,2").unwrap(), vec![0.5, -1e-3, 2.0]);
+        assert!(parse_q("0.5,,1").is_err());
+        let v: Value = serde_json::from_str(r#"{"q": [1, 2.5]}"#).unwrap();
+        assert_eq!(q_of_line(&v, "q").unwrap(), vec![1.0, 2.5]);
+        let v: Value = serde_json::from_str(r#"{"q": [1, null]}"#).unwrap();
+        assert!(
+            q_of_line(&v, "q")
+                .unwrap_err()
+                .contains("[1] is not a number")
+        );
+        let v: Value = serde_json::from_str("[1, 2]").unwrap();
+        assert!(q_of_line(&v, "q").is_err());
     }
 }
