@@ -18,9 +18,10 @@ use crate::se3;
 use crate::spec::{self, RawAngle, RawDrive, RawSpec};
 pub use crate::spec::{DhConvention, DhKind, JointKind};
 
-/// Tolerance on `|omega| = 1`, `omega · v = 0` (revolute), `omega = 0` and `|v| = 1`
+/// Tolerance on `|omega| = 1`, `omega · v = 0` (revolute), `|omega| = 0` and `|v| = 1`
 /// (prismatic). Spec values are decimals of exact unit vectors, so 1e-9 admits 9+ digit input
-/// while rejecting any real modelling error.
+/// while rejecting any real modelling error. Values within it are used as written, except the
+/// omega of a prismatic screw, which is stored as exactly zero.
 pub const AXIS_TOL: f64 = 1e-9;
 /// Tolerance on `R^T R = I` and `det R = 1` for home poses and fixed transforms.
 pub const SE3_TOL: f64 = 1e-9;
@@ -501,7 +502,7 @@ impl Builder<'_> {
                     self.finite(&format!("{f}.{field}[{k}]"), x.span(), *x.get_ref())?;
                 }
             }
-            let omega = Vector3::from_fn(|k, _| *s.omega.get_ref()[k].get_ref());
+            let mut omega = Vector3::from_fn(|k, _| *s.omega.get_ref()[k].get_ref());
             let v = Vector3::from_fn(|k, _| *s.v.get_ref()[k].get_ref());
             let kind = *s.kind.get_ref();
             match kind {
@@ -526,6 +527,9 @@ impl Builder<'_> {
                             )),
                         );
                     }
+                    // Within the tolerance omega is zero: store it so, since the evaluators
+                    // (se3::exp_screw) tell a translation from a rotation by omega == 0.
+                    omega = Vector3::zeros();
                     let n = v.norm();
                     if (n - 1.0).abs() > AXIS_TOL {
                         return self.err(format!("{f}.v"), Some(s.v.span()), SpecErrorKind::BadScrew(format!("prismatic screw direction must be a unit vector: |v| = {n} (tolerance {AXIS_TOL:e})")));
@@ -952,5 +956,43 @@ impl Builder<'_> {
                 .and_then(|p| frames.iter().position(|fr| fr.name == dh.rows[p].name));
         }
         Ok(dh)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SLIDER: &str = r#"
+format_version = 1
+robot = "slider"
+[[joints]]
+name = "x"
+kind = "prismatic"
+lower = 0
+upper = 1
+[[screws]]
+name = "x"
+kind = "prismatic"
+omega = [1e-10, 0, 0]
+v = [0, 0, 1]
+drive = { x = 1 }
+[[frames]]
+name = "tip"
+screws = ["x"]
+home = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+"#;
+
+    #[test]
+    fn prismatic_omega_within_tolerance_is_stored_as_zero() {
+        let m = Model::from_source(SLIDER, "slider.toml").unwrap();
+        // Kept as written, se3::exp_screw would have taken it for a rotation about a
+        // 1e-10-long axis.
+        assert_eq!(m.screws[0].omega, Vector3::zeros());
+        let t = se3::exp_screw(&m.screws[0].omega, &m.screws[0].v, 0.5);
+        assert_eq!(se3::rotation(&t), nalgebra::Matrix3::identity());
+        assert_eq!(se3::translation(&t), Vector3::new(0.0, 0.0, 0.5));
+        let e = Model::from_source(&SLIDER.replace("1e-10", "2e-9"), "slider.toml").unwrap_err();
+        assert_eq!(e.field, "screws[0].omega");
     }
 }
