@@ -299,3 +299,35 @@ fn evaluation_errors_exit_1() {
     assert_eq!(out.status.code(), Some(1));
     assert!(text(&out.stderr).contains("generated engine is not available"));
 }
+
+/// `poekin check … | head -1`: a closed stdout is an error (exit 1), not a panic.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    for args in [
+        vec!["check", CLASSIC, "--samples", "20"],
+        vec!["fk", CLASSIC],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_poekin"))
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run poekin");
+        drop(child.stdout.take());
+        if let Some(mut input) = child.stdin.take() {
+            let line = format!("{{\"q\": {:?}}}\n", Q6);
+            // Many lines, so that some write surely meets the closed pipe.
+            let _ = input.write_all(line.repeat(2000).as_bytes());
+        }
+        let out = child.wait_with_output().expect("poekin output");
+        assert_no_panic(&out);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+    }
+}

@@ -1,5 +1,6 @@
 //! `poekin check`: validation, then PoE against DH on random configurations.
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use poekin_codegen::model::Origin;
@@ -48,9 +49,18 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         return Err(format!("--tol must be a finite number >= 0, found {tol}"));
     }
     let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    // Output goes through `say!`: a closed stdout (`poekin check … | head`) is an error, not a
+    // panic as in `println!`.
+    macro_rules! say {
+        ($($arg:tt)*) => {
+            writeln!(out, $($arg)*).map_err(|e| format!("cannot write to stdout: {e}"))?
+        };
+    }
     let m = robot.model();
     let from_spec = m.frames.iter().filter(|f| f.origin == Origin::Spec).count();
-    println!(
+    say!(
         "{spec}: valid: robot {}, {} joints ({}), {} screws, {} frames ({} from the spec, {} derived from DH), default frame {}",
         m.robot,
         m.dof(),
@@ -66,7 +76,7 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         m.frames[m.default_frame].name,
     );
     let Some(dh) = &m.dh else {
-        println!("no [dh] table: nothing to cross-check");
+        say!("no [dh] table: nothing to cross-check");
         return Ok(ExitCode::SUCCESS);
     };
     let mut rng = SplitMix(seed);
@@ -75,7 +85,7 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
     let mut failed = false;
     for (f, frame) in m.frames.iter().enumerate() {
         if dh.row_index(&frame.name).is_none() {
-            println!("frame {}: no DH row of that name, not compared", frame.name);
+            say!("frame {}: no DH row of that name, not compared", frame.name);
             continue;
         }
         let (mut dt, mut dj) = (0.0f64, 0.0f64);
@@ -95,19 +105,23 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         }
         let bad = !(dt <= tol && dj <= tol);
         failed |= bad;
-        println!(
+        say!(
             "frame {}: PoE vs DH over {samples} configurations: max |dT| {dt:.3e}, max |dJ_space| {dj:.3e}{}",
             frame.name,
             if bad { "  DISAGREE" } else { "" }
         );
         worst = (worse(worst.0, dt), worse(worst.1, dj));
     }
-    println!(
+    say!(
         "largest disagreement: pose {:.3e}, space Jacobian {:.3e} (tolerance {tol:e})",
-        worst.0, worst.1
+        worst.0,
+        worst.1
     );
     if failed {
-        eprintln!("error: {spec}: PoE and DH models disagree beyond {tol:e}");
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: {spec}: PoE and DH models disagree beyond {tol:e}"
+        );
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
