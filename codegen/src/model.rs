@@ -59,7 +59,8 @@ pub enum Origin {
     Dh,
 }
 
-/// A space-frame screw axis `S = [omega; v]` at q = 0, driven by
+/// A space-frame screw axis `S = [omega; v]` in the home configuration (every theta = 0),
+/// driven by
 /// `theta = sum(gain * q[joint]) + offset`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Screw {

@@ -123,7 +123,7 @@ pub struct RawSpec {
     /// Joints, in the order of the joint vector q.
     #[serde(default)]
     pub joints: Vec<RawJoint>,
-    /// Space-frame screw axes at q = 0.
+    /// Space-frame screw axes in the home configuration (every theta = 0).
     #[serde(default)]
     pub screws: Vec<RawScrew>,
     /// Output frames of the PoE model.
@@ -162,9 +162,9 @@ pub struct RawScrew {
     pub name: Spanned<String>,
     /// revolute or prismatic.
     pub kind: Spanned<JointKind>,
-    /// Angular part, space frame, at q = 0.
+    /// Angular part, space frame, home configuration (every theta = 0).
     pub omega: Spanned<RawVec3>,
-    /// Linear part (m), space frame, at q = 0.
+    /// Linear part (m), space frame, home configuration.
     pub v: Spanned<RawVec3>,
     /// `theta = sum gain * q_joint + offset`.
     pub drive: Spanned<RawDrive>,
@@ -184,7 +184,8 @@ pub struct RawFrame {
     pub parent: Option<Spanned<String>>,
     /// Screws between the parent and this frame, base side first.
     pub screws: Spanned<Vec<Spanned<String>>>,
-    /// Home pose M of this frame in the space frame at q = 0 (4x4, row-major, m).
+    /// Home pose M of this frame in the space frame when every theta on its path is 0, which is
+    /// q = 0 unless a screw on the path has an offset (4x4, row-major, m).
     pub home: Spanned<[[f64; 4]; 4]>,
 }
 
