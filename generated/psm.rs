@@ -80,14 +80,32 @@ pub const JOINT_NAMES: [&str; N] = [
 ];
 /// Lower joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
 pub const LOWER: [f64; N] = [
-    -1.588, -0.925025, 0.0, -4.53786, -1.39626, -1.39626, -0.698132,
+    -1.588,
+    -0.925025,
+    0.0,
+    -4.53786,
+    -1.39626,
+    -1.39626,
+    -0.698132,
 ];
 /// Upper joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
 pub const UPPER: [f64; N] = [1.588, 0.925025, 0.24, 4.53786, 1.39626, 1.39626, 1.39626];
 /// Output frames; the index of a name is its `frame` in [`fk_jacobian`].
 pub const FRAMES: [&str; 14] = [
-    "L_5", "tool", "jaw1", "jaw2", "L_1", "L_20", "L_21", "L_22", "L_23", "L_24", "L_25", "L_30",
-    "L_31", "L_4",
+    "L_5",
+    "tool",
+    "jaw1",
+    "jaw2",
+    "L_1",
+    "L_20",
+    "L_21",
+    "L_22",
+    "L_23",
+    "L_24",
+    "L_25",
+    "L_30",
+    "L_31",
+    "L_4",
 ];
 /// Index of the spec's default frame in [`FRAMES`].
 pub const DEFAULT_FRAME: usize = 1;
@@ -95,7 +113,9 @@ pub const DEFAULT_FRAME: usize = 1;
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -112,7 +132,9 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
     let t7 = c_yaw * s_roll + t1 * c_roll;
     let t8 = c_pitch * c_roll;
     let t9 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t10 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t12 = t7 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -125,22 +147,17 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
         -t13,
         -t12,
         -(c_yaw * c_roll - t1 * s_roll),
-        t2 * q_insertion - s_yaw * t0
-            + (t1 * t6 - c_yaw * t5)
-            + (t7 * t10 - t2 * t11)
+        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t7 * t10 - t2 * t11)
             + (k_0_516 * t12 + k_0_0156 * t13),
         -t15,
         -t14,
         c_pitch * s_roll,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion
-            + c_pitch * t6
-            + (t8 * t10 + s_pitch * t11)
-            + (k_0_516 * t14 + k_0_0156 * t15),
+        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
+            + (t8 * t10 + s_pitch * t11) + (k_0_516 * t14 + k_0_0156 * t15),
         -t17,
         -t16,
         -(s_yaw * c_roll + t3 * s_roll),
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6)
-            + (t9 * t10 + t4 * t11)
+        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t9 * t10 + t4 * t11)
             + (k_0_516 * t16 + k_0_0156 * t17),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -150,7 +167,9 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -179,33 +198,39 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t17 = s_yaw * k_0_516;
     let t18 = c_yaw * k_0_516;
     let t19 = -t5;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t17, zero, t18],
-        [zero, zero, zero, t3, t0, t19],
-        [
-            t3,
-            t0,
-            t19,
-            s_pitch * t8 - t5 * t7 - t18,
-            t3 * t8 + t5 * t6,
-            -(t17 + (s_pitch * t6 + t3 * t7)),
-        ],
-        [
-            -t11,
-            t12,
-            -t13,
-            -((c_yaw * s_roll + t2 * c_roll) * k_0_0156 + k_0_516 * t3 + (t13 * t15 + t12 * t16)),
-            t1 - c_pitch * c_roll * k_0_0156 + (t13 * t14 - t11 * t16),
-            k_0_516 * t5 - (s_yaw * s_roll - t4 * c_roll) * k_0_0156 + (t12 * t14 + t11 * t15),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t17, zero, t18],
+            [zero, zero, zero, t3, t0, t19],
+            [
+                t3,
+                t0,
+                t19,
+                s_pitch * t8 - t5 * t7 - t18,
+                t3 * t8 + t5 * t6,
+                -(t17 + (s_pitch * t6 + t3 * t7)),
+            ],
+            [
+                -t11,
+                t12,
+                -t13,
+                -((c_yaw * s_roll + t2 * c_roll) * k_0_0156 + k_0_516 * t3
+                    + (t13 * t15 + t12 * t16)),
+                t1 - c_pitch * c_roll * k_0_0156 + (t13 * t14 - t11 * t16),
+                k_0_516 * t5 - (s_yaw * s_roll - t4 * c_roll) * k_0_0156
+                    + (t12 * t14 + t11 * t15),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist [omega; v] in frame `L_5` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -232,7 +257,9 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jac
     let t16 = t5 + (t1 * t9 - c_yaw * t8);
     let t17 = t6 + c_pitch * t9;
     let t18 = t7 - (s_yaw * t8 + t3 * t9);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -257,46 +284,43 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jac
     let t40 = s_pitch * t7 - t4 * t6 - t31 - (s_pitch * t29 - t4 * t28);
     let t41 = t2 * t7 + t4 * t5 - (t2 * t29 + t4 * t27);
     let t42 = s_pitch * t27 + t2 * t28 - (t30 + (s_pitch * t5 + t2 * t6));
-    let t43 = t14 * t28 + t12 * t29 - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
+    let t43 = t14 * t28 + t12 * t29
+        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
     let t44 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t33 - t32);
-    let t45 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17) - (t12 * t27 + t10 * t28);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t24,
-            t23,
-            -t12,
-            t22 * t29 - t26 * t27,
-            t21 * t29 - t25 * t27,
-            t32 - t33,
-        ],
-        [
-            c_yaw * t22 + s_yaw * t26,
-            c_yaw * t21 + s_yaw * t25,
-            c_yaw * t10 + s_yaw * t14,
-            t24 * t34 - t22 * t35 - t26 * t36,
-            t23 * t34 - t21 * t35 - t25 * t36,
-            -(t10 * t35 + t12 * t34 + t14 * t36),
-        ],
-        [zero, zero, zero, t37, t38, t39],
-        [
-            t37,
-            t38,
-            t39,
-            -(t22 * t40 + t24 * t41 + t26 * t42),
-            -(t21 * t40 + t23 * t41 + t25 * t42),
-            t12 * t41 - t10 * t40 - t14 * t42,
-        ],
-        [
-            t10 * t22 - t12 * t24 + t14 * t26,
-            t10 * t21 - t12 * t23 + t14 * t25,
-            t10 * t10 + t12 * t12 + t14 * t14,
-            -(t22 * t43 + t24 * t44 + t26 * t45),
-            -(t21 * t43 + t23 * t44 + t25 * t45),
-            t12 * t44 - t10 * t43 - t14 * t45,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    let t45 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
+        - (t12 * t27 + t10 * t28);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [t24, t23, -t12, t22 * t29 - t26 * t27, t21 * t29 - t25 * t27, t32 - t33],
+            [
+                c_yaw * t22 + s_yaw * t26,
+                c_yaw * t21 + s_yaw * t25,
+                c_yaw * t10 + s_yaw * t14,
+                t24 * t34 - t22 * t35 - t26 * t36,
+                t23 * t34 - t21 * t35 - t25 * t36,
+                -(t10 * t35 + t12 * t34 + t14 * t36),
+            ],
+            [zero, zero, zero, t37, t38, t39],
+            [
+                t37,
+                t38,
+                t39,
+                -(t22 * t40 + t24 * t41 + t26 * t42),
+                -(t21 * t40 + t23 * t41 + t25 * t42),
+                t12 * t41 - t10 * t40 - t14 * t42,
+            ],
+            [
+                t10 * t22 - t12 * t24 + t14 * t26,
+                t10 * t21 - t12 * t23 + t14 * t25,
+                t10 * t10 + t12 * t12 + t14 * t14,
+                -(t22 * t43 + t24 * t44 + t26 * t45),
+                -(t21 * t43 + t23 * t44 + t25 * t45),
+                t12 * t44 - t10 * t43 - t14 * t45,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
@@ -331,7 +355,9 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -364,43 +390,39 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t30, zero, t31],
-            [zero, zero, zero, t3, t0, t32],
-            [
-                t3,
-                t0,
-                t32,
-                s_pitch * t8 - t5 * t7 - t31,
-                t3 * t8 + t5 * t6,
-                -(t30 + (s_pitch * t6 + t3 * t7)),
-            ],
-            [
-                t28,
-                t13,
-                t29,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t30, zero, t31],
+                [zero, zero, zero, t3, t0, t32],
+                [
+                    t3,
+                    t0,
+                    t32,
+                    s_pitch * t8 - t5 * t7 - t31,
+                    t3 * t8 + t5 * t6,
+                    -(t30 + (s_pitch * t6 + t3 * t7)),
+                ],
+                [
+                    t28,
+                    t13,
+                    t29,
+                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        _,
-    ] = *q;
+pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
@@ -420,7 +442,9 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t3 * s_roll;
     let t12 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -429,7 +453,9 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
     let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t19 = t12 * c_wrist_pitch - t4 * s_wrist_pitch;
     let t20 = t12 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t21 = s_wrist_yaw * k_0_0065;
     let t22 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t23 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
@@ -439,26 +465,19 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
         t7 * c_wrist_yaw + t16 * s_wrist_yaw,
         t23,
         -t15,
-        t2 * q_insertion - s_yaw * t0
-            + (t1 * t6 - c_yaw * t5)
-            + (t8 * t13 - t2 * t14)
-            + (t7 * t21 + t16 * t22)
-            + (k_0_516 * t15 + k_0_0065 * t23),
+        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
+            + (t7 * t21 + t16 * t22) + (k_0_516 * t15 + k_0_0065 * t23),
         t18 * s_wrist_yaw - t9 * c_wrist_yaw,
         t24,
         -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion
-            + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14)
-            + (t18 * t22 - t9 * t21)
+        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
+            + (t10 * t13 + s_pitch * t14) + (t18 * t22 - t9 * t21)
             + (k_0_516 * t17 + k_0_0065 * t24),
         t11 * c_wrist_yaw + t20 * s_wrist_yaw,
         t25,
         -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6)
-            + (t12 * t13 + t4 * t14)
-            + (t11 * t21 + t20 * t22)
-            + (k_0_516 * t19 + k_0_0065 * t25),
+        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
+            + (t11 * t21 + t20 * t22) + (k_0_516 * t19 + k_0_0065 * t25),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -467,7 +486,9 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -497,7 +518,9 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -509,49 +532,45 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t28 = s_yaw * k_0_516;
     let t29 = c_yaw * k_0_516;
     let t30 = -t5;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-        [zero, zero, zero, t3, t0, t30],
-        [
-            t3,
-            t0,
-            t30,
-            s_pitch * t8 - t5 * t7 - t29,
-            t3 * t8 + t5 * t6,
-            -(t28 + (s_pitch * t6 + t3 * t7)),
-        ],
-        [
-            -t11,
-            t13,
-            -t15,
-            -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-            t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-            k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-        ],
-        [
-            -t22,
-            -t23,
-            -t24,
-            t11 * k_0_0065 + (t23 * t27 - t24 * t26),
-            t24 * t25 - t22 * t27 - t13 * k_0_0065,
-            t15 * k_0_0065 + (t22 * t26 - t23 * t25),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
+            [zero, zero, zero, t3, t0, t30],
+            [
+                t3,
+                t0,
+                t30,
+                s_pitch * t8 - t5 * t7 - t29,
+                t3 * t8 + t5 * t6,
+                -(t28 + (s_pitch * t6 + t3 * t7)),
+            ],
+            [
+                -t11,
+                t13,
+                -t15,
+                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+            ],
+            [
+                -t22,
+                -t23,
+                -t24,
+                t11 * k_0_0065 + (t23 * t27 - t24 * t26),
+                t24 * t25 - t22 * t27 - t13 * k_0_0065,
+                t15 * k_0_0065 + (t22 * t26 - t23 * t25),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist [omega; v] in frame `tool` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        _,
-    ] = *q;
+pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -578,7 +597,9 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t16 = t5 + (t1 * t9 - c_yaw * t8);
     let t17 = t6 + c_pitch * t9;
     let t18 = t7 - (s_yaw * t8 + t3 * t9);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -590,7 +611,9 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t27 = t16 + (t11 * t19 - t2 * t20);
     let t28 = t17 + (t13 * t19 + s_pitch * t20);
     let t29 = t18 + (t15 * t19 + t4 * t20);
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t30 = s_wrist_yaw * k_0_0065;
     let t31 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t32 = t10 * c_wrist_yaw + t22 * s_wrist_yaw;
@@ -615,71 +638,60 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t51 = s_pitch * t7 - t4 * t6 - t42 - (s_pitch * t40 - t4 * t39);
     let t52 = t2 * t7 + t4 * t5 - (t2 * t40 + t4 * t38);
     let t53 = s_pitch * t38 + t2 * t39 - (t41 + (s_pitch * t5 + t2 * t6));
-    let t54 = t14 * t39 + t12 * t40 - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
+    let t54 = t14 * t39 + t12 * t40
+        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
     let t55 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t38 - t10 * t40);
-    let t56 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17) - (t12 * t38 + t10 * t39);
+    let t56 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
+        - (t12 * t38 + t10 * t39);
     let t57 = t10 * k_0_0065 + (t23 * t29 - t25 * t28) - (t23 * t40 - t25 * t39);
     let t58 = t25 * t27 - t21 * t29 - t12 * k_0_0065 - (t44 - t43);
     let t59 = t14 * k_0_0065 + (t21 * t28 - t23 * t27) - (t21 * t39 - t23 * t38);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -t34,
-            -t35,
-            t23,
-            t36 * t38 - t32 * t40,
-            t37 * t38 - t33 * t40,
-            t43 - t44,
-        ],
-        [
-            -(c_yaw * t32 + s_yaw * t36),
-            -(c_yaw * t33 + s_yaw * t37),
-            c_yaw * t21 + s_yaw * t25,
-            t32 * t46 - t34 * t45 + t36 * t47,
-            t33 * t46 - t35 * t45 + t37 * t47,
-            t23 * t45 - t21 * t46 - t25 * t47,
-        ],
-        [zero, zero, zero, t48, t49, t50],
-        [
-            t48,
-            t49,
-            t50,
-            t32 * t51 + t34 * t52 + t36 * t53,
-            t33 * t51 + t35 * t52 + t37 * t53,
-            -(t21 * t51 + t23 * t52 + t25 * t53),
-        ],
-        [
-            t12 * t34 - t10 * t32 - t14 * t36,
-            t12 * t35 - t10 * t33 - t14 * t37,
-            t10 * t21 - t12 * t23 + t14 * t25,
-            t32 * t54 + t34 * t55 + t36 * t56,
-            t33 * t54 + t35 * t55 + t37 * t56,
-            -(t21 * t54 + t23 * t55 + t25 * t56),
-        ],
-        [
-            -(t21 * t32 + t23 * t34 + t25 * t36),
-            -(t21 * t33 + t23 * t35 + t25 * t37),
-            t21 * t21 + t23 * t23 + t25 * t25,
-            t32 * t57 + t34 * t58 + t36 * t59,
-            t33 * t57 + t35 * t58 + t37 * t59,
-            -(t21 * t57 + t23 * t58 + t25 * t59),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-t34, -t35, t23, t36 * t38 - t32 * t40, t37 * t38 - t33 * t40, t43 - t44],
+            [
+                -(c_yaw * t32 + s_yaw * t36),
+                -(c_yaw * t33 + s_yaw * t37),
+                c_yaw * t21 + s_yaw * t25,
+                t32 * t46 - t34 * t45 + t36 * t47,
+                t33 * t46 - t35 * t45 + t37 * t47,
+                t23 * t45 - t21 * t46 - t25 * t47,
+            ],
+            [zero, zero, zero, t48, t49, t50],
+            [
+                t48,
+                t49,
+                t50,
+                t32 * t51 + t34 * t52 + t36 * t53,
+                t33 * t51 + t35 * t52 + t37 * t53,
+                -(t21 * t51 + t23 * t52 + t25 * t53),
+            ],
+            [
+                t12 * t34 - t10 * t32 - t14 * t36,
+                t12 * t35 - t10 * t33 - t14 * t37,
+                t10 * t21 - t12 * t23 + t14 * t25,
+                t32 * t54 + t34 * t55 + t36 * t56,
+                t33 * t54 + t35 * t55 + t37 * t56,
+                -(t21 * t54 + t23 * t55 + t25 * t56),
+            ],
+            [
+                -(t21 * t32 + t23 * t34 + t25 * t36),
+                -(t21 * t33 + t23 * t35 + t25 * t37),
+                t21 * t21 + t23 * t23 + t25 * t25,
+                t32 * t57 + t34 * t58 + t36 * t59,
+                t33 * t57 + t35 * t58 + t37 * t59,
+                -(t21 * t57 + t23 * t58 + t25 * t59),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        _,
-    ] = *q;
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -708,7 +720,9 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -720,7 +734,9 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t28 = t17 + (t12 * t20 - t3 * t21);
     let t29 = t18 + (t14 * t20 + s_pitch * t21);
     let t30 = t19 + (t16 * t20 + t5 * t21);
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t31 = s_wrist_yaw * k_0_0065;
     let t32 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t33 = t23 * c_wrist_yaw - t11 * s_wrist_yaw;
@@ -751,50 +767,46 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t39, zero, t40],
-            [zero, zero, zero, t3, t0, t41],
-            [
-                t3,
-                t0,
-                t41,
-                s_pitch * t8 - t5 * t7 - t40,
-                t3 * t8 + t5 * t6,
-                -(t39 + (s_pitch * t6 + t3 * t7)),
-            ],
-            [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-            ],
-            [
-                t36,
-                t37,
-                t38,
-                t11 * k_0_0065 + (t24 * t30 - t26 * t29),
-                t26 * t28 - t22 * t30 - t13 * k_0_0065,
-                t15 * k_0_0065 + (t22 * t29 - t24 * t28),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t39, zero, t40],
+                [zero, zero, zero, t3, t0, t41],
+                [
+                    t3,
+                    t0,
+                    t41,
+                    s_pitch * t8 - t5 * t7 - t40,
+                    t3 * t8 + t5 * t6,
+                    -(t39 + (s_pitch * t6 + t3 * t7)),
+                ],
+                [
+                    -t11,
+                    t13,
+                    -t15,
+                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                ],
+                [
+                    t36,
+                    t37,
+                    t38,
+                    t11 * k_0_0065 + (t24 * t30 - t26 * t29),
+                    t26 * t28 - t22 * t30 - t13 * k_0_0065,
+                    t15 * k_0_0065 + (t22 * t29 - t24 * t28),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
@@ -815,7 +827,9 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t3 * s_roll;
     let t12 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -835,26 +849,19 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
         t7 * c_jaw1 + t16 * s_jaw1,
         t24,
         -t15,
-        t2 * q_insertion - s_yaw * t0
-            + (t1 * t6 - c_yaw * t5)
-            + (t8 * t13 - t2 * t14)
-            + (t7 * t22 + t16 * t23)
-            + (k_0_516 * t15 + k_0_0065 * t24),
+        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
+            + (t7 * t22 + t16 * t23) + (k_0_516 * t15 + k_0_0065 * t24),
         t18 * s_jaw1 - t9 * c_jaw1,
         t25,
         -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion
-            + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14)
-            + (t18 * t23 - t9 * t22)
+        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
+            + (t10 * t13 + s_pitch * t14) + (t18 * t23 - t9 * t22)
             + (k_0_516 * t17 + k_0_0065 * t25),
         t11 * c_jaw1 + t20 * s_jaw1,
         t26,
         -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6)
-            + (t12 * t13 + t4 * t14)
-            + (t11 * t22 + t20 * t23)
-            + (k_0_516 * t19 + k_0_0065 * t26),
+        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
+            + (t11 * t22 + t20 * t23) + (k_0_516 * t19 + k_0_0065 * t26),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -863,7 +870,9 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -894,7 +903,9 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -909,49 +920,45 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t31 = t11 * k_0_0065 + (t23 * t27 - t24 * t26);
     let t32 = t24 * t25 - t22 * t27 - t13 * k_0_0065;
     let t33 = t15 * k_0_0065 + (t22 * t26 - t23 * t25);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-        [zero, zero, zero, t3, t0, t30],
-        [
-            t3,
-            t0,
-            t30,
-            s_pitch * t8 - t5 * t7 - t29,
-            t3 * t8 + t5 * t6,
-            -(t28 + (s_pitch * t6 + t3 * t7)),
-        ],
-        [
-            -t11,
-            t13,
-            -t15,
-            -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-            t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-            k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-        ],
-        [-t22, -t23, -t24, t31, t32, t33],
-        [
-            t22 * k_0_5,
-            t23 * k_0_5,
-            t24 * k_0_5,
-            -(k_0_5 * t31),
-            -(k_0_5 * t32),
-            -(k_0_5 * t33),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
+            [zero, zero, zero, t3, t0, t30],
+            [
+                t3,
+                t0,
+                t30,
+                s_pitch * t8 - t5 * t7 - t29,
+                t3 * t8 + t5 * t6,
+                -(t28 + (s_pitch * t6 + t3 * t7)),
+            ],
+            [
+                -t11,
+                t13,
+                -t15,
+                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+            ],
+            [-t22, -t23, -t24, t31, t32, t33],
+            [
+                t22 * k_0_5,
+                t23 * k_0_5,
+                t24 * k_0_5,
+                -(k_0_5 * t31),
+                -(k_0_5 * t32),
+                -(k_0_5 * t33),
+            ],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist [omega; v] in frame `jaw1` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -979,7 +986,9 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t16 = t5 + (t1 * t9 - c_yaw * t8);
     let t17 = t6 + c_pitch * t9;
     let t18 = t7 - (s_yaw * t8 + t3 * t9);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1023,81 +1032,70 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t58 = s_pitch * t7 - t4 * t6 - t43 - (s_pitch * t41 - t4 * t40);
     let t59 = t2 * t7 + t4 * t5 - (t2 * t41 + t4 * t39);
     let t60 = s_pitch * t39 + t2 * t40 - (t42 + (s_pitch * t5 + t2 * t6));
-    let t61 = t14 * t40 + t12 * t41 - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
+    let t61 = t14 * t40 + t12 * t41
+        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
     let t62 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t39 - t10 * t41);
-    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17) - (t12 * t39 + t10 * t40);
+    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
+        - (t12 * t39 + t10 * t40);
     let t64 = t44 - (t23 * t41 - t25 * t40);
     let t65 = t45 - (t51 - t50);
     let t66 = t46 - (t21 * t40 - t23 * t39);
     let t67 = k_0_5 * t44 + (t40 * t49 - t41 * t48);
     let t68 = k_0_5 * t45 + (t41 * t47 - t39 * t49);
     let t69 = k_0_5 * t46 + (t39 * t48 - t40 * t47);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -t35,
-            -t36,
-            t23,
-            t37 * t39 - t33 * t41,
-            t38 * t39 - t34 * t41,
-            t50 - t51,
-        ],
-        [
-            -(c_yaw * t33 + s_yaw * t37),
-            -(c_yaw * t34 + s_yaw * t38),
-            c_yaw * t21 + s_yaw * t25,
-            t33 * t53 - t35 * t52 + t37 * t54,
-            t34 * t53 - t36 * t52 + t38 * t54,
-            t23 * t52 - t21 * t53 - t25 * t54,
-        ],
-        [zero, zero, zero, t55, t56, t57],
-        [
-            t55,
-            t56,
-            t57,
-            t33 * t58 + t35 * t59 + t37 * t60,
-            t34 * t58 + t36 * t59 + t38 * t60,
-            -(t21 * t58 + t23 * t59 + t25 * t60),
-        ],
-        [
-            t12 * t35 - t10 * t33 - t14 * t37,
-            t12 * t36 - t10 * t34 - t14 * t38,
-            t10 * t21 - t12 * t23 + t14 * t25,
-            t33 * t61 + t35 * t62 + t37 * t63,
-            t34 * t61 + t36 * t62 + t38 * t63,
-            -(t21 * t61 + t23 * t62 + t25 * t63),
-        ],
-        [
-            -(t21 * t33 + t23 * t35 + t25 * t37),
-            -(t21 * t34 + t23 * t36 + t25 * t38),
-            t21 * t21 + t23 * t23 + t25 * t25,
-            t33 * t64 + t35 * t65 + t37 * t66,
-            t34 * t64 + t36 * t65 + t38 * t66,
-            -(t21 * t64 + t23 * t65 + t25 * t66),
-        ],
-        [
-            t33 * t47 + t35 * t48 + t37 * t49,
-            t34 * t47 + t36 * t48 + t38 * t49,
-            -(t21 * t47 + t23 * t48 + t25 * t49),
-            -(t33 * t67 + t35 * t68 + t37 * t69),
-            -(t34 * t67 + t36 * t68 + t38 * t69),
-            t21 * t67 + t23 * t68 + t25 * t69,
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-t35, -t36, t23, t37 * t39 - t33 * t41, t38 * t39 - t34 * t41, t50 - t51],
+            [
+                -(c_yaw * t33 + s_yaw * t37),
+                -(c_yaw * t34 + s_yaw * t38),
+                c_yaw * t21 + s_yaw * t25,
+                t33 * t53 - t35 * t52 + t37 * t54,
+                t34 * t53 - t36 * t52 + t38 * t54,
+                t23 * t52 - t21 * t53 - t25 * t54,
+            ],
+            [zero, zero, zero, t55, t56, t57],
+            [
+                t55,
+                t56,
+                t57,
+                t33 * t58 + t35 * t59 + t37 * t60,
+                t34 * t58 + t36 * t59 + t38 * t60,
+                -(t21 * t58 + t23 * t59 + t25 * t60),
+            ],
+            [
+                t12 * t35 - t10 * t33 - t14 * t37,
+                t12 * t36 - t10 * t34 - t14 * t38,
+                t10 * t21 - t12 * t23 + t14 * t25,
+                t33 * t61 + t35 * t62 + t37 * t63,
+                t34 * t61 + t36 * t62 + t38 * t63,
+                -(t21 * t61 + t23 * t62 + t25 * t63),
+            ],
+            [
+                -(t21 * t33 + t23 * t35 + t25 * t37),
+                -(t21 * t34 + t23 * t36 + t25 * t38),
+                t21 * t21 + t23 * t23 + t25 * t25,
+                t33 * t64 + t35 * t65 + t37 * t66,
+                t34 * t64 + t36 * t65 + t38 * t66,
+                -(t21 * t64 + t23 * t65 + t25 * t66),
+            ],
+            [
+                t33 * t47 + t35 * t48 + t37 * t49,
+                t34 * t47 + t36 * t48 + t38 * t49,
+                -(t21 * t47 + t23 * t48 + t25 * t49),
+                -(t33 * t67 + t35 * t68 + t37 * t69),
+                -(t34 * t67 + t36 * t68 + t38 * t69),
+                t21 * t67 + t23 * t68 + t25 * t69,
+            ],
+        ]),
+    )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -1127,7 +1125,9 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -1174,50 +1174,46 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t40, zero, t41],
-            [zero, zero, zero, t3, t0, t42],
-            [
-                t3,
-                t0,
-                t42,
-                s_pitch * t8 - t5 * t7 - t41,
-                t3 * t8 + t5 * t6,
-                -(t40 + (s_pitch * t6 + t3 * t7)),
-            ],
-            [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-            ],
-            [t37, t38, t39, t43, t44, t45],
-            [
-                t22 * k_0_5,
-                t24 * k_0_5,
-                t26 * k_0_5,
-                -(k_0_5 * t43),
-                -(k_0_5 * t44),
-                -(k_0_5 * t45),
-            ],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t40, zero, t41],
+                [zero, zero, zero, t3, t0, t42],
+                [
+                    t3,
+                    t0,
+                    t42,
+                    s_pitch * t8 - t5 * t7 - t41,
+                    t3 * t8 + t5 * t6,
+                    -(t40 + (s_pitch * t6 + t3 * t7)),
+                ],
+                [
+                    -t11,
+                    t13,
+                    -t15,
+                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                ],
+                [t37, t38, t39, t43, t44, t45],
+                [
+                    t22 * k_0_5,
+                    t24 * k_0_5,
+                    t26 * k_0_5,
+                    -(k_0_5 * t43),
+                    -(k_0_5 * t44),
+                    -(k_0_5 * t45),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
@@ -1238,7 +1234,9 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t3 * s_roll;
     let t12 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1258,26 +1256,19 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
         t7 * c_jaw2 + t16 * s_jaw2,
         t24,
         -t15,
-        t2 * q_insertion - s_yaw * t0
-            + (t1 * t6 - c_yaw * t5)
-            + (t8 * t13 - t2 * t14)
-            + (t7 * t22 + t16 * t23)
-            + (k_0_516 * t15 + k_0_0065 * t24),
+        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
+            + (t7 * t22 + t16 * t23) + (k_0_516 * t15 + k_0_0065 * t24),
         t18 * s_jaw2 - t9 * c_jaw2,
         t25,
         -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion
-            + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14)
-            + (t18 * t23 - t9 * t22)
+        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
+            + (t10 * t13 + s_pitch * t14) + (t18 * t23 - t9 * t22)
             + (k_0_516 * t17 + k_0_0065 * t25),
         t11 * c_jaw2 + t20 * s_jaw2,
         t26,
         -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6)
-            + (t12 * t13 + t4 * t14)
-            + (t11 * t22 + t20 * t23)
-            + (k_0_516 * t19 + k_0_0065 * t26),
+        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
+            + (t11 * t22 + t20 * t23) + (k_0_516 * t19 + k_0_0065 * t26),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1286,7 +1277,9 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -1317,7 +1310,9 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -1332,49 +1327,45 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t31 = t11 * k_0_0065 + (t23 * t27 - t24 * t26);
     let t32 = t24 * t25 - t22 * t27 - t13 * k_0_0065;
     let t33 = t15 * k_0_0065 + (t22 * t26 - t23 * t25);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-        [zero, zero, zero, t3, t0, t30],
-        [
-            t3,
-            t0,
-            t30,
-            s_pitch * t8 - t5 * t7 - t29,
-            t3 * t8 + t5 * t6,
-            -(t28 + (s_pitch * t6 + t3 * t7)),
-        ],
-        [
-            -t11,
-            t13,
-            -t15,
-            -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-            t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-            k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-        ],
-        [-t22, -t23, -t24, t31, t32, t33],
-        [
-            -(t22 * k_0_5),
-            -(t23 * k_0_5),
-            -(t24 * k_0_5),
-            k_0_5 * t31,
-            k_0_5 * t32,
-            k_0_5 * t33,
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
+            [zero, zero, zero, t3, t0, t30],
+            [
+                t3,
+                t0,
+                t30,
+                s_pitch * t8 - t5 * t7 - t29,
+                t3 * t8 + t5 * t6,
+                -(t28 + (s_pitch * t6 + t3 * t7)),
+            ],
+            [
+                -t11,
+                t13,
+                -t15,
+                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+            ],
+            [-t22, -t23, -t24, t31, t32, t33],
+            [
+                -(t22 * k_0_5),
+                -(t23 * k_0_5),
+                -(t24 * k_0_5),
+                k_0_5 * t31,
+                k_0_5 * t32,
+                k_0_5 * t33,
+            ],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist [omega; v] in frame `jaw2` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -1402,7 +1393,9 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t16 = t5 + (t1 * t9 - c_yaw * t8);
     let t17 = t6 + c_pitch * t9;
     let t18 = t7 - (s_yaw * t8 + t3 * t9);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1446,81 +1439,70 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t58 = s_pitch * t7 - t4 * t6 - t43 - (s_pitch * t41 - t4 * t40);
     let t59 = t2 * t7 + t4 * t5 - (t2 * t41 + t4 * t39);
     let t60 = s_pitch * t39 + t2 * t40 - (t42 + (s_pitch * t5 + t2 * t6));
-    let t61 = t14 * t40 + t12 * t41 - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
+    let t61 = t14 * t40 + t12 * t41
+        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
     let t62 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t39 - t10 * t41);
-    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17) - (t12 * t39 + t10 * t40);
+    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
+        - (t12 * t39 + t10 * t40);
     let t64 = t44 - (t23 * t41 - t25 * t40);
     let t65 = t45 - (t51 - t50);
     let t66 = t46 - (t21 * t40 - t23 * t39);
     let t67 = k_0_5 * t44 - (t41 * t48 - t40 * t49);
     let t68 = k_0_5 * t45 - (t39 * t49 - t41 * t47);
     let t69 = k_0_5 * t46 - (t40 * t47 - t39 * t48);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -t35,
-            -t36,
-            t23,
-            t37 * t39 - t33 * t41,
-            t38 * t39 - t34 * t41,
-            t50 - t51,
-        ],
-        [
-            -(c_yaw * t33 + s_yaw * t37),
-            -(c_yaw * t34 + s_yaw * t38),
-            c_yaw * t21 + s_yaw * t25,
-            t33 * t53 - t35 * t52 + t37 * t54,
-            t34 * t53 - t36 * t52 + t38 * t54,
-            t23 * t52 - t21 * t53 - t25 * t54,
-        ],
-        [zero, zero, zero, t55, t56, t57],
-        [
-            t55,
-            t56,
-            t57,
-            t33 * t58 + t35 * t59 + t37 * t60,
-            t34 * t58 + t36 * t59 + t38 * t60,
-            -(t21 * t58 + t23 * t59 + t25 * t60),
-        ],
-        [
-            t12 * t35 - t10 * t33 - t14 * t37,
-            t12 * t36 - t10 * t34 - t14 * t38,
-            t10 * t21 - t12 * t23 + t14 * t25,
-            t33 * t61 + t35 * t62 + t37 * t63,
-            t34 * t61 + t36 * t62 + t38 * t63,
-            -(t21 * t61 + t23 * t62 + t25 * t63),
-        ],
-        [
-            -(t21 * t33 + t23 * t35 + t25 * t37),
-            -(t21 * t34 + t23 * t36 + t25 * t38),
-            t21 * t21 + t23 * t23 + t25 * t25,
-            t33 * t64 + t35 * t65 + t37 * t66,
-            t34 * t64 + t36 * t65 + t38 * t66,
-            -(t21 * t64 + t23 * t65 + t25 * t66),
-        ],
-        [
-            -(t33 * t47 + t35 * t48 + t37 * t49),
-            -(t34 * t47 + t36 * t48 + t38 * t49),
-            t21 * t47 + t23 * t48 + t25 * t49,
-            t33 * t67 + t35 * t68 + t37 * t69,
-            t34 * t67 + t36 * t68 + t38 * t69,
-            -(t21 * t67 + t23 * t68 + t25 * t69),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-t35, -t36, t23, t37 * t39 - t33 * t41, t38 * t39 - t34 * t41, t50 - t51],
+            [
+                -(c_yaw * t33 + s_yaw * t37),
+                -(c_yaw * t34 + s_yaw * t38),
+                c_yaw * t21 + s_yaw * t25,
+                t33 * t53 - t35 * t52 + t37 * t54,
+                t34 * t53 - t36 * t52 + t38 * t54,
+                t23 * t52 - t21 * t53 - t25 * t54,
+            ],
+            [zero, zero, zero, t55, t56, t57],
+            [
+                t55,
+                t56,
+                t57,
+                t33 * t58 + t35 * t59 + t37 * t60,
+                t34 * t58 + t36 * t59 + t38 * t60,
+                -(t21 * t58 + t23 * t59 + t25 * t60),
+            ],
+            [
+                t12 * t35 - t10 * t33 - t14 * t37,
+                t12 * t36 - t10 * t34 - t14 * t38,
+                t10 * t21 - t12 * t23 + t14 * t25,
+                t33 * t61 + t35 * t62 + t37 * t63,
+                t34 * t61 + t36 * t62 + t38 * t63,
+                -(t21 * t61 + t23 * t62 + t25 * t63),
+            ],
+            [
+                -(t21 * t33 + t23 * t35 + t25 * t37),
+                -(t21 * t34 + t23 * t36 + t25 * t38),
+                t21 * t21 + t23 * t23 + t25 * t25,
+                t33 * t64 + t35 * t65 + t37 * t66,
+                t34 * t64 + t36 * t65 + t38 * t66,
+                -(t21 * t64 + t23 * t65 + t25 * t66),
+            ],
+            [
+                -(t33 * t47 + t35 * t48 + t37 * t49),
+                -(t34 * t47 + t36 * t48 + t38 * t49),
+                t21 * t47 + t23 * t48 + t25 * t49,
+                t33 * t67 + t35 * t68 + t37 * t69,
+                t34 * t67 + t36 * t68 + t38 * t69,
+                -(t21 * t67 + t23 * t68 + t25 * t69),
+            ],
+        ]),
+    )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-        q_jaw,
-    ] = *q;
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -1550,7 +1532,9 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t6 + (t2 * t10 - c_yaw * t9);
     let t18 = t7 + c_pitch * t10;
     let t19 = t8 - (s_yaw * t9 + t4 * t10);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
     let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
     let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
@@ -1597,41 +1581,45 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t40, zero, t41],
-            [zero, zero, zero, t3, t0, t42],
-            [
-                t3,
-                t0,
-                t42,
-                s_pitch * t8 - t5 * t7 - t41,
-                t3 * t8 + t5 * t6,
-                -(t40 + (s_pitch * t6 + t3 * t7)),
-            ],
-            [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
-            ],
-            [t37, t38, t39, t43, t44, t45],
-            [
-                -(t22 * k_0_5),
-                -(t24 * k_0_5),
-                -(t26 * k_0_5),
-                k_0_5 * t43,
-                k_0_5 * t44,
-                k_0_5 * t45,
-            ],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t40, zero, t41],
+                [zero, zero, zero, t3, t0, t42],
+                [
+                    t3,
+                    t0,
+                    t42,
+                    s_pitch * t8 - t5 * t7 - t41,
+                    t3 * t8 + t5 * t6,
+                    -(t40 + (s_pitch * t6 + t3 * t7)),
+                ],
+                [
+                    -t11,
+                    t13,
+                    -t15,
+                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
+                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
+                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                ],
+                [t37, t38, t39, t43, t44, t45],
+                [
+                    -(t22 * k_0_5),
+                    -(t24 * k_0_5),
+                    -(t26 * k_0_5),
+                    k_0_5 * t43,
+                    k_0_5 * t44,
+                    k_0_5 * t45,
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -1658,35 +1646,43 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist [omega; v] in frame `L_1` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -1717,20 +1713,24 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
@@ -1756,45 +1756,53 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist [omega; v] in frame `L_20` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [c_pitch, -s_pitch, zero, zero, zero, zero],
-        [
-            c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
-            c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
-            one,
-            zero,
-            zero,
-            zero,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, -s_pitch, zero, zero, zero, zero],
+            [
+                c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
+                c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
+                one,
+                zero,
+                zero,
+                zero,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -1827,20 +1835,24 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t1, zero, t0, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
@@ -1869,24 +1881,30 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist [omega; v] in frame `L_21` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -1903,29 +1921,24 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t7 = c_yaw * t6 + s_yaw * t4;
     let t8 = s_yaw * t5;
     let t9 = c_yaw * t5;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -s_pitch,
-            -c_pitch,
-            zero,
-            t1 * t6 - t3 * t4,
-            t2 * t4 - t0 * t6,
-            t7,
-        ],
-        [
-            c_yaw * t1 - s_yaw * t3,
-            s_yaw * t2 - c_yaw * t0,
-            one,
-            t1 * t8 + s_pitch * t7 + t3 * t9,
-            c_pitch * t7 - t0 * t8 - t2 * t9,
-            c_yaw * t8 - s_yaw * t9,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-s_pitch, -c_pitch, zero, t1 * t6 - t3 * t4, t2 * t4 - t0 * t6, t7],
+            [
+                c_yaw * t1 - s_yaw * t3,
+                s_yaw * t2 - c_yaw * t0,
+                one,
+                t1 * t8 + s_pitch * t7 + t3 * t9,
+                c_pitch * t7 - t0 * t8 - t2 * t9,
+                c_yaw * t8 - s_yaw * t9,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -1961,20 +1974,24 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t3, zero, t0, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t3, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2013,7 +2030,9 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2021,26 +2040,30 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
-            c_pitch * k_0_14454 + s_pitch * k_0_04009,
-            -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
+                c_pitch * k_0_14454 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist [omega; v] in frame `L_22` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2064,29 +2087,31 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t13 = t3 * t7 - t2 * t4 + (k_0_14454 * t11 - k_0_04009 * t10);
     let t14 = t1 * k_0_04009 - t0 * k_0_14454;
     let t15 = t2 * k_0_14454 - t3 * k_0_04009;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            minus_one,
-            zero,
-            zero,
-            t10 * t12 - t8 * t13,
-            -(t9 * t13 + t11 * t12),
-            c_yaw * t13 - s_yaw * t12,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            t5 + t6 - t8 * t14 - t10 * t15,
-            t11 * t15 - t9 * t14,
-            c_yaw * t14 + s_yaw * t15,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                minus_one,
+                zero,
+                zero,
+                t10 * t12 - t8 * t13,
+                -(t9 * t13 + t11 * t12),
+                c_yaw * t13 - s_yaw * t12,
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                t5 + t6 - t8 * t14 - t10 * t15,
+                t11 * t15 - t9 * t14,
+                c_yaw * t14 + s_yaw * t15,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -2132,27 +2157,31 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                zero,
-                zero,
-                zero,
-                -(t1 * k_0_04009 - t0 * k_0_14454),
-                t5 + t6,
-                -(t2 * k_0_14454 - t3 * k_0_04009),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
+                    zero,
+                    zero,
+                    zero,
+                    -(t1 * k_0_04009 - t0 * k_0_14454),
+                    t5 + t6,
+                    -(t2 * k_0_14454 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2191,7 +2220,9 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2199,26 +2230,30 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
-            c_pitch * k_0_18262 + s_pitch * k_0_04009,
-            -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
+                c_pitch * k_0_18262 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist [omega; v] in frame `L_23` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2242,29 +2277,31 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t13 = t3 * t7 - t2 * t4 + (k_0_18262 * t11 - k_0_04009 * t10);
     let t14 = t1 * k_0_04009 - t0 * k_0_18262;
     let t15 = t2 * k_0_18262 - t3 * k_0_04009;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            minus_one,
-            zero,
-            zero,
-            t10 * t12 - t8 * t13,
-            -(t9 * t13 + t11 * t12),
-            c_yaw * t13 - s_yaw * t12,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            t5 + t6 - t8 * t14 - t10 * t15,
-            t11 * t15 - t9 * t14,
-            c_yaw * t14 + s_yaw * t15,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                minus_one,
+                zero,
+                zero,
+                t10 * t12 - t8 * t13,
+                -(t9 * t13 + t11 * t12),
+                c_yaw * t13 - s_yaw * t12,
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                t5 + t6 - t8 * t14 - t10 * t15,
+                t11 * t15 - t9 * t14,
+                c_yaw * t14 + s_yaw * t15,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -2310,27 +2347,31 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                zero,
-                zero,
-                zero,
-                -(t1 * k_0_04009 - t0 * k_0_18262),
-                t5 + t6,
-                -(t2 * k_0_18262 - t3 * k_0_04009),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
+                    zero,
+                    zero,
+                    zero,
+                    -(t1 * k_0_04009 - t0 * k_0_18262),
+                    t5 + t6,
+                    -(t2 * k_0_18262 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -2364,32 +2405,31 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_516),
-            zero,
-            c_yaw * k_0_516,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist [omega; v] in frame `L_24` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2411,29 +2451,31 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t10 = t9 - t8;
     let t11 = s_yaw * t6 - s_yaw * k_0_516;
     let t12 = c_yaw * k_0_516 - c_yaw * t6;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -c_pitch,
-            s_pitch,
-            zero,
-            -(t1 * t7 + t3 * t5),
-            -(t2 * t7 + t4 * t5),
-            t8 - t9,
-        ],
-        [
-            s_yaw * t3 - c_yaw * t1,
-            s_yaw * t4 - c_yaw * t2,
-            one,
-            t1 * t11 - c_pitch * t10 - t3 * t12,
-            t2 * t11 + s_pitch * t10 - t4 * t12,
-            -(c_yaw * t11 + s_yaw * t12),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -c_pitch,
+                s_pitch,
+                zero,
+                -(t1 * t7 + t3 * t5),
+                -(t2 * t7 + t4 * t5),
+                t8 - t9,
+            ],
+            [
+                s_yaw * t3 - c_yaw * t1,
+                s_yaw * t4 - c_yaw * t2,
+                one,
+                t1 * t11 - c_pitch * t10 - t3 * t12,
+                t2 * t11 + s_pitch * t10 - t4 * t12,
+                -(c_yaw * t11 + s_yaw * t12),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
@@ -2474,20 +2516,24 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t6, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t6, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
@@ -2521,32 +2567,31 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_096),
-            zero,
-            c_yaw * k_0_096,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist [omega; v] in frame `L_25` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2568,29 +2613,24 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t10 = t9 - t8;
     let t11 = s_yaw * t6 - s_yaw * k_0_096;
     let t12 = c_yaw * k_0_096 - c_yaw * t6;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            c_pitch,
-            -s_pitch,
-            zero,
-            t1 * t7 + t3 * t5,
-            t2 * t7 + t4 * t5,
-            t8 - t9,
-        ],
-        [
-            c_yaw * t1 - s_yaw * t3,
-            c_yaw * t2 - s_yaw * t4,
-            one,
-            c_pitch * t10 - t1 * t11 + t3 * t12,
-            t4 * t12 - (t2 * t11 + s_pitch * t10),
-            -(c_yaw * t11 + s_yaw * t12),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, -s_pitch, zero, t1 * t7 + t3 * t5, t2 * t7 + t4 * t5, t8 - t9],
+            [
+                c_yaw * t1 - s_yaw * t3,
+                c_yaw * t2 - s_yaw * t4,
+                one,
+                c_pitch * t10 - t1 * t11 + t3 * t12,
+                t4 * t12 - (t2 * t11 + s_pitch * t10),
+                -(c_yaw * t11 + s_yaw * t12),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
@@ -2631,20 +2671,24 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t6, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t6, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -2678,40 +2722,32 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_516),
-            zero,
-            c_yaw * k_0_516,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            s_yaw * c_pitch,
-            -s_pitch,
-            -(c_yaw * c_pitch),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist [omega; v] in frame `L_30` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2733,36 +2769,31 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t11 = s_yaw * t5;
     let t12 = s_yaw * t7 - s_yaw * k_0_516;
     let t13 = c_yaw * k_0_516 - c_yaw * t7;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -c_pitch,
-            zero,
-            s_pitch,
-            -(t2 * t8 + t4 * t6),
-            t9,
-            -(t3 * t8 + t5 * t6),
-        ],
-        [
-            s_yaw * t4 - c_yaw * t2,
-            minus_one,
-            t11 - t10,
-            t2 * t12 - c_pitch * t9 - t4 * t13,
-            c_yaw * t12 + s_yaw * t13,
-            t3 * t12 + s_pitch * t9 - t5 * t13,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            t2 * t3 - s_pitch * c_pitch + t4 * t5,
-            t10 - t11,
-            t3 * t3 + s_pitch * s_pitch + t5 * t5,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-c_pitch, zero, s_pitch, -(t2 * t8 + t4 * t6), t9, -(t3 * t8 + t5 * t6)],
+            [
+                s_yaw * t4 - c_yaw * t2,
+                minus_one,
+                t11 - t10,
+                t2 * t12 - c_pitch * t9 - t4 * t13,
+                c_yaw * t12 + s_yaw * t13,
+                t3 * t12 + s_pitch * t9 - t5 * t13,
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                t2 * t3 - s_pitch * c_pitch + t4 * t5,
+                t10 - t11,
+                t3 * t3 + s_pitch * s_pitch + t5 * t5,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
@@ -2803,27 +2834,24 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                -c_yaw,
-                zero,
-                -s_yaw,
-                -(s_yaw * k_0_516),
-                zero,
-                c_yaw * k_0_516,
-            ],
-            [zero, zero, zero, t4, t0, t7],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t4, t0, t7],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
@@ -2854,32 +2882,31 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch),
-            s_pitch,
-            c_yaw * c_pitch,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist [omega; v] in frame `L_31` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
-pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -2898,36 +2925,31 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t9 = s_yaw * t3;
     let t10 = s_yaw * t5;
     let t11 = c_yaw * t5;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            c_pitch,
-            zero,
-            -s_pitch,
-            t0 * t6 - t2 * t4,
-            -t7,
-            t1 * t6 - t3 * t4,
-        ],
-        [
-            c_yaw * t0 - s_yaw * t2,
-            minus_one,
-            t8 - t9,
-            -(t0 * t10 + c_pitch * t7 + t2 * t11),
-            c_yaw * t10 - s_yaw * t11,
-            s_pitch * t7 - t1 * t10 - t3 * t11,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            t0 * t1 - s_pitch * c_pitch + t2 * t3,
-            t9 - t8,
-            t1 * t1 + s_pitch * s_pitch + t3 * t3,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, zero, -s_pitch, t0 * t6 - t2 * t4, -t7, t1 * t6 - t3 * t4],
+            [
+                c_yaw * t0 - s_yaw * t2,
+                minus_one,
+                t8 - t9,
+                -(t0 * t10 + c_pitch * t7 + t2 * t11),
+                c_yaw * t10 - s_yaw * t11,
+                s_pitch * t7 - t1 * t10 - t3 * t11,
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                t0 * t1 - s_pitch * c_pitch + t2 * t3,
+                t9 - t8,
+                t1 * t1 + s_pitch * s_pitch + t3 * t3,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
 #[inline]
@@ -2964,20 +2986,24 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, s_pitch, t4],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, s_pitch, t4],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
@@ -2998,14 +3024,12 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
         t7,
         c_yaw * c_roll - t1 * s_roll,
         t2,
-        t2 * q_insertion - s_yaw * t0
-            + (t1 * t6 - c_yaw * t5)
+        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5)
             + (k_0_516 * t7 - t2 * k_0_015600000000000003),
         t8,
         -(c_pitch * s_roll),
         -s_pitch,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion
-            + c_pitch * t6
+        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
             + (k_0_516 * t8 + s_pitch * k_0_015600000000000003),
         t9,
         s_yaw * c_roll + t3 * s_roll,
@@ -3020,7 +3044,9 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -3037,26 +3063,30 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t7 = -t3;
     let t8 = s_yaw * k_0_516;
     let t9 = c_yaw * k_0_516;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t8, zero, t9],
-        [zero, zero, zero, t2, t0, t7],
-        [
-            t2,
-            t0,
-            t7,
-            s_pitch * t6 - t3 * t5 - t9,
-            t2 * t6 + t3 * t4,
-            -(t8 + (s_pitch * t4 + t2 * t5)),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
+            [zero, zero, zero, t2, t0, t7],
+            [
+                t2,
+                t0,
+                t7,
+                s_pitch * t6 - t3 * t5 - t9,
+                t2 * t6 + t3 * t4,
+                -(t8 + (s_pitch * t4 + t2 * t5)),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist [omega; v] in frame `L_4` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
@@ -3080,9 +3110,11 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jac
     let t13 = c_pitch * c_roll;
     let t14 = s_yaw * c_roll + t3 * s_roll;
     let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8) + (k_0_516 * t11 - t2 * k_0_015600000000000003);
+    let t16 = t5 + (t1 * t9 - c_yaw * t8)
+        + (k_0_516 * t11 - t2 * k_0_015600000000000003);
     let t17 = t6 + c_pitch * t9 + (k_0_516 * t13 + s_pitch * k_0_015600000000000003);
-    let t18 = t7 - (s_yaw * t8 + t3 * t9) + (k_0_516 * t15 + t4 * k_0_015600000000000003);
+    let t18 = t7 - (s_yaw * t8 + t3 * t9)
+        + (k_0_516 * t15 + t4 * k_0_015600000000000003);
     let t19 = s_yaw * k_0_516;
     let t20 = c_yaw * k_0_516;
     let t21 = t2 * t18 + t4 * t16;
@@ -3095,36 +3127,31 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jac
     let t28 = s_pitch * t7 - t4 * t6 - t20 - (s_pitch * t18 - t4 * t17);
     let t29 = t2 * t7 + t4 * t5 - t21;
     let t30 = s_pitch * t16 + t2 * t17 - (t19 + (s_pitch * t5 + t2 * t6));
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -t13,
-            t12,
-            s_pitch,
-            t15 * t16 - t11 * t18,
-            t14 * t16 - t10 * t18,
-            -t21,
-        ],
-        [
-            -(c_yaw * t11 + s_yaw * t15),
-            -(c_yaw * t10 + s_yaw * t14),
-            s_yaw * t4 - c_yaw * t2,
-            t11 * t23 - t13 * t22 + t15 * t24,
-            t10 * t23 + t12 * t22 + t14 * t24,
-            t2 * t23 + s_pitch * t22 - t4 * t24,
-        ],
-        [zero, zero, zero, t25, t26, t27],
-        [
-            t25,
-            t26,
-            t27,
-            t11 * t28 + t13 * t29 + t15 * t30,
-            t10 * t28 - t12 * t29 + t14 * t30,
-            t2 * t28 - s_pitch * t29 - t4 * t30,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-t13, t12, s_pitch, t15 * t16 - t11 * t18, t14 * t16 - t10 * t18, -t21],
+            [
+                -(c_yaw * t11 + s_yaw * t15),
+                -(c_yaw * t10 + s_yaw * t14),
+                s_yaw * t4 - c_yaw * t2,
+                t11 * t23 - t13 * t22 + t15 * t24,
+                t10 * t23 + t12 * t22 + t14 * t24,
+                t2 * t23 + s_pitch * t22 - t4 * t24,
+            ],
+            [zero, zero, zero, t25, t26, t27],
+            [
+                t25,
+                t26,
+                t27,
+                t11 * t28 + t13 * t29 + t15 * t30,
+                t10 * t28 - t12 * t29 + t14 * t30,
+                t2 * t28 - s_pitch * t29 - t4 * t30,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
@@ -3175,22 +3202,24 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t15, zero, t16],
-            [zero, zero, zero, t3, t0, t14],
-            [
-                t3,
-                t0,
-                t14,
-                s_pitch * t8 - t5 * t7 - t16,
-                t3 * t8 + t5 * t6,
-                -(t15 + (s_pitch * t6 + t3 * t7)),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t15, zero, t16],
+                [zero, zero, zero, t3, t0, t14],
+                [
+                    t3,
+                    t0,
+                    t14,
+                    s_pitch * t8 - t5 * t7 - t16,
+                    t3 * t8 + t5 * t6,
+                    -(t15 + (s_pitch * t6 + t3 * t7)),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

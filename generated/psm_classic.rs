@@ -69,15 +69,10 @@ pub const DEFAULT_FRAME: usize = 0;
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
@@ -93,13 +88,17 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebr
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t10 = s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -109,11 +108,13 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebr
         t5 * c_wrist_pitch + t1 * s_wrist_pitch,
         t4 * c_wrist_yaw + t12 * s_wrist_yaw,
         -t17,
-        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16) + k_0_0065 * t17,
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
+            + k_0_0065 * t17,
         t7 * c_wrist_pitch - s_pitch * s_wrist_pitch,
         t13 * s_wrist_yaw - t6 * c_wrist_yaw,
         -t18,
-        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15) + k_0_0065 * t18,
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
+            + k_0_0065 * t18,
         t9 * c_wrist_pitch - t3 * s_wrist_pitch,
         t8 * c_wrist_yaw + t14 * s_wrist_yaw,
         -t19,
@@ -126,7 +127,9 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebr
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -149,7 +152,9 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -159,47 +164,44 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t20 = s_pitch * t15 - t11 * t14 - t6;
     let t21 = t4 * t15 - t13 * t14 - t7;
     let t22 = -t4;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, t2, t0, t22],
-        [
-            t2,
-            t0,
-            t22,
-            t4 * t6 - s_pitch * t7,
-            t4 * t5 - t2 * t7,
-            t2 * t6 - s_pitch * t5,
-        ],
-        [
-            -t8,
-            t10,
-            -t12,
-            t6 * t12 + t7 * t10 - t9 * k_0_0156,
-            t7 * t8 + t5 * t12 - t11 * k_0_0156,
-            t5 * t10 - t6 * t8 - t13 * k_0_0156,
-        ],
-        [
-            -t16,
-            -t17,
-            -t18,
-            t8 * k_0_0065 + (t17 * t21 - t18 * t20),
-            t18 * t19 - t16 * t21 - t10 * k_0_0065,
-            t12 * k_0_0065 + (t16 * t20 - t17 * t19),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t22],
+            [
+                t2,
+                t0,
+                t22,
+                t4 * t6 - s_pitch * t7,
+                t4 * t5 - t2 * t7,
+                t2 * t6 - s_pitch * t5,
+            ],
+            [
+                -t8,
+                t10,
+                -t12,
+                t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                t5 * t10 - t6 * t8 - t13 * k_0_0156,
+            ],
+            [
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t21 - t18 * t20),
+                t18 * t19 - t16 * t21 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t20 - t17 * t19),
+            ],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist [omega; v] in frame `tool_tip` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
@@ -219,7 +221,9 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t2 * s_roll;
     let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
@@ -231,7 +235,9 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -
     let t21 = t4 - (t8 * t13 + t1 * t14);
     let t22 = s_pitch * t14 - t10 * t13 - t5;
     let t23 = t3 * t14 - t12 * t13 - t6;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t24 = s_wrist_yaw * k_0_0065;
     let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
@@ -259,63 +265,51 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -
     let t48 = t7 * k_0_0065 + (t17 * t23 - t19 * t22) - (t17 * t34 - t19 * t33);
     let t49 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - t35;
     let t50 = t11 * k_0_0065 + (t15 * t22 - t17 * t21) - (t15 * t33 - t17 * t32);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -t17,
-            -t28,
-            t29,
-            t35,
-            t30 * t32 - t26 * t34,
-            t27 * t34 - t31 * t32,
-        ],
-        [
-            -(c_yaw * t15 + s_yaw * t19),
-            -(c_yaw * t26 + s_yaw * t30),
-            c_yaw * t27 + s_yaw * t31,
-            t15 * t36 - t17 * t37 - t19 * t38,
-            t26 * t36 - t28 * t37 - t30 * t38,
-            t29 * t37 - t27 * t36 + t31 * t38,
-        ],
-        [zero, zero, zero, t39, t40, t41],
-        [
-            t39,
-            t40,
-            t41,
-            t15 * t42 + t17 * t43 + t19 * t44,
-            t26 * t42 + t28 * t43 + t30 * t44,
-            -(t27 * t42 + t29 * t43 + t31 * t44),
-        ],
-        [
-            t9 * t17 - t7 * t15 - t11 * t19,
-            t9 * t28 - t7 * t26 - t11 * t30,
-            t7 * t27 - t9 * t29 + t11 * t31,
-            t15 * t45 + t17 * t46 + t19 * t47,
-            t26 * t45 + t28 * t46 + t30 * t47,
-            -(t27 * t45 + t29 * t46 + t31 * t47),
-        ],
-        [
-            -(t15 * t15 + t17 * t17 + t19 * t19),
-            -(t15 * t26 + t17 * t28 + t19 * t30),
-            t15 * t27 + t17 * t29 + t19 * t31,
-            t15 * t48 + t17 * t49 + t19 * t50,
-            t26 * t48 + t28 * t49 + t30 * t50,
-            -(t27 * t48 + t29 * t49 + t31 * t50),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-t17, -t28, t29, t35, t30 * t32 - t26 * t34, t27 * t34 - t31 * t32],
+            [
+                -(c_yaw * t15 + s_yaw * t19),
+                -(c_yaw * t26 + s_yaw * t30),
+                c_yaw * t27 + s_yaw * t31,
+                t15 * t36 - t17 * t37 - t19 * t38,
+                t26 * t36 - t28 * t37 - t30 * t38,
+                t29 * t37 - t27 * t36 + t31 * t38,
+            ],
+            [zero, zero, zero, t39, t40, t41],
+            [
+                t39,
+                t40,
+                t41,
+                t15 * t42 + t17 * t43 + t19 * t44,
+                t26 * t42 + t28 * t43 + t30 * t44,
+                -(t27 * t42 + t29 * t43 + t31 * t44),
+            ],
+            [
+                t9 * t17 - t7 * t15 - t11 * t19,
+                t9 * t28 - t7 * t26 - t11 * t30,
+                t7 * t27 - t9 * t29 + t11 * t31,
+                t15 * t45 + t17 * t46 + t19 * t47,
+                t26 * t45 + t28 * t46 + t30 * t47,
+                -(t27 * t45 + t29 * t46 + t31 * t47),
+            ],
+            [
+                -(t15 * t15 + t17 * t17 + t19 * t19),
+                -(t15 * t26 + t17 * t28 + t19 * t30),
+                t15 * t27 + t17 * t29 + t19 * t31,
+                t15 * t48 + t17 * t49 + t19 * t50,
+                t26 * t48 + t28 * t49 + t30 * t50,
+                -(t27 * t48 + t29 * t49 + t31 * t50),
+            ],
+        ]),
+    )
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -337,7 +331,9 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -349,7 +345,9 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -375,40 +373,44 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, t0, t30],
-            [
-                t2,
-                t0,
-                t30,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
-            [
-                -t8,
-                t10,
-                -t12,
-                t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 - t6 * t8 - t13 * k_0_0156,
-            ],
-            [
-                -t16,
-                -t18,
-                -t20,
-                t8 * k_0_0065 + (t18 * t24 - t20 * t23),
-                t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                t12 * k_0_0065 + (t16 * t23 - t18 * t22),
-            ],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t30],
+                [
+                    t2,
+                    t0,
+                    t30,
+                    t4 * t6 - s_pitch * t7,
+                    t4 * t5 - t2 * t7,
+                    t2 * t6 - s_pitch * t5,
+                ],
+                [
+                    -t8,
+                    t10,
+                    -t12,
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [
+                    -t16,
+                    -t18,
+                    -t20,
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t23),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t23 - t18 * t22),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -435,33 +437,41 @@ pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Ma
 }
 /// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [_, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist [omega; v] in frame `yaw` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [_, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
@@ -492,19 +502,23 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
@@ -530,43 +544,51 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::
 }
 /// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist [omega; v] in frame `pitch` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [c_pitch, -s_pitch, zero, zero, zero, zero],
-        [
-            c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
-            c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
-            one,
-            zero,
-            zero,
-            zero,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, -s_pitch, zero, zero, zero, zero],
+            [
+                c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
+                c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
+                one,
+                zero,
+                zero,
+                zero,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
@@ -599,19 +621,23 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t1, zero, t0, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
@@ -640,31 +666,30 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgeb
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            s_yaw * c_pitch,
-            -s_pitch,
-            -(c_yaw * c_pitch),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist [omega; v] in frame `insertion` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -684,35 +709,30 @@ pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t10 = s_yaw * t5;
     let t11 = t8 - t7;
     let t12 = c_yaw * t5;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            c_pitch,
-            zero,
-            s_pitch,
-            t0 * t6 + t2 * t4,
-            t7 - t8,
-            -(t1 * t6 + t3 * t4),
-        ],
-        [
-            c_yaw * t0 - s_yaw * t2,
-            one,
-            t9,
-            c_pitch * t11 - t0 * t10 - t2 * t12,
-            s_yaw * t12 - c_yaw * t10,
-            t1 * t10 + s_pitch * t11 + t3 * t12,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            s_pitch * c_pitch - t0 * t1 - t2 * t3,
-            t9,
-            t1 * t1 + s_pitch * s_pitch + t3 * t3,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, zero, s_pitch, t0 * t6 + t2 * t4, t7 - t8, -(t1 * t6 + t3 * t4)],
+            [
+                c_yaw * t0 - s_yaw * t2,
+                one,
+                t9,
+                c_pitch * t11 - t0 * t10 - t2 * t12,
+                s_yaw * t12 - c_yaw * t10,
+                t1 * t10 + s_pitch * t11 + t3 * t12,
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                s_pitch * c_pitch - t0 * t1 - t2 * t3,
+                t9,
+                t1 * t1 + s_pitch * s_pitch + t3 * t3,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
@@ -750,19 +770,23 @@ pub fn fk_jacobian_insertion<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t4, zero, t0, zero, zero, zero],
-            [zero, zero, zero, t2, t1, t5],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t4, zero, t0, zero, zero, zero],
+                [zero, zero, zero, t2, t1, t5],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
@@ -793,7 +817,9 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::M
 }
 /// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -806,25 +832,29 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> J
     let t4 = s_pitch * q_insertion;
     let t5 = t2 * q_insertion;
     let t6 = -t2;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, t1, t0, t6],
-        [
-            t1,
-            t0,
-            t6,
-            t2 * t4 - s_pitch * t5,
-            t2 * t3 - t1 * t5,
-            t1 * t4 - s_pitch * t3,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t1, t0, t6],
+            [
+                t1,
+                t0,
+                t6,
+                t2 * t4 - s_pitch * t5,
+                t2 * t3 - t1 * t5,
+                t1 * t4 - s_pitch * t3,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist [omega; v] in frame `roll` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
@@ -857,35 +887,30 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Ja
     let t23 = t3 * t5 - s_pitch * t6 - (s_pitch * t15 - t3 * t14);
     let t24 = t3 * t4 - t1 * t6 - t16;
     let t25 = t1 * t5 - s_pitch * t4 + (s_pitch * t13 + t1 * t14);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t10,
-            -t9,
-            s_pitch,
-            t8 * t15 - t12 * t13,
-            t7 * t15 - t11 * t13,
-            -t16,
-        ],
-        [
-            c_yaw * t8 + s_yaw * t12,
-            c_yaw * t7 + s_yaw * t11,
-            s_yaw * t3 - c_yaw * t1,
-            t10 * t18 - t8 * t17 + t12 * t19,
-            t11 * t19 - (t7 * t17 + t9 * t18),
-            t1 * t17 + s_pitch * t18 + t3 * t19,
-        ],
-        [zero, zero, zero, t20, t21, t22],
-        [
-            t20,
-            t21,
-            t22,
-            -(t8 * t23 + t10 * t24 + t12 * t25),
-            t9 * t24 - t7 * t23 - t11 * t25,
-            t1 * t23 - s_pitch * t24 - t3 * t25,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [t10, -t9, s_pitch, t8 * t15 - t12 * t13, t7 * t15 - t11 * t13, -t16],
+            [
+                c_yaw * t8 + s_yaw * t12,
+                c_yaw * t7 + s_yaw * t11,
+                s_yaw * t3 - c_yaw * t1,
+                t10 * t18 - t8 * t17 + t12 * t19,
+                t11 * t19 - (t7 * t17 + t9 * t18),
+                t1 * t17 + s_pitch * t18 + t3 * t19,
+            ],
+            [zero, zero, zero, t20, t21, t22],
+            [
+                t20,
+                t21,
+                t22,
+                -(t8 * t23 + t10 * t24 + t12 * t25),
+                t9 * t24 - t7 * t23 - t11 * t25,
+                t1 * t23 - s_pitch * t24 - t3 * t25,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
@@ -927,26 +952,30 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, t0, t8],
-            [
-                t2,
-                t0,
-                t8,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t8],
+                [
+                    t2,
+                    t0,
+                    t8,
+                    t4 * t6 - s_pitch * t7,
+                    t4 * t5 - t2 * t7,
+                    t2 * t6 - s_pitch * t5,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
+pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
@@ -960,7 +989,9 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalg
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t7 = s_wrist_pitch * k_0_0156;
     let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
@@ -987,7 +1018,9 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalg
 }
 /// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -1007,32 +1040,36 @@ pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N
     let t9 = c_pitch * s_roll;
     let t10 = s_yaw * c_roll + t3 * s_roll;
     let t11 = -t4;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, t2, t0, t11],
-        [
-            t2,
-            t0,
-            t11,
-            t4 * t6 - s_pitch * t7,
-            t4 * t5 - t2 * t7,
-            t2 * t6 - s_pitch * t5,
-        ],
-        [
-            -t8,
-            t9,
-            -t10,
-            t6 * t10 + t7 * t9 - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
-            t7 * t8 + t5 * t10 - c_pitch * c_roll * k_0_0156,
-            t5 * t9 - t6 * t8 - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t11],
+            [
+                t2,
+                t0,
+                t11,
+                t4 * t6 - s_pitch * t7,
+                t4 * t5 - t2 * t7,
+                t2 * t6 - s_pitch * t5,
+            ],
+            [
+                -t8,
+                t9,
+                -t10,
+                t6 * t10 + t7 * t9 - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                t7 * t8 + t5 * t10 - c_pitch * c_roll * k_0_0156,
+                t5 * t9 - t6 * t8 - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist [omega; v] in frame `wrist_pitch` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -1053,7 +1090,9 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t2 * s_roll;
     let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
@@ -1079,42 +1118,37 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]
     let t35 = t5 * t11 + t6 * t9 - t8 * k_0_0156 + (t11 * t22 + t9 * t23);
     let t36 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t25 - t24);
     let t37 = t4 * t9 - t5 * t7 - t12 * k_0_0156 - (t9 * t21 + t7 * t22);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t18,
-            t17,
-            -t9,
-            t16 * t23 - t20 * t21,
-            t15 * t23 - t19 * t21,
-            t24 - t25,
-        ],
-        [
-            c_yaw * t16 + s_yaw * t20,
-            c_yaw * t15 + s_yaw * t19,
-            c_yaw * t7 + s_yaw * t11,
-            t18 * t27 - t16 * t26 + t20 * t28,
-            t17 * t27 - t15 * t26 + t19 * t28,
-            t11 * t28 - (t7 * t26 + t9 * t27),
-        ],
-        [zero, zero, zero, t29, t30, t31],
-        [
-            t29,
-            t30,
-            t31,
-            -(t16 * t32 + t18 * t33 + t20 * t34),
-            -(t15 * t32 + t17 * t33 + t19 * t34),
-            t9 * t33 - t7 * t32 - t11 * t34,
-        ],
-        [
-            t7 * t16 - t9 * t18 + t11 * t20,
-            t7 * t15 - t9 * t17 + t11 * t19,
-            t7 * t7 + t9 * t9 + t11 * t11,
-            -(t16 * t35 + t18 * t36 + t20 * t37),
-            -(t15 * t35 + t17 * t36 + t19 * t37),
-            t9 * t36 - t7 * t35 - t11 * t37,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [t18, t17, -t9, t16 * t23 - t20 * t21, t15 * t23 - t19 * t21, t24 - t25],
+            [
+                c_yaw * t16 + s_yaw * t20,
+                c_yaw * t15 + s_yaw * t19,
+                c_yaw * t7 + s_yaw * t11,
+                t18 * t27 - t16 * t26 + t20 * t28,
+                t17 * t27 - t15 * t26 + t19 * t28,
+                t11 * t28 - (t7 * t26 + t9 * t27),
+            ],
+            [zero, zero, zero, t29, t30, t31],
+            [
+                t29,
+                t30,
+                t31,
+                -(t16 * t32 + t18 * t33 + t20 * t34),
+                -(t15 * t32 + t17 * t33 + t19 * t34),
+                t9 * t33 - t7 * t32 - t11 * t34,
+            ],
+            [
+                t7 * t16 - t9 * t18 + t11 * t20,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                t7 * t7 + t9 * t9 + t11 * t11,
+                -(t16 * t35 + t18 * t36 + t20 * t37),
+                -(t15 * t35 + t17 * t36 + t19 * t37),
+                t9 * t36 - t7 * t35 - t11 * t37,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
@@ -1143,7 +1177,9 @@ pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
@@ -1171,41 +1207,38 @@ pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, t0, t21],
-            [
-                t2,
-                t0,
-                t21,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
-            [
-                t19,
-                t10,
-                t20,
-                t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 - t6 * t8 - t13 * k_0_0156,
-            ],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t21],
+                [
+                    t2,
+                    t0,
+                    t21,
+                    t4 * t6 - s_pitch * t7,
+                    t4 * t5 - t2 * t7,
+                    t2 * t6 - s_pitch * t5,
+                ],
+                [
+                    t19,
+                    t10,
+                    t20,
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> ::nalgebra::Matrix4<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
@@ -1222,13 +1255,17 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgeb
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t10 = s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -1238,20 +1275,17 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgeb
         -(t4 * c_wrist_yaw + t12 * s_wrist_yaw),
         -t17,
         -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
-        t1 * q_insertion - (t5 * t10 + t1 * t11)
-            + (t4 * t15 + t12 * t16)
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
             + t17 * k_0_006500000000000002,
         -(t13 * s_wrist_yaw - t6 * c_wrist_yaw),
         -t18,
         -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion
-            + (t13 * t16 - t6 * t15)
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
             + t18 * k_0_006500000000000002,
         -(t8 * c_wrist_yaw + t14 * s_wrist_yaw),
         -t19,
         -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
-        t3 * t11 - t9 * t10 - t3 * q_insertion
-            + (t8 * t15 + t14 * t16)
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16)
             + t19 * k_0_006500000000000002,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1261,7 +1295,9 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> ::nalgeb
 }
 /// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
+pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
@@ -1284,7 +1320,9 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N])
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1294,47 +1332,44 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N])
     let t20 = s_pitch * t15 - t11 * t14 - t6;
     let t21 = t4 * t15 - t13 * t14 - t7;
     let t22 = -t4;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, t2, t0, t22],
-        [
-            t2,
-            t0,
-            t22,
-            t4 * t6 - s_pitch * t7,
-            t4 * t5 - t2 * t7,
-            t2 * t6 - s_pitch * t5,
-        ],
-        [
-            -t8,
-            t10,
-            -t12,
-            t6 * t12 + t7 * t10 - t9 * k_0_0156,
-            t7 * t8 + t5 * t12 - t11 * k_0_0156,
-            t5 * t10 - t6 * t8 - t13 * k_0_0156,
-        ],
-        [
-            -t16,
-            -t17,
-            -t18,
-            t8 * k_0_0065 + (t17 * t21 - t18 * t20),
-            t18 * t19 - t16 * t21 - t10 * k_0_0065,
-            t12 * k_0_0065 + (t16 * t20 - t17 * t19),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t22],
+            [
+                t2,
+                t0,
+                t22,
+                t4 * t6 - s_pitch * t7,
+                t4 * t5 - t2 * t7,
+                t2 * t6 - s_pitch * t5,
+            ],
+            [
+                -t8,
+                t10,
+                -t12,
+                t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                t5 * t10 - t6 * t8 - t13 * k_0_0156,
+            ],
+            [
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t21 - t18 * t20),
+                t18 * t19 - t16 * t21 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t20 - t17 * t19),
+            ],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist [omega; v] in frame `wrist_yaw` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
-pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) -> Jacobian<T> {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
+    q: &[T; N],
+) -> Jacobian<T> {
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
@@ -1355,7 +1390,9 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t10 = c_pitch * c_roll;
     let t11 = s_yaw * c_roll + t2 * s_roll;
     let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t13 = s_wrist_pitch * k_0_0156;
     let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
@@ -1367,7 +1404,9 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t21 = t4 - (t8 * t13 + t1 * t14);
     let t22 = s_pitch * t14 - t10 * t13 - t5;
     let t23 = t3 * t14 - t12 * t13 - t6;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t24 = s_wrist_yaw * k_0_0065;
     let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
@@ -1396,63 +1435,51 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(q: &[T; N]) 
     let t49 = t7 * k_0_0065 + (t17 * t23 - t19 * t22) - (t17 * t34 - t19 * t33);
     let t50 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - (t36 - t35);
     let t51 = t11 * k_0_0065 + (t15 * t22 - t17 * t21) - (t15 * t33 - t17 * t32);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t28,
-            t29,
-            t17,
-            t26 * t34 - t30 * t32,
-            t27 * t34 - t31 * t32,
-            t35 - t36,
-        ],
-        [
-            c_yaw * t26 + s_yaw * t30,
-            c_yaw * t27 + s_yaw * t31,
-            c_yaw * t15 + s_yaw * t19,
-            t28 * t38 - t26 * t37 + t30 * t39,
-            t29 * t38 - t27 * t37 + t31 * t39,
-            t17 * t38 - t15 * t37 + t19 * t39,
-        ],
-        [zero, zero, zero, t40, t41, t42],
-        [
-            t40,
-            t41,
-            t42,
-            -(t26 * t43 + t28 * t44 + t30 * t45),
-            -(t27 * t43 + t29 * t44 + t31 * t45),
-            -(t15 * t43 + t17 * t44 + t19 * t45),
-        ],
-        [
-            t7 * t26 - t9 * t28 + t11 * t30,
-            t7 * t27 - t9 * t29 + t11 * t31,
-            t7 * t15 - t9 * t17 + t11 * t19,
-            -(t26 * t46 + t28 * t47 + t30 * t48),
-            -(t27 * t46 + t29 * t47 + t31 * t48),
-            -(t15 * t46 + t17 * t47 + t19 * t48),
-        ],
-        [
-            t15 * t26 + t17 * t28 + t19 * t30,
-            t15 * t27 + t17 * t29 + t19 * t31,
-            t15 * t15 + t17 * t17 + t19 * t19,
-            -(t26 * t49 + t28 * t50 + t30 * t51),
-            -(t27 * t49 + t29 * t50 + t31 * t51),
-            -(t15 * t49 + t17 * t50 + t19 * t51),
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [t28, t29, t17, t26 * t34 - t30 * t32, t27 * t34 - t31 * t32, t35 - t36],
+            [
+                c_yaw * t26 + s_yaw * t30,
+                c_yaw * t27 + s_yaw * t31,
+                c_yaw * t15 + s_yaw * t19,
+                t28 * t38 - t26 * t37 + t30 * t39,
+                t29 * t38 - t27 * t37 + t31 * t39,
+                t17 * t38 - t15 * t37 + t19 * t39,
+            ],
+            [zero, zero, zero, t40, t41, t42],
+            [
+                t40,
+                t41,
+                t42,
+                -(t26 * t43 + t28 * t44 + t30 * t45),
+                -(t27 * t43 + t29 * t44 + t31 * t45),
+                -(t15 * t43 + t17 * t44 + t19 * t45),
+            ],
+            [
+                t7 * t26 - t9 * t28 + t11 * t30,
+                t7 * t27 - t9 * t29 + t11 * t31,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                -(t26 * t46 + t28 * t47 + t30 * t48),
+                -(t27 * t46 + t29 * t47 + t31 * t48),
+                -(t15 * t46 + t17 * t47 + t19 * t48),
+            ],
+            [
+                t15 * t26 + t17 * t28 + t19 * t30,
+                t15 * t27 + t17 * t29 + t19 * t31,
+                t15 * t15 + t17 * t17 + t19 * t19,
+                -(t26 * t49 + t28 * t50 + t30 * t51),
+                -(t27 * t49 + t29 * t50 + t31 * t51),
+                -(t15 * t49 + t17 * t50 + t19 * t51),
+            ],
+        ]),
+    )
 }
 /// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
 #[inline]
 pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    let [
-        q_yaw,
-        q_pitch,
-        q_insertion,
-        q_roll,
-        q_wrist_pitch,
-        q_wrist_yaw,
-    ] = *q;
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
@@ -1475,7 +1502,9 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_pitch);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1487,7 +1516,9 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_wrist_yaw);
+    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_yaw,
+    );
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -1516,35 +1547,37 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, t0, t33],
-            [
-                t2,
-                t0,
-                t33,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
-            [
-                -t8,
-                t10,
-                -t12,
-                t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 - t6 * t8 - t13 * k_0_0156,
-            ],
-            [
-                t30,
-                t31,
-                t32,
-                t8 * k_0_0065 + (t18 * t24 - t20 * t23),
-                t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                t12 * k_0_0065 + (t16 * t23 - t18 * t22),
-            ],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t33],
+                [
+                    t2,
+                    t0,
+                    t33,
+                    t4 * t6 - s_pitch * t7,
+                    t4 * t5 - t2 * t7,
+                    t2 * t6 - s_pitch * t5,
+                ],
+                [
+                    -t8,
+                    t10,
+                    -t12,
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [
+                    t30,
+                    t31,
+                    t32,
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t23),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t23 - t18 * t22),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

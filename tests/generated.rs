@@ -10,8 +10,11 @@ use nalgebra::{DMatrix, Matrix4, SMatrix};
 use poekin::{JacobianKind, Robot};
 use poekin_codegen::{SpecSource, generate_to_string};
 
+// rustfmt must not touch the golden files: they are prettyplease output, byte for byte.
+#[rustfmt::skip]
 #[path = "../generated/psm.rs"]
 mod golden_psm;
+#[rustfmt::skip]
 #[path = "../generated/psm_classic.rs"]
 mod golden_psm_classic;
 
