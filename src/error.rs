@@ -38,6 +38,24 @@ pub enum EvalError {
         /// Frame names.
         known: String,
     },
+    /// A batch's output slices do not match its configurations.
+    #[error("batch of {configurations} configurations given {outputs} output slots")]
+    BatchLength {
+        /// Number of configurations.
+        configurations: usize,
+        /// Length of an output slice.
+        outputs: usize,
+    },
+    /// A joint value of one configuration of a batch is NaN or infinite.
+    #[error("batch configuration {configuration}: joint value q[{index}] is not finite: {value}")]
+    BatchNotFinite {
+        /// Index of the configuration in the batch.
+        configuration: usize,
+        /// Index into q.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// The spec has no DH table, or no DH row for this frame.
     #[error("{0}")]
     NoDh(String),

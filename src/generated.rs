@@ -6,6 +6,7 @@ use std::hint::black_box;
 
 use nalgebra::{Matrix4, Matrix6xX};
 
+use crate::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use crate::bench::{Timing, time_per_call};
 
 /// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
@@ -22,7 +23,7 @@ pub mod psm_classic {
 pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
 
 /// Times `fk`, `jacobian_space`, `fk_jacobian` of a frame over configurations.
-type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 3]>;
+type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 5]>;
 
 /// A compiled-in robot, seen through f64 slices.
 #[derive(Debug, Clone, Copy)]
@@ -53,8 +54,10 @@ impl Compiled {
     }
 
     /// Median time per call (ns) of the generated `fk`, `jacobian_space` and `fk_jacobian` of
-    /// `frame` over `qs`, called with fixed-size arrays (no conversion in the timed loop).
-    pub fn bench(&self, frame: usize, qs: &[Vec<f64>], passes: usize) -> Option<[Timing; 3]> {
+    /// `frame` over `qs`, called with fixed-size arrays (no conversion in the timed loop), then
+    /// the time per configuration of batched `fk` and `fk_jacobian` in 4 SIMD lanes
+    /// ([`crate::batch`], gathering and scattering included).
+    pub fn bench(&self, frame: usize, qs: &[Vec<f64>], passes: usize) -> Option<[Timing; 5]> {
         (self.bench)(frame, qs, passes)
     }
 
@@ -87,21 +90,38 @@ macro_rules! compiled {
                     .collect::<Option<_>>()?;
                 $m::fk(f, &arrays[0])?;
                 let n = arrays.len();
+                let mut poses = vec![Matrix4::zeros(); n];
+                let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); n];
+                let zero = || (Matrix4::zeros(), $m::Jacobian::<F64x4>::zeros());
+                let scalar = |run: &dyn Fn(&[f64; $m::N])| {
+                    time_per_call(n, passes, || arrays.iter().for_each(|q| run(black_box(q))))
+                };
                 Some([
-                    time_per_call(n, passes, || {
-                        arrays.iter().for_each(|q| {
-                            black_box($m::fk(f, black_box(q)));
-                        })
+                    scalar(&|q| {
+                        black_box($m::fk(f, q));
+                    }),
+                    scalar(&|q| {
+                        black_box($m::jacobian_space(f, q));
+                    }),
+                    scalar(&|q| {
+                        black_box($m::fk_jacobian(f, q));
                     }),
                     time_per_call(n, passes, || {
-                        arrays.iter().for_each(|q| {
-                            black_box($m::jacobian_space(f, black_box(q)));
-                        })
+                        let _ = fk_batch(
+                            |q| $m::fk(f, q).unwrap_or_else(Matrix4::zeros),
+                            black_box(&arrays),
+                            &mut poses,
+                        );
+                        black_box(&poses);
                     }),
                     time_per_call(n, passes, || {
-                        arrays.iter().for_each(|q| {
-                            black_box($m::fk_jacobian(f, black_box(q)));
-                        })
+                        let _ = fk_jacobian_batch(
+                            |q| $m::fk_jacobian(f, q).unwrap_or_else(zero),
+                            black_box(&arrays),
+                            &mut poses,
+                            &mut jacobians,
+                        );
+                        black_box(&jacobians);
                     }),
                 ])
             },

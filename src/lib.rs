@@ -4,6 +4,7 @@
 // size is irrelevant next to the clarity of a plain struct.
 #![allow(clippy::result_large_err)]
 
+pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod dh_eval;

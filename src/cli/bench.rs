@@ -25,12 +25,19 @@ pub(crate) fn run(
     let generated = compiled_for(&robot, spec);
     match &generated {
         Ok(c) => {
-            let [fk, js, fkj] = c
+            let [fk, js, fkj, bfk, bfkj] = c
                 .bench(f, &qs, passes)
                 .ok_or("internal error: generated bench refused")?;
             for (function, timing) in [("fk", fk), ("jacobian_space", js), ("fk_jacobian", fkj)] {
                 rows.push(Row {
                     engine: "generated",
+                    function: function.into(),
+                    timing,
+                });
+            }
+            for (function, timing) in [("fk", bfk), ("fk_jacobian", bfkj)] {
+                rows.push(Row {
+                    engine: "simd_x4",
                     function: function.into(),
                     timing,
                 });

@@ -1,0 +1,91 @@
+//! Batched SIMD evaluation (four lanes, vectorised sin/cos) against the scalar generated code
+//! and the runtime evaluator, at 1e-12, including a last chunk shorter than four.
+
+mod common;
+
+use common::*;
+use nalgebra::Matrix4;
+use poekin::EvalError;
+use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
+use poekin::generated::{psm, psm_classic};
+
+macro_rules! batch_agrees {
+    ($m:ident, $spec:expr) => {{
+        let robot = robot($spec);
+        let mut rng = Rng(99);
+        // 10 003 configurations: the last chunk has three.
+        let qs: Vec<[f64; $m::N]> = (0..10_003)
+            .map(|_| rng.q_within_limits(&robot).try_into().unwrap())
+            .collect();
+        for f in 0..$m::FRAMES.len() {
+            let mut poses = vec![Matrix4::zeros(); qs.len()];
+            let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); qs.len()];
+            fk_jacobian_batch(
+                |q| $m::fk_jacobian::<F64x4>(f, q).unwrap(),
+                &qs,
+                &mut poses,
+                &mut jacobians,
+            )
+            .unwrap();
+            let mut only_poses = vec![Matrix4::zeros(); qs.len()];
+            fk_batch(|q| $m::fk::<F64x4>(f, q).unwrap(), &qs, &mut only_poses).unwrap();
+            let mut worst = 0.0f64;
+            for (k, q) in qs.iter().enumerate() {
+                let t = robot.fk(f, q).unwrap();
+                let js = robot.jacobian_space(f, q).unwrap();
+                worst = worst
+                    .max((poses[k] - t).abs().max())
+                    .max((only_poses[k] - t).abs().max())
+                    .max(
+                        (nalgebra::Matrix6xX::from_column_slice(jacobians[k].as_slice()) - js)
+                            .abs()
+                            .max(),
+                    );
+            }
+            assert!(
+                worst <= 1e-12,
+                "{} frame {}: {worst:e}",
+                $spec,
+                $m::FRAMES[f]
+            );
+        }
+    }};
+}
+
+#[test]
+fn batch_equals_scalar_psm_classic() {
+    batch_agrees!(psm_classic, "psm-spec/psm-classic.toml");
+}
+
+#[test]
+fn batch_equals_scalar_psm() {
+    batch_agrees!(psm, "psm-spec/psm.toml");
+}
+
+#[test]
+fn batch_rejects_bad_input() {
+    let qs = vec![[0.0; 6]; 5];
+    let mut poses = vec![Matrix4::zeros(); 4];
+    let err = fk_batch(psm_classic::fk_tool_tip::<F64x4>, &qs, &mut poses).unwrap_err();
+    assert_eq!(
+        err,
+        EvalError::BatchLength {
+            configurations: 5,
+            outputs: 4
+        }
+    );
+    let mut qs = vec![[0.0; 6]; 4];
+    qs[2][3] = f64::NAN;
+    let err = fk_batch(psm_classic::fk_tool_tip::<F64x4>, &qs, &mut poses).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            EvalError::BatchNotFinite {
+                configuration: 2,
+                index: 3,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+}
