@@ -384,3 +384,19 @@ fn parallelogram_fold_is_exact() {
         assert!((t - robot.fk(tool, &q).unwrap()).abs().max() < 1e-13);
     }
 }
+
+/// The same generated code runs on f32: a coarser but consistent answer.
+#[test]
+fn generated_code_runs_on_f32() {
+    let robot = robot("psm-spec/psm-classic.toml");
+    let mut rng = Rng(3);
+    for _ in 0..1000 {
+        let q = rng.q_within_limits(&robot);
+        let q64: [f64; 6] = q.clone().try_into().unwrap();
+        let q32: [f32; 6] = q64.map(|x| x as f32);
+        let (t32, j32) = golden_psm_classic::fk_jacobian_tool_tip(&q32);
+        let (t64, j64) = golden_psm_classic::fk_jacobian_tool_tip(&q64);
+        assert!((t32.map(f64::from) - t64).abs().max() < 1e-5);
+        assert!((j32.map(f64::from) - j64).abs().max() < 1e-5);
+    }
+}
