@@ -196,12 +196,7 @@ fn golden_psm_every_frame_matches_reference() {
     for e in load_reference("wang_tree_allframes_public.json") {
         let q: [f64; g::N] = vec_f64(&e["q"]).try_into().unwrap();
         for (name, t_ref) in e["frames"].as_object().unwrap() {
-            let ours = match name.as_str() {
-                "TOOL" => "tool",
-                "L_6" => "jaw1",
-                "L_7" => "jaw2",
-                other => other,
-            };
+            let ours = wang_frame_in_psm_toml(name);
             let f = g::FRAMES.iter().position(|n| *n == ours).unwrap();
             let t: Matrix4<f64> = g::fk(f, &q).unwrap();
             assert!(max_diff(&dyn4(&t), &matrix(t_ref)) <= TOL, "{name}");

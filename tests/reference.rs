@@ -102,12 +102,7 @@ fn wang_every_frame_matches_reference() {
     for e in &entries {
         let q = vec_f64(&e["q"]);
         for (name, t_ref) in e["frames"].as_object().unwrap() {
-            let ours = match name.as_str() {
-                "TOOL" => "tool",
-                "L_6" => "jaw1",
-                "L_7" => "jaw2",
-                other => other,
-            };
+            let ours = wang_frame_in_psm_toml(name);
             let f = robot.frame(Some(ours)).unwrap();
             for engine in [Engine::Runtime, Engine::Dh] {
                 let d = max_diff(

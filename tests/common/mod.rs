@@ -75,3 +75,13 @@ impl Rng {
             .collect()
     }
 }
+
+/// The name in `psm-spec/psm.toml` of a frame of Wang's tree as the reference files name it.
+pub fn wang_frame_in_psm_toml(name: &str) -> &str {
+    match name {
+        "TOOL" => "tool",
+        "L_6" => "jaw1",
+        "L_7" => "jaw2",
+        other => other,
+    }
+}
