@@ -7,6 +7,7 @@
 pub mod cli;
 pub mod dh_eval;
 pub mod error;
+pub mod ik;
 pub mod poe;
 pub mod robot;
 

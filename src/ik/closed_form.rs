@@ -1,0 +1,808 @@
+//! Closed-form IK of remote-centre-of-motion (RCM) arms such as the dVRK PSM, derived from
+//! the model's screws (no PSM numbers are built in).
+//!
+//! Structure required (checked by [`ClosedForm::new`]): the frame's path is six groups of
+//! screws, each driven by one joint with one gain, of kinds R R P R R R:
+//!
+//! 1. two revolute axes (u1, u2) meeting at a point C, the RCM; a group of parallel screws
+//!    (the parallelogram's L_20, L_22, L_24 with gains +1, -1, +1) counts as one axis when its
+//!    product is a pure rotation about one fixed axis, which is verified numerically;
+//! 2. a prismatic insertion along d;
+//! 3. a roll axis parallel to d through C (the shaft);
+//! 4. a wrist-pitch axis perpendicular to the shaft, meeting it at the wrist point W0
+//!    (W0 = C + lambda0 d at home);
+//! 5. a wrist-yaw axis perpendicular to the wrist-pitch axis, their common normal (length a,
+//!    from W0 to its foot Y0 on the yaw axis) starting on the shaft.
+//!
+//! Solution (rotations `R_k = rot(u_k, theta_k)` about the home axes; `R_T = R1 R2 R4 R5 R6
+//! R_M`): the wrist-yaw axis and Y are fixed in the tool frame, so the target gives them; the
+//! common normal lies in the plane of the yaw axis and C, perpendicular to the yaw axis, so
+//! `W = Y ± a n`; `W - C = (lambda0 + theta3) R1 R2 d` gives the insertion (both signs) and,
+//! by Paden–Kahan subproblem 2 on d, yaw and pitch; subproblem 2 on the wrist-yaw direction
+//! gives roll and wrist pitch; subproblem 1 gives wrist yaw. Every branch and every 2π-shifted
+//! copy within the limits is kept, checked by FK (pose error <= 1e-9) and sorted by distance
+//! to q0. At the singularity W = C (PSM: insertion 0.0156 m) the solutions form a continuum;
+//! those with roll = q0's roll (or, failing that, the first roll of a 16-point grid that
+//! works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`) keep
+//! q0's value, clamped into their limits.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Matrix3, Matrix4, Vector3};
+use poekin_codegen::model::{Gain, JointKind, Model};
+use poekin_codegen::se3;
+
+use super::log::{
+    Angle, pose_error, rot, subproblem1, subproblem1_sc, subproblem2, subproblem2_sc, subproblem2_z,
+};
+use super::{Failure, IkError, IkResult, Kinematics, translation};
+
+/// Tolerance of the structural checks (m for distances, dimensionless for angles' cosines).
+pub const STRUCTURE_TOL: f64 = 1e-9;
+/// Largest pose error (m and rad) of an accepted solution, checked by FK.
+pub const VERIFY_TOL: f64 = 1e-9;
+/// Slack on the joint limits for computed values (then clamped into the limits).
+const LIMIT_SLACK: f64 = 1e-9;
+
+/// One effective joint of the six: `theta = gain * q[joint] + offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Axis {
+    joint: usize,
+    gain: f64,
+    offset: f64,
+    /// Direction (revolute: axis; prismatic: translation direction).
+    u: Vector3<f64>,
+    /// A point on the axis (revolute).
+    p: Vector3<f64>,
+}
+
+/// The closed-form solver of one frame of a model with the RCM structure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedForm {
+    axes: [Axis; 6],
+    c: Vector3<f64>,
+    lambda0: f64,
+    /// Signed angle from d to n0 about the wrist-pitch axis, at home.
+    beta0: f64,
+    /// Sign of `u5 · (n0 × u6)` at home.
+    s0: f64,
+    n0: Vector3<f64>,
+    a: f64,
+    y0_tool: Vector3<f64>,
+    u6_tool: Vector3<f64>,
+    rm: Matrix3<f64>,
+    passive: Vec<usize>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+/// All closed-form solutions of one target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solutions {
+    /// Every verified solution within the limits, nearest to q0 first.
+    pub solutions: Vec<Vec<f64>>,
+    /// Why there is none (when `solutions` is empty).
+    pub failure: Option<Failure>,
+}
+
+fn unsupported<T>(msg: impl Into<String>) -> Result<T, IkError> {
+    Err(IkError::Unsupported(msg.into()))
+}
+
+/// Closest points of two lines `(p1, u1)`, `(p2, u2)` (unit directions, not parallel).
+fn closest(
+    p1: &Vector3<f64>,
+    u1: &Vector3<f64>,
+    p2: &Vector3<f64>,
+    u2: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let r = p2 - p1;
+    let b = u1.dot(u2);
+    let den = 1.0 - b * b;
+    let (d1, d2) = (u1.dot(&r), u2.dot(&r));
+    let s = (d1 - b * d2) / den;
+    let t = (b * d1 - d2) / den;
+    (p1 + u1 * s, p2 + u2 * t)
+}
+
+fn line_distance(x: &Vector3<f64>, p: &Vector3<f64>, u: &Vector3<f64>) -> f64 {
+    let r = x - p;
+    (r - u * u.dot(&r)).norm()
+}
+
+/// The value of a screw group of parallel revolute screws at joint value `q`.
+fn group_transform(model: &Model, screws: &[usize], q: f64) -> Matrix4<f64> {
+    let mut t = Matrix4::identity();
+    for &i in screws {
+        let s = &model.screws[i];
+        let theta = s.offset + s.drive[0].gain * q;
+        t *= se3::exp_screw(&s.omega, &s.v, theta);
+    }
+    t
+}
+
+fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, IkError> {
+    let first = &model.screws[screws[0]];
+    let joint = first.drive[0].joint;
+    let (lo, hi) = (model.joints[joint].lower, model.joints[joint].upper);
+    if first.kind == JointKind::Prismatic {
+        let mut dv = Vector3::zeros();
+        let mut ov = Vector3::zeros();
+        for &i in screws {
+            let s = &model.screws[i];
+            dv += s.v * s.drive[0].gain;
+            ov += s.v * s.offset;
+        }
+        let g = dv.norm();
+        if g < 1e-12 {
+            return unsupported(format!("the {name} screws cancel out (no net translation)"));
+        }
+        let u = dv / g;
+        if (ov - u * u.dot(&ov)).norm() > STRUCTURE_TOL {
+            return unsupported(format!(
+                "the {name} offsets translate off the insertion direction"
+            ));
+        }
+        return Ok(Axis {
+            joint,
+            gain: g,
+            offset: u.dot(&ov),
+            u,
+            p: Vector3::zeros(),
+        });
+    }
+    let u = first.omega;
+    let (mut gain, mut offset) = (0.0, 0.0);
+    for &i in screws {
+        let s = &model.screws[i];
+        let sigma = s.omega.dot(&u);
+        if (s.omega - u * sigma).norm() > STRUCTURE_TOL {
+            return unsupported(format!(
+                "the screws of the {name} group ({}) are not parallel",
+                names(model, screws)
+            ));
+        }
+        gain += sigma * s.drive[0].gain;
+        offset += sigma * s.offset;
+    }
+    if gain.abs() < 1e-12 {
+        return unsupported(format!(
+            "the {name} group ({}) has no net rotation",
+            names(model, screws)
+        ));
+    }
+    if screws.len() == 1 {
+        return Ok(Axis {
+            joint,
+            gain,
+            offset,
+            u,
+            p: first.omega.cross(&first.v),
+        });
+    }
+    // The group must be one rotation about a fixed axis: find the axis from the product at
+    // net angle 1 rad, then check it at other joint values.
+    let t = group_transform(model, screws, (1.0 - offset) / gain);
+    let tr = translation(&t);
+    if u.dot(&tr).abs() > STRUCTURE_TOL {
+        return unsupported(format!(
+            "the {name} group ({}) is not a pure rotation (it translates along its axis)",
+            names(model, screws)
+        ));
+    }
+    let r = t.fixed_view::<3, 3>(0, 0).into_owned();
+    let a = Matrix3::identity() - r + u * u.transpose();
+    let Some(ainv) = a.try_inverse() else {
+        return unsupported(format!("the {name} group axis cannot be found"));
+    };
+    let p = ainv * tr;
+    for k in 0..=8 {
+        let q = lo + (hi - lo) * k as f64 / 8.0;
+        let th = gain * q + offset;
+        let expect = se3::exp_screw(&u, &(-u.cross(&p)), th);
+        let got = group_transform(model, screws, q);
+        let d = (expect - got).abs().max();
+        if d > STRUCTURE_TOL {
+            return unsupported(format!(
+                "the {name} group ({}) is not one rotation about a fixed axis (off by {d:.2e} at q = {q})",
+                names(model, screws)
+            ));
+        }
+    }
+    Ok(Axis {
+        joint,
+        gain,
+        offset,
+        u,
+        p,
+    })
+}
+
+fn names(model: &Model, screws: &[usize]) -> String {
+    screws
+        .iter()
+        .map(|&i| model.screws[i].name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl ClosedForm {
+    /// Analyses `frame` of `model`; fails with [`IkError::Unsupported`] and the reason when
+    /// the frame does not have the RCM structure described in the module documentation.
+    pub fn new(model: &Model, frame: usize) -> Result<ClosedForm, IkError> {
+        let Some(f) = model.frames.get(frame) else {
+            return unsupported(format!("no frame #{frame}"));
+        };
+        let fname = &f.name;
+        // Consecutive screws with the same drive form one group.
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut drives: Vec<&Vec<Gain>> = Vec::new();
+        for &i in &f.path {
+            let s = &model.screws[i];
+            if s.drive.len() != 1 {
+                return unsupported(format!(
+                    "screw {:?} on the path of frame {fname:?} is driven by {} joints; the closed form needs one joint per axis",
+                    s.name,
+                    s.drive.len()
+                ));
+            }
+            let same = groups.last().is_some()
+                && drives
+                    .last()
+                    .is_some_and(|d| d[0].joint == s.drive[0].joint)
+                && model.screws[*groups.last().unwrap().last().unwrap()].kind == s.kind;
+            if same {
+                groups.last_mut().unwrap().push(i);
+            } else {
+                groups.push(vec![i]);
+                drives.push(&s.drive);
+            }
+        }
+        let kinds: Vec<JointKind> = groups.iter().map(|g| model.screws[g[0]].kind).collect();
+        use JointKind::{Prismatic as P, Revolute as R};
+        if kinds != [R, R, P, R, R, R] {
+            let k: Vec<&str> = kinds
+                .iter()
+                .map(|k| if *k == R { "R" } else { "P" })
+                .collect();
+            return unsupported(format!(
+                "frame {fname:?} has joint axes {} along its path; the closed form needs R R P R R R (yaw, pitch, insertion, roll, wrist pitch, wrist yaw)",
+                k.join(" ")
+            ));
+        }
+        let roles = [
+            "yaw",
+            "pitch",
+            "insertion",
+            "roll",
+            "wrist pitch",
+            "wrist yaw",
+        ];
+        let mut axes = [Axis {
+            joint: 0,
+            gain: 1.0,
+            offset: 0.0,
+            u: Vector3::zeros(),
+            p: Vector3::zeros(),
+        }; 6];
+        for k in 0..6 {
+            axes[k] = effective_axis(model, &groups[k], roles[k])?;
+        }
+        for i in 0..6 {
+            for j in 0..i {
+                if axes[i].joint == axes[j].joint {
+                    return unsupported(format!(
+                        "joint {:?} drives two of the six axes",
+                        model.joints[axes[i].joint].name
+                    ));
+                }
+            }
+        }
+        let [a1, a2, a3, a4, a5, a6] = axes;
+        let tol = STRUCTURE_TOL;
+        if a1.u.cross(&a2.u).norm() < 1e-6 {
+            return unsupported("the yaw and pitch axes are parallel");
+        }
+        let (c1, c2) = closest(&a1.p, &a1.u, &a2.p, &a2.u);
+        if (c1 - c2).norm() > tol {
+            return unsupported(format!(
+                "the yaw and pitch axes do not intersect (they pass {:.3e} m apart): no remote centre of motion",
+                (c1 - c2).norm()
+            ));
+        }
+        let c = (c1 + c2) * 0.5;
+        let d = a3.u;
+        if a4.u.cross(&d).norm() > tol {
+            return unsupported("the roll axis is not parallel to the insertion");
+        }
+        let miss = line_distance(&c, &a4.p, &a4.u);
+        if miss > tol {
+            return unsupported(format!(
+                "the shaft (roll axis) misses the remote centre of motion by {miss:.3e} m"
+            ));
+        }
+        if a5.u.dot(&a4.u).abs() > tol {
+            return unsupported("the wrist-pitch axis is not perpendicular to the shaft");
+        }
+        let (w5, w4) = closest(&a5.p, &a5.u, &c, &a4.u);
+        if (w5 - w4).norm() > tol {
+            return unsupported(format!(
+                "the wrist-pitch axis does not meet the shaft (misses by {:.3e} m)",
+                (w5 - w4).norm()
+            ));
+        }
+        let w0 = w4;
+        let lambda0 = (w0 - c).dot(&d);
+        if a6.u.dot(&a5.u).abs() > tol {
+            return unsupported("the wrist-yaw axis is not perpendicular to the wrist-pitch axis");
+        }
+        let (f5, y0) = closest(&a5.p, &a5.u, &a6.p, &a6.u);
+        if (f5 - w0).norm() > tol {
+            return unsupported(format!(
+                "the common normal of the wrist axes does not start on the shaft (off by {:.3e} m)",
+                (f5 - w0).norm()
+            ));
+        }
+        let n0 = y0 - w0;
+        let a = n0.norm();
+        let (a, n0) = if a < tol {
+            (0.0, Vector3::zeros())
+        } else {
+            (a, n0)
+        };
+        let beta0 = a5.u.dot(&d.cross(&n0)).atan2(d.dot(&n0));
+        let s0 = if a5.u.dot(&n0.cross(&a6.u)) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let rm = f.home.fixed_view::<3, 3>(0, 0).into_owned();
+        let pm = translation(&f.home);
+        let used: Vec<usize> = axes.iter().map(|x| x.joint).collect();
+        Ok(ClosedForm {
+            axes,
+            c,
+            lambda0,
+            beta0,
+            s0,
+            n0,
+            a,
+            y0_tool: rm.transpose() * (y0 - pm),
+            u6_tool: rm.transpose() * a6.u,
+            rm,
+            passive: (0..model.dof()).filter(|j| !used.contains(j)).collect(),
+            lower: model.joints.iter().map(|j| j.lower).collect(),
+            upper: model.joints.iter().map(|j| j.upper).collect(),
+        })
+    }
+
+    /// The remote centre of motion (m, base frame).
+    pub fn rcm(&self) -> Vector3<f64> {
+        self.c
+    }
+
+    /// Joint indices of yaw, pitch, insertion, roll, wrist pitch, wrist yaw (in that order).
+    pub fn joints(&self) -> [usize; 6] {
+        self.axes.map(|a| a.joint)
+    }
+
+    /// The insertion at which the wrist point reaches the RCM (the singularity).
+    pub fn singular_insertion(&self) -> f64 {
+        let a3 = &self.axes[2];
+        (-self.lambda0 - a3.offset) / a3.gain
+    }
+
+    /// Length of the common normal of the wrist axes (m; 0.0091 on the PSM).
+    pub fn wrist_offset(&self) -> f64 {
+        self.a
+    }
+
+    /// The solution nearest `q0` as an [`IkResult`] (`iterations` = 0). Inputs are assumed
+    /// validated (see [`super::Ik::solve`]).
+    pub fn solve<K: Kinematics + ?Sized>(
+        &self,
+        kin: &K,
+        target: &Matrix4<f64>,
+        q0: &[f64],
+    ) -> IkResult {
+        let all = self.search(kin, target, q0);
+        let (q, reason, (pe, oe)) = match all.best {
+            Some(k) => (all.found[k].clone(), None, all.errors[k]),
+            None => {
+                let q: Vec<f64> = q0
+                    .iter()
+                    .zip(self.lower.iter().zip(&self.upper))
+                    .map(|(x, (l, u))| x.clamp(*l, *u))
+                    .collect();
+                let e = pose_error(&kin.fk(&q), target);
+                (q, Some(all.failure.unwrap_or(Failure::Unreachable)), e)
+            }
+        };
+        IkResult {
+            q,
+            converged: reason.is_none(),
+            iterations: 0,
+            position_error: pe,
+            orientation_error: oe,
+            reason,
+        }
+    }
+
+    /// Every verified solution within the limits, nearest to `q0` first.
+    pub fn solve_all<K: Kinematics + ?Sized>(
+        &self,
+        kin: &K,
+        target: &Matrix4<f64>,
+        q0: &[f64],
+    ) -> Solutions {
+        let mut out = self.search(kin, target, q0);
+        let dist = |q: &[f64]| -> f64 { q.iter().zip(q0).map(|(a, b)| (a - b) * (a - b)).sum() };
+        out.found.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+        Solutions {
+            solutions: out.found,
+            failure: out.failure,
+        }
+    }
+
+    fn search<K: Kinematics + ?Sized>(&self, kin: &K, target: &Matrix4<f64>, q0: &[f64]) -> Found {
+        let mut st = Search {
+            cf: self,
+            kin,
+            target,
+            q0,
+            limits: true,
+            found: Vec::new(),
+            errors: Vec::new(),
+            degenerate: false,
+        };
+        st.run();
+        if !st.found.is_empty() {
+            let dist =
+                |q: &[f64]| -> f64 { q.iter().zip(q0).map(|(a, b)| (a - b) * (a - b)).sum() };
+            let best = (0..st.found.len())
+                .min_by(|&a, &b| dist(&st.found[a]).total_cmp(&dist(&st.found[b])));
+            return Found {
+                found: st.found,
+                errors: st.errors,
+                best,
+                failure: None,
+            };
+        }
+        // Nothing within the limits: is there a solution without them?
+        st.limits = false;
+        st.run();
+        let failure = if !st.found.is_empty() {
+            Failure::JointLimits
+        } else if st.degenerate {
+            Failure::Singular
+        } else {
+            Failure::Unreachable
+        };
+        Found {
+            found: Vec::new(),
+            errors: Vec::new(),
+            best: None,
+            failure: Some(failure),
+        }
+    }
+}
+
+struct Found {
+    found: Vec<Vec<f64>>,
+    errors: Vec<(f64, f64)>,
+    best: Option<usize>,
+    failure: Option<Failure>,
+}
+
+const ZERO: Angle = Angle {
+    theta: 0.0,
+    sin: 0.0,
+    cos: 1.0,
+};
+
+struct Search<'a, K: Kinematics + ?Sized> {
+    cf: &'a ClosedForm,
+    kin: &'a K,
+    target: &'a Matrix4<f64>,
+    q0: &'a [f64],
+    /// Prune by the joint limits (otherwise: raw joint values, stop at the first solution).
+    limits: bool,
+    found: Vec<Vec<f64>>,
+    /// Pose errors (m, rad) of `found`.
+    errors: Vec<(f64, f64)>,
+    /// A degenerate configuration was met.
+    degenerate: bool,
+}
+
+/// Joint values of one axis: every 2π copy within the limits (at most 4).
+#[derive(Clone, Copy)]
+struct Copies {
+    v: [f64; 4],
+    n: usize,
+}
+
+impl<K: Kinematics + ?Sized> Search<'_, K> {
+    /// Joint values of axis `k` for the effective value `theta`.
+    fn copies(&self, k: usize, theta: f64) -> Copies {
+        let ax = &self.cf.axes[k];
+        let q = (theta - ax.offset) / ax.gain;
+        let mut c = Copies { v: [q; 4], n: 1 };
+        if !self.limits {
+            return c;
+        }
+        let (lo, hi) = (self.cf.lower[ax.joint], self.cf.upper[ax.joint]);
+        if k == 2 {
+            if q < lo - LIMIT_SLACK || q > hi + LIMIT_SLACK {
+                c.n = 0;
+            }
+            c.v[0] = q.clamp(lo, hi);
+            return c;
+        }
+        let period = 2.0 * PI / ax.gain.abs();
+        let kmin = ((lo - LIMIT_SLACK - q) / period).ceil() as i64;
+        let kmax = ((hi + LIMIT_SLACK - q) / period).floor() as i64;
+        c.n = 0;
+        for s in kmin..=kmax {
+            if c.n == 4 {
+                break;
+            }
+            c.v[c.n] = (q + s as f64 * period).clamp(lo, hi);
+            c.n += 1;
+        }
+        c
+    }
+
+    fn done(&self) -> bool {
+        !self.limits && !self.found.is_empty()
+    }
+
+    fn run(&mut self) {
+        let cf = self.cf;
+        let rt = self.target.fixed_view::<3, 3>(0, 0).into_owned();
+        let pt = translation(self.target);
+        let y = rt * cf.y0_tool + pt;
+        let u6c = rt * cf.u6_tool;
+        let rtm = rt * cf.rm.transpose();
+        let mut ws = [Vector3::zeros(); 2];
+        let nw = if cf.a > 0.0 {
+            let cv = cf.c - y;
+            let cp = cv - u6c * u6c.dot(&cv);
+            let l = cp.norm();
+            if l < 1e-12 {
+                self.degenerate = true;
+                return;
+            }
+            let nh = cp / l;
+            ws[0] = y + nh * cf.a;
+            ws[1] = y - nh * cf.a;
+            2
+        } else {
+            ws[0] = y;
+            1
+        };
+        let [a1, a2, a3, a4, a5, a6] = cf.axes;
+        let d = a3.u;
+        let mut zs = [Vector3::zeros(); 2];
+        let mut rw = [(ZERO, ZERO); 2];
+        let mut c = [Copies { v: [0.0; 4], n: 0 }; 6];
+        for w in &ws[..nw] {
+            let dw = w - cf.c;
+            let r = dw.norm();
+            if r <= 1e-9 {
+                self.degenerate = true;
+            }
+            for sigma in [1.0, -1.0] {
+                if r <= 1e-9 {
+                    break;
+                }
+                c[2] = self.copies(2, sigma * r - cf.lambda0);
+                if c[2].n == 0 {
+                    continue;
+                }
+                let s = dw * (sigma / r);
+                if cf.a > 0.0 && self.limits {
+                    // The wrist pitch is fixed up to its sign by the angle between the shaft
+                    // and the common normal: prune the branch if neither sign is in limits.
+                    let nc = (y - w) / cf.a;
+                    let phi = nc.dot(&s).clamp(-1.0, 1.0).acos();
+                    if self.copies(4, phi - cf.beta0).n == 0
+                        && self.copies(4, -phi - cf.beta0).n == 0
+                    {
+                        continue;
+                    }
+                }
+                let nz = subproblem2_z(&a1.u, &a2.u, &d, &s, &mut zs);
+                for z in &zs[..nz] {
+                    let Some(t2) = subproblem1_sc(&a2.u, &d, z) else {
+                        continue;
+                    };
+                    c[1] = self.copies(1, t2.theta);
+                    if c[1].n == 0 {
+                        continue;
+                    }
+                    let Some(t1) = subproblem1_sc(&a1.u, z, &s) else {
+                        self.degenerate = true;
+                        continue;
+                    };
+                    c[0] = self.copies(0, t1.theta);
+                    if c[0].n == 0 {
+                        continue;
+                    }
+                    let r12 = t1.rot(&a1.u) * t2.rot(&a2.u);
+                    let x = r12.transpose() * rtm;
+                    let xu6 = x * a6.u;
+                    if cf.a > 0.0 {
+                        // Roll and wrist pitch at once: R4 R5 maps u6 to x u6 and n0 to the
+                        // common normal n2 (link-2 coordinates), so R4 u5 is their cross
+                        // product (with the home sign), then subproblem 1 twice.
+                        let n2 = r12.tr_mul(&(y - w)) / cf.a;
+                        let u5c = n2.cross(&xu6) * cf.s0;
+                        let Some(t4) = subproblem1_sc(&a4.u, &a5.u, &u5c) else {
+                            self.degenerate = true;
+                            continue;
+                        };
+                        c[3] = self.copies(3, t4.theta);
+                        if c[3].n == 0 {
+                            continue;
+                        }
+                        let r4 = t4.rot(&a4.u);
+                        let Some(t5) = subproblem1_sc(&a5.u, &a6.u, &r4.tr_mul(&xu6)) else {
+                            self.degenerate = true;
+                            continue;
+                        };
+                        self.finish(&mut c, &x, &(r4 * t5.rot(&a5.u)), t4.theta, t5.theta);
+                        if self.done() {
+                            return;
+                        }
+                        continue;
+                    }
+                    let n45 = subproblem2_sc(&a4.u, &a5.u, &a6.u, &xu6, &mut rw);
+                    for &(t4, t5) in &rw[..n45] {
+                        let r45 = t4.rot(&a4.u) * t5.rot(&a5.u);
+                        self.finish(&mut c, &x, &r45, t4.theta, t5.theta);
+                        if self.done() {
+                            return;
+                        }
+                    }
+                }
+            }
+            if r < 1e-7 && cf.a > 0.0 {
+                self.singular_branch(&y, &u6c, &rtm);
+                if self.done() {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Given roll and wrist pitch (`r45 = R4 R5`, `x = R4 R5 R6`), finds the wrist yaw and
+    /// emits the solution if every joint has a value within the limits.
+    fn finish(
+        &mut self,
+        c: &mut [Copies; 6],
+        x: &Matrix3<f64>,
+        r45: &Matrix3<f64>,
+        th4: f64,
+        th5: f64,
+    ) {
+        let [_, _, _, _, a5, a6] = self.cf.axes;
+        c[3] = self.copies(3, th4);
+        c[4] = self.copies(4, th5);
+        if c[3].n == 0 || c[4].n == 0 {
+            return;
+        }
+        let r6 = r45.tr_mul(x);
+        let Some(t6) = subproblem1_sc(&a6.u, &a5.u, &(r6 * a5.u)) else {
+            self.degenerate = true;
+            return;
+        };
+        c[5] = self.copies(5, t6.theta);
+        if c[5].n == 0 {
+            return;
+        }
+        self.emit(c);
+    }
+
+    /// W = C: insertion fixed, yaw/pitch/roll/wrist pitch a one-parameter family; solve with
+    /// the roll fixed (q0's roll first, then a grid over the roll range).
+    fn singular_branch(&mut self, y: &Vector3<f64>, u6c: &Vector3<f64>, rtm: &Matrix3<f64>) {
+        let cf = self.cf;
+        let [a1, a2, a3, a4, a5, a6] = cf.axes;
+        let yc = y - cf.c;
+        if (yc.norm() - cf.a).abs() > 1e-6 * cf.a.max(1e-3) || yc.dot(u6c).abs() > 1e-6 {
+            return;
+        }
+        let mut c = [Copies { v: [0.0; 4], n: 0 }; 6];
+        c[2] = self.copies(2, -cf.lambda0);
+        if c[2].n == 0 {
+            return;
+        }
+        let frame = |e1: Vector3<f64>, e2: Vector3<f64>| {
+            let e1 = e1.normalize();
+            let e2 = (e2 - e1 * e1.dot(&e2)).normalize();
+            Matrix3::from_columns(&[e1, e2, e1.cross(&e2)])
+        };
+        let x = frame(yc, *u6c) * frame(cf.n0, a6.u).transpose();
+        let r6 = x.transpose() * rtm;
+        let Some(th6) = subproblem1(&a6.u, &a5.u, &(r6 * a5.u)) else {
+            return;
+        };
+        c[5] = self.copies(5, th6);
+        if c[5].n == 0 {
+            return;
+        }
+        let j4 = a4.joint;
+        let (lo4, hi4) = (cf.lower[j4], cf.upper[j4]);
+        let before = self.found.len();
+        let grid = (0..16).map(|k| lo4 + (hi4 - lo4) * (k as f64 + 0.5) / 16.0);
+        let mut yp = [(0.0, 0.0); 2];
+        for q4 in std::iter::once(self.q0[j4].clamp(lo4, hi4)).chain(grid) {
+            let th4 = a4.gain * q4 + a4.offset;
+            c[3] = self.copies(3, th4);
+            let r4 = rot(&a4.u, th4);
+            let u5p = r4 * a5.u;
+            let xr = x * r4.transpose();
+            let n = subproblem2(&a1.u, &a2.u, &u5p, &(xr * u5p), &mut yp);
+            for &(th1, th2) in &yp[..n] {
+                c[0] = self.copies(0, th1);
+                c[1] = self.copies(1, th2);
+                let r12 = rot(&a1.u, th1) * rot(&a2.u, th2);
+                let r5 = r12.transpose() * xr;
+                let Some(th5) = subproblem1(&u5p, &a3.u, &(r5 * a3.u)) else {
+                    continue;
+                };
+                c[4] = self.copies(4, th5);
+                if c.iter().any(|x| x.n == 0) {
+                    continue;
+                }
+                self.emit(&c);
+            }
+            if self.found.len() > before {
+                break;
+            }
+        }
+    }
+
+    /// Checks the first combination by FK (2π copies give the same pose) and keeps every
+    /// combination of copies that is new.
+    fn emit(&mut self, c: &[Copies; 6]) {
+        let cf = self.cf;
+        let mut q = vec![0.0; cf.lower.len()];
+        for &j in &cf.passive {
+            q[j] = self.q0[j].clamp(cf.lower[j], cf.upper[j]);
+        }
+        for k in 0..6 {
+            q[cf.axes[k].joint] = c[k].v[0];
+        }
+        let (pe, oe) = pose_error(&self.kin.fk(&q), self.target);
+        if pe > VERIFY_TOL || oe > VERIFY_TOL {
+            return;
+        }
+        let mut idx = [0usize; 6];
+        loop {
+            for k in 0..6 {
+                q[cf.axes[k].joint] = c[k].v[idx[k]];
+            }
+            if !self
+                .found
+                .iter()
+                .any(|f| f.iter().zip(&q).all(|(a, b)| (a - b).abs() <= 1e-9))
+            {
+                self.found.push(q.clone());
+                self.errors.push((pe, oe));
+            }
+            let mut k = 0;
+            loop {
+                if k == 6 {
+                    return;
+                }
+                idx[k] += 1;
+                if idx[k] < c[k].n {
+                    break;
+                }
+                idx[k] = 0;
+                k += 1;
+            }
+        }
+    }
+}

@@ -1,0 +1,344 @@
+//! SE(3)/SO(3) logarithms, pose errors and the Paden–Kahan subproblems used by the solvers.
+//!
+//! Twists are `[omega; v]`; rotations about axes through the origin (directions only).
+
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector6};
+
+/// `vee((R - R^T) / 2) = sin(theta) * axis`.
+fn skew_part(r: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        0.5 * (r[(2, 1)] - r[(1, 2)]),
+        0.5 * (r[(0, 2)] - r[(2, 0)]),
+        0.5 * (r[(1, 0)] - r[(0, 1)]),
+    )
+}
+
+/// Rotation angle of `r` in `[0, pi]` (rad), accurate near 0 and near pi.
+pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
+    let s = skew_part(r).norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    s.atan2(c)
+}
+
+/// `log(R)` as the rotation vector `axis * theta` (rad), `theta` in `[0, pi]`.
+pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let a = skew_part(r);
+    let s = a.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let theta = s.atan2(c);
+    if c > -0.9 {
+        // Away from pi: the skew part carries the axis accurately.
+        if s < 1e-300 {
+            return Vector3::zeros();
+        }
+        let k = if theta < 1e-6 {
+            1.0 + theta * theta / 6.0
+        } else {
+            theta / s
+        };
+        return a * k;
+    }
+    // Near pi: the symmetric part B = (1 - c) w w^T carries the axis.
+    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
+    let k = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
+    let denom = ((1.0 - c) * b[(k, k)].max(0.0)).sqrt();
+    if denom == 0.0 {
+        return Vector3::zeros();
+    }
+    let mut w = b.column(k).into_owned() / denom;
+    if w.dot(&a) < 0.0 {
+        w = -w;
+    }
+    w.normalize() * theta
+}
+
+/// `log(T)` as the twist `[omega * theta; v * theta]` with `exp([S]) = T`.
+pub fn se3_log(t: &Matrix4<f64>) -> Vector6<f64> {
+    let r = t.fixed_view::<3, 3>(0, 0).into_owned();
+    let p = Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
+    se3_log_parts(&r, &p).0
+}
+
+/// `log` of the rigid transform `(r, p)`, with `theta` (the rotation angle, rad) and `|p|`.
+/// No trigonometric call besides one `atan2`.
+#[inline]
+pub fn se3_log_parts(r: &Matrix3<f64>, p: &Vector3<f64>) -> (Vector6<f64>, f64, f64) {
+    let a = skew_part(r);
+    let s = a.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let theta = s.atan2(c);
+    let phi = if c > -0.9 {
+        if s < 1e-300 {
+            Vector3::zeros()
+        } else if theta < 1e-6 {
+            a * (1.0 + theta * theta / 6.0)
+        } else {
+            a * (theta / s)
+        }
+    } else {
+        rotation_log(r)
+    };
+    // V^-1 = I - [phi]/2 + k [phi]^2, k = (1 - (theta/2) cot(theta/2)) / theta^2, with
+    // cot(theta/2) = (1 + c) / s = s / (1 - c).
+    let k = if theta < 1e-3 {
+        let t2 = theta * theta;
+        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    } else {
+        let cot = if c > 0.0 {
+            (1.0 + c) / s
+        } else {
+            s / (1.0 - c)
+        };
+        (1.0 - 0.5 * theta * cot) / (theta * theta)
+    };
+    let pxp = phi.cross(p);
+    let v = p - pxp * 0.5 + phi.cross(&pxp) * k;
+    (
+        Vector6::new(phi.x, phi.y, phi.z, v.x, v.y, v.z),
+        theta,
+        p.norm(),
+    )
+}
+
+/// The body error of `t` (pose `(r, p)`) with respect to `target`: `log(T^-1 T_target)`,
+/// the position error `|p_target - p|` (m) and the orientation error (rad).
+#[inline]
+pub fn body_error(t: &Matrix4<f64>, target: &Matrix4<f64>) -> (Vector6<f64>, f64, f64) {
+    let r = t.fixed_view::<3, 3>(0, 0);
+    let rt = target.fixed_view::<3, 3>(0, 0);
+    let dp = target.fixed_view::<3, 1>(0, 3) - t.fixed_view::<3, 1>(0, 3);
+    let rr = r.tr_mul(&rt);
+    let pp = r.tr_mul(&dp);
+    se3_log_parts(&rr, &Vector3::new(pp[0], pp[1], pp[2]))
+}
+
+/// Position error (m) and orientation error (rad) between two poses: `|p_a - p_b|` and the
+/// angle of `R_a^T R_b`.
+pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
+    let ra = a.fixed_view::<3, 3>(0, 0);
+    let rb = b.fixed_view::<3, 3>(0, 0);
+    let pe = (a.fixed_view::<3, 1>(0, 3) - b.fixed_view::<3, 1>(0, 3)).norm();
+    (pe, rotation_angle(&(ra.transpose() * rb)))
+}
+
+/// Rotation about the unit axis `w` by `theta` (Rodrigues).
+#[inline]
+pub fn rot(w: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    let k = 1.0 - c;
+    let (x, y, z) = (w.x, w.y, w.z);
+    Matrix3::new(
+        c + k * x * x,
+        k * x * y - s * z,
+        k * x * z + s * y,
+        k * x * y + s * z,
+        c + k * y * y,
+        k * y * z - s * x,
+        k * x * z - s * y,
+        k * y * z + s * x,
+        c + k * z * z,
+    )
+}
+
+/// Rotation about the unit axis `w` by the angle whose sine and cosine are `s`, `c`.
+#[inline]
+pub fn rot_sc(w: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let k = 1.0 - c;
+    let (x, y, z) = (w.x, w.y, w.z);
+    Matrix3::new(
+        c + k * x * x,
+        k * x * y - s * z,
+        k * x * z + s * y,
+        k * x * y + s * z,
+        c + k * y * y,
+        k * y * z - s * x,
+        k * x * z - s * y,
+        k * y * z + s * x,
+        c + k * z * z,
+    )
+}
+
+/// An angle with its sine and cosine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Angle {
+    /// rad, in `(-pi, pi]`.
+    pub theta: f64,
+    /// `sin(theta)`.
+    pub sin: f64,
+    /// `cos(theta)`.
+    pub cos: f64,
+}
+
+impl Angle {
+    /// The rotation about `w` by this angle.
+    #[inline]
+    pub fn rot(&self, w: &Vector3<f64>) -> Matrix3<f64> {
+        rot_sc(w, self.sin, self.cos)
+    }
+}
+
+/// Paden–Kahan subproblem 1: the angle `theta` with `rot(w, theta) u = v` (`w` unit), for
+/// vectors with equal components along `w` and equal lengths. `None` when `u` (or `v`) is
+/// parallel to `w` (any angle works: a singular configuration).
+pub fn subproblem1(w: &Vector3<f64>, u: &Vector3<f64>, v: &Vector3<f64>) -> Option<f64> {
+    subproblem1_sc(w, u, v).map(|a| a.theta)
+}
+
+/// [`subproblem1`] with the sine and cosine of the angle (no trigonometric call for them).
+#[inline]
+pub fn subproblem1_sc(w: &Vector3<f64>, u: &Vector3<f64>, v: &Vector3<f64>) -> Option<Angle> {
+    let up = u - w * w.dot(u);
+    let vp = v - w * w.dot(v);
+    let (nu, nv) = (up.norm_squared(), vp.norm_squared());
+    if nu < 1e-24 || nv < 1e-24 {
+        return None;
+    }
+    let y = w.dot(&up.cross(&vp));
+    let x = up.dot(&vp);
+    let h = (x * x + y * y).sqrt();
+    if h == 0.0 {
+        return None;
+    }
+    Some(Angle {
+        theta: y.atan2(x),
+        sin: y / h,
+        cos: x / h,
+    })
+}
+
+/// Paden–Kahan subproblem 2: every `(theta1, theta2)` with
+/// `rot(w1, theta1) rot(w2, theta2) p = q` for unit, non-parallel `w1`, `w2` and `|p| = |q|`.
+/// Writes up to two solutions into `out` and returns how many. A tangent case (gamma^2 within
+/// `-1e-12` of 0) gives one solution.
+pub fn subproblem2(
+    w1: &Vector3<f64>,
+    w2: &Vector3<f64>,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    out: &mut [(f64, f64); 2],
+) -> usize {
+    let mut sc = [(ZERO, ZERO); 2];
+    let n = subproblem2_sc(w1, w2, p, q, &mut sc);
+    for k in 0..n {
+        out[k] = (sc[k].0.theta, sc[k].1.theta);
+    }
+    n
+}
+
+const ZERO: Angle = Angle {
+    theta: 0.0,
+    sin: 0.0,
+    cos: 1.0,
+};
+
+/// [`subproblem2`] with sines and cosines.
+#[inline]
+pub fn subproblem2_sc(
+    w1: &Vector3<f64>,
+    w2: &Vector3<f64>,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    out: &mut [(Angle, Angle); 2],
+) -> usize {
+    let mut zs = [Vector3::zeros(); 2];
+    let nz = subproblem2_z(w1, w2, p, q, &mut zs);
+    let mut n = 0;
+    for z in &zs[..nz] {
+        let (Some(t2), Some(t1)) = (subproblem1_sc(w2, p, z), subproblem1_sc(w1, z, q)) else {
+            continue;
+        };
+        out[n] = (t1, t2);
+        n += 1;
+    }
+    n
+}
+
+/// The intermediate points of subproblem 2: every `z` with `z = rot(w2, theta2) p` and
+/// `rot(w1, theta1) z = q` (up to two; one in the tangent case).
+#[inline]
+pub fn subproblem2_z(
+    w1: &Vector3<f64>,
+    w2: &Vector3<f64>,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    out: &mut [Vector3<f64>; 2],
+) -> usize {
+    let c12 = w1.dot(w2);
+    let den = c12 * c12 - 1.0;
+    if den.abs() < 1e-12 {
+        return 0;
+    }
+    let alpha = (c12 * w2.dot(p) - w1.dot(q)) / den;
+    let beta = (c12 * w1.dot(q) - w2.dot(p)) / den;
+    let x = w1.cross(w2);
+    let x2 = x.norm_squared();
+    let g2 = (p.norm_squared() - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) / x2;
+    if g2 < -1e-12 {
+        return 0;
+    }
+    let g = g2.max(0.0).sqrt();
+    let base = w1 * alpha + w2 * beta;
+    out[0] = base + x * g;
+    if g == 0.0 {
+        return 1;
+    }
+    out[1] = base - x * g;
+    2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use poekin_codegen::se3;
+
+    #[test]
+    fn log_inverts_exp() {
+        let cases = [
+            (Vector3::new(0.3, -0.5, 0.81), 1e-9),
+            (Vector3::new(0.3, -0.5, 0.81), 0.4),
+            (Vector3::new(0.0, 0.0, 1.0), 3.0),
+            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI - 1e-9),
+            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI),
+        ];
+        for (axis, theta) in cases {
+            let w = axis.normalize();
+            let v = Vector3::new(0.1, -0.2, 0.05);
+            let v = v - w * w.dot(&v) + w * 0.03;
+            let t = se3::exp_screw(&w, &v, theta);
+            let s = se3_log(&t);
+            let back = se3::exp_screw(
+                &(s.fixed_rows::<3>(0) / theta),
+                &(s.fixed_rows::<3>(3) / theta),
+                theta,
+            );
+            assert!(
+                (back - t).abs().max() < 1e-12,
+                "theta {theta}: {back} vs {t}"
+            );
+            assert!((rotation_angle(&rot(&w, theta)) - theta).abs() < 1e-12);
+        }
+        assert_eq!(se3_log(&Matrix4::identity()), Vector6::zeros());
+    }
+
+    #[test]
+    fn subproblems_recover_angles() {
+        let w1 = Vector3::new(0.0, -1.0, 0.0);
+        let w2 = Vector3::new(-1.0, 0.0, 0.0);
+        let p = Vector3::new(0.0, 0.0, -1.0);
+        let (t1, t2) = (0.7, -0.4);
+        let q = rot(&w1, t1) * rot(&w2, t2) * p;
+        let mut out = [(0.0, 0.0); 2];
+        let n = subproblem2(&w1, &w2, &p, &q, &mut out);
+        assert!(n >= 1);
+        assert!(
+            out[..n]
+                .iter()
+                .any(|&(a, b)| (a - t1).abs() < 1e-12 && (b - t2).abs() < 1e-12)
+        );
+        for &(a, b) in &out[..n] {
+            assert!((rot(&w1, a) * rot(&w2, b) * p - q).norm() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,529 @@
+//! Inverse kinematics: the original work's gradient descent, a damped-least-squares /
+//! Levenberg–Marquardt solver on the full pose, and the closed-form solution of the PSM.
+//!
+//! Everything runs over the [`Kinematics`] trait (FK and space Jacobian of one frame plus the
+//! joint limits), implemented here for any spec through the runtime evaluator
+//! ([`RobotKinematics`]) and implementable for generated code. [`Ik`] owns a kinematics, the
+//! preallocated workspaces and (where the structure allows it) a [`ClosedForm`] solver;
+//! [`Ik::solve`] takes a [`Method`] and a target pose.
+//!
+//! ```
+//! use poekin::ik::{Ik, Method};
+//! use poekin::Robot;
+//!
+//! let psm = Robot::from_file("psm-spec/psm-classic.toml")?;
+//! let mut ik = Ik::for_robot(&psm, psm.frame(None)?)?;
+//! let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5];
+//! let target = psm.fk(psm.frame(None)?, &q)?;
+//! let r = ik.solve(&Method::ClosedForm, &target, None)?;
+//! assert!(r.converged && r.position_error < 1e-9 && r.orientation_error < 1e-9);
+//! let r = ik.solve(&Method::dls(), &target, Some(&[0.0, 0.0, 0.1, 0.0, 0.0, 0.0]))?;
+//! assert!(r.converged);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Conventions: poses 4×4 in the base frame, m and rad; twists `[omega; v]`. Every solver
+//! that enforces limits returns a q within them; a failure is a result with
+//! `converged = false` and a [`Failure`] reason, never a hang or a panic. Bad targets (NaN,
+//! infinity, a rotation block that is not orthonormal) are [`IkError`]s.
+
+pub mod closed_form;
+pub mod dls;
+pub mod gd;
+pub mod log;
+mod runtime;
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Matrix4, Vector3};
+
+pub use closed_form::ClosedForm;
+pub use dls::{Damping, DlsOptions};
+pub use gd::GdOptions;
+pub use runtime::RobotKinematics;
+
+use crate::error::EvalError;
+use crate::robot::Robot;
+
+/// FK and space Jacobian of one output frame, with joint limits: what every solver needs.
+///
+/// Implementations must not allocate in [`Kinematics::fk`] / [`Kinematics::fk_jacobian`]
+/// (the solvers call them every iteration) and must accept any finite q of length `dof()`.
+pub trait Kinematics {
+    /// Number of joints (length of q).
+    fn dof(&self) -> usize;
+    /// Lower joint limits (rad or m), length `dof()`.
+    fn lower(&self) -> &[f64];
+    /// Upper joint limits (rad or m), length `dof()`.
+    fn upper(&self) -> &[f64];
+    /// Pose of the frame in the base frame.
+    fn fk(&self, q: &[f64]) -> Matrix4<f64>;
+    /// Pose of the frame, and the space Jacobian written column by column into `j_space`
+    /// (`dof()` columns `[omega; v]`, overwritten).
+    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64>;
+}
+
+impl<K: Kinematics + ?Sized> Kinematics for &K {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn lower(&self) -> &[f64] {
+        (**self).lower()
+    }
+    fn upper(&self) -> &[f64] {
+        (**self).upper()
+    }
+    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        (**self).fk(q)
+    }
+    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
+        (**self).fk_jacobian(q, j_space)
+    }
+}
+
+/// Why a solve did not converge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Failure {
+    /// The target is outside the workspace (closed form: no solution even without limits;
+    /// numeric solvers: farther than the sampled workspace bound).
+    Unreachable,
+    /// Solutions exist only outside the joint limits, or the solver stalled with a joint
+    /// pinned at a limit.
+    JointLimits,
+    /// The solver stalled at a singular configuration (rank-deficient Jacobian), or the closed
+    /// form met a degenerate configuration.
+    Singular,
+    /// The iteration cap was reached.
+    IterationCap,
+    /// The wall-time cap was reached.
+    TimeLimit,
+    /// The numeric solver stalled at a local minimum of the error with a full-rank Jacobian.
+    LocalMinimum,
+}
+
+impl Failure {
+    /// Short snake_case name (used in JSON output).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Failure::Unreachable => "unreachable",
+            Failure::JointLimits => "joint_limits",
+            Failure::Singular => "singular",
+            Failure::IterationCap => "iteration_cap",
+            Failure::TimeLimit => "time_limit",
+            Failure::LocalMinimum => "local_minimum",
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The outcome of one solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkResult {
+    /// Joint values (rad, m); within the limits unless the method was told to ignore them.
+    pub q: Vec<f64>,
+    /// Whether the method's own criterion was met (full pose within tolerance; position only
+    /// for gradient descent).
+    pub converged: bool,
+    /// Linear solves / gradient steps taken (0 for the closed form), over all restarts.
+    pub iterations: usize,
+    /// `|p_target - p(q)|` (m).
+    pub position_error: f64,
+    /// Angle of `R(q)^T R_target` (rad).
+    pub orientation_error: f64,
+    /// Why not, when `converged` is false.
+    pub reason: Option<Failure>,
+}
+
+impl IkResult {
+    /// Whether every entry of `q` lies within `[lower, upper]`.
+    pub fn within(&self, lower: &[f64], upper: &[f64]) -> bool {
+        within_limits(&self.q, lower, upper)
+    }
+}
+
+/// Whether `q` lies within `[lower, upper]` entry by entry.
+pub fn within_limits(q: &[f64], lower: &[f64], upper: &[f64]) -> bool {
+    q.iter()
+        .zip(lower.iter().zip(upper))
+        .all(|(x, (l, u))| *x >= *l && *x <= *u)
+}
+
+/// Why a solve was refused (bad input or a method the kinematics does not support).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IkError {
+    /// The target has a NaN or infinite entry.
+    #[error("target pose has a NaN or infinite entry at row {row}, column {col}")]
+    NotFinite {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+    },
+    /// The target is not a rigid transform.
+    #[error("target is not a rigid transform: {0}")]
+    NotRigid(String),
+    /// q0 has the wrong length or a non-finite entry.
+    #[error("q0: {0}")]
+    BadQ0(String),
+    /// The closed form is not available for this spec/frame (the reason says why).
+    #[error("closed-form IK unavailable: {0}")]
+    Unsupported(String),
+    /// Frame lookup and similar evaluation errors.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+}
+
+/// Largest accepted `|R^T R - I|` entry of a target's rotation block. Targets within it are
+/// re-orthonormalised before solving (so printed matrices with 7+ digits are accepted).
+pub const TARGET_ORTHO_TOL: f64 = 1e-6;
+
+/// Validates a target pose: finite, bottom row `0 0 0 1` (within 1e-9), rotation block
+/// orthonormal within [`TARGET_ORTHO_TOL`] with det +1. Returns it with the rotation projected
+/// onto SO(3).
+pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
+    for row in 0..4 {
+        for col in 0..4 {
+            if !t[(row, col)].is_finite() {
+                return Err(IkError::NotFinite { row, col });
+            }
+        }
+    }
+    let bottom = [t[(3, 0)], t[(3, 1)], t[(3, 2)], t[(3, 3)]];
+    if bottom
+        .iter()
+        .zip([0.0, 0.0, 0.0, 1.0])
+        .any(|(a, b)| (a - b).abs() > 1e-9)
+    {
+        return Err(IkError::NotRigid(format!(
+            "bottom row must be [0, 0, 0, 1], found {bottom:?}"
+        )));
+    }
+    let mut r: Matrix3<f64> = t.fixed_view::<3, 3>(0, 0).into_owned();
+    let err = (r.transpose() * r - Matrix3::identity()).abs().max();
+    if err > TARGET_ORTHO_TOL {
+        return Err(IkError::NotRigid(format!(
+            "rotation block is not orthonormal: max |R^T R - I| = {err:.3e} > {TARGET_ORTHO_TOL:e}"
+        )));
+    }
+    if r.determinant() <= 0.0 {
+        return Err(IkError::NotRigid(
+            "rotation block has det -1 (a reflection)".into(),
+        ));
+    }
+    // Polar projection by Newton steps R <- (R + R^-T) / 2 (quadratic convergence); a
+    // rotation already orthonormal to rounding is left as it is.
+    let mut e = err;
+    let mut k = 0;
+    while e > 1e-14 && k < 8 {
+        let Some(inv) = r.try_inverse() else { break };
+        r = (r + inv.transpose()) * 0.5;
+        e = (r.transpose() * r - Matrix3::identity()).abs().max();
+        k += 1;
+    }
+    let mut out = *t;
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+    out[(3, 0)] = 0.0;
+    out[(3, 1)] = 0.0;
+    out[(3, 2)] = 0.0;
+    out[(3, 3)] = 1.0;
+    Ok(out)
+}
+
+/// A solver and its options.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// Closed form (the PSM's RCM structure); the solution nearest q0.
+    ClosedForm,
+    /// Damped least squares / Levenberg–Marquardt on the full pose.
+    Dls(DlsOptions),
+    /// The original work's position-only Jacobian-transpose gradient descent.
+    GradientDescent(GdOptions),
+}
+
+impl Method {
+    /// DLS/LM with default options.
+    pub fn dls() -> Method {
+        Method::Dls(DlsOptions::default())
+    }
+
+    /// Gradient descent with the original work's parameters (and an iteration cap).
+    pub fn gd() -> Method {
+        Method::GradientDescent(GdOptions::default())
+    }
+}
+
+/// SplitMix64: a tiny seeded generator (restarts, sampling), identical on every platform.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Fills `q` uniformly within `[lower, upper]`.
+    pub fn fill_within(&mut self, lower: &[f64], upper: &[f64], q: &mut [f64]) {
+        for ((x, l), u) in q.iter_mut().zip(lower).zip(upper) {
+            *x = l + (u - l) * self.next_f64();
+        }
+    }
+}
+
+/// Preallocated buffers of the numeric solvers (sized once for the dof).
+#[derive(Debug, Clone)]
+pub(crate) struct Workspace {
+    pub q: Vec<f64>,
+    pub q_try: Vec<f64>,
+    pub best: Vec<f64>,
+    pub jac: Vec<[f64; 6]>,
+    pub jac_try: Vec<[f64; 6]>,
+    pub jb: Vec<[f64; 6]>,
+    pub g: Vec<f64>,
+    pub free: Vec<usize>,
+}
+
+impl Workspace {
+    fn new(n: usize) -> Workspace {
+        Workspace {
+            q: vec![0.0; n],
+            q_try: vec![0.0; n],
+            best: vec![0.0; n],
+            jac: vec![[0.0; 6]; n],
+            jac_try: vec![[0.0; 6]; n],
+            jb: vec![[0.0; 6]; n],
+            g: vec![0.0; n],
+            free: Vec::with_capacity(n),
+        }
+    }
+}
+
+/// A bounding sphere of the frame's reachable positions, sampled once (see [`Ik::reach`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    /// Centre (m, base frame).
+    pub centre: Vector3<f64>,
+    /// Largest sampled distance from the centre (m).
+    pub radius: f64,
+}
+
+impl Reach {
+    /// Margin factor applied to the sampled radius before a target is called unreachable.
+    pub const MARGIN: f64 = 1.25;
+
+    /// Whether `p` is certainly outside: farther than `MARGIN * radius + 1 mm`.
+    pub fn excludes(&self, p: &Vector3<f64>) -> bool {
+        (p - self.centre).norm() > Self::MARGIN * self.radius + 1e-3
+    }
+
+    /// Samples `fk` at every corner of the limit box (up to 2^10) and at `samples` seeded
+    /// random configurations within the limits.
+    pub fn sample<K: Kinematics + ?Sized>(kin: &K, samples: usize) -> Reach {
+        let n = kin.dof();
+        let (lo, hi) = (kin.lower(), kin.upper());
+        let mut q = vec![0.0; n];
+        let mut pts = Vec::new();
+        let corners = if n <= 10 { 1usize << n } else { 0 };
+        for c in 0..corners {
+            for (i, x) in q.iter_mut().enumerate() {
+                *x = if c >> i & 1 == 1 { hi[i] } else { lo[i] };
+            }
+            pts.push(translation(&kin.fk(&q)));
+        }
+        let mut rng = SplitMix64(0x5eed);
+        for _ in 0..samples {
+            rng.fill_within(lo, hi, &mut q);
+            pts.push(translation(&kin.fk(&q)));
+        }
+        let centre = pts.iter().fold(Vector3::zeros(), |a, p| a + p) / pts.len().max(1) as f64;
+        let radius = pts.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
+        Reach { centre, radius }
+    }
+}
+
+pub(crate) fn translation(t: &Matrix4<f64>) -> Vector3<f64> {
+    Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
+}
+
+/// The default q0: the middle of every joint's range.
+pub fn mid_limits(lower: &[f64], upper: &[f64]) -> Vec<f64> {
+    lower
+        .iter()
+        .zip(upper)
+        .map(|(l, u)| 0.5 * (l + u))
+        .collect()
+}
+
+/// An IK solver over a [`Kinematics`]: workspaces, the workspace bound and (where available)
+/// the closed form. Not thread-safe by design (`&mut self`): give each thread its own.
+#[derive(Debug, Clone)]
+pub struct Ik<K: Kinematics> {
+    kin: K,
+    closed: Result<ClosedForm, String>,
+    reach: Reach,
+    ws: Workspace,
+}
+
+impl Ik<RobotKinematics> {
+    /// The solver for `frame` of `robot` through the runtime evaluator, with the closed form
+    /// attached when the spec has the PSM structure (see [`ClosedForm::new`]).
+    pub fn for_robot(robot: &Robot, frame: usize) -> Result<Ik<RobotKinematics>, IkError> {
+        let kin = RobotKinematics::new(robot, frame)?;
+        let closed = ClosedForm::new(robot.model(), frame).map_err(|e| match e {
+            IkError::Unsupported(m) => m,
+            other => other.to_string(),
+        });
+        let mut ik = Ik::new(kin);
+        ik.closed = closed;
+        Ok(ik)
+    }
+}
+
+impl<K: Kinematics> Ik<K> {
+    /// A solver without closed form (attach one with [`Ik::with_closed_form`]). Samples the
+    /// workspace bound (about 4000 FK evaluations).
+    pub fn new(kin: K) -> Ik<K> {
+        let reach = Reach::sample(&kin, 4096);
+        let ws = Workspace::new(kin.dof());
+        Ik {
+            kin,
+            closed: Err("no closed form attached to this solver".into()),
+            reach,
+            ws,
+        }
+    }
+
+    /// Attaches a closed-form solver (built for the same frame of the same model).
+    pub fn with_closed_form(mut self, closed: ClosedForm) -> Ik<K> {
+        self.closed = Ok(closed);
+        self
+    }
+
+    /// The kinematics.
+    pub fn kinematics(&self) -> &K {
+        &self.kin
+    }
+
+    /// The closed form, or why it is unavailable.
+    pub fn closed_form(&self) -> Result<&ClosedForm, &str> {
+        self.closed.as_ref().map_err(|s| s.as_str())
+    }
+
+    /// The sampled workspace bound used to call far targets unreachable without iterating.
+    pub fn reach(&self) -> Reach {
+        self.reach
+    }
+
+    /// The default q0 (middle of the limits).
+    pub fn default_q0(&self) -> Vec<f64> {
+        mid_limits(self.kin.lower(), self.kin.upper())
+    }
+
+    fn q0_checked(&self, q0: Option<&[f64]>) -> Result<Vec<f64>, IkError> {
+        match q0 {
+            None => Ok(self.default_q0()),
+            Some(q) => {
+                if q.len() != self.kin.dof() {
+                    return Err(IkError::BadQ0(format!(
+                        "expected {} joint values, got {}",
+                        self.kin.dof(),
+                        q.len()
+                    )));
+                }
+                if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+                    return Err(IkError::BadQ0(format!("q0[{i}] is not finite: {}", q[i])));
+                }
+                Ok(q.to_vec())
+            }
+        }
+    }
+
+    /// Solves for `target` (4×4, base frame) from `q0` (default: the middle of the limits).
+    pub fn solve(
+        &mut self,
+        method: &Method,
+        target: &Matrix4<f64>,
+        q0: Option<&[f64]>,
+    ) -> Result<IkResult, IkError> {
+        let target = check_target(target)?;
+        let q0 = self.q0_checked(q0)?;
+        Ok(match method {
+            Method::ClosedForm => {
+                let cf = self
+                    .closed
+                    .as_ref()
+                    .map_err(|m| IkError::Unsupported(m.clone()))?;
+                cf.solve(&self.kin, &target, &q0)
+            }
+            Method::Dls(opts) => {
+                let seed = match (&self.closed, opts.closed_form_seed) {
+                    (Ok(cf), true) => {
+                        let r = cf.solve(&self.kin, &target, &q0);
+                        if r.converged { Some(r.q) } else { None }
+                    }
+                    _ => None,
+                };
+                let start = seed.as_deref().unwrap_or(&q0);
+                dls::solve(&self.kin, &mut self.ws, opts, &self.reach, &target, start)
+            }
+            Method::GradientDescent(opts) => {
+                gd::solve(&self.kin, &mut self.ws, opts, &self.reach, &target, &q0)
+            }
+        })
+    }
+
+    /// Every closed-form solution within the limits, nearest to `q0` first (empty when the
+    /// target is unreachable within the limits).
+    pub fn solve_all(
+        &mut self,
+        target: &Matrix4<f64>,
+        q0: Option<&[f64]>,
+    ) -> Result<Vec<Vec<f64>>, IkError> {
+        let target = check_target(target)?;
+        let q0 = self.q0_checked(q0)?;
+        let cf = self
+            .closed
+            .as_ref()
+            .map_err(|m| IkError::Unsupported(m.clone()))?;
+        Ok(cf.solve_all(&self.kin, &target, &q0).solutions)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn targets_are_validated() {
+        let mut t = Matrix4::identity();
+        assert!(check_target(&t).is_ok());
+        t[(1, 2)] = f64::NAN;
+        assert_eq!(check_target(&t), Err(IkError::NotFinite { row: 1, col: 2 }));
+        let mut t = Matrix4::identity();
+        t[(0, 0)] = 1.1;
+        assert!(matches!(check_target(&t), Err(IkError::NotRigid(_))));
+        let mut t = Matrix4::identity();
+        t[(0, 0)] = -1.0;
+        assert!(matches!(check_target(&t), Err(IkError::NotRigid(_))));
+        let mut t = Matrix4::identity();
+        t[(0, 1)] = 1e-7;
+        let c = check_target(&t).unwrap();
+        let r = c.fixed_view::<3, 3>(0, 0);
+        assert!((r.transpose() * r - Matrix3::identity()).abs().max() <= 1e-14);
+    }
+}

@@ -1,0 +1,237 @@
+//! [`RobotKinematics`]: the [`Kinematics`] of one frame of any validated model, through the
+//! runtime product-of-exponentials evaluator. Allocation-free per call.
+
+use nalgebra::Matrix4;
+use poekin_codegen::model::{JointKind, Model};
+
+use super::Kinematics;
+use crate::error::EvalError;
+use crate::robot::Robot;
+
+#[derive(Debug, Clone)]
+struct Term {
+    revolute: bool,
+    /// Axis direction (revolute) or zero.
+    w: [f64; 3],
+    /// Linear part of the screw `[w; v]`.
+    v: [f64; 3],
+    /// A point on the axis (revolute): `w × v`.
+    a: [f64; 3],
+    offset: f64,
+    drive: Vec<(usize, f64)>,
+}
+
+/// One frame of a model as a [`Kinematics`]: FK and space Jacobian by the screws of the
+/// frame's path, with the model's joint limits.
+#[derive(Debug, Clone)]
+pub struct RobotKinematics {
+    terms: Vec<Term>,
+    home_r: [f64; 9],
+    home_p: [f64; 3],
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    names: Vec<String>,
+    frame: usize,
+    frame_name: String,
+}
+
+impl RobotKinematics {
+    /// The kinematics of `frame` (an index from [`Robot::frame`]).
+    pub fn new(robot: &Robot, frame: usize) -> Result<RobotKinematics, EvalError> {
+        Self::from_model(robot.model(), frame)
+    }
+
+    /// The kinematics of `frame` of a validated model.
+    pub fn from_model(model: &Model, frame: usize) -> Result<RobotKinematics, EvalError> {
+        let f = model
+            .frames
+            .get(frame)
+            .ok_or_else(|| EvalError::UnknownFrame {
+                robot: model.robot.clone(),
+                name: format!("#{frame}"),
+                known: model.frame_names(),
+            })?;
+        let terms = f
+            .path
+            .iter()
+            .map(|&i| {
+                let s = &model.screws[i];
+                let revolute = s.kind == JointKind::Revolute;
+                Term {
+                    revolute,
+                    w: s.omega.into(),
+                    v: s.v.into(),
+                    a: if revolute {
+                        s.omega.cross(&s.v).into()
+                    } else {
+                        [0.0; 3]
+                    },
+                    offset: s.offset,
+                    drive: s.drive.iter().map(|g| (g.joint, g.gain)).collect(),
+                }
+            })
+            .collect();
+        Ok(RobotKinematics {
+            terms,
+            home_r: [
+                f.home[(0, 0)],
+                f.home[(0, 1)],
+                f.home[(0, 2)],
+                f.home[(1, 0)],
+                f.home[(1, 1)],
+                f.home[(1, 2)],
+                f.home[(2, 0)],
+                f.home[(2, 1)],
+                f.home[(2, 2)],
+            ],
+            home_p: [f.home[(0, 3)], f.home[(1, 3)], f.home[(2, 3)]],
+            lower: model.joints.iter().map(|j| j.lower).collect(),
+            upper: model.joints.iter().map(|j| j.upper).collect(),
+            names: model.joints.iter().map(|j| j.name.clone()).collect(),
+            frame,
+            frame_name: f.name.clone(),
+        })
+    }
+
+    /// The frame's index in the model.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+
+    /// The frame's name.
+    pub fn frame_name(&self) -> &str {
+        &self.frame_name
+    }
+
+    /// Joint names in joint-vector order.
+    pub fn joint_names(&self) -> &[String] {
+        &self.names
+    }
+
+    #[inline]
+    fn run<const JAC: bool>(&self, q: &[f64], mut j: Option<&mut [[f64; 6]]>) -> Matrix4<f64> {
+        if let Some(j) = j.as_deref_mut() {
+            for c in j.iter_mut() {
+                *c = [0.0; 6];
+            }
+        }
+        // Prefix transform (R row-major, p), kept in plain arrays.
+        let mut r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let mut p = [0.0f64; 3];
+        for t in &self.terms {
+            let theta = if t.drive.len() == 1 {
+                t.offset + t.drive[0].1 * q[t.drive[0].0]
+            } else {
+                t.drive.iter().fold(t.offset, |acc, &(k, g)| acc + g * q[k])
+            };
+            if let (true, Some(j)) = (JAC, j.as_deref_mut()) {
+                // Ad(T_prefix) [w; v] = [R w; R v + p × R w].
+                let w = mul3(&r, &t.w);
+                let rv = mul3(&r, &t.v);
+                let v = [
+                    rv[0] + p[1] * w[2] - p[2] * w[1],
+                    rv[1] + p[2] * w[0] - p[0] * w[2],
+                    rv[2] + p[0] * w[1] - p[1] * w[0],
+                ];
+                for &(k, g) in &t.drive {
+                    let c = &mut j[k];
+                    c[0] += g * w[0];
+                    c[1] += g * w[1];
+                    c[2] += g * w[2];
+                    c[3] += g * v[0];
+                    c[4] += g * v[1];
+                    c[5] += g * v[2];
+                }
+            }
+            if t.revolute {
+                let (s, c) = theta.sin_cos();
+                let k = 1.0 - c;
+                let [x, y, z] = t.w;
+                let re = [
+                    c + k * x * x,
+                    k * x * y - s * z,
+                    k * x * z + s * y,
+                    k * x * y + s * z,
+                    c + k * y * y,
+                    k * y * z - s * x,
+                    k * x * z - s * y,
+                    k * y * z + s * x,
+                    c + k * z * z,
+                ];
+                if t.a != [0.0; 3] {
+                    // Translation of a rotation about an axis through a: a - Re a.
+                    let ra = mul3(&re, &t.a);
+                    let d = mul3(&r, &[t.a[0] - ra[0], t.a[1] - ra[1], t.a[2] - ra[2]]);
+                    p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+                }
+                r = mat3(&r, &re);
+            } else {
+                let d = mul3(&r, &[t.v[0] * theta, t.v[1] * theta, t.v[2] * theta]);
+                p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+            }
+        }
+        let hr = &self.home_r;
+        let rr = mat3(&r, hr);
+        let hp = mul3(&r, &self.home_p);
+        Matrix4::new(
+            rr[0],
+            rr[1],
+            rr[2],
+            hp[0] + p[0],
+            rr[3],
+            rr[4],
+            rr[5],
+            hp[1] + p[1],
+            rr[6],
+            rr[7],
+            rr[8],
+            hp[2] + p[2],
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+        )
+    }
+}
+
+#[inline(always)]
+fn mul3(m: &[f64; 9], v: &[f64; 3]) -> [f64; 3] {
+    [
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+        m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
+    ]
+}
+
+#[inline(always)]
+fn mat3(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
+    let mut o = [0.0; 9];
+    for i in 0..3 {
+        for k in 0..3 {
+            o[3 * i + k] = a[3 * i] * b[k] + a[3 * i + 1] * b[3 + k] + a[3 * i + 2] * b[6 + k];
+        }
+    }
+    o
+}
+
+impl Kinematics for RobotKinematics {
+    fn dof(&self) -> usize {
+        self.lower.len()
+    }
+
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+
+    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        self.run::<false>(q, None)
+    }
+
+    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
+        self.run::<true>(q, Some(j_space))
+    }
+}
