@@ -471,8 +471,18 @@ impl ClosedForm {
         // Nothing within the limits: is there a solution without them?
         st.limits = false;
         st.run();
-        let failure = if !st.found.is_empty() {
+        let ins = self.axes[2].joint;
+        let (lo, hi) = (self.lower[ins], self.upper[ins]);
+        let failure = if st
+            .found
+            .iter()
+            .any(|q| q[ins] >= lo - LIMIT_SLACK && q[ins] <= hi + LIMIT_SLACK)
+        {
+            // Reachable with the insertion in range: a rotary joint's limit is in the way.
             Failure::JointLimits
+        } else if !st.found.is_empty() {
+            // Only with an insertion outside its range: outside the workspace.
+            Failure::Unreachable
         } else if st.degenerate {
             Failure::Singular
         } else {
@@ -550,10 +560,6 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             c.n += 1;
         }
         c
-    }
-
-    fn done(&self) -> bool {
-        !self.limits && !self.found.is_empty()
     }
 
     fn run(&mut self) {
@@ -651,26 +657,17 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                             continue;
                         };
                         self.finish(&mut c, &x, &(r4 * t5.rot(&a5.u)), t4.theta, t5.theta);
-                        if self.done() {
-                            return;
-                        }
                         continue;
                     }
                     let n45 = subproblem2_sc(&a4.u, &a5.u, &a6.u, &xu6, &mut rw);
                     for &(t4, t5) in &rw[..n45] {
                         let r45 = t4.rot(&a4.u) * t5.rot(&a5.u);
                         self.finish(&mut c, &x, &r45, t4.theta, t5.theta);
-                        if self.done() {
-                            return;
-                        }
                     }
                 }
             }
             if r < 1e-7 && cf.a > 0.0 {
                 self.singular_branch(&y, &u6c, &rtm);
-                if self.done() {
-                    return;
-                }
             }
         }
     }
@@ -763,6 +760,18 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         }
     }
 
+    /// Keeps `q` unless it duplicates a solution already found.
+    fn push(&mut self, q: Vec<f64>, pe: f64, oe: f64) {
+        if !self
+            .found
+            .iter()
+            .any(|f| f.iter().zip(&q).all(|(a, b)| (a - b).abs() <= 1e-9))
+        {
+            self.found.push(q);
+            self.errors.push((pe, oe));
+        }
+    }
+
     /// Checks the first combination by FK (2π copies give the same pose) and keeps every
     /// combination of copies that is new.
     fn emit(&mut self, c: &[Copies; 6]) {
@@ -774,8 +783,21 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         for k in 0..6 {
             q[cf.axes[k].joint] = c[k].v[0];
         }
-        let (pe, oe) = pose_error(&self.kin.fk(&q), self.target);
+        let (mut pe, mut oe) = pose_error(&self.kin.fk(&q), self.target);
         if pe > VERIFY_TOL || oe > VERIFY_TOL {
+            // Near the singularity rounding can leave a true solution just above the
+            // tolerance: refine it numerically (within the limits) and check it again.
+            if !(self.limits && pe < 1e-6 && oe < 1e-6) {
+                return;
+            }
+            if !super::dls::polish(self.kin, &mut q, self.target, VERIFY_TOL * 0.1) {
+                return;
+            }
+            (pe, oe) = pose_error(&self.kin.fk(&q), self.target);
+            if pe > VERIFY_TOL || oe > VERIFY_TOL {
+                return;
+            }
+            self.push(q, pe, oe);
             return;
         }
         let mut idx = [0usize; 6];
@@ -783,14 +805,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             for k in 0..6 {
                 q[cf.axes[k].joint] = c[k].v[idx[k]];
             }
-            if !self
-                .found
-                .iter()
-                .any(|f| f.iter().zip(&q).all(|(a, b)| (a - b).abs() <= 1e-9))
-            {
-                self.found.push(q.clone());
-                self.errors.push((pe, oe));
-            }
+            self.push(q.clone(), pe, oe);
             let mut k = 0;
             loop {
                 if k == 6 {

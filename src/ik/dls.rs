@@ -60,6 +60,9 @@ pub struct DlsOptions {
     pub closed_form_seed: bool,
     /// Call targets beyond the sampled workspace bound ([`Reach`]) unreachable at once.
     pub reach_check: bool,
+    /// Largest step of one iteration, as a fraction of each joint's range (the whole step is
+    /// scaled down to respect it); `f64::INFINITY` for none.
+    pub max_step: f64,
 }
 
 impl Default for DlsOptions {
@@ -67,17 +70,18 @@ impl Default for DlsOptions {
         DlsOptions {
             max_iterations: 100,
             max_time: None,
-            position_tolerance: 1e-10,
-            orientation_tolerance: 1e-10,
+            position_tolerance: 1e-9,
+            orientation_tolerance: 1e-9,
             stop_on_tolerance: true,
             step_tolerance: 1e-14,
             damping: Damping::Adaptive { initial: 1e-3 },
             joint_limits: true,
-            restarts: 4,
+            restarts: 8,
             seed: 1,
             orientation_weight: 0.1,
             closed_form_seed: false,
             reach_check: true,
+            max_step: 0.25,
         }
     }
 }
@@ -95,6 +99,7 @@ impl DlsOptions {
             restarts: 0,
             orientation_weight: 1.0,
             reach_check: false,
+            max_step: f64::INFINITY,
             ..DlsOptions::default()
         }
     }
@@ -290,10 +295,19 @@ fn attempt<K: Kinematics>(
             };
             return done(f, iterations, (!within_tol).then_some(reason));
         };
-        ws.q_try.copy_from_slice(&ws.q);
+        let mut scale = 1.0f64;
         for &i in &ws.free {
             let c = &ws.jb[i];
-            ws.q_try[i] += (0..6).map(|k| c[k] * y[k]).sum::<f64>();
+            let h = (0..6).map(|k| c[k] * y[k]).sum::<f64>();
+            ws.g[i] = h;
+            let lim = o.max_step * (hi[i] - lo[i]);
+            if h.abs() * scale > lim {
+                scale = lim / h.abs();
+            }
+        }
+        ws.q_try.copy_from_slice(&ws.q);
+        for &i in &ws.free {
+            ws.q_try[i] += ws.g[i] * scale;
         }
         if o.joint_limits {
             clamp_into(&mut ws.q_try, lo, hi);
@@ -366,6 +380,33 @@ fn attempt<K: Kinematics>(
             return done(f, iterations, Some(reason));
         }
     }
+}
+
+/// Refines `q` in place by a short limits-respecting LM run (the closed form's candidates
+/// near a singularity, where rounding leaves them just above the verification tolerance).
+/// Allocates its own workspace: for rare paths only. Returns whether it converged.
+pub(crate) fn polish<K: Kinematics + ?Sized>(
+    kin: &K,
+    q: &mut [f64],
+    target: &Matrix4<f64>,
+    tolerance: f64,
+) -> bool {
+    let mut ws = Workspace::new(kin.dof());
+    let o = DlsOptions {
+        max_iterations: 30,
+        position_tolerance: tolerance,
+        orientation_tolerance: tolerance,
+        restarts: 0,
+        reach_check: false,
+        ..DlsOptions::default()
+    };
+    ws.q.copy_from_slice(q);
+    clamp_into(&mut ws.q, kin.lower(), kin.upper());
+    let a = attempt(&kin, &mut ws, &o, target, None);
+    if a.converged {
+        q.copy_from_slice(&ws.q);
+    }
+    a.converged
 }
 
 /// Runs the solver from `q0` (already validated) for a validated `target`.

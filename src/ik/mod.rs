@@ -299,7 +299,7 @@ pub(crate) struct Workspace {
 }
 
 impl Workspace {
-    fn new(n: usize) -> Workspace {
+    pub(crate) fn new(n: usize) -> Workspace {
         Workspace {
             q: vec![0.0; n],
             q_try: vec![0.0; n],
