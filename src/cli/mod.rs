@@ -2,8 +2,11 @@
 //!
 //! Exit codes: 0 success, 1 any error (bad spec, bad input line, disagreement), 2 usage.
 
+mod bench_ik;
 mod check;
+mod ik;
 mod lines;
+mod path;
 
 use std::process::ExitCode;
 
@@ -86,6 +89,12 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         q: Option<String>,
     },
+    /// Inverse kinematics: joint values reaching a target pose (closed form, DLS/LM or GD).
+    Ik(ik::IkArgs),
+    /// Follow a Cartesian path (an arc or poses from a CSV); write a CSV and an SVG plot.
+    Path(path::PathArgs),
+    /// Benchmark every IK method on seeded reachable targets.
+    BenchIk(bench_ik::BenchIkArgs),
 }
 
 /// Entry point of the `poekin` binary.
@@ -138,5 +147,8 @@ fn run(command: Command) -> Result<ExitCode, String> {
             };
             Ok(lines::serve(q.as_deref(), "J", |q| eval.jacobian(kind, q)))
         }
+        Command::Ik(args) => ik::run(args),
+        Command::Path(args) => path::run(args),
+        Command::BenchIk(args) => bench_ik::run(args),
     }
 }

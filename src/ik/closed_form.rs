@@ -260,15 +260,18 @@ impl ClosedForm {
         }
         let kinds: Vec<JointKind> = groups.iter().map(|g| model.screws[g[0]].kind).collect();
         use JointKind::{Prismatic as P, Revolute as R};
-        if kinds != [R, R, P, R, R, R] {
+        let shape = || -> Result<ClosedForm, IkError> {
             let k: Vec<&str> = kinds
                 .iter()
                 .map(|k| if *k == R { "R" } else { "P" })
                 .collect();
-            return unsupported(format!(
+            unsupported(format!(
                 "frame {fname:?} has joint axes {} along its path; the closed form needs R R P R R R (yaw, pitch, insertion, roll, wrist pitch, wrist yaw)",
                 k.join(" ")
-            ));
+            ))
+        };
+        if kinds.len() < 4 || kinds[..4] != [R, R, P, R] {
+            return shape();
         }
         let roles = [
             "yaw",
@@ -278,27 +281,8 @@ impl ClosedForm {
             "wrist pitch",
             "wrist yaw",
         ];
-        let mut axes = [Axis {
-            joint: 0,
-            gain: 1.0,
-            offset: 0.0,
-            u: Vector3::zeros(),
-            p: Vector3::zeros(),
-        }; 6];
-        for k in 0..6 {
-            axes[k] = effective_axis(model, &groups[k], roles[k])?;
-        }
-        for i in 0..6 {
-            for j in 0..i {
-                if axes[i].joint == axes[j].joint {
-                    return unsupported(format!(
-                        "joint {:?} drives two of the six axes",
-                        model.joints[axes[i].joint].name
-                    ));
-                }
-            }
-        }
-        let [a1, a2, a3, a4, a5, a6] = axes;
+        let axis = |k: usize| effective_axis(model, &groups[k], roles[k]);
+        let (a1, a2, a3, a4) = (axis(0)?, axis(1)?, axis(2)?, axis(3)?);
         let tol = STRUCTURE_TOL;
         if a1.u.cross(&a2.u).norm() < 1e-6 {
             return unsupported("the yaw and pitch axes are parallel");
@@ -320,6 +304,22 @@ impl ClosedForm {
             return unsupported(format!(
                 "the shaft (roll axis) misses the remote centre of motion by {miss:.3e} m"
             ));
+        }
+        // The remote centre of motion is there; now the wrist.
+        if kinds != [R, R, P, R, R, R] {
+            return shape();
+        }
+        let (a5, a6) = (axis(4)?, axis(5)?);
+        let axes = [a1, a2, a3, a4, a5, a6];
+        for i in 0..6 {
+            for j in 0..i {
+                if axes[i].joint == axes[j].joint {
+                    return unsupported(format!(
+                        "joint {:?} drives two of the six axes",
+                        model.joints[axes[i].joint].name
+                    ));
+                }
+            }
         }
         if a5.u.dot(&a4.u).abs() > tol {
             return unsupported("the wrist-pitch axis is not perpendicular to the shaft");

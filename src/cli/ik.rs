@@ -1,0 +1,252 @@
+//! `poekin ik`: inverse kinematics of one target (`--target`) or of every stdin line.
+
+use std::io::{BufRead, Write};
+use std::process::ExitCode;
+
+use clap::ValueEnum;
+use nalgebra::Matrix4;
+use serde_json::{Value, json};
+
+use super::lines::{parse_q, q_of_line};
+use crate::Robot;
+use crate::ik::{DlsOptions, GdOptions, Ik, IkResult, Method, RobotKinematics};
+
+/// IK methods selectable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum MethodArg {
+    /// Closed form (PSM structure); the solution nearest q0.
+    ClosedForm,
+    /// Damped least squares / Levenberg–Marquardt, full pose, within the limits.
+    Dls,
+    /// The original work's position-only gradient descent (1 mm tolerance).
+    Gd,
+}
+
+/// Options shared by `ik` and `path`: frame, method and solver settings.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct SolverArgs {
+    /// Output frame (default: the spec's default_frame).
+    #[arg(long)]
+    pub frame: Option<String>,
+    /// Solver (default: closed-form where the spec has the PSM structure, else dls).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Initial joint values, comma-separated (rad, m); default: the middle of the limits.
+    #[arg(long, allow_hyphen_values = true)]
+    pub q0: Option<String>,
+    /// Iteration cap (dls: per attempt, default 100; gd: default 10000).
+    #[arg(long)]
+    pub max_iterations: Option<usize>,
+    /// dls: random restarts after a failed attempt (default 8).
+    #[arg(long)]
+    pub restarts: Option<usize>,
+    /// dls: start from the closed-form solution nearest q0 when there is one.
+    #[arg(long)]
+    pub seed_closed_form: bool,
+}
+
+/// `poekin ik SPEC …`
+#[derive(clap::Args, Debug)]
+pub(crate) struct IkArgs {
+    /// Spec file (TOML).
+    pub spec: String,
+    #[command(flatten)]
+    pub solver: SolverArgs,
+    /// Target pose: 16 numbers, the 4×4 matrix row-major (m), separated by commas or
+    /// spaces. Without it, JSON lines {"T": [[4 rows]], "q0": [...]} are read from stdin.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Closed form: also print every solution within the limits ("solutions").
+    #[arg(long)]
+    pub all: bool,
+}
+
+/// A loaded solver with the method resolved.
+pub(crate) struct Solver {
+    pub ik: Ik<RobotKinematics>,
+    pub method: Method,
+    pub q0: Option<Vec<f64>>,
+}
+
+impl Solver {
+    pub(crate) fn new(robot: &Robot, args: &SolverArgs) -> Result<Solver, String> {
+        let frame = robot
+            .frame(args.frame.as_deref())
+            .map_err(|e| e.to_string())?;
+        let ik = Ik::for_robot(robot, frame).map_err(|e| e.to_string())?;
+        let method = match args.method {
+            Some(MethodArg::ClosedForm) => {
+                if let Err(why) = ik.closed_form() {
+                    return Err(format!(
+                        "--method closed-form: not available for frame {:?}: {why}",
+                        ik.kinematics().frame_name()
+                    ));
+                }
+                Method::ClosedForm
+            }
+            Some(MethodArg::Gd) => {
+                let mut o = GdOptions::default();
+                if let Some(n) = args.max_iterations {
+                    o.max_iterations = n;
+                }
+                Method::GradientDescent(o)
+            }
+            Some(MethodArg::Dls) => Method::Dls(dls_options(args)),
+            None if ik.closed_form().is_ok() => Method::ClosedForm,
+            None => Method::Dls(dls_options(args)),
+        };
+        let q0 = match &args.q0 {
+            Some(t) => Some(parse_q(t).map_err(|e| e.replace("--q", "--q0"))?),
+            None => None,
+        };
+        Ok(Solver { ik, method, q0 })
+    }
+
+    /// Solves one target; `q0` overrides `--q0`.
+    pub(crate) fn solve(
+        &mut self,
+        target: &Matrix4<f64>,
+        q0: Option<&[f64]>,
+    ) -> Result<IkResult, String> {
+        let q0 = q0.or(self.q0.as_deref());
+        self.ik
+            .solve(&self.method, target, q0)
+            .map_err(|e| e.to_string())
+    }
+}
+
+fn dls_options(args: &SolverArgs) -> DlsOptions {
+    let mut o = DlsOptions::default();
+    if let Some(n) = args.max_iterations {
+        o.max_iterations = n;
+    }
+    if let Some(r) = args.restarts {
+        o.restarts = r;
+    }
+    o.closed_form_seed = args.seed_closed_form;
+    o
+}
+
+/// Parses 16 numbers (commas and/or whitespace) as a row-major 4×4 matrix.
+pub(crate) fn parse_target(text: &str) -> Result<Matrix4<f64>, String> {
+    let v: Vec<f64> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>()
+                .map_err(|_| format!("--target: cannot read {s:?} as a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    if v.len() != 16 {
+        return Err(format!(
+            "--target: expected 16 numbers (4x4 row-major), got {}",
+            v.len()
+        ));
+    }
+    Ok(Matrix4::from_fn(|i, j| v[4 * i + j]))
+}
+
+/// Reads `"T"` (4 rows of 4 numbers) of one input line.
+pub(crate) fn target_of_line(v: &Value) -> Result<Matrix4<f64>, String> {
+    let rows = v
+        .get("T")
+        .and_then(Value::as_array)
+        .ok_or("line has no array \"T\" (4 rows of 4 numbers)")?;
+    if rows.len() != 4 {
+        return Err(format!("\"T\" must have 4 rows, found {}", rows.len()));
+    }
+    let mut t = Matrix4::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let r = row
+            .as_array()
+            .filter(|r| r.len() == 4)
+            .ok_or_else(|| format!("\"T\"[{i}] must be an array of 4 numbers"))?;
+        for (j, x) in r.iter().enumerate() {
+            t[(i, j)] = x
+                .as_f64()
+                .ok_or_else(|| format!("\"T\"[{i}][{j}] is not a number: {x}"))?;
+        }
+    }
+    Ok(t)
+}
+
+/// The JSON answer of one result.
+pub(crate) fn result_json(r: &IkResult) -> Value {
+    let mut v = json!({
+        "q": r.q,
+        "converged": r.converged,
+        "iterations": r.iterations,
+        "position_error": r.position_error,
+        "orientation_error": r.orientation_error,
+    });
+    if let Some(reason) = r.reason {
+        v["reason"] = json!(reason.as_str());
+    }
+    v
+}
+
+pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
+    let robot = Robot::from_file(&args.spec).map_err(|e| e.to_string())?;
+    let mut solver = Solver::new(&robot, &args.solver)?;
+    let all = args.all;
+    if all && solver.method != Method::ClosedForm {
+        return Err("--all needs the closed form (--method closed-form)".into());
+    }
+    let mut answer = |t: Matrix4<f64>, q0: Option<Vec<f64>>| -> Result<(Value, bool), String> {
+        let r = solver.solve(&t, q0.as_deref())?;
+        let mut v = result_json(&r);
+        if all {
+            let q0 = q0.or_else(|| solver.q0.clone());
+            let sols = solver
+                .ik
+                .solve_all(&t, q0.as_deref())
+                .map_err(|e| e.to_string())?;
+            v["solutions"] = json!(sols);
+        }
+        Ok((v, r.converged))
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut ok = true;
+    let mut emit = |res: Result<(Value, bool), String>, out: &mut std::io::StdoutLock| {
+        let (v, good) = match res {
+            Ok(x) => x,
+            Err(e) => (json!({ "error": e }), false),
+        };
+        ok &= good;
+        writeln!(out, "{v}").is_ok()
+    };
+    match &args.target {
+        Some(text) => {
+            let res = parse_target(text).and_then(|t| answer(t, None));
+            emit(res, &mut out);
+        }
+        None => {
+            for (n, line) in std::io::stdin().lock().lines().enumerate() {
+                let res = match line {
+                    Err(e) => Err(format!("line {}: cannot read: {e}", n + 1)),
+                    Ok(l) if l.trim().is_empty() => continue,
+                    Ok(l) => serde_json::from_str::<Value>(&l)
+                        .map_err(|e| format!("line {}: not JSON: {e}", n + 1))
+                        .and_then(|v| {
+                            let t = target_of_line(&v)?;
+                            let q0 = match v.get("q0") {
+                                None | Some(Value::Null) => None,
+                                Some(_) => Some(q_of_line(&v, "q0")?),
+                            };
+                            Ok((t, q0))
+                        })
+                        .and_then(|(t, q0)| answer(t, q0)),
+                };
+                if !emit(res, &mut out) {
+                    return Ok(ExitCode::from(1));
+                }
+            }
+        }
+    }
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
