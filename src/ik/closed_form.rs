@@ -22,8 +22,8 @@
 //! gives roll and wrist pitch; subproblem 1 gives wrist yaw. Every branch and every 2π-shifted
 //! copy within the limits is kept, checked by FK (pose error <= 1e-9) and sorted by distance
 //! to q0. At the singularity W = C (PSM: insertion 0.0156 m) the solutions form a continuum;
-//! those with roll = q0's roll (or, failing that, the first roll of a 16-point grid that
-//! works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`) keep
+//! those with roll = q0's roll (or, failing that, the roll nearest to it on a 32-point grid
+//! that works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`) keep
 //! q0's value, clamped into their limits.
 
 use std::f64::consts::PI;
@@ -731,9 +731,14 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let j4 = a4.joint;
         let (lo4, hi4) = (cf.lower[j4], cf.upper[j4]);
         let before = self.found.len();
-        let grid = (0..16).map(|k| lo4 + (hi4 - lo4) * (k as f64 + 0.5) / 16.0);
+        // q0's roll first, then a grid over the roll range, nearest to q0's roll first.
+        let r0 = self.q0[j4].clamp(lo4, hi4);
+        let mut rolls: Vec<f64> = (0..32)
+            .map(|k| lo4 + (hi4 - lo4) * (k as f64 + 0.5) / 32.0)
+            .collect();
+        rolls.sort_by(|a, b| (a - r0).abs().total_cmp(&(b - r0).abs()));
         let mut yp = [(0.0, 0.0); 2];
-        for q4 in std::iter::once(self.q0[j4].clamp(lo4, hi4)).chain(grid) {
+        for q4 in std::iter::once(r0).chain(rolls) {
             let th4 = a4.gain * q4 + a4.offset;
             c[3] = self.copies(3, th4);
             let r4 = rot(&a4.u, th4);

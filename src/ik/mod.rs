@@ -468,7 +468,12 @@ impl<K: Kinematics> Ik<K> {
                     .closed
                     .as_ref()
                     .map_err(|m| IkError::Unsupported(m.clone()))?;
-                cf.solve(&self.kin, &target, &q0)
+                let mut r = cf.solve(&self.kin, &target, &q0);
+                if !r.converged && self.reach.excludes(&translation(&target)) {
+                    // Far outside the workspace, whatever the geometry says of the branch.
+                    r.reason = Some(Failure::Unreachable);
+                }
+                r
             }
             Method::Dls(opts) => {
                 let seed = match (&self.closed, opts.closed_form_seed) {
