@@ -407,7 +407,10 @@ impl ClosedForm {
     ) -> IkResult {
         let all = self.search(kin, target, q0);
         let (q, reason, (pe, oe)) = match all.best {
-            Some(k) => (all.found[k].clone(), None, all.errors[k]),
+            Some(k) => {
+                let mut found = all.found;
+                (found.swap_remove(k), None, all.errors[k])
+            }
             None => {
                 let q: Vec<f64> = q0
                     .iter()
@@ -454,6 +457,7 @@ impl ClosedForm {
             found: Vec::new(),
             errors: Vec::new(),
             degenerate: false,
+            buf: Vec::with_capacity(q0.len()),
         };
         st.run();
         if !st.found.is_empty() {
@@ -522,6 +526,8 @@ struct Search<'a, K: Kinematics + ?Sized> {
     errors: Vec<(f64, f64)>,
     /// A degenerate configuration was met.
     degenerate: bool,
+    /// Scratch joint vector.
+    buf: Vec<f64>,
 }
 
 /// Joint values of one axis: every 2π copy within the limits (at most 4).
@@ -766,13 +772,13 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     }
 
     /// Keeps `q` unless it duplicates a solution already found.
-    fn push(&mut self, q: Vec<f64>, pe: f64, oe: f64) {
+    fn push(&mut self, q: &[f64], pe: f64, oe: f64) {
         if !self
             .found
             .iter()
-            .any(|f| f.iter().zip(&q).all(|(a, b)| (a - b).abs() <= 1e-9))
+            .any(|f| f.iter().zip(q).all(|(a, b)| (a - b).abs() <= 1e-9))
         {
-            self.found.push(q);
+            self.found.push(q.to_vec());
             self.errors.push((pe, oe));
         }
     }
@@ -780,8 +786,15 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// Checks the first combination by FK (2π copies give the same pose) and keeps every
     /// combination of copies that is new.
     fn emit(&mut self, c: &[Copies; 6]) {
+        let buf = std::mem::take(&mut self.buf);
+        let q = self.emit_into(c, buf);
+        self.buf = q;
+    }
+
+    /// [`Search::emit`] with `q` as the scratch buffer (returned for reuse).
+    fn emit_into(&mut self, c: &[Copies; 6], mut q: Vec<f64>) -> Vec<f64> {
         let cf = self.cf;
-        let mut q = vec![0.0; cf.lower.len()];
+        q.resize(cf.lower.len(), 0.0);
         for &j in &cf.passive {
             q[j] = self.q0[j].clamp(cf.lower[j], cf.upper[j]);
         }
@@ -793,28 +806,27 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             // Near the singularity rounding can leave a true solution just above the
             // tolerance: refine it numerically (within the limits) and check it again.
             if !(self.limits && pe < 1e-6 && oe < 1e-6) {
-                return;
+                return q;
             }
             if !super::dls::polish(self.kin, &mut q, self.target, VERIFY_TOL * 0.1) {
-                return;
+                return q;
             }
             (pe, oe) = pose_error(&self.kin.fk(&q), self.target);
-            if pe > VERIFY_TOL || oe > VERIFY_TOL {
-                return;
+            if pe <= VERIFY_TOL && oe <= VERIFY_TOL {
+                self.push(&q, pe, oe);
             }
-            self.push(q, pe, oe);
-            return;
+            return q;
         }
         let mut idx = [0usize; 6];
         loop {
             for k in 0..6 {
                 q[cf.axes[k].joint] = c[k].v[idx[k]];
             }
-            self.push(q.clone(), pe, oe);
+            self.push(&q, pe, oe);
             let mut k = 0;
             loop {
                 if k == 6 {
-                    return;
+                    return q;
                 }
                 idx[k] += 1;
                 if idx[k] < c[k].n {

@@ -377,6 +377,7 @@ pub struct Ik<K: Kinematics> {
     closed: Result<ClosedForm, String>,
     reach: Reach,
     ws: Workspace,
+    mid: Vec<f64>,
 }
 
 impl Ik<RobotKinematics> {
@@ -400,11 +401,13 @@ impl<K: Kinematics> Ik<K> {
     pub fn new(kin: K) -> Ik<K> {
         let reach = Reach::sample(&kin, 4096);
         let ws = Workspace::new(kin.dof());
+        let mid = mid_limits(kin.lower(), kin.upper());
         Ik {
             kin,
             closed: Err("no closed form attached to this solver".into()),
             reach,
             ws,
+            mid,
         }
     }
 
@@ -434,25 +437,6 @@ impl<K: Kinematics> Ik<K> {
         mid_limits(self.kin.lower(), self.kin.upper())
     }
 
-    fn q0_checked(&self, q0: Option<&[f64]>) -> Result<Vec<f64>, IkError> {
-        match q0 {
-            None => Ok(self.default_q0()),
-            Some(q) => {
-                if q.len() != self.kin.dof() {
-                    return Err(IkError::BadQ0(format!(
-                        "expected {} joint values, got {}",
-                        self.kin.dof(),
-                        q.len()
-                    )));
-                }
-                if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-                    return Err(IkError::BadQ0(format!("q0[{i}] is not finite: {}", q[i])));
-                }
-                Ok(q.to_vec())
-            }
-        }
-    }
-
     /// Solves for `target` (4×4, base frame) from `q0` (default: the middle of the limits).
     pub fn solve(
         &mut self,
@@ -461,14 +445,14 @@ impl<K: Kinematics> Ik<K> {
         q0: Option<&[f64]>,
     ) -> Result<IkResult, IkError> {
         let target = check_target(target)?;
-        let q0 = self.q0_checked(q0)?;
+        let q0 = check_q0(self.kin.dof(), &self.mid, q0)?;
         Ok(match method {
             Method::ClosedForm => {
                 let cf = self
                     .closed
                     .as_ref()
                     .map_err(|m| IkError::Unsupported(m.clone()))?;
-                let mut r = cf.solve(&self.kin, &target, &q0);
+                let mut r = cf.solve(&self.kin, &target, q0);
                 if !r.converged && self.reach.excludes(&translation(&target)) {
                     // Far outside the workspace, whatever the geometry says of the branch.
                     r.reason = Some(Failure::Unreachable);
@@ -476,18 +460,18 @@ impl<K: Kinematics> Ik<K> {
                 r
             }
             Method::Dls(opts) => {
-                let seed = match (&self.closed, opts.closed_form_seed) {
-                    (Ok(cf), true) => {
-                        let r = cf.solve(&self.kin, &target, &q0);
-                        if r.converged { Some(r.q) } else { None }
+                let seed = match &self.closed {
+                    Ok(cf) if opts.closed_form_seed => {
+                        let r = cf.solve(&self.kin, &target, q0);
+                        r.converged.then_some(r.q)
                     }
                     _ => None,
                 };
-                let start = seed.as_deref().unwrap_or(&q0);
+                let start = seed.as_deref().unwrap_or(q0);
                 dls::solve(&self.kin, &mut self.ws, opts, &self.reach, &target, start)
             }
             Method::GradientDescent(opts) => {
-                gd::solve(&self.kin, &mut self.ws, opts, &self.reach, &target, &q0)
+                gd::solve(&self.kin, &mut self.ws, opts, &self.reach, &target, q0)
             }
         })
     }
@@ -500,13 +484,28 @@ impl<K: Kinematics> Ik<K> {
         q0: Option<&[f64]>,
     ) -> Result<Vec<Vec<f64>>, IkError> {
         let target = check_target(target)?;
-        let q0 = self.q0_checked(q0)?;
+        let q0 = check_q0(self.kin.dof(), &self.mid, q0)?;
         let cf = self
             .closed
             .as_ref()
             .map_err(|m| IkError::Unsupported(m.clone()))?;
-        Ok(cf.solve_all(&self.kin, &target, &q0).solutions)
+        Ok(cf.solve_all(&self.kin, &target, q0).solutions)
     }
+}
+
+/// q0 (checked: length, finite) or the default.
+fn check_q0<'a>(dof: usize, mid: &'a [f64], q0: Option<&'a [f64]>) -> Result<&'a [f64], IkError> {
+    let Some(q) = q0 else { return Ok(mid) };
+    if q.len() != dof {
+        return Err(IkError::BadQ0(format!(
+            "expected {dof} joint values, got {}",
+            q.len()
+        )));
+    }
+    if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+        return Err(IkError::BadQ0(format!("q0[{i}] is not finite: {}", q[i])));
+    }
+    Ok(q)
 }
 
 #[cfg(test)]
