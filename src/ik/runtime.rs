@@ -17,8 +17,16 @@ struct Term {
     v: [f64; 3],
     /// A point on the axis (revolute): `w × v`.
     a: [f64; 3],
+    /// `Some((k, sign))` when the axis is exactly `sign * e_k` (a cheaper rotation).
+    basis: Option<(usize, f64)>,
     offset: f64,
     drive: Vec<(usize, f64)>,
+}
+
+/// `Some((k, ±1))` when `w` is exactly `±e_k`.
+fn basis_axis(w: &[f64; 3]) -> Option<(usize, f64)> {
+    let k = (0..3).find(|&k| w[k] == 1.0 || w[k] == -1.0)?;
+    ((0..3).all(|i| i == k || w[i] == 0.0)).then_some((k, w[k]))
 }
 
 /// One frame of a model as a [`Kinematics`]: FK and space Jacobian by the screws of the
@@ -65,6 +73,11 @@ impl RobotKinematics {
                         s.omega.cross(&s.v).into()
                     } else {
                         [0.0; 3]
+                    },
+                    basis: if revolute {
+                        basis_axis(&s.omega.into())
+                    } else {
+                        None
                     },
                     offset: s.offset,
                     drive: s.drive.iter().map(|g| (g.joint, g.gain)).collect(),
@@ -126,7 +139,10 @@ impl RobotKinematics {
             };
             if let (true, Some(j)) = (JAC, j.as_deref_mut()) {
                 // Ad(T_prefix) [w; v] = [R w; R v + p × R w].
-                let w = mul3(&r, &t.w);
+                let w = match t.basis {
+                    Some((k, sign)) => [sign * r[k], sign * r[3 + k], sign * r[6 + k]],
+                    None => mul3(&r, &t.w),
+                };
                 let rv = mul3(&r, &t.v);
                 let v = [
                     rv[0] + p[1] * w[2] - p[2] * w[1],
@@ -143,7 +159,25 @@ impl RobotKinematics {
                     c[5] += g * v[2];
                 }
             }
-            if t.revolute {
+            if let Some((k, sign)) = t.basis {
+                // Rotation about ±e_k: only the two other columns of R change.
+                let (s, c) = theta.sin_cos();
+                let s = s * sign;
+                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                if t.a != [0.0; 3] {
+                    let a = &t.a;
+                    let mut d = [0.0; 3];
+                    d[i] = a[i] - (c * a[i] - s * a[j]);
+                    d[j] = a[j] - (s * a[i] + c * a[j]);
+                    let d = mul3(&r, &d);
+                    p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+                }
+                for row in 0..3 {
+                    let (ri, rj) = (r[3 * row + i], r[3 * row + j]);
+                    r[3 * row + i] = c * ri + s * rj;
+                    r[3 * row + j] = c * rj - s * ri;
+                }
+            } else if t.revolute {
                 let (s, c) = theta.sin_cos();
                 let k = 1.0 - c;
                 let [x, y, z] = t.w;
