@@ -64,6 +64,9 @@ pub struct ClosedForm {
     lambda0: f64,
     /// Signed angle from d to n0 about the wrist-pitch axis, at home.
     beta0: f64,
+    /// Ranges of `cos` of the angle between shaft and common normal that some wrist pitch
+    /// within the limits produces (a slightly permissive prefilter).
+    pitch_cos: Vec<(f64, f64)>,
     /// Sign of `u5 · (n0 × u6)` at home.
     s0: f64,
     n0: Vector3<f64>,
@@ -218,6 +221,34 @@ fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, I
     })
 }
 
+/// The angle phi in [0, pi] between shaft and common normal is |theta5 + beta0| (mod 2π):
+/// the cos ranges of the phi that wrist-pitch values within the limits produce.
+fn pitch_cos_ranges(
+    a5: &Axis,
+    joint: &poekin_codegen::model::Joint,
+    beta0: f64,
+) -> Vec<(f64, f64)> {
+    let (t1, t2) = (
+        a5.gain * joint.lower + a5.offset + beta0,
+        a5.gain * joint.upper + a5.offset + beta0,
+    );
+    let (a, b) = (t1.min(t2) - 1e-6, t1.max(t2) + 1e-6);
+    if b - a >= 2.0 * PI {
+        return vec![(-1.0, 1.0)];
+    }
+    let mut out = Vec::new();
+    for k in -3..=3 {
+        let sh = 2.0 * PI * k as f64;
+        for (lo, hi) in [(a + sh, b + sh), (-(b + sh), -(a + sh))] {
+            let (lo, hi) = (lo.max(0.0), hi.min(PI));
+            if lo <= hi {
+                out.push((hi.cos() - 1e-12, lo.cos() + 1e-12));
+            }
+        }
+    }
+    out
+}
+
 fn names(model: &Model, screws: &[usize]) -> String {
     screws
         .iter()
@@ -364,6 +395,7 @@ impl ClosedForm {
             c,
             lambda0,
             beta0,
+            pitch_cos: pitch_cos_ranges(&a5, &model.joints[a5.joint], beta0),
             s0,
             n0,
             a,
@@ -615,10 +647,11 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 if cf.a > 0.0 && self.limits {
                     // The wrist pitch is fixed up to its sign by the angle between the shaft
                     // and the common normal: prune the branch if neither sign is in limits.
-                    let nc = (y - w) / cf.a;
-                    let phi = nc.dot(&s).clamp(-1.0, 1.0).acos();
-                    if self.copies(4, phi - cf.beta0).n == 0
-                        && self.copies(4, -phi - cf.beta0).n == 0
+                    let cos_phi = (y - w).dot(&s) / cf.a;
+                    if !cf
+                        .pitch_cos
+                        .iter()
+                        .any(|&(lo, hi)| cos_phi >= lo && cos_phi <= hi)
                     {
                         continue;
                     }
