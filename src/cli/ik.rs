@@ -31,7 +31,8 @@ pub(crate) struct SolverArgs {
     /// Solver (default: closed-form where the spec has the PSM structure, else dls).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    /// Initial joint values, comma-separated (rad, m); default: the middle of the limits.
+    /// Initial joint values, comma-separated (rad, m); default: the middle of the limits (0 for
+    /// joints that do not move the frame, such as the PSM jaw for frame `tool`).
     #[arg(long, allow_hyphen_values = true)]
     pub q0: Option<String>,
     /// Iteration cap (dls: per attempt, default 100; gd: default 10000).

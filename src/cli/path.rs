@@ -10,7 +10,7 @@ use nalgebra::{Matrix4, Vector3};
 use super::ik::{Solver, SolverArgs};
 use super::lines::parse_q;
 use crate::Robot;
-use crate::ik::{IkResult, Kinematics, mid_limits};
+use crate::ik::{IkResult, Kinematics};
 
 /// `poekin path SPEC …`
 #[derive(clap::Args, Debug)]
@@ -23,7 +23,7 @@ pub(crate) struct PathArgs {
     /// first line that is not numeric is taken as a header. Without it, an arc is followed.
     #[arg(long)]
     pub poses: Option<String>,
-    /// Arc: the configuration whose pose starts the arc (default: --q0, else mid-limits).
+    /// Arc: the configuration whose pose starts the arc (default: --q0, else the default q0).
     #[arg(long, allow_hyphen_values = true)]
     pub start: Option<String>,
     /// Arc radius (m).
@@ -145,10 +145,6 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
     let mut solver = Solver::new(&robot, &args.solver)?;
     let frame = solver.ik.kinematics().frame();
     let names = solver.ik.kinematics().joint_names().to_vec();
-    let (lo, hi) = (
-        solver.ik.kinematics().lower().to_vec(),
-        solver.ik.kinematics().upper().to_vec(),
-    );
     let targets = match &args.poses {
         Some(file) => {
             let text =
@@ -159,7 +155,7 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
             let q_start = match (&args.start, &solver.q0) {
                 (Some(t), _) => parse_q(t).map_err(|e| e.replace("--q", "--start"))?,
                 (None, Some(q)) => q.clone(),
-                (None, None) => mid_limits(&lo, &hi),
+                (None, None) => solver.ik.default_q0(),
             };
             let t0 = robot.fk(frame, &q_start).map_err(|e| e.to_string())?;
             let normal = parse_q(&args.normal).map_err(|e| e.replace("--q", "--normal"))?;

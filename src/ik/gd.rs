@@ -112,7 +112,17 @@ pub(crate) fn solve<K: Kinematics>(
             return finish(&ws.q, iterations, Some(Failure::Singular));
         }
         if moved == 0.0 {
-            return finish(&ws.q, iterations, Some(Failure::JointLimits));
+            // No joint moves: pinned at limits, or a zero gradient (J_a^T e = 0, e != 0).
+            let pinned =
+                ws.q.iter()
+                    .zip(lo.iter().zip(hi))
+                    .any(|(v, (l, u))| v <= l || v >= u);
+            let reason = if o.joint_limits && pinned {
+                Failure::JointLimits
+            } else {
+                Failure::Singular
+            };
+            return finish(&ws.q, iterations, Some(reason));
         }
     }
 }

@@ -84,8 +84,8 @@ impl<K: Kinematics + ?Sized> Kinematics for &K {
 /// Why a solve did not converge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Failure {
-    /// The target is outside the workspace (closed form: no solution even without limits;
-    /// numeric solvers: farther than the sampled workspace bound).
+    /// The target is outside the workspace (closed form: no solution, or only with the
+    /// insertion out of its range; any method: farther than the sampled workspace bound).
     Unreachable,
     /// Solutions exist only outside the joint limits, or the solver stalled with a joint
     /// pinned at a limit.
@@ -401,7 +401,7 @@ impl<K: Kinematics> Ik<K> {
     pub fn new(kin: K) -> Ik<K> {
         let reach = Reach::sample(&kin, 4096);
         let ws = Workspace::new(kin.dof());
-        let mid = mid_limits(kin.lower(), kin.upper());
+        let mid = default_q0(&kin);
         Ik {
             kin,
             closed: Err("no closed form attached to this solver".into()),
@@ -432,12 +432,13 @@ impl<K: Kinematics> Ik<K> {
         self.reach
     }
 
-    /// The default q0 (middle of the limits).
+    /// The default q0: the middle of the limits for the joints that move the frame, 0
+    /// (clamped into the limits) for those that do not (the PSM jaw for frame `tool`).
     pub fn default_q0(&self) -> Vec<f64> {
-        mid_limits(self.kin.lower(), self.kin.upper())
+        self.mid.clone()
     }
 
-    /// Solves for `target` (4×4, base frame) from `q0` (default: the middle of the limits).
+    /// Solves for `target` (4×4, base frame) from `q0` (default: [`Ik::default_q0`]).
     pub fn solve(
         &mut self,
         method: &Method,
@@ -491,6 +492,32 @@ impl<K: Kinematics> Ik<K> {
             .map_err(|m| IkError::Unsupported(m.clone()))?;
         Ok(cf.solve_all(&self.kin, &target, q0).solutions)
     }
+}
+
+/// Middle of the limits, and 0 clamped into the limits for joints whose Jacobian column is
+/// zero at a few sampled configurations (joints that do not move the frame).
+fn default_q0<K: Kinematics + ?Sized>(kin: &K) -> Vec<f64> {
+    let (lo, hi) = (kin.lower(), kin.upper());
+    let mut q0 = mid_limits(lo, hi);
+    let mut moves = vec![false; kin.dof()];
+    let mut j = vec![[0.0; 6]; kin.dof()];
+    let mut q = q0.clone();
+    let mut rng = SplitMix64(0xd0f);
+    for k in 0..4 {
+        if k > 0 {
+            rng.fill_within(lo, hi, &mut q);
+        }
+        kin.fk_jacobian(&q, &mut j);
+        for (m, c) in moves.iter_mut().zip(&j) {
+            *m |= c.iter().any(|x| *x != 0.0);
+        }
+    }
+    for (i, m) in moves.iter().enumerate() {
+        if !m {
+            q0[i] = 0.0f64.clamp(lo[i], hi[i]);
+        }
+    }
+    q0
 }
 
 /// q0 (checked: length, finite) or the default.
