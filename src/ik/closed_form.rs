@@ -46,14 +46,14 @@ const LIMIT_SLACK: f64 = 1e-9;
 
 /// One effective joint of the six: `theta = gain * q[joint] + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Axis {
-    joint: usize,
-    gain: f64,
-    offset: f64,
+pub(crate) struct Axis {
+    pub joint: usize,
+    pub gain: f64,
+    pub offset: f64,
     /// Direction (revolute: axis; prismatic: translation direction).
-    u: Vector3<f64>,
+    pub u: Vector3<f64>,
     /// A point on the axis (revolute).
-    p: Vector3<f64>,
+    pub p: Vector3<f64>,
 }
 
 /// The closed-form solver of one frame of a model with the RCM structure.
@@ -124,7 +124,15 @@ fn group_transform(model: &Model, screws: &[usize], q: f64) -> Matrix4<f64> {
     t
 }
 
-fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, IkError> {
+/// The one axis a group of consecutive screws driven by one joint amounts to: for revolute
+/// screws, parallel axes whose product is verified (within `tol`, at 9 joint values) to be one
+/// rotation about a fixed axis.
+pub(crate) fn effective_axis(
+    model: &Model,
+    screws: &[usize],
+    name: &str,
+    tol: f64,
+) -> Result<Axis, IkError> {
     let first = &model.screws[screws[0]];
     let joint = first.drive[0].joint;
     let (lo, hi) = (model.joints[joint].lower, model.joints[joint].upper);
@@ -141,7 +149,7 @@ fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, I
             return unsupported(format!("the {name} screws cancel out (no net translation)"));
         }
         let u = dv / g;
-        if (ov - u * u.dot(&ov)).norm() > STRUCTURE_TOL {
+        if (ov - u * u.dot(&ov)).norm() > tol {
             return unsupported(format!(
                 "the {name} offsets translate off the insertion direction"
             ));
@@ -159,7 +167,7 @@ fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, I
     for &i in screws {
         let s = &model.screws[i];
         let sigma = s.omega.dot(&u);
-        if (s.omega - u * sigma).norm() > STRUCTURE_TOL {
+        if (s.omega - u * sigma).norm() > tol {
             return unsupported(format!(
                 "the screws of the {name} group ({}) are not parallel",
                 names(model, screws)
@@ -187,7 +195,7 @@ fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, I
     // net angle 1 rad, then check it at other joint values.
     let t = group_transform(model, screws, (1.0 - offset) / gain);
     let tr = translation(&t);
-    if u.dot(&tr).abs() > STRUCTURE_TOL {
+    if u.dot(&tr).abs() > tol {
         return unsupported(format!(
             "the {name} group ({}) is not a pure rotation (it translates along its axis)",
             names(model, screws)
@@ -205,7 +213,7 @@ fn effective_axis(model: &Model, screws: &[usize], name: &str) -> Result<Axis, I
         let expect = se3::exp_screw(&u, &(-u.cross(&p)), th);
         let got = group_transform(model, screws, q);
         let d = (expect - got).abs().max();
-        if d > STRUCTURE_TOL {
+        if d > tol {
             return unsupported(format!(
                 "the {name} group ({}) is not one rotation about a fixed axis (off by {d:.2e} at q = {q})",
                 names(model, screws)
@@ -312,7 +320,7 @@ impl ClosedForm {
             "wrist pitch",
             "wrist yaw",
         ];
-        let axis = |k: usize| effective_axis(model, &groups[k], roles[k]);
+        let axis = |k: usize| effective_axis(model, &groups[k], roles[k], STRUCTURE_TOL);
         let (a1, a2, a3, a4) = (axis(0)?, axis(1)?, axis(2)?, axis(3)?);
         let tol = STRUCTURE_TOL;
         if a1.u.cross(&a2.u).norm() < 1e-6 {

@@ -5,6 +5,7 @@ use nalgebra::Matrix4;
 use poekin_codegen::model::{JointKind, Model};
 
 use super::Kinematics;
+use super::closed_form::effective_axis;
 use crate::error::EvalError;
 use crate::robot::Robot;
 
@@ -59,31 +60,68 @@ impl RobotKinematics {
                 name: format!("#{frame}"),
                 known: model.frame_names(),
             })?;
-        let terms = f
-            .path
-            .iter()
-            .map(|&i| {
-                let s = &model.screws[i];
-                let revolute = s.kind == JointKind::Revolute;
-                Term {
-                    revolute,
-                    w: s.omega.into(),
-                    v: s.v.into(),
-                    a: if revolute {
-                        s.omega.cross(&s.v).into()
-                    } else {
-                        [0.0; 3]
-                    },
-                    basis: if revolute {
-                        basis_axis(&s.omega.into())
-                    } else {
-                        None
-                    },
-                    offset: s.offset,
-                    drive: s.drive.iter().map(|g| (g.joint, g.gain)).collect(),
+        let term = |i: usize| {
+            let s = &model.screws[i];
+            let revolute = s.kind == JointKind::Revolute;
+            Term {
+                revolute,
+                w: s.omega.into(),
+                v: s.v.into(),
+                a: if revolute {
+                    s.omega.cross(&s.v).into()
+                } else {
+                    [0.0; 3]
+                },
+                basis: if revolute {
+                    basis_axis(&s.omega.into())
+                } else {
+                    None
+                },
+                offset: s.offset,
+                drive: s.drive.iter().map(|g| (g.joint, g.gain)).collect(),
+            }
+        };
+        // Consecutive revolute screws driven by one joint that compose exactly (1e-13) to one
+        // rotation about a fixed axis (the parallelogram) are evaluated as that rotation.
+        let mut terms = Vec::new();
+        let path = &f.path;
+        let mut i = 0;
+        while i < path.len() {
+            let s = &model.screws[path[i]];
+            let mut j = i + 1;
+            while j < path.len()
+                && s.kind == JointKind::Revolute
+                && s.drive.len() == 1
+                && model.screws[path[j]].kind == JointKind::Revolute
+                && model.screws[path[j]].drive.len() == 1
+                && model.screws[path[j]].drive[0].joint == s.drive[0].joint
+            {
+                j += 1;
+            }
+            let merged = (j - i > 1)
+                .then(|| effective_axis(model, &path[i..j], "group", 1e-13).ok())
+                .flatten();
+            match merged {
+                Some(ax) => {
+                    let w: [f64; 3] = ax.u.into();
+                    let v = -ax.u.cross(&ax.p);
+                    terms.push(Term {
+                        revolute: true,
+                        w,
+                        v: v.into(),
+                        a: ax.u.cross(&v).into(),
+                        basis: basis_axis(&w),
+                        offset: ax.offset,
+                        drive: vec![(ax.joint, ax.gain)],
+                    });
+                    i = j;
                 }
-            })
-            .collect();
+                None => {
+                    terms.push(term(path[i]));
+                    i += 1;
+                }
+            }
+        }
         Ok(RobotKinematics {
             terms,
             home_r: [
