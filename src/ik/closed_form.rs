@@ -18,13 +18,16 @@
 //! R_M`): the wrist-yaw axis and Y are fixed in the tool frame, so the target gives them; the
 //! common normal lies in the plane of the yaw axis and C, perpendicular to the yaw axis, so
 //! `W = Y ± a n`; `W - C = (lambda0 + theta3) R1 R2 d` gives the insertion (both signs) and,
-//! by Paden–Kahan subproblem 2 on d, yaw and pitch; subproblem 2 on the wrist-yaw direction
-//! gives roll and wrist pitch; subproblem 1 gives wrist yaw. Every branch and every 2π-shifted
-//! copy within the limits is kept, checked by FK (pose error <= 1e-9) and sorted by distance
+//! by Paden–Kahan subproblem 2 on d, yaw and pitch; R4 R5 must map the wrist-yaw direction
+//! and the common normal to their targets, so R4 u5 is their cross product and subproblem 1
+//! gives roll, then wrist pitch (subproblem 2 on the wrist-yaw direction when a = 0);
+//! subproblem 1 gives wrist yaw. Every branch and every 2π-shifted copy within the limits is
+//! kept, checked by FK (pose error <= 1e-9; a candidate within 1e-6 that misses it through
+//! rounding near the singularity is refined by a short LM run first) and sorted by distance
 //! to q0. At the singularity W = C (PSM: insertion 0.0156 m) the solutions form a continuum;
 //! those with roll = q0's roll (or, failing that, the roll nearest to it on a 32-point grid
-//! that works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`) keep
-//! q0's value, clamped into their limits.
+//! that works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`)
+//! keep q0's value, clamped into their limits.
 
 use std::f64::consts::PI;
 
@@ -62,8 +65,6 @@ pub struct ClosedForm {
     axes: [Axis; 6],
     c: Vector3<f64>,
     lambda0: f64,
-    /// Signed angle from d to n0 about the wrist-pitch axis, at home.
-    beta0: f64,
     /// Ranges of `cos` of the angle between shaft and common normal that some wrist pitch
     /// within the limits produces (a slightly permissive prefilter).
     pitch_cos: Vec<(f64, f64)>,
@@ -402,7 +403,6 @@ impl ClosedForm {
             axes,
             c,
             lambda0,
-            beta0,
             pitch_cos: pitch_cos_ranges(&a5, &model.joints[a5.joint], beta0),
             s0,
             n0,
