@@ -516,6 +516,10 @@ fn any_kinematics_implementation_gets_every_solver() {
     let mut by_ref = Ik::new(&kin);
     assert!(by_ref.closed_form().is_err());
     assert!(by_ref.solve(&Method::dls(), &t, None).unwrap().converged);
+    // And a trait object (the trait is object-safe).
+    let boxed: Box<dyn Kinematics> = Box::new(Wrapped(kin.clone()));
+    let mut dynamic = Ik::new(boxed);
+    assert!(dynamic.solve(&Method::gd(), &t, None).unwrap().converged);
 }
 
 #[test]

@@ -81,6 +81,24 @@ impl<K: Kinematics + ?Sized> Kinematics for &K {
     }
 }
 
+impl<K: Kinematics + ?Sized> Kinematics for Box<K> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn lower(&self) -> &[f64] {
+        (**self).lower()
+    }
+    fn upper(&self) -> &[f64] {
+        (**self).upper()
+    }
+    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        (**self).fk(q)
+    }
+    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
+        (**self).fk_jacobian(q, j_space)
+    }
+}
+
 /// Why a solve did not converge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Failure {
