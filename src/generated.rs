@@ -22,6 +22,9 @@ pub mod psm_classic {
 /// A pose (base frame, m) with its space Jacobian (6×n, `[omega; v]`).
 pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
 
+/// Pose, with the space Jacobian written column by column into a caller's buffer.
+type FkJacobianInto = fn(usize, &[f64], &mut [[f64; 6]]) -> Option<Matrix4<f64>>;
+
 /// Times `fk`, `jacobian_space`, `fk_jacobian` of a frame over configurations.
 type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 5]>;
 
@@ -36,9 +39,14 @@ pub struct Compiled {
     pub frames: &'static [&'static str],
     /// Number of joints.
     pub dof: usize,
+    /// Lower joint limits (rad or m).
+    pub lower: &'static [f64],
+    /// Upper joint limits (rad or m).
+    pub upper: &'static [f64],
     fk: fn(usize, &[f64]) -> Option<Matrix4<f64>>,
     fk_jacobian: fn(usize, &[f64]) -> Option<PoseJacobian>,
     jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
+    fk_jacobian_into: FkJacobianInto,
     bench: BenchFn,
 }
 
@@ -61,6 +69,17 @@ impl Compiled {
         (self.bench)(frame, qs, passes)
     }
 
+    /// Pose, and the space Jacobian written into `j_space` (one `[omega; v]` per joint) without
+    /// allocating; `None` for a wrong frame index or q or buffer length.
+    pub fn fk_jacobian_into(
+        &self,
+        frame: usize,
+        q: &[f64],
+        j_space: &mut [[f64; 6]],
+    ) -> Option<Matrix4<f64>> {
+        (self.fk_jacobian_into)(frame, q, j_space)
+    }
+
     /// Body Jacobian; `None` for a wrong frame index or q length.
     pub fn jacobian_body(&self, frame: usize, q: &[f64]) -> Option<Matrix6xX<f64>> {
         (self.jacobian_body)(frame, q)
@@ -74,6 +93,8 @@ macro_rules! compiled {
             sha256: $m::SPEC_SHA256,
             frames: &$m::FRAMES,
             dof: $m::N,
+            lower: &$m::LOWER,
+            upper: &$m::UPPER,
             fk: |f, q| $m::fk(f, <&[f64; $m::N]>::try_from(q).ok()?),
             fk_jacobian: |f, q| {
                 let (t, j) = $m::fk_jacobian(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
@@ -82,6 +103,16 @@ macro_rules! compiled {
             jacobian_body: |f, q| {
                 let j = $m::jacobian_body(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
                 Some(Matrix6xX::from_column_slice(j.as_slice()))
+            },
+            fk_jacobian_into: |f, q, out| {
+                if out.len() != $m::N {
+                    return None;
+                }
+                let (t, j) = $m::fk_jacobian(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
+                for (dst, src) in out.iter_mut().zip(j.column_iter()) {
+                    dst.copy_from_slice(src.as_slice());
+                }
+                Some(t)
             },
             bench: |f, qs, passes| {
                 let arrays: Vec<[f64; $m::N]> = qs

@@ -10,6 +10,7 @@ pub mod cli;
 pub mod dh_eval;
 pub mod error;
 pub mod generated;
+pub mod ik;
 pub mod poe;
 pub mod robot;
 

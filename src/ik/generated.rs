@@ -1,0 +1,57 @@
+//! [`GeneratedKinematics`]: the [`Kinematics`] of a frame through the code generated at build
+//! time (the fast path of every solver), for the specs compiled into poekin.
+
+use nalgebra::Matrix4;
+
+use super::Kinematics;
+use crate::generated::Compiled;
+
+/// One frame of a compiled-in robot. Evaluation is the straight-line generated
+/// `fk_<frame>` / `fk_jacobian_<frame>`; no allocation per call.
+#[derive(Debug, Clone, Copy)]
+pub struct GeneratedKinematics {
+    compiled: &'static Compiled,
+    frame: usize,
+}
+
+impl GeneratedKinematics {
+    /// Frame `frame` (an index of `compiled.frames`, which is the model's frame order), or
+    /// `None` if there is no such frame.
+    pub fn new(compiled: &'static Compiled, frame: usize) -> Option<GeneratedKinematics> {
+        (frame < compiled.frames.len()).then_some(GeneratedKinematics { compiled, frame })
+    }
+
+    /// The compiled-in robot.
+    pub fn compiled(&self) -> &'static Compiled {
+        self.compiled
+    }
+}
+
+/// A NaN pose: what a wrong-length q (a caller bug the solvers never commit) evaluates to,
+/// so that it fails every tolerance instead of panicking.
+fn nan_pose() -> Matrix4<f64> {
+    Matrix4::from_element(f64::NAN)
+}
+
+impl Kinematics for GeneratedKinematics {
+    fn dof(&self) -> usize {
+        self.compiled.dof
+    }
+    fn lower(&self) -> &[f64] {
+        self.compiled.lower
+    }
+    fn upper(&self) -> &[f64] {
+        self.compiled.upper
+    }
+    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        self.compiled.fk(self.frame, q).unwrap_or_else(nan_pose)
+    }
+    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
+        self.compiled
+            .fk_jacobian_into(self.frame, q, j_space)
+            .unwrap_or_else(nan_pose)
+    }
+    fn is_generated(&self) -> bool {
+        true
+    }
+}
