@@ -5,22 +5,22 @@
 //
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function              adds  muls  negs sincos
-//   fk_l_5                  36    56     8      4
-//   jacobian_space_l_5      28    47     9      3
-//   jacobian_body_l_5      101   146     6      4
-//   fk_jacobian_l_5         50    75    15      4
-//   fk_tool                 49    76     3      5
-//   jacobian_space_tool     47    72    12      4
-//   jacobian_body_tool     138   199     9      5
-//   fk_jacobian_tool        69   104    12      5
-//   fk_jaw1                 50    77     3      5
-//   jacobian_space_jaw1     47    78    15      4
-//   jacobian_body_jaw1     157   230    12      5
-//   fk_jacobian_jaw1        70   111    15      5
-//   fk_jaw2                 50    77     3      5
-//   jacobian_space_jaw2     47    78    15      4
-//   jacobian_body_jaw2     157   230    12      5
-//   fk_jacobian_jaw2        70   111    15      5
+//   fk_l_5                  21    40     8      4
+//   jacobian_space_l_5      14    34     9      3
+//   jacobian_body_l_5       82   128     4      4
+//   fk_jacobian_l_5         31    57    15      4
+//   fk_tool                 34    60     3      5
+//   jacobian_space_tool     31    57    12      4
+//   jacobian_body_tool     120   181     8      5
+//   fk_jacobian_tool        51    86    12      5
+//   fk_jaw1                 35    61     3      5
+//   jacobian_space_jaw1     31    63    15      4
+//   jacobian_body_jaw1     139   212    11      5
+//   fk_jacobian_jaw1        52    93    15      5
+//   fk_jaw2                 35    61     3      5
+//   jacobian_space_jaw2     31    63    15      4
+//   jacobian_body_jaw2     139   212    11      5
+//   fk_jacobian_jaw2        52    93    15      5
 //   fk_l_1                   0     0     2      1
 //   jacobian_space_l_1       0     0     0      0
 //   jacobian_body_l_1        0     0     0      0
@@ -41,26 +41,26 @@
 //   jacobian_space_l_23      3    10     2      2
 //   jacobian_body_l_23      24    40     1      2
 //   fk_jacobian_l_23        19    30     5      2
-//   fk_l_24                  7    14     5      2
+//   fk_l_24                  4    10     6      2
 //   jacobian_space_l_24      0     2     3      1
-//   jacobian_body_l_24      20    36     4      2
-//   fk_jacobian_l_24         7    16     6      2
-//   fk_l_25                  7    14     5      2
+//   jacobian_body_l_24      16    32     2      2
+//   fk_jacobian_l_24         4    12     7      2
+//   fk_l_25                  4    10     6      2
 //   jacobian_space_l_25      0     2     3      1
-//   jacobian_body_l_25      20    36     2      2
-//   fk_jacobian_l_25         7    16     6      2
-//   fk_l_30                 10    16     3      2
+//   jacobian_body_l_25      16    32     2      2
+//   fk_jacobian_l_25         4    12     7      2
+//   fk_l_30                  4    10     3      2
 //   jacobian_space_l_30      0     4     5      2
-//   jacobian_body_l_30      27    44     3      2
-//   fk_jacobian_l_30        10    18     6      2
+//   jacobian_body_l_30      21    38     3      2
+//   fk_jacobian_l_30         4    12     6      2
 //   fk_l_31                  3    10     4      2
 //   jacobian_space_l_31      0     2     3      2
 //   jacobian_body_l_31      18    36     3      2
 //   fk_jacobian_l_31         3    10     6      2
-//   fk_l_4                  20    34     3      3
-//   jacobian_space_l_4       9    17     6      2
-//   jacobian_body_l_4       57    89     4      3
-//   fk_jacobian_l_4         25    42     7      3
+//   fk_l_4                   8    20     3      3
+//   jacobian_space_l_4       4    13     7      2
+//   jacobian_body_l_4       44    75     5      3
+//   fk_jacobian_l_4         12    28     8      3
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm";
@@ -117,48 +117,39 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t5 = k_0_516 * s_roll;
-    let t6 = k_0_516 - k_0_516 * c_roll;
-    let t7 = c_yaw * s_roll + t1 * c_roll;
-    let t8 = c_pitch * c_roll;
-    let t9 = s_yaw * s_roll - t3 * c_roll;
+    let t4 = c_yaw * s_roll + t0 * c_roll;
+    let t5 = c_pitch * c_roll;
+    let t6 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t10 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t12 = t7 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t13 = t7 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t14 = t8 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t15 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t16 = t9 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t17 = t9 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t7 = s_wrist_pitch * k_0_0156;
+    let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t10 = t5 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t11 = t6 * s_wrist_pitch + t3 * c_wrist_pitch;
     ::nalgebra::Matrix4::new(
-        -t13,
-        -t12,
-        -(c_yaw * c_roll - t1 * s_roll),
-        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t7 * t10 - t2 * t11)
-            + (k_0_516 * t12 + k_0_0156 * t13),
-        -t15,
-        -t14,
+        -t9,
+        -(t4 * c_wrist_pitch + t1 * s_wrist_pitch),
+        -(c_yaw * c_roll - t0 * s_roll),
+        t1 * q_insertion - (t4 * t7 + t1 * t8) + k_0_0156 * t9,
+        -t10,
+        -(t5 * c_wrist_pitch - s_pitch * s_wrist_pitch),
         c_pitch * s_roll,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
-            + (t8 * t10 + s_pitch * t11) + (k_0_516 * t14 + k_0_0156 * t15),
-        -t17,
-        -t16,
-        -(s_yaw * c_roll + t3 * s_roll),
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t9 * t10 + t4 * t11)
-            + (k_0_516 * t16 + k_0_0156 * t17),
+        s_pitch * t8 - t5 * t7 - s_pitch * q_insertion + k_0_0156 * t10 + k_0_516,
+        -t11,
+        -(t6 * c_wrist_pitch - t3 * s_wrist_pitch),
+        -(s_yaw * c_roll + t2 * s_roll),
+        t3 * t8 - t6 * t7 - t3 * q_insertion + k_0_0156 * t11,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -173,53 +164,43 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = s_yaw * c_roll + t4 * s_roll;
-    let t14 = t6 + (t2 * t10 - c_yaw * t9);
-    let t15 = t7 + c_pitch * t10;
-    let t16 = t8 - (s_yaw * t9 + t4 * t10);
-    let t17 = s_yaw * k_0_516;
-    let t18 = c_yaw * k_0_516;
-    let t19 = -t5;
+    let t7 = c_yaw * c_roll - t1 * s_roll;
+    let t8 = c_pitch * s_roll;
+    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t10 = -t4;
+    let t11 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t17, zero, t18],
-            [zero, zero, zero, t3, t0, t19],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, t2, t0, t10],
             [
-                t3,
+                t2,
                 t0,
-                t19,
-                s_pitch * t8 - t5 * t7 - t18,
-                t3 * t8 + t5 * t6,
-                -(t17 + (s_pitch * t6 + t3 * t7)),
+                t10,
+                -(t4 * t11 + s_pitch * t6),
+                t4 * t5 - t2 * t6,
+                -(s_pitch * t5 + t2 * t11),
             ],
             [
-                -t11,
-                t12,
-                -t13,
-                -((c_yaw * s_roll + t2 * c_roll) * k_0_0156 + k_0_516 * t3
-                    + (t13 * t15 + t12 * t16)),
-                t1 - c_pitch * c_roll * k_0_0156 + (t13 * t14 - t11 * t16),
-                k_0_516 * t5 - (s_yaw * s_roll - t4 * c_roll) * k_0_0156
-                    + (t12 * t14 + t11 * t15),
+                -t7,
+                t8,
+                -t9,
+                t6 * t8 - t9 * t11 - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                t6 * t7 + t5 * t9 - c_pitch * c_roll * k_0_0156,
+                t5 * t8 + t7 * t11 - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -233,89 +214,80 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t7 = c_yaw * t0 - t4 * q_insertion;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion;
+    let t5 = s_pitch * q_insertion;
+    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t8 = k_0_516 * s_roll;
-    let t9 = k_0_516 - k_0_516 * c_roll;
-    let t10 = c_yaw * c_roll - t1 * s_roll;
-    let t11 = c_yaw * s_roll + t1 * c_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = c_pitch * c_roll;
-    let t14 = s_yaw * c_roll + t3 * s_roll;
-    let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8);
-    let t17 = t6 + c_pitch * t9;
-    let t18 = t7 - (s_yaw * t8 + t3 * t9);
+    let t7 = c_yaw * c_roll - t0 * s_roll;
+    let t8 = c_yaw * s_roll + t0 * c_roll;
+    let t9 = c_pitch * s_roll;
+    let t10 = c_pitch * c_roll;
+    let t11 = s_yaw * c_roll + t2 * s_roll;
+    let t12 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t22 = t11 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t23 = t13 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t13 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t25 = t15 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t26 = t15 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t27 = t16 + (t11 * t19 - t2 * t20) + (k_0_516 * t21 + k_0_0156 * t22);
-    let t28 = t17 + (t13 * t19 + s_pitch * t20) + (k_0_516 * t23 + k_0_0156 * t24);
-    let t29 = t18 + (t15 * t19 + t4 * t20) + (k_0_516 * t25 + k_0_0156 * t26);
-    let t30 = s_yaw * k_0_516;
-    let t31 = c_yaw * k_0_516;
-    let t32 = t10 * t29;
-    let t33 = t14 * t27;
-    let t34 = s_yaw * t27 - c_yaw * t29;
-    let t35 = s_yaw * t28 - t30;
-    let t36 = t31 - c_yaw * t28;
-    let t37 = s_pitch * t24 - t2 * t22 + t4 * t26;
-    let t38 = s_pitch * t23 - t2 * t21 + t4 * t25;
-    let t39 = t4 * t14 - (t2 * t10 + s_pitch * t12);
-    let t40 = s_pitch * t7 - t4 * t6 - t31 - (s_pitch * t29 - t4 * t28);
-    let t41 = t2 * t7 + t4 * t5 - (t2 * t29 + t4 * t27);
-    let t42 = s_pitch * t27 + t2 * t28 - (t30 + (s_pitch * t5 + t2 * t6));
-    let t43 = t14 * t28 + t12 * t29
-        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
-    let t44 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t33 - t32);
-    let t45 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
-        - (t12 * t27 + t10 * t28);
+    let t13 = s_wrist_pitch * k_0_0156;
+    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
+    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t21 = t4 - (t8 * t13 + t1 * t14) + k_0_0156 * t16;
+    let t22 = t3 * t14 - t12 * t13 - t6 + k_0_0156 * t20;
+    let t23 = s_pitch * t14 - t10 * t13 - t5 + k_0_0156 * t18 + k_0_516;
+    let t24 = k_0_516 - t5;
+    let t25 = t7 * t22;
+    let t26 = t11 * t21;
+    let t27 = s_yaw * t21 - c_yaw * t22;
+    let t28 = s_yaw * t23 - s_yaw * k_0_516;
+    let t29 = c_yaw * k_0_516 - c_yaw * t23;
+    let t30 = s_pitch * t18 - t1 * t16 + t3 * t20;
+    let t31 = s_pitch * t17 - t1 * t15 + t3 * t19;
+    let t32 = t3 * t11 - (t1 * t7 + s_pitch * t9);
+    let t33 = t3 * t24 + s_pitch * t6 + (s_pitch * t22 - t3 * t23);
+    let t34 = t3 * t4 - t1 * t6 - (t1 * t22 + t3 * t21);
+    let t35 = s_pitch * t21 + t1 * t23 - (s_pitch * t4 + t1 * t24);
+    let t36 = t6 * t9 - t11 * t24 - t8 * k_0_0156 + (t11 * t23 + t9 * t22);
+    let t37 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t26 - t25);
+    let t38 = t4 * t9 + t7 * t24 - t12 * k_0_0156 - (t9 * t21 + t7 * t23);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [t24, t23, -t12, t22 * t29 - t26 * t27, t21 * t29 - t25 * t27, t32 - t33],
+            [t18, t17, -t9, t16 * t22 - t20 * t21, t15 * t22 - t19 * t21, t25 - t26],
             [
-                c_yaw * t22 + s_yaw * t26,
-                c_yaw * t21 + s_yaw * t25,
-                c_yaw * t10 + s_yaw * t14,
-                t24 * t34 - t22 * t35 - t26 * t36,
-                t23 * t34 - t21 * t35 - t25 * t36,
-                -(t10 * t35 + t12 * t34 + t14 * t36),
+                c_yaw * t16 + s_yaw * t20,
+                c_yaw * t15 + s_yaw * t19,
+                c_yaw * t7 + s_yaw * t11,
+                t18 * t27 - t16 * t28 - t20 * t29,
+                t17 * t27 - t15 * t28 - t19 * t29,
+                -(t7 * t28 + t9 * t27 + t11 * t29),
             ],
-            [zero, zero, zero, t37, t38, t39],
+            [zero, zero, zero, t30, t31, t32],
             [
-                t37,
-                t38,
-                t39,
-                -(t22 * t40 + t24 * t41 + t26 * t42),
-                -(t21 * t40 + t23 * t41 + t25 * t42),
-                t12 * t41 - t10 * t40 - t14 * t42,
+                t30,
+                t31,
+                t32,
+                t16 * t33 - t18 * t34 - t20 * t35,
+                t15 * t33 - t17 * t34 - t19 * t35,
+                t7 * t33 + t9 * t34 - t11 * t35,
             ],
             [
-                t10 * t22 - t12 * t24 + t14 * t26,
-                t10 * t21 - t12 * t23 + t14 * t25,
-                t10 * t10 + t12 * t12 + t14 * t14,
-                -(t22 * t43 + t24 * t44 + t26 * t45),
-                -(t21 * t43 + t23 * t44 + t25 * t45),
-                t12 * t44 - t10 * t43 - t14 * t45,
+                t7 * t16 - t9 * t18 + t11 * t20,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                t7 * t7 + t9 * t9 + t11 * t11,
+                -(t16 * t36 + t18 * t37 + t20 * t38),
+                -(t15 * t36 + t17 * t37 + t19 * t38),
+                t9 * t37 - t7 * t36 - t11 * t38,
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -330,61 +302,51 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t12 * s_wrist_pitch - t3 * c_wrist_pitch;
-    let t24 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t25 = t14 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t26 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t27 = t16 * s_wrist_pitch + t5 * c_wrist_pitch;
-    let t28 = -t11;
-    let t29 = -t15;
-    let t30 = s_yaw * k_0_516;
-    let t31 = c_yaw * k_0_516;
-    let t32 = -t5;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t17 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t19 = -t8;
+    let t20 = -t12;
+    let t21 = -t4;
+    let t22 = k_0_516 - t6;
     (
         ::nalgebra::Matrix4::new(
-            -t23,
-            -t22,
-            t28,
-            t17 + (t12 * t20 - t3 * t21) + (k_0_516 * t22 + k_0_0156 * t23),
-            -t25,
-            -t24,
-            t13,
-            t18 + (t14 * t20 + s_pitch * t21) + (k_0_516 * t24 + k_0_0156 * t25),
-            -t27,
-            -t26,
-            t29,
-            t19 + (t16 * t20 + t5 * t21) + (k_0_516 * t26 + k_0_0156 * t27),
+            -t16,
+            -(t9 * c_wrist_pitch + t2 * s_wrist_pitch),
+            t19,
+            t5 - (t9 * t14 + t2 * t15) + k_0_0156 * t16,
+            -t17,
+            -(t11 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+            t10,
+            s_pitch * t15 - t11 * t14 - t6 + k_0_0156 * t17 + k_0_516,
+            -t18,
+            -(t13 * c_wrist_pitch - t4 * s_wrist_pitch),
+            t20,
+            t4 * t15 - t13 * t14 - t7 + k_0_0156 * t18,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -393,23 +355,23 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -t30, zero, t31],
-                [zero, zero, zero, t3, t0, t32],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t2, t0, t21],
                 [
-                    t3,
+                    t2,
                     t0,
-                    t32,
-                    s_pitch * t8 - t5 * t7 - t31,
-                    t3 * t8 + t5 * t6,
-                    -(t30 + (s_pitch * t6 + t3 * t7)),
+                    t21,
+                    -(t4 * t22 + s_pitch * t7),
+                    t4 * t5 - t2 * t7,
+                    -(s_pitch * t5 + t2 * t22),
                 ],
                 [
-                    t28,
-                    t13,
-                    t29,
-                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                    t19,
+                    t10,
+                    t20,
+                    t7 * t10 - t12 * t22 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 + t8 * t22 - t13 * k_0_0156,
                 ],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -423,61 +385,53 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t5 = k_0_516 * s_roll;
-    let t6 = k_0_516 - k_0_516 * c_roll;
-    let t7 = c_yaw * c_roll - t1 * s_roll;
-    let t8 = c_yaw * s_roll + t1 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t3 * s_roll;
-    let t12 = s_yaw * s_roll - t3 * c_roll;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t21 = s_wrist_yaw * k_0_0065;
-    let t22 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t23 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
-    let t24 = t9 * s_wrist_yaw + t18 * c_wrist_yaw;
-    let t25 = t20 * c_wrist_yaw - t11 * s_wrist_yaw;
+    let t15 = s_wrist_yaw * k_0_0065;
+    let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
+    let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
+    let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
     ::nalgebra::Matrix4::new(
-        t7 * c_wrist_yaw + t16 * s_wrist_yaw,
-        t23,
-        -t15,
-        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
-            + (t7 * t21 + t16 * t22) + (k_0_516 * t15 + k_0_0065 * t23),
-        t18 * s_wrist_yaw - t9 * c_wrist_yaw,
-        t24,
-        -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14) + (t18 * t22 - t9 * t21)
-            + (k_0_516 * t17 + k_0_0065 * t24),
-        t11 * c_wrist_yaw + t20 * s_wrist_yaw,
-        t25,
-        -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
-            + (t11 * t21 + t20 * t22) + (k_0_516 * t19 + k_0_0065 * t25),
+        t4 * c_wrist_yaw + t12 * s_wrist_yaw,
+        t17,
+        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
+            + k_0_0065 * t17,
+        t13 * s_wrist_yaw - t6 * c_wrist_yaw,
+        t18,
+        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
+            + k_0_0065 * t18 + k_0_516,
+        t8 * c_wrist_yaw + t14 * s_wrist_yaw,
+        t19,
+        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16) + k_0_0065 * t19,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -492,74 +446,67 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t25 = t17 + (t12 * t20 - t3 * t21);
-    let t26 = t18 + (t14 * t20 + s_pitch * t21);
-    let t27 = t19 + (t16 * t20 + t5 * t21);
-    let t28 = s_yaw * k_0_516;
-    let t29 = c_yaw * k_0_516;
-    let t30 = -t5;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = -t4;
+    let t22 = k_0_516 - t6;
+    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-            [zero, zero, zero, t3, t0, t30],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, t2, t0, t21],
             [
-                t3,
+                t2,
                 t0,
-                t30,
-                s_pitch * t8 - t5 * t7 - t29,
-                t3 * t8 + t5 * t6,
-                -(t28 + (s_pitch * t6 + t3 * t7)),
+                t21,
+                -(t4 * t22 + s_pitch * t7),
+                t4 * t5 - t2 * t7,
+                -(s_pitch * t5 + t2 * t22),
             ],
             [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t22 - t9 * k_0_0156,
+                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                t5 * t10 + t8 * t22 - t13 * k_0_0156,
             ],
             [
-                -t22,
-                -t23,
-                -t24,
-                t11 * k_0_0065 + (t23 * t27 - t24 * t26),
-                t24 * t25 - t22 * t27 - t13 * k_0_0065,
-                t15 * k_0_0065 + (t22 * t26 - t23 * t25),
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t20 - t18 * t23),
+                t18 * t19 - t16 * t20 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t23 - t17 * t19),
             ],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -572,115 +519,107 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t7 = c_yaw * t0 - t4 * q_insertion;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion;
+    let t5 = s_pitch * q_insertion;
+    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t8 = k_0_516 * s_roll;
-    let t9 = k_0_516 - k_0_516 * c_roll;
-    let t10 = c_yaw * c_roll - t1 * s_roll;
-    let t11 = c_yaw * s_roll + t1 * c_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = c_pitch * c_roll;
-    let t14 = s_yaw * c_roll + t3 * s_roll;
-    let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8);
-    let t17 = t6 + c_pitch * t9;
-    let t18 = t7 - (s_yaw * t8 + t3 * t9);
+    let t7 = c_yaw * c_roll - t0 * s_roll;
+    let t8 = c_yaw * s_roll + t0 * c_roll;
+    let t9 = c_pitch * s_roll;
+    let t10 = c_pitch * c_roll;
+    let t11 = s_yaw * c_roll + t2 * s_roll;
+    let t12 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t22 = t11 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t23 = t13 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t13 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t25 = t15 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t26 = t15 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t27 = t16 + (t11 * t19 - t2 * t20);
-    let t28 = t17 + (t13 * t19 + s_pitch * t20);
-    let t29 = t18 + (t15 * t19 + t4 * t20);
+    let t13 = s_wrist_pitch * k_0_0156;
+    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
+    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t21 = t4 - (t8 * t13 + t1 * t14);
+    let t22 = s_pitch * t14 - t10 * t13 - t5;
+    let t23 = t3 * t14 - t12 * t13 - t6;
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t30 = s_wrist_yaw * k_0_0065;
-    let t31 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t32 = t10 * c_wrist_yaw + t22 * s_wrist_yaw;
-    let t33 = t22 * c_wrist_yaw - t10 * s_wrist_yaw;
-    let t34 = t24 * s_wrist_yaw - t12 * c_wrist_yaw;
-    let t35 = t12 * s_wrist_yaw + t24 * c_wrist_yaw;
-    let t36 = t14 * c_wrist_yaw + t26 * s_wrist_yaw;
-    let t37 = t26 * c_wrist_yaw - t14 * s_wrist_yaw;
-    let t38 = t27 + (t10 * t30 + t22 * t31) + (k_0_516 * t21 + k_0_0065 * t33);
-    let t39 = t28 + (t24 * t31 - t12 * t30) + (k_0_516 * t23 + k_0_0065 * t35);
-    let t40 = t29 + (t14 * t30 + t26 * t31) + (k_0_516 * t25 + k_0_0065 * t37);
-    let t41 = s_yaw * k_0_516;
-    let t42 = c_yaw * k_0_516;
-    let t43 = t21 * t40;
-    let t44 = t25 * t38;
-    let t45 = s_yaw * t38 - c_yaw * t40;
-    let t46 = s_yaw * t39 - t41;
-    let t47 = t42 - c_yaw * t39;
-    let t48 = t2 * t32 - s_pitch * t34 - t4 * t36;
-    let t49 = t2 * t33 - s_pitch * t35 - t4 * t37;
-    let t50 = s_pitch * t23 - t2 * t21 + t4 * t25;
-    let t51 = s_pitch * t7 - t4 * t6 - t42 - (s_pitch * t40 - t4 * t39);
-    let t52 = t2 * t7 + t4 * t5 - (t2 * t40 + t4 * t38);
-    let t53 = s_pitch * t38 + t2 * t39 - (t41 + (s_pitch * t5 + t2 * t6));
-    let t54 = t14 * t39 + t12 * t40
-        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
-    let t55 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t38 - t10 * t40);
-    let t56 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
-        - (t12 * t38 + t10 * t39);
-    let t57 = t10 * k_0_0065 + (t23 * t29 - t25 * t28) - (t23 * t40 - t25 * t39);
-    let t58 = t25 * t27 - t21 * t29 - t12 * k_0_0065 - (t44 - t43);
-    let t59 = t14 * k_0_0065 + (t21 * t28 - t23 * t27) - (t21 * t39 - t23 * t38);
+    let t24 = s_wrist_yaw * k_0_0065;
+    let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
+    let t27 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
+    let t28 = t18 * s_wrist_yaw - t9 * c_wrist_yaw;
+    let t29 = t9 * s_wrist_yaw + t18 * c_wrist_yaw;
+    let t30 = t11 * c_wrist_yaw + t20 * s_wrist_yaw;
+    let t31 = t20 * c_wrist_yaw - t11 * s_wrist_yaw;
+    let t32 = t21 + (t7 * t24 + t16 * t25) + k_0_0065 * t27;
+    let t33 = t23 + (t11 * t24 + t20 * t25) + k_0_0065 * t31;
+    let t34 = t22 + (t18 * t25 - t9 * t24) + k_0_0065 * t29 + k_0_516;
+    let t35 = k_0_516 - t5;
+    let t36 = t22 + k_0_516;
+    let t37 = t15 * t33;
+    let t38 = t19 * t32;
+    let t39 = s_yaw * t32 - c_yaw * t33;
+    let t40 = s_yaw * t34 - s_yaw * k_0_516;
+    let t41 = c_yaw * k_0_516 - c_yaw * t34;
+    let t42 = t1 * t26 - s_pitch * t28 - t3 * t30;
+    let t43 = t1 * t27 - s_pitch * t29 - t3 * t31;
+    let t44 = s_pitch * t17 - t1 * t15 + t3 * t19;
+    let t45 = t3 * t35 + s_pitch * t6 + (s_pitch * t33 - t3 * t34);
+    let t46 = t3 * t4 - t1 * t6 - (t1 * t33 + t3 * t32);
+    let t47 = s_pitch * t32 + t1 * t34 - (s_pitch * t4 + t1 * t35);
+    let t48 = t6 * t9 - t11 * t35 - t8 * k_0_0156 + (t11 * t34 + t9 * t33);
+    let t49 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t32 - t7 * t33);
+    let t50 = t4 * t9 + t7 * t35 - t12 * k_0_0156 - (t9 * t32 + t7 * t34);
+    let t51 = t7 * k_0_0065 + (t17 * t23 - t19 * t36) - (t17 * t33 - t19 * t34);
+    let t52 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - (t38 - t37);
+    let t53 = t11 * k_0_0065 + (t15 * t36 - t17 * t21) - (t15 * t34 - t17 * t32);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t34, -t35, t23, t36 * t38 - t32 * t40, t37 * t38 - t33 * t40, t43 - t44],
+            [-t28, -t29, t17, t30 * t32 - t26 * t33, t31 * t32 - t27 * t33, t37 - t38],
             [
-                -(c_yaw * t32 + s_yaw * t36),
-                -(c_yaw * t33 + s_yaw * t37),
-                c_yaw * t21 + s_yaw * t25,
-                t32 * t46 - t34 * t45 + t36 * t47,
-                t33 * t46 - t35 * t45 + t37 * t47,
-                t23 * t45 - t21 * t46 - t25 * t47,
+                -(c_yaw * t26 + s_yaw * t30),
+                -(c_yaw * t27 + s_yaw * t31),
+                c_yaw * t15 + s_yaw * t19,
+                t26 * t40 - t28 * t39 + t30 * t41,
+                t27 * t40 - t29 * t39 + t31 * t41,
+                t17 * t39 - t15 * t40 - t19 * t41,
             ],
-            [zero, zero, zero, t48, t49, t50],
+            [zero, zero, zero, t42, t43, t44],
             [
-                t48,
-                t49,
-                t50,
-                t32 * t51 + t34 * t52 + t36 * t53,
-                t33 * t51 + t35 * t52 + t37 * t53,
-                -(t21 * t51 + t23 * t52 + t25 * t53),
-            ],
-            [
-                t12 * t34 - t10 * t32 - t14 * t36,
-                t12 * t35 - t10 * t33 - t14 * t37,
-                t10 * t21 - t12 * t23 + t14 * t25,
-                t32 * t54 + t34 * t55 + t36 * t56,
-                t33 * t54 + t35 * t55 + t37 * t56,
-                -(t21 * t54 + t23 * t55 + t25 * t56),
+                t42,
+                t43,
+                t44,
+                t28 * t46 - t26 * t45 + t30 * t47,
+                t29 * t46 - t27 * t45 + t31 * t47,
+                t15 * t45 - t17 * t46 - t19 * t47,
             ],
             [
-                -(t21 * t32 + t23 * t34 + t25 * t36),
-                -(t21 * t33 + t23 * t35 + t25 * t37),
-                t21 * t21 + t23 * t23 + t25 * t25,
-                t32 * t57 + t34 * t58 + t36 * t59,
-                t33 * t57 + t35 * t58 + t37 * t59,
-                -(t21 * t57 + t23 * t58 + t25 * t59),
+                t9 * t28 - t7 * t26 - t11 * t30,
+                t9 * t29 - t7 * t27 - t11 * t31,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                t26 * t48 + t28 * t49 + t30 * t50,
+                t27 * t48 + t29 * t49 + t31 * t50,
+                -(t15 * t48 + t17 * t49 + t19 * t50),
+            ],
+            [
+                -(t15 * t26 + t17 * t28 + t19 * t30),
+                -(t15 * t27 + t17 * t29 + t19 * t31),
+                t15 * t15 + t17 * t17 + t19 * t19,
+                t26 * t51 + t28 * t52 + t30 * t53,
+                t27 * t51 + t29 * t52 + t31 * t53,
+                -(t15 * t51 + t17 * t52 + t19 * t53),
             ],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -694,74 +633,68 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t12 * s_wrist_pitch - t3 * c_wrist_pitch;
-    let t24 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t25 = t14 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t26 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t27 = t16 * s_wrist_pitch + t5 * c_wrist_pitch;
-    let t28 = t17 + (t12 * t20 - t3 * t21);
-    let t29 = t18 + (t14 * t20 + s_pitch * t21);
-    let t30 = t19 + (t16 * t20 + t5 * t21);
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t31 = s_wrist_yaw * k_0_0065;
-    let t32 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t33 = t23 * c_wrist_yaw - t11 * s_wrist_yaw;
-    let t34 = t13 * s_wrist_yaw + t25 * c_wrist_yaw;
-    let t35 = t27 * c_wrist_yaw - t15 * s_wrist_yaw;
-    let t36 = -t22;
-    let t37 = -t24;
-    let t38 = -t26;
-    let t39 = s_yaw * k_0_516;
-    let t40 = c_yaw * k_0_516;
-    let t41 = -t5;
+    let t25 = s_wrist_yaw * k_0_0065;
+    let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
+    let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
+    let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
+    let t30 = -t16;
+    let t31 = -t18;
+    let t32 = -t20;
+    let t33 = -t4;
+    let t34 = k_0_516 - t6;
+    let t35 = t23 + k_0_516;
     (
         ::nalgebra::Matrix4::new(
-            t11 * c_wrist_yaw + t23 * s_wrist_yaw,
-            t33,
-            t36,
-            t28 + (t11 * t31 + t23 * t32) + (k_0_516 * t22 + k_0_0065 * t33),
-            t25 * s_wrist_yaw - t13 * c_wrist_yaw,
-            t34,
-            t37,
-            t29 + (t25 * t32 - t13 * t31) + (k_0_516 * t24 + k_0_0065 * t34),
-            t15 * c_wrist_yaw + t27 * s_wrist_yaw,
-            t35,
-            t38,
-            t30 + (t15 * t31 + t27 * t32) + (k_0_516 * t26 + k_0_0065 * t35),
+            t8 * c_wrist_yaw + t17 * s_wrist_yaw,
+            t27,
+            t30,
+            t22 + (t8 * t25 + t17 * t26) + k_0_0065 * t27,
+            t19 * s_wrist_yaw - t10 * c_wrist_yaw,
+            t28,
+            t31,
+            t23 + (t19 * t26 - t10 * t25) + k_0_0065 * t28 + k_0_516,
+            t12 * c_wrist_yaw + t21 * s_wrist_yaw,
+            t29,
+            t32,
+            t24 + (t12 * t25 + t21 * t26) + k_0_0065 * t29,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -770,31 +703,31 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -t39, zero, t40],
-                [zero, zero, zero, t3, t0, t41],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t2, t0, t33],
                 [
-                    t3,
+                    t2,
                     t0,
-                    t41,
-                    s_pitch * t8 - t5 * t7 - t40,
-                    t3 * t8 + t5 * t6,
-                    -(t39 + (s_pitch * t6 + t3 * t7)),
+                    t33,
+                    -(t4 * t34 + s_pitch * t7),
+                    t4 * t5 - t2 * t7,
+                    -(s_pitch * t5 + t2 * t34),
                 ],
                 [
-                    -t11,
-                    t13,
-                    -t15,
-                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                    -t8,
+                    t10,
+                    -t12,
+                    t7 * t10 - t12 * t34 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 + t8 * t34 - t13 * k_0_0156,
                 ],
                 [
-                    t36,
-                    t37,
-                    t38,
-                    t11 * k_0_0065 + (t24 * t30 - t26 * t29),
-                    t26 * t28 - t22 * t30 - t13 * k_0_0065,
-                    t15 * k_0_0065 + (t22 * t29 - t24 * t28),
+                    t30,
+                    t31,
+                    t32,
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t35),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t35 - t18 * t22),
                 ],
                 [zero, zero, zero, zero, zero, zero],
             ]),
@@ -807,61 +740,53 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t5 = k_0_516 * s_roll;
-    let t6 = k_0_516 - k_0_516 * c_roll;
-    let t7 = c_yaw * c_roll - t1 * s_roll;
-    let t8 = c_yaw * s_roll + t1 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t3 * s_roll;
-    let t12 = s_yaw * s_roll - t3 * c_roll;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t21 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t21);
-    let t22 = s_jaw1 * k_0_0065;
-    let t23 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t24 = t16 * c_jaw1 - t7 * s_jaw1;
-    let t25 = t9 * s_jaw1 + t18 * c_jaw1;
-    let t26 = t20 * c_jaw1 - t11 * s_jaw1;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t15 = q_wrist_yaw - q_jaw * k_0_5;
+    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t15);
+    let t16 = s_jaw1 * k_0_0065;
+    let t17 = k_0_0065 - c_jaw1 * k_0_0065;
+    let t18 = t12 * c_jaw1 - t4 * s_jaw1;
+    let t19 = t6 * s_jaw1 + t13 * c_jaw1;
+    let t20 = t14 * c_jaw1 - t8 * s_jaw1;
     ::nalgebra::Matrix4::new(
-        t7 * c_jaw1 + t16 * s_jaw1,
-        t24,
-        -t15,
-        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
-            + (t7 * t22 + t16 * t23) + (k_0_516 * t15 + k_0_0065 * t24),
-        t18 * s_jaw1 - t9 * c_jaw1,
-        t25,
-        -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14) + (t18 * t23 - t9 * t22)
-            + (k_0_516 * t17 + k_0_0065 * t25),
-        t11 * c_jaw1 + t20 * s_jaw1,
-        t26,
-        -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
-            + (t11 * t22 + t20 * t23) + (k_0_516 * t19 + k_0_0065 * t26),
+        t4 * c_jaw1 + t12 * s_jaw1,
+        t18,
+        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t16 + t12 * t17)
+            + k_0_0065 * t18,
+        t13 * s_jaw1 - t6 * c_jaw1,
+        t19,
+        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t17 - t6 * t16)
+            + k_0_0065 * t19 + k_0_516,
+        t8 * c_jaw1 + t14 * s_jaw1,
+        t20,
+        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t16 + t14 * t17) + k_0_0065 * t20,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -876,79 +801,72 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t25 = t17 + (t12 * t20 - t3 * t21);
-    let t26 = t18 + (t14 * t20 + s_pitch * t21);
-    let t27 = t19 + (t16 * t20 + t5 * t21);
-    let t28 = s_yaw * k_0_516;
-    let t29 = c_yaw * k_0_516;
-    let t30 = -t5;
-    let t31 = t11 * k_0_0065 + (t23 * t27 - t24 * t26);
-    let t32 = t24 * t25 - t22 * t27 - t13 * k_0_0065;
-    let t33 = t15 * k_0_0065 + (t22 * t26 - t23 * t25);
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = -t4;
+    let t22 = k_0_516 - t6;
+    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t24 = t8 * k_0_0065 + (t17 * t20 - t18 * t23);
+    let t25 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t26 = t12 * k_0_0065 + (t16 * t23 - t17 * t19);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-            [zero, zero, zero, t3, t0, t30],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, t2, t0, t21],
             [
-                t3,
+                t2,
                 t0,
-                t30,
-                s_pitch * t8 - t5 * t7 - t29,
-                t3 * t8 + t5 * t6,
-                -(t28 + (s_pitch * t6 + t3 * t7)),
+                t21,
+                -(t4 * t22 + s_pitch * t7),
+                t4 * t5 - t2 * t7,
+                -(s_pitch * t5 + t2 * t22),
             ],
             [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t22 - t9 * k_0_0156,
+                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                t5 * t10 + t8 * t22 - t13 * k_0_0156,
             ],
-            [-t22, -t23, -t24, t31, t32, t33],
+            [-t16, -t17, -t18, t24, t25, t26],
             [
-                t22 * k_0_5,
-                t23 * k_0_5,
-                t24 * k_0_5,
-                -(k_0_5 * t31),
-                -(k_0_5 * t32),
-                -(k_0_5 * t33),
+                t16 * k_0_5,
+                t17 * k_0_5,
+                t18 * k_0_5,
+                -(k_0_5 * t24),
+                -(k_0_5 * t25),
+                -(k_0_5 * t26),
             ],
         ]),
     )
@@ -960,132 +878,124 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t7 = c_yaw * t0 - t4 * q_insertion;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion;
+    let t5 = s_pitch * q_insertion;
+    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t8 = k_0_516 * s_roll;
-    let t9 = k_0_516 - k_0_516 * c_roll;
-    let t10 = c_yaw * c_roll - t1 * s_roll;
-    let t11 = c_yaw * s_roll + t1 * c_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = c_pitch * c_roll;
-    let t14 = s_yaw * c_roll + t3 * s_roll;
-    let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8);
-    let t17 = t6 + c_pitch * t9;
-    let t18 = t7 - (s_yaw * t8 + t3 * t9);
+    let t7 = c_yaw * c_roll - t0 * s_roll;
+    let t8 = c_yaw * s_roll + t0 * c_roll;
+    let t9 = c_pitch * s_roll;
+    let t10 = c_pitch * c_roll;
+    let t11 = s_yaw * c_roll + t2 * s_roll;
+    let t12 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t22 = t11 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t23 = t13 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t13 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t25 = t15 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t26 = t15 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t27 = t16 + (t11 * t19 - t2 * t20);
-    let t28 = t17 + (t13 * t19 + s_pitch * t20);
-    let t29 = t18 + (t15 * t19 + t4 * t20);
-    let t30 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t30);
-    let t31 = s_jaw1 * k_0_0065;
-    let t32 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t33 = t10 * c_jaw1 + t22 * s_jaw1;
-    let t34 = t22 * c_jaw1 - t10 * s_jaw1;
-    let t35 = t24 * s_jaw1 - t12 * c_jaw1;
-    let t36 = t12 * s_jaw1 + t24 * c_jaw1;
-    let t37 = t14 * c_jaw1 + t26 * s_jaw1;
-    let t38 = t26 * c_jaw1 - t14 * s_jaw1;
-    let t39 = t27 + (t10 * t31 + t22 * t32) + (k_0_516 * t21 + k_0_0065 * t34);
-    let t40 = t28 + (t24 * t32 - t12 * t31) + (k_0_516 * t23 + k_0_0065 * t36);
-    let t41 = t29 + (t14 * t31 + t26 * t32) + (k_0_516 * t25 + k_0_0065 * t38);
-    let t42 = s_yaw * k_0_516;
-    let t43 = c_yaw * k_0_516;
-    let t44 = t10 * k_0_0065 + (t23 * t29 - t25 * t28);
-    let t45 = t25 * t27 - t21 * t29 - t12 * k_0_0065;
-    let t46 = t14 * k_0_0065 + (t21 * t28 - t23 * t27);
-    let t47 = t21 * k_0_5;
-    let t48 = t23 * k_0_5;
-    let t49 = t25 * k_0_5;
-    let t50 = t21 * t41;
-    let t51 = t25 * t39;
-    let t52 = s_yaw * t39 - c_yaw * t41;
-    let t53 = s_yaw * t40 - t42;
-    let t54 = t43 - c_yaw * t40;
-    let t55 = t2 * t33 - s_pitch * t35 - t4 * t37;
-    let t56 = t2 * t34 - s_pitch * t36 - t4 * t38;
-    let t57 = s_pitch * t23 - t2 * t21 + t4 * t25;
-    let t58 = s_pitch * t7 - t4 * t6 - t43 - (s_pitch * t41 - t4 * t40);
-    let t59 = t2 * t7 + t4 * t5 - (t2 * t41 + t4 * t39);
-    let t60 = s_pitch * t39 + t2 * t40 - (t42 + (s_pitch * t5 + t2 * t6));
-    let t61 = t14 * t40 + t12 * t41
-        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
-    let t62 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t39 - t10 * t41);
-    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
-        - (t12 * t39 + t10 * t40);
-    let t64 = t44 - (t23 * t41 - t25 * t40);
-    let t65 = t45 - (t51 - t50);
-    let t66 = t46 - (t21 * t40 - t23 * t39);
-    let t67 = k_0_5 * t44 + (t40 * t49 - t41 * t48);
-    let t68 = k_0_5 * t45 + (t41 * t47 - t39 * t49);
-    let t69 = k_0_5 * t46 + (t39 * t48 - t40 * t47);
+    let t13 = s_wrist_pitch * k_0_0156;
+    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
+    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t21 = t4 - (t8 * t13 + t1 * t14);
+    let t22 = s_pitch * t14 - t10 * t13 - t5;
+    let t23 = t3 * t14 - t12 * t13 - t6;
+    let t24 = q_wrist_yaw - q_jaw * k_0_5;
+    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t24);
+    let t25 = s_jaw1 * k_0_0065;
+    let t26 = k_0_0065 - c_jaw1 * k_0_0065;
+    let t27 = t7 * c_jaw1 + t16 * s_jaw1;
+    let t28 = t16 * c_jaw1 - t7 * s_jaw1;
+    let t29 = t18 * s_jaw1 - t9 * c_jaw1;
+    let t30 = t9 * s_jaw1 + t18 * c_jaw1;
+    let t31 = t11 * c_jaw1 + t20 * s_jaw1;
+    let t32 = t20 * c_jaw1 - t11 * s_jaw1;
+    let t33 = t21 + (t7 * t25 + t16 * t26) + k_0_0065 * t28;
+    let t34 = t23 + (t11 * t25 + t20 * t26) + k_0_0065 * t32;
+    let t35 = t22 + (t18 * t26 - t9 * t25) + k_0_0065 * t30 + k_0_516;
+    let t36 = k_0_516 - t5;
+    let t37 = t22 + k_0_516;
+    let t38 = t7 * k_0_0065 + (t17 * t23 - t19 * t37);
+    let t39 = t19 * t21 - t15 * t23 - t9 * k_0_0065;
+    let t40 = t11 * k_0_0065 + (t15 * t37 - t17 * t21);
+    let t41 = t15 * k_0_5;
+    let t42 = t17 * k_0_5;
+    let t43 = t19 * k_0_5;
+    let t44 = t15 * t34;
+    let t45 = t19 * t33;
+    let t46 = s_yaw * t33 - c_yaw * t34;
+    let t47 = s_yaw * t35 - s_yaw * k_0_516;
+    let t48 = c_yaw * k_0_516 - c_yaw * t35;
+    let t49 = t1 * t27 - s_pitch * t29 - t3 * t31;
+    let t50 = t1 * t28 - s_pitch * t30 - t3 * t32;
+    let t51 = s_pitch * t17 - t1 * t15 + t3 * t19;
+    let t52 = t3 * t36 + s_pitch * t6 + (s_pitch * t34 - t3 * t35);
+    let t53 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t33);
+    let t54 = s_pitch * t33 + t1 * t35 - (s_pitch * t4 + t1 * t36);
+    let t55 = t6 * t9 - t11 * t36 - t8 * k_0_0156 + (t11 * t35 + t9 * t34);
+    let t56 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t33 - t7 * t34);
+    let t57 = t4 * t9 + t7 * t36 - t12 * k_0_0156 - (t9 * t33 + t7 * t35);
+    let t58 = t38 - (t17 * t34 - t19 * t35);
+    let t59 = t39 - (t45 - t44);
+    let t60 = t40 - (t15 * t35 - t17 * t33);
+    let t61 = k_0_5 * t38 + (t35 * t43 - t34 * t42);
+    let t62 = k_0_5 * t39 + (t34 * t41 - t33 * t43);
+    let t63 = k_0_5 * t40 + (t33 * t42 - t35 * t41);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t35, -t36, t23, t37 * t39 - t33 * t41, t38 * t39 - t34 * t41, t50 - t51],
+            [-t29, -t30, t17, t31 * t33 - t27 * t34, t32 * t33 - t28 * t34, t44 - t45],
             [
-                -(c_yaw * t33 + s_yaw * t37),
-                -(c_yaw * t34 + s_yaw * t38),
-                c_yaw * t21 + s_yaw * t25,
-                t33 * t53 - t35 * t52 + t37 * t54,
-                t34 * t53 - t36 * t52 + t38 * t54,
-                t23 * t52 - t21 * t53 - t25 * t54,
+                -(c_yaw * t27 + s_yaw * t31),
+                -(c_yaw * t28 + s_yaw * t32),
+                c_yaw * t15 + s_yaw * t19,
+                t27 * t47 - t29 * t46 + t31 * t48,
+                t28 * t47 - t30 * t46 + t32 * t48,
+                t17 * t46 - t15 * t47 - t19 * t48,
             ],
-            [zero, zero, zero, t55, t56, t57],
+            [zero, zero, zero, t49, t50, t51],
             [
-                t55,
-                t56,
-                t57,
-                t33 * t58 + t35 * t59 + t37 * t60,
-                t34 * t58 + t36 * t59 + t38 * t60,
-                -(t21 * t58 + t23 * t59 + t25 * t60),
-            ],
-            [
-                t12 * t35 - t10 * t33 - t14 * t37,
-                t12 * t36 - t10 * t34 - t14 * t38,
-                t10 * t21 - t12 * t23 + t14 * t25,
-                t33 * t61 + t35 * t62 + t37 * t63,
-                t34 * t61 + t36 * t62 + t38 * t63,
-                -(t21 * t61 + t23 * t62 + t25 * t63),
+                t49,
+                t50,
+                t51,
+                t29 * t53 - t27 * t52 + t31 * t54,
+                t30 * t53 - t28 * t52 + t32 * t54,
+                t15 * t52 - t17 * t53 - t19 * t54,
             ],
             [
-                -(t21 * t33 + t23 * t35 + t25 * t37),
-                -(t21 * t34 + t23 * t36 + t25 * t38),
-                t21 * t21 + t23 * t23 + t25 * t25,
-                t33 * t64 + t35 * t65 + t37 * t66,
-                t34 * t64 + t36 * t65 + t38 * t66,
-                -(t21 * t64 + t23 * t65 + t25 * t66),
+                t9 * t29 - t7 * t27 - t11 * t31,
+                t9 * t30 - t7 * t28 - t11 * t32,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                t27 * t55 + t29 * t56 + t31 * t57,
+                t28 * t55 + t30 * t56 + t32 * t57,
+                -(t15 * t55 + t17 * t56 + t19 * t57),
             ],
             [
-                t33 * t47 + t35 * t48 + t37 * t49,
-                t34 * t47 + t36 * t48 + t38 * t49,
-                -(t21 * t47 + t23 * t48 + t25 * t49),
-                -(t33 * t67 + t35 * t68 + t37 * t69),
-                -(t34 * t67 + t36 * t68 + t38 * t69),
-                t21 * t67 + t23 * t68 + t25 * t69,
+                -(t15 * t27 + t17 * t29 + t19 * t31),
+                -(t15 * t28 + t17 * t30 + t19 * t32),
+                t15 * t15 + t17 * t17 + t19 * t19,
+                t27 * t58 + t29 * t59 + t31 * t60,
+                t28 * t58 + t30 * t59 + t32 * t60,
+                -(t15 * t58 + t17 * t59 + t19 * t60),
+            ],
+            [
+                t27 * t41 + t29 * t42 + t31 * t43,
+                t28 * t41 + t30 * t42 + t32 * t43,
+                -(t15 * t41 + t17 * t42 + t19 * t43),
+                -(t27 * t61 + t29 * t62 + t31 * t63),
+                -(t28 * t61 + t30 * t62 + t32 * t63),
+                t15 * t61 + t17 * t62 + t19 * t63,
             ],
         ]),
     )
@@ -1098,77 +1008,71 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t12 * s_wrist_pitch - t3 * c_wrist_pitch;
-    let t24 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t25 = t14 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t26 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t27 = t16 * s_wrist_pitch + t5 * c_wrist_pitch;
-    let t28 = t17 + (t12 * t20 - t3 * t21);
-    let t29 = t18 + (t14 * t20 + s_pitch * t21);
-    let t30 = t19 + (t16 * t20 + t5 * t21);
-    let t31 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t31);
-    let t32 = s_jaw1 * k_0_0065;
-    let t33 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t34 = t23 * c_jaw1 - t11 * s_jaw1;
-    let t35 = t13 * s_jaw1 + t25 * c_jaw1;
-    let t36 = t27 * c_jaw1 - t15 * s_jaw1;
-    let t37 = -t22;
-    let t38 = -t24;
-    let t39 = -t26;
-    let t40 = s_yaw * k_0_516;
-    let t41 = c_yaw * k_0_516;
-    let t42 = -t5;
-    let t43 = t11 * k_0_0065 + (t24 * t30 - t26 * t29);
-    let t44 = t26 * t28 - t22 * t30 - t13 * k_0_0065;
-    let t45 = t15 * k_0_0065 + (t22 * t29 - t24 * t28);
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
+    let t25 = q_wrist_yaw - q_jaw * k_0_5;
+    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t25);
+    let t26 = s_jaw1 * k_0_0065;
+    let t27 = k_0_0065 - c_jaw1 * k_0_0065;
+    let t28 = t17 * c_jaw1 - t8 * s_jaw1;
+    let t29 = t10 * s_jaw1 + t19 * c_jaw1;
+    let t30 = t21 * c_jaw1 - t12 * s_jaw1;
+    let t31 = -t16;
+    let t32 = -t18;
+    let t33 = -t20;
+    let t34 = -t4;
+    let t35 = k_0_516 - t6;
+    let t36 = t23 + k_0_516;
+    let t37 = t8 * k_0_0065 + (t18 * t24 - t20 * t36);
+    let t38 = t20 * t22 - t16 * t24 - t10 * k_0_0065;
+    let t39 = t12 * k_0_0065 + (t16 * t36 - t18 * t22);
     (
         ::nalgebra::Matrix4::new(
-            t11 * c_jaw1 + t23 * s_jaw1,
-            t34,
-            t37,
-            t28 + (t11 * t32 + t23 * t33) + (k_0_516 * t22 + k_0_0065 * t34),
-            t25 * s_jaw1 - t13 * c_jaw1,
-            t35,
-            t38,
-            t29 + (t25 * t33 - t13 * t32) + (k_0_516 * t24 + k_0_0065 * t35),
-            t15 * c_jaw1 + t27 * s_jaw1,
-            t36,
-            t39,
-            t30 + (t15 * t32 + t27 * t33) + (k_0_516 * t26 + k_0_0065 * t36),
+            t8 * c_jaw1 + t17 * s_jaw1,
+            t28,
+            t31,
+            t22 + (t8 * t26 + t17 * t27) + k_0_0065 * t28,
+            t19 * s_jaw1 - t10 * c_jaw1,
+            t29,
+            t32,
+            t23 + (t19 * t27 - t10 * t26) + k_0_0065 * t29 + k_0_516,
+            t12 * c_jaw1 + t21 * s_jaw1,
+            t30,
+            t33,
+            t24 + (t12 * t26 + t21 * t27) + k_0_0065 * t30,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1177,32 +1081,32 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -t40, zero, t41],
-                [zero, zero, zero, t3, t0, t42],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t2, t0, t34],
                 [
-                    t3,
+                    t2,
                     t0,
-                    t42,
-                    s_pitch * t8 - t5 * t7 - t41,
-                    t3 * t8 + t5 * t6,
-                    -(t40 + (s_pitch * t6 + t3 * t7)),
+                    t34,
+                    -(t4 * t35 + s_pitch * t7),
+                    t4 * t5 - t2 * t7,
+                    -(s_pitch * t5 + t2 * t35),
                 ],
                 [
-                    -t11,
-                    t13,
-                    -t15,
-                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                    -t8,
+                    t10,
+                    -t12,
+                    t7 * t10 - t12 * t35 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 + t8 * t35 - t13 * k_0_0156,
                 ],
-                [t37, t38, t39, t43, t44, t45],
+                [t31, t32, t33, t37, t38, t39],
                 [
-                    t22 * k_0_5,
-                    t24 * k_0_5,
-                    t26 * k_0_5,
-                    -(k_0_5 * t43),
-                    -(k_0_5 * t44),
-                    -(k_0_5 * t45),
+                    t16 * k_0_5,
+                    t18 * k_0_5,
+                    t20 * k_0_5,
+                    -(k_0_5 * t37),
+                    -(k_0_5 * t38),
+                    -(k_0_5 * t39),
                 ],
             ]),
         ),
@@ -1214,61 +1118,53 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t5 = k_0_516 * s_roll;
-    let t6 = k_0_516 - k_0_516 * c_roll;
-    let t7 = c_yaw * c_roll - t1 * s_roll;
-    let t8 = c_yaw * s_roll + t1 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t3 * s_roll;
-    let t12 = s_yaw * s_roll - t3 * c_roll;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t15 = t8 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t21 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t21);
-    let t22 = s_jaw2 * k_0_0065;
-    let t23 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t24 = t16 * c_jaw2 - t7 * s_jaw2;
-    let t25 = t9 * s_jaw2 + t18 * c_jaw2;
-    let t26 = t20 * c_jaw2 - t11 * s_jaw2;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t15 = q_wrist_yaw + q_jaw * k_0_5;
+    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t15);
+    let t16 = s_jaw2 * k_0_0065;
+    let t17 = k_0_0065 - c_jaw2 * k_0_0065;
+    let t18 = t12 * c_jaw2 - t4 * s_jaw2;
+    let t19 = t6 * s_jaw2 + t13 * c_jaw2;
+    let t20 = t14 * c_jaw2 - t8 * s_jaw2;
     ::nalgebra::Matrix4::new(
-        t7 * c_jaw2 + t16 * s_jaw2,
-        t24,
-        -t15,
-        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5) + (t8 * t13 - t2 * t14)
-            + (t7 * t22 + t16 * t23) + (k_0_516 * t15 + k_0_0065 * t24),
-        t18 * s_jaw2 - t9 * c_jaw2,
-        t25,
-        -t17,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
-            + (t10 * t13 + s_pitch * t14) + (t18 * t23 - t9 * t22)
-            + (k_0_516 * t17 + k_0_0065 * t25),
-        t11 * c_jaw2 + t20 * s_jaw2,
-        t26,
-        -t19,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6) + (t12 * t13 + t4 * t14)
-            + (t11 * t22 + t20 * t23) + (k_0_516 * t19 + k_0_0065 * t26),
+        t4 * c_jaw2 + t12 * s_jaw2,
+        t18,
+        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t16 + t12 * t17)
+            + k_0_0065 * t18,
+        t13 * s_jaw2 - t6 * c_jaw2,
+        t19,
+        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t17 - t6 * t16)
+            + k_0_0065 * t19 + k_0_516,
+        t8 * c_jaw2 + t14 * s_jaw2,
+        t20,
+        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t16 + t14 * t17) + k_0_0065 * t20,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1283,79 +1179,72 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t25 = t17 + (t12 * t20 - t3 * t21);
-    let t26 = t18 + (t14 * t20 + s_pitch * t21);
-    let t27 = t19 + (t16 * t20 + t5 * t21);
-    let t28 = s_yaw * k_0_516;
-    let t29 = c_yaw * k_0_516;
-    let t30 = -t5;
-    let t31 = t11 * k_0_0065 + (t23 * t27 - t24 * t26);
-    let t32 = t24 * t25 - t22 * t27 - t13 * k_0_0065;
-    let t33 = t15 * k_0_0065 + (t22 * t26 - t23 * t25);
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = -t4;
+    let t22 = k_0_516 - t6;
+    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t24 = t8 * k_0_0065 + (t17 * t20 - t18 * t23);
+    let t25 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t26 = t12 * k_0_0065 + (t16 * t23 - t17 * t19);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t28, zero, t29],
-            [zero, zero, zero, t3, t0, t30],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, t2, t0, t21],
             [
-                t3,
+                t2,
                 t0,
-                t30,
-                s_pitch * t8 - t5 * t7 - t29,
-                t3 * t8 + t5 * t6,
-                -(t28 + (s_pitch * t6 + t3 * t7)),
+                t21,
+                -(t4 * t22 + s_pitch * t7),
+                t4 * t5 - t2 * t7,
+                -(s_pitch * t5 + t2 * t22),
             ],
             [
-                -t11,
-                t13,
-                -t15,
-                -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t22 - t9 * k_0_0156,
+                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                t5 * t10 + t8 * t22 - t13 * k_0_0156,
             ],
-            [-t22, -t23, -t24, t31, t32, t33],
+            [-t16, -t17, -t18, t24, t25, t26],
             [
-                -(t22 * k_0_5),
-                -(t23 * k_0_5),
-                -(t24 * k_0_5),
-                k_0_5 * t31,
-                k_0_5 * t32,
-                k_0_5 * t33,
+                -(t16 * k_0_5),
+                -(t17 * k_0_5),
+                -(t18 * k_0_5),
+                k_0_5 * t24,
+                k_0_5 * t25,
+                k_0_5 * t26,
             ],
         ]),
     )
@@ -1367,132 +1256,124 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t7 = c_yaw * t0 - t4 * q_insertion;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion;
+    let t5 = s_pitch * q_insertion;
+    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t8 = k_0_516 * s_roll;
-    let t9 = k_0_516 - k_0_516 * c_roll;
-    let t10 = c_yaw * c_roll - t1 * s_roll;
-    let t11 = c_yaw * s_roll + t1 * c_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = c_pitch * c_roll;
-    let t14 = s_yaw * c_roll + t3 * s_roll;
-    let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8);
-    let t17 = t6 + c_pitch * t9;
-    let t18 = t7 - (s_yaw * t8 + t3 * t9);
+    let t7 = c_yaw * c_roll - t0 * s_roll;
+    let t8 = c_yaw * s_roll + t0 * c_roll;
+    let t9 = c_pitch * s_roll;
+    let t10 = c_pitch * c_roll;
+    let t11 = s_yaw * c_roll + t2 * s_roll;
+    let t12 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t19 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t20 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t21 = t11 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t22 = t11 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t23 = t13 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t24 = t13 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t25 = t15 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t26 = t15 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t27 = t16 + (t11 * t19 - t2 * t20);
-    let t28 = t17 + (t13 * t19 + s_pitch * t20);
-    let t29 = t18 + (t15 * t19 + t4 * t20);
-    let t30 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t30);
-    let t31 = s_jaw2 * k_0_0065;
-    let t32 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t33 = t10 * c_jaw2 + t22 * s_jaw2;
-    let t34 = t22 * c_jaw2 - t10 * s_jaw2;
-    let t35 = t24 * s_jaw2 - t12 * c_jaw2;
-    let t36 = t12 * s_jaw2 + t24 * c_jaw2;
-    let t37 = t14 * c_jaw2 + t26 * s_jaw2;
-    let t38 = t26 * c_jaw2 - t14 * s_jaw2;
-    let t39 = t27 + (t10 * t31 + t22 * t32) + (k_0_516 * t21 + k_0_0065 * t34);
-    let t40 = t28 + (t24 * t32 - t12 * t31) + (k_0_516 * t23 + k_0_0065 * t36);
-    let t41 = t29 + (t14 * t31 + t26 * t32) + (k_0_516 * t25 + k_0_0065 * t38);
-    let t42 = s_yaw * k_0_516;
-    let t43 = c_yaw * k_0_516;
-    let t44 = t10 * k_0_0065 + (t23 * t29 - t25 * t28);
-    let t45 = t25 * t27 - t21 * t29 - t12 * k_0_0065;
-    let t46 = t14 * k_0_0065 + (t21 * t28 - t23 * t27);
-    let t47 = t21 * k_0_5;
-    let t48 = t23 * k_0_5;
-    let t49 = t25 * k_0_5;
-    let t50 = t21 * t41;
-    let t51 = t25 * t39;
-    let t52 = s_yaw * t39 - c_yaw * t41;
-    let t53 = s_yaw * t40 - t42;
-    let t54 = t43 - c_yaw * t40;
-    let t55 = t2 * t33 - s_pitch * t35 - t4 * t37;
-    let t56 = t2 * t34 - s_pitch * t36 - t4 * t38;
-    let t57 = s_pitch * t23 - t2 * t21 + t4 * t25;
-    let t58 = s_pitch * t7 - t4 * t6 - t43 - (s_pitch * t41 - t4 * t40);
-    let t59 = t2 * t7 + t4 * t5 - (t2 * t41 + t4 * t39);
-    let t60 = s_pitch * t39 + t2 * t40 - (t42 + (s_pitch * t5 + t2 * t6));
-    let t61 = t14 * t40 + t12 * t41
-        - (t11 * k_0_0156 + k_0_516 * t2 + (t14 * t17 + t12 * t18));
-    let t62 = t0 - t13 * k_0_0156 + (t14 * t16 - t10 * t18) - (t14 * t39 - t10 * t41);
-    let t63 = k_0_516 * t4 - t15 * k_0_0156 + (t12 * t16 + t10 * t17)
-        - (t12 * t39 + t10 * t40);
-    let t64 = t44 - (t23 * t41 - t25 * t40);
-    let t65 = t45 - (t51 - t50);
-    let t66 = t46 - (t21 * t40 - t23 * t39);
-    let t67 = k_0_5 * t44 - (t41 * t48 - t40 * t49);
-    let t68 = k_0_5 * t45 - (t39 * t49 - t41 * t47);
-    let t69 = k_0_5 * t46 - (t40 * t47 - t39 * t48);
+    let t13 = s_wrist_pitch * k_0_0156;
+    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
+    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t21 = t4 - (t8 * t13 + t1 * t14);
+    let t22 = s_pitch * t14 - t10 * t13 - t5;
+    let t23 = t3 * t14 - t12 * t13 - t6;
+    let t24 = q_wrist_yaw + q_jaw * k_0_5;
+    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t24);
+    let t25 = s_jaw2 * k_0_0065;
+    let t26 = k_0_0065 - c_jaw2 * k_0_0065;
+    let t27 = t7 * c_jaw2 + t16 * s_jaw2;
+    let t28 = t16 * c_jaw2 - t7 * s_jaw2;
+    let t29 = t18 * s_jaw2 - t9 * c_jaw2;
+    let t30 = t9 * s_jaw2 + t18 * c_jaw2;
+    let t31 = t11 * c_jaw2 + t20 * s_jaw2;
+    let t32 = t20 * c_jaw2 - t11 * s_jaw2;
+    let t33 = t21 + (t7 * t25 + t16 * t26) + k_0_0065 * t28;
+    let t34 = t23 + (t11 * t25 + t20 * t26) + k_0_0065 * t32;
+    let t35 = t22 + (t18 * t26 - t9 * t25) + k_0_0065 * t30 + k_0_516;
+    let t36 = k_0_516 - t5;
+    let t37 = t22 + k_0_516;
+    let t38 = t7 * k_0_0065 + (t17 * t23 - t19 * t37);
+    let t39 = t19 * t21 - t15 * t23 - t9 * k_0_0065;
+    let t40 = t11 * k_0_0065 + (t15 * t37 - t17 * t21);
+    let t41 = t15 * k_0_5;
+    let t42 = t17 * k_0_5;
+    let t43 = t19 * k_0_5;
+    let t44 = t15 * t34;
+    let t45 = t19 * t33;
+    let t46 = s_yaw * t33 - c_yaw * t34;
+    let t47 = s_yaw * t35 - s_yaw * k_0_516;
+    let t48 = c_yaw * k_0_516 - c_yaw * t35;
+    let t49 = t1 * t27 - s_pitch * t29 - t3 * t31;
+    let t50 = t1 * t28 - s_pitch * t30 - t3 * t32;
+    let t51 = s_pitch * t17 - t1 * t15 + t3 * t19;
+    let t52 = t3 * t36 + s_pitch * t6 + (s_pitch * t34 - t3 * t35);
+    let t53 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t33);
+    let t54 = s_pitch * t33 + t1 * t35 - (s_pitch * t4 + t1 * t36);
+    let t55 = t6 * t9 - t11 * t36 - t8 * k_0_0156 + (t11 * t35 + t9 * t34);
+    let t56 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t33 - t7 * t34);
+    let t57 = t4 * t9 + t7 * t36 - t12 * k_0_0156 - (t9 * t33 + t7 * t35);
+    let t58 = t38 - (t17 * t34 - t19 * t35);
+    let t59 = t39 - (t45 - t44);
+    let t60 = t40 - (t15 * t35 - t17 * t33);
+    let t61 = k_0_5 * t38 - (t34 * t42 - t35 * t43);
+    let t62 = k_0_5 * t39 - (t33 * t43 - t34 * t41);
+    let t63 = k_0_5 * t40 - (t35 * t41 - t33 * t42);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t35, -t36, t23, t37 * t39 - t33 * t41, t38 * t39 - t34 * t41, t50 - t51],
+            [-t29, -t30, t17, t31 * t33 - t27 * t34, t32 * t33 - t28 * t34, t44 - t45],
             [
-                -(c_yaw * t33 + s_yaw * t37),
-                -(c_yaw * t34 + s_yaw * t38),
-                c_yaw * t21 + s_yaw * t25,
-                t33 * t53 - t35 * t52 + t37 * t54,
-                t34 * t53 - t36 * t52 + t38 * t54,
-                t23 * t52 - t21 * t53 - t25 * t54,
+                -(c_yaw * t27 + s_yaw * t31),
+                -(c_yaw * t28 + s_yaw * t32),
+                c_yaw * t15 + s_yaw * t19,
+                t27 * t47 - t29 * t46 + t31 * t48,
+                t28 * t47 - t30 * t46 + t32 * t48,
+                t17 * t46 - t15 * t47 - t19 * t48,
             ],
-            [zero, zero, zero, t55, t56, t57],
+            [zero, zero, zero, t49, t50, t51],
             [
-                t55,
-                t56,
-                t57,
-                t33 * t58 + t35 * t59 + t37 * t60,
-                t34 * t58 + t36 * t59 + t38 * t60,
-                -(t21 * t58 + t23 * t59 + t25 * t60),
-            ],
-            [
-                t12 * t35 - t10 * t33 - t14 * t37,
-                t12 * t36 - t10 * t34 - t14 * t38,
-                t10 * t21 - t12 * t23 + t14 * t25,
-                t33 * t61 + t35 * t62 + t37 * t63,
-                t34 * t61 + t36 * t62 + t38 * t63,
-                -(t21 * t61 + t23 * t62 + t25 * t63),
+                t49,
+                t50,
+                t51,
+                t29 * t53 - t27 * t52 + t31 * t54,
+                t30 * t53 - t28 * t52 + t32 * t54,
+                t15 * t52 - t17 * t53 - t19 * t54,
             ],
             [
-                -(t21 * t33 + t23 * t35 + t25 * t37),
-                -(t21 * t34 + t23 * t36 + t25 * t38),
-                t21 * t21 + t23 * t23 + t25 * t25,
-                t33 * t64 + t35 * t65 + t37 * t66,
-                t34 * t64 + t36 * t65 + t38 * t66,
-                -(t21 * t64 + t23 * t65 + t25 * t66),
+                t9 * t29 - t7 * t27 - t11 * t31,
+                t9 * t30 - t7 * t28 - t11 * t32,
+                t7 * t15 - t9 * t17 + t11 * t19,
+                t27 * t55 + t29 * t56 + t31 * t57,
+                t28 * t55 + t30 * t56 + t32 * t57,
+                -(t15 * t55 + t17 * t56 + t19 * t57),
             ],
             [
-                -(t33 * t47 + t35 * t48 + t37 * t49),
-                -(t34 * t47 + t36 * t48 + t38 * t49),
-                t21 * t47 + t23 * t48 + t25 * t49,
-                t33 * t67 + t35 * t68 + t37 * t69,
-                t34 * t67 + t36 * t68 + t38 * t69,
-                -(t21 * t67 + t23 * t68 + t25 * t69),
+                -(t15 * t27 + t17 * t29 + t19 * t31),
+                -(t15 * t28 + t17 * t30 + t19 * t32),
+                t15 * t15 + t17 * t17 + t19 * t19,
+                t27 * t58 + t29 * t59 + t31 * t60,
+                t28 * t58 + t30 * t59 + t32 * t60,
+                -(t15 * t58 + t17 * t59 + t19 * t60),
+            ],
+            [
+                -(t27 * t41 + t29 * t42 + t31 * t43),
+                -(t28 * t41 + t30 * t42 + t32 * t43),
+                t15 * t41 + t17 * t42 + t19 * t43,
+                t27 * t61 + t29 * t62 + t31 * t63,
+                t28 * t61 + t30 * t62 + t32 * t63,
+                -(t15 * t61 + t17 * t62 + t19 * t63),
             ],
         ]),
     )
@@ -1505,77 +1386,71 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * c_roll - t2 * s_roll;
-    let t12 = c_yaw * s_roll + t2 * c_roll;
-    let t13 = c_pitch * s_roll;
-    let t14 = c_pitch * c_roll;
-    let t15 = s_yaw * c_roll + t4 * s_roll;
-    let t16 = s_yaw * s_roll - t4 * c_roll;
-    let t17 = t6 + (t2 * t10 - c_yaw * t9);
-    let t18 = t7 + c_pitch * t10;
-    let t19 = t8 - (s_yaw * t9 + t4 * t10);
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t20 = k_0_516 - k_0_516 * c_wrist_pitch - s_wrist_pitch * k_0_0156;
-    let t21 = k_0_0156 - c_wrist_pitch * k_0_0156 + k_0_516 * s_wrist_pitch;
-    let t22 = t12 * c_wrist_pitch + t3 * s_wrist_pitch;
-    let t23 = t12 * s_wrist_pitch - t3 * c_wrist_pitch;
-    let t24 = t14 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t25 = t14 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t26 = t16 * c_wrist_pitch - t5 * s_wrist_pitch;
-    let t27 = t16 * s_wrist_pitch + t5 * c_wrist_pitch;
-    let t28 = t17 + (t12 * t20 - t3 * t21);
-    let t29 = t18 + (t14 * t20 + s_pitch * t21);
-    let t30 = t19 + (t16 * t20 + t5 * t21);
-    let t31 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t31);
-    let t32 = s_jaw2 * k_0_0065;
-    let t33 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t34 = t23 * c_jaw2 - t11 * s_jaw2;
-    let t35 = t13 * s_jaw2 + t25 * c_jaw2;
-    let t36 = t27 * c_jaw2 - t15 * s_jaw2;
-    let t37 = -t22;
-    let t38 = -t24;
-    let t39 = -t26;
-    let t40 = s_yaw * k_0_516;
-    let t41 = c_yaw * k_0_516;
-    let t42 = -t5;
-    let t43 = t11 * k_0_0065 + (t24 * t30 - t26 * t29);
-    let t44 = t26 * t28 - t22 * t30 - t13 * k_0_0065;
-    let t45 = t15 * k_0_0065 + (t22 * t29 - t24 * t28);
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
+    let t25 = q_wrist_yaw + q_jaw * k_0_5;
+    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t25);
+    let t26 = s_jaw2 * k_0_0065;
+    let t27 = k_0_0065 - c_jaw2 * k_0_0065;
+    let t28 = t17 * c_jaw2 - t8 * s_jaw2;
+    let t29 = t10 * s_jaw2 + t19 * c_jaw2;
+    let t30 = t21 * c_jaw2 - t12 * s_jaw2;
+    let t31 = -t16;
+    let t32 = -t18;
+    let t33 = -t20;
+    let t34 = -t4;
+    let t35 = k_0_516 - t6;
+    let t36 = t23 + k_0_516;
+    let t37 = t8 * k_0_0065 + (t18 * t24 - t20 * t36);
+    let t38 = t20 * t22 - t16 * t24 - t10 * k_0_0065;
+    let t39 = t12 * k_0_0065 + (t16 * t36 - t18 * t22);
     (
         ::nalgebra::Matrix4::new(
-            t11 * c_jaw2 + t23 * s_jaw2,
-            t34,
-            t37,
-            t28 + (t11 * t32 + t23 * t33) + (k_0_516 * t22 + k_0_0065 * t34),
-            t25 * s_jaw2 - t13 * c_jaw2,
-            t35,
-            t38,
-            t29 + (t25 * t33 - t13 * t32) + (k_0_516 * t24 + k_0_0065 * t35),
-            t15 * c_jaw2 + t27 * s_jaw2,
-            t36,
-            t39,
-            t30 + (t15 * t32 + t27 * t33) + (k_0_516 * t26 + k_0_0065 * t36),
+            t8 * c_jaw2 + t17 * s_jaw2,
+            t28,
+            t31,
+            t22 + (t8 * t26 + t17 * t27) + k_0_0065 * t28,
+            t19 * s_jaw2 - t10 * c_jaw2,
+            t29,
+            t32,
+            t23 + (t19 * t27 - t10 * t26) + k_0_0065 * t29 + k_0_516,
+            t12 * c_jaw2 + t21 * s_jaw2,
+            t30,
+            t33,
+            t24 + (t12 * t26 + t21 * t27) + k_0_0065 * t30,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1584,32 +1459,32 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -t40, zero, t41],
-                [zero, zero, zero, t3, t0, t42],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t2, t0, t34],
                 [
-                    t3,
+                    t2,
                     t0,
-                    t42,
-                    s_pitch * t8 - t5 * t7 - t41,
-                    t3 * t8 + t5 * t6,
-                    -(t40 + (s_pitch * t6 + t3 * t7)),
+                    t34,
+                    -(t4 * t35 + s_pitch * t7),
+                    t4 * t5 - t2 * t7,
+                    -(s_pitch * t5 + t2 * t35),
                 ],
                 [
-                    -t11,
-                    t13,
-                    -t15,
-                    -(t12 * k_0_0156 + k_0_516 * t3 + (t15 * t18 + t13 * t19)),
-                    t1 - t14 * k_0_0156 + (t15 * t17 - t11 * t19),
-                    k_0_516 * t5 - t16 * k_0_0156 + (t13 * t17 + t11 * t18),
+                    -t8,
+                    t10,
+                    -t12,
+                    t7 * t10 - t12 * t35 - t9 * k_0_0156,
+                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    t5 * t10 + t8 * t35 - t13 * k_0_0156,
                 ],
-                [t37, t38, t39, t43, t44, t45],
+                [t31, t32, t33, t37, t38, t39],
                 [
-                    -(t22 * k_0_5),
-                    -(t24 * k_0_5),
-                    -(t26 * k_0_5),
-                    k_0_5 * t43,
-                    k_0_5 * t44,
-                    k_0_5 * t45,
+                    -(t16 * k_0_5),
+                    -(t18 * k_0_5),
+                    -(t20 * k_0_5),
+                    k_0_5 * t37,
+                    k_0_5 * t38,
+                    k_0_5 * t39,
                 ],
             ]),
         ),
@@ -2374,29 +2249,28 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let k_0_47591: T = ::nalgebra::convert::<f64, T>(0.47591);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
+        t0,
         t1,
-        t2,
         -c_yaw,
-        t1 * k_0_47591 - t2 * k_0_14454 - s_yaw * t0,
+        -(t0 * k_0_040090000000000015 + t1 * k_0_14454),
         c_pitch,
         -s_pitch,
         zero,
-        k_0_516 - c_pitch * k_0_516 + (c_pitch * k_0_47591 + s_pitch * k_0_14454),
+        s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+        -t2,
         -t3,
-        -t4,
         -s_yaw,
-        c_yaw * t0 + (t4 * k_0_14454 - t3 * k_0_47591),
+        t2 * k_0_040090000000000015 + t3 * k_0_14454,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -2433,41 +2307,31 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let k_0_47591: T = ::nalgebra::convert::<f64, T>(0.47591);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t1 * k_0_47591 - t2 * k_0_14454 - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 + (c_pitch * k_0_47591 + s_pitch * k_0_14454);
-    let t7 = c_yaw * t0 + (t4 * k_0_14454 - t3 * k_0_47591);
-    let t8 = c_yaw * t7;
-    let t9 = s_yaw * t5;
-    let t10 = t9 - t8;
-    let t11 = s_yaw * t6 - s_yaw * k_0_516;
-    let t12 = c_yaw * k_0_516 - c_yaw * t6;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t0 * k_0_040090000000000015 + t1 * k_0_14454;
+    let t5 = t2 * k_0_040090000000000015 + t3 * k_0_14454;
+    let t6 = s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516;
+    let t7 = c_yaw * t5 + s_yaw * t4;
+    let t8 = s_yaw * t6 - s_yaw * k_0_516;
+    let t9 = c_yaw * k_0_516 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
+            [-c_pitch, s_pitch, zero, t2 * t4 - t0 * t5, t3 * t4 - t1 * t5, t7],
             [
-                -c_pitch,
-                s_pitch,
-                zero,
-                -(t1 * t7 + t3 * t5),
-                -(t2 * t7 + t4 * t5),
-                t8 - t9,
-            ],
-            [
+                s_yaw * t2 - c_yaw * t0,
                 s_yaw * t3 - c_yaw * t1,
-                s_yaw * t4 - c_yaw * t2,
                 one,
-                t1 * t11 - c_pitch * t10 - t3 * t12,
-                t2 * t11 + s_pitch * t10 - t4 * t12,
-                -(c_yaw * t11 + s_yaw * t12),
+                t0 * t8 + c_pitch * t7 - t2 * t9,
+                t1 * t8 - s_pitch * t7 - t3 * t9,
+                -(c_yaw * t8 + s_yaw * t9),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2485,32 +2349,31 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let k_0_47591: T = ::nalgebra::convert::<f64, T>(0.47591);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let t0 = -s_yaw;
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = -c_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            t1,
             t2,
-            t3,
-            t6,
-            t2 * k_0_47591 - t3 * k_0_14454 - s_yaw * t1,
+            t5,
+            -(t1 * k_0_040090000000000015 + t2 * k_0_14454),
             c_pitch,
             -s_pitch,
             zero,
-            k_0_516 - c_pitch * k_0_516 + (c_pitch * k_0_47591 + s_pitch * k_0_14454),
+            s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+            -t3,
             -t4,
-            -t5,
             t0,
-            c_yaw * t1 + (t5 * k_0_14454 - t4 * k_0_47591),
+            t3 * k_0_040090000000000015 + t4 * k_0_14454,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2519,7 +2382,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [t6, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -2536,29 +2399,28 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let k_0_05591: T = ::nalgebra::convert::<f64, T>(0.05591);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_096;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
+        -t0,
         -t1,
-        -t2,
         -c_yaw,
-        t1 * k_0_05591 - t2 * k_0_14454 - s_yaw * t0,
+        -(t0 * k_0_04009 + t1 * k_0_14454),
         -c_pitch,
         s_pitch,
         zero,
-        k_0_096 - c_pitch * k_0_096 + (c_pitch * k_0_05591 + s_pitch * k_0_14454),
+        s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+        t2,
         t3,
-        t4,
         -s_yaw,
-        c_yaw * t0 + (t4 * k_0_14454 - t3 * k_0_05591),
+        t2 * k_0_04009 + t3 * k_0_14454,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -2595,34 +2457,31 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let k_0_05591: T = ::nalgebra::convert::<f64, T>(0.05591);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_096;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t1 * k_0_05591 - t2 * k_0_14454 - s_yaw * t0;
-    let t6 = k_0_096 - c_pitch * k_0_096 + (c_pitch * k_0_05591 + s_pitch * k_0_14454);
-    let t7 = c_yaw * t0 + (t4 * k_0_14454 - t3 * k_0_05591);
-    let t8 = c_yaw * t7;
-    let t9 = s_yaw * t5;
-    let t10 = t9 - t8;
-    let t11 = s_yaw * t6 - s_yaw * k_0_096;
-    let t12 = c_yaw * k_0_096 - c_yaw * t6;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t0 * k_0_04009 + t1 * k_0_14454;
+    let t5 = t2 * k_0_04009 + t3 * k_0_14454;
+    let t6 = s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096;
+    let t7 = c_yaw * t5 + s_yaw * t4;
+    let t8 = s_yaw * t6 - s_yaw * k_0_096;
+    let t9 = c_yaw * k_0_096 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [c_pitch, -s_pitch, zero, t1 * t7 + t3 * t5, t2 * t7 + t4 * t5, t8 - t9],
+            [c_pitch, -s_pitch, zero, t0 * t5 - t2 * t4, t1 * t5 - t3 * t4, t7],
             [
+                c_yaw * t0 - s_yaw * t2,
                 c_yaw * t1 - s_yaw * t3,
-                c_yaw * t2 - s_yaw * t4,
                 one,
-                c_pitch * t10 - t1 * t11 + t3 * t12,
-                t4 * t12 - (t2 * t11 + s_pitch * t10),
-                -(c_yaw * t11 + s_yaw * t12),
+                t2 * t9 - (t0 * t8 + c_pitch * t7),
+                s_pitch * t7 - t1 * t8 + t3 * t9,
+                -(c_yaw * t8 + s_yaw * t9),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2640,32 +2499,31 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let k_0_05591: T = ::nalgebra::convert::<f64, T>(0.05591);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let t0 = -s_yaw;
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t1 = s_pitch * k_0_096;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = -c_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            -t1,
             -t2,
-            -t3,
-            t6,
-            t2 * k_0_05591 - t3 * k_0_14454 - s_yaw * t1,
+            t5,
+            -(t1 * k_0_04009 + t2 * k_0_14454),
             -c_pitch,
             s_pitch,
             zero,
-            k_0_096 - c_pitch * k_0_096 + (c_pitch * k_0_05591 + s_pitch * k_0_14454),
+            s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+            t3,
             t4,
-            t5,
             t0,
-            c_yaw * t1 + (t5 * k_0_14454 - t4 * k_0_05591),
+            t3 * k_0_04009 + t4 * k_0_14454,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2674,7 +2532,7 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [t6, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+                [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -2691,29 +2549,25 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = c_pitch * k_0_516;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
+    let t0 = s_yaw * c_pitch;
+    let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
-        t2,
+        s_yaw * s_pitch,
         c_yaw,
-        t3,
-        t3 * q_insertion - s_yaw * t1 + (k_0_516 * t2 - t3 * k_0_4318),
+        t0,
+        t0 * q_insertion - t0 * k_0_4318,
         c_pitch,
         zero,
         -s_pitch,
-        k_0_516 - t0 - s_pitch * q_insertion + (t0 + s_pitch * k_0_4318),
-        -t4,
+        s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+        -(c_yaw * s_pitch),
         s_yaw,
-        -t5,
-        c_yaw * t1 - t5 * q_insertion + (t5 * k_0_4318 - k_0_516 * t4),
+        -t1,
+        t1 * k_0_4318 - t1 * q_insertion,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -2751,42 +2605,40 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = c_pitch * k_0_516;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1 + (k_0_516 * t2 - t3 * k_0_4318);
-    let t7 = k_0_516 - t0 - s_pitch * q_insertion + (t0 + s_pitch * k_0_4318);
-    let t8 = c_yaw * t1 - t5 * q_insertion + (t5 * k_0_4318 - k_0_516 * t4);
-    let t9 = s_yaw * t6 - c_yaw * t8;
-    let t10 = c_yaw * t3;
-    let t11 = s_yaw * t5;
-    let t12 = s_yaw * t7 - s_yaw * k_0_516;
-    let t13 = c_yaw * k_0_516 - c_yaw * t7;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion - t1 * k_0_4318;
+    let t5 = t3 * k_0_4318 - t3 * q_insertion;
+    let t6 = s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516;
+    let t7 = s_yaw * t4 - c_yaw * t5;
+    let t8 = c_yaw * t1;
+    let t9 = s_yaw * t3;
+    let t10 = s_yaw * t6 - s_yaw * k_0_516;
+    let t11 = c_yaw * k_0_516 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-c_pitch, zero, s_pitch, -(t2 * t8 + t4 * t6), t9, -(t3 * t8 + t5 * t6)],
+            [-c_pitch, zero, s_pitch, -(t0 * t5 + t2 * t4), t7, -(t1 * t5 + t3 * t4)],
             [
-                s_yaw * t4 - c_yaw * t2,
+                s_yaw * t2 - c_yaw * t0,
                 minus_one,
-                t11 - t10,
-                t2 * t12 - c_pitch * t9 - t4 * t13,
-                c_yaw * t12 + s_yaw * t13,
-                t3 * t12 + s_pitch * t9 - t5 * t13,
+                t9 - t8,
+                t0 * t10 - c_pitch * t7 - t2 * t11,
+                c_yaw * t10 + s_yaw * t11,
+                t1 * t10 + s_pitch * t7 - t3 * t11,
             ],
             [
                 zero,
                 zero,
                 zero,
-                t2 * t3 - s_pitch * c_pitch + t4 * t5,
-                t10 - t11,
-                t3 * t3 + s_pitch * s_pitch + t5 * t5,
+                t0 * t1 - s_pitch * c_pitch + t2 * t3,
+                t8 - t9,
+                t1 * t1 + s_pitch * s_pitch + t3 * t3,
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2803,32 +2655,28 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = c_pitch * k_0_516;
-    let t2 = s_pitch * k_0_516;
-    let t3 = s_yaw * s_pitch;
-    let t4 = s_yaw * c_pitch;
-    let t5 = c_yaw * s_pitch;
-    let t6 = c_yaw * c_pitch;
-    let t7 = -t6;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * c_pitch;
+    let t3 = -t2;
     (
         ::nalgebra::Matrix4::new(
-            t3,
+            s_yaw * s_pitch,
             c_yaw,
-            t4,
-            t4 * q_insertion - s_yaw * t2 + (k_0_516 * t3 - t4 * k_0_4318),
+            t1,
+            t1 * q_insertion - t1 * k_0_4318,
             c_pitch,
             zero,
             t0,
-            k_0_516 - t1 - s_pitch * q_insertion + (t1 + s_pitch * k_0_4318),
-            -t5,
+            s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+            -(c_yaw * s_pitch),
             s_yaw,
-            t7,
-            c_yaw * t2 - t6 * q_insertion + (t6 * k_0_4318 - k_0_516 * t5),
+            t3,
+            t2 * k_0_4318 - t2 * q_insertion,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2838,7 +2686,7 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t4, t0, t7],
+                [zero, zero, zero, t1, t0, t3],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -3005,37 +2853,28 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t5 = k_0_516 * s_roll;
-    let t6 = k_0_516 - k_0_516 * c_roll;
-    let t7 = c_yaw * s_roll + t1 * c_roll;
-    let t8 = c_pitch * c_roll;
-    let t9 = s_yaw * s_roll - t3 * c_roll;
     ::nalgebra::Matrix4::new(
-        t7,
-        c_yaw * c_roll - t1 * s_roll,
-        t2,
-        t2 * q_insertion - s_yaw * t0 + (t1 * t6 - c_yaw * t5)
-            + (k_0_516 * t7 - t2 * k_0_015600000000000003),
-        t8,
+        c_yaw * s_roll + t0 * c_roll,
+        c_yaw * c_roll - t0 * s_roll,
+        t1,
+        t1 * q_insertion - t1 * k_0_015600000000000003,
+        c_pitch * c_roll,
         -(c_pitch * s_roll),
         -s_pitch,
-        k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion + c_pitch * t6
-            + (k_0_516 * t8 + s_pitch * k_0_015600000000000003),
-        t9,
-        s_yaw * c_roll + t3 * s_roll,
-        -t4,
-        c_yaw * t0 - t4 * q_insertion - (s_yaw * t5 + t3 * t6)
-            + (k_0_516 * t9 + t4 * k_0_015600000000000003),
+        s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
+        s_yaw * s_roll - t2 * c_roll,
+        s_yaw * c_roll + t2 * s_roll,
+        -t3,
+        t3 * k_0_015600000000000003 - t3 * q_insertion,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -3054,27 +2893,24 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t2 * q_insertion - s_yaw * t1;
-    let t5 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t6 = c_yaw * t1 - t3 * q_insertion;
-    let t7 = -t3;
-    let t8 = s_yaw * k_0_516;
-    let t9 = c_yaw * k_0_516;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * c_pitch;
+    let t3 = t1 * q_insertion;
+    let t4 = t2 * q_insertion;
+    let t5 = -t2;
+    let t6 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
-            [zero, zero, zero, t2, t0, t7],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, t1, t0, t5],
             [
-                t2,
+                t1,
                 t0,
-                t7,
-                s_pitch * t6 - t3 * t5 - t9,
-                t2 * t6 + t3 * t4,
-                -(t8 + (s_pitch * t4 + t2 * t5)),
+                t5,
+                -(t2 * t6 + s_pitch * t4),
+                t2 * t3 - t1 * t4,
+                -(s_pitch * t3 + t1 * t6),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -3089,63 +2925,57 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_pitch * k_0_516;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion - s_yaw * t0;
-    let t6 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t7 = c_yaw * t0 - t4 * q_insertion;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = t1 * q_insertion;
+    let t5 = s_pitch * q_insertion;
+    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t8 = k_0_516 * s_roll;
-    let t9 = k_0_516 - k_0_516 * c_roll;
-    let t10 = c_yaw * c_roll - t1 * s_roll;
-    let t11 = c_yaw * s_roll + t1 * c_roll;
-    let t12 = c_pitch * s_roll;
-    let t13 = c_pitch * c_roll;
-    let t14 = s_yaw * c_roll + t3 * s_roll;
-    let t15 = s_yaw * s_roll - t3 * c_roll;
-    let t16 = t5 + (t1 * t9 - c_yaw * t8)
-        + (k_0_516 * t11 - t2 * k_0_015600000000000003);
-    let t17 = t6 + c_pitch * t9 + (k_0_516 * t13 + s_pitch * k_0_015600000000000003);
-    let t18 = t7 - (s_yaw * t8 + t3 * t9)
-        + (k_0_516 * t15 + t4 * k_0_015600000000000003);
-    let t19 = s_yaw * k_0_516;
-    let t20 = c_yaw * k_0_516;
-    let t21 = t2 * t18 + t4 * t16;
-    let t22 = s_yaw * t16 - c_yaw * t18;
-    let t23 = s_yaw * t17 - t19;
-    let t24 = t20 - c_yaw * t17;
-    let t25 = t2 * t11 - s_pitch * t13 - t4 * t15;
-    let t26 = t2 * t10 + s_pitch * t12 - t4 * t14;
-    let t27 = t2 * t2 + s_pitch * s_pitch + t4 * t4;
-    let t28 = s_pitch * t7 - t4 * t6 - t20 - (s_pitch * t18 - t4 * t17);
-    let t29 = t2 * t7 + t4 * t5 - t21;
-    let t30 = s_pitch * t16 + t2 * t17 - (t19 + (s_pitch * t5 + t2 * t6));
+    let t7 = c_yaw * c_roll - t0 * s_roll;
+    let t8 = c_yaw * s_roll + t0 * c_roll;
+    let t9 = c_pitch * s_roll;
+    let t10 = c_pitch * c_roll;
+    let t11 = s_yaw * c_roll + t2 * s_roll;
+    let t12 = s_yaw * s_roll - t2 * c_roll;
+    let t13 = t4 - t1 * k_0_015600000000000003;
+    let t14 = t3 * k_0_015600000000000003 - t6;
+    let t15 = s_pitch * k_0_015600000000000003 - t5 + k_0_516;
+    let t16 = k_0_516 - t5;
+    let t17 = t1 * t14 + t3 * t13;
+    let t18 = s_yaw * t13 - c_yaw * t14;
+    let t19 = s_yaw * t15 - s_yaw * k_0_516;
+    let t20 = c_yaw * k_0_516 - c_yaw * t15;
+    let t21 = t1 * t8 - s_pitch * t10 - t3 * t12;
+    let t22 = t1 * t7 + s_pitch * t9 - t3 * t11;
+    let t23 = t1 * t1 + s_pitch * s_pitch + t3 * t3;
+    let t24 = t3 * t16 + s_pitch * t6 + (s_pitch * t14 - t3 * t15);
+    let t25 = t3 * t4 - t1 * t6 - t17;
+    let t26 = s_pitch * t13 + t1 * t15 - (s_pitch * t4 + t1 * t16);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t13, t12, s_pitch, t15 * t16 - t11 * t18, t14 * t16 - t10 * t18, -t21],
+            [-t10, t9, s_pitch, t12 * t13 - t8 * t14, t11 * t13 - t7 * t14, -t17],
             [
-                -(c_yaw * t11 + s_yaw * t15),
-                -(c_yaw * t10 + s_yaw * t14),
-                s_yaw * t4 - c_yaw * t2,
-                t11 * t23 - t13 * t22 + t15 * t24,
-                t10 * t23 + t12 * t22 + t14 * t24,
-                t2 * t23 + s_pitch * t22 - t4 * t24,
+                -(c_yaw * t8 + s_yaw * t12),
+                -(c_yaw * t7 + s_yaw * t11),
+                s_yaw * t3 - c_yaw * t1,
+                t8 * t19 - t10 * t18 + t12 * t20,
+                t7 * t19 + t9 * t18 + t11 * t20,
+                t1 * t19 + s_pitch * t18 - t3 * t20,
             ],
-            [zero, zero, zero, t25, t26, t27],
+            [zero, zero, zero, t21, t22, t23],
             [
-                t25,
-                t26,
-                t27,
-                t11 * t28 + t13 * t29 + t15 * t30,
-                t10 * t28 - t12 * t29 + t14 * t30,
-                t2 * t28 - s_pitch * t29 - t4 * t30,
+                t21,
+                t22,
+                t23,
+                t10 * t25 - t8 * t24 + t12 * t26,
+                t11 * t26 - (t7 * t24 + t9 * t25),
+                -(t1 * t24 + s_pitch * t25 + t3 * t26),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -3161,42 +2991,35 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     let t0 = -s_pitch;
-    let t1 = s_pitch * k_0_516;
-    let t2 = s_yaw * s_pitch;
-    let t3 = s_yaw * c_pitch;
-    let t4 = c_yaw * s_pitch;
-    let t5 = c_yaw * c_pitch;
-    let t6 = t3 * q_insertion - s_yaw * t1;
-    let t7 = k_0_516 - c_pitch * k_0_516 - s_pitch * q_insertion;
-    let t8 = c_yaw * t1 - t5 * q_insertion;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t9 = k_0_516 * s_roll;
-    let t10 = k_0_516 - k_0_516 * c_roll;
-    let t11 = c_yaw * s_roll + t2 * c_roll;
-    let t12 = c_pitch * c_roll;
-    let t13 = s_yaw * s_roll - t4 * c_roll;
-    let t14 = -t5;
-    let t15 = s_yaw * k_0_516;
-    let t16 = c_yaw * k_0_516;
+    let t8 = -t4;
+    let t9 = k_0_516 - t6;
     (
         ::nalgebra::Matrix4::new(
-            t11,
-            c_yaw * c_roll - t2 * s_roll,
-            t3,
-            t6 + (t2 * t10 - c_yaw * t9) + (k_0_516 * t11 - t3 * k_0_015600000000000003),
-            t12,
+            c_yaw * s_roll + t1 * c_roll,
+            c_yaw * c_roll - t1 * s_roll,
+            t2,
+            t5 - t2 * k_0_015600000000000003,
+            c_pitch * c_roll,
             -(c_pitch * s_roll),
             t0,
-            t7 + c_pitch * t10 + (k_0_516 * t12 + s_pitch * k_0_015600000000000003),
-            t13,
-            s_yaw * c_roll + t4 * s_roll,
-            t14,
-            t8 - (s_yaw * t9 + t4 * t10) + (k_0_516 * t13 + t5 * k_0_015600000000000003),
+            s_pitch * k_0_015600000000000003 - t6 + k_0_516,
+            s_yaw * s_roll - t3 * c_roll,
+            s_yaw * c_roll + t3 * s_roll,
+            t8,
+            t4 * k_0_015600000000000003 - t7,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -3205,15 +3028,15 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -t15, zero, t16],
-                [zero, zero, zero, t3, t0, t14],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t2, t0, t8],
                 [
-                    t3,
+                    t2,
                     t0,
-                    t14,
-                    s_pitch * t8 - t5 * t7 - t16,
-                    t3 * t8 + t5 * t6,
-                    -(t15 + (s_pitch * t6 + t3 * t7)),
+                    t8,
+                    -(t4 * t9 + s_pitch * t7),
+                    t4 * t5 - t2 * t7,
+                    -(s_pitch * t5 + t2 * t9),
                 ],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],

@@ -367,6 +367,18 @@ fn parallelogram_fold_is_exact() {
         (foot - nalgebra::Vector3::new(0.0, 0.516, 0.0)).norm() < 1e-15,
         "{foot:?}"
     );
+    // The emitter writes that chain about the RCM, where yaw, the folded pitch and roll meet;
+    // the classic model's base is already there.
+    let about = poekin_codegen::emit::kinematics::Chain::new(chain.clone(), &m.frames[tool].home);
+    assert_eq!(about.center, nalgebra::Vector3::new(0.0, 0.516, 0.0));
+    let classic = common::robot("psm-spec/psm-classic.toml");
+    let tip = classic.frame(Some("tool_tip")).unwrap();
+    let classic_chain = fold::chain(classic.model(), tip);
+    let home = classic.model().frames[tip].home;
+    assert_eq!(
+        poekin_codegen::emit::kinematics::Chain::new(classic_chain, &home).center,
+        nalgebra::Vector3::zeros()
+    );
     let mut rng = Rng(7);
     for _ in 0..1000 {
         let q = rng.q_within_limits(&robot);

@@ -22,6 +22,73 @@ pub struct SymPose {
 /// A symbolic twist column `[omega; v]`.
 pub type SymTwist = [Id; 6];
 
+/// Distance below which an axis counts as passing through a point (m).
+const THROUGH_TOL: f64 = 1e-12;
+
+/// A frame's effective chain written about a centre `c`:
+/// `T(q) = Trans(c) · prod exp([S'_i] theta_i) · Trans(-c) M` with `S'_i = Ad(Trans(-c)) S_i`.
+///
+/// Choosing for `c` the point the most revolute axes pass through (the PSM's remote centre of
+/// motion when the base frame is elsewhere) zeroes their linear parts, so their exponentials
+/// are pure rotations and the translation work shrinks to three additions at the end.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Links with screws about the centre.
+    pub links: Vec<Link>,
+    /// `Trans(-c) M`.
+    pub home: Matrix4<f64>,
+    /// The centre c (m, base frame).
+    pub center: Vector3<f64>,
+}
+
+impl Chain {
+    /// Picks the centre among the points on the revolute axes nearest the origin (exact for
+    /// axis-aligned screws), keeping the origin unless another point lies on more axes.
+    pub fn new(links: Vec<Link>, home: &Matrix4<f64>) -> Chain {
+        let revolute: Vec<&Link> = links
+            .iter()
+            .filter(|l| l.kind == JointKind::Revolute)
+            .collect();
+        let through = |c: &Vector3<f64>| {
+            revolute
+                .iter()
+                .filter(|l| {
+                    let w = l.omega / l.omega.norm();
+                    let foot = l.omega.cross(&l.v) / l.omega.norm_squared();
+                    let d = c - foot;
+                    (d - w * w.dot(&d)).norm() <= THROUGH_TOL
+                })
+                .count()
+        };
+        let mut center = Vector3::zeros();
+        let mut best = through(&center);
+        for l in &revolute {
+            let foot = l.omega.cross(&l.v) / l.omega.norm_squared();
+            let n = through(&foot);
+            if n > best {
+                best = n;
+                center = foot;
+            }
+        }
+        let links = links
+            .into_iter()
+            .map(|l| Link {
+                v: l.v + l.omega.cross(&center),
+                ..l
+            })
+            .collect();
+        let mut home = *home;
+        for i in 0..3 {
+            home[(i, 3)] -= center[i];
+        }
+        Chain {
+            links,
+            home,
+            center,
+        }
+    }
+}
+
 /// Builds the kinematics of one frame into a graph and remembers the names of its angles.
 pub struct Kin<'m> {
     /// The expression graph.
@@ -141,11 +208,12 @@ impl<'m> Kin<'m> {
         SymPose { r, p }
     }
 
-    /// FK of a chain: the pose, and the pose before each link (for the Jacobian).
-    pub fn fk(&mut self, chain: &[Link], home: &Matrix4<f64>) -> (SymPose, Vec<SymPose>) {
-        let mut prefixes = Vec::with_capacity(chain.len());
+    /// FK of a chain: the pose, and the pose before each link about the chain's centre (for
+    /// [`Kin::jacobian_space`]).
+    pub fn fk(&mut self, chain: &Chain) -> (SymPose, Vec<SymPose>) {
+        let mut prefixes = Vec::with_capacity(chain.links.len());
         let mut t: Option<SymPose> = None;
-        for link in chain {
+        for link in &chain.links {
             let e = self.exp(link);
             let id = self.constant(&Matrix4::identity());
             prefixes.push(t.unwrap_or(id));
@@ -154,11 +222,15 @@ impl<'m> Kin<'m> {
                 Some(t) => self.compose(&t, &e),
             });
         }
-        let m = self.constant(home);
-        let pose = match t {
+        let m = self.constant(&chain.home);
+        let mut pose = match t {
             None => m,
             Some(t) => self.compose(&t, &m),
         };
+        for i in 0..3 {
+            let c = self.g.konst(chain.center[i]);
+            pose.p[i] = self.g.add(pose.p[i], c);
+        }
         (pose, prefixes)
     }
 
@@ -186,15 +258,19 @@ impl<'m> Kin<'m> {
 
     /// Joint-space space Jacobian: link column `Ad(T_prefix) S`, joint column the gain-weighted
     /// sum of its links' columns.
-    pub fn jacobian_space(&mut self, chain: &[Link], prefixes: &[SymPose]) -> Vec<SymTwist> {
+    /// The columns are computed about the centre and moved to the base frame once, by
+    /// `v += c × omega`.
+    pub fn jacobian_space(&mut self, chain: &Chain, prefixes: &[SymPose]) -> Vec<SymTwist> {
         let zero = self.g.konst(0.0);
         let mut cols = vec![[zero; 6]; self.model.dof()];
-        for (link, pre) in chain.iter().zip(prefixes) {
+        let center = chain.center.map(|x| self.g.konst(x));
+        for (link, pre) in chain.links.iter().zip(prefixes) {
             let w = link.omega.map(|x| self.g.konst(x));
             let v = link.v.map(|x| self.g.konst(x));
             let ws = self.mat_vec(&pre.r, [w[0], w[1], w[2]]);
             let rv = self.mat_vec(&pre.r, [v[0], v[1], v[2]]);
-            let pw = self.cross(pre.p, ws);
+            let p = [0, 1, 2].map(|i| self.g.add(pre.p[i], center[i]));
+            let pw = self.cross(p, ws);
             let vs = [0, 1, 2].map(|i| self.g.add(rv[i], pw[i]));
             let col = [ws[0], ws[1], ws[2], vs[0], vs[1], vs[2]];
             for gain in &link.drive {

@@ -156,9 +156,9 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
     let jac_ty = quote!(Jacobian<T>);
     for (fi, frame) in model.frames.iter().enumerate() {
-        let chain = fold::chain(model, fi);
+        let chain = kinematics::Chain::new(fold::chain(model, fi), &frame.home);
         let fname = frame.name.to_lowercase();
-        let folded = chain.iter().filter(|l| l.screws.len() > 1).count();
+        let folded = chain.links.iter().filter(|l| l.screws.len() > 1).count();
         let fold_doc = if folded > 0 {
             format!(
                 " {folded} planar joint group(s) on this path are folded into single screws (exact)."
@@ -209,14 +209,13 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                 }
             };
         let fr = &frame.name;
-        let home = frame.home;
         let f_fk = emit(
             "fk",
             format!(
                 " Pose of frame `{fr}` in the base frame: 4x4 homogeneous transform, translation in m."
             ),
             quote!(::nalgebra::Matrix4<T>),
-            &|k: &mut Kin| vec![kinematics::SymPoseOrJ::Pose(k.fk(&chain, &home).0)],
+            &|k: &mut Kin| vec![kinematics::SymPoseOrJ::Pose(k.fk(&chain).0)],
         );
         let f_js = emit(
             "jacobian_space",
@@ -225,7 +224,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
             ),
             jac_ty.clone(),
             &|k: &mut Kin| {
-                let (_, pre) = k.fk(&chain, &home);
+                let (_, pre) = k.fk(&chain);
                 vec![kinematics::SymPoseOrJ::Jacobian(
                     k.jacobian_space(&chain, &pre),
                 )]
@@ -238,7 +237,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
             ),
             jac_ty.clone(),
             &|k: &mut Kin| {
-                let (pose, pre) = k.fk(&chain, &home);
+                let (pose, pre) = k.fk(&chain);
                 let js = k.jacobian_space(&chain, &pre);
                 vec![kinematics::SymPoseOrJ::Jacobian(k.to_body(&pose, &js))]
             },
@@ -250,7 +249,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
             ),
             quote!((::nalgebra::Matrix4<T>, #jac_ty)),
             &|k: &mut Kin| {
-                let (pose, pre) = k.fk(&chain, &home);
+                let (pose, pre) = k.fk(&chain);
                 let js = k.jacobian_space(&chain, &pre);
                 vec![
                     kinematics::SymPoseOrJ::Pose(pose),
