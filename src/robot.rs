@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use nalgebra::{Matrix3xX, Matrix4, Matrix6xX};
+use nalgebra::{Isometry3, Matrix3xX, Matrix4, Matrix6xX, Rotation3, Translation3, UnitQuaternion};
 use poekin_codegen::{Model, SpecError};
 
 use crate::error::EvalError;
@@ -146,6 +146,17 @@ impl Robot {
     /// Pose of `frame` in the base frame, space form `exp([S_1]th_1)…exp([S_m]th_m) M`.
     pub fn fk(&self, frame: usize, q: &[f64]) -> Result<Matrix4<f64>, EvalError> {
         self.fk_with(Engine::Runtime, frame, q)
+    }
+
+    /// The pose of [`Robot::fk`] as an `Isometry3` (rotation as a unit quaternion, m).
+    pub fn fk_isometry(&self, frame: usize, q: &[f64]) -> Result<Isometry3<f64>, EvalError> {
+        let t = self.fk(frame, q)?;
+        let r = Rotation3::from_matrix_unchecked(t.fixed_view::<3, 3>(0, 0).into_owned());
+        let p = Translation3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
+        Ok(Isometry3::from_parts(
+            p,
+            UnitQuaternion::from_rotation_matrix(&r),
+        ))
     }
 
     /// The same pose, body form `M exp([B_1]th_1)…exp([B_m]th_m)` with `B_i = Ad(M^-1) S_i`.

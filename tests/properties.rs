@@ -505,3 +505,22 @@ fn dh_engine_without_dh_is_an_eval_error() {
 }
 
 const Q_TEST: [f64; 6] = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5];
+
+/// `fk_isometry` is the same pose as `fk`.
+#[test]
+fn isometry_form_is_the_same_pose() {
+    let robot = robot("psm-spec/psm-classic.toml");
+    let tip = robot.frame(None).unwrap();
+    let mut rng = Rng(5);
+    for _ in 0..1000 {
+        let q = rng.q_within_limits(&robot);
+        let iso = robot.fk_isometry(tip, &q).unwrap();
+        assert!(
+            (iso.to_homogeneous() - robot.fk(tip, &q).unwrap())
+                .abs()
+                .max()
+                < 1e-14
+        );
+    }
+    assert!(robot.fk_isometry(tip, &[f64::NAN; 6]).is_err());
+}
