@@ -4,6 +4,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use crate::rng::SplitMix64;
 use crate::{Engine, JacobianKind, Robot, dh_eval, poe};
 
 /// Median and minimum time per call over repeated passes (ns).
@@ -34,22 +35,18 @@ pub fn time_per_call(calls: usize, passes: usize, mut pass: impl FnMut()) -> Tim
 
 /// SplitMix64 configurations within the limits: the fixed benchmark set for a seed.
 pub fn configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut state = seed;
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = SplitMix64(seed);
+    let (lower, upper): (Vec<f64>, Vec<f64>) = robot
+        .model()
+        .joints
+        .iter()
+        .map(|j| (j.lower, j.upper))
+        .unzip();
     (0..count)
         .map(|_| {
-            robot
-                .model()
-                .joints
-                .iter()
-                .map(|j| j.lower + (j.upper - j.lower) * next())
-                .collect()
+            let mut q = vec![0.0; lower.len()];
+            rng.fill_within(&lower, &upper, &mut q);
+            q
         })
         .collect()
 }

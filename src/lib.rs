@@ -12,6 +12,7 @@ pub mod error;
 pub mod generated;
 pub mod ik;
 pub mod poe;
+pub mod rng;
 pub mod robot;
 
 pub use error::EvalError;

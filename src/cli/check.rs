@@ -12,29 +12,6 @@ fn max_abs<'a>(m: impl IntoIterator<Item = &'a f64>) -> f64 {
     m.into_iter().fold(0.0, |acc, x| worse(acc, x.abs()))
 }
 
-/// SplitMix64, so that `check` samples the same configurations for the same seed everywhere.
-pub(crate) struct SplitMix(pub u64);
-
-impl SplitMix {
-    pub(crate) fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A configuration drawn uniformly within the joint limits.
-    pub(crate) fn q(&mut self, robot: &Robot) -> Vec<f64> {
-        robot
-            .model()
-            .joints
-            .iter()
-            .map(|j| j.lower + (j.upper - j.lower) * self.next_f64())
-            .collect()
-    }
-}
-
 /// The larger of two disagreements; NaN (which `f64::max` would drop) wins.
 fn worse(a: f64, b: f64) -> f64 {
     if a.is_nan() || b.is_nan() {
@@ -79,8 +56,7 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         say!("no [dh] table: nothing to cross-check");
         return Ok(ExitCode::SUCCESS);
     };
-    let mut rng = SplitMix(seed);
-    let qs: Vec<Vec<f64>> = (0..samples).map(|_| rng.q(&robot)).collect();
+    let qs = crate::bench::configurations(&robot, samples, seed);
     let mut worst = (0.0f64, 0.0f64);
     let mut failed = false;
     for (f, frame) in m.frames.iter().enumerate() {

@@ -38,6 +38,7 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
+pub use crate::rng::SplitMix64;
 pub use closed_form::ClosedForm;
 pub use dls::{Damping, DlsOptions};
 pub use gd::GdOptions;
@@ -285,33 +286,6 @@ impl Method {
     /// Gradient descent with the original work's parameters (and an iteration cap).
     pub fn gd() -> Method {
         Method::GradientDescent(GdOptions::default())
-    }
-}
-
-/// SplitMix64: a tiny seeded generator (restarts, sampling), identical on every platform.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Fills `q` uniformly within `[lower, upper]`.
-    pub fn fill_within(&mut self, lower: &[f64], upper: &[f64], q: &mut [f64]) {
-        for ((x, l), u) in q.iter_mut().zip(lower).zip(upper) {
-            *x = l + (u - l) * self.next_f64();
-        }
     }
 }
 
