@@ -7,19 +7,19 @@
 //   function              adds  muls  negs sincos
 //   fk_l_5                  21    40     8      4
 //   jacobian_space_l_5      14    34     9      3
-//   jacobian_body_l_5       82   128     4      4
+//   jacobian_body_l_5        5    17     5      3
 //   fk_jacobian_l_5         31    57    15      4
 //   fk_tool                 34    60     3      5
 //   jacobian_space_tool     31    57    12      4
-//   jacobian_body_tool     120   181     8      5
+//   jacobian_body_tool      24    49    12      4
 //   fk_jacobian_tool        51    86    12      5
 //   fk_jaw1                 35    61     3      5
 //   jacobian_space_jaw1     31    63    15      4
-//   jacobian_body_jaw1     139   212    11      5
+//   jacobian_body_jaw1      25    50    12      4
 //   fk_jacobian_jaw1        52    93    15      5
 //   fk_jaw2                 35    61     3      5
 //   jacobian_space_jaw2     31    63    15      4
-//   jacobian_body_jaw2     139   212    11      5
+//   jacobian_body_jaw2      25    50    12      4
 //   fk_jacobian_jaw2        52    93    15      5
 //   fk_l_1                   0     0     2      1
 //   jacobian_space_l_1       0     0     0      0
@@ -27,39 +27,39 @@
 //   fk_jacobian_l_1          0     0     2      1
 //   fk_l_20                  0     4     5      2
 //   jacobian_space_l_20      0     0     2      1
-//   jacobian_body_l_20       2     8     1      2
+//   jacobian_body_l_20       0     0     1      1
 //   fk_jacobian_l_20         0     4     5      2
 //   fk_l_21                  0     7     6      2
 //   jacobian_space_l_21      0     0     2      1
-//   jacobian_body_l_21      10    27     2      2
+//   jacobian_body_l_21       0     1     2      1
 //   fk_jacobian_l_21         0     7     6      2
 //   fk_l_22                 16    26     3      2
 //   jacobian_space_l_22      3    10     2      2
-//   jacobian_body_l_22      24    40     1      2
+//   jacobian_body_l_22      10     8     0      1
 //   fk_jacobian_l_22        19    30     5      2
 //   fk_l_23                 16    26     3      2
 //   jacobian_space_l_23      3    10     2      2
-//   jacobian_body_l_23      24    40     1      2
+//   jacobian_body_l_23      10     8     0      1
 //   fk_jacobian_l_23        19    30     5      2
 //   fk_l_24                  4    10     6      2
 //   jacobian_space_l_24      0     2     3      1
-//   jacobian_body_l_24      16    32     2      2
+//   jacobian_body_l_24       1     2     1      1
 //   fk_jacobian_l_24         4    12     7      2
 //   fk_l_25                  4    10     6      2
 //   jacobian_space_l_25      0     2     3      1
-//   jacobian_body_l_25      16    32     2      2
+//   jacobian_body_l_25       1     2     1      1
 //   fk_jacobian_l_25         4    12     7      2
 //   fk_l_30                  4    10     3      2
 //   jacobian_space_l_30      0     4     5      2
-//   jacobian_body_l_30      21    38     3      2
+//   jacobian_body_l_30       1     1     2      1
 //   fk_jacobian_l_30         4    12     6      2
 //   fk_l_31                  3    10     4      2
 //   jacobian_space_l_31      0     2     3      2
-//   jacobian_body_l_31      18    36     3      2
+//   jacobian_body_l_31       1     2     3      1
 //   fk_jacobian_l_31         3    10     6      2
 //   fk_l_4                   8    20     3      3
 //   jacobian_space_l_4       4    13     7      2
-//   jacobian_body_l_4       44    75     5      3
+//   jacobian_body_l_4        1     7     6      2
 //   fk_jacobian_l_4         12    28     8      3
 
 /// Robot name from the spec.
@@ -212,83 +212,37 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14) + k_0_0156 * t16;
-    let t22 = t3 * t14 - t12 * t13 - t6 + k_0_0156 * t20;
-    let t23 = s_pitch * t14 - t10 * t13 - t5 + k_0_0156 * t18 + k_0_516;
-    let t24 = k_0_516 - t5;
-    let t25 = t7 * t22;
-    let t26 = t11 * t21;
-    let t27 = s_yaw * t21 - c_yaw * t22;
-    let t28 = s_yaw * t23 - s_yaw * k_0_516;
-    let t29 = c_yaw * k_0_516 - c_yaw * t23;
-    let t30 = s_pitch * t18 - t1 * t16 + t3 * t20;
-    let t31 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t32 = t3 * t11 - (t1 * t7 + s_pitch * t9);
-    let t33 = t3 * t24 + s_pitch * t6 + (s_pitch * t22 - t3 * t23);
-    let t34 = t3 * t4 - t1 * t6 - (t1 * t22 + t3 * t21);
-    let t35 = s_pitch * t21 + t1 * t23 - (s_pitch * t4 + t1 * t24);
-    let t36 = t6 * t9 - t11 * t24 - t8 * k_0_0156 + (t11 * t23 + t9 * t22);
-    let t37 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t26 - t25);
-    let t38 = t4 * t9 + t7 * t24 - t12 * k_0_0156 - (t9 * t21 + t7 * t23);
+    let t0 = -s_wrist_pitch;
+    let t1 = k_0_0156 * c_wrist_pitch;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t2 = s_wrist_pitch * s_roll;
+    let t3 = c_wrist_pitch * s_roll;
+    let t4 = s_wrist_pitch * c_roll;
+    let t5 = c_wrist_pitch * c_roll;
+    let t6 = t1 + (k_0_0156 - t1) - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t7 = t6 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [t18, t17, -t9, t16 * t22 - t20 * t21, t15 * t22 - t19 * t21, t25 - t26],
             [
-                c_yaw * t16 + s_yaw * t20,
-                c_yaw * t15 + s_yaw * t19,
-                c_yaw * t7 + s_yaw * t11,
-                t18 * t27 - t16 * t28 - t20 * t29,
-                t17 * t27 - t15 * t28 - t19 * t29,
-                -(t7 * t28 + t9 * t27 + t11 * t29),
+                t4 * c_pitch + c_wrist_pitch * s_pitch,
+                -(s_wrist_pitch * s_pitch - t5 * c_pitch),
+                -(s_roll * c_pitch),
+                t2 * t7,
+                t3 * t7,
+                c_roll * t7,
             ],
-            [zero, zero, zero, t30, t31, t32],
-            [
-                t30,
-                t31,
-                t32,
-                t16 * t33 - t18 * t34 - t20 * t35,
-                t15 * t33 - t17 * t34 - t19 * t35,
-                t7 * t33 + t9 * t34 - t11 * t35,
-            ],
-            [
-                t7 * t16 - t9 * t18 + t11 * t20,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                t7 * t7 + t9 * t9 + t11 * t11,
-                -(t16 * t36 + t18 * t37 + t20 * t38),
-                -(t15 * t36 + t17 * t37 + t19 * t38),
-                t9 * t37 - t7 * t36 - t11 * t38,
-            ],
+            [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
+            [zero, zero, zero, c_wrist_pitch, t0, zero],
+            [c_wrist_pitch, t0, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -517,110 +471,61 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_pitch,
-    );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14);
-    let t22 = s_pitch * t14 - t10 * t13 - t5;
-    let t23 = t3 * t14 - t12 * t13 - t6;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t24 = s_wrist_yaw * k_0_0065;
-    let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
-    let t27 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
-    let t28 = t18 * s_wrist_yaw - t9 * c_wrist_yaw;
-    let t29 = t9 * s_wrist_yaw + t18 * c_wrist_yaw;
-    let t30 = t11 * c_wrist_yaw + t20 * s_wrist_yaw;
-    let t31 = t20 * c_wrist_yaw - t11 * s_wrist_yaw;
-    let t32 = t21 + (t7 * t24 + t16 * t25) + k_0_0065 * t27;
-    let t33 = t23 + (t11 * t24 + t20 * t25) + k_0_0065 * t31;
-    let t34 = t22 + (t18 * t25 - t9 * t24) + k_0_0065 * t29 + k_0_516;
-    let t35 = k_0_516 - t5;
-    let t36 = t22 + k_0_516;
-    let t37 = t15 * t33;
-    let t38 = t19 * t32;
-    let t39 = s_yaw * t32 - c_yaw * t33;
-    let t40 = s_yaw * t34 - s_yaw * k_0_516;
-    let t41 = c_yaw * k_0_516 - c_yaw * t34;
-    let t42 = t1 * t26 - s_pitch * t28 - t3 * t30;
-    let t43 = t1 * t27 - s_pitch * t29 - t3 * t31;
-    let t44 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t45 = t3 * t35 + s_pitch * t6 + (s_pitch * t33 - t3 * t34);
-    let t46 = t3 * t4 - t1 * t6 - (t1 * t33 + t3 * t32);
-    let t47 = s_pitch * t32 + t1 * t34 - (s_pitch * t4 + t1 * t35);
-    let t48 = t6 * t9 - t11 * t35 - t8 * k_0_0156 + (t11 * t34 + t9 * t33);
-    let t49 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t32 - t7 * t33);
-    let t50 = t4 * t9 + t7 * t35 - t12 * k_0_0156 - (t9 * t32 + t7 * t34);
-    let t51 = t7 * k_0_0065 + (t17 * t23 - t19 * t36) - (t17 * t33 - t19 * t34);
-    let t52 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - (t38 - t37);
-    let t53 = t11 * k_0_0065 + (t15 * t36 - t17 * t21) - (t15 * t34 - t17 * t32);
+    let t0 = k_0_0065 * c_wrist_yaw;
+    let t1 = t0 + (k_0_0065 - t0);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
+    let t2 = -s_wrist_pitch;
+    let t3 = s_wrist_yaw * s_wrist_pitch;
+    let t4 = c_wrist_yaw * s_wrist_pitch;
+    let t5 = s_wrist_yaw * c_wrist_pitch;
+    let t6 = c_wrist_yaw * c_wrist_pitch;
+    let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t8 = -t5;
+    let t9 = -t6;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t10 = c_wrist_yaw * c_roll + t3 * s_roll;
+    let t11 = t4 * s_roll - s_wrist_yaw * c_roll;
+    let t12 = c_wrist_pitch * s_roll;
+    let t13 = t3 * c_roll - c_wrist_yaw * s_roll;
+    let t14 = s_wrist_yaw * s_roll + t4 * c_roll;
+    let t15 = c_wrist_pitch * c_roll;
+    let t16 = t7 * s_roll;
+    let t17 = t7 * c_roll;
+    let t18 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t19 = t18 * c_pitch - t17 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t28, -t29, t17, t30 * t32 - t26 * t33, t31 * t32 - t27 * t33, t37 - t38],
             [
-                -(c_yaw * t26 + s_yaw * t30),
-                -(c_yaw * t27 + s_yaw * t31),
-                c_yaw * t15 + s_yaw * t19,
-                t26 * t40 - t28 * t39 + t30 * t41,
-                t27 * t40 - t29 * t39 + t31 * t41,
-                t17 * t39 - t15 * t40 - t19 * t41,
-            ],
-            [zero, zero, zero, t42, t43, t44],
-            [
-                t42,
-                t43,
-                t44,
-                t28 * t46 - t26 * t45 + t30 * t47,
-                t29 * t46 - t27 * t45 + t31 * t47,
-                t15 * t45 - t17 * t46 - t19 * t47,
+                -(t13 * c_pitch + t5 * s_pitch),
+                -(t14 * c_pitch + t6 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t15 * c_pitch),
+                t16 * (t5 * c_pitch - t13 * s_pitch) - t10 * t19,
+                t16 * (t6 * c_pitch - t14 * s_pitch) - t11 * t19,
+                t12 * t19 + t16 * (t15 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                t9 * t28 - t7 * t26 - t11 * t30,
-                t9 * t29 - t7 * t27 - t11 * t31,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                t26 * t48 + t28 * t49 + t30 * t50,
-                t27 * t48 + t29 * t49 + t31 * t50,
-                -(t15 * t48 + t17 * t49 + t19 * t50),
+                -t10,
+                -t11,
+                t12,
+                t13 * t18 - t5 * t17,
+                t14 * t18 - t6 * t17,
+                -(t15 * t18 + s_wrist_pitch * t17),
             ],
-            [
-                -(t15 * t26 + t17 * t28 + t19 * t30),
-                -(t15 * t27 + t17 * t29 + t19 * t31),
-                t15 * t15 + t17 * t17 + t19 * t19,
-                t26 * t51 + t28 * t52 + t30 * t53,
-                t27 * t51 + t29 * t52 + t31 * t53,
-                -(t15 * t51 + t17 * t52 + t19 * t53),
-            ],
+            [zero, zero, zero, t8, t9, t2],
+            [t8, t9, t2, c_wrist_yaw * t7, -(s_wrist_yaw * t7), zero],
+            [-c_wrist_yaw, s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
     )
@@ -876,127 +781,63 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let t0 = q_wrist_yaw - k_0_5 * q_jaw;
+    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let t1 = k_0_0065 * c_jaw1;
+    let t2 = t1 + (k_0_0065 - t1);
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14);
-    let t22 = s_pitch * t14 - t10 * t13 - t5;
-    let t23 = t3 * t14 - t12 * t13 - t6;
-    let t24 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t24);
-    let t25 = s_jaw1 * k_0_0065;
-    let t26 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t27 = t7 * c_jaw1 + t16 * s_jaw1;
-    let t28 = t16 * c_jaw1 - t7 * s_jaw1;
-    let t29 = t18 * s_jaw1 - t9 * c_jaw1;
-    let t30 = t9 * s_jaw1 + t18 * c_jaw1;
-    let t31 = t11 * c_jaw1 + t20 * s_jaw1;
-    let t32 = t20 * c_jaw1 - t11 * s_jaw1;
-    let t33 = t21 + (t7 * t25 + t16 * t26) + k_0_0065 * t28;
-    let t34 = t23 + (t11 * t25 + t20 * t26) + k_0_0065 * t32;
-    let t35 = t22 + (t18 * t26 - t9 * t25) + k_0_0065 * t30 + k_0_516;
-    let t36 = k_0_516 - t5;
-    let t37 = t22 + k_0_516;
-    let t38 = t7 * k_0_0065 + (t17 * t23 - t19 * t37);
-    let t39 = t19 * t21 - t15 * t23 - t9 * k_0_0065;
-    let t40 = t11 * k_0_0065 + (t15 * t37 - t17 * t21);
-    let t41 = t15 * k_0_5;
-    let t42 = t17 * k_0_5;
-    let t43 = t19 * k_0_5;
-    let t44 = t15 * t34;
-    let t45 = t19 * t33;
-    let t46 = s_yaw * t33 - c_yaw * t34;
-    let t47 = s_yaw * t35 - s_yaw * k_0_516;
-    let t48 = c_yaw * k_0_516 - c_yaw * t35;
-    let t49 = t1 * t27 - s_pitch * t29 - t3 * t31;
-    let t50 = t1 * t28 - s_pitch * t30 - t3 * t32;
-    let t51 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t52 = t3 * t36 + s_pitch * t6 + (s_pitch * t34 - t3 * t35);
-    let t53 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t33);
-    let t54 = s_pitch * t33 + t1 * t35 - (s_pitch * t4 + t1 * t36);
-    let t55 = t6 * t9 - t11 * t36 - t8 * k_0_0156 + (t11 * t35 + t9 * t34);
-    let t56 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t33 - t7 * t34);
-    let t57 = t4 * t9 + t7 * t36 - t12 * k_0_0156 - (t9 * t33 + t7 * t35);
-    let t58 = t38 - (t17 * t34 - t19 * t35);
-    let t59 = t39 - (t45 - t44);
-    let t60 = t40 - (t15 * t35 - t17 * t33);
-    let t61 = k_0_5 * t38 + (t35 * t43 - t34 * t42);
-    let t62 = k_0_5 * t39 + (t34 * t41 - t33 * t43);
-    let t63 = k_0_5 * t40 + (t33 * t42 - t35 * t41);
+    let t3 = -s_wrist_pitch;
+    let t4 = s_jaw1 * s_wrist_pitch;
+    let t5 = c_jaw1 * s_wrist_pitch;
+    let t6 = s_jaw1 * c_wrist_pitch;
+    let t7 = c_jaw1 * c_wrist_pitch;
+    let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t9 = -t6;
+    let t10 = -t7;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t11 = c_jaw1 * c_roll + t4 * s_roll;
+    let t12 = t5 * s_roll - s_jaw1 * c_roll;
+    let t13 = c_wrist_pitch * s_roll;
+    let t14 = t4 * c_roll - c_jaw1 * s_roll;
+    let t15 = s_jaw1 * s_roll + t5 * c_roll;
+    let t16 = c_wrist_pitch * c_roll;
+    let t17 = t8 * s_roll;
+    let t18 = t8 * c_roll;
+    let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t29, -t30, t17, t31 * t33 - t27 * t34, t32 * t33 - t28 * t34, t44 - t45],
             [
-                -(c_yaw * t27 + s_yaw * t31),
-                -(c_yaw * t28 + s_yaw * t32),
-                c_yaw * t15 + s_yaw * t19,
-                t27 * t47 - t29 * t46 + t31 * t48,
-                t28 * t47 - t30 * t46 + t32 * t48,
-                t17 * t46 - t15 * t47 - t19 * t48,
-            ],
-            [zero, zero, zero, t49, t50, t51],
-            [
-                t49,
-                t50,
-                t51,
-                t29 * t53 - t27 * t52 + t31 * t54,
-                t30 * t53 - t28 * t52 + t32 * t54,
-                t15 * t52 - t17 * t53 - t19 * t54,
+                -(t14 * c_pitch + t6 * s_pitch),
+                -(t15 * c_pitch + t7 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t16 * c_pitch),
+                t17 * (t6 * c_pitch - t14 * s_pitch) - t11 * t20,
+                t17 * (t7 * c_pitch - t15 * s_pitch) - t12 * t20,
+                t13 * t20 + t17 * (t16 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                t9 * t29 - t7 * t27 - t11 * t31,
-                t9 * t30 - t7 * t28 - t11 * t32,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                t27 * t55 + t29 * t56 + t31 * t57,
-                t28 * t55 + t30 * t56 + t32 * t57,
-                -(t15 * t55 + t17 * t56 + t19 * t57),
+                -t11,
+                -t12,
+                t13,
+                t14 * t19 - t6 * t18,
+                t15 * t19 - t7 * t18,
+                -(t16 * t19 + s_wrist_pitch * t18),
             ],
-            [
-                -(t15 * t27 + t17 * t29 + t19 * t31),
-                -(t15 * t28 + t17 * t30 + t19 * t32),
-                t15 * t15 + t17 * t17 + t19 * t19,
-                t27 * t58 + t29 * t59 + t31 * t60,
-                t28 * t58 + t30 * t59 + t32 * t60,
-                -(t15 * t58 + t17 * t59 + t19 * t60),
-            ],
-            [
-                t27 * t41 + t29 * t42 + t31 * t43,
-                t28 * t41 + t30 * t42 + t32 * t43,
-                -(t15 * t41 + t17 * t42 + t19 * t43),
-                -(t27 * t61 + t29 * t62 + t31 * t63),
-                -(t28 * t61 + t30 * t62 + t32 * t63),
-                t15 * t61 + t17 * t62 + t19 * t63,
-            ],
+            [zero, zero, zero, t9, t10, t3],
+            [t9, t10, t3, c_jaw1 * t8, -(s_jaw1 * t8), zero],
+            [-c_jaw1, s_jaw1, zero, zero, zero, -(t2 - k_0_0156)],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, k_m0_5, zero, zero, zero],
         ]),
     )
 }
@@ -1254,127 +1095,62 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let t0 = q_wrist_yaw + k_0_5 * q_jaw;
+    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let t1 = k_0_0065 * c_jaw2;
+    let t2 = t1 + (k_0_0065 - t1);
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14);
-    let t22 = s_pitch * t14 - t10 * t13 - t5;
-    let t23 = t3 * t14 - t12 * t13 - t6;
-    let t24 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t24);
-    let t25 = s_jaw2 * k_0_0065;
-    let t26 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t27 = t7 * c_jaw2 + t16 * s_jaw2;
-    let t28 = t16 * c_jaw2 - t7 * s_jaw2;
-    let t29 = t18 * s_jaw2 - t9 * c_jaw2;
-    let t30 = t9 * s_jaw2 + t18 * c_jaw2;
-    let t31 = t11 * c_jaw2 + t20 * s_jaw2;
-    let t32 = t20 * c_jaw2 - t11 * s_jaw2;
-    let t33 = t21 + (t7 * t25 + t16 * t26) + k_0_0065 * t28;
-    let t34 = t23 + (t11 * t25 + t20 * t26) + k_0_0065 * t32;
-    let t35 = t22 + (t18 * t26 - t9 * t25) + k_0_0065 * t30 + k_0_516;
-    let t36 = k_0_516 - t5;
-    let t37 = t22 + k_0_516;
-    let t38 = t7 * k_0_0065 + (t17 * t23 - t19 * t37);
-    let t39 = t19 * t21 - t15 * t23 - t9 * k_0_0065;
-    let t40 = t11 * k_0_0065 + (t15 * t37 - t17 * t21);
-    let t41 = t15 * k_0_5;
-    let t42 = t17 * k_0_5;
-    let t43 = t19 * k_0_5;
-    let t44 = t15 * t34;
-    let t45 = t19 * t33;
-    let t46 = s_yaw * t33 - c_yaw * t34;
-    let t47 = s_yaw * t35 - s_yaw * k_0_516;
-    let t48 = c_yaw * k_0_516 - c_yaw * t35;
-    let t49 = t1 * t27 - s_pitch * t29 - t3 * t31;
-    let t50 = t1 * t28 - s_pitch * t30 - t3 * t32;
-    let t51 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t52 = t3 * t36 + s_pitch * t6 + (s_pitch * t34 - t3 * t35);
-    let t53 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t33);
-    let t54 = s_pitch * t33 + t1 * t35 - (s_pitch * t4 + t1 * t36);
-    let t55 = t6 * t9 - t11 * t36 - t8 * k_0_0156 + (t11 * t35 + t9 * t34);
-    let t56 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t33 - t7 * t34);
-    let t57 = t4 * t9 + t7 * t36 - t12 * k_0_0156 - (t9 * t33 + t7 * t35);
-    let t58 = t38 - (t17 * t34 - t19 * t35);
-    let t59 = t39 - (t45 - t44);
-    let t60 = t40 - (t15 * t35 - t17 * t33);
-    let t61 = k_0_5 * t38 - (t34 * t42 - t35 * t43);
-    let t62 = k_0_5 * t39 - (t33 * t43 - t34 * t41);
-    let t63 = k_0_5 * t40 - (t35 * t41 - t33 * t42);
+    let t3 = -s_wrist_pitch;
+    let t4 = s_jaw2 * s_wrist_pitch;
+    let t5 = c_jaw2 * s_wrist_pitch;
+    let t6 = s_jaw2 * c_wrist_pitch;
+    let t7 = c_jaw2 * c_wrist_pitch;
+    let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t9 = -t6;
+    let t10 = -t7;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t11 = c_jaw2 * c_roll + t4 * s_roll;
+    let t12 = t5 * s_roll - s_jaw2 * c_roll;
+    let t13 = c_wrist_pitch * s_roll;
+    let t14 = t4 * c_roll - c_jaw2 * s_roll;
+    let t15 = s_jaw2 * s_roll + t5 * c_roll;
+    let t16 = c_wrist_pitch * c_roll;
+    let t17 = t8 * s_roll;
+    let t18 = t8 * c_roll;
+    let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t29, -t30, t17, t31 * t33 - t27 * t34, t32 * t33 - t28 * t34, t44 - t45],
             [
-                -(c_yaw * t27 + s_yaw * t31),
-                -(c_yaw * t28 + s_yaw * t32),
-                c_yaw * t15 + s_yaw * t19,
-                t27 * t47 - t29 * t46 + t31 * t48,
-                t28 * t47 - t30 * t46 + t32 * t48,
-                t17 * t46 - t15 * t47 - t19 * t48,
-            ],
-            [zero, zero, zero, t49, t50, t51],
-            [
-                t49,
-                t50,
-                t51,
-                t29 * t53 - t27 * t52 + t31 * t54,
-                t30 * t53 - t28 * t52 + t32 * t54,
-                t15 * t52 - t17 * t53 - t19 * t54,
+                -(t14 * c_pitch + t6 * s_pitch),
+                -(t15 * c_pitch + t7 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t16 * c_pitch),
+                t17 * (t6 * c_pitch - t14 * s_pitch) - t11 * t20,
+                t17 * (t7 * c_pitch - t15 * s_pitch) - t12 * t20,
+                t13 * t20 + t17 * (t16 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                t9 * t29 - t7 * t27 - t11 * t31,
-                t9 * t30 - t7 * t28 - t11 * t32,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                t27 * t55 + t29 * t56 + t31 * t57,
-                t28 * t55 + t30 * t56 + t32 * t57,
-                -(t15 * t55 + t17 * t56 + t19 * t57),
+                -t11,
+                -t12,
+                t13,
+                t14 * t19 - t6 * t18,
+                t15 * t19 - t7 * t18,
+                -(t16 * t19 + s_wrist_pitch * t18),
             ],
-            [
-                -(t15 * t27 + t17 * t29 + t19 * t31),
-                -(t15 * t28 + t17 * t30 + t19 * t32),
-                t15 * t15 + t17 * t17 + t19 * t19,
-                t27 * t58 + t29 * t59 + t31 * t60,
-                t28 * t58 + t30 * t59 + t32 * t60,
-                -(t15 * t58 + t17 * t59 + t19 * t60),
-            ],
-            [
-                -(t27 * t41 + t29 * t42 + t31 * t43),
-                -(t28 * t41 + t30 * t42 + t32 * t43),
-                t15 * t41 + t17 * t42 + t19 * t43,
-                t27 * t61 + t29 * t62 + t31 * t63,
-                t28 * t61 + t30 * t62 + t32 * t63,
-                -(t15 * t61 + t17 * t62 + t19 * t63),
-            ],
+            [zero, zero, zero, t9, t10, t3],
+            [t9, t10, t3, c_jaw2 * t8, -(s_jaw2 * t8), zero],
+            [-c_jaw2, s_jaw2, zero, zero, zero, -(t2 - k_0_0156)],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, k_0_5, zero, zero, zero],
         ]),
     )
 }
@@ -1655,22 +1431,14 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, -s_pitch, zero, zero, zero, zero],
-            [
-                c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
-                c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
-                one,
-                zero,
-                zero,
-                zero,
-            ],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1780,33 +1548,15 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t0 * k_0_04009;
-    let t5 = c_pitch * k_0_04009;
-    let t6 = t2 * k_0_04009;
-    let t7 = c_yaw * t6 + s_yaw * t4;
-    let t8 = s_yaw * t5;
-    let t9 = c_yaw * t5;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-s_pitch, -c_pitch, zero, t1 * t6 - t3 * t4, t2 * t4 - t0 * t6, t7],
-            [
-                c_yaw * t1 - s_yaw * t3,
-                s_yaw * t2 - c_yaw * t0,
-                one,
-                t1 * t8 + s_pitch * t7 + t3 * t9,
-                c_pitch * t7 - t0 * t8 - t2 * t9,
-                c_yaw * t8 - s_yaw * t9,
-            ],
+            [-s_pitch, -c_pitch, zero, zero, zero, k_0_04009 * s_pitch],
+            [zero, zero, one, k_0_04009, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1939,47 +1689,23 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-    let t5 = c_pitch * k_0_14454;
-    let t6 = s_pitch * k_0_04009;
-    let t7 = k_0_14454 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
-    let t12 = t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_14454 * t9);
-    let t13 = t3 * t7 - t2 * t4 + (k_0_14454 * t11 - k_0_04009 * t10);
-    let t14 = t1 * k_0_04009 - t0 * k_0_14454;
-    let t15 = t2 * k_0_14454 - t3 * k_0_04009;
+    let t0 = k_0_04009 * c_pitch;
+    let t1 = k_0_14454 * s_pitch;
+    let t2 = k_0_14454 * c_pitch;
+    let t3 = k_0_04009 * s_pitch;
+    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
+    let t5 = k_0_14454 - t2 + t3 + (t2 - t3);
+    let t6 = c_pitch * t5 - s_pitch * t4;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [
-                minus_one,
-                zero,
-                zero,
-                t10 * t12 - t8 * t13,
-                -(t9 * t13 + t11 * t12),
-                c_yaw * t13 - s_yaw * t12,
-            ],
-            [
-                zero,
-                zero,
-                zero,
-                t5 + t6 - t8 * t14 - t10 * t15,
-                t11 * t15 - t9 * t14,
-                c_yaw * t14 + s_yaw * t15,
-            ],
+            [minus_one, zero, zero, zero, zero, t6],
+            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2129,47 +1855,23 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-    let t5 = c_pitch * k_0_18262;
-    let t6 = s_pitch * k_0_04009;
-    let t7 = k_0_18262 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
-    let t12 = t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_18262 * t9);
-    let t13 = t3 * t7 - t2 * t4 + (k_0_18262 * t11 - k_0_04009 * t10);
-    let t14 = t1 * k_0_04009 - t0 * k_0_18262;
-    let t15 = t2 * k_0_18262 - t3 * k_0_04009;
+    let t0 = k_0_04009 * c_pitch;
+    let t1 = k_0_18262 * s_pitch;
+    let t2 = k_0_18262 * c_pitch;
+    let t3 = k_0_04009 * s_pitch;
+    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
+    let t5 = k_0_18262 - t2 + t3 + (t2 - t3);
+    let t6 = c_pitch * t5 - s_pitch * t4;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [
-                minus_one,
-                zero,
-                zero,
-                t10 * t12 - t8 * t13,
-                -(t9 * t13 + t11 * t12),
-                c_yaw * t13 - s_yaw * t12,
-            ],
-            [
-                zero,
-                zero,
-                zero,
-                t5 + t6 - t8 * t14 - t10 * t15,
-                t11 * t15 - t9 * t14,
-                c_yaw * t14 + s_yaw * t15,
-            ],
+            [minus_one, zero, zero, zero, zero, t6],
+            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2304,35 +2006,27 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_m0_040090000000000015: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t0 * k_0_040090000000000015 + t1 * k_0_14454;
-    let t5 = t2 * k_0_040090000000000015 + t3 * k_0_14454;
-    let t6 = s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516;
-    let t7 = c_yaw * t5 + s_yaw * t4;
-    let t8 = s_yaw * t6 - s_yaw * k_0_516;
-    let t9 = c_yaw * k_0_516 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-c_pitch, s_pitch, zero, t2 * t4 - t0 * t5, t3 * t4 - t1 * t5, t7],
             [
-                s_yaw * t2 - c_yaw * t0,
-                s_yaw * t3 - c_yaw * t1,
-                one,
-                t0 * t8 + c_pitch * t7 - t2 * t9,
-                t1 * t8 - s_pitch * t7 - t3 * t9,
-                -(c_yaw * t8 + s_yaw * t9),
+                -c_pitch,
+                s_pitch,
+                zero,
+                zero,
+                zero,
+                k_0_040090000000000015 * s_pitch + k_0_14454 * c_pitch,
             ],
+            [zero, zero, one, k_0_14454, k_m0_040090000000000015, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2454,35 +2148,24 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let k_m0_14454: T = ::nalgebra::convert::<f64, T>(-0.14454);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t0 * k_0_04009 + t1 * k_0_14454;
-    let t5 = t2 * k_0_04009 + t3 * k_0_14454;
-    let t6 = s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096;
-    let t7 = c_yaw * t5 + s_yaw * t4;
-    let t8 = s_yaw * t6 - s_yaw * k_0_096;
-    let t9 = c_yaw * k_0_096 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [c_pitch, -s_pitch, zero, t0 * t5 - t2 * t4, t1 * t5 - t3 * t4, t7],
             [
-                c_yaw * t0 - s_yaw * t2,
-                c_yaw * t1 - s_yaw * t3,
-                one,
-                t2 * t9 - (t0 * t8 + c_pitch * t7),
-                s_pitch * t7 - t1 * t8 + t3 * t9,
-                -(c_yaw * t8 + s_yaw * t9),
+                c_pitch,
+                -s_pitch,
+                zero,
+                zero,
+                zero,
+                k_0_04009 * s_pitch + k_0_14454 * c_pitch,
             ],
+            [zero, zero, one, k_m0_14454, k_0_04009, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2602,44 +2285,18 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let [_, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let t0 = k_0_4318 - q_insertion;
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion - t1 * k_0_4318;
-    let t5 = t3 * k_0_4318 - t3 * q_insertion;
-    let t6 = s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516;
-    let t7 = s_yaw * t4 - c_yaw * t5;
-    let t8 = c_yaw * t1;
-    let t9 = s_yaw * t3;
-    let t10 = s_yaw * t6 - s_yaw * k_0_516;
-    let t11 = c_yaw * k_0_516 - c_yaw * t6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-c_pitch, zero, s_pitch, -(t0 * t5 + t2 * t4), t7, -(t1 * t5 + t3 * t4)],
-            [
-                s_yaw * t2 - c_yaw * t0,
-                minus_one,
-                t9 - t8,
-                t0 * t10 - c_pitch * t7 - t2 * t11,
-                c_yaw * t10 + s_yaw * t11,
-                t1 * t10 + s_pitch * t7 - t3 * t11,
-            ],
-            [
-                zero,
-                zero,
-                zero,
-                t0 * t1 - s_pitch * c_pitch + t2 * t3,
-                t8 - t9,
-                t1 * t1 + s_pitch * s_pitch + t3 * t3,
-            ],
+            [-c_pitch, zero, s_pitch, zero, -(t0 * c_pitch), zero],
+            [zero, minus_one, zero, t0, zero, zero],
+            [zero, zero, zero, zero, zero, one],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2755,43 +2412,24 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let [_, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion + t0 * k_0_04009;
-    let t5 = s_pitch * q_insertion - c_pitch * k_0_04009;
-    let t6 = t3 * q_insertion + t2 * k_0_04009;
-    let t7 = c_yaw * t6 + s_yaw * t4;
-    let t8 = c_yaw * t1;
-    let t9 = s_yaw * t3;
-    let t10 = s_yaw * t5;
-    let t11 = c_yaw * t5;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [c_pitch, zero, -s_pitch, t0 * t6 - t2 * t4, -t7, t1 * t6 - t3 * t4],
             [
-                c_yaw * t0 - s_yaw * t2,
-                minus_one,
-                t8 - t9,
-                -(t0 * t10 + c_pitch * t7 + t2 * t11),
-                c_yaw * t10 - s_yaw * t11,
-                s_pitch * t7 - t1 * t10 - t3 * t11,
+                c_pitch,
+                zero,
+                -s_pitch,
+                zero,
+                -(k_0_04009 * s_pitch + q_insertion * c_pitch),
+                zero,
             ],
-            [
-                zero,
-                zero,
-                zero,
-                t0 * t1 - s_pitch * c_pitch + t2 * t3,
-                t9 - t8,
-                t1 * t1 + s_pitch * s_pitch + t3 * t3,
-            ],
+            [zero, minus_one, zero, -q_insertion, zero, k_0_04009],
+            [zero, zero, zero, zero, zero, one],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2923,60 +2561,27 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
-    let t13 = t4 - t1 * k_0_015600000000000003;
-    let t14 = t3 * k_0_015600000000000003 - t6;
-    let t15 = s_pitch * k_0_015600000000000003 - t5 + k_0_516;
-    let t16 = k_0_516 - t5;
-    let t17 = t1 * t14 + t3 * t13;
-    let t18 = s_yaw * t13 - c_yaw * t14;
-    let t19 = s_yaw * t15 - s_yaw * k_0_516;
-    let t20 = c_yaw * k_0_516 - c_yaw * t15;
-    let t21 = t1 * t8 - s_pitch * t10 - t3 * t12;
-    let t22 = t1 * t7 + s_pitch * t9 - t3 * t11;
-    let t23 = t1 * t1 + s_pitch * s_pitch + t3 * t3;
-    let t24 = t3 * t16 + s_pitch * t6 + (s_pitch * t14 - t3 * t15);
-    let t25 = t3 * t4 - t1 * t6 - t17;
-    let t26 = s_pitch * t13 + t1 * t15 - (s_pitch * t4 + t1 * t16);
+    let t0 = k_0_015600000000000003 - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t10, t9, s_pitch, t12 * t13 - t8 * t14, t11 * t13 - t7 * t14, -t17],
             [
-                -(c_yaw * t8 + s_yaw * t12),
-                -(c_yaw * t7 + s_yaw * t11),
-                s_yaw * t3 - c_yaw * t1,
-                t8 * t19 - t10 * t18 + t12 * t20,
-                t7 * t19 + t9 * t18 + t11 * t20,
-                t1 * t19 + s_pitch * t18 - t3 * t20,
+                -(c_roll * c_pitch),
+                s_roll * c_pitch,
+                s_pitch,
+                -(s_roll * t1),
+                -(c_roll * t1),
+                zero,
             ],
-            [zero, zero, zero, t21, t22, t23],
-            [
-                t21,
-                t22,
-                t23,
-                t10 * t25 - t8 * t24 + t12 * t26,
-                t11 * t26 - (t7 * t24 + t9 * t25),
-                -(t1 * t24 + s_pitch * t25 + t3 * t26),
-            ],
+            [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],

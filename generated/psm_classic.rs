@@ -7,7 +7,7 @@
 //   function                     adds  muls  negs sincos
 //   fk_tool_tip                    33    60     3      5
 //   jacobian_space_tool_tip        29    55     9      4
-//   jacobian_body_tool_tip        114   179     9      5
+//   jacobian_body_tool_tip         24    49     9      4
 //   fk_jacobian_tool_tip           48    84    12      5
 //   fk_yaw                          0     0     2      1
 //   jacobian_space_yaw              0     0     0      0
@@ -15,23 +15,23 @@
 //   fk_jacobian_yaw                 0     0     2      1
 //   fk_pitch                        0     4     5      2
 //   jacobian_space_pitch            0     0     2      1
-//   jacobian_body_pitch             2     8     1      2
+//   jacobian_body_pitch             0     0     1      1
 //   fk_jacobian_pitch               0     4     5      2
 //   fk_insertion                    3    10     6      2
 //   jacobian_space_insertion        0     2     4      2
-//   jacobian_body_insertion        18    36     1      2
+//   jacobian_body_insertion         1     1     1      1
 //   fk_jacobian_insertion           3    10     6      2
 //   fk_roll                         7    20     7      3
 //   jacobian_space_roll             3    11     4      2
-//   jacobian_body_roll             40    73     3      3
+//   jacobian_body_roll              1     7     2      2
 //   fk_jacobian_roll               10    26     9      3
 //   fk_wrist_pitch                 20    40     8      4
 //   jacobian_space_wrist_pitch     13    32     6      3
-//   jacobian_body_wrist_pitch      78   126     5      4
+//   jacobian_body_wrist_pitch      14    33     5      3
 //   fk_jacobian_wrist_pitch        29    55    12      4
 //   fk_wrist_yaw                   33    60     9      5
 //   jacobian_space_wrist_yaw       29    55     9      4
-//   jacobian_body_wrist_yaw       115   179     9      5
+//   jacobian_body_wrist_yaw        29    57     7      4
 //   fk_jacobian_wrist_yaw          48    84    15      5
 
 /// Robot name from the spec.
@@ -201,106 +201,59 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_pitch,
-    );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14);
-    let t22 = s_pitch * t14 - t10 * t13 - t5;
-    let t23 = t3 * t14 - t12 * t13 - t6;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t24 = s_wrist_yaw * k_0_0065;
-    let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
-    let t27 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
-    let t28 = t18 * s_wrist_yaw - t9 * c_wrist_yaw;
-    let t29 = t9 * s_wrist_yaw + t18 * c_wrist_yaw;
-    let t30 = t11 * c_wrist_yaw + t20 * s_wrist_yaw;
-    let t31 = t20 * c_wrist_yaw - t11 * s_wrist_yaw;
-    let t32 = t21 + (t7 * t24 + t16 * t25) + k_0_0065 * t27;
-    let t33 = t22 + (t18 * t25 - t9 * t24) + k_0_0065 * t29;
-    let t34 = t23 + (t11 * t24 + t20 * t25) + k_0_0065 * t31;
-    let t35 = t19 * t32 - t15 * t34;
-    let t36 = s_yaw * t33;
-    let t37 = s_yaw * t32 - c_yaw * t34;
-    let t38 = c_yaw * t33;
-    let t39 = t1 * t15 - s_pitch * t17 - t3 * t19;
-    let t40 = t1 * t26 - s_pitch * t28 - t3 * t30;
-    let t41 = s_pitch * t29 - t1 * t27 + t3 * t31;
-    let t42 = t3 * t5 - s_pitch * t6 - (s_pitch * t34 - t3 * t33);
-    let t43 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t32);
-    let t44 = t1 * t5 - s_pitch * t4 + (s_pitch * t32 + t1 * t33);
-    let t45 = t5 * t11 + t6 * t9 - t8 * k_0_0156 + (t11 * t33 + t9 * t34);
-    let t46 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t32 - t7 * t34);
-    let t47 = t4 * t9 - t5 * t7 - t12 * k_0_0156 - (t9 * t32 + t7 * t33);
-    let t48 = t7 * k_0_0065 + (t17 * t23 - t19 * t22) - (t17 * t34 - t19 * t33);
-    let t49 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - t35;
-    let t50 = t11 * k_0_0065 + (t15 * t22 - t17 * t21) - (t15 * t33 - t17 * t32);
+    let t0 = k_0_0065 * c_wrist_yaw;
+    let t1 = t0 + (k_0_0065 - t0);
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
+    let t2 = s_wrist_yaw * s_wrist_pitch;
+    let t3 = c_wrist_yaw * s_wrist_pitch;
+    let t4 = s_wrist_yaw * c_wrist_pitch;
+    let t5 = c_wrist_yaw * c_wrist_pitch;
+    let t6 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t7 = -t4;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t8 = c_wrist_pitch * s_roll;
+    let t9 = c_wrist_yaw * c_roll + t2 * s_roll;
+    let t10 = s_wrist_yaw * c_roll - t3 * s_roll;
+    let t11 = c_wrist_pitch * c_roll;
+    let t12 = t2 * c_roll - c_wrist_yaw * s_roll;
+    let t13 = s_wrist_yaw * s_roll + t3 * c_roll;
+    let t14 = t6 * s_roll;
+    let t15 = t6 * c_roll;
+    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [-t17, -t28, t29, t35, t30 * t32 - t26 * t34, t27 * t34 - t31 * t32],
             [
-                -(c_yaw * t15 + s_yaw * t19),
-                -(c_yaw * t26 + s_yaw * t30),
-                c_yaw * t27 + s_yaw * t31,
-                t15 * t36 - t17 * t37 - t19 * t38,
-                t26 * t36 - t28 * t37 - t30 * t38,
-                t29 * t37 - t27 * t36 + t31 * t38,
-            ],
-            [zero, zero, zero, t39, t40, t41],
-            [
-                t39,
-                t40,
-                t41,
-                t15 * t42 + t17 * t43 + t19 * t44,
-                t26 * t42 + t28 * t43 + t30 * t44,
-                -(t27 * t42 + t29 * t43 + t31 * t44),
+                -(t11 * c_pitch - s_wrist_pitch * s_pitch),
+                -(t12 * c_pitch + t4 * s_pitch),
+                t13 * c_pitch + t5 * s_pitch,
+                -(t8 * t17 + t14 * (t11 * s_pitch + s_wrist_pitch * c_pitch)),
+                t14 * (t4 * c_pitch - t12 * s_pitch) - t9 * t17,
+                t14 * (t13 * s_pitch - t5 * c_pitch) - t10 * t17,
             ],
             [
-                t9 * t17 - t7 * t15 - t11 * t19,
-                t9 * t28 - t7 * t26 - t11 * t30,
-                t7 * t27 - t9 * t29 + t11 * t31,
-                t15 * t45 + t17 * t46 + t19 * t47,
-                t26 * t45 + t28 * t46 + t30 * t47,
-                -(t27 * t45 + t29 * t46 + t31 * t47),
+                -t8,
+                -t9,
+                -t10,
+                t11 * t16 + s_wrist_pitch * t15,
+                t12 * t16 - t4 * t15,
+                t5 * t15 - t13 * t16,
             ],
-            [
-                -(t15 * t15 + t17 * t17 + t19 * t19),
-                -(t15 * t26 + t17 * t28 + t19 * t30),
-                t15 * t27 + t17 * t29 + t19 * t31,
-                t15 * t48 + t17 * t49 + t19 * t50,
-                t26 * t48 + t28 * t49 + t30 * t50,
-                -(t27 * t48 + t29 * t49 + t31 * t50),
-            ],
+            [zero, zero, zero, s_wrist_pitch, t7, t5],
+            [s_wrist_pitch, t7, t5, zero, c_wrist_yaw * t6, s_wrist_yaw * t6],
+            [zero, -c_wrist_yaw, -s_wrist_yaw, t1 - k_0_0156, zero, zero],
+            [minus_one, zero, zero, zero, zero, zero],
         ]),
     )
 }
@@ -567,22 +520,14 @@ pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, _, _, _, _] = *q;
+    let [_, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, -s_pitch, zero, zero, zero, zero],
-            [
-                c_yaw * (s_yaw * s_pitch) - s_yaw * (c_yaw * s_pitch),
-                c_yaw * (s_yaw * c_pitch) - s_yaw * (c_yaw * c_pitch),
-                one,
-                zero,
-                zero,
-                zero,
-            ],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -690,44 +635,17 @@ pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
+    let [_, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let t0 = k_0_4318 - q_insertion;
     let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion - t1 * k_0_4318;
-    let t5 = s_pitch * k_0_4318 - s_pitch * q_insertion;
-    let t6 = t3 * k_0_4318 - t3 * q_insertion;
-    let t7 = c_yaw * t6;
-    let t8 = s_yaw * t4;
-    let t9 = s_yaw * t3 - c_yaw * t1;
-    let t10 = s_yaw * t5;
-    let t11 = t8 - t7;
-    let t12 = c_yaw * t5;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [c_pitch, zero, s_pitch, t0 * t6 + t2 * t4, t7 - t8, -(t1 * t6 + t3 * t4)],
-            [
-                c_yaw * t0 - s_yaw * t2,
-                one,
-                t9,
-                c_pitch * t11 - t0 * t10 - t2 * t12,
-                s_yaw * t12 - c_yaw * t10,
-                t1 * t10 + s_pitch * t11 + t3 * t12,
-            ],
-            [
-                zero,
-                zero,
-                zero,
-                s_pitch * c_pitch - t0 * t1 - t2 * t3,
-                t9,
-                t1 * t1 + s_pitch * s_pitch + t3 * t3,
-            ],
+            [c_pitch, zero, s_pitch, zero, t0 * c_pitch, zero],
+            [zero, one, zero, -t0, zero, zero],
+            [zero, zero, zero, zero, zero, one],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -855,58 +773,27 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
+    let [_, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
     let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
-    let t13 = t4 - t1 * k_0_015600000000000003;
-    let t14 = s_pitch * k_0_015600000000000003 - t5;
-    let t15 = t3 * k_0_015600000000000003 - t6;
-    let t16 = t1 * t15 + t3 * t13;
-    let t17 = s_yaw * t14;
-    let t18 = s_yaw * t13 - c_yaw * t15;
-    let t19 = c_yaw * t14;
-    let t20 = s_pitch * t10 - t1 * t8 + t3 * t12;
-    let t21 = t3 * t11 - (t1 * t7 + s_pitch * t9);
-    let t22 = t1 * t1 + s_pitch * s_pitch + t3 * t3;
-    let t23 = t3 * t5 - s_pitch * t6 - (s_pitch * t15 - t3 * t14);
-    let t24 = t3 * t4 - t1 * t6 - t16;
-    let t25 = t1 * t5 - s_pitch * t4 + (s_pitch * t13 + t1 * t14);
+    let t0 = k_0_015600000000000003 - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [t10, -t9, s_pitch, t8 * t15 - t12 * t13, t7 * t15 - t11 * t13, -t16],
             [
-                c_yaw * t8 + s_yaw * t12,
-                c_yaw * t7 + s_yaw * t11,
-                s_yaw * t3 - c_yaw * t1,
-                t10 * t18 - t8 * t17 + t12 * t19,
-                t11 * t19 - (t7 * t17 + t9 * t18),
-                t1 * t17 + s_pitch * t18 + t3 * t19,
+                c_roll * c_pitch,
+                -(s_roll * c_pitch),
+                s_pitch,
+                s_roll * t1,
+                c_roll * t1,
+                zero,
             ],
-            [zero, zero, zero, t20, t21, t22],
-            [
-                t20,
-                t21,
-                t22,
-                -(t8 * t23 + t10 * t24 + t12 * t25),
-                t9 * t24 - t7 * t23 - t11 * t25,
-                t1 * t23 - s_pitch * t24 - t3 * t25,
-            ],
+            [s_roll, c_roll, zero, -(c_roll * t0), s_roll * t0, zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -1070,82 +957,52 @@ pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_m3_469446951953614e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.000000000000000003469446951953614);
     let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_pitch,
     );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14) + t16 * k_0_015600000000000003;
-    let t22 = s_pitch * t14 - t10 * t13 - t5 + t18 * k_0_015600000000000003;
-    let t23 = t3 * t14 - t12 * t13 - t6 + t20 * k_0_015600000000000003;
-    let t24 = t7 * t23;
-    let t25 = t11 * t21;
-    let t26 = s_yaw * t22;
-    let t27 = s_yaw * t21 - c_yaw * t23;
-    let t28 = c_yaw * t22;
-    let t29 = s_pitch * t18 - t1 * t16 + t3 * t20;
-    let t30 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t31 = t3 * t11 - (t1 * t7 + s_pitch * t9);
-    let t32 = t3 * t5 - s_pitch * t6 - (s_pitch * t23 - t3 * t22);
-    let t33 = t3 * t4 - t1 * t6 - (t1 * t23 + t3 * t21);
-    let t34 = t1 * t5 - s_pitch * t4 + (s_pitch * t21 + t1 * t22);
-    let t35 = t5 * t11 + t6 * t9 - t8 * k_0_0156 + (t11 * t22 + t9 * t23);
-    let t36 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t25 - t24);
-    let t37 = t4 * t9 - t5 * t7 - t12 * k_0_0156 - (t9 * t21 + t7 * t22);
+    let t0 = -s_wrist_pitch;
+    let t1 = k_0_015600000000000003 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t2 = s_wrist_pitch * s_roll;
+    let t3 = c_wrist_pitch * s_roll;
+    let t4 = s_wrist_pitch * c_roll;
+    let t5 = c_wrist_pitch * c_roll;
+    let t6 = t1 * s_roll;
+    let t7 = t1 * c_roll;
+    let t8 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_015600000000000003 * c_wrist_pitch
+        - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t9 = t8 * c_pitch - t7 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [t18, t17, -t9, t16 * t23 - t20 * t21, t15 * t23 - t19 * t21, t24 - t25],
             [
-                c_yaw * t16 + s_yaw * t20,
-                c_yaw * t15 + s_yaw * t19,
-                c_yaw * t7 + s_yaw * t11,
-                t18 * t27 - t16 * t26 + t20 * t28,
-                t17 * t27 - t15 * t26 + t19 * t28,
-                t11 * t28 - (t7 * t26 + t9 * t27),
-            ],
-            [zero, zero, zero, t29, t30, t31],
-            [
-                t29,
-                t30,
-                t31,
-                -(t16 * t32 + t18 * t33 + t20 * t34),
-                -(t15 * t32 + t17 * t33 + t19 * t34),
-                t9 * t33 - t7 * t32 - t11 * t34,
+                t4 * c_pitch + c_wrist_pitch * s_pitch,
+                -(s_wrist_pitch * s_pitch - t5 * c_pitch),
+                -(s_roll * c_pitch),
+                t2 * t9 + t6 * (t4 * s_pitch - c_wrist_pitch * c_pitch),
+                t3 * t9 + t6 * (t5 * s_pitch + s_wrist_pitch * c_pitch),
+                c_roll * t9 - t6 * (s_roll * s_pitch),
             ],
             [
-                t7 * t16 - t9 * t18 + t11 * t20,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                t7 * t7 + t9 * t9 + t11 * t11,
-                -(t16 * t35 + t18 * t36 + t20 * t37),
-                -(t15 * t35 + t17 * t36 + t19 * t37),
-                t9 * t36 - t7 * t35 - t11 * t37,
+                t2,
+                t3,
+                c_roll,
+                c_wrist_pitch * t7 - t4 * t8,
+                -(t5 * t8 + s_wrist_pitch * t7),
+                s_roll * t8,
             ],
+            [zero, zero, zero, c_wrist_pitch, t0, zero],
+            [c_wrist_pitch, t0, zero, zero, zero, -t1],
+            [zero, zero, one, zero, k_m3_469446951953614e_18, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
     )
@@ -1369,108 +1226,71 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
 pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = t1 * q_insertion;
-    let t5 = s_pitch * q_insertion;
-    let t6 = t3 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
-    let t7 = c_yaw * c_roll - t0 * s_roll;
-    let t8 = c_yaw * s_roll + t0 * c_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = c_pitch * c_roll;
-    let t11 = s_yaw * c_roll + t2 * s_roll;
-    let t12 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_pitch,
-    );
-    let t13 = s_wrist_pitch * k_0_0156;
-    let t14 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t15 = t8 * c_wrist_pitch + t1 * s_wrist_pitch;
-    let t16 = t8 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t17 = t10 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t18 = t10 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t19 = t12 * c_wrist_pitch - t3 * s_wrist_pitch;
-    let t20 = t12 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t21 = t4 - (t8 * t13 + t1 * t14);
-    let t22 = s_pitch * t14 - t10 * t13 - t5;
-    let t23 = t3 * t14 - t12 * t13 - t6;
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_2_6020852139652106e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000026020852139652106);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
         q_wrist_yaw,
     );
-    let t24 = s_wrist_yaw * k_0_0065;
-    let t25 = k_0_0065 - c_wrist_yaw * k_0_0065;
-    let t26 = t7 * c_wrist_yaw + t16 * s_wrist_yaw;
-    let t27 = t16 * c_wrist_yaw - t7 * s_wrist_yaw;
-    let t28 = t18 * s_wrist_yaw - t9 * c_wrist_yaw;
-    let t29 = t9 * s_wrist_yaw + t18 * c_wrist_yaw;
-    let t30 = t11 * c_wrist_yaw + t20 * s_wrist_yaw;
-    let t31 = t20 * c_wrist_yaw - t11 * s_wrist_yaw;
-    let t32 = t21 + (t7 * t24 + t16 * t25) + t27 * k_0_006500000000000002;
-    let t33 = t22 + (t18 * t25 - t9 * t24) + t29 * k_0_006500000000000002;
-    let t34 = t23 + (t11 * t24 + t20 * t25) + t31 * k_0_006500000000000002;
-    let t35 = t15 * t34;
-    let t36 = t19 * t32;
-    let t37 = s_yaw * t33;
-    let t38 = s_yaw * t32 - c_yaw * t34;
-    let t39 = c_yaw * t33;
-    let t40 = s_pitch * t28 - t1 * t26 + t3 * t30;
-    let t41 = s_pitch * t29 - t1 * t27 + t3 * t31;
-    let t42 = s_pitch * t17 - t1 * t15 + t3 * t19;
-    let t43 = t3 * t5 - s_pitch * t6 - (s_pitch * t34 - t3 * t33);
-    let t44 = t3 * t4 - t1 * t6 - (t1 * t34 + t3 * t32);
-    let t45 = t1 * t5 - s_pitch * t4 + (s_pitch * t32 + t1 * t33);
-    let t46 = t5 * t11 + t6 * t9 - t8 * k_0_0156 + (t11 * t33 + t9 * t34);
-    let t47 = t6 * t7 + t4 * t11 - t10 * k_0_0156 - (t11 * t32 - t7 * t34);
-    let t48 = t4 * t9 - t5 * t7 - t12 * k_0_0156 - (t9 * t32 + t7 * t33);
-    let t49 = t7 * k_0_0065 + (t17 * t23 - t19 * t22) - (t17 * t34 - t19 * t33);
-    let t50 = t19 * t21 - t15 * t23 - t9 * k_0_0065 - (t36 - t35);
-    let t51 = t11 * k_0_0065 + (t15 * t22 - t17 * t21) - (t15 * t33 - t17 * t32);
+    let t0 = k_0_0065 * s_wrist_yaw - k_0_006500000000000002 * s_wrist_yaw;
+    let t1 = k_0_0065 - k_0_0065 * c_wrist_yaw + k_0_006500000000000002 * c_wrist_yaw;
+    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+        q_wrist_pitch,
+    );
+    let t2 = -s_wrist_pitch;
+    let t3 = s_wrist_yaw * s_wrist_pitch;
+    let t4 = c_wrist_yaw * s_wrist_pitch;
+    let t5 = s_wrist_yaw * c_wrist_pitch;
+    let t6 = c_wrist_yaw * c_wrist_pitch;
+    let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let t8 = c_wrist_yaw * c_roll + t3 * s_roll;
+    let t9 = s_wrist_yaw * c_roll - t4 * s_roll;
+    let t10 = c_wrist_pitch * s_roll;
+    let t11 = c_wrist_yaw * s_roll - t3 * c_roll;
+    let t12 = s_wrist_yaw * s_roll + t4 * c_roll;
+    let t13 = c_wrist_pitch * c_roll;
+    let t14 = t0 * c_roll + t7 * s_roll;
+    let t15 = t7 * c_roll - t0 * s_roll;
+    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [t28, t29, t17, t26 * t34 - t30 * t32, t27 * t34 - t31 * t32, t35 - t36],
             [
-                c_yaw * t26 + s_yaw * t30,
-                c_yaw * t27 + s_yaw * t31,
-                c_yaw * t15 + s_yaw * t19,
-                t28 * t38 - t26 * t37 + t30 * t39,
-                t29 * t38 - t27 * t37 + t31 * t39,
-                t17 * t38 - t15 * t37 + t19 * t39,
-            ],
-            [zero, zero, zero, t40, t41, t42],
-            [
-                t40,
-                t41,
-                t42,
-                -(t26 * t43 + t28 * t44 + t30 * t45),
-                -(t27 * t43 + t29 * t44 + t31 * t45),
-                -(t15 * t43 + t17 * t44 + t19 * t45),
+                -(t11 * c_pitch - t5 * s_pitch),
+                t12 * c_pitch + t6 * s_pitch,
+                -(s_wrist_pitch * s_pitch - t13 * c_pitch),
+                t8 * t17 - t14 * (t11 * s_pitch + t5 * c_pitch),
+                t14 * (t12 * s_pitch - t6 * c_pitch) - t9 * t17,
+                t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                t7 * t26 - t9 * t28 + t11 * t30,
-                t7 * t27 - t9 * t29 + t11 * t31,
-                t7 * t15 - t9 * t17 + t11 * t19,
-                -(t26 * t46 + t28 * t47 + t30 * t48),
-                -(t27 * t46 + t29 * t47 + t31 * t48),
-                -(t15 * t46 + t17 * t47 + t19 * t48),
+                t8,
+                -t9,
+                t10,
+                t11 * t16 + t5 * t15,
+                t6 * t15 - t12 * t16,
+                -(t13 * t16 + s_wrist_pitch * t15),
             ],
+            [zero, zero, zero, t5, t6, t2],
             [
-                t15 * t26 + t17 * t28 + t19 * t30,
-                t15 * t27 + t17 * t29 + t19 * t31,
-                t15 * t15 + t17 * t17 + t19 * t19,
-                -(t26 * t49 + t28 * t50 + t30 * t51),
-                -(t27 * t49 + t29 * t50 + t31 * t51),
-                -(t15 * t49 + t17 * t50 + t19 * t51),
+                t5,
+                t6,
+                t2,
+                t0 * t3 - c_wrist_yaw * t7,
+                s_wrist_yaw * t7 + t0 * t4,
+                t0 * c_wrist_pitch,
             ],
+            [c_wrist_yaw, -s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
+            [zero, zero, one, k_2_6020852139652106e_18, zero, zero],
         ]),
     )
 }

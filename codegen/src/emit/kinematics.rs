@@ -284,18 +284,33 @@ impl<'m> Kin<'m> {
         cols
     }
 
-    /// Body Jacobian from the space one: `omega_b = R^T omega_s`, `v_b = R^T (v_s - p × omega_s)`.
-    pub fn to_body(&mut self, pose: &SymPose, cols: &[SymTwist]) -> Vec<SymTwist> {
-        cols.iter()
-            .map(|c| {
-                let ws = [c[0], c[1], c[2]];
-                let wb = self.mat_t_vec(&pose.r, ws);
-                let pw = self.cross(pose.p, ws);
-                let d = [0, 1, 2].map(|i| self.g.sub(c[3 + i], pw[i]));
-                let vb = self.mat_t_vec(&pose.r, d);
-                [wb[0], wb[1], wb[2], vb[0], vb[1], vb[2]]
-            })
-            .collect()
+    /// Body Jacobian from the suffix products `Y_k = E_k … E_n · Trans(-c) M` (built right to
+    /// left): link k's column is `Ad(Y_{k+1}^-1) S'_k` (its own exponential leaves its screw
+    /// unchanged), i.e. `[R^T omega; R^T (v - p × omega)]` with `(R, p)` of `Y_{k+1}` and the
+    /// constant, sparse screw `S'_k` about the centre.
+    pub fn jacobian_body(&mut self, chain: &Chain) -> Vec<SymTwist> {
+        let zero = self.g.konst(0.0);
+        let mut cols = vec![[zero; 6]; self.model.dof()];
+        let mut suffix = self.constant(&chain.home);
+        for link in chain.links.iter().rev() {
+            let w = link.omega.map(|x| self.g.konst(x));
+            let v = link.v.map(|x| self.g.konst(x));
+            let wb = self.mat_t_vec(&suffix.r, [w[0], w[1], w[2]]);
+            let pw = self.cross(suffix.p, [w[0], w[1], w[2]]);
+            let d = [0, 1, 2].map(|i| self.g.sub(v[i], pw[i]));
+            let vb = self.mat_t_vec(&suffix.r, d);
+            let col = [wb[0], wb[1], wb[2], vb[0], vb[1], vb[2]];
+            for gain in &link.drive {
+                for (k, &e) in col.iter().enumerate() {
+                    let t = self.g.scale(gain.gain, e);
+                    let c = &mut cols[gain.joint];
+                    c[k] = self.g.add(c[k], t);
+                }
+            }
+            let e = self.exp(link);
+            suffix = self.compose(&e, &suffix);
+        }
+        cols
     }
 }
 

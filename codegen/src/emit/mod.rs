@@ -236,11 +236,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                 " Body Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist [omega; v] in frame `{fr}` itself, [V_b] = T^-1 Tdot."
             ),
             jac_ty.clone(),
-            &|k: &mut Kin| {
-                let (pose, pre) = k.fk(&chain);
-                let js = k.jacobian_space(&chain, &pre);
-                vec![kinematics::SymPoseOrJ::Jacobian(k.to_body(&pose, &js))]
-            },
+            &|k: &mut Kin| vec![kinematics::SymPoseOrJ::Jacobian(k.jacobian_body(&chain))],
         );
         let f_fkj = emit(
             "fk_jacobian",
