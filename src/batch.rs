@@ -7,9 +7,10 @@
 //! hold the results to the scalar evaluator at 1e-12.
 //!
 //! `wide` picks its lane implementation when it is compiled: with AVX (e.g.
-//! `RUSTFLAGS="-C target-cpu=native"`) four lanes are one 256-bit register and the batch is
-//! about twice as fast per configuration as the scalar code; in a baseline x86-64 build (SSE2)
-//! they are two 128-bit halves and the batch only matches the scalar code. See README.
+//! `RUSTFLAGS="-C target-cpu=native"`) four lanes are one 256-bit register and batched FK is
+//! about twice as fast per configuration as the scalar code (FK + Jacobian about 1.2–1.3×);
+//! in a baseline x86-64 build (SSE2) they are two 128-bit halves and batched FK only matches
+//! the scalar code. See README.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};

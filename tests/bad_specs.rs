@@ -52,6 +52,7 @@ bad_specs!(
     bad_angle_type,
     base_frame_name,
     dh_cycle,
+    dh_pose_overflow,
     dh_row_kind_mismatches_screw,
     dh_row_mismatches_screw,
     dh_unknown_parent,
@@ -128,6 +129,7 @@ fn truncated_and_mutated_specs_never_panic() {
     ];
     let mut rejected = 0;
     let mut total = 0;
+    let mut generated = 0;
     let mut load = |text: &str| {
         total += 1;
         if Robot::from_source(text, "mutated.toml").is_err() {
@@ -153,10 +155,24 @@ fn truncated_and_mutated_specs_never_panic() {
                 let mut t = lines.clone();
                 let changed = format!("{key}= {v}");
                 t[n] = &changed;
-                load(&t.join("\n"));
+                let text = t.join("\n");
+                load(&text);
+                // Numeric extremes that validation accepts must not break the later stages
+                // either: code generation and the IK solver setup return errors, not panics.
+                if ["1e308", "-1", "0"].contains(v) && spec.ends_with("classic.toml") {
+                    if let Ok(robot) = Robot::from_source(&text, "mutated.toml") {
+                        let _ = poekin_codegen::generate_to_string(
+                            &poekin_codegen::SpecSource::new("mutated.toml", text.clone()),
+                        );
+                        let _ = poekin::ik::Ik::for_robot(&robot, robot.model().default_frame);
+                        generated += 1;
+                    }
+                }
             }
         }
     }
-    eprintln!("{rejected} of {total} mutated specs rejected, none panicked");
+    eprintln!(
+        "{rejected} of {total} mutated specs rejected, {generated} valid ones generated, none panicked"
+    );
     assert!(rejected > total / 2);
 }

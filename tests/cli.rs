@@ -395,6 +395,9 @@ fn closed_stdout_is_not_a_panic() {
     for args in [
         vec!["check", CLASSIC, "--samples", "20"],
         vec!["fk", CLASSIC],
+        vec!["gen", CLASSIC],
+        vec!["bench", CLASSIC, "--configs", "8", "--passes", "1"],
+        vec!["bench-ik", CLASSIC, "--targets", "4"],
     ] {
         // The read end is closed before the child starts, so its first write fails for sure.
         let (reader, writer) = std::io::pipe().expect("pipe");
@@ -421,4 +424,43 @@ fn closed_stdout_is_not_a_panic() {
             text(&out.stderr)
         );
     }
+}
+
+/// `check --samples 0` would compare nothing and pass: it is refused.
+#[test]
+fn check_needs_samples() {
+    let out = poekin(&["check", CLASSIC, "--samples", "0"], None);
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("--samples must be at least 1"));
+}
+
+/// `poekin bench --json` reports every engine and the sin/cos cost (a smoke test of the
+/// benchmark plumbing; timings are not asserted).
+#[test]
+fn bench_json_has_every_engine() {
+    let out = poekin(
+        &[
+            "bench",
+            CLASSIC,
+            "--configs",
+            "16",
+            "--passes",
+            "1",
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&out.stdout).trim()).unwrap();
+    let engines: Vec<&str> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["engine"].as_str().unwrap())
+        .collect();
+    for e in ["runtime", "dh", "generated", "simd_x4", "libm"] {
+        assert!(engines.contains(&e), "{engines:?}");
+    }
+    assert!(v["generated_fk_over_sin_cos"].as_f64().unwrap() > 0.0);
 }

@@ -54,3 +54,39 @@ fn build_error_for_bad_spec() {
         "no output for a bad spec"
     );
 }
+
+/// A valid spec whose frame names would generate the same function twice is refused.
+#[test]
+fn function_name_clash_is_an_error() {
+    let rel = "tests/fixtures/codegen/bad_function_clash.toml";
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    let spec = SpecSource::new(rel, std::fs::read_to_string(path).unwrap());
+    insta::assert_snapshot!(generate_to_string(&spec).unwrap_err().to_string());
+}
+
+/// Two specs of one robot name in one `compile` would overwrite each other: refused.
+#[test]
+fn duplicate_robot_in_one_compile_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("poekin-dup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = dir.join("a.toml");
+    let b = dir.join("b.toml");
+    let planar = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/codegen/planar2.toml"
+    ))
+    .unwrap();
+    std::fs::write(&a, &planar).unwrap();
+    std::fs::write(&b, planar.replace("0.5]", "0.6]")).unwrap();
+    let err = Config::new()
+        .spec(&a)
+        .spec(&b)
+        .out_dir(&dir)
+        .rerun_if_changed(false)
+        .compile()
+        .unwrap_err();
+    assert!(
+        matches!(err, poekin_codegen::Error::DuplicateRobot { ref robot, .. } if robot == "planar2"),
+        "{err}"
+    );
+}

@@ -559,7 +559,14 @@ fn generated_kinematics_is_the_fast_path() {
         let robot = robot(spec);
         let f = robot.frame(Some(frame)).unwrap();
         let runtime = RobotKinematics::new(&robot, f).unwrap();
-        let mut ik = Ik::for_generated(&robot, f).expect("compiled in");
+        let sha = poekin_codegen::SpecSource::read(spec_path(spec))
+            .unwrap()
+            .sha256();
+        assert!(
+            Ik::for_generated(&robot, f, "0000").is_none(),
+            "another spec's code must be refused"
+        );
+        let mut ik = Ik::for_generated(&robot, f, &sha).expect("compiled in");
         assert!(ik.kinematics().is_generated());
         let gen_kin: &GeneratedKinematics = ik.kinematics();
         let (lo, hi) = (runtime.lower().to_vec(), runtime.upper().to_vec());

@@ -41,6 +41,16 @@ pub enum Error {
         /// Parser message.
         message: String,
     },
+    /// Two specs of one `compile` name the same robot, so both would write `<robot>.rs`.
+    #[error("{first} and {second} both define robot {robot:?} (both would write {robot}.rs)")]
+    DuplicateRobot {
+        /// The robot name.
+        robot: String,
+        /// First spec.
+        first: String,
+        /// Second spec.
+        second: String,
+    },
     /// `OUT_DIR` is unset and no output directory was configured.
     #[error("OUT_DIR is not set: call Config::compile from a build script or set Config::out_dir")]
     NoOutDir,
@@ -94,6 +104,11 @@ impl SpecSource {
 
 /// Validates a spec and returns the generated, formatted Rust source. No I/O.
 pub fn generate_to_string(spec: &SpecSource) -> Result<String, Error> {
+    generate(spec).map(|(code, _)| code)
+}
+
+/// The generated source and the robot name (the output file's stem).
+fn generate(spec: &SpecSource) -> Result<(String, String), Error> {
     let model = Model::from_source(&spec.text, &spec.name)?;
     let sha = spec.sha256();
     let generated = emit::generate(&model, &sha).map_err(|source| Error::Emit {
@@ -138,7 +153,7 @@ pub fn generate_to_string(spec: &SpecSource) -> Result<String, Error> {
     }
     out.push('\n');
     out.push_str(&body);
-    Ok(out)
+    Ok((out, model.robot))
 }
 
 /// Output file name for a spec's robot: `<robot>.rs`.
@@ -195,13 +210,20 @@ impl Config {
             println!("cargo:rerun-if-changed=build.rs");
         }
         let mut written = Vec::new();
+        let mut robots = std::collections::BTreeMap::new();
         for path in &self.specs {
             if self.rerun {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
             let spec = SpecSource::read(path)?;
-            let code = generate_to_string(&spec)?;
-            let robot = Model::from_source(&spec.text, &spec.name)?.robot;
+            let (code, robot) = generate(&spec)?;
+            if let Some(first) = robots.insert(robot.clone(), spec.name.clone()) {
+                return Err(Error::DuplicateRobot {
+                    robot,
+                    first,
+                    second: spec.name,
+                });
+            }
             let out = dir.join(file_name(&robot));
             let same = std::fs::read_to_string(&out).is_ok_and(|old| old == code);
             if !same {

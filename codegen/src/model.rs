@@ -868,6 +868,15 @@ impl Builder<'_> {
                     let parent = dh.rows[k].parent.map_or(Matrix4::identity(), |p| world[p]);
                     world[k] = parent * dh::row_transform(conv, &dh.rows[k], 0.0);
                     done[k] = true;
+                    if world[k].iter().any(|x: &f64| !x.is_finite()) {
+                        return self.err(
+                            format!("dh.rows[{k}]"),
+                            Some(raw.rows[k].name.span()),
+                            SpecErrorKind::Invalid(
+                                "the pose of this row at q = 0 overflows (not finite): lengths too large".into(),
+                            ),
+                        );
+                    }
                 }
             }
         }

@@ -1,6 +1,8 @@
 //! `poekin bench`: median ns per call of FK, space Jacobian and fused FK + Jacobian for each
 //! engine, and the cost of the generated FK's sin/cos calls measured alone in the same run.
 
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use serde_json::json;
@@ -16,6 +18,7 @@ pub(crate) fn run(
     passes: usize,
     json_out: bool,
 ) -> Result<ExitCode, String> {
+    let mut out = String::new();
     let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
     let f = robot.frame(frame).map_err(|e| e.to_string())?;
     let frame_name = robot.model().frames[f].name.clone();
@@ -43,7 +46,9 @@ pub(crate) fn run(
                 });
             }
         }
-        Err(e) => eprintln!("note: no generated rows: {e}"),
+        Err(e) => {
+            let _ = writeln!(std::io::stderr(), "note: no generated rows: {e}");
+        }
     }
     let trig = bench::sin_cos_row(&robot, f, &qs, passes);
     let ratio = |name: &str| {
@@ -54,7 +59,7 @@ pub(crate) fn run(
     let (r_fk, r_fkj) = (ratio("fk"), ratio("fk_jacobian"));
     rows.push(trig);
     if json_out {
-        let out = json!({
+        let json = json!({
             "spec": spec,
             "robot": robot.model().robot,
             "frame": frame_name,
@@ -68,31 +73,39 @@ pub(crate) fn run(
             "generated_fk_over_sin_cos": r_fk,
             "generated_fk_jacobian_over_sin_cos": r_fkj,
         });
-        println!("{out}");
+        let _ = writeln!(out, "{json}");
     } else {
         if cfg!(debug_assertions) {
-            println!(
+            let _ = writeln!(
+                out,
                 "warning: this poekin is an unoptimised build; time a release build (cargo run --release)"
             );
         }
-        println!(
+        let _ = writeln!(
+            out,
             "{} frame {frame_name}: {} configurations within limits (seed 1), median of {passes} passes",
             robot.model().robot,
             qs.len()
         );
-        println!(
+        let _ = writeln!(
+            out,
             "{:<10} {:<16} {:>12} {:>12}",
             "engine", "function", "median ns", "min ns"
         );
         for r in &rows {
-            println!(
+            let _ = writeln!(
+                out,
                 "{:<10} {:<16} {:>12.1} {:>12.1}",
                 r.engine, r.function, r.timing.median_ns, r.timing.min_ns
             );
         }
         if let (Some(a), Some(b)) = (r_fk, r_fkj) {
-            println!("generated fk / its sin_cos calls: {a:.2}x; fk_jacobian / sin_cos: {b:.2}x");
+            let _ = writeln!(
+                out,
+                "generated fk / its sin_cos calls: {a:.2}x; fk_jacobian / sin_cos: {b:.2}x"
+            );
         }
     }
+    super::emit_stdout(&out)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,7 @@
 //! `poekin bench-ik`: success rate and time per solve of every IK method on seeded targets
 //! made by FK of random configurations within the limits.
 
+use std::fmt::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -157,6 +158,7 @@ pub(crate) fn bench<K: Kinematics>(
 }
 
 pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
+    let mut out = String::new();
     let robot = Robot::from_file(&args.spec).map_err(|e| e.to_string())?;
     let frame = robot
         .frame(args.frame.as_deref())
@@ -188,7 +190,8 @@ pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
                 })
             })
             .collect();
-        println!(
+        let _ = writeln!(
+            out,
             "{}",
             json!({
                 "spec": args.spec,
@@ -200,18 +203,22 @@ pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
                 "rows": r,
             })
         );
+        super::emit_stdout(&out)?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!(
+    let _ = writeln!(
+        out,
         "{}: frame {frame_name}, kinematics {engine}, {} targets (FK of seeded random q within limits, seed {}); success = position <= 1e-6 m, orientation <= 1e-6 rad, q within limits",
         args.spec, args.targets, args.seed
     );
-    println!(
+    let _ = writeln!(
+        out,
         "| method | success % | converged % | median us | p99 us | max us | median iterations | configuration |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
     for r in &rows {
-        println!(
+        let _ = writeln!(
+            out,
             "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} |",
             r.method,
             r.success,
@@ -223,5 +230,6 @@ pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
             r.note
         );
     }
+    super::emit_stdout(&out)?;
     Ok(ExitCode::SUCCESS)
 }

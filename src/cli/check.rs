@@ -22,6 +22,9 @@ fn worse(a: f64, b: f64) -> f64 {
 }
 
 pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<ExitCode, String> {
+    if samples == 0 {
+        return Err("--samples must be at least 1: with none, nothing is compared".into());
+    }
     if !(tol.is_finite() && tol >= 0.0) {
         return Err(format!("--tol must be a finite number >= 0, found {tol}"));
     }

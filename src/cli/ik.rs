@@ -268,7 +268,9 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
     match &args.target {
         Some(text) => {
             let res = parse_target(text).and_then(|t| answer(t, None));
-            emit(res, &mut out);
+            if !emit(res, &mut out) {
+                return Ok(ExitCode::from(1));
+            }
         }
         None => {
             for (n, line) in std::io::stdin().lock().lines().enumerate() {
@@ -276,7 +278,7 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
                     Err(e) => Err(format!("line {}: cannot read: {e}", n + 1)),
                     Ok(l) if l.trim().is_empty() => continue,
                     Ok(l) => serde_json::from_str::<Value>(&l)
-                        .map_err(|e| format!("line {}: not JSON: {e}", n + 1))
+                        .map_err(|e| format!("not JSON: {e}"))
                         .and_then(|v| {
                             let t = target_of_line(&v)?;
                             let q0 = match v.get("q0") {
@@ -285,7 +287,8 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
                             };
                             Ok((t, q0))
                         })
-                        .and_then(|(t, q0)| answer(t, q0)),
+                        .and_then(|(t, q0)| answer(t, q0))
+                        .map_err(|e| format!("line {}: {e}", n + 1)),
                 };
                 if !emit(res, &mut out) {
                     return Ok(ExitCode::from(1));

@@ -177,7 +177,9 @@ pub(crate) fn serve(
         Some(text) => {
             let (v, good) = answer(parse_q(text));
             ok &= good;
-            let _ = writeln!(out, "{v}");
+            if writeln!(out, "{v}").and_then(|()| out.flush()).is_err() {
+                return ExitCode::from(1);
+            }
         }
         None => {
             for (n, line) in std::io::stdin().lock().lines().enumerate() {

@@ -156,7 +156,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Gen { spec } => {
             let source = poekin_codegen::SpecSource::read(&spec).map_err(|e| e.to_string())?;
             let code = poekin_codegen::generate_to_string(&source).map_err(|e| e.to_string())?;
-            print!("{code}");
+            emit_stdout(&code)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Fk {
@@ -189,4 +189,13 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Path(args) => path::run(args),
         Command::BenchIk(args) => bench_ik::run(args),
     }
+}
+
+/// Writes `text` to stdout; a closed or full stdout is an error (exit 1), never a panic.
+pub(crate) fn emit_stdout(text: &str) -> Result<(), String> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| format!("cannot write to stdout: {e}"))
 }

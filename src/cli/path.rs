@@ -3,6 +3,7 @@
 //! of the target against the achieved path with the arm drawn at a few poses.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use nalgebra::{Matrix4, Vector3};
@@ -230,7 +231,7 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
         Some(file) => {
             std::fs::write(file, &csv).map_err(|e| format!("cannot write {file}: {e}"))?
         }
-        None => print!("{csv}"),
+        None => super::emit_stdout(&csv)?,
     }
     let converged = results.iter().filter(|r| r.converged).count();
     let max_pe = results.iter().map(|r| r.position_error).fold(0.0, f64::max);
@@ -238,7 +239,8 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|r| r.orientation_error)
         .fold(0.0, f64::max);
-    eprintln!(
+    let _ = writeln!(
+        std::io::stderr(),
         "path: {} points, {converged} converged, max position error {max_pe:.3e} m, max orientation error {max_oe:.3e} rad",
         targets.len()
     );

@@ -330,7 +330,8 @@ impl Reach {
     /// Margin factor applied to the sampled radius before a target is called unreachable.
     pub const MARGIN: f64 = 1.25;
 
-    /// Whether `p` is certainly outside: farther than `MARGIN * radius + 1 mm`.
+    /// Whether `p` is treated as out of reach: farther from the centre than
+    /// `MARGIN * radius + 1 mm` of the sampled radius (a heuristic with a margin, not a proof).
     pub fn excludes(&self, p: &Vector3<f64>) -> bool {
         (p - self.centre).norm() > Self::MARGIN * self.radius + 1e-3
     }
@@ -398,11 +399,19 @@ impl Ik<RobotKinematics> {
 
 impl Ik<GeneratedKinematics> {
     /// The solver for `frame` of `robot` through its compiled-in generated code (the fast
-    /// path), with the closed form attached when available. `None` when poekin has no
-    /// compiled-in code for this robot; check the spec's bytes first with
-    /// [`crate::generated::by_robot`] and `SPEC_SHA256` if the spec file may have changed.
-    pub fn for_generated(robot: &Robot, frame: usize) -> Option<Ik<GeneratedKinematics>> {
+    /// path), with the closed form attached when available. `spec_sha256` is the SHA-256 of
+    /// the spec file `robot` was loaded from (`poekin_codegen::SpecSource::sha256`): `None`
+    /// unless poekin has code compiled in from exactly that file, so an edited spec never
+    /// runs on stale generated kinematics.
+    pub fn for_generated(
+        robot: &Robot,
+        frame: usize,
+        spec_sha256: &str,
+    ) -> Option<Ik<GeneratedKinematics>> {
         let compiled = crate::generated::by_robot(&robot.model().robot)?;
+        if compiled.sha256 != spec_sha256 {
+            return None;
+        }
         Some(Ik::for_model(
             robot,
             frame,

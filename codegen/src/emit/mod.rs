@@ -33,23 +33,23 @@ pub enum EmitError {
         /// The identifier.
         ident: String,
     },
-    /// A name is a Rust keyword once lower-cased.
-    #[error("{what} name {name:?} is a Rust keyword once lower-cased")]
-    Keyword {
-        /// joint or frame.
-        what: &'static str,
-        /// The name.
-        name: String,
+    /// Two generated items would have the same name.
+    #[error("frames {a:?} and {b:?} both generate the function `{ident}`; rename one")]
+    FunctionClash {
+        /// First frame.
+        a: String,
+        /// Second frame.
+        b: String,
+        /// The function name.
+        ident: String,
+    },
+    /// A constant of the generated code is not finite (the spec's numbers overflow).
+    #[error("a constant of `{function}` is not finite (the spec's numbers overflow f64)")]
+    NotFinite {
+        /// The generated function.
+        function: String,
     },
 }
-
-const KEYWORDS: &[&str] = &[
-    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
-    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
-    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe",
-    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
-    "priv", "try", "typeof", "unsized", "virtual", "yield",
-];
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
@@ -62,12 +62,6 @@ fn check_names<'a>(
     let mut seen: BTreeMap<String, &str> = BTreeMap::new();
     for n in names {
         let id = n.to_lowercase();
-        if KEYWORDS.contains(&id.as_str()) {
-            return Err(EmitError::Keyword {
-                what,
-                name: n.to_string(),
-            });
-        }
         if let Some(first) = seen.insert(id.clone(), n) {
             return Err(EmitError::NameClash {
                 what,
@@ -101,6 +95,20 @@ pub struct Generated {
 pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     check_names("joint", model.joints.iter().map(|j| j.name.as_str()))?;
     check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
+    let mut fns: BTreeMap<String, &str> = BTreeMap::new();
+    for f in &model.frames {
+        for kind in ["fk", "jacobian_space", "jacobian_body", "fk_jacobian"] {
+            let ident = format!("{kind}_{}", f.name.to_lowercase());
+            if let Some(a) = fns.insert(ident.clone(), &f.name) {
+                return Err(EmitError::FunctionClash {
+                    a: a.to_string(),
+                    b: f.name.clone(),
+                    ident,
+                });
+            }
+        }
+    }
+    let mut overflow: Option<EmitError> = None;
     let n = model.dof();
     let joint_names: Vec<String> = model.joints.iter().map(|j| j.name.clone()).collect();
     let robot = &model.robot;
@@ -191,6 +199,11 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                     quote!((#(#values),*))
                 };
                 let name = format!("{kind}_{fname}");
+                if body.non_finite {
+                    overflow.get_or_insert(EmitError::NotFinite {
+                        function: name.clone(),
+                    });
+                }
                 let fn_ident = ident(&name);
                 let stmts = body.stmts;
                 let doc = format!("{doc}{q_doc}{fold_doc}");
@@ -253,6 +266,9 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                 ]
             },
         );
+        if let Some(e) = overflow.take() {
+            return Err(e);
+        }
         items.extend(quote!(#f_fk #f_js #f_jb #f_fkj));
         let i_fk = ident(&format!("fk_{fname}"));
         let i_fkj = ident(&format!("fk_jacobian_{fname}"));

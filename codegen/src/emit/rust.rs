@@ -35,6 +35,8 @@ pub struct Body {
     pub counts: Counts,
     /// Joint indices read.
     pub joints: BTreeSet<usize>,
+    /// Whether a constant is NaN or infinite (then the body must not be emitted).
+    pub non_finite: bool,
 }
 
 fn ident(s: &str) -> Ident {
@@ -123,8 +125,15 @@ pub fn lower(
     let mut stmts = TokenStream::new();
     let mut temp = 0;
     let mut taken_angle_names: BTreeSet<String> = BTreeSet::new();
+    let mut non_finite = false;
     for id in (0..g.len()).filter(|&i| reach[i]) {
         if let Some(x) = g.value(id) {
+            if !x.is_finite() {
+                // Reported by the caller; the body is never emitted.
+                non_finite = true;
+                names.insert(id, quote!(non_finite));
+                continue;
+            }
             let n = ident(&const_name(x));
             let v = f64_tokens(x);
             consts.extend(quote!(let #n: T = ::nalgebra::convert::<f64, T>(#v);));
@@ -198,6 +207,7 @@ pub fn lower(
         outputs,
         counts,
         joints,
+        non_finite,
     }
 }
 
