@@ -31,7 +31,8 @@ pub enum JacobianKind {
 /// A Jacobian of any [`JacobianKind`], as a dynamically sized matrix (6×n or 3×n).
 pub type Jacobian = nalgebra::DMatrix<f64>;
 
-/// A robot model ready to evaluate. Cheap to clone the model out of; evaluation never panics.
+/// A robot model ready to evaluate. For a model built by `Model::from_file`/`from_source`
+/// (validated), evaluation never panics: bad frames and joint vectors are [`EvalError`]s.
 #[derive(Debug, Clone)]
 pub struct Robot {
     model: Model,

@@ -231,3 +231,23 @@ fn bench_ik_reports_every_method() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("| closed-form |"));
 }
+
+/// An option the chosen method does not use is an error, never silently dropped.
+#[test]
+fn options_of_another_method_are_refused() {
+    let classic = spec("psm-spec/psm-classic.toml");
+    let t = target("0.3,-0.2,0.12,0.7,0.4,0.5");
+    for extra in [
+        ["--method", "closed-form", "--restarts", "2"],
+        ["--method", "gd", "--restarts", "2"],
+    ] {
+        let mut args = vec!["ik", classic.as_str(), "--target", t.as_str()];
+        args.extend(extra);
+        let out = poekin(&args, None);
+        assert_eq!(out.status.code(), Some(1));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--restarts"),
+            "{extra:?}"
+        );
+    }
+}

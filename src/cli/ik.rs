@@ -30,7 +30,8 @@ pub(crate) struct SolverArgs {
     /// Output frame (default: the spec's default_frame).
     #[arg(long)]
     pub frame: Option<String>,
-    /// Solver (default: closed-form where the spec has the PSM structure, else dls).
+    /// Solver (default: closed-form where the spec has the PSM structure and no dls option is
+    /// given, else dls).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Initial joint values, comma-separated (rad, m); default: the middle of the limits (0 for
@@ -120,6 +121,12 @@ impl Solver {
         let ik = solver_for(robot, spec, frame, args.engine)?;
         let method = match args.method {
             Some(MethodArg::ClosedForm) => {
+                if args.max_iterations.is_some() || args.restarts.is_some() || args.seed_closed_form
+                {
+                    return Err(
+                        "--max-iterations, --restarts and --seed-closed-form are options of the numeric methods (dls, gd), not of --method closed-form".into(),
+                    );
+                }
                 if let Err(why) = ik.closed_form() {
                     return Err(format!(
                         "--method closed-form: not available for frame {:?}: {why}",
@@ -129,6 +136,12 @@ impl Solver {
                 Method::ClosedForm
             }
             Some(MethodArg::Gd) => {
+                if args.restarts.is_some() || args.seed_closed_form {
+                    return Err(
+                        "--restarts and --seed-closed-form are options of --method dls, not of gd"
+                            .into(),
+                    );
+                }
                 let mut o = GdOptions::default();
                 if let Some(n) = args.max_iterations {
                     o.max_iterations = n;
@@ -136,7 +149,14 @@ impl Solver {
                 Method::GradientDescent(o)
             }
             Some(MethodArg::Dls) => Method::Dls(dls_options(args)),
-            None if ik.closed_form().is_ok() => Method::ClosedForm,
+            // A numeric option asks for the numeric solver: never drop it silently.
+            None if ik.closed_form().is_ok()
+                && args.max_iterations.is_none()
+                && args.restarts.is_none()
+                && !args.seed_closed_form =>
+            {
+                Method::ClosedForm
+            }
             None => Method::Dls(dls_options(args)),
         };
         let q0 = match &args.q0 {

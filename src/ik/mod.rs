@@ -59,10 +59,12 @@ pub trait Kinematics {
     fn lower(&self) -> &[f64];
     /// Upper joint limits (rad or m), length `dof()`.
     fn upper(&self) -> &[f64];
-    /// Pose of the frame in the base frame.
+    /// Pose of the frame in the base frame (4x4 homogeneous, translation in m) at joint values
+    /// `q` (rad or m, length `dof()`).
     fn fk(&self, q: &[f64]) -> Matrix4<f64>;
-    /// Pose of the frame, and the space Jacobian written column by column into `j_space`
-    /// (`dof()` columns `[omega; v]`, overwritten).
+    /// Pose of the frame (base frame, m), and the space Jacobian written column by column into
+    /// `j_space`: `dof()` columns, each the twist `[omega; v]` in the base frame per unit of
+    /// that joint's velocity (rad/s or m/s), overwritten.
     fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64>;
     /// Whether this is build-time generated code (for reports).
     fn is_generated(&self) -> bool {
