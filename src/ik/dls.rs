@@ -327,14 +327,7 @@ fn attempt<K: Kinematics>(
             if within_tol {
                 return done(f, iterations, None);
             }
-            let reason = if pinned {
-                Failure::JointLimits
-            } else if is_singular(&ws.jb) {
-                Failure::Singular
-            } else {
-                Failure::LocalMinimum
-            };
-            return done(f, iterations, Some(reason));
+            return done(f, iterations, Some(stall_reason(pinned, &ws.jb)));
         }
         let t_try = kin.fk_jacobian(&ws.q_try, &mut ws.jac_try);
         let (e_try, pe_try, oe_try) = weighted_error(&t_try, target, w);
@@ -370,15 +363,20 @@ fn attempt<K: Kinematics>(
             if within_tol {
                 return done(f, iterations, None);
             }
-            let reason = if pinned {
-                Failure::JointLimits
-            } else if is_singular(&ws.jb) {
-                Failure::Singular
-            } else {
-                Failure::LocalMinimum
-            };
-            return done(f, iterations, Some(reason));
+            return done(f, iterations, Some(stall_reason(pinned, &ws.jb)));
         }
+    }
+}
+
+/// Why a run that cannot make progress stopped: a joint pinned at a limit, a singular
+/// Jacobian, or a local minimum of the pose error.
+fn stall_reason(pinned: bool, jb: &[[f64; 6]]) -> Failure {
+    if pinned {
+        Failure::JointLimits
+    } else if is_singular(jb) {
+        Failure::Singular
+    } else {
+        Failure::LocalMinimum
     }
 }
 

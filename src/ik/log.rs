@@ -127,19 +127,7 @@ pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
 #[inline]
 pub fn rot(w: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
     let (s, c) = theta.sin_cos();
-    let k = 1.0 - c;
-    let (x, y, z) = (w.x, w.y, w.z);
-    Matrix3::new(
-        c + k * x * x,
-        k * x * y - s * z,
-        k * x * z + s * y,
-        k * x * y + s * z,
-        c + k * y * y,
-        k * y * z - s * x,
-        k * x * z - s * y,
-        k * y * z + s * x,
-        c + k * z * z,
-    )
+    rot_sc(w, s, c)
 }
 
 /// Rotation about the unit axis `w` by the angle whose sine and cosine are `s`, `c`.
