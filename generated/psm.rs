@@ -109,9 +109,9 @@ pub const FRAMES: [&str; 14] = [
 ];
 /// Index of the spec's default frame in [`FRAMES`].
 pub const DEFAULT_FRAME: usize = 1;
-/// A 6 x N Jacobian: rows are the twist [omega; v], columns the joints in the order of `q`.
+/// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
-/// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -156,7 +156,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -207,7 +207,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist [omega; v] in frame `L_5` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -248,7 +248,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -333,7 +333,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -392,7 +392,7 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -466,7 +466,7 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist [omega; v] in frame `tool` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in frame `tool` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -530,7 +530,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -639,7 +639,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -698,7 +698,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -776,7 +776,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist [omega; v] in frame `jaw1` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -841,7 +841,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -953,7 +953,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1012,7 +1012,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1090,7 +1090,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist [omega; v] in frame `jaw2` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1154,7 +1154,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1266,7 +1266,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1295,7 +1295,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1315,7 +1315,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist [omega; v] in frame `L_1` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1335,7 +1335,7 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1377,7 +1377,7 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1405,7 +1405,7 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1426,7 +1426,7 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist [omega; v] in frame `L_20` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1447,7 +1447,7 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1491,7 +1491,7 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1522,7 +1522,7 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1543,7 +1543,7 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist [omega; v] in frame `L_21` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1565,7 +1565,7 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1612,7 +1612,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1653,7 +1653,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1684,7 +1684,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist [omega; v] in frame `L_22` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1714,7 +1714,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1778,7 +1778,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1819,7 +1819,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1850,7 +1850,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist [omega; v] in frame `L_23` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1880,7 +1880,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1944,7 +1944,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1979,7 +1979,7 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2001,7 +2001,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist [omega; v] in frame `L_24` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2035,7 +2035,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2086,7 +2086,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2121,7 +2121,7 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2143,7 +2143,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist [omega; v] in frame `L_25` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2174,7 +2174,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2225,7 +2225,7 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2257,7 +2257,7 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2280,7 +2280,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist [omega; v] in frame `L_30` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2304,7 +2304,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2352,7 +2352,7 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2385,7 +2385,7 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2407,7 +2407,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist [omega; v] in frame `L_31` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2437,7 +2437,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad].
+/// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2485,7 +2485,7 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2519,7 +2519,7 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2556,7 +2556,7 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist [omega; v] in frame `L_4` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -2588,7 +2588,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad], jaw [rad]. 1 planar joint group(s) on this path are folded into single screws (exact).
+/// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],

@@ -65,9 +65,9 @@ pub const FRAMES: [&str; 7] = [
 ];
 /// Index of the spec's default frame in [`FRAMES`].
 pub const DEFAULT_FRAME: usize = 0;
-/// A 6 x N Jacobian: rows are the twist [omega; v], columns the joints in the order of `q`.
+/// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
-/// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -125,7 +125,7 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -196,7 +196,7 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist [omega; v] in frame `tool_tip` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -257,7 +257,7 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -359,7 +359,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -388,7 +388,7 @@ pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -407,7 +407,7 @@ pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist [omega; v] in frame `yaw` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in frame `yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -426,7 +426,7 @@ pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -467,7 +467,7 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -495,7 +495,7 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -515,7 +515,7 @@ pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist [omega; v] in frame `pitch` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in frame `pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -535,7 +535,7 @@ pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -578,7 +578,7 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -609,7 +609,7 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -630,7 +630,7 @@ pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist [omega; v] in frame `insertion` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -652,7 +652,7 @@ pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_insertion<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -700,7 +700,7 @@ pub fn fk_jacobian_insertion<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -733,7 +733,7 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -768,7 +768,7 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist [omega; v] in frame `roll` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in frame `roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -799,7 +799,7 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -858,7 +858,7 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -903,7 +903,7 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -952,7 +952,7 @@ pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist [omega; v] in frame `wrist_pitch` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in frame `wrist_pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1007,7 +1007,7 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1090,7 +1090,7 @@ pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
         ),
     )
 }
-/// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1150,7 +1150,7 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ::nalgebra::one::<T>(),
     )
 }
-/// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1221,7 +1221,7 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist [omega; v] in frame `wrist_yaw` itself, [V_b] = T^-1 Tdot. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in frame `wrist_yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],
@@ -1294,7 +1294,7 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
         ]),
     )
 }
-/// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: yaw [rad], pitch [rad], insertion [m], roll [rad], wrist_pitch [rad], wrist_yaw [rad].
+/// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
 pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     q: &[T; N],

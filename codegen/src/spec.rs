@@ -237,7 +237,7 @@ pub struct RawDhRow {
 /// TOML syntax errors become [`SpecErrorKind::Syntax`]; wrong types, unknown keys and missing
 /// keys (reported by serde) become [`SpecErrorKind::Parse`]. Either way the error carries the
 /// field path at the parser's position, e.g. `screws[1].omgea` or `frames[0].home[2][1]`
-/// (see [`field_at`]).
+/// (see `field_at`).
 pub fn parse(source: &str, file: &str) -> Result<RawSpec, SpecError> {
     let (doc, syntax_errors) = DeTable::parse_recoverable(source);
     let (e, syntax) = match syntax_errors.into_iter().next() {

@@ -124,7 +124,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         .iter()
         .map(|j| {
             format!(
-                "{} [{}]",
+                "`{}` ({})",
                 j.name,
                 if j.kind == JointKind::Revolute {
                     "rad"
@@ -153,7 +153,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         pub const FRAMES: [&str; #nf] = [#(#frames),*];
         /// Index of the spec's default frame in [`FRAMES`].
         pub const DEFAULT_FRAME: usize = #default;
-        /// A 6 x N Jacobian: rows are the twist [omega; v], columns the joints in the order of `q`.
+        /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
         pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
     };
     let mut counts = Vec::new();
@@ -233,7 +233,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         let f_js = emit(
             "jacobian_space",
             format!(
-                " Space Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist [omega; v] in the base frame, [V_s] = Tdot T^-1."
+                " Space Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`."
             ),
             jac_ty.clone(),
             &|k: &mut Kin| {
@@ -246,7 +246,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         let f_jb = emit(
             "jacobian_body",
             format!(
-                " Body Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist [omega; v] in frame `{fr}` itself, [V_b] = T^-1 Tdot."
+                " Body Jacobian (6 x N) of frame `{fr}`: maps qdot to the twist `[omega; v]` in frame `{fr}` itself, `[V_b] = T^-1 Tdot`."
             ),
             jac_ty.clone(),
             &|k: &mut Kin| vec![kinematics::SymPoseOrJ::Jacobian(k.jacobian_body(&chain))],
@@ -254,7 +254,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         let f_fkj = emit(
             "fk_jacobian",
             format!(
-                " Pose of frame `{fr}` in the base frame (m) and its space Jacobian (6 x N, [omega; v] in the base frame), sharing one evaluation of the trigonometry."
+                " Pose of frame `{fr}` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry."
             ),
             quote!((::nalgebra::Matrix4<T>, #jac_ty)),
             &|k: &mut Kin| {
