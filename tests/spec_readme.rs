@@ -39,7 +39,9 @@ fn walkthrough_specs_load_and_agree() {
     let b = blocks(&text, "## Adding a new robot", "toml");
     assert_eq!(b.len(), 2, "the DH-only spec and its PoE part");
     let dh_only = Robot::from_source(&b[0], "arm.toml").unwrap_or_else(|e| panic!("{e}"));
-    assert!(dh_only.model().frames.iter().all(|f| f.name != "base"));
+    // Every DH row of the DH-only spec became an output frame.
+    let rows = dh_only.model().dh.as_ref().expect("DH table").rows.len();
+    assert_eq!(dh_only.model().frames.len(), rows);
     let both = format!("{}\n{}", b[0], b[1]);
     let robot = Robot::from_source(&both, "arm.toml").unwrap_or_else(|e| panic!("{e}"));
     let mut rng = Rng(3);
