@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use nalgebra::{DMatrix, Matrix4, Vector6};
 
 use super::log::{body_error, pose_error};
-use super::{Failure, IkResult, Kinematics, Reach, SplitMix64, Workspace, translation};
+use super::{Failure, IkResult, Kinematics, Reach, SplitMix64, Workspace, clamp_into, translation};
 
 /// How the damping `mu` of `(J^T J + mu I)` is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,13 +110,6 @@ struct Attempt {
     converged: bool,
     iterations: usize,
     reason: Option<Failure>,
-}
-
-#[inline]
-fn clamp_into(q: &mut [f64], lo: &[f64], hi: &[f64]) {
-    for ((x, l), u) in q.iter_mut().zip(lo).zip(hi) {
-        *x = x.clamp(*l, *u);
-    }
 }
 
 /// Weighted body error and the unweighted position (m) and orientation (rad) errors.

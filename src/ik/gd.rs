@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use nalgebra::{Matrix4, Vector3};
 
 use super::log::pose_error;
-use super::{Failure, IkResult, Kinematics, Reach, Workspace, translation};
+use super::{Failure, IkResult, Kinematics, Reach, Workspace, clamp_into, translation};
 
 /// Options of the gradient descent.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,13 +55,8 @@ pub(crate) fn solve<K: Kinematics>(
     let deadline = o.max_time.map(|d| Instant::now() + d);
     let x = translation(target);
     ws.q.copy_from_slice(q0);
-    let clamp = |q: &mut [f64]| {
-        for ((v, l), u) in q.iter_mut().zip(lo).zip(hi) {
-            *v = v.clamp(*l, *u);
-        }
-    };
     if o.joint_limits {
-        clamp(&mut ws.q);
+        clamp_into(&mut ws.q, lo, hi);
     }
     let finish = |q: &[f64], iterations: usize, reason: Option<Failure>| {
         let (pe, oe) = pose_error(&kin.fk(q), target);

@@ -367,6 +367,14 @@ pub(crate) fn translation(t: &Matrix4<f64>) -> Vector3<f64> {
     Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
 }
 
+/// Projects `q` into `[lo, hi]` joint by joint.
+#[inline]
+pub(crate) fn clamp_into(q: &mut [f64], lo: &[f64], hi: &[f64]) {
+    for ((x, l), u) in q.iter_mut().zip(lo).zip(hi) {
+        *x = x.clamp(*l, *u);
+    }
+}
+
 /// The default q0: the middle of every joint's range.
 pub fn mid_limits(lower: &[f64], upper: &[f64]) -> Vec<f64> {
     lower

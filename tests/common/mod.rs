@@ -52,16 +52,15 @@ pub fn dyn4(t: &Matrix4<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(4, 4, |i, j| t[(i, j)])
 }
 
-/// SplitMix64: a tiny seeded generator, so tests need no RNG dependency.
+/// Seeded configurations for tests, on the library's one generator (`poekin::rng::SplitMix64`).
 pub struct Rng(pub u64);
 
 impl Rng {
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        let mut g = poekin::rng::SplitMix64(self.0);
+        let x = g.next_u64();
+        self.0 = g.0;
+        x
     }
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
