@@ -1,4 +1,4 @@
-//! The evaluators against the independent reference vectors in `../shared/reference`.
+//! The evaluators against the independent reference vectors in `tests/reference/`.
 
 mod common;
 

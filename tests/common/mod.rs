@@ -7,19 +7,23 @@ use nalgebra::{DMatrix, Matrix4};
 use poekin::Robot;
 use serde_json::Value;
 
-/// `../shared/reference` next to the checkout (or `$POEKIN_REFERENCE`).
+/// `tests/reference/` in this repository: the independent vectors (see its README).
 pub fn reference_dir() -> PathBuf {
-    std::env::var_os("POEKIN_REFERENCE")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/reference")
 }
 
-/// Loads a reference JSON file; panics (failing the test) with the path if it is missing.
+/// Loads a reference JSON file; a missing or unreadable file fails the test with its path.
 pub fn load_reference(name: &str) -> Vec<Value> {
     let path = reference_dir().join(name);
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("reference vectors {} not readable: {e}", path.display()));
-    serde_json::from_str(&text).expect("reference JSON")
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "reference vectors {} not readable ({e}): they are part of the repository \
+             (tests/reference/README.md says where they come from); restore the file from git",
+            path.display()
+        )
+    });
+    serde_json::from_str(&text)
+        .unwrap_or_else(|e| panic!("reference vectors {}: not valid JSON: {e}", path.display()))
 }
 
 pub fn spec_path(name: &str) -> PathBuf {
