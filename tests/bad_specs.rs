@@ -159,14 +159,16 @@ fn truncated_and_mutated_specs_never_panic() {
                 load(&text);
                 // Numeric extremes that validation accepts must not break the later stages
                 // either: code generation and the IK solver setup return errors, not panics.
-                if ["1e308", "-1", "0"].contains(v) && spec.ends_with("classic.toml") {
-                    if let Ok(robot) = Robot::from_source(&text, "mutated.toml") {
-                        let _ = poekin_codegen::generate_to_string(
-                            &poekin_codegen::SpecSource::new("mutated.toml", text.clone()),
-                        );
-                        let _ = poekin::ik::Ik::for_robot(&robot, robot.model().default_frame);
-                        generated += 1;
-                    }
+                if ["1e308", "-1", "0"].contains(v)
+                    && spec.ends_with("classic.toml")
+                    && let Ok(robot) = Robot::from_source(&text, "mutated.toml")
+                {
+                    let _ = poekin_codegen::generate_to_string(&poekin_codegen::SpecSource::new(
+                        "mutated.toml",
+                        text.clone(),
+                    ));
+                    let _ = poekin::ik::Ik::for_robot(&robot, robot.model().default_frame);
+                    generated += 1;
                 }
             }
         }

@@ -215,15 +215,13 @@ fn attempt<K: Kinematics>(
             };
             return done(f, iterations, r);
         }
-        if let Some(d) = deadline {
-            if Instant::now() >= d {
-                let r = if within_tol {
-                    None
-                } else {
-                    Some(Failure::TimeLimit)
-                };
-                return done(f, iterations, r);
-            }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            let r = if within_tol {
+                None
+            } else {
+                Some(Failure::TimeLimit)
+            };
+            return done(f, iterations, r);
         }
         // Weighted body Jacobian J_b = Ad(T^-1) J_s, then A = J^T J, g = J^T e.
         let r = t.fixed_view::<3, 3>(0, 0);
@@ -446,11 +444,9 @@ pub(crate) fn solve<K: Kinematics>(
             converged = true;
             break;
         }
-        if let Some(d) = deadline {
-            if Instant::now() >= d {
-                best_reason = Some(Failure::TimeLimit);
-                break;
-            }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            best_reason = Some(Failure::TimeLimit);
+            break;
         }
     }
     let (pe, oe) = pose_error(&kin.fk(&ws.best), target);

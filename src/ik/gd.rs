@@ -83,10 +83,8 @@ pub(crate) fn solve<K: Kinematics>(
         if iterations >= o.max_iterations {
             return finish(&ws.q, iterations, Some(Failure::IterationCap));
         }
-        if let Some(d) = deadline {
-            if Instant::now() >= d {
-                return finish(&ws.q, iterations, Some(Failure::TimeLimit));
-            }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return finish(&ws.q, iterations, Some(Failure::TimeLimit));
         }
         // J_a column = v_s + omega_s × p; dq_i = alpha * J_a_i · e.
         let mut moved = 0.0f64;

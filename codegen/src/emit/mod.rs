@@ -12,7 +12,7 @@ use quote::quote;
 use crate::fold;
 use crate::model::{JointKind, Model};
 use kinematics::Kin;
-use rust::{Counts, f64_tokens, lower};
+use rust::{Counts, f64_tokens, looks_like_std_constant, lower};
 
 /// The generator's version, written into every generated header.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -53,6 +53,33 @@ pub enum EmitError {
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
+}
+
+/// Whether an item's tokens hold a lower-case identifier that rustc's `non_snake_case` lint
+/// rejects: spec names are kept (lower-cased), so `A__B` gives `q_a__b`, which needs the
+/// item-scoped `#[allow(non_snake_case)]` this decides.
+fn has_non_snake_ident(ts: &TokenStream) -> bool {
+    ts.clone().into_iter().any(|tt| match tt {
+        proc_macro2::TokenTree::Ident(i) => {
+            let s = i.to_string();
+            !s.chars().any(|c| c.is_ascii_uppercase()) && s.trim_matches('_').contains("__")
+        }
+        proc_macro2::TokenTree::Group(g) => has_non_snake_ident(&g.stream()),
+        _ => false,
+    })
+}
+
+/// Item attributes that scope a lint exception to the one item that needs it.
+fn lint_allows(approx_constant: bool, non_snake: bool) -> TokenStream {
+    let mut t = TokenStream::new();
+    if approx_constant {
+        // The spec's rounded number (e.g. 1.5708) is kept exactly as written.
+        t.extend(quote!(#[allow(clippy::approx_constant)]));
+    }
+    if non_snake {
+        t.extend(quote!(#[allow(non_snake_case)]));
+    }
+    t
 }
 
 fn check_names<'a>(
@@ -115,6 +142,20 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     let names = model.joints.iter().map(|j| j.name.as_str());
     let lower_limits = model.joints.iter().map(|j| f64_tokens(j.lower));
     let upper_limits = model.joints.iter().map(|j| f64_tokens(j.upper));
+    let lower_allow = lint_allows(
+        model
+            .joints
+            .iter()
+            .any(|j| looks_like_std_constant(j.lower)),
+        false,
+    );
+    let upper_allow = lint_allows(
+        model
+            .joints
+            .iter()
+            .any(|j| looks_like_std_constant(j.upper)),
+        false,
+    );
     let frames = model.frames.iter().map(|f| f.name.as_str());
     let nf = proc_macro2::Literal::usize_unsuffixed(model.frames.len());
     let default = proc_macro2::Literal::usize_unsuffixed(model.default_frame);
@@ -146,8 +187,10 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         /// Joint names, in the order of `q`.
         pub const JOINT_NAMES: [&str; N] = [#(#names),*];
         /// Lower joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
+        #lower_allow
         pub const LOWER: [f64; N] = [#(#lower_limits),*];
         /// Upper joint limits (rad for revolute, m for prismatic joints), in the order of `q`.
+        #upper_allow
         pub const UPPER: [f64; N] = [#(#upper_limits),*];
         /// Output frames; the index of a name is its `frame` in [`fk_jacobian`].
         pub const FRAMES: [&str; #nf] = [#(#frames),*];
@@ -211,14 +254,19 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                     name,
                     counts: body.counts,
                 });
-                quote! {
-                    #[doc = #doc]
-                    #[inline]
+                let func = quote! {
                     pub fn #fn_ident #generic (q: &[T; N]) -> #ret {
                         let [#(#pattern),*] = *q;
                         #stmts
                         #result
                     }
+                };
+                let allows = lint_allows(body.approx_constant, has_non_snake_ident(&func));
+                quote! {
+                    #[doc = #doc]
+                    #[inline]
+                    #allows
+                    #func
                 }
             };
         let fr = &frame.name;

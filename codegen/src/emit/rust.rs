@@ -37,15 +37,17 @@ pub struct Body {
     pub joints: BTreeSet<usize>,
     /// Whether a constant is NaN or infinite (then the body must not be emitted).
     pub non_finite: bool,
+    /// Whether a literal looks like a rounded `std` constant to clippy's `approx_constant`
+    /// (then the item carries a narrowly scoped `#[allow]`).
+    pub approx_constant: bool,
 }
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
-/// A constant as a Rust expression of type f64: named `std` constants where the value is one
-/// (so that the `approx_constant` lint never fires on generated code), else a literal.
-pub fn f64_tokens(x: f64) -> TokenStream {
+/// The `std::f64::consts` name of `mag` (non-negative) when it is exactly one of them.
+fn named_constant(mag: f64) -> Option<&'static str> {
     use std::f64::consts as c;
     let named: [(f64, &str); 12] = [
         (c::PI, "PI"),
@@ -61,9 +63,16 @@ pub fn f64_tokens(x: f64) -> TokenStream {
         (c::FRAC_1_SQRT_2, "FRAC_1_SQRT_2"),
         (c::E, "E"),
     ];
+    named.iter().find(|(v, _)| *v == mag).map(|(_, n)| *n)
+}
+
+/// A constant as a Rust expression of type f64: named `std` constants where the value is
+/// exactly one, else the shortest literal that reads back as the same f64 (a rounded value
+/// such as 1.5708 stays 1.5708; see [`looks_like_std_constant`]).
+pub fn f64_tokens(x: f64) -> TokenStream {
     let mag = x.abs();
-    let body = match named.iter().find(|(v, _)| *v == mag) {
-        Some((_, n)) => {
+    let body = match named_constant(mag) {
+        Some(n) => {
             let n = ident(n);
             quote!(::core::f64::consts::#n)
         }
@@ -73,6 +82,50 @@ pub fn f64_tokens(x: f64) -> TokenStream {
         }
     };
     if x < 0.0 { quote!(-#body) } else { body }
+}
+
+/// Whether clippy's `approx_constant` lint would take the literal written for `x` (as
+/// [`f64_tokens`] writes it) for a rounded or truncated `std::f64::consts` value, such as the
+/// 3.14 or 1.5708 of a spec. The rule is clippy's own: a literal with more digits than the
+/// constant's minimum that is a prefix of the constant's decimal form, or equal to it rounded
+/// to the literal's length. The spec's number is kept as written; the caller scopes an
+/// `#[allow(clippy::approx_constant)]` to the item that holds it.
+pub fn looks_like_std_constant(x: f64) -> bool {
+    use std::f64::consts as c;
+    const KNOWN: [(f64, usize); 19] = [
+        (c::E, 4),
+        (c::FRAC_1_PI, 4),
+        (c::FRAC_1_SQRT_2, 5),
+        (c::FRAC_2_PI, 5),
+        (c::FRAC_2_SQRT_PI, 5),
+        (c::FRAC_PI_2, 5),
+        (c::FRAC_PI_3, 5),
+        (c::FRAC_PI_4, 5),
+        (c::FRAC_PI_6, 5),
+        (c::FRAC_PI_8, 5),
+        (c::LN_2, 5),
+        (c::LN_10, 5),
+        (c::LOG2_10, 5),
+        (c::LOG2_E, 5),
+        (c::LOG10_2, 5),
+        (c::LOG10_E, 5),
+        (c::PI, 3),
+        (c::SQRT_2, 5),
+        (c::TAU, 3),
+    ];
+    if named_constant(x.abs()).is_some() {
+        return false; // written as the named constant itself
+    }
+    let lit = Literal::f64_unsuffixed(x.abs()).to_string();
+    KNOWN.iter().any(|&(k, min_digits)| {
+        if lit.len() <= min_digits {
+            false
+        } else if k.to_string().starts_with(&lit) {
+            true
+        } else {
+            lit == format!("{k:.*}", lit.len() - 2)
+        }
+    })
 }
 
 fn const_name(x: f64) -> String {
@@ -126,6 +179,17 @@ pub fn lower(
     let mut temp = 0;
     let mut taken_angle_names: BTreeSet<String> = BTreeSet::new();
     let mut non_finite = false;
+    let mut approx_constant = false;
+    // Sin and cos node of each angle, found in one pass (a scan per angle is quadratic in
+    // the size of the graph).
+    let mut trig: BTreeMap<Id, (Option<Id>, Option<Id>)> = BTreeMap::new();
+    for id in (0..g.len()).filter(|&i| reach[i]) {
+        match g.node(id) {
+            Node::Sin(x) => trig.entry(x).or_default().0 = Some(id),
+            Node::Cos(x) => trig.entry(x).or_default().1 = Some(id),
+            _ => {}
+        }
+    }
     for id in (0..g.len()).filter(|&i| reach[i]) {
         if let Some(x) = g.value(id) {
             if !x.is_finite() {
@@ -135,6 +199,7 @@ pub fn lower(
                 continue;
             }
             let n = ident(&const_name(x));
+            approx_constant |= looks_like_std_constant(x);
             let v = f64_tokens(x);
             consts.extend(quote!(let #n: T = ::nalgebra::convert::<f64, T>(#v);));
             names.insert(id, quote!(#n));
@@ -161,9 +226,9 @@ pub fn lower(
                     stem = format!("{base}_{k}");
                 }
                 let arg = expr(g, x, &names);
-                let (sin, cos) = g_sin_cos(g, x);
-                let s_used = sin.is_some_and(|s| reach[s]);
-                let c_used = cos.is_some_and(|c| reach[c]);
+                let (sin, cos) = trig[&x];
+                let s_used = sin.is_some();
+                let c_used = cos.is_some();
                 let sn = ident(&format!("s_{stem}"));
                 let cn = ident(&format!("c_{stem}"));
                 counts.sincos += 1;
@@ -208,21 +273,8 @@ pub fn lower(
         counts,
         joints,
         non_finite,
+        approx_constant,
     }
-}
-
-/// Sin and cos nodes of angle `x`, if the graph has them.
-fn g_sin_cos(g: &Graph, x: Id) -> (Option<Id>, Option<Id>) {
-    let mut s = None;
-    let mut c = None;
-    for id in x..g.len() {
-        match g.node(id) {
-            Node::Sin(a) if a == x => s = Some(id),
-            Node::Cos(a) if a == x => c = Some(id),
-            _ => {}
-        }
-    }
-    (s, c)
 }
 
 fn operands(n: Node) -> Vec<Id> {
@@ -285,5 +337,34 @@ fn inline(g: &Graph, id: Id, names: &BTreeMap<Id, TokenStream>) -> TokenStream {
             quote!(-#x)
         }
         _ => expr(g, id, names),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::looks_like_std_constant;
+
+    #[test]
+    fn rounded_constants_are_recognised_as_clippy_does() {
+        // The numbers the users write, and their negatives (the sign is not part of
+        // the literal clippy reads).
+        for x in [
+            3.14, 1.5708, 0.7854, 2.718, 3.1416, 6.2832, -3.14, 0.70711, 1.41421,
+        ] {
+            assert!(looks_like_std_constant(x), "{x}");
+        }
+        // Exact constants are written by name; ordinary numbers and short ones stay plain.
+        for x in [
+            std::f64::consts::PI,
+            std::f64::consts::FRAC_PI_2,
+            0.4318,
+            1.0,
+            3.1,
+            1.57,
+            0.0156,
+            0.516,
+        ] {
+            assert!(!looks_like_std_constant(x), "{x}");
+        }
     }
 }
