@@ -10,11 +10,33 @@ use crate::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use crate::bench::{Timing, time_per_call};
 
 /// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
+///
+/// ```
+/// use poekin::generated::psm as g;
+///
+/// // yaw, pitch (rad), insertion (m), roll, wrist pitch, wrist yaw, jaw (rad)
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
+/// let t = g::fk_tool(&q); // pose of the jaw bisector `tool` in the base frame (m)
+/// let (t2, j) = g::fk_jacobian_tool(&q); // and its 6x7 space Jacobian, rows [omega; v]
+/// assert_eq!(t, t2);
+/// assert_eq!((j.nrows(), j.ncols()), (6, g::N));
+/// assert_eq!(g::FRAMES[g::DEFAULT_FRAME], "tool");
+/// ```
 pub mod psm {
     include!(concat!(env!("OUT_DIR"), "/psm.rs"));
 }
 
 /// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
+///
+/// ```
+/// use poekin::generated::psm_classic as g;
+///
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+/// let t = g::fk_tool_tip(&q); // measured_cp: tool_tip in the base frame (m)
+/// let t32 = g::fk_tool_tip(&q.map(|x| x as f32)); // the same code in f32
+/// assert!((t.cast::<f32>() - t32).abs().max() < 1e-5);
+/// assert_eq!(g::JOINT_NAMES[2], "insertion");
+/// ```
 pub mod psm_classic {
     include!(concat!(env!("OUT_DIR"), "/psm_classic.rs"));
 }

@@ -33,6 +33,22 @@ pub type Jacobian = nalgebra::DMatrix<f64>;
 
 /// A robot model ready to evaluate. For a model built by `Model::from_file`/`from_source`
 /// (validated), evaluation never panics: bad frames and joint vectors are [`EvalError`]s.
+///
+/// ```
+/// use poekin::{Engine, JacobianKind, Robot};
+///
+/// let psm = Robot::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/psm-spec/psm-classic.toml"))?;
+/// let tip = psm.frame(Some("tool_tip"))?; // the dVRK's measured_cp frame
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+/// let t = psm.fk(tip, &q)?; // 4x4 pose of tool_tip in the base frame (m)
+/// let t_dh = psm.fk_with(Engine::Dh, tip, &q)?; // the same from the DH table
+/// assert!((t - t_dh).abs().max() < 1e-12);
+/// let j = psm.jacobian_with(Engine::Runtime, JacobianKind::Space, tip, &q)?; // 6x6, [omega; v]
+/// assert_eq!(j.shape(), (6, 6));
+/// // A wrong-length joint vector is an error, not a panic.
+/// assert!(psm.fk(tip, &q[..5]).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Robot {
     model: Model,
