@@ -7,10 +7,12 @@
 pub mod batch;
 pub mod bench;
 pub mod cli;
+pub mod compare;
 pub mod dh_eval;
 pub mod error;
 pub mod generated;
 pub mod ik;
+pub mod import;
 pub mod poe;
 pub mod rng;
 pub mod robot;

@@ -5,7 +5,9 @@
 mod bench;
 mod bench_ik;
 mod check;
+mod compare;
 mod ik;
+mod import_dvrk;
 mod lines;
 mod path;
 
@@ -119,6 +121,11 @@ enum Command {
     Path(path::PathArgs),
     /// Benchmark every IK method on seeded reachable targets.
     BenchIk(bench_ik::BenchIkArgs),
+    /// How far two models of one robot disagree (optionally after fitting base and tool).
+    Compare(compare::CompareArgs),
+    /// Import a robot description into a spec (printed on stdout).
+    #[command(subcommand)]
+    Import(import_dvrk::ImportCommand),
 }
 
 /// Entry point of the `poekin` binary.
@@ -188,6 +195,8 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Ik(args) => ik::run(args),
         Command::Path(args) => path::run(args),
         Command::BenchIk(args) => bench_ik::run(args),
+        Command::Import(command) => import_dvrk::run(command),
+        Command::Compare(args) => compare::run(args),
     }
 }
 

@@ -1,0 +1,3 @@
+//! Importers: specs from other robot description formats.
+
+pub mod dvrk;
