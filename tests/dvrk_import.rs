@@ -77,6 +77,7 @@ fn links(src: &Source) -> (bool, Vec<RefLink>, Option<Matrix4<f64>>) {
 
 /// cisst: `if (alpha == ±1.5708) alpha = ±cmnPI_2`; the ideal reading does it for theta and
 /// offset too.
+#[allow(clippy::approx_constant)] // 1.5708 is the dVRK's literal, not an approximation
 fn read(x: f64, exact: bool) -> f64 {
     if exact && x == 1.5708 {
         FRAC_PI_2

@@ -20,7 +20,15 @@ const PSM_PHYSICAL: &str = "yaw=yaw,pitch1=pitch,pitch2=-pitch,pitch3=pitch,inse
 const ECM_PHYSICAL: &str = "yaw=yaw,pitch1=pitch,pitch2=-pitch,pitch3=pitch,insertion=insertion";
 
 /// (shipped spec, arm, tool, coupling, limits, robot): the commands of robots/dvrk/README.md.
-const SHIPPED: &[(&str, &str, Option<&str>, Option<&str>, Option<&str>, &str)] = &[
+type Shipped = (
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    Option<&'static str>,
+    Option<&'static str>,
+    &'static str,
+);
+const SHIPPED: &[Shipped] = &[
     ("ecm.toml", "ECM.json", None, None, None, "ecm"),
     ("ecm-si.toml", "ECM_Si.json", None, None, None, "ecm_si"),
     ("mtml.toml", "MTML.json", None, None, None, "mtml"),

@@ -106,7 +106,7 @@ pub(crate) fn normalized_rotation(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
             index = i;
         }
     }
-    if !(max > 0.0) {
+    if max.is_nan() || max <= 0.0 {
         return None;
     }
     let (r, x, y, z);
@@ -139,7 +139,7 @@ pub(crate) fn normalized_rotation(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
         }
     }
     let n = (r * r + x * x + y * y + z * z).sqrt();
-    if !(n > 0.0) || !n.is_finite() {
+    if !n.is_finite() || n <= 0.0 {
         return None;
     }
     let (r, x, y, z) = (r / n, x / n, y / n, z / n);
@@ -176,6 +176,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // 0.7071 is what the tool files write
     fn rounded_rotation_becomes_orthonormal() {
         // The snake tools' tooltip rotation, written with 4 decimals.
         let s = 0.7071;

@@ -7,7 +7,9 @@ use super::json::Doc;
 use super::read::{self, Convention, DvrkFile, Link};
 use super::{DvrkError, Import, Options, Source, is_name};
 
-/// The right angle as the dVRK files write it.
+/// The right angle as the dVRK files write it (deliberately not `FRAC_PI_2`: it is the
+/// literal that cisst compares with).
+#[allow(clippy::approx_constant)]
 const DVRK_RIGHT_ANGLE: f64 = 1.5708;
 
 enum RowKind {
