@@ -162,6 +162,11 @@ fn bad_files_name_file_element_and_place() {
             "[1, 2]",
             "t.json:1:1: (top level): expected an object, found an array",
         ),
+        ("", "t.json: JSON syntax: the file holds no JSON value"),
+        (
+            "{ \"DH\": { \"convention\": \"modified\", \"links\": [ {} ], \"joints\": [ {} ] } }",
+            "t.json:1:54: DH.joints: both \"links\" and \"joints\" given",
+        ),
         ("{ \"kinematics\": 1 }", "kinematics: unknown field"),
         ("{ \"coupling\": {} }", "DH: no \"DH\" object"),
         (
