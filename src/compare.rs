@@ -2,8 +2,9 @@
 //! random configurations within the joint limits, optionally after fitting the constant base
 //! and tool transforms that best align them.
 //!
-//! The model compared is `T_A(q) ≈ X · T_B(q) · Y`, with `X` the base transform (A's base frame
-//! from B's) and `Y` the tool transform (B's frame to A's), both identity unless fitted. Joints
+//! The model compared is `T_A(q) ≈ X · T_B(q) · Y`, with `X` the base transform (the pose of
+//! B's base frame in A's base frame) and `Y` the tool transform (the pose of A's frame in B's
+//! frame), both identity unless fitted. Joints
 //! are matched by name; the configurations are drawn within the intersection of both models'
 //! limits.
 
@@ -65,11 +66,12 @@ pub struct Comparison {
     pub samples: usize,
     /// Errors before any fit (`X = Y = I`).
     pub raw: Errors,
-    /// Errors after the fit, when one was asked for.
+    /// Errors after the fit, when one was asked for (fitted on, and evaluated over, the same
+    /// configurations).
     pub fitted: Option<Errors>,
-    /// Fitted base transform `X` (A's base frame from B's; m), if fitted.
+    /// Fitted base transform `X`: pose of B's base frame in A's (m), if fitted.
     pub base: Option<Matrix4<f64>>,
-    /// Fitted tool transform `Y` (from B's frame to A's frame; m), if fitted.
+    /// Fitted tool transform `Y`: pose of A's frame in B's frame (m), if fitted.
     pub tool: Option<Matrix4<f64>>,
     /// Levenberg–Marquardt iterations of the fit.
     pub iterations: usize,
