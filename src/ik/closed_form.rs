@@ -24,10 +24,12 @@
 //! subproblem 1 gives wrist yaw. Every branch and every 2π-shifted copy within the limits is
 //! kept, checked by FK (pose error <= 1e-9; a candidate within 1e-6 that misses it through
 //! rounding near the singularity is refined by a short LM run first) and sorted by distance
-//! to q0. At the singularity W = C (PSM: insertion 0.0156 m) the solutions form a continuum;
-//! those with roll = q0's roll (or, failing that, the roll nearest to it on a 32-point grid
-//! that works) are returned. Joints that do not move the frame (the PSM jaw for frame `tool`)
-//! keep q0's value, clamped into their limits.
+//! to q0. Where the construction degenerates (W = C, PSM insertion 0.0156 m; or the
+//! wrist-yaw axis through C, e.g. wrist pitch 0 with the tool tip at the RCM) the solutions
+//! form a continuum and the member nearest q0 is returned (`closed_form/degenerate.rs`);
+//! should the construction still fail at or near such a configuration, [`super::Ik::solve`]
+//! hands over to DLS. Joints that do not move the frame (the PSM jaw for frame `tool`) keep
+//! q0's value, clamped into their limits.
 
 use std::f64::consts::PI;
 
@@ -35,17 +37,25 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use poekin_codegen::model::{Gain, JointKind, Model};
 use poekin_codegen::se3;
 
-use super::log::{
-    Angle, pose_error, rot, subproblem1, subproblem1_sc, subproblem2, subproblem2_sc, subproblem2_z,
-};
+use super::log::{Angle, pose_error, rot, subproblem1_sc, subproblem2_sc, subproblem2_z};
 use super::{Failure, IkError, IkResult, Kinematics, translation};
+
+mod degenerate;
 
 /// Tolerance of the structural checks (m for distances, dimensionless for angles' cosines).
 pub const STRUCTURE_TOL: f64 = 1e-9;
 /// Largest pose error (m and rad) of an accepted solution, checked by FK.
 pub const VERIFY_TOL: f64 = 1e-9;
-/// Slack on the joint limits for computed values (then clamped into the limits).
-const LIMIT_SLACK: f64 = 1e-9;
+/// Slack on the joint limits for computed values (then clamped into the limits and checked
+/// by FK). Near a degenerate configuration rounding moves a solution at a limit by ~1e-7;
+/// the clamped candidate is then polished within the limits, or rejected by the FK check.
+const LIMIT_SLACK: f64 = 1e-6;
+/// Below this distance (m) of the wrist point from C, or of the wrist-yaw axis from C, the
+/// construction degenerates and the solutions are a continuum (handled by `degenerate`).
+const DEGENERATE_TOL: f64 = 1e-12;
+/// Below this distance (m), if the construction found nothing, a member of the continuum is
+/// polished numerically (rounding near the degeneracy), and a failure hands over to DLS.
+const NEAR_TOL: f64 = 1e-7;
 
 /// One effective joint of the six: `theta = gain * q[joint] + offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -438,37 +448,56 @@ impl ClosedForm {
     }
 
     /// The solution nearest `q0` as an [`IkResult`] (`iterations` = 0). Inputs are assumed
-    /// validated (see [`super::Ik::solve`]).
+    /// validated (see [`super::Ik::solve`]). Where the solutions form a continuum (see the
+    /// module documentation) it is the member nearest `q0`.
     pub fn solve<K: Kinematics + ?Sized>(
         &self,
         kin: &K,
         target: &Matrix4<f64>,
         q0: &[f64],
     ) -> IkResult {
+        self.solve_or_handover(kin, target, q0).0
+    }
+
+    /// [`ClosedForm::solve`], and when it failed at or near a degenerate configuration, the
+    /// seed for a numeric solver (the candidate that came nearest, or q0 within the limits).
+    pub(crate) fn solve_or_handover<K: Kinematics + ?Sized>(
+        &self,
+        kin: &K,
+        target: &Matrix4<f64>,
+        q0: &[f64],
+    ) -> (IkResult, Option<Vec<f64>>) {
         let all = self.search(kin, target, q0);
+        let clamped = || -> Vec<f64> {
+            q0.iter()
+                .zip(self.lower.iter().zip(&self.upper))
+                .map(|(x, (l, u))| x.clamp(*l, *u))
+                .collect()
+        };
         let (q, reason, (pe, oe)) = match all.best {
             Some(k) => {
                 let mut found = all.found;
                 (found.swap_remove(k), None, all.errors[k])
             }
             None => {
-                let q: Vec<f64> = q0
-                    .iter()
-                    .zip(self.lower.iter().zip(&self.upper))
-                    .map(|(x, (l, u))| x.clamp(*l, *u))
-                    .collect();
+                let q = clamped();
                 let e = pose_error(&kin.fk(&q), target);
                 (q, Some(all.failure.unwrap_or(Failure::Unreachable)), e)
             }
         };
-        IkResult {
+        let seed = match (reason, all.handover) {
+            (Some(_), true) => Some(all.nearest.unwrap_or_else(clamped)),
+            _ => None,
+        };
+        let r = IkResult {
             q,
             converged: reason.is_none(),
             iterations: 0,
             position_error: pe,
             orientation_error: oe,
             reason,
-        }
+        };
+        (r, seed)
     }
 
     /// Every verified solution within the limits, nearest to `q0` first.
@@ -497,6 +526,8 @@ impl ClosedForm {
             found: Vec::new(),
             errors: Vec::new(),
             degenerate: false,
+            near: false,
+            nearest: None,
             buf: Vec::with_capacity(q0.len()),
         };
         st.run();
@@ -510,8 +541,12 @@ impl ClosedForm {
                 errors: st.errors,
                 best,
                 failure: None,
+                handover: false,
+                nearest: None,
             };
         }
+        let handover = st.degenerate || st.near;
+        let nearest = st.nearest.take().map(|n| n.1);
         // Nothing within the limits: is there a solution without them?
         st.limits = false;
         st.run();
@@ -537,6 +572,8 @@ impl ClosedForm {
             errors: Vec::new(),
             best: None,
             failure: Some(failure),
+            handover,
+            nearest,
         }
     }
 }
@@ -546,6 +583,10 @@ struct Found {
     errors: Vec<(f64, f64)>,
     best: Option<usize>,
     failure: Option<Failure>,
+    /// No solution, and a degenerate or nearly degenerate configuration was met.
+    handover: bool,
+    /// The failed candidate that came nearest (see [`Search::nearest`]).
+    nearest: Option<Vec<f64>>,
 }
 
 const ZERO: Angle = Angle {
@@ -566,6 +607,11 @@ struct Search<'a, K: Kinematics + ?Sized> {
     errors: Vec<(f64, f64)>,
     /// A degenerate configuration was met.
     degenerate: bool,
+    /// A configuration near a degenerate one was met (rounding may defeat the construction).
+    near: bool,
+    /// The candidate with the smallest pose error (m + rad) that failed the check, within
+    /// the limits: the seed of the numeric hand-over.
+    nearest: Option<(f64, Vec<f64>)>,
     /// Scratch joint vector.
     buf: Vec<f64>,
 }
@@ -575,6 +621,8 @@ struct Search<'a, K: Kinematics + ?Sized> {
 struct Copies {
     v: [f64; 4],
     n: usize,
+    /// Bit i: `v[i]` was outside the limits (within the slack) and clamped into them.
+    clamped: u8,
 }
 
 impl<K: Kinematics + ?Sized> Search<'_, K> {
@@ -582,7 +630,11 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     fn copies(&self, k: usize, theta: f64) -> Copies {
         let ax = &self.cf.axes[k];
         let q = (theta - ax.offset) / ax.gain;
-        let mut c = Copies { v: [q; 4], n: 1 };
+        let mut c = Copies {
+            v: [q; 4],
+            n: 1,
+            clamped: 0,
+        };
         if !self.limits {
             return c;
         }
@@ -592,6 +644,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 c.n = 0;
             }
             c.v[0] = q.clamp(lo, hi);
+            c.clamped = u8::from(c.v[0] != q);
             return c;
         }
         let period = 2.0 * PI / ax.gain.abs();
@@ -602,7 +655,11 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             if c.n == 4 {
                 break;
             }
-            c.v[c.n] = (q + s as f64 * period).clamp(lo, hi);
+            let x = q + s as f64 * period;
+            c.v[c.n] = x.clamp(lo, hi);
+            if c.v[c.n] != x {
+                c.clamped |= 1 << c.n;
+            }
             c.n += 1;
         }
         c
@@ -615,46 +672,69 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let y = rt * cf.y0_tool + pt;
         let u6c = rt * cf.u6_tool;
         let rtm = rt * cf.rm.transpose();
-        let mut ws = [Vector3::zeros(); 2];
-        let nw = if cf.a > 0.0 {
-            let cv = cf.c - y;
-            let cp = cv - u6c * u6c.dot(&cv);
-            let l = cp.norm();
-            if l < 1e-12 {
-                self.degenerate = true;
-                return;
-            }
+        if cf.a == 0.0 {
+            self.wrist_point(&y, &y, &u6c, &rtm);
+            return;
+        }
+        // The common normal lies in the plane of the wrist-yaw axis and C: its direction is
+        // C - Y without the component along the axis, unless the axis passes through C.
+        let cv = cf.c - y;
+        let cp = cv - u6c * u6c.dot(&cv);
+        let l = cp.norm();
+        let before = self.found.len();
+        if l >= DEGENERATE_TOL {
             let nh = cp / l;
-            ws[0] = y + nh * cf.a;
-            ws[1] = y - nh * cf.a;
-            2
-        } else {
-            ws[0] = y;
-            1
-        };
+            self.wrist_point(&(y + nh * cf.a), &y, &u6c, &rtm);
+            self.wrist_point(&(y - nh * cf.a), &y, &u6c, &rtm);
+        }
+        if l < DEGENERATE_TOL {
+            // The axis passes through C: the common normal is any direction perpendicular
+            // to it, a continuum of solutions.
+            self.degenerate = true;
+            self.normal_family(&y, &u6c, &rtm, true);
+        } else if l < NEAR_TOL {
+            self.near = true;
+            if self.found.len() == before {
+                // Rounding near the degeneracy: a member of the family seeds the polish.
+                self.normal_family(&y, &u6c, &rtm, false);
+            }
+        }
+    }
+
+    /// The solutions with wrist point `w` (and common-normal foot `y`): insertion, yaw and
+    /// pitch from `w - C`, then the wrist.
+    fn wrist_point(
+        &mut self,
+        w: &Vector3<f64>,
+        y: &Vector3<f64>,
+        u6c: &Vector3<f64>,
+        rtm: &Matrix3<f64>,
+    ) {
+        let cf = self.cf;
+        let y = *y;
         let [a1, a2, a3, a4, a5, a6] = cf.axes;
         let d = a3.u;
         let mut zs = [Vector3::zeros(); 2];
         let mut rw = [(ZERO, ZERO); 2];
-        let mut c = [Copies { v: [0.0; 4], n: 0 }; 6];
-        for w in &ws[..nw] {
-            let dw = w - cf.c;
-            let r = dw.norm();
-            if r <= 1e-9 {
-                self.degenerate = true;
-            }
+        let mut c = [Copies {
+            v: [0.0; 4],
+            n: 0,
+            clamped: 0,
+        }; 6];
+        let before = self.found.len();
+        let dw = w - cf.c;
+        let r = dw.norm();
+        if r >= DEGENERATE_TOL {
             for sigma in [1.0, -1.0] {
-                if r <= 1e-9 {
-                    break;
-                }
                 c[2] = self.copies(2, sigma * r - cf.lambda0);
                 if c[2].n == 0 {
                     continue;
                 }
                 let s = dw * (sigma / r);
-                if cf.a > 0.0 && self.limits {
+                if cf.a > 0.0 && self.limits && r >= NEAR_TOL {
                     // The wrist pitch is fixed up to its sign by the angle between the shaft
-                    // and the common normal: prune the branch if neither sign is in limits.
+                    // and the common normal: prune the branch if neither sign is in limits
+                    // (not near W = C, where rounding blurs the shaft direction).
                     let cos_phi = (y - w).dot(&s) / cf.a;
                     if !cf
                         .pitch_cos
@@ -682,7 +762,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         continue;
                     }
                     let r12 = t1.rot(&a1.u) * t2.rot(&a2.u);
-                    let x = r12.transpose() * rtm;
+                    let x = r12.transpose() * *rtm;
                     let xu6 = x * a6.u;
                     if cf.a > 0.0 {
                         // Roll and wrist pitch at once: R4 R5 maps u6 to x u6 and n0 to the
@@ -713,8 +793,20 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                     }
                 }
             }
-            if r < 1e-7 && cf.a > 0.0 {
-                self.singular_branch(&y, &u6c, &rtm);
+        }
+        if r < DEGENERATE_TOL {
+            self.degenerate = true;
+        }
+        if cf.a == 0.0 {
+            return;
+        }
+        if r < DEGENERATE_TOL {
+            // W = C: the shaft is any direction perpendicular to the wrist-pitch axis.
+            self.shaft_family(&y, u6c, rtm, true);
+        } else if r < NEAR_TOL {
+            self.near = true;
+            if self.found.len() == before {
+                self.shaft_family(&y, u6c, rtm, false);
             }
         }
     }
@@ -747,71 +839,6 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         self.emit(c);
     }
 
-    /// W = C: insertion fixed, yaw/pitch/roll/wrist pitch a one-parameter family; solve with
-    /// the roll fixed (q0's roll first, then a grid over the roll range).
-    fn singular_branch(&mut self, y: &Vector3<f64>, u6c: &Vector3<f64>, rtm: &Matrix3<f64>) {
-        let cf = self.cf;
-        let [a1, a2, a3, a4, a5, a6] = cf.axes;
-        let yc = y - cf.c;
-        if (yc.norm() - cf.a).abs() > 1e-6 * cf.a.max(1e-3) || yc.dot(u6c).abs() > 1e-6 {
-            return;
-        }
-        let mut c = [Copies { v: [0.0; 4], n: 0 }; 6];
-        c[2] = self.copies(2, -cf.lambda0);
-        if c[2].n == 0 {
-            return;
-        }
-        let frame = |e1: Vector3<f64>, e2: Vector3<f64>| {
-            let e1 = e1.normalize();
-            let e2 = (e2 - e1 * e1.dot(&e2)).normalize();
-            Matrix3::from_columns(&[e1, e2, e1.cross(&e2)])
-        };
-        let x = frame(yc, *u6c) * frame(cf.n0, a6.u).transpose();
-        let r6 = x.transpose() * rtm;
-        let Some(th6) = subproblem1(&a6.u, &a5.u, &(r6 * a5.u)) else {
-            return;
-        };
-        c[5] = self.copies(5, th6);
-        if c[5].n == 0 {
-            return;
-        }
-        let j4 = a4.joint;
-        let (lo4, hi4) = (cf.lower[j4], cf.upper[j4]);
-        let before = self.found.len();
-        // q0's roll first, then a grid over the roll range, nearest to q0's roll first.
-        let r0 = self.q0[j4].clamp(lo4, hi4);
-        let mut rolls: Vec<f64> = (0..32)
-            .map(|k| lo4 + (hi4 - lo4) * (k as f64 + 0.5) / 32.0)
-            .collect();
-        rolls.sort_by(|a, b| (a - r0).abs().total_cmp(&(b - r0).abs()));
-        let mut yp = [(0.0, 0.0); 2];
-        for q4 in std::iter::once(r0).chain(rolls) {
-            let th4 = a4.gain * q4 + a4.offset;
-            c[3] = self.copies(3, th4);
-            let r4 = rot(&a4.u, th4);
-            let u5p = r4 * a5.u;
-            let xr = x * r4.transpose();
-            let n = subproblem2(&a1.u, &a2.u, &u5p, &(xr * u5p), &mut yp);
-            for &(th1, th2) in &yp[..n] {
-                c[0] = self.copies(0, th1);
-                c[1] = self.copies(1, th2);
-                let r12 = rot(&a1.u, th1) * rot(&a2.u, th2);
-                let r5 = r12.transpose() * xr;
-                let Some(th5) = subproblem1(&u5p, &a3.u, &(r5 * a3.u)) else {
-                    continue;
-                };
-                c[4] = self.copies(4, th5);
-                if c.iter().any(|x| x.n == 0) {
-                    continue;
-                }
-                self.emit(&c);
-            }
-            if self.found.len() > before {
-                break;
-            }
-        }
-    }
-
     /// Keeps `q` unless it duplicates a solution already found.
     fn push(&mut self, q: &[f64], pe: f64, oe: f64) {
         if !self
@@ -839,31 +866,24 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         for &j in &cf.passive {
             q[j] = self.q0[j].clamp(cf.lower[j], cf.upper[j]);
         }
-        for k in 0..6 {
-            q[cf.axes[k].joint] = c[k].v[0];
-        }
-        let (mut pe, mut oe) = pose_error(&self.kin.fk(&q), self.target);
-        if pe > VERIFY_TOL || oe > VERIFY_TOL {
-            // Near the singularity rounding can leave a true solution just above the
-            // tolerance: refine it numerically (within the limits) and check it again.
-            if !(self.limits && pe < 1e-6 && oe < 1e-6) {
-                return q;
-            }
-            if !super::dls::polish(self.kin, &mut q, self.target, VERIFY_TOL * 0.1) {
-                return q;
-            }
-            (pe, oe) = pose_error(&self.kin.fk(&q), self.target);
-            if pe <= VERIFY_TOL && oe <= VERIFY_TOL {
-                self.push(&q, pe, oe);
-            }
-            return q;
-        }
         let mut idx = [0usize; 6];
+        let mut checked = None;
         loop {
             for k in 0..6 {
                 q[cf.axes[k].joint] = c[k].v[idx[k]];
             }
-            self.push(&q, pe, oe);
+            // A copy moved into the limits is not the same pose: check it like the first.
+            let clamped = (0..6).any(|k| c[k].clamped >> idx[k] & 1 == 1);
+            match checked {
+                Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
+                _ => match self.check(&mut q) {
+                    // Copies share the pose of values that passed as computed (not polished).
+                    Some((pe, oe, false)) if !clamped => checked = Some((pe, oe)),
+                    // The computed values fail: so do their 2π copies.
+                    None if !clamped => return q,
+                    _ => {}
+                },
+            }
             let mut k = 0;
             loop {
                 if k == 6 {
@@ -877,5 +897,31 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 k += 1;
             }
         }
+    }
+
+    /// Checks `q` by FK (polishing it when it misses by rounding) and keeps it if it passes;
+    /// its pose errors (m, rad) then, and whether it was polished.
+    fn check(&mut self, q: &mut Vec<f64>) -> Option<(f64, f64, bool)> {
+        let (mut pe, mut oe) = pose_error(&self.kin.fk(q), self.target);
+        let polished = pe > VERIFY_TOL || oe > VERIFY_TOL;
+        if polished {
+            if self.limits && self.nearest.as_ref().is_none_or(|n| pe + oe < n.0) {
+                self.nearest = Some((pe + oe, q.clone()));
+            }
+            // Near a degenerate configuration rounding can leave a true solution just above
+            // the tolerance: refine it numerically (within the limits) and check it again.
+            if !(self.limits && pe < 1e-6 && oe < 1e-6) {
+                return None;
+            }
+            if !super::dls::polish(self.kin, q, self.target, VERIFY_TOL * 0.1) {
+                return None;
+            }
+            (pe, oe) = pose_error(&self.kin.fk(q), self.target);
+            if pe > VERIFY_TOL || oe > VERIFY_TOL {
+                return None;
+            }
+        }
+        self.push(q, pe, oe);
+        Some((pe, oe, polished))
     }
 }

@@ -162,7 +162,8 @@ pub struct IkResult {
     /// Whether the method's own criterion was met (full pose within tolerance; position only
     /// for gradient descent).
     pub converged: bool,
-    /// Linear solves / gradient steps taken (0 for the closed form), over all restarts.
+    /// Linear solves / gradient steps taken, over all restarts (0 for the closed form, unless
+    /// it handed over to DLS at a degenerate configuration).
     pub iterations: usize,
     /// `|p_target - p(q)|` (m).
     pub position_error: f64,
@@ -271,7 +272,10 @@ pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
 /// A solver and its options.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
-    /// Closed form (the PSM's RCM structure); the solution nearest q0.
+    /// Closed form (the PSM's RCM structure); the solution nearest q0 (where the solutions
+    /// form a continuum, the member nearest q0). Should the construction fail at or near a
+    /// degenerate configuration, DLS (default options) takes over from the closed form's
+    /// nearest candidate; such a result has `iterations > 0`.
     ClosedForm,
     /// Damped least squares / Levenberg–Marquardt on the full pose.
     Dls(DlsOptions),
@@ -501,10 +505,20 @@ impl<K: Kinematics> Ik<K> {
                     .closed
                     .as_ref()
                     .map_err(|m| IkError::Unsupported(m.clone()))?;
-                let mut r = cf.solve(&self.kin, &target, q0);
+                let (mut r, seed) = cf.solve_or_handover(&self.kin, &target, q0);
                 if !r.converged && self.reach.excludes(&translation(&target)) {
                     // Far outside the workspace, whatever the geometry says of the branch.
                     r.reason = Some(Failure::Unreachable);
+                } else if let Some(seed) = seed {
+                    // At or near a degenerate configuration the closed form could not close
+                    // the solution: hand over to DLS from its nearest candidate.
+                    let o = DlsOptions::default();
+                    let d = dls::solve(&self.kin, &mut self.ws, &o, &self.reach, &target, &seed);
+                    if d.converged {
+                        r = d;
+                    } else {
+                        r.iterations = d.iterations;
+                    }
                 }
                 r
             }
