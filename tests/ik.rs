@@ -280,26 +280,35 @@ fn near_singularities() {
 }
 
 #[test]
-fn at_the_singularity_the_closed_form_keeps_q0s_roll() {
+fn at_the_singularity_the_closed_form_returns_the_member_nearest_q0() {
     let (robot, f, mut ik) = solver(SPECS[0].0, SPECS[0].1);
     let q = [0.3, -0.2, 0.0156, 0.7, 0.4, 0.5];
     let t = robot.fk(f, &q).unwrap();
-    // The solutions form a continuum (yaw, pitch, roll and wrist pitch trade off); q0's roll
-    // picks one, the true one when q0 is the true configuration.
+    // The solutions form a continuum (the arm turns about the wrist-pitch axis, which then
+    // passes through the RCM); q0 = q picks q itself.
     let r = ik.solve(&Method::ClosedForm, &t, Some(&q)).unwrap();
-    assert!(r.converged);
+    assert!(r.converged && r.iterations == 0);
     assert!((0..6).all(|j| (r.q[j] - q[j]).abs() < 1e-6), "{:?}", r.q);
-    let q0 = [0.0, 0.0, 0.1, 1.0, 0.0, 0.0];
-    let r = ik.solve(&Method::ClosedForm, &t, Some(&q0)).unwrap();
-    let all = ik.solve_all(&t, Some(&q0)).unwrap();
-    assert!(
-        r.converged && (r.q[3] - 1.0).abs() < 1e-9,
-        "{:?} {all:?}",
-        r.q
-    );
-    // With roll 0 the joint limits leave no solution; the nearest roll that has one is used.
-    let r = ik.solve(&Method::ClosedForm, &t, None).unwrap();
-    assert!(r.converged && r.q[3] > 0.0 && r.q[3] < 1.0, "{:?}", r.q);
+    // From elsewhere: a member at least as near q0 as q (q is one of them).
+    let dist =
+        |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum() };
+    let mut rng = Rng(17);
+    for q0 in [vec![0.0, 0.0, 0.1, 1.0, 0.0, 0.0], ik.default_q0()]
+        .into_iter()
+        .chain((0..20).map(|_| rng.q_within_limits(&robot)))
+    {
+        let r = ik.solve(&Method::ClosedForm, &t, Some(&q0)).unwrap();
+        assert!(r.converged && r.iterations == 0, "q0 {q0:?}: {r:?}");
+        assert!(r.position_error <= 1e-9 && r.orientation_error <= 1e-9);
+        assert_within(&ik, &r, "singular");
+        let d = max_diff(&dyn4(&robot.fk(f, &r.q).unwrap()), &dyn4(&t));
+        assert!(d < 1e-9, "q0 {q0:?}: off by {d:e}");
+        assert!(
+            dist(&r.q, &q0) <= dist(&q, &q0) + 1e-6,
+            "q0 {q0:?}: {:?} farther than {q:?}",
+            r.q
+        );
+    }
 }
 
 #[test]
