@@ -527,6 +527,7 @@ impl ClosedForm {
             errors: Vec::new(),
             degenerate: false,
             near: false,
+            probing: false,
             nearest: None,
             buf: Vec::with_capacity(q0.len()),
         };
@@ -609,6 +610,9 @@ struct Search<'a, K: Kinematics + ?Sized> {
     degenerate: bool,
     /// A configuration near a degenerate one was met (rounding may defeat the construction).
     near: bool,
+    /// Collecting candidates without the FK check (a family's members are exact by
+    /// construction; the member finally kept is checked).
+    probing: bool,
     /// The candidate with the smallest pose error (m + rad) that failed the check, within
     /// the limits: the seed of the numeric hand-over.
     nearest: Option<(f64, Vec<f64>)>,
@@ -874,6 +878,9 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             }
             // A copy moved into the limits is not the same pose: check it like the first.
             let clamped = (0..6).any(|k| c[k].clamped >> idx[k] & 1 == 1);
+            if self.probing {
+                checked = Some((0.0, 0.0));
+            }
             match checked {
                 Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
                 _ => match self.check(&mut q) {

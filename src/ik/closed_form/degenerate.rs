@@ -147,7 +147,9 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         }
         // Distance to q0 of the nearest solution at psi (infinite when none), discarding them.
         let probe = |st: &mut Self, psi: f64| -> f64 {
+            st.probing = true;
             st.member(fam, &dir(psi));
+            st.probing = false;
             let d = st.found[before..]
                 .iter()
                 .map(|q| {
