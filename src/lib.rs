@@ -8,6 +8,7 @@ pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod dh_eval;
+pub mod dynamics;
 pub mod error;
 pub mod generated;
 pub mod ik;

@@ -13,6 +13,7 @@
 pub mod angle;
 pub mod config;
 pub mod dh;
+pub mod dynamics_spec;
 pub mod emit;
 pub mod error;
 pub mod fold;

@@ -165,6 +165,8 @@ pub struct Model {
     pub default_frame: usize,
     /// DH model, if the spec has one.
     pub dh: Option<Dh>,
+    /// Inertial and actuator data, if the spec has a `[dynamics]` section.
+    pub dynamics: Option<crate::dynamics_spec::Dynamics>,
 }
 
 impl Model {
@@ -411,6 +413,17 @@ impl Builder<'_> {
                 );
             }
         };
+        let dynamics = match &raw.dynamics {
+            Some(d) => Some(crate::dynamics_spec::build(
+                d,
+                self.file,
+                self.source,
+                &joints,
+                &screws,
+                &frames,
+            )?),
+            None => None,
+        };
         Ok(Model {
             robot,
             description: raw.description,
@@ -420,6 +433,7 @@ impl Builder<'_> {
             frames,
             default_frame,
             dh,
+            dynamics,
         })
     }
 

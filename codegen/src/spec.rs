@@ -132,6 +132,9 @@ pub struct RawSpec {
     /// Denavit–Hartenberg model.
     #[serde(default)]
     pub dh: Option<RawDh>,
+    /// Inertial and actuator data (see [`crate::dynamics_spec`]).
+    #[serde(default)]
+    pub dynamics: Option<crate::dynamics_spec::RawDynamics>,
 }
 
 /// `[[joints]]`.
