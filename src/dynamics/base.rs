@@ -114,9 +114,9 @@ impl DynamicModel {
                 }
             })
             .collect();
-        for j in 0..p {
-            if scale[j] > 0.0 {
-                w.column_mut(j).scale_mut(1.0 / scale[j]);
+        for (j, &c) in scale.iter().enumerate() {
+            if c > 0.0 {
+                w.column_mut(j).scale_mut(1.0 / c);
             } else {
                 w.column_mut(j).fill(0.0);
             }
