@@ -223,6 +223,26 @@ fn bad_dynamic_data_is_refused_with_its_place() {
             "d.toml:332:22: dynamics.coupling.joints[1]: joint \"motor_5\" listed twice",
         ),
         (
+            "frame = \"L_20\"",
+            "frame = \"L_1\"",
+            "d.toml:225:9: dynamics.bodies[1].frame: frame \"L_1\" already carries dynamics.bodies[0]",
+        ),
+        (
+            "inertia_about = \"com\"",
+            "inertia_about = \"centre\"",
+            "d.toml:221:17: dynamics.bodies[0].inertia_about: unknown variant `centre`, expected `com` or `origin`",
+        ),
+        (
+            "friction = { coulomb = 0.3, viscous = 0.25, offset = -0.05 }",
+            "",
+            "d.toml:287:9: dynamics.axes[1]: an axis entry needs at least one of friction, armature, spring",
+        ),
+        (
+            "measured = [\"wrist_pitch\", \"wrist_yaw\", \"jaw\"]",
+            "measured = [\"wrist_pitch\"]",
+            "d.toml:333:12: dynamics.coupling.measured: 1 names for 3 joints",
+        ),
+        (
             "gravity = [0, 0, -9.81]",
             "gravity = [0, 0]",
             "d.toml:211:11: dynamics.gravity",
