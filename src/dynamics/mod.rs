@@ -69,6 +69,9 @@ pub enum DynamicsError {
     /// The spec has no `[dynamics.coupling]`.
     #[error("spec of {0} has no [dynamics.coupling]")]
     NoCoupling(String),
+    /// The coupling matrix is singular (only possible for a model not built from a spec).
+    #[error("coupling matrix of {0} is singular")]
+    SingularCoupling(String),
 }
 
 /// One screw occurrence of the kinematic tree: node `k` moves relative to its parent by
@@ -303,8 +306,14 @@ impl DynamicModel {
     pub fn joints_from_measured(&self, measured: &[f64]) -> Result<DVector<f64>, DynamicsError> {
         let c = self.coupling_checked(measured, "measured")?;
         let sub = DVector::from_iterator(c.joints.len(), c.joints.iter().map(|&j| measured[j]));
-        // Invertibility is checked when the spec is loaded.
-        let x = c.matrix.clone().lu().solve(&sub).unwrap_or(sub);
+        // Invertibility is checked when a spec is loaded; a hand-built model may still hold a
+        // singular matrix.
+        let x = c
+            .matrix
+            .clone()
+            .lu()
+            .solve(&sub)
+            .ok_or_else(|| DynamicsError::SingularCoupling(self.robot.clone()))?;
         let mut q = DVector::from_column_slice(measured);
         for (k, &j) in c.joints.iter().enumerate() {
             q[j] = x[k];
