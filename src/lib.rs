@@ -9,6 +9,7 @@ pub mod bench;
 pub mod cli;
 pub mod compare;
 pub mod dh_eval;
+pub mod dynamics;
 pub mod error;
 pub mod generated;
 pub mod ik;
