@@ -91,6 +91,10 @@ pub enum SpecErrorKind {
     /// A parent chain loops back on itself.
     #[error("parent cycle: {0}")]
     Cycle(String),
+    /// The spec is beyond one of the documented limits (`codegen/src/validate.rs`: size,
+    /// counts, name length, magnitude of numbers).
+    #[error("{0}")]
+    Limit(String),
     /// Any other inconsistency, stated in full.
     #[error("{0}")]
     Invalid(String),

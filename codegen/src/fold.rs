@@ -33,7 +33,12 @@ pub struct Link {
 
 /// The chain of `frame` with every foldable planar group folded.
 pub fn chain(model: &Model, frame: usize) -> Vec<Link> {
-    let path = &model.frames[frame].path;
+    links(model, &model.frames[frame].path)
+}
+
+/// The links of the screws `path` (indices into [`Model::screws`], base side first) with every
+/// foldable planar group folded.
+pub fn links(model: &Model, path: &[usize]) -> Vec<Link> {
     let links: Vec<Link> = path
         .iter()
         .map(|&i| {

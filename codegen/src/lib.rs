@@ -20,6 +20,7 @@ pub mod model;
 pub mod se3;
 pub mod sha256;
 pub mod spec;
+pub mod validate;
 
 pub use config::{Config, Error, SpecSource, compile_specs, generate_to_string};
 pub use error::{Location, SpecError, SpecErrorKind};

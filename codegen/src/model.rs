@@ -17,6 +17,7 @@ pub use crate::error::{Location, SpecError, SpecErrorKind};
 use crate::se3;
 use crate::spec::{self, RawAngle, RawDrive, RawSpec};
 pub use crate::spec::{DhConvention, DhKind, JointKind};
+use crate::validate;
 
 /// Tolerance on `|omega| = 1`, `omega · v = 0` (revolute), `|omega| = 0` and `|v| = 1`
 /// (prismatic). Spec values are decimals of exact unit vectors, so 1e-9 admits 9+ digit input
@@ -168,21 +169,17 @@ pub struct Model {
 }
 
 impl Model {
-    /// Reads and validates a spec file.
+    /// Reads and validates a spec file (at most [`validate::MAX_SPEC_BYTES`] of UTF-8).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Model, SpecError> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let source = std::fs::read_to_string(path).map_err(|e| SpecError {
-            file: file.clone(),
-            field: String::new(),
-            location: None,
-            kind: SpecErrorKind::Io(e.to_string()),
-        })?;
-        Model::from_source(&source, &file)
+        let source = validate::read_spec(path)?;
+        Model::from_source(&source, &path.display().to_string())
     }
 
-    /// Validates spec text; `file` names it in error messages.
+    /// Validates spec text; `file` names it in error messages. A leading UTF-8 byte-order mark
+    /// is ignored; text beyond [`validate::MAX_SPEC_BYTES`] is refused.
     pub fn from_source(source: &str, file: &str) -> Result<Model, SpecError> {
+        let source = validate::source_text(source, file)?;
         let raw = spec::parse(source, file)?;
         Builder { file, source }.build(raw)
     }
@@ -256,30 +253,36 @@ impl Builder<'_> {
     }
 
     fn name(&self, field: &str, n: &Spanned<String>) -> Res<String> {
-        let s = n.get_ref();
-        let mut chars = s.chars();
-        let ok = matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
-            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-        if !ok {
-            return self.err(field, Some(n.span()), SpecErrorKind::InvalidName(s.clone()));
+        match validate::name_problem(n.get_ref()) {
+            Some(kind) => self.err(field, Some(n.span()), kind),
+            None => Ok(n.get_ref().clone()),
         }
-        Ok(s.clone())
     }
 
+    /// A number of the spec: finite and within [`validate::MAX_MAGNITUDE`].
     fn finite(&self, field: &str, span: std::ops::Range<usize>, x: f64) -> Res<f64> {
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            self.err(field, Some(span), SpecErrorKind::NotFinite(x))
+        match validate::number_problem(x) {
+            Some(kind) => self.err(field, Some(span), kind),
+            None => Ok(x),
         }
+    }
+
+    /// A count of the spec within its limit.
+    fn limit(&self, field: &str, what: &str, n: usize, max: usize, constant: &str) -> Res<()> {
+        validate::count(what, n, max, constant)
+            .or_else(|m| self.err(field, None, SpecErrorKind::Limit(m)))
     }
 
     fn angle(&self, field: &str, a: &Option<Spanned<RawAngle>>, allow_expr: bool) -> Res<Angle> {
         let Some(a) = a else { return Ok(Angle::ZERO) };
         match a.get_ref() {
             RawAngle::Number(x) => Ok(Angle::from_rad(self.finite(field, a.span(), *x)?)),
-            RawAngle::Expr(e) if allow_expr => Angle::parse(e)
-                .or_else(|m| self.err(field, Some(a.span()), SpecErrorKind::Invalid(m))),
+            RawAngle::Expr(e) if allow_expr => {
+                let angle = Angle::parse(e)
+                    .or_else(|m| self.err(field, Some(a.span()), SpecErrorKind::Invalid(m)))?;
+                self.finite(field, a.span(), angle.rad)?;
+                Ok(angle)
+            }
             RawAngle::Expr(e) => self.err(
                 field,
                 Some(a.span()),
@@ -290,6 +293,11 @@ impl Builder<'_> {
 
     fn matrix(&self, field: &str, m: &Spanned<[[f64; 4]; 4]>) -> Res<Matrix4<f64>> {
         let r = m.get_ref();
+        for (i, row) in r.iter().enumerate() {
+            for (j, x) in row.iter().enumerate() {
+                self.finite(&format!("{field}[{i}][{j}]"), m.span(), *x)?;
+            }
+        }
         let t = Matrix4::from_fn(|i, j| r[i][j]);
         se3::check_se3(&t, SE3_TOL)
             .or_else(|e| self.err(field, Some(m.span()), SpecErrorKind::NotSe3(e)))?;
@@ -314,6 +322,13 @@ impl Builder<'_> {
                 ),
             );
         }
+        validate::count(
+            "joints in one drive",
+            d.get_ref().len(),
+            validate::MAX_DRIVE_TERMS,
+            "MAX_DRIVE_TERMS",
+        )
+        .or_else(|m| self.err(field, Some(d.span()), SpecErrorKind::Limit(m)))?;
         let mut out = Vec::new();
         for (name, gain) in spec::drive_entries(d.get_ref()) {
             let entry = format!("{field}.{}", spec::key_segment(name.get_ref()));
@@ -336,6 +351,18 @@ impl Builder<'_> {
                     SpecErrorKind::Invalid(
                         "gain 0: remove the joint from the drive instead".into(),
                     ),
+                );
+            }
+            if g.abs() < validate::MIN_GAIN {
+                return self.err(
+                    entry,
+                    Some(gain.span()),
+                    SpecErrorKind::Limit(format!(
+                        "|gain| = {:e} is below {:e} (MIN_GAIN): the joint would have to move \
+                         by more than MAX_MAGNITUDE per unit of the axis",
+                        g.abs(),
+                        validate::MIN_GAIN
+                    )),
                 );
             }
             if joints[joint].kind != kind {
@@ -368,6 +395,41 @@ impl Builder<'_> {
             );
         }
         let robot = self.name("robot", &raw.robot)?;
+        if let Some(kind) = validate::robot_name_problem(&robot) {
+            return self.err("robot", Some(raw.robot.span()), kind);
+        }
+        // Counts first: everything after is at worst quadratic in them.
+        self.limit(
+            "joints",
+            "joints",
+            raw.joints.len(),
+            validate::MAX_JOINTS,
+            "MAX_JOINTS",
+        )?;
+        self.limit(
+            "screws",
+            "screws",
+            raw.screws.len(),
+            validate::MAX_SCREWS,
+            "MAX_SCREWS",
+        )?;
+        self.limit(
+            "frames",
+            "frames",
+            raw.frames.len(),
+            validate::MAX_FRAMES,
+            "MAX_FRAMES",
+        )?;
+        if let Some(dh) = &raw.dh {
+            let n = dh.rows.len();
+            self.limit(
+                "dh.rows",
+                "DH rows",
+                n,
+                validate::MAX_DH_ROWS,
+                "MAX_DH_ROWS",
+            )?;
+        }
         let joints = self.joints(&raw)?;
         let mut screws = self.screws(&raw, &joints)?;
         let mut frames = self.frames(&raw, &screws)?;
@@ -375,6 +437,21 @@ impl Builder<'_> {
             Some(d) => Some(self.dh(d, &joints, &mut screws, &mut frames)?),
             None => None,
         };
+        self.limit(
+            "frames",
+            "frames with those derived from DH rows",
+            frames.len(),
+            validate::MAX_FRAMES,
+            "MAX_FRAMES",
+        )?;
+        self.limit(
+            "screws",
+            "screws with those derived from DH rows",
+            screws.len(),
+            validate::MAX_SCREWS,
+            "MAX_SCREWS",
+        )?;
+        self.generated_names(&raw, &joints, &frames)?;
         if frames.is_empty() {
             return self.err(
                 "frames",
@@ -421,6 +498,61 @@ impl Builder<'_> {
             default_frame,
             dh,
         })
+    }
+
+    /// Names that would collide in generated code: joints differing only in case (both
+    /// become `q_<name>`), frames whose functions share a name (with each other or with a
+    /// dispatcher). Checked here so that `check` refuses what `gen` could not emit.
+    fn generated_names(&self, raw: &RawSpec, joints: &[Joint], frames: &[Frame]) -> Res<()> {
+        if let Some(c) = validate::case_clash(joints.iter().map(|j| j.name.as_str())) {
+            let first = c.first.unwrap_or_default();
+            return self.err(
+                format!("joints[{}].name", c.second),
+                Some(raw.joints[c.second].name.span()),
+                SpecErrorKind::Invalid(format!(
+                    "joint names {:?} (joints[{first}]) and {:?} differ only in case: both become \
+                     the variable `q_{}` in generated code",
+                    joints[first].name, joints[c.second].name, c.ident
+                )),
+            );
+        }
+        let Some(c) = validate::function_clash(frames.iter().map(|f| f.name.as_str())) else {
+            return Ok(());
+        };
+        // Where a frame is written: its [[frames]] entry, or the DH row it is derived from.
+        let place = |k: usize| -> (String, Option<std::ops::Range<usize>>) {
+            if let Some(f) = raw
+                .frames
+                .get(k)
+                .filter(|_| frames[k].origin == Origin::Spec)
+            {
+                return (format!("frames[{k}].name"), Some(f.name.span()));
+            }
+            let rows = raw.dh.as_ref().map_or(&[][..], |d| &d.rows[..]);
+            match rows
+                .iter()
+                .position(|r| r.name.get_ref() == &frames[k].name)
+            {
+                Some(i) => (format!("dh.rows[{i}].name"), Some(rows[i].name.span())),
+                None => (String::new(), None),
+            }
+        };
+        let (field, span) = place(c.second);
+        let b = &frames[c.second].name;
+        let message = match c.first {
+            Some(first) => format!(
+                "frames {:?} ({}) and {b:?} both generate the function `{}`; rename one",
+                frames[first].name,
+                place(first).0.trim_end_matches(".name"),
+                c.ident
+            ),
+            None => format!(
+                "frame {b:?} would generate the function `{}`, the name of the generated \
+                 dispatcher over all frames; rename the frame",
+                c.ident
+            ),
+        };
+        self.err(field, span, SpecErrorKind::Invalid(message))
     }
 
     fn joints(&self, raw: &RawSpec) -> Res<Vec<Joint>> {
@@ -611,27 +743,18 @@ impl Builder<'_> {
             };
             parents.push(p);
         }
-        for i in 0..raw.frames.len() {
-            let mut seen = vec![i];
-            let mut cur = i;
-            while let Some(p) = parents[cur] {
-                if seen.contains(&p) {
-                    seen.push(p);
-                    let cycle = seen
-                        .iter()
-                        .map(|&k| raw.frames[k].name.get_ref().as_str())
-                        .collect::<Vec<_>>()
-                        .join(" -> ");
-                    let span = raw.frames[i].parent.as_ref().map(|s| s.span());
-                    return self.err(
-                        format!("frames[{i}].parent"),
-                        span,
-                        SpecErrorKind::Cycle(cycle),
-                    );
-                }
-                seen.push(p);
-                cur = p;
-            }
+        if let Some((i, seen)) = validate::find_cycle(&parents) {
+            let cycle = seen
+                .iter()
+                .map(|&k| raw.frames[k].name.get_ref().as_str())
+                .collect::<Vec<_>>()
+                .join(" -> ");
+            let span = raw.frames[i].parent.as_ref().map(|s| s.span());
+            return self.err(
+                format!("frames[{i}].parent"),
+                span,
+                SpecErrorKind::Cycle(cycle),
+            );
         }
         // Every frame's own screws, resolved before any path is composed from them.
         let mut own: Vec<Vec<usize>> = Vec::new();
@@ -673,8 +796,10 @@ impl Builder<'_> {
             // A screw repeated on the path is reported at its second occurrence, by the frame
             // whose own list holds it (an ancestor's repeat is reported by that ancestor).
             let inherited = path.len() - own[i].len();
+            let mut on_path: std::collections::HashSet<usize> =
+                path[..inherited].iter().copied().collect();
             for (j, &s) in own[i].iter().enumerate() {
-                if path[..inherited + j].contains(&s) {
+                if !on_path.insert(s) {
                     return self.err(
                         format!("{f}.screws[{j}]"),
                         fr.screws.get_ref().get(j).map(|n| n.span()),
@@ -835,25 +960,18 @@ impl Builder<'_> {
                 }
             }
         }
-        for (i, parent_name) in parent_names.iter().enumerate() {
-            let mut seen = vec![i];
-            let mut cur = i;
-            while let Some(p) = rows[cur].parent {
-                seen.push(p);
-                if p == i || seen[..seen.len() - 1].contains(&p) {
-                    let cycle = seen
-                        .iter()
-                        .map(|&k| rows[k].name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(" -> ");
-                    return self.err(
-                        format!("dh.rows[{i}].parent"),
-                        Some(parent_name.span()),
-                        SpecErrorKind::Cycle(cycle),
-                    );
-                }
-                cur = p;
-            }
+        let row_parents: Vec<Option<usize>> = rows.iter().map(|r| r.parent).collect();
+        if let Some((i, seen)) = validate::find_cycle(&row_parents) {
+            let cycle = seen
+                .iter()
+                .map(|&k| rows[k].name.as_str())
+                .collect::<Vec<_>>()
+                .join(" -> ");
+            return self.err(
+                format!("dh.rows[{i}].parent"),
+                Some(parent_names[i].span()),
+                SpecErrorKind::Cycle(cycle),
+            );
         }
         let dh = Dh {
             convention: conv,

@@ -106,6 +106,66 @@ pub fn drive_entries(d: &RawDrive) -> Vec<(&Spanned<String>, &Spanned<f64>)> {
 /// A 3-vector whose entries keep their place in the file.
 pub type RawVec3 = [Spanned<f64>; 3];
 
+/// An array of exactly `N` entries. serde's `[T; N]` reads the first `N` entries of a longer
+/// TOML array and silently ignores the rest; this refuses both lengths that are wrong.
+struct Exact<T, const N: usize>([T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor<T, const N: usize>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>, const N: usize> serde::de::Visitor<'de> for Visitor<T, N> {
+            type Value = Exact<T, N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "an array of length {N}")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut items = Vec::with_capacity(N);
+                while items.len() < N {
+                    match seq.next_element()? {
+                        Some(x) => items.push(x),
+                        None => return Err(serde::de::Error::invalid_length(items.len(), &self)),
+                    }
+                }
+                let mut extra = 0;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    extra += 1;
+                }
+                if extra > 0 {
+                    return Err(serde::de::Error::invalid_length(N + extra, &self));
+                }
+                items
+                    .try_into()
+                    .map(Exact)
+                    .map_err(|_| serde::de::Error::invalid_length(N, &self))
+            }
+        }
+        d.deserialize_seq(Visitor(std::marker::PhantomData))
+    }
+}
+
+/// `omega`, `v`: exactly 3 numbers.
+fn vec3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Spanned<RawVec3>, D::Error> {
+    let s = Spanned::<Exact<Spanned<f64>, 3>>::deserialize(d)?;
+    let span = s.span();
+    Ok(Spanned::new(span, s.into_inner().0))
+}
+
+/// `home`, `transform`: exactly 4 rows of exactly 4 numbers.
+fn mat4<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Spanned<[[f64; 4]; 4]>, D::Error> {
+    let s = Spanned::<Exact<Exact<f64, 4>, 4>>::deserialize(d)?;
+    let span = s.span();
+    Ok(Spanned::new(span, s.into_inner().0.map(|row| row.0)))
+}
+
+fn opt_mat4<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<Spanned<[[f64; 4]; 4]>>, D::Error> {
+    mat4(d).map(Some)
+}
+
 /// Top level of a spec file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -163,8 +223,10 @@ pub struct RawScrew {
     /// revolute or prismatic.
     pub kind: Spanned<JointKind>,
     /// Angular part, space frame, home configuration (every theta = 0).
+    #[serde(deserialize_with = "vec3")]
     pub omega: Spanned<RawVec3>,
     /// Linear part (m), space frame, home configuration.
+    #[serde(deserialize_with = "vec3")]
     pub v: Spanned<RawVec3>,
     /// `theta = sum gain * q_joint + offset`.
     pub drive: Spanned<RawDrive>,
@@ -186,6 +248,7 @@ pub struct RawFrame {
     pub screws: Spanned<Vec<Spanned<String>>>,
     /// Home pose M of this frame in the space frame when every theta on its path is 0, which is
     /// q = 0 unless a screw on the path has an offset (4x4, row-major, m).
+    #[serde(deserialize_with = "mat4")]
     pub home: Spanned<[[f64; 4]; 4]>,
 }
 
@@ -228,7 +291,7 @@ pub struct RawDhRow {
     #[serde(default)]
     pub drive: Option<Spanned<RawDrive>>,
     /// Constant 4x4 transform from the parent (fixed rows only, instead of a/alpha/d/theta).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "opt_mat4")]
     pub transform: Option<Spanned<[[f64; 4]; 4]>>,
 }
 

@@ -19,8 +19,8 @@ pub(crate) struct BenchIkArgs {
     /// Output frame (default: the spec's default_frame).
     #[arg(long)]
     pub frame: Option<String>,
-    /// Number of targets.
-    #[arg(long, default_value_t = 10_000)]
+    /// Number of targets (at most 1000000).
+    #[arg(long, default_value_t = 10_000, value_parser = super::bounded(1, super::MAX_COUNT))]
     pub targets: usize,
     /// Seed of the target configurations.
     #[arg(long, default_value_t = 1)]

@@ -1,13 +1,13 @@
 //! `poekin ik`: inverse kinematics of one target (`--target`) or of every stdin line.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::ValueEnum;
 use nalgebra::Matrix4;
 use serde_json::{Value, json};
 
-use super::lines::{compiled_for, parse_q, q_of_line};
+use super::lines::{compiled_for, each_line, parse_q, q_of_line};
 use crate::Robot;
 use crate::ik::{
     DlsOptions, GdOptions, GeneratedKinematics, Ik, IkResult, Kinematics, Method, RobotKinematics,
@@ -38,11 +38,11 @@ pub(crate) struct SolverArgs {
     /// joints that do not move the frame, such as the PSM jaw for frame `tool`).
     #[arg(long, allow_hyphen_values = true)]
     pub q0: Option<String>,
-    /// Iteration cap (dls: per attempt, default 100; gd: default 10000).
-    #[arg(long)]
+    /// Iteration cap (dls: per attempt, default 100; gd: default 10000; at most 1000000).
+    #[arg(long, value_parser = super::bounded(0, super::MAX_ITERATIONS))]
     pub max_iterations: Option<usize>,
-    /// dls: random restarts after a failed attempt (default 8).
-    #[arg(long)]
+    /// dls: random restarts after a failed attempt (default 8; at most 1000).
+    #[arg(long, value_parser = super::bounded(0, super::MAX_RESTARTS))]
     pub restarts: Option<usize>,
     /// dls: start from the closed-form solution nearest q0 when there is one.
     #[arg(long)]
@@ -239,8 +239,30 @@ pub(crate) fn target_of_line(v: &Value) -> Result<Matrix4<f64>, String> {
     Ok(t)
 }
 
-/// The JSON answer of one result.
-pub(crate) fn result_json(r: &IkResult) -> Value {
+/// Farthest target from the base (m): far beyond any arm, and small enough that every error
+/// the solvers compute stays finite (a target 1e308 m away overflows them to infinity).
+pub(crate) const MAX_TARGET_DISTANCE: f64 = poekin_codegen::validate::MAX_MAGNITUDE;
+
+/// Refuses a target farther than [`MAX_TARGET_DISTANCE`] from the base.
+pub(crate) fn check_target_distance(t: &Matrix4<f64>) -> Result<(), String> {
+    let d = (t[(0, 3)].powi(2) + t[(1, 3)].powi(2) + t[(2, 3)].powi(2)).sqrt();
+    if d.is_nan() || d > MAX_TARGET_DISTANCE {
+        return Err(format!(
+            "target position is {d:e} m from the base; at most {MAX_TARGET_DISTANCE:e} m is accepted"
+        ));
+    }
+    Ok(())
+}
+
+/// The JSON answer of one result; non-finite numbers (which JSON would print as `null`) are an
+/// error.
+pub(crate) fn result_json(r: &IkResult) -> Result<Value, String> {
+    let numbers = r.q.iter().chain([&r.position_error, &r.orientation_error]);
+    if let Some(x) = numbers.into_iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "internal error: the solver produced a non-finite number ({x}) for this target"
+        ));
+    }
     let mut v = json!({
         "q": r.q,
         "converged": r.converged,
@@ -251,7 +273,7 @@ pub(crate) fn result_json(r: &IkResult) -> Value {
     if let Some(reason) = r.reason {
         v["reason"] = json!(reason.as_str());
     }
-    v
+    Ok(v)
 }
 
 pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
@@ -262,8 +284,9 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
         return Err("--all needs the closed form (--method closed-form)".into());
     }
     let mut answer = |t: Matrix4<f64>, q0: Option<Vec<f64>>| -> Result<(Value, bool), String> {
+        check_target_distance(&t)?;
         let r = solver.solve(&t, q0.as_deref())?;
-        let mut v = result_json(&r);
+        let mut v = result_json(&r)?;
         if all {
             let q0 = q0.or_else(|| solver.q0.clone());
             let sols = solver
@@ -293,11 +316,12 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
             }
         }
         None => {
-            for (n, line) in std::io::stdin().lock().lines().enumerate() {
+            let mut written = true;
+            each_line(&mut std::io::stdin().lock(), |n, line| {
                 let res = match line {
-                    Err(e) => Err(format!("line {}: cannot read: {e}", n + 1)),
-                    Ok(l) if l.trim().is_empty() => continue,
-                    Ok(l) => serde_json::from_str::<Value>(&l)
+                    Err(e) => Err(format!("line {n}: {e}")),
+                    Ok(l) if l.trim().is_empty() => return true,
+                    Ok(l) => serde_json::from_str::<Value>(l)
                         .map_err(|e| format!("not JSON: {e}"))
                         .and_then(|v| {
                             let t = target_of_line(&v)?;
@@ -308,11 +332,13 @@ pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
                             Ok((t, q0))
                         })
                         .and_then(|(t, q0)| answer(t, q0))
-                        .map_err(|e| format!("line {}: {e}", n + 1)),
+                        .map_err(|e| format!("line {n}: {e}")),
                 };
-                if !emit(res, &mut out) {
-                    return Ok(ExitCode::from(1));
-                }
+                written = emit(res, &mut out);
+                written
+            });
+            if !written {
+                return Ok(ExitCode::from(1));
             }
         }
     }

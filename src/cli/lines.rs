@@ -1,6 +1,6 @@
 //! One query per `--q` or per JSON line on stdin, one JSON line out per query.
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::process::ExitCode;
 
 use serde_json::{Value, json};
@@ -56,13 +56,94 @@ pub(crate) fn rows_json(
     Ok(Value::Array(out))
 }
 
+/// Longest input line (bytes): a line is one query of a few hundred bytes, so anything much
+/// longer is refused without being held in memory.
+pub(crate) const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Calls `f(n, line)` for every line of `input` (1-based `n`) until it returns `false` or the
+/// input ends. Lines lose their `\n` or `\r\n`, the first a UTF-8 byte-order mark. A line that
+/// is not UTF-8 or longer than [`MAX_LINE_BYTES`] is an `Err` for that line (and reading goes
+/// on); a read error (stdin is a directory, a broken device) is one `Err`, then reading stops,
+/// since the same error would repeat forever.
+pub(crate) fn each_line(
+    input: &mut impl BufRead,
+    mut f: impl FnMut(usize, Result<&str, String>) -> bool,
+) {
+    let mut buf = Vec::new();
+    for n in 1.. {
+        buf.clear();
+        let read = input
+            .by_ref()
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf);
+        match read {
+            Ok(0) => return,
+            Ok(_) => {}
+            Err(e) => {
+                f(n, Err(format!("cannot read input: {e}; stopped reading")));
+                return;
+            }
+        }
+        let line = if buf.len() > MAX_LINE_BYTES && buf.last() != Some(&b'\n') {
+            if let Err(e) = skip_line(input) {
+                f(n, Err(format!("cannot read input: {e}; stopped reading")));
+                return;
+            }
+            Err(format!("line longer than {MAX_LINE_BYTES} bytes; skipped"))
+        } else {
+            let mut bytes = buf.strip_suffix(b"\n").unwrap_or(&buf);
+            bytes = bytes.strip_suffix(b"\r").unwrap_or(bytes);
+            if n == 1 {
+                bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+            }
+            std::str::from_utf8(bytes).map_err(|e| {
+                format!(
+                    "not UTF-8 text: invalid byte 0x{:02x} at byte {}",
+                    bytes[e.valid_up_to()],
+                    e.valid_up_to() + 1
+                )
+            })
+        };
+        if !f(n, line) {
+            return;
+        }
+    }
+}
+
+/// Discards input up to and including the next `\n`, in bounded memory.
+fn skip_line(input: &mut impl BufRead) -> std::io::Result<()> {
+    loop {
+        let chunk = match input.fill_buf() {
+            Ok(c) => c,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if chunk.is_empty() {
+            return Ok(());
+        }
+        match chunk.iter().position(|&b| b == b'\n') {
+            Some(i) => {
+                input.consume(i + 1);
+                return Ok(());
+            }
+            None => {
+                let k = chunk.len();
+                input.consume(k);
+            }
+        }
+    }
+}
+
 /// Parses `--q 0.1,-0.2,…`.
 pub(crate) fn parse_q(text: &str) -> Result<Vec<f64>, String> {
     text.split(',')
         .map(|s| {
             let s = s.trim();
-            s.parse::<f64>()
-                .map_err(|_| format!("--q: cannot read {s:?} as a number"))
+            match s.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                Ok(x) => Err(format!("--q: {x} is not a finite number")),
+                Err(_) => Err(format!("--q: cannot read {s:?} as a number")),
+            }
         })
         .collect()
 }
@@ -182,29 +263,29 @@ pub(crate) fn serve(
             }
         }
         None => {
-            for (n, line) in std::io::stdin().lock().lines().enumerate() {
+            let mut written = true;
+            each_line(&mut std::io::stdin().lock(), |n, line| {
                 let (v, good) = match line {
-                    Err(e) => (
-                        json!({ "error": format!("line {}: cannot read: {e}", n + 1) }),
-                        false,
-                    ),
-                    Ok(l) if l.trim().is_empty() => continue,
+                    Err(e) => (json!({ "error": format!("line {n}: {e}") }), false),
+                    Ok(l) if l.trim().is_empty() => return true,
                     Ok(l) => {
                         let (v, good) = answer(
-                            serde_json::from_str::<Value>(&l)
+                            serde_json::from_str::<Value>(l)
                                 .map_err(|e| format!("not JSON: {e}"))
                                 .and_then(|v| q_of_line(&v, "q")),
                         );
                         match v.get("error").and_then(Value::as_str) {
-                            Some(e) => (json!({ "error": format!("line {}: {e}", n + 1) }), good),
+                            Some(e) => (json!({ "error": format!("line {n}: {e}") }), good),
                             None => (v, good),
                         }
                     }
                 };
                 ok &= good;
-                if writeln!(out, "{v}").is_err() {
-                    return ExitCode::from(1);
-                }
+                written = writeln!(out, "{v}").is_ok();
+                written
+            });
+            if !written {
+                return ExitCode::from(1);
             }
         }
     }

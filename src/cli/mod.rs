@@ -51,11 +51,11 @@ enum Command {
     Check {
         /// Spec file (TOML).
         spec: String,
-        /// Number of random configurations within the joint limits.
-        #[arg(long, default_value_t = 1000)]
+        /// Number of random configurations within the joint limits (at most 1000000).
+        #[arg(long, default_value_t = 1000, value_parser = bounded(0, MAX_COUNT))]
         samples: usize,
         /// Largest accepted disagreement per matrix entry (m, rad, dimensionless).
-        #[arg(long, default_value_t = 1e-9)]
+        #[arg(long, default_value_t = 1e-9, allow_negative_numbers = true)]
         tol: f64,
         /// Seed of the random configurations.
         #[arg(long, default_value_t = 1)]
@@ -82,11 +82,11 @@ enum Command {
         /// Output frame (default: the spec's default_frame).
         #[arg(long)]
         frame: Option<String>,
-        /// Number of seeded configurations within the joint limits.
-        #[arg(long, default_value_t = 10_000)]
+        /// Number of seeded configurations within the joint limits (at most 1000000).
+        #[arg(long, default_value_t = 10_000, value_parser = bounded(1, MAX_COUNT))]
         configs: usize,
-        /// Timed passes over the configurations (the median is reported).
-        #[arg(long, default_value_t = 31)]
+        /// Timed passes over the configurations (the median is reported; at most 10000).
+        #[arg(long, default_value_t = 31, value_parser = bounded(1, MAX_PASSES))]
         passes: usize,
         /// One JSON object instead of a table.
         #[arg(long)]
@@ -119,6 +119,22 @@ enum Command {
     Path(path::PathArgs),
     /// Benchmark every IK method on seeded reachable targets.
     BenchIk(bench_ik::BenchIkArgs),
+}
+
+/// Most samples, configurations or targets one command draws (`--samples`, `--configs`,
+/// `--targets`): each is a joint vector in memory, and a million is minutes of work already.
+pub(crate) const MAX_COUNT: usize = 1_000_000;
+/// Most timed passes of `bench`.
+pub(crate) const MAX_PASSES: usize = 10_000;
+/// Most solver iterations per attempt (`--max-iterations`).
+pub(crate) const MAX_ITERATIONS: usize = 1_000_000;
+/// Most DLS restarts (`--restarts`).
+pub(crate) const MAX_RESTARTS: usize = 1_000;
+
+/// A clap parser of a count in `lo..=hi`: a larger value is a usage error naming the range,
+/// never an allocation that aborts or a loop that runs for hours.
+pub(crate) fn bounded(lo: usize, hi: usize) -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(lo as u64..=hi as u64)
 }
 
 /// Entry point of the `poekin` binary.
@@ -154,7 +170,9 @@ fn run(command: Command) -> Result<ExitCode, String> {
             json,
         } => bench::run(&spec, frame.as_deref(), configs, passes, json),
         Command::Gen { spec } => {
-            let source = poekin_codegen::SpecSource::read(&spec).map_err(|e| e.to_string())?;
+            // Read with the spec reader's size limit (SpecSource::read has none).
+            let text = poekin_codegen::validate::read_spec(&spec).map_err(|e| e.to_string())?;
+            let source = poekin_codegen::SpecSource::new(&spec, text);
             let code = poekin_codegen::generate_to_string(&source).map_err(|e| e.to_string())?;
             emit_stdout(&code)?;
             Ok(ExitCode::SUCCESS)

@@ -1,5 +1,6 @@
 //! The emitter: validated model → symbolic kinematics → formatted Rust source.
 
+pub mod compose;
 pub mod expr;
 pub mod kinematics;
 pub mod rust;
@@ -95,7 +96,12 @@ pub struct Generated {
 pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     check_names("joint", model.joints.iter().map(|j| j.name.as_str()))?;
     check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
-    let mut fns: BTreeMap<String, &str> = BTreeMap::new();
+    // The dispatchers are generated too: a frame called `jacobian` would define a second
+    // `fk_jacobian`.
+    let mut fns: BTreeMap<String, &str> = crate::validate::FRAME_FUNCTIONS
+        .iter()
+        .map(|d| (d.to_string(), "(the dispatcher)"))
+        .collect();
     for f in &model.frames {
         for kind in ["fk", "jacobian_space", "jacobian_body", "fk_jacobian"] {
             let ident = format!("{kind}_{}", f.name.to_lowercase());
@@ -156,16 +162,40 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
         pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
     };
-    let mut counts = Vec::new();
     let mut dispatch_fk = Vec::new();
     let mut dispatch_fkj = Vec::new();
     let mut dispatch_body = Vec::new();
     let mut dispatch_space = Vec::new();
     let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
     let jac_ty = quote!(Jacobian<T>);
-    for (fi, frame) in model.frames.iter().enumerate() {
-        let chain = kinematics::Chain::new(fold::chain(model, fi), &frame.home);
+    let plan = compose::plan(model);
+    let mut frame_items: Vec<TokenStream> = vec![TokenStream::new(); model.frames.len()];
+    let mut frame_counts: Vec<Vec<FnCounts>> = vec![Vec::new(); model.frames.len()];
+    // Ancestors before the frames composed from them, which need their operation counts.
+    let mut order: Vec<usize> = (0..model.frames.len()).collect();
+    let depth = |mut f: usize| {
+        let mut d = 0;
+        while let Some(b) = &plan[f] {
+            f = b.ancestor;
+            d += 1;
+        }
+        d
+    };
+    let depths: Vec<usize> = order.iter().map(|&f| depth(f)).collect();
+    order.sort_by_key(|&f| depths[f]);
+    for fi in order {
+        let frame = &model.frames[fi];
         let fname = frame.name.to_lowercase();
+        if let Some(base) = &plan[fi] {
+            let anc = &frame_counts[base.ancestor];
+            let (tokens, fn_counts) = compose::emit_frame(model, fi, base, anc)
+                .map_err(|function| EmitError::NotFinite { function })?;
+            frame_items[fi] = tokens;
+            frame_counts[fi] = fn_counts;
+            continue;
+        }
+        let chain = kinematics::Chain::new(fold::chain(model, fi), &frame.home);
+        let mut counts: Vec<FnCounts> = Vec::new();
         let folded = chain.links.iter().filter(|l| l.screws.len() > 1).count();
         let fold_doc = if folded > 0 {
             format!(
@@ -269,7 +299,14 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         if let Some(e) = overflow.take() {
             return Err(e);
         }
-        items.extend(quote!(#f_fk #f_js #f_jb #f_fkj));
+        frame_items[fi] = quote!(#f_fk #f_js #f_jb #f_fkj);
+        frame_counts[fi] = counts;
+    }
+    let mut counts = Vec::new();
+    for (fi, frame) in model.frames.iter().enumerate() {
+        items.extend(std::mem::take(&mut frame_items[fi]));
+        counts.append(&mut frame_counts[fi]);
+        let fname = frame.name.to_lowercase();
         let i_fk = ident(&format!("fk_{fname}"));
         let i_fkj = ident(&format!("fk_jacobian_{fname}"));
         let i_jb = ident(&format!("jacobian_body_{fname}"));
@@ -279,6 +316,9 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         dispatch_fkj.push(quote!(#fi => Some(#i_fkj(q)),));
         dispatch_body.push(quote!(#fi => Some(#i_jb(q)),));
         dispatch_space.push(quote!(#fi => Some(#i_js(q)),));
+    }
+    if plan.iter().any(Option::is_some) {
+        items.extend(compose::helpers());
     }
     items.extend(quote! {
         /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
