@@ -19,6 +19,7 @@ fn main() -> Result<(), poekin_codegen::Error> {
         "tests/fixtures/codegen/planar_group.toml",
         "tests/fixtures/codegen/tree.toml",
         "tests/fixtures/codegen/dh_only.toml",
+        "tests/fixtures/codegen/deep_chain.toml",
         "tests/fixtures/seed_poe.toml",
         "tests/fixtures/psm_classic_literal.toml",
     ] {

@@ -4,11 +4,11 @@
 //! whose every link is a frame (every DH row is one) would get `O(d^2)` code in all: 104 MB for
 //! 300 frames. A frame whose path is longer than [`MAX_STRAIGHT`] screws is therefore written
 //! as `T_f(q) = T_a(q) · L(q)`, where `a` is an ancestor whose path is a prefix of `f`'s and
-//! `L(q) = prod exp([S'_i] theta_i) · M_a^-1 M_f` is the straight-line product of the at most
-//! [`MAX_STRAIGHT`] remaining screws moved into `a`'s home frame, `S'_i = Ad(M_a^-1) S_i`
+//! `L(q) = prod exp([S'_i] theta_i) · M_a^-1 M_f` is the straight-line product of the (at most
+//! [`MAX_LOCAL`] where the tree allows) remaining screws moved into `a`'s home frame, `S'_i = Ad(M_a^-1) S_i`
 //! (since `M_a^-1 exp([S] t) = exp([Ad(M_a^-1) S] t) M_a^-1`). Its space Jacobian is
 //! `J_f = J_a + Ad(T_a) J_L`, only the columns of the remaining screws' joints changing. Every
-//! frame then costs `O(MAX_STRAIGHT)` code and the module grows linearly with the spec. Shorter
+//! frame then costs `O(MAX_LOCAL)` code and the module grows linearly with the spec. Shorter
 //! paths (every shipped spec) keep their straight-line functions.
 
 use nalgebra::Matrix4;
@@ -19,12 +19,16 @@ use super::kinematics::{Chain, Kin, SymPoseOrJ, SymTwist};
 use super::rust::{Counts, lower};
 use super::{FnCounts, ident};
 use crate::fold::{self, Link};
-use crate::model::{JointKind, Model};
+use crate::model::Model;
 use crate::se3;
 
-/// Longest path (in screws) emitted straight-line; also the most screws a composed frame
-/// evaluates itself.
-pub const MAX_STRAIGHT: usize = 16;
+/// Longest path (in screws) emitted straight-line.
+pub const MAX_STRAIGHT: usize = 12;
+/// Screws between checkpoints: a composed frame with at least this many screws of its own is
+/// a checkpoint, and a frame composes from its nearest checkpoint ancestor. Code per frame
+/// grows with it (`MAX_LOCAL / 2` screws on average), calls deep (and the stack, one Jacobian
+/// per level) shrink with it.
+pub const MAX_LOCAL: usize = 4;
 
 /// How a frame is composed from an ancestor.
 #[derive(Debug, Clone)]
@@ -51,29 +55,52 @@ pub fn plan(model: &Model) -> Vec<Option<Base>> {
             })
         })
         .collect();
-    frames
-        .iter()
-        .enumerate()
-        .map(|(fi, f)| {
-            if f.path.len() <= MAX_STRAIGHT {
-                return None;
+    // Ancestors first (parents are acyclic): depth in the frame tree.
+    let mut depth = vec![0usize; frames.len()];
+    for (fi, d) in depth.iter_mut().enumerate() {
+        let mut cur = fi;
+        while let Some(p) = frames[cur].parent {
+            *d += 1;
+            cur = p;
+        }
+    }
+    let mut order: Vec<usize> = (0..frames.len()).collect();
+    order.sort_by_key(|&f| depth[f]);
+    let mut checkpoint = vec![false; frames.len()];
+    let mut plan: Vec<Option<Base>> = vec![None; frames.len()];
+    for fi in order {
+        let f = &frames[fi];
+        if f.path.len() <= MAX_STRAIGHT {
+            checkpoint[fi] = true;
+            continue;
+        }
+        // The nearest checkpoint up the chain of frames whose paths are prefixes.
+        let mut cur = fi;
+        let mut base = None;
+        while prefix_ok[cur] {
+            let Some(p) = frames[cur].parent else { break };
+            if checkpoint[p] && !frames[p].path.is_empty() {
+                base = Some(p);
+                break;
             }
-            // Walk up while the path stays a prefix; take the ancestor with the shortest path
-            // that leaves at most MAX_STRAIGHT screws (fewest calls deep), else the nearest.
-            let mut best: Option<usize> = None;
-            let mut cur = fi;
-            while prefix_ok[cur] {
-                let Some(p) = frames[cur].parent else { break };
-                let local = f.path.len() - frames[p].path.len();
-                if local > MAX_STRAIGHT && best.is_some() {
-                    break;
-                }
-                if !frames[p].path.is_empty() {
-                    best = Some(p);
-                }
-                cur = p;
-            }
-            let a = best?;
+            cur = p;
+        }
+        let Some(a) = base else {
+            checkpoint[fi] = true;
+            continue;
+        };
+        checkpoint[fi] = f.path.len() - frames[a].path.len() >= MAX_LOCAL;
+        plan[fi] = Some(compose_from(model, fi, a));
+    }
+    plan
+}
+
+/// Frame `fi` composed from its ancestor `a`.
+fn compose_from(model: &Model, fi: usize, a: usize) -> Base {
+    let frames = &model.frames;
+    let f = &frames[fi];
+    {
+        {
             let ma_inv = se3::inverse(&frames[a].home);
             let links = fold::links(model, &f.path[frames[a].path.len()..])
                 .into_iter()
@@ -86,13 +113,13 @@ pub fn plan(model: &Model) -> Vec<Option<Base>> {
                     Link { omega, v, ..l }
                 })
                 .collect();
-            Some(Base {
+            Base {
                 ancestor: a,
                 links,
                 home: ma_inv * f.home,
-            })
-        })
-        .collect()
+            }
+        }
+    }
 }
 
 fn lit(i: usize) -> Literal {
@@ -255,41 +282,25 @@ pub fn emit_frame(
         .collect();
     let pose_out = SymPoseOrJ::Pose(pose);
     let pose_ids = pose_out.ids();
-    let pattern = |used: &std::collections::BTreeSet<usize>| -> Vec<TokenStream> {
-        (0..n)
-            .map(|j| {
-                if used.contains(&j) {
-                    let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
-                    quote!(#id)
-                } else {
-                    quote!(_)
-                }
+    // `let q_x = q[3];` per joint read: a `let [..] = *q` pattern is O(N) per function, which
+    // over O(frames) functions is quadratic.
+    let reads = |used: &std::collections::BTreeSet<usize>| -> Vec<TokenStream> {
+        used.iter()
+            .map(|&j| {
+                let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
+                let j = lit(j);
+                quote!(let #id = q[#j];)
             })
             .collect()
     };
     let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
-    let units = model
-        .joints
-        .iter()
-        .map(|j| {
-            format!(
-                "`{}` ({})",
-                j.name,
-                if j.kind == JointKind::Revolute {
-                    "rad"
-                } else {
-                    "m"
-                }
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
     let fr = &frame.name;
     let an = &model.frames[base.ancestor].name;
+    // Short docs: the joint list of every function would be O(N) per frame.
     let note = format!(
-        " Joint values `q` are, in order: {units}. Composed from frame `{an}`'s function (its \
-         path is a prefix of this frame's) and the {} remaining screw(s); the operation counts \
-         include the call.",
+        " Joint values `q` as in [`JOINT_NAMES`] (rad, m). Composed from frame `{an}`'s \
+         function (its path is a prefix of this frame's) and the {} remaining screw(s); the \
+         operation counts include the call.",
         base.links.iter().map(|l| l.screws.len()).sum::<usize>()
     );
 
@@ -299,7 +310,7 @@ pub fn emit_frame(
     if fk_body.non_finite {
         return Err(fk_name);
     }
-    let fk_pat = pattern(&fk_body.joints);
+    let fk_pat = reads(&fk_body.joints);
     let fk_stmts = fk_body.stmts;
     let local = pose_out.assemble(&mut fk_body.outputs.into_iter());
     let fk_ident = ident(&fk_name);
@@ -319,7 +330,7 @@ pub fn emit_frame(
     if fkj_body.non_finite {
         return Err(fkj_name);
     }
-    let fkj_pat = pattern(&fkj_body.joints);
+    let fkj_pat = reads(&fkj_body.joints);
     let fkj_stmts = fkj_body.stmts;
     let mut outs = fkj_body.outputs.into_iter();
     let fkj_local = pose_out.assemble(&mut outs);
@@ -359,7 +370,7 @@ pub fn emit_frame(
     let tokens = quote! {
         #[doc = #doc]
         pub fn #fk_ident #generic (q: &[T; N]) -> ::nalgebra::Matrix4<T> {
-            let [#(#fk_pat),*] = *q;
+            #(#fk_pat)*
             #fk_stmts
             compose(&#anc_fk(q), &#local)
         }
@@ -374,7 +385,7 @@ pub fn emit_frame(
         }
         #[doc = #fkj_doc]
         pub fn #fkj_ident #generic (q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-            let [#(#fkj_pat),*] = *q;
+            #(#fkj_pat)*
             #fkj_stmts
             let (t_a, #jac_binding) = #anc_fkj(q);
             #(#updates)*
