@@ -153,16 +153,17 @@ fn vec3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Spanned<RawVec3>, D::E
     Ok(Spanned::new(span, s.into_inner().0))
 }
 
+/// A 4x4 matrix as written, row-major, with its place in the file.
+type RawMat4 = Spanned<[[f64; 4]; 4]>;
+
 /// `home`, `transform`: exactly 4 rows of exactly 4 numbers.
-fn mat4<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Spanned<[[f64; 4]; 4]>, D::Error> {
+fn mat4<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RawMat4, D::Error> {
     let s = Spanned::<Exact<Exact<f64, 4>, 4>>::deserialize(d)?;
     let span = s.span();
     Ok(Spanned::new(span, s.into_inner().0.map(|row| row.0)))
 }
 
-fn opt_mat4<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Option<Spanned<[[f64; 4]; 4]>>, D::Error> {
+fn opt_mat4<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<RawMat4>, D::Error> {
     mat4(d).map(Some)
 }
 
