@@ -103,7 +103,9 @@ fn check_rejects_every_bad_fixture() {
         assert_eq!(out.status.code(), Some(1), "{path}");
         let err = text(&out.stderr);
         assert_eq!(err, format!("error: {expected}\n"), "{path}");
-        assert!(!expected.field.is_empty() && err.contains(&expected.field));
+        // A file that is not UTF-8 is refused before it has fields.
+        let unreadable = matches!(expected.kind, poekin_codegen::SpecErrorKind::Io(_));
+        assert!(unreadable || (!expected.field.is_empty() && err.contains(&expected.field)));
         assert!(text(&out.stdout).is_empty(), "{path}: stdout not empty");
     }
 }

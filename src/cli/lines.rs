@@ -310,6 +310,57 @@ mod tests {
         }
     }
 
+    fn lines_of(input: &[u8]) -> Vec<(usize, Result<String, String>)> {
+        let mut out = Vec::new();
+        each_line(&mut std::io::BufReader::with_capacity(7, input), |n, l| {
+            out.push((n, l.map(str::to_string)));
+            true
+        });
+        out
+    }
+
+    #[test]
+    fn lines_are_bounded_and_bad_ones_are_errors() {
+        let got = lines_of(b"\xEF\xBB\xBFa\r\nb\n\xff\nlast");
+        assert_eq!(got[0], (1, Ok("a".into())));
+        assert_eq!(got[1], (2, Ok("b".into())));
+        assert!(got[2].1.as_ref().unwrap_err().contains("not UTF-8"));
+        assert_eq!(got[3], (4, Ok("last".into())));
+        let mut long = vec![b'x'; MAX_LINE_BYTES + 10];
+        long.extend(b"\nok\n");
+        let got = lines_of(&long);
+        assert_eq!(got.len(), 2);
+        assert!(got[0].1.as_ref().unwrap_err().contains("longer than"));
+        assert_eq!(got[1], (2, Ok("ok".into())));
+        // Exactly at the limit is a line.
+        let mut edge = vec![b'y'; MAX_LINE_BYTES];
+        edge.push(b'\n');
+        assert_eq!(
+            lines_of(&edge)[0].1.as_ref().map(String::len),
+            Ok(MAX_LINE_BYTES)
+        );
+    }
+
+    /// A reader that fails every time, as a directory on stdin does: one error, then stop.
+    #[test]
+    fn a_read_error_stops_reading() {
+        struct Broken;
+        impl Read for Broken {
+            fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
+                Err(std::io::Error::other("broken"))
+            }
+        }
+        let mut calls = 0;
+        each_line(&mut std::io::BufReader::new(Broken), |n, l| {
+            calls += 1;
+            assert_eq!(n, 1);
+            assert!(l.unwrap_err().contains("broken"));
+            true
+        });
+        assert_eq!(calls, 1);
+        assert!(parse_q("nan").unwrap_err().contains("not a finite number"));
+    }
+
     #[test]
     fn q_parsing() {
         assert_eq!(parse_q(" 0.5, -1e-3 ,2").unwrap(), vec![0.5, -1e-3, 2.0]);
