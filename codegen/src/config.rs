@@ -86,13 +86,12 @@ impl SpecSource {
         }
     }
 
-    /// Reads a spec file; its name is the path as given.
+    /// Reads a spec file; its name is the path as given. The read is bounded (a device such
+    /// as `/dev/zero` or a directory is an error, not a hang) and non-UTF-8 text is reported
+    /// at its line and column, as for the CLI.
     pub fn read(path: impl AsRef<Path>) -> Result<SpecSource, Error> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::validate::read_spec(path)?;
         Ok(SpecSource::new(path.display().to_string(), text))
     }
 

@@ -345,6 +345,8 @@ mod tests {
     use super::looks_like_std_constant;
 
     #[test]
+    // Clippy flags every literal of the first list itself: the lint and this replica agree.
+    #[allow(clippy::approx_constant)]
     fn rounded_constants_are_recognised_as_clippy_does() {
         // The numbers the users write, and their negatives (the sign is not part of
         // the literal clippy reads).
