@@ -8,6 +8,8 @@ mod check;
 mod ik;
 mod lines;
 mod path;
+mod plot;
+mod poses;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -115,7 +117,7 @@ enum Command {
     },
     /// Inverse kinematics: joint values reaching a target pose (closed form, DLS/LM or GD).
     Ik(ik::IkArgs),
-    /// Follow a Cartesian path (an arc or poses from a CSV); write a CSV and an SVG plot.
+    /// Follow a Cartesian path (an arc or poses from a CSV); write a CSV and SVG/PNG figures.
     Path(path::PathArgs),
     /// Benchmark every IK method on seeded reachable targets.
     BenchIk(bench_ik::BenchIkArgs),

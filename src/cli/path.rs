@@ -1,6 +1,6 @@
 //! `poekin path`: follows a Cartesian path (an arc at fixed orientation, or poses from a CSV
-//! file), warm-starting every point from the previous solution; writes a CSV and an SVG plot
-//! of the target against the achieved path with the arm drawn at a few poses.
+//! file), warm-starting every point from the previous solution; writes a CSV, and on request
+//! the path figure and the joints figure (see `plot`) as SVG or PNG.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -10,8 +10,14 @@ use nalgebra::{Matrix4, Vector3};
 
 use super::ik::{Solver, SolverArgs};
 use super::lines::parse_q;
+use super::plot::{self, Figure, Format, JointTrace, PathPlot};
+use super::poses;
 use crate::Robot;
-use crate::ik::{IkResult, Kinematics};
+use crate::ik::{IkResult, Kinematics, Method};
+
+/// Most path points `poekin path` follows (arc points or poses): a million solves take seconds
+/// to minutes and the CSV about 300 MB; more is an error, not an allocation failure.
+pub(crate) const MAX_POINTS: usize = 1_000_000;
 
 /// `poekin path SPEC …`
 #[derive(clap::Args, Debug)]
@@ -21,62 +27,66 @@ pub(crate) struct PathArgs {
     #[command(flatten)]
     pub solver: SolverArgs,
     /// Poses to follow: a CSV file, one pose per line as 16 numbers (4×4 row-major, m); a
-    /// first line that is not numeric is taken as a header. Without it, an arc is followed.
+    /// first line without any number is taken as a header, blank and `#` lines are skipped.
+    /// At most 1000000 poses. Without it, an arc is followed.
     #[arg(long)]
     pub poses: Option<String>,
     /// Arc: the configuration whose pose starts the arc (default: --q0, else the default q0).
     #[arg(long, allow_hyphen_values = true)]
     pub start: Option<String>,
-    /// Arc radius (m).
-    #[arg(long, default_value_t = 0.03)]
+    /// Arc radius (m); a negative radius puts the centre on the other side of the start.
+    #[arg(long, default_value_t = 0.03, allow_negative_numbers = true)]
     pub radius: f64,
     /// Arc sweep (rad).
-    #[arg(long, default_value_t = std::f64::consts::PI, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = std::f64::consts::PI, allow_negative_numbers = true)]
     pub sweep: f64,
     /// Normal of the arc's plane, base frame, comma-separated.
     #[arg(long, default_value = "0,0,1", allow_hyphen_values = true)]
     pub normal: String,
-    /// Number of arc points.
-    #[arg(long, default_value_t = 50)]
-    pub points: usize,
+    /// Number of arc points, 1 to 1000000.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=MAX_POINTS as u64))]
+    pub points: u64,
     /// Write the CSV here (default: standard output).
     #[arg(long)]
     pub csv: Option<String>,
-    /// Write the SVG plot here.
+    /// Write the path figure as SVG: three orthographic views (mm) of the target and achieved
+    /// paths, the arm at four points, base origin and RCM, plus a detail of the paths.
     #[arg(long)]
     pub svg: Option<String>,
+    /// Write the path figure as PNG (1400×1240 pixels).
+    #[arg(long)]
+    pub png: Option<String>,
+    /// Write the joints figure as SVG: every joint value and the position and orientation
+    /// errors per path point, not-converged points marked.
+    #[arg(long)]
+    pub joints_svg: Option<String>,
+    /// Write the joints figure as PNG.
+    #[arg(long)]
+    pub joints_png: Option<String>,
 }
 
-/// Reads poses from CSV text (16 numbers a line; an optional non-numeric header).
-pub(crate) fn read_poses(text: &str) -> Result<Vec<Matrix4<f64>>, String> {
-    let mut out = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
+/// The method as the figures' titles name it.
+fn method_label(m: &Method) -> String {
+    match m {
+        Method::ClosedForm => "closed form".into(),
+        Method::Dls(o) if o.closed_form_seed => {
+            "DLS (Levenberg–Marquardt), seeded by the closed form".into()
         }
-        let v: Result<Vec<f64>, _> = l
-            .split([',', ';', ' ', '\t'])
-            .filter(|s| !s.is_empty())
-            .map(str::parse::<f64>)
-            .collect();
-        match v {
-            Err(_) if out.is_empty() && n == 0 => continue,
-            Err(_) => return Err(format!("poses line {}: not 16 numbers", n + 1)),
-            Ok(v) if v.len() != 16 => {
-                return Err(format!(
-                    "poses line {}: expected 16 numbers (4x4 row-major), got {}",
-                    n + 1,
-                    v.len()
-                ));
-            }
-            Ok(v) => out.push(Matrix4::from_fn(|i, j| v[4 * i + j])),
-        }
+        Method::Dls(_) => "DLS (Levenberg–Marquardt)".into(),
+        Method::GradientDescent(o) => format!(
+            "gradient descent (position only, tolerance {} mm)",
+            o.tolerance * 1e3
+        ),
     }
-    if out.is_empty() {
-        return Err("poses: no pose found".into());
+}
+
+/// Rejects a non-finite option value (clap parses "nan" and "inf" as numbers).
+fn finite(name: &str, v: f64) -> Result<f64, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{name} must be a finite number, got {v}"))
     }
-    Ok(out)
 }
 
 /// An arc of `points` poses at the orientation of `start`, starting at its position, in the
@@ -145,18 +155,16 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
     let robot = Robot::from_file(&args.spec).map_err(|e| e.to_string())?;
     let mut solver = Solver::new(&robot, &args.spec, &args.solver)?;
     let frame = solver.frame;
-    let names: Vec<String> = robot
-        .model()
-        .joints
-        .iter()
-        .map(|j| j.name.clone())
-        .collect();
-    let targets = match &args.poses {
-        Some(file) => {
-            let text =
-                std::fs::read_to_string(file).map_err(|e| format!("cannot read {file}: {e}"))?;
-            read_poses(&text)?
-        }
+    let model = robot.model();
+    // Each target with where it came from, for error messages.
+    let (targets, source): (Vec<(String, Matrix4<f64>)>, String) = match &args.poses {
+        Some(file) => (
+            poses::read_file(file, MAX_POINTS)?
+                .into_iter()
+                .map(|p| (format!("{file}:{}", p.line), p.t))
+                .collect(),
+            format!("poses from {file}"),
+        ),
         None => {
             let q_start = match (&args.start, &solver.q0) {
                 (Some(t), _) => parse_q(t).map_err(|e| e.replace("--q", "--start"))?,
@@ -168,23 +176,38 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
             if normal.len() != 3 {
                 return Err("--normal needs 3 numbers".into());
             }
-            if args.points == 0 {
-                return Err("--points must be at least 1".into());
+            for &x in &normal {
+                finite("--normal", x)?;
             }
-            arc(
-                &t0,
-                &Vector3::new(normal[0], normal[1], normal[2]),
-                args.radius,
-                args.sweep,
-                args.points,
-            )?
+            let radius = finite("--radius", args.radius)?;
+            let sweep = finite("--sweep", args.sweep)?;
+            // The clap parser holds points to 1..=MAX_POINTS, so this fits in usize.
+            let points = args.points as usize;
+            let normal = Vector3::new(normal[0], normal[1], normal[2]);
+            let arc = arc(&t0, &normal, radius, sweep, points)?;
+            (
+                arc.into_iter()
+                    .enumerate()
+                    .map(|(k, t)| (format!("arc point {k}"), t))
+                    .collect(),
+                format!(
+                    "arc, radius {} mm, sweep {:.1}°, plane normal ({}, {}, {})",
+                    radius * 1e3,
+                    sweep.to_degrees(),
+                    normal.x,
+                    normal.y,
+                    normal.z
+                ),
+            )
         }
     };
     // Follow the path, warm-starting each point from the previous solution.
     let mut results: Vec<IkResult> = Vec::with_capacity(targets.len());
     let mut prev: Option<Vec<f64>> = solver.q0.clone();
-    for t in &targets {
-        let r = solver.solve(t, prev.as_deref())?;
+    for (at, t) in &targets {
+        let r = solver
+            .solve(t, prev.as_deref())
+            .map_err(|e| format!("{at}: {e}"))?;
         if r.converged {
             prev = Some(r.q.clone());
         }
@@ -192,18 +215,98 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
     }
     let achieved: Vec<Vector3<f64>> = results
         .iter()
-        .map(|r| {
-            let t = solver.ik.kinematics().fk(&r.q);
-            Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
-        })
+        .map(|r| translation(&solver.ik.kinematics().fk(&r.q)))
         .collect();
-    // CSV.
+    let csv = csv(&robot, &targets, &results, &achieved);
+    match &args.csv {
+        Some(file) => {
+            std::fs::write(file, &csv).map_err(|e| format!("cannot write {file}: {e}"))?
+        }
+        None => super::emit_stdout(&csv)?,
+    }
+    let converged = results.iter().filter(|r| r.converged).count();
+    let max_pe = results.iter().map(|r| r.position_error).fold(0.0, f64::max);
+    let max_oe = results
+        .iter()
+        .map(|r| r.orientation_error)
+        .fold(0.0, f64::max);
+    let _ = writeln!(
+        std::io::stderr(),
+        "path: {} points, {converged} converged, max position error {max_pe:.3e} m, max orientation error {max_oe:.3e} rad",
+        targets.len()
+    );
+    let outputs = [
+        (Figure::Path, Format::Svg, &args.svg),
+        (Figure::Path, Format::Png, &args.png),
+        (Figure::Joints, Format::Svg, &args.joints_svg),
+        (Figure::Joints, Format::Png, &args.joints_png),
+    ];
+    if outputs.iter().any(|o| o.2.is_some()) {
+        let n = results.len();
+        let mut picks: Vec<usize> = [0, n / 3, 2 * n / 3, n.saturating_sub(1)].to_vec();
+        picks.dedup();
+        let data = PathPlot {
+            robot: model.robot.clone(),
+            frame: model.frames[frame].name.clone(),
+            method: method_label(&solver.method),
+            source,
+            target: targets.iter().map(|(_, t)| translation(t)).collect(),
+            achieved,
+            converged: results.iter().map(|r| r.converged).collect(),
+            arms: picks
+                .iter()
+                .map(|&k| (k, arm_points(&robot, frame, &results[k].q)))
+                .collect(),
+            rcm: solver
+                .ik
+                .closed_form()
+                .map(|c| c.rcm())
+                .map_err(|why| format!("this frame has no closed form ({why})")),
+            joints: model
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(j, joint)| JointTrace {
+                    name: joint.name.clone(),
+                    kind: joint.kind,
+                    lower: joint.lower,
+                    upper: joint.upper,
+                    values: results.iter().map(|r| r.q[j]).collect(),
+                })
+                .collect(),
+            position_error: results.iter().map(|r| r.position_error).collect(),
+            orientation_error: results.iter().map(|r| r.orientation_error).collect(),
+        };
+        for (figure, format, file) in outputs {
+            if let Some(file) = file {
+                plot::write(figure, &data, format, file)?;
+            }
+        }
+    }
+    Ok(if converged == results.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn translation(t: &Matrix4<f64>) -> Vector3<f64> {
+    Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
+}
+
+/// The CSV: one row per path point.
+fn csv(
+    robot: &Robot,
+    targets: &[(String, Matrix4<f64>)],
+    results: &[IkResult],
+    achieved: &[Vector3<f64>],
+) -> String {
     let mut csv = String::from("point,x,y,z,x_achieved,y_achieved,z_achieved");
-    for n in &names {
-        let _ = write!(csv, ",{n}");
+    for j in &robot.model().joints {
+        let _ = write!(csv, ",{}", j.name);
     }
     csv.push_str(",converged,iterations,position_error,orientation_error,reason\n");
-    for (k, ((t, r), a)) in targets.iter().zip(&results).zip(&achieved).enumerate() {
+    for (k, (((_, t), r), a)) in targets.iter().zip(results).zip(achieved).enumerate() {
         let _ = write!(
             csv,
             "{k},{:?},{:?},{:?},{:?},{:?},{:?}",
@@ -227,214 +330,5 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
             r.reason.map_or("", |f| f.as_str())
         );
     }
-    match &args.csv {
-        Some(file) => {
-            std::fs::write(file, &csv).map_err(|e| format!("cannot write {file}: {e}"))?
-        }
-        None => super::emit_stdout(&csv)?,
-    }
-    let converged = results.iter().filter(|r| r.converged).count();
-    let max_pe = results.iter().map(|r| r.position_error).fold(0.0, f64::max);
-    let max_oe = results
-        .iter()
-        .map(|r| r.orientation_error)
-        .fold(0.0, f64::max);
-    let _ = writeln!(
-        std::io::stderr(),
-        "path: {} points, {converged} converged, max position error {max_pe:.3e} m, max orientation error {max_oe:.3e} rad",
-        targets.len()
-    );
-    if let Some(file) = &args.svg {
-        let tp: Vec<Vector3<f64>> = targets
-            .iter()
-            .map(|t| Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]))
-            .collect();
-        let n = results.len();
-        let mut picks: Vec<usize> = [0, n / 3, 2 * n / 3, n.saturating_sub(1)].to_vec();
-        picks.dedup();
-        let arms: Vec<Vec<Vector3<f64>>> = picks
-            .iter()
-            .map(|&k| arm_points(&robot, frame, &results[k].q))
-            .collect();
-        let rcm = solver.ik.closed_form().ok().map(|c| c.rcm());
-        let title = format!(
-            "{}: frame {}, {} points, {converged} converged, max error {max_pe:.1e} m / {max_oe:.1e} rad",
-            robot.model().robot,
-            &robot.model().frames[frame].name,
-            n
-        );
-        let svg = svg_plot(&title, &tp, &achieved, &arms, rcm);
-        std::fs::write(file, svg).map_err(|e| format!("cannot write {file}: {e}"))?;
-    }
-    Ok(if converged == results.len() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
-}
-
-/// A 2-D view: which coordinates go right and up.
-struct View {
-    name: &'static str,
-    x: usize,
-    y: usize,
-}
-
-const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// Writes the plot by hand: three orthographic views of the arm and both paths, plus a
-/// zoomed view of the paths alone.
-pub(crate) fn svg_plot(
-    title: &str,
-    target: &[Vector3<f64>],
-    achieved: &[Vector3<f64>],
-    arms: &[Vec<Vector3<f64>>],
-    rcm: Option<Vector3<f64>>,
-) -> String {
-    const W: f64 = 300.0;
-    const PAD: f64 = 36.0;
-    let views = [
-        View {
-            name: "top (x-y)",
-            x: 0,
-            y: 1,
-        },
-        View {
-            name: "front (x-z)",
-            x: 0,
-            y: 2,
-        },
-        View {
-            name: "side (y-z)",
-            x: 1,
-            y: 2,
-        },
-    ];
-    // The zoomed view looks along the axis in which the target path is thinnest.
-    let ext = |k: usize| {
-        let (lo, hi) = target
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p[k]), b.max(p[k]))
-            });
-        hi - lo
-    };
-    let thin = (0..3)
-        .min_by(|&a, &b| ext(a).total_cmp(&ext(b)))
-        .unwrap_or(2);
-    let rest: Vec<usize> = (0..3).filter(|&k| k != thin).collect();
-    let zoom = View {
-        name: "path detail",
-        x: rest[0],
-        y: rest[1],
-    };
-    let width = 4.0 * (W + PAD) + PAD;
-    let height = W + 2.0 * PAD + 60.0;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(
-        s,
-        r#"<rect width="100%" height="100%" fill="white"/><text x="{PAD}" y="22" font-size="14">{}</text>"#,
-        xml(title)
-    );
-    let all_views = views.iter().chain(std::iter::once(&zoom));
-    for (i, v) in all_views.enumerate() {
-        let ox = PAD + i as f64 * (W + PAD);
-        let oy = PAD + 10.0;
-        let zoomed = i == 3;
-        let mut pts: Vec<&Vector3<f64>> = target.iter().chain(achieved).collect();
-        if !zoomed {
-            pts.extend(arms.iter().flatten());
-            pts.extend(rcm.iter());
-        }
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for p in &pts {
-            x0 = x0.min(p[v.x]);
-            x1 = x1.max(p[v.x]);
-            y0 = y0.min(p[v.y]);
-            y1 = y1.max(p[v.y]);
-        }
-        let span = (x1 - x0).max(y1 - y0).max(1e-6) * 1.1;
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let map = |p: &Vector3<f64>| {
-            (
-                ox + W * (0.5 + (p[v.x] - cx) / span),
-                oy + W * (0.5 - (p[v.y] - cy) / span),
-            )
-        };
-        let _ = writeln!(
-            s,
-            r##"<rect x="{ox}" y="{oy}" width="{W}" height="{W}" fill="none" stroke="#888"/><text x="{ox}" y="{}">{} — {} right, {} up; {:.0} mm across</text>"##,
-            oy + W + 16.0,
-            v.name,
-            AXES[v.x],
-            AXES[v.y],
-            span * 1000.0
-        );
-        let poly = |pts: &[Vector3<f64>]| {
-            pts.iter()
-                .map(|p| {
-                    let (x, y) = map(p);
-                    format!("{x:.2},{y:.2}")
-                })
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
-        if !zoomed {
-            for arm in arms {
-                let _ = writeln!(
-                    s,
-                    r##"<polyline points="{}" fill="none" stroke="#777" stroke-width="2"/>"##,
-                    poly(arm)
-                );
-                for p in arm {
-                    let (x, y) = map(p);
-                    let _ = writeln!(
-                        s,
-                        r##"<circle cx="{x:.2}" cy="{y:.2}" r="2.5" fill="#444"/>"##
-                    );
-                }
-            }
-            if let Some(c) = rcm {
-                let (x, y) = map(&c);
-                let _ = writeln!(
-                    s,
-                    r##"<path d="M{} {y:.2}h10M{x:.2} {}v10" stroke="#c00" stroke-width="1.5"/>"##,
-                    x - 5.0,
-                    y - 5.0
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            r##"<polyline points="{}" fill="none" stroke="#1f77b4" stroke-width="3" stroke-dasharray="6 4"/>"##,
-            poly(target)
-        );
-        let _ = writeln!(
-            s,
-            r##"<polyline points="{}" fill="none" stroke="#ff7f0e" stroke-width="1.5"/>"##,
-            poly(achieved)
-        );
-    }
-    let ly = height - 18.0;
-    let _ = writeln!(
-        s,
-        r##"<g transform="translate({PAD},{ly})"><line x1="0" y1="-4" x2="30" y2="-4" stroke="#1f77b4" stroke-width="3" stroke-dasharray="6 4"/><text x="36" y="0">target path</text><line x1="140" y1="-4" x2="170" y2="-4" stroke="#ff7f0e" stroke-width="1.5"/><text x="176" y="0">achieved path (FK of the solutions)</text><line x1="420" y1="-4" x2="450" y2="-4" stroke="#777" stroke-width="2"/><text x="456" y="0">arm (frame origins) at 4 points</text><path d="M680 -9h10M685 -14v10" stroke="#c00" stroke-width="1.5"/><text x="696" y="0">remote centre of motion</text></g>"##
-    );
-    s.push_str("</svg>\n");
-    s
-}
-
-fn xml(t: &str) -> String {
-    t.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    csv
 }
