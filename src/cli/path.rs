@@ -53,7 +53,7 @@ pub(crate) struct PathArgs {
     /// paths, the arm at four points, base origin and RCM, plus a detail of the paths.
     #[arg(long)]
     pub svg: Option<String>,
-    /// Write the path figure as PNG (1400×1240 pixels).
+    /// Write the path figure as PNG (1400×1250 pixels).
     #[arg(long)]
     pub png: Option<String>,
     /// Write the joints figure as SVG: every joint value and the position and orientation
@@ -257,11 +257,12 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
                 .iter()
                 .map(|&k| (k, arm_points(&robot, frame, &results[k].q)))
                 .collect(),
-            rcm: solver
-                .ik
-                .closed_form()
-                .map(|c| c.rcm())
-                .map_err(|why| format!("this frame has no closed form ({why})")),
+            rcm: solver.ik.closed_form().map(|c| c.rcm()).map_err(|_| {
+                format!(
+                    "frame {} lacks the PSM structure from which the closed form finds the RCM",
+                    model.frames[frame].name
+                )
+            }),
             joints: model
                 .joints
                 .iter()

@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use nalgebra::Vector3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use poekin_codegen::spec::JointKind;
 
@@ -114,7 +115,7 @@ pub(crate) fn write(
 pub(crate) fn render(figure: Figure, data: &PathPlot, format: Format) -> Result<Vec<u8>, String> {
     register_font()?;
     let size = match figure {
-        Figure::Path => (1400, 1240),
+        Figure::Path => (1400, 1250),
         Figure::Joints => {
             let (_, rows) = joint_grid(data.joints.len() + 2);
             (1400, 110 + 300 * rows as u32)
@@ -233,7 +234,7 @@ fn draw_path<DB: DrawingBackend>(
             ),
         ],
     )?;
-    let (body, legend) = rest.split_vertically(rest.dim_in_pixel().1 - 100);
+    let (body, legend) = rest.split_vertically(rest.dim_in_pixel().1 - 110);
     // The detail view looks along the axis in which the target path is thinnest.
     let ext = |k: usize| {
         let (lo, hi) = d
@@ -340,6 +341,7 @@ fn draw_view<DB: DrawingBackend>(
     let (xr, yr) = equal_aspect(&pts, probe, if v.detail { 1e-3 } else { 10.0 });
     let (fx, fy) = (ticks(xr.end - xr.start), ticks(yr.end - yr.start));
     let y_mid = 0.5 * (yr.start + yr.end);
+    let x_mid = 0.5 * (xr.start + xr.end);
     let mut chart = builder(&area).build_cartesian_2d(xr, yr).map_err(drawing)?;
     chart
         .configure_mesh()
@@ -383,13 +385,23 @@ fn draw_view<DB: DrawingBackend>(
                         EmptyElement::at(far)
                             + Text::new(
                                 format!("arm @ point {k}"),
-                                // Stacked away from the nearer edge, inside the plot.
-                                if far.1 < y_mid {
-                                    (6, -20 - 15 * i as i32)
-                                } else {
-                                    (6, 4 + 15 * i as i32)
-                                },
-                                font(13).color(&colour),
+                                // Stacked away from the nearer edges, inside the plot.
+                                (
+                                    if far.0 > x_mid { -6 } else { 6 },
+                                    if far.1 < y_mid {
+                                        -20 - 15 * i as i32
+                                    } else {
+                                        4 + 15 * i as i32
+                                    },
+                                ),
+                                font(13).color(&colour).pos(Pos::new(
+                                    if far.0 > x_mid {
+                                        HPos::Right
+                                    } else {
+                                        HPos::Left
+                                    },
+                                    VPos::Top,
+                                )),
                             ),
                     ))
                     .map_err(drawing)?;
