@@ -10,6 +10,8 @@ mod ik;
 mod import_dvrk;
 mod lines;
 mod path;
+mod plot;
+mod poses;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -117,7 +119,7 @@ enum Command {
     },
     /// Inverse kinematics: joint values reaching a target pose (closed form, DLS/LM or GD).
     Ik(ik::IkArgs),
-    /// Follow a Cartesian path (an arc or poses from a CSV); write a CSV and an SVG plot.
+    /// Follow a Cartesian path (an arc or poses from a CSV); write a CSV and SVG/PNG figures.
     Path(path::PathArgs),
     /// Benchmark every IK method on seeded reachable targets.
     BenchIk(bench_ik::BenchIkArgs),
