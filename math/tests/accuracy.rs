@@ -1,0 +1,318 @@
+//! Accuracy of `sin_cos` and `sin_cos_f32` against two independent references:
+//!
+//! * `reference/sincos_table.txt`: 4 909 arguments (the hardest reductions near multiples of
+//!   pi/2, the pi/4 edge, subnormals, huge arguments up to `f64::MAX`) with sin and cos from
+//!   mpmath at 1200 bits (`reference/make_table.py`);
+//! * a double-double evaluation written here (pi/2 in 233 bits, Taylor series to 2^-106) for
+//!   random sweeps: `sweep_1e6` always, `sweep_1e8` on demand (`cargo test --release -p
+//!   poekin-math -- --ignored`).
+//!
+//! Errors are in ulps of the exact value; the bound under test is 1 ulp.
+
+use poekin_math::{sin_cos, sin_cos_f32, sin_cos_lanes};
+
+/// The documented bound (ulp).
+const BOUND: f64 = 1.0;
+
+/// A double-double value `hi + lo`, `|lo| <= ulp(hi) / 2`.
+#[derive(Clone, Copy, Debug)]
+struct Dd(f64, f64);
+
+fn two_sum(a: f64, b: f64) -> Dd {
+    let s = a + b;
+    let bb = s - a;
+    Dd(s, (a - (s - bb)) + (b - bb))
+}
+
+fn fast_two_sum(a: f64, b: f64) -> Dd {
+    let s = a + b;
+    Dd(s, b - (s - a))
+}
+
+/// Dekker's split: no FMA, so the reference does not share the kernel's instruction choice.
+fn split(a: f64) -> (f64, f64) {
+    let t = 134_217_729.0 * a; // 2^27 + 1
+    let hi = t - (t - a);
+    (hi, a - hi)
+}
+
+fn two_prod(a: f64, b: f64) -> Dd {
+    let p = a * b;
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    Dd(p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+fn add(a: Dd, b: Dd) -> Dd {
+    let s = two_sum(a.0, b.0);
+    let t = two_sum(a.1, b.1);
+    let u = fast_two_sum(s.0, s.1 + t.0);
+    fast_two_sum(u.0, u.1 + t.1)
+}
+
+fn mul(a: Dd, b: Dd) -> Dd {
+    let p = two_prod(a.0, b.0);
+    fast_two_sum(p.0, p.1 + (a.0 * b.1 + a.1 * b.0))
+}
+
+fn div_f64(a: Dd, b: f64) -> Dd {
+    let q1 = a.0 / b;
+    let p = two_prod(q1, b);
+    let r = ((a.0 - p.0) - p.1 + a.1) / b;
+    fast_two_sum(q1, r)
+}
+
+fn neg(a: Dd) -> Dd {
+    Dd(-a.0, -a.1)
+}
+
+/// pi/2 in 30-bit pieces (so `n * piece` is exact for `|n| < 2^23`) and a 53-bit tail, 233
+/// bits in all, from mpmath at 400 bits.
+const HALF_PI: [u64; 7] = [
+    0x3ff9_21fb_5400_0000,
+    0x3e11_0b46_1180_0000,
+    0x3c23_1319_8a00_0000,
+    0x3a37_01b8_3980_0000,
+    0x3841_2902_4e00_0000,
+    0x3631_14cf_9880_0000,
+    0x345a_0105_df53_1d8a,
+];
+
+/// Largest |x| the double-double reference reduces exactly.
+const DD_LIMIT: f64 = 4.0e6;
+
+/// sin and cos of `x` (`|x| < DD_LIMIT`) to about 2^-100 relative.
+fn reference(x: f64) -> (Dd, Dd) {
+    assert!(x.abs() < DD_LIMIT);
+    let n = (x * std::f64::consts::FRAC_2_PI).round();
+    // x - n pi/2: each n * piece is exact; the first difference is exact in double-double, and
+    // the rest are small, so the remainder keeps ~2^-104 relative accuracy after cancellation.
+    let mut r = two_sum(x, -n * f64::from_bits(HALF_PI[0]));
+    for &p in &HALF_PI[1..6] {
+        r = add(r, Dd(-n * f64::from_bits(p), 0.0));
+    }
+    r = add(r, neg(two_prod(n, f64::from_bits(HALF_PI[6]))));
+    let r2 = mul(r, r);
+    let (mut s, mut c) = (r, Dd(1.0, 0.0));
+    let (mut ts, mut tc) = (r, Dd(1.0, 0.0));
+    for k in 1..=16 {
+        let k = f64::from(k);
+        ts = neg(div_f64(mul(ts, r2), (2.0 * k) * (2.0 * k + 1.0)));
+        tc = neg(div_f64(mul(tc, r2), (2.0 * k - 1.0) * (2.0 * k)));
+        s = add(s, ts);
+        c = add(c, tc);
+    }
+    match (n as i64).rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, neg(s)),
+        2 => (neg(s), neg(c)),
+        _ => (neg(c), s),
+    }
+}
+
+/// 2^e for e >= -1074.
+fn pow2(e: i32) -> f64 {
+    if e >= -1022 {
+        f64::from_bits(((e + 1023) as u64) << 52)
+    } else {
+        f64::from_bits(1u64 << (e + 1074))
+    }
+}
+
+/// |f - exact| in ulps of the exact value (ulp of a subnormal: 2^-1074).
+fn ulps(f: f64, exact: Dd) -> f64 {
+    let e = exact.0.abs();
+    let exp = ((e.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let mut ulp = pow2(exp.max(-1022) - 52);
+    // An exact value just below a power of two (hi rounded up to it) has the finer ulp.
+    if e.to_bits() & 0x000f_ffff_ffff_ffff == 0 && exact.1 * exact.0 < 0.0 && exp > -1022 {
+        ulp /= 2.0;
+    }
+    ((f - exact.0) - exact.1).abs() / ulp
+}
+
+/// |f - exact| in f32 ulps (of the exact value's binade; subnormal ulp 2^-149).
+fn ulps_f32(f: f32, exact: Dd) -> f64 {
+    let exp = ((exact.0.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let ulp = 2f64.powi(exp.max(-126) - 23);
+    ((f64::from(f) - exact.0) - exact.1).abs() / ulp
+}
+
+fn table() -> Vec<(f64, Dd, Dd)> {
+    let text = include_str!("reference/sincos_table.txt");
+    text.lines()
+        .enumerate()
+        .map(|(i, line)| {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(|h| {
+                    f64::from_bits(u64::from_str_radix(h, 16).unwrap_or_else(|e| {
+                        panic!("sincos_table.txt:{}: bad hex {h:?}: {e}", i + 1)
+                    }))
+                })
+                .collect();
+            assert_eq!(v.len(), 5, "sincos_table.txt:{}: want 5 fields", i + 1);
+            (v[0], Dd(v[1], v[2]), Dd(v[3], v[4]))
+        })
+        .collect()
+}
+
+/// Worst error over `xs` for sin and cos, with the argument where it happens.
+#[derive(Default, Debug)]
+struct Worst {
+    ulps: f64,
+    at: f64,
+}
+
+impl Worst {
+    fn see(&mut self, u: f64, x: f64) {
+        if u > self.ulps || u.is_nan() {
+            self.ulps = u;
+            self.at = x;
+        }
+    }
+}
+
+#[test]
+fn mpmath_table_within_one_ulp() {
+    let t = table();
+    assert!(t.len() > 4000);
+    let (mut ws, mut wc) = (Worst::default(), Worst::default());
+    let mut huge = 0;
+    for &(x, s, c) in &t {
+        let (fs, fc) = sin_cos(x);
+        ws.see(ulps(fs, s), x);
+        wc.see(ulps(fc, c), x);
+        let (ls, lc) = sin_cos_lanes([0.25, x]);
+        ws.see(ulps(ls[1], s), x);
+        wc.see(ulps(lc[1], c), x);
+        huge += usize::from(x.abs() > 1e300);
+    }
+    assert!(huge >= 3, "the table reaches f64::MAX");
+    eprintln!("table: sin {ws:?}, cos {wc:?}");
+    assert!(ws.ulps <= BOUND && wc.ulps <= BOUND, "sin {ws:?} cos {wc:?}");
+}
+
+#[test]
+fn double_double_reference_agrees_with_the_table() {
+    // The sweep's reference is itself checked against mpmath where it applies.
+    let mut n = 0;
+    for (x, s, c) in table().into_iter().filter(|e| e.0.abs() < DD_LIMIT) {
+        let (rs, rc) = reference(x);
+        for (r, m) in [(rs, s), (rc, c)] {
+            let err = ((r.0 - m.0) + (r.1 - m.1)).abs();
+            assert!(
+                err <= 2f64.powi(-98) * m.0.abs().max(f64::MIN_POSITIVE),
+                "x = {x:e}: reference {r:?}, mpmath {m:?}"
+            );
+        }
+        n += 1;
+    }
+    assert!(n > 3000);
+}
+
+#[test]
+fn zeros_infinities_nan() {
+    let (s, c) = sin_cos(0.0);
+    assert!(s == 0.0 && s.is_sign_positive() && c == 1.0);
+    let (s, c) = sin_cos(-0.0);
+    assert!(s == 0.0 && s.is_sign_negative() && c == 1.0);
+    for x in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {
+        let (s, c) = sin_cos(x);
+        assert!(s.is_nan() && c.is_nan(), "{x}");
+    }
+    let (s, c) = sin_cos_f32(-0.0);
+    assert!(s == 0.0 && s.is_sign_negative() && c == 1.0);
+    let (s, c) = sin_cos_f32(f32::INFINITY);
+    assert!(s.is_nan() && c.is_nan());
+    // The smallest subnormal: sin x = x, cos x = 1, exactly.
+    let tiny = f64::from_bits(1);
+    assert_eq!(sin_cos(-tiny), (-tiny, 1.0));
+}
+
+/// SplitMix64, so the sweep is the same on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `count` arguments in four families: uniform on [-pi, pi] (joint angles), uniform on
+/// [-2^21, 2^21], random magnitudes 2^-40 .. 2^21, and near multiples of pi/2 (up to 2^21).
+fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst) {
+    let mut rng = Rng(seed);
+    let (mut ws, mut wc, mut ws32, mut wc32) = Default::default();
+    for i in 0..count {
+        let x = match i % 4 {
+            0 => (2.0 * rng.unit() - 1.0) * std::f64::consts::PI,
+            1 => (2.0 * rng.unit() - 1.0) * 2f64.powi(21),
+            2 => (2.0 * rng.unit() - 1.0) * 2f64.powf(61.0 * rng.unit() - 40.0),
+            _ => {
+                let k = (rng.next() % (1 << 21)) as f64;
+                let near = k * std::f64::consts::FRAC_PI_2;
+                let d = (rng.next() % 64) as i64 - 32;
+                f64::from_bits((near.to_bits() as i64 + d) as u64)
+            }
+        };
+        let (s, c) = reference(x);
+        let (fs, fc) = sin_cos(x);
+        Worst::see(&mut ws, ulps(fs, s), x);
+        Worst::see(&mut wc, ulps(fc, c), x);
+        // The lane version, with x in lane 0 and -x in lane 1 (sin odd, cos even).
+        let (ls, lc) = sin_cos_lanes([x, -x, 0.5, x]);
+        Worst::see(&mut ws, ulps(ls[0], s).max(ulps(-ls[1], s)), x);
+        Worst::see(&mut wc, ulps(lc[0], c).max(ulps(lc[1], c)), x);
+        let x32 = x as f32;
+        let (s, c) = reference(f64::from(x32));
+        let (fs, fc) = sin_cos_f32(x32);
+        Worst::see(&mut ws32, ulps_f32(fs, s), f64::from(x32));
+        Worst::see(&mut wc32, ulps_f32(fc, c), f64::from(x32));
+    }
+    (ws, wc, ws32, wc32)
+}
+
+fn check_sweep(count: usize, seed: u64) {
+    let (ws, wc, ws32, wc32) = sweep(count, seed);
+    eprintln!("{count} arguments: f64 sin {ws:?} cos {wc:?}; f32 sin {ws32:?} cos {wc32:?}");
+    for w in [&ws, &wc, &ws32, &wc32] {
+        assert!(w.ulps <= BOUND, "{w:?}");
+    }
+}
+
+#[test]
+fn sweep_1e6() {
+    check_sweep(1_000_000, 1);
+}
+
+#[test]
+#[ignore = "10^8 arguments: minutes; run with --release -- --ignored"]
+fn sweep_1e8() {
+    check_sweep(100_000_000, 2);
+}
+
+#[test]
+fn f32_table_within_one_ulp() {
+    // Every f32 of the table (rounded), against mpmath's value at the rounded argument via the
+    // double-double reference where it reduces exactly.
+    let mut w = Worst::default();
+    for (x, _, _) in table() {
+        let x32 = x as f32;
+        if !x32.is_finite() || f64::from(x32).abs() >= DD_LIMIT {
+            continue;
+        }
+        let (s, c) = reference(f64::from(x32));
+        let (fs, fc) = sin_cos_f32(x32);
+        w.see(ulps_f32(fs, s).max(ulps_f32(fc, c)), f64::from(x32));
+    }
+    assert!(w.ulps <= BOUND, "{w:?}");
+}
