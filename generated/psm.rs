@@ -3,6 +3,8 @@
 // Robot `psm`: dVRK PSM, Wang et al. 2019 modified-DH tree with the parallelogram, in PoE form.
 // Units: m, rad. Poses are in the base frame; twists are [omega; v].
 //
+// Needs the crates `nalgebra` and `poekin-math` (for its fused sin/cos).
+//
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function              adds  muls  negs sincos
 //   fk_l_5                  21    40     8      4
@@ -113,23 +115,23 @@ pub const DEFAULT_FRAME: usize = 1;
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t7 = s_wrist_pitch * k_0_0156;
@@ -158,7 +160,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
@@ -166,8 +168,8 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -175,7 +177,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t4 = c_yaw * c_pitch;
     let t5 = t2 * q_insertion;
     let t6 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t7 = c_yaw * c_roll - t1 * s_roll;
     let t8 = c_pitch * s_roll;
     let t9 = s_yaw * c_roll + t3 * s_roll;
@@ -209,25 +211,25 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t0 = -s_wrist_pitch;
     let t1 = k_0_0156 * c_wrist_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t2 = s_wrist_pitch * s_roll;
     let t3 = c_wrist_pitch * s_roll;
     let t4 = s_wrist_pitch * c_roll;
     let t5 = c_wrist_pitch * c_roll;
     let t6 = t1 + (k_0_0156 - t1) - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t7 = t6 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -250,7 +252,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
@@ -258,8 +260,8 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -268,14 +270,14 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -335,27 +337,27 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t10 = s_wrist_pitch * k_0_0156;
@@ -363,9 +365,7 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -394,7 +394,7 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
@@ -403,8 +403,8 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -413,14 +413,14 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -468,7 +468,7 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in frame `tool` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
@@ -476,12 +476,10 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t0 = k_0_0065 * c_wrist_yaw;
     let t1 = t0 + (k_0_0065 - t0);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t2 = -s_wrist_pitch;
@@ -492,7 +490,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t8 = -t5;
     let t9 = -t6;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t10 = c_wrist_yaw * c_roll + t3 * s_roll;
     let t11 = t4 * s_roll - s_wrist_yaw * c_roll;
     let t12 = c_wrist_pitch * s_roll;
@@ -502,7 +500,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t16 = t7 * s_roll;
     let t17 = t7 * c_roll;
     let t18 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t19 = t18 * c_pitch - t17 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -532,7 +530,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
@@ -541,8 +539,8 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -551,14 +549,14 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -572,9 +570,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -641,7 +637,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -649,20 +645,20 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t10 = s_wrist_pitch * k_0_0156;
@@ -671,7 +667,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
     let t15 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t15);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t15);
     let t16 = s_jaw1 * k_0_0065;
     let t17 = k_0_0065 - c_jaw1 * k_0_0065;
     let t18 = t12 * c_jaw1 - t4 * s_jaw1;
@@ -700,7 +696,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
@@ -710,8 +706,8 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -720,14 +716,14 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -778,7 +774,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -789,10 +785,10 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let t0 = q_wrist_yaw - k_0_5 * q_jaw;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = k_0_0065 * c_jaw1;
     let t2 = t1 + (k_0_0065 - t1);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t3 = -s_wrist_pitch;
@@ -803,7 +799,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t9 = -t6;
     let t10 = -t7;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t11 = c_jaw1 * c_roll + t4 * s_roll;
     let t12 = t5 * s_roll - s_jaw1 * c_roll;
     let t13 = c_wrist_pitch * s_roll;
@@ -813,7 +809,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t8 * s_roll;
     let t18 = t8 * c_roll;
     let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -843,7 +839,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -853,8 +849,8 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -863,14 +859,14 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -885,7 +881,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
     let t25 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t25);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t25);
     let t26 = s_jaw1 * k_0_0065;
     let t27 = k_0_0065 - c_jaw1 * k_0_0065;
     let t28 = t17 * c_jaw1 - t8 * s_jaw1;
@@ -955,7 +951,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -963,20 +959,20 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t10 = s_wrist_pitch * k_0_0156;
@@ -985,7 +981,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
     let t15 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t15);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t15);
     let t16 = s_jaw2 * k_0_0065;
     let t17 = k_0_0065 - c_jaw2 * k_0_0065;
     let t18 = t12 * c_jaw2 - t4 * s_jaw2;
@@ -1014,7 +1010,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
@@ -1024,8 +1020,8 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1034,14 +1030,14 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -1092,7 +1088,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -1102,10 +1098,10 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let t0 = q_wrist_yaw + k_0_5 * q_jaw;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = k_0_0065 * c_jaw2;
     let t2 = t1 + (k_0_0065 - t1);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t3 = -s_wrist_pitch;
@@ -1116,7 +1112,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t9 = -t6;
     let t10 = -t7;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t11 = c_jaw2 * c_roll + t4 * s_roll;
     let t12 = t5 * s_roll - s_jaw2 * c_roll;
     let t13 = c_wrist_pitch * s_roll;
@@ -1126,7 +1122,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t17 = t8 * s_roll;
     let t18 = t8 * c_roll;
     let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1156,7 +1152,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
@@ -1166,8 +1162,8 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1176,14 +1172,14 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -1198,7 +1194,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
     let t25 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t25);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t25);
     let t26 = s_jaw2 * k_0_0065;
     let t27 = k_0_0065 - c_jaw2 * k_0_0065;
     let t28 = t17 * c_jaw2 - t8 * s_jaw2;
@@ -1268,13 +1264,13 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     ::nalgebra::Matrix4::new(
         t0,
@@ -1297,7 +1293,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
@@ -1317,7 +1313,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
@@ -1337,13 +1333,13 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -1379,13 +1375,13 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -1407,13 +1403,13 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1428,13 +1424,13 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, -s_pitch, zero, zero, zero, zero],
@@ -1449,15 +1445,15 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -1493,14 +1489,14 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = c_yaw * s_pitch;
     ::nalgebra::Matrix4::new(
@@ -1524,13 +1520,13 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1545,14 +1541,14 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [-s_pitch, -c_pitch, zero, zero, zero, k_0_04009 * s_pitch],
@@ -1567,16 +1563,16 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = -c_yaw;
@@ -1614,7 +1610,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1622,8 +1618,8 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1655,7 +1651,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1663,8 +1659,8 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1686,7 +1682,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -1694,7 +1690,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_04009 * c_pitch;
     let t1 = k_0_14454 * s_pitch;
     let t2 = k_0_14454 * c_pitch;
@@ -1716,7 +1712,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1725,8 +1721,8 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1780,7 +1776,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1788,8 +1784,8 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1821,7 +1817,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1829,8 +1825,8 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1852,7 +1848,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -1860,7 +1856,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_04009 * c_pitch;
     let t1 = k_0_18262 * s_pitch;
     let t2 = k_0_18262 * c_pitch;
@@ -1882,7 +1878,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1891,8 +1887,8 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1946,7 +1942,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1954,8 +1950,8 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1981,14 +1977,14 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2003,7 +1999,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -2015,7 +2011,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
         T,
     >(-0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -2037,7 +2033,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -2046,9 +2042,9 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -2088,7 +2084,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -2096,8 +2092,8 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -2123,14 +2119,14 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2145,7 +2141,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -2154,7 +2150,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_m0_14454: T = ::nalgebra::convert::<f64, T>(-0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -2176,7 +2172,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -2185,9 +2181,9 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -2227,15 +2223,15 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -2259,15 +2255,15 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2282,7 +2278,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -2291,7 +2287,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let t0 = k_0_4318 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [-c_pitch, zero, s_pitch, zero, -(t0 * c_pitch), zero],
@@ -2306,7 +2302,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -2314,8 +2310,8 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -2354,14 +2350,14 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -2387,14 +2383,14 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2409,7 +2405,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -2417,7 +2413,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -2439,15 +2435,15 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
 #[inline]
-pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = -t1;
@@ -2487,19 +2483,19 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         c_yaw * s_roll + t0 * c_roll,
         c_yaw * c_roll - t0 * s_roll,
@@ -2521,15 +2517,15 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -2558,16 +2554,16 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -2590,7 +2586,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
@@ -2598,8 +2594,8 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -2608,7 +2604,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = -t4;
     let t9 = k_0_516 - t6;
     (
@@ -2651,7 +2647,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<::nalgebra::Matrix4<T>> {
@@ -2674,7 +2670,7 @@ pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<(::nalgebra::Matrix4<T>, Jacobian<T>)> {
@@ -2697,7 +2693,7 @@ pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {
@@ -2720,7 +2716,7 @@ pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Body Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {

@@ -3,6 +3,8 @@
 // Robot `psm_classic`: dVRK PSM, classic serial model (PSM.json + LARGE_NEEDLE_DRIVER_400006), frame tool_tip = measured_cp.
 // Units: m, rad. Poses are in the base frame; twists are [omega; v].
 //
+// Needs the crates `nalgebra` and `poekin-math` (for its fused sin/cos).
+//
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                     adds  muls  negs sincos
 //   fk_tool_tip                    33    60     3      5
@@ -69,26 +71,26 @@ pub const DEFAULT_FRAME: usize = 0;
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t10 = s_wrist_pitch * k_0_0156;
@@ -96,9 +98,7 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -127,16 +127,16 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_tool_tip<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -145,14 +145,14 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -198,20 +198,18 @@ pub fn jacobian_space_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_tool_tip<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t0 = k_0_0065 * c_wrist_yaw;
     let t1 = t0 + (k_0_0065 - t0);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t2 = s_wrist_yaw * s_wrist_pitch;
@@ -220,7 +218,7 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = c_wrist_yaw * c_wrist_pitch;
     let t6 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t7 = -t4;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_wrist_pitch * s_roll;
     let t9 = c_wrist_yaw * c_roll + t2 * s_roll;
     let t10 = s_wrist_yaw * c_roll - t3 * s_roll;
@@ -230,7 +228,7 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t14 = t6 * s_roll;
     let t15 = t6 * c_roll;
     let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -259,7 +257,7 @@ pub fn jacobian_body_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
@@ -267,8 +265,8 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -277,14 +275,14 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -298,9 +296,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -361,13 +357,13 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     ::nalgebra::Matrix4::new(
         t0,
@@ -390,7 +386,7 @@ pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _] = *q;
@@ -409,7 +405,7 @@ pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in frame `yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _] = *q;
@@ -428,13 +424,13 @@ pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -469,13 +465,13 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -497,13 +493,13 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -517,13 +513,13 @@ pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in frame `pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, -s_pitch, zero, zero, zero, zero],
@@ -537,15 +533,15 @@ pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -580,14 +576,14 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -611,14 +607,14 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_insertion<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -632,15 +628,15 @@ pub fn jacobian_space_insertion<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_insertion<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let t0 = k_0_4318 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, zero, s_pitch, zero, t0 * c_pitch, zero],
@@ -654,16 +650,16 @@ pub fn jacobian_body_insertion<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_insertion<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
+pub fn fk_jacobian_insertion<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * c_pitch;
@@ -702,18 +698,18 @@ pub fn fk_jacobian_insertion<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         -(c_yaw * s_roll + t0 * c_roll),
         -(c_yaw * c_roll - t0 * s_roll),
@@ -735,14 +731,14 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -770,16 +766,16 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in frame `roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -801,15 +797,15 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -818,7 +814,7 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = -t4;
     (
         ::nalgebra::Matrix4::new(
@@ -860,23 +856,23 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t7 = s_wrist_pitch * k_0_0156;
@@ -905,15 +901,15 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_wrist_pitch<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -922,7 +918,7 @@ pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_pitch * s_roll;
     let t10 = s_yaw * c_roll + t3 * s_roll;
@@ -954,9 +950,9 @@ pub fn jacobian_space_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in frame `wrist_pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_wrist_pitch<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -966,12 +962,12 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
         f64,
         T,
     >(-0.000000000000000003469446951953614);
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t0 = -s_wrist_pitch;
     let t1 = k_0_015600000000000003 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t2 = s_wrist_pitch * s_roll;
     let t3 = c_wrist_pitch * s_roll;
     let t4 = s_wrist_pitch * c_roll;
@@ -980,7 +976,7 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     let t7 = t1 * c_roll;
     let t8 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_015600000000000003 * c_wrist_pitch
         - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t9 = t8 * c_pitch - t7 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1009,16 +1005,16 @@ pub fn jacobian_body_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
+pub fn fk_jacobian_wrist_pitch<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1027,14 +1023,14 @@ pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -1092,27 +1088,27 @@ pub fn fk_jacobian_wrist_pitch<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t10 = s_wrist_pitch * k_0_0156;
@@ -1120,9 +1116,7 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -1152,16 +1146,16 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_wrist_yaw<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1170,14 +1164,14 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -1223,9 +1217,9 @@ pub fn jacobian_space_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in frame `wrist_yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_wrist_yaw<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -1236,12 +1230,10 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
         T,
     >(0.0000000000000000026020852139652106);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t0 = k_0_0065 * s_wrist_yaw - k_0_006500000000000002 * s_wrist_yaw;
     let t1 = k_0_0065 - k_0_0065 * c_wrist_yaw + k_0_006500000000000002 * c_wrist_yaw;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t2 = -s_wrist_pitch;
@@ -1250,7 +1242,7 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = s_wrist_yaw * c_wrist_pitch;
     let t6 = c_wrist_yaw * c_wrist_pitch;
     let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_wrist_yaw * c_roll + t3 * s_roll;
     let t9 = s_wrist_yaw * c_roll - t4 * s_roll;
     let t10 = c_wrist_pitch * s_roll;
@@ -1260,7 +1252,7 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t14 = t0 * c_roll + t7 * s_roll;
     let t15 = t7 * c_roll - t0 * s_roll;
     let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1296,17 +1288,17 @@ pub fn jacobian_body_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
 #[inline]
-pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
+pub fn fk_jacobian_wrist_yaw<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1315,14 +1307,14 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(
+    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
     let t14 = s_wrist_pitch * k_0_0156;
@@ -1336,9 +1328,7 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        q_wrist_yaw,
-    );
+    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -1401,7 +1391,7 @@ pub fn fk_jacobian_wrist_yaw<T: ::nalgebra::SimdRealField + Copy>(
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<::nalgebra::Matrix4<T>> {
@@ -1417,7 +1407,7 @@ pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<(::nalgebra::Matrix4<T>, Jacobian<T>)> {
@@ -1433,7 +1423,7 @@ pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {
@@ -1449,7 +1439,7 @@ pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Body Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {

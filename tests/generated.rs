@@ -335,7 +335,8 @@ fn one_sin_cos_per_distinct_angle() {
             }
             let fk = format!("fk_{}", frame.name.to_lowercase());
             let body = &bodies.iter().find(|(n, _)| *n == fk).unwrap().1;
-            let calls = body.matches("simd_sin_cos(").count()
+            let calls = body.matches("sin_cos_fast(").count()
+                + body.matches("simd_sin_cos(").count()
                 + body.matches("simd_sin(").count()
                 + body.matches("simd_cos(").count();
             assert_eq!(calls, angles.len(), "{file}: {fk}");

@@ -102,16 +102,17 @@ impl SpecSource {
     }
 }
 
-/// Validates a spec and returns the generated, formatted Rust source. No I/O.
+/// Validates a spec and returns the generated, formatted Rust source (with the default
+/// [`Config`], so the code needs the crate `poekin-math`). No I/O.
 pub fn generate_to_string(spec: &SpecSource) -> Result<String, Error> {
-    generate(spec).map(|(code, _)| code)
+    Config::new().generate_to_string(spec)
 }
 
 /// The generated source and the robot name (the output file's stem).
-fn generate(spec: &SpecSource) -> Result<(String, String), Error> {
+fn generate(spec: &SpecSource, fast_sin_cos: bool) -> Result<(String, String), Error> {
     let model = Model::from_source(&spec.text, &spec.name)?;
     let sha = spec.sha256();
-    let generated = emit::generate(&model, &sha).map_err(|source| Error::Emit {
+    let generated = emit::generate(&model, &sha, fast_sin_cos).map_err(|source| Error::Emit {
         file: spec.name.clone(),
         source: Box::new(source),
     })?;
@@ -131,6 +132,11 @@ fn generate(spec: &SpecSource) -> Result<(String, String), Error> {
         out.push_str(&format!(": {d}"));
     }
     out.push_str(".\n// Units: m, rad. Poses are in the base frame; twists are [omega; v].\n//\n");
+    if fast_sin_cos {
+        out.push_str(
+            "// Needs the crates `nalgebra` and `poekin-math` (for its fused sin/cos).\n//\n",
+        );
+    }
     out.push_str(
         "// Operations per call (adds include subtractions; sincos counts sin_cos calls):\n",
     );
@@ -167,6 +173,8 @@ pub struct Config {
     specs: Vec<PathBuf>,
     out_dir: Option<PathBuf>,
     rerun: bool,
+    /// Off by default, i.e. the fast sin/cos is on (so that `Config::default()` agrees).
+    plain_sin_cos: bool,
 }
 
 impl Config {
@@ -176,7 +184,23 @@ impl Config {
             specs: Vec::new(),
             out_dir: None,
             rerun: true,
+            plain_sin_cos: false,
         }
+    }
+
+    /// Whether sines and cosines call `poekin_math::SinCos::sin_cos_fast` (default on: one
+    /// range reduction for both, within 1 ulp, about twice as fast as `f64::sin_cos`; the crate
+    /// using the code then depends on `poekin-math`, and the functions' type parameter gets the
+    /// bound `T: poekin_math::SinCos`). Off: nalgebra's `SimdComplexField::simd_sin_cos`, and
+    /// the code needs only `nalgebra`.
+    pub fn fast_sin_cos(&mut self, on: bool) -> &mut Config {
+        self.plain_sin_cos = !on;
+        self
+    }
+
+    /// The source [`Config::compile`] would write for `spec`, without I/O.
+    pub fn generate_to_string(&self, spec: &SpecSource) -> Result<String, Error> {
+        generate(spec, !self.plain_sin_cos).map(|(code, _)| code)
     }
 
     /// Adds a spec file (path relative to the crate being built).
@@ -216,7 +240,7 @@ impl Config {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
             let spec = SpecSource::read(path)?;
-            let (code, robot) = generate(&spec)?;
+            let (code, robot) = generate(&spec, !self.plain_sin_cos)?;
             if let Some(first) = robots.insert(robot.clone(), spec.name.clone()) {
                 return Err(Error::DuplicateRobot {
                     robot,

@@ -91,8 +91,9 @@ pub struct Generated {
     pub counts: Vec<FnCounts>,
 }
 
-/// Emits the module body for `model`; `sha256` is the spec file's digest.
-pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
+/// Emits the module body for `model`; `sha256` is the spec file's digest. `fast_sin_cos`: see
+/// [`rust::lower`]; it also adds the bound `T: poekin_math::SinCos`.
+pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Generated, EmitError> {
     check_names("joint", model.joints.iter().map(|j| j.name.as_str()))?;
     check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
     let mut fns: BTreeMap<String, &str> = BTreeMap::new();
@@ -161,7 +162,11 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     let mut dispatch_fkj = Vec::new();
     let mut dispatch_body = Vec::new();
     let mut dispatch_space = Vec::new();
-    let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
+    let generic = if fast_sin_cos {
+        quote!(<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>)
+    } else {
+        quote!(<T: ::nalgebra::SimdRealField + Copy>)
+    };
     let jac_ty = quote!(Jacobian<T>);
     for (fi, frame) in model.frames.iter().enumerate() {
         let chain = kinematics::Chain::new(fold::chain(model, fi), &frame.home);
@@ -182,7 +187,13 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                 let mut kin = Kin::new(model);
                 let outs = build(&mut kin);
                 let flat: Vec<usize> = outs.iter().flat_map(|o| o.ids()).collect();
-                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names);
+                let body = lower(
+                    &kin.g,
+                    &flat,
+                    &joint_names,
+                    &kin.angle_names,
+                    fast_sin_cos,
+                );
                 let pattern = (0..n).map(|j| {
                     if body.joints.contains(&j) {
                         let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));

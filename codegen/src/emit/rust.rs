@@ -91,12 +91,15 @@ fn const_name(x: f64) -> String {
     }
 }
 
-/// Lowers the graph nodes needed for `outputs`.
+/// Lowers the graph nodes needed for `outputs`. With `fast_sin_cos`, sines and cosines are
+/// `poekin_math::SinCos::sin_cos_fast` (one reduction for both, within 1 ulp); without, nalgebra's
+/// `SimdComplexField` methods.
 pub fn lower(
     g: &Graph,
     outputs: &[Id],
     joint_names: &[String],
     angle_names: &BTreeMap<Id, String>,
+    fast_sin_cos: bool,
 ) -> Body {
     let mut reach = vec![false; g.len()];
     let mut uses = vec![0usize; g.len()];
@@ -168,6 +171,15 @@ pub fn lower(
                 let cn = ident(&format!("c_{stem}"));
                 counts.sincos += 1;
                 match (s_used, c_used) {
+                    (true, true) if fast_sin_cos => stmts.extend(
+                        quote!(let (#sn, #cn) = ::poekin_math::SinCos::sin_cos_fast(#arg);),
+                    ),
+                    (true, false) if fast_sin_cos => stmts.extend(
+                        quote!(let #sn = ::poekin_math::SinCos::sin_cos_fast(#arg).0;),
+                    ),
+                    (false, _) if fast_sin_cos => stmts.extend(
+                        quote!(let #cn = ::poekin_math::SinCos::sin_cos_fast(#arg).1;),
+                    ),
                     (true, true) => stmts.extend(
                         quote!(let (#sn, #cn) = ::nalgebra::SimdComplexField::simd_sin_cos(#arg);),
                     ),
