@@ -1,11 +1,16 @@
 //! Criterion benchmarks of FK, space Jacobian and fused FK + Jacobian of the PSM tool frames,
-//! for the runtime, DH and generated engines, plus the libm sin_cos calls alone.
-//! `poekin bench SPEC` reports the same quantities as a table or JSON.
+//! for the runtime, DH and generated engines, the four-lane batch (runtime CPU dispatch),
+//! closed-form IK, and the sin_cos calls of the generated FK alone (libm's and
+//! poekin-math's). `poekin bench SPEC` reports the same quantities, with the ratio of each
+//! to the libm sin_cos calls, as a table or JSON.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Matrix4;
+use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
+use poekin::ik::{Ik, Method};
 use poekin::{Robot, bench, dh_eval, poe};
 
 fn spec(robot: &str) -> Robot {
@@ -75,10 +80,55 @@ macro_rules! engines {
                 })
             })
         });
+        let mut poses = vec![Matrix4::zeros(); arrays.len()];
+        let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); arrays.len()];
+        g.bench_function("simd_x4/fk", |b| {
+            b.iter(|| {
+                fk_batch(
+                    |q| $m::fk::<F64x4>(f, q).unwrap(),
+                    black_box(&arrays),
+                    &mut poses,
+                )
+                .unwrap();
+                black_box(&poses);
+            })
+        });
+        g.bench_function("simd_x4/fk_jacobian", |b| {
+            b.iter(|| {
+                fk_jacobian_batch(
+                    |q| $m::fk_jacobian::<F64x4>(f, q).unwrap(),
+                    black_box(&arrays),
+                    &mut poses,
+                    &mut jacobians,
+                )
+                .unwrap();
+                black_box(&jacobians);
+            })
+        });
+        if let Ok(mut ik) = Ik::for_robot(&robot, f) {
+            if ik.closed_form().is_ok() {
+                let targets: Vec<Matrix4<f64>> =
+                    qs.iter().map(|q| robot.fk(f, q).unwrap()).collect();
+                g.bench_function("runtime/ik_closed_form", |b| {
+                    b.iter(|| {
+                        targets.iter().for_each(|t| {
+                            let _ = black_box(ik.solve(&Method::ClosedForm, black_box(t), None));
+                        })
+                    })
+                });
+            }
+        }
         g.bench_function("libm/sin_cos_of_fk_angles", |b| {
             b.iter(|| {
                 angles.iter().flatten().for_each(|&x| {
                     black_box(black_box(x).sin_cos());
+                })
+            })
+        });
+        g.bench_function("poekin_math/sin_cos_of_fk_angles", |b| {
+            b.iter(|| {
+                angles.iter().flatten().for_each(|&x| {
+                    black_box(poekin_math::sin_cos(black_box(x)));
                 })
             })
         });

@@ -114,7 +114,7 @@ pub const DEFAULT_FRAME: usize = 1;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -159,7 +159,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -210,7 +210,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -251,7 +251,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -336,7 +336,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -393,7 +393,7 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -467,7 +467,7 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in frame `tool` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -529,7 +529,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -636,7 +636,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -695,7 +695,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -773,7 +773,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -838,7 +838,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -950,7 +950,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1009,7 +1009,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1087,7 +1087,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1151,7 +1151,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1263,7 +1263,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1292,7 +1292,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1312,7 +1312,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1332,7 +1332,7 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1374,7 +1374,7 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1402,7 +1402,7 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1423,7 +1423,7 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1444,7 +1444,7 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1488,7 +1488,7 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1519,7 +1519,7 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1540,7 +1540,7 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1562,7 +1562,7 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1609,7 +1609,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1650,7 +1650,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1681,7 +1681,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1711,7 +1711,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1775,7 +1775,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1816,7 +1816,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1847,7 +1847,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1877,7 +1877,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1941,7 +1941,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1976,7 +1976,7 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1998,7 +1998,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2032,7 +2032,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2083,7 +2083,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2118,7 +2118,7 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2140,7 +2140,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2171,7 +2171,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2222,7 +2222,7 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2254,7 +2254,7 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2277,7 +2277,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2301,7 +2301,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2349,7 +2349,7 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2382,7 +2382,7 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2404,7 +2404,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2434,7 +2434,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2482,7 +2482,7 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2516,7 +2516,7 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2553,7 +2553,7 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2585,7 +2585,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

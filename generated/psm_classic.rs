@@ -70,7 +70,7 @@ pub const DEFAULT_FRAME: usize = 0;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -126,7 +126,7 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -197,7 +197,7 @@ pub fn jacobian_space_tool_tip<
     )
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -256,7 +256,7 @@ pub fn jacobian_body_tool_tip<
     )
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -356,7 +356,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     )
 }
 /// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -385,7 +385,7 @@ pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -404,7 +404,7 @@ pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in frame `yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -423,7 +423,7 @@ pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -464,7 +464,7 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -492,7 +492,7 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -512,7 +512,7 @@ pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     )
 }
 /// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in frame `pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -532,7 +532,7 @@ pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -575,7 +575,7 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -606,7 +606,7 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     )
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -627,7 +627,7 @@ pub fn jacobian_space_insertion<
     )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -649,7 +649,7 @@ pub fn jacobian_body_insertion<
     )
 }
 /// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -697,7 +697,7 @@ pub fn fk_jacobian_insertion<
     )
 }
 /// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -730,7 +730,7 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -765,7 +765,7 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in frame `roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -796,7 +796,7 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -855,7 +855,7 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -900,7 +900,7 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -949,7 +949,7 @@ pub fn jacobian_space_wrist_pitch<
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in frame `wrist_pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1004,7 +1004,7 @@ pub fn jacobian_body_wrist_pitch<
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1087,7 +1087,7 @@ pub fn fk_jacobian_wrist_pitch<
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1145,7 +1145,7 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1216,7 +1216,7 @@ pub fn jacobian_space_wrist_yaw<
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in frame `wrist_yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1287,7 +1287,7 @@ pub fn jacobian_body_wrist_yaw<
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -2,15 +2,19 @@
 //! the same generated function, instantiated at [`F64x4`] instead of `f64`.
 //!
 //! The generated code is generic over `nalgebra::SimdRealField`, so the lanes run the very
-//! same straight-line code; only the trigonometry differs: `wide`'s vectorised `sin_cos`
-//! (a Cephes-style polynomial after a three-part Cody–Waite reduction) replaces libm. Tests
-//! hold the results to the scalar evaluator at 1e-12.
+//! same straight-line code, with `poekin_math::sin_cos_lanes` as the trigonometry (the
+//! scalar fused sin/cos written without per-lane branches, same 1-ulp bound). Tests hold
+//! the results to the scalar evaluator at 1e-12.
 //!
-//! `wide` picks its lane implementation when it is compiled: with AVX (e.g.
-//! `RUSTFLAGS="-C target-cpu=native"`) four lanes are one 256-bit register and batched FK is
-//! about twice as fast per configuration as the scalar code (FK + Jacobian about 1.2–1.3×);
-//! in a baseline x86-64 build (SSE2) they are two 128-bit halves and batched FK only matches
-//! the scalar code. See README.
+//! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
+//! instructions it may use. The batch functions pick them when they run: on an x86-64 CPU
+//! with AVX2 the loop, with the generated function inlined into it, is compiled a second time
+//! with AVX2 enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
+//! --release` gets 256-bit lanes without `-C target-cpu=native`. Elsewhere it runs as
+//! compiled (SSE2 on baseline x86-64). Pass the frame's function itself
+//! (`g::fk_jacobian_tool_tip::<F64x4>`, which the generator marks `#[inline(always)]`): a
+//! closure over the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`) holds every
+//! frame's code, is too big to inline, and then runs in the baseline build.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -27,8 +31,9 @@ use nalgebra::{Matrix4, SMatrix};
 
 use crate::EvalError;
 
-/// Four f64 lanes.
-pub type F64x4 = simba::simd::WideF64x4;
+/// Four f64 lanes (simba's array-backed SIMD value: plain `[f64; 4]` arithmetic that the
+/// compiler vectorises).
+pub type F64x4 = simba::simd::AutoF64x4;
 
 /// Lanes per [`F64x4`].
 pub const LANES: usize = 4;
@@ -55,14 +60,31 @@ fn check<const N: usize>(qs: &[[f64; N]], outputs: &[usize]) -> Result<(), EvalE
 }
 
 /// Configurations `4c .. 4c + 4` as lanes; a short last chunk repeats its last configuration.
+/// Always inlined, so that it is compiled for the caller's instruction set.
+#[inline(always)]
 fn gather<const N: usize>(chunk: &[[f64; N]]) -> [F64x4; N] {
     let last = chunk.len() - 1;
-    std::array::from_fn(|j| F64x4::from([0, 1, 2, 3].map(|l| chunk[l.min(last)][j])))
+    let mut lanes = [simba::simd::AutoSimd([0.0; LANES]); N];
+    for (j, x) in lanes.iter_mut().enumerate() {
+        for (l, v) in x.0.iter_mut().enumerate() {
+            *v = chunk[l.min(last)][j];
+        }
+    }
+    lanes
 }
 
 /// Splits lanes once per entry (not once per entry and lane).
+#[inline(always)]
 fn split<const R: usize, const C: usize>(m: &SMatrix<F64x4, R, C>) -> SMatrix<[f64; LANES], R, C> {
-    m.map(|x| x.into_arr())
+    m.map(|x| x.0)
+}
+
+/// Whether this CPU runs the AVX2 build of the loops (std caches the CPUID answer). FMA is not
+/// enabled: the generated code has no `mul_add`, and Rust never contracts `a * b + c`, so both
+/// builds execute the same IEEE operations and give bit-identical results.
+#[cfg(target_arch = "x86_64")]
+fn avx2() -> bool {
+    std::is_x86_feature_detected!("avx2")
 }
 
 /// Poses of many configurations (`poses[k]` for `qs[k]`, base frame, m) with a generated
@@ -73,13 +95,43 @@ pub fn fk_batch<const N: usize>(
     poses: &mut [Matrix4<f64>],
 ) -> Result<(), EvalError> {
     check(qs, &[poses.len()])?;
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { fk_loop_avx2(&fk, qs, poses) };
+        return Ok(());
+    }
+    fk_loop(&fk, qs, poses);
+    Ok(())
+}
+
+/// [`fk_loop`] compiled with AVX2; the generated function (`#[inline(always)]`) and the lane
+/// arithmetic are inlined into it, so they are compiled with AVX2 too.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fk_loop_avx2<const N: usize>(
+    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) {
+    fk_loop(fk, qs, poses)
+}
+
+#[inline(always)]
+fn fk_loop<const N: usize>(
+    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) {
     for (chunk, out) in qs.chunks(LANES).zip(poses.chunks_mut(LANES)) {
         let t = split(&fk(&gather(chunk)));
         for (lane, o) in out.iter_mut().enumerate() {
             *o = t.map(|x| x[lane]);
         }
     }
-    Ok(())
 }
 
 /// Poses and space Jacobians of many configurations with a generated
@@ -91,6 +143,38 @@ pub fn fk_jacobian_batch<const N: usize>(
     jacobians: &mut [SMatrix<f64, 6, N>],
 ) -> Result<(), EvalError> {
     check(qs, &[poses.len(), jacobians.len()])?;
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { fk_jacobian_loop_avx2(&fk_jacobian, qs, poses, jacobians) };
+        return Ok(());
+    }
+    fk_jacobian_loop(&fk_jacobian, qs, poses, jacobians);
+    Ok(())
+}
+
+/// [`fk_jacobian_loop`] compiled with AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fk_jacobian_loop_avx2<const N: usize>(
+    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) {
+    fk_jacobian_loop(fk_jacobian, qs, poses, jacobians)
+}
+
+#[inline(always)]
+fn fk_jacobian_loop<const N: usize>(
+    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) {
     let outputs = poses.chunks_mut(LANES).zip(jacobians.chunks_mut(LANES));
     for (chunk, (tp, jp)) in qs.chunks(LANES).zip(outputs) {
         let (t, j) = fk_jacobian(&gather(chunk));
@@ -100,5 +184,55 @@ pub fn fk_jacobian_batch<const N: usize>(
             *oj = j.map(|x| x[lane]);
         }
     }
-    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generated::psm_classic as g;
+
+    fn qs() -> Vec<[f64; g::N]> {
+        let mut rng = crate::rng::SplitMix64(7);
+        (0..203)
+            .map(|_| {
+                let mut q = [0.0; g::N];
+                rng.fill_within(&g::LOWER, &g::UPPER, &mut q);
+                q
+            })
+            .collect()
+    }
+
+    /// The baseline and the AVX2 build of the loop give the same bits, and both equal the
+    /// scalar generated code to 1e-12.
+    #[test]
+    fn both_builds_agree() {
+        let qs = qs();
+        let n = qs.len();
+        let zeros = || {
+            (
+                vec![Matrix4::zeros(); n],
+                vec![g::Jacobian::<f64>::zeros(); n],
+            )
+        };
+        let (mut tb, mut jb) = zeros();
+        fk_jacobian_loop(&g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut tb, &mut jb);
+        let mut fb = vec![Matrix4::zeros(); n];
+        fk_loop(&g::fk_tool_tip::<F64x4>, &qs, &mut fb);
+        for k in 0..n {
+            let (t, j) = g::fk_jacobian_tool_tip(&qs[k]);
+            let d = (tb[k] - t).abs().max().max((jb[k] - j).abs().max());
+            assert!(d <= 1e-12 && (fb[k] - t).abs().max() <= 1e-12, "{k}: {d:e}");
+        }
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            let (mut ta, mut ja) = zeros();
+            let mut fa = vec![Matrix4::zeros(); n];
+            // SAFETY: avx2() just said the CPU has AVX2.
+            unsafe {
+                fk_jacobian_loop_avx2(&g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut ta, &mut ja);
+                fk_loop_avx2(&g::fk_tool_tip::<F64x4>, &qs, &mut fa);
+            }
+            assert!(ta == tb && ja == jb && fa == fb, "the two builds differ");
+        }
+    }
 }

@@ -198,3 +198,50 @@ pub fn validate(robot: &Robot, frame: usize, qs: &[Vec<f64>]) -> Result<(), crat
     }
     Ok(())
 }
+
+/// The same angles as [`sin_cos_row`] through `poekin_math::sin_cos`, the fused sin/cos the
+/// generated code calls.
+pub fn fast_sin_cos_row(robot: &Robot, frame: usize, qs: &[Vec<f64>], passes: usize) -> Row {
+    let angles = trig_angles(robot, frame, qs);
+    let k = angles.first().map_or(0, Vec::len);
+    let timing = time_per_call(qs.len(), passes, || {
+        for a in &angles {
+            for &x in a {
+                black_box(poekin_math::sin_cos(black_box(x)));
+            }
+        }
+    });
+    Row {
+        engine: "poekin_math",
+        function: format!("sin_cos x{k}"),
+        timing,
+    }
+}
+
+/// Closed-form IK of `frame` (runtime evaluator) for the pose of each configuration, median
+/// ns per solve; `None` when the robot has no closed form for that frame.
+pub fn closed_form_ik_row(
+    robot: &Robot,
+    frame: usize,
+    qs: &[Vec<f64>],
+    passes: usize,
+) -> Option<Row> {
+    let mut ik = crate::ik::Ik::for_robot(robot, frame).ok()?;
+    ik.closed_form().ok()?;
+    let targets: Vec<nalgebra::Matrix4<f64>> = qs
+        .iter()
+        .map(|q| robot.fk(frame, q))
+        .collect::<Result<_, _>>()
+        .ok()?;
+    let method = crate::ik::Method::ClosedForm;
+    let timing = time_per_call(targets.len(), passes, || {
+        for t in &targets {
+            let _ = black_box(ik.solve(&method, black_box(t), None));
+        }
+    });
+    Some(Row {
+        engine: "runtime",
+        function: "ik_closed_form".into(),
+        timing,
+    })
+}

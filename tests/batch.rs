@@ -89,3 +89,54 @@ fn batch_rejects_bad_input() {
         "{err:?}"
     );
 }
+
+/// The frame functions passed directly (the form the docs recommend, which the AVX2 build of
+/// the loop inlines), with configurations far outside the limits too (the lane sin/cos takes
+/// its scalar path there), against the runtime evaluator at 1e-12.
+#[test]
+fn batch_of_frame_functions_equals_runtime() {
+    let robot = robot("psm-spec/psm-classic.toml");
+    let tip = robot.frame(Some("tool_tip")).unwrap();
+    let mut rng = Rng(5);
+    let mut qs: Vec<[f64; psm_classic::N]> = (0..4001)
+        .map(|_| rng.q_within_limits(&robot).try_into().unwrap())
+        .collect();
+    // Angles of many turns, one near 2^20 pi/2 (the edge of the lanes' fast range), and one
+    // beyond it, in the last chunks.
+    qs[3998][0] = 1000.25;
+    qs[3999][3] = 1_647_099.0;
+    qs[4000][4] = -3.0e6;
+    let n = qs.len();
+    let mut poses = vec![Matrix4::zeros(); n];
+    let mut jacobians = vec![psm_classic::Jacobian::<f64>::zeros(); n];
+    let mut only_poses = vec![Matrix4::zeros(); n];
+    fk_jacobian_batch(
+        psm_classic::fk_jacobian_tool_tip::<F64x4>,
+        &qs,
+        &mut poses,
+        &mut jacobians,
+    )
+    .unwrap();
+    fk_batch(psm_classic::fk_tool_tip::<F64x4>, &qs, &mut only_poses).unwrap();
+    for (k, q) in qs.iter().enumerate() {
+        // Against the scalar generated code everywhere, and the runtime evaluator within the
+        // limits: at 3e6 rad the two evaluators' different rounding of the angle sums (one
+        // ulp of 3e6 is 5e-10 rad) alone moves the pose by about 1e-12.
+        let (t, j) = psm_classic::fk_jacobian_tool_tip(q);
+        let mut d = (poses[k] - t)
+            .abs()
+            .max()
+            .max((only_poses[k] - t).abs().max())
+            .max((jacobians[k] - j).abs().max());
+        if k < 3998 {
+            let t = robot.fk(tip, q).unwrap();
+            let js = robot.jacobian_space(tip, q).unwrap();
+            d = d.max((poses[k] - t).abs().max()).max(
+                (nalgebra::Matrix6xX::from_column_slice(jacobians[k].as_slice()) - js)
+                    .abs()
+                    .max(),
+            );
+        }
+        assert!(d <= 1e-12, "{k}: {d:e}");
+    }
+}

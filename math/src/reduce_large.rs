@@ -30,7 +30,7 @@ const TWO_OVER_PI: [u64; 21] = [
     0x3D07_39F7_8A52_92EA,
     0x6BFB_5FB1_1F8D_5D08,
     0x5603_3046_FC7B_6BAB,
-    0xF0CF_BC20_9AF4_361D
+    0xF0CF_BC20_9AF4_361D,
 ];
 
 /// 64 bits of [`TWO_OVER_PI`] starting at bit position `p` (0 = most significant bit of the
@@ -103,9 +103,9 @@ pub(crate) fn rem_pio2_large(x: f64) -> (i32, f64, f64) {
 mod tests {
     /// fdlibm's `ipio2` (e_rem_pio2.c): 2/pi in 24-bit chunks, a source independent of mpmath.
     const IPIO2: [u32; 24] = [
-        0xA2F983, 0x6E4E44, 0x1529FC, 0x2757D1, 0xF534DD, 0xC0DB62, 0x95993C, 0x439041,
-        0xFE5163, 0xABDEBB, 0xC561B7, 0x246E3A, 0x424DD2, 0xE00649, 0x2EEA09, 0xD1921C,
-        0xFE1DEB, 0x1CB129, 0xA73EE8, 0x8235F5, 0x2EBB44, 0x84E99C, 0x7026B4, 0x5F7E41,
+        0xA2F983, 0x6E4E44, 0x1529FC, 0x2757D1, 0xF534DD, 0xC0DB62, 0x95993C, 0x439041, 0xFE5163,
+        0xABDEBB, 0xC561B7, 0x246E3A, 0x424DD2, 0xE00649, 0x2EEA09, 0xD1921C, 0xFE1DEB, 0x1CB129,
+        0xA73EE8, 0x8235F5, 0x2EBB44, 0x84E99C, 0x7026B4, 0x5F7E41,
     ];
 
     #[test]

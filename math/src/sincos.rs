@@ -118,15 +118,20 @@ pub(crate) fn sin_cos_outside(x: f64) -> (f64, f64) {
     quadrant(n, k_sin(y0, y1), k_cos(y0, y1))
 }
 
-/// `(sin, cos)` of `n * pi/2 + y` from `sin y`, `cos y`.
+/// `(sin, cos)` of `n * pi/2 + y` from `sin y`, `cos y`: swap for odd `n`, then flip signs.
+/// Bit masks, not a `match`: the quadrant of a random joint angle is unpredictable, and a
+/// mispredicted branch would cost as much as the polynomials.
 #[inline(always)]
 fn quadrant(n: i32, s: f64, c: f64) -> (f64, f64) {
-    match n & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    let n = n as u64;
+    let swap = (n & 1).wrapping_neg();
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let a = (sb & !swap) | (cb & swap);
+    let b = (cb & !swap) | (sb & swap);
+    // sin flips in quadrants 2 and 3, cos in 1 and 2.
+    let sin_sign = (n & 2) << 62;
+    let cos_sign = (n.wrapping_add(1) & 2) << 62;
+    (f64::from_bits(a ^ sin_sign), f64::from_bits(b ^ cos_sign))
 }
 
 /// `(sin x, cos x)` for `x` in radians, with one shared range reduction.

@@ -190,7 +190,10 @@ fn mpmath_table_within_one_ulp() {
     }
     assert!(huge >= 3, "the table reaches f64::MAX");
     eprintln!("table: sin {ws:?}, cos {wc:?}");
-    assert!(ws.ulps <= BOUND && wc.ulps <= BOUND, "sin {ws:?} cos {wc:?}");
+    assert!(
+        ws.ulps <= BOUND && wc.ulps <= BOUND,
+        "sin {ws:?} cos {wc:?}"
+    );
 }
 
 #[test]

@@ -50,6 +50,8 @@ pub(crate) fn run(
             let _ = writeln!(std::io::stderr(), "note: no generated rows: {e}");
         }
     }
+    rows.extend(bench::closed_form_ik_row(&robot, f, &qs, passes));
+    rows.push(bench::fast_sin_cos_row(&robot, f, &qs, passes));
     let trig = bench::sin_cos_row(&robot, f, &qs, passes);
     let ratio = |name: &str| {
         rows.iter()
@@ -57,6 +59,7 @@ pub(crate) fn run(
             .map(|r| r.timing.median_ns / trig.timing.median_ns)
     };
     let (r_fk, r_fkj) = (ratio("fk"), ratio("fk_jacobian"));
+    let floor = trig.timing.median_ns;
     rows.push(trig);
     if json_out {
         let json = json!({
@@ -69,6 +72,7 @@ pub(crate) fn run(
             "rows": rows.iter().map(|r| json!({
                 "engine": r.engine, "function": r.function,
                 "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
+                "over_libm_sin_cos": r.timing.median_ns / floor,
             })).collect::<Vec<_>>(),
             "generated_fk_over_sin_cos": r_fk,
             "generated_fk_jacobian_over_sin_cos": r_fkj,
@@ -89,14 +93,18 @@ pub(crate) fn run(
         );
         let _ = writeln!(
             out,
-            "{:<10} {:<16} {:>12} {:>12}",
-            "engine", "function", "median ns", "min ns"
+            "{:<12} {:<16} {:>12} {:>12} {:>10}",
+            "engine", "function", "median ns", "min ns", "/ libm sc"
         );
         for r in &rows {
             let _ = writeln!(
                 out,
-                "{:<10} {:<16} {:>12.1} {:>12.1}",
-                r.engine, r.function, r.timing.median_ns, r.timing.min_ns
+                "{:<12} {:<16} {:>12.1} {:>12.1} {:>9.2}x",
+                r.engine,
+                r.function,
+                r.timing.median_ns,
+                r.timing.min_ns,
+                r.timing.median_ns / floor
             );
         }
         if let (Some(a), Some(b)) = (r_fk, r_fkj) {

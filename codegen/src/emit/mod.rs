@@ -187,13 +187,7 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
                 let mut kin = Kin::new(model);
                 let outs = build(&mut kin);
                 let flat: Vec<usize> = outs.iter().flat_map(|o| o.ids()).collect();
-                let body = lower(
-                    &kin.g,
-                    &flat,
-                    &joint_names,
-                    &kin.angle_names,
-                    fast_sin_cos,
-                );
+                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names, fast_sin_cos);
                 let pattern = (0..n).map(|j| {
                     if body.joints.contains(&j) {
                         let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
@@ -224,7 +218,7 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
                 });
                 quote! {
                     #[doc = #doc]
-                    #[inline]
+                    #[inline(always)]
                     pub fn #fn_ident #generic (q: &[T; N]) -> #ret {
                         let [#(#pattern),*] = *q;
                         #stmts
