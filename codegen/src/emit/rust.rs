@@ -174,12 +174,12 @@ pub fn lower(
                     (true, true) if fast_sin_cos => stmts.extend(
                         quote!(let (#sn, #cn) = ::poekin_math::SinCos::sin_cos_fast(#arg);),
                     ),
-                    (true, false) if fast_sin_cos => stmts.extend(
-                        quote!(let #sn = ::poekin_math::SinCos::sin_cos_fast(#arg).0;),
-                    ),
-                    (false, _) if fast_sin_cos => stmts.extend(
-                        quote!(let #cn = ::poekin_math::SinCos::sin_cos_fast(#arg).1;),
-                    ),
+                    (true, false) if fast_sin_cos => {
+                        stmts.extend(quote!(let #sn = ::poekin_math::SinCos::sin_cos_fast(#arg).0;))
+                    }
+                    (false, _) if fast_sin_cos => {
+                        stmts.extend(quote!(let #cn = ::poekin_math::SinCos::sin_cos_fast(#arg).1;))
+                    }
                     (true, true) => stmts.extend(
                         quote!(let (#sn, #cn) = ::nalgebra::SimdComplexField::simd_sin_cos(#arg);),
                     ),
