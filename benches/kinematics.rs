@@ -19,7 +19,7 @@ fn spec(robot: &str) -> Robot {
 }
 
 macro_rules! engines {
-    ($c:expr, $label:literal, $file:literal, $frame:literal, $m:ident) => {{
+    ($c:expr, $label:literal, $file:literal, $frame:literal, $m:ident, $fk:ident, $fkj:ident) => {{
         let robot = spec($file);
         let f = robot.frame(Some($frame)).unwrap();
         let m = robot.model();
@@ -84,19 +84,16 @@ macro_rules! engines {
         let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); arrays.len()];
         g.bench_function("simd_x4/fk", |b| {
             b.iter(|| {
-                fk_batch(
-                    |q| $m::fk::<F64x4>(f, q).unwrap(),
-                    black_box(&arrays),
-                    &mut poses,
-                )
-                .unwrap();
+                // The frame's own function: the AVX2 build of the loop inlines it.
+                fk_batch($m::$fk::<F64x4>, black_box(&arrays), &mut poses).unwrap();
                 black_box(&poses);
             })
         });
         g.bench_function("simd_x4/fk_jacobian", |b| {
             b.iter(|| {
                 fk_jacobian_batch(
-                    |q| $m::fk_jacobian::<F64x4>(f, q).unwrap(),
+                    #[inline(always)]
+                    |q: &[F64x4; $m::N]| $m::$fkj(q),
                     black_box(&arrays),
                     &mut poses,
                     &mut jacobians,
@@ -143,9 +140,19 @@ fn kinematics(c: &mut Criterion) {
         "psm_classic_tool_tip_x1000",
         "psm-classic.toml",
         "tool_tip",
-        psm_classic
+        psm_classic,
+        fk_tool_tip,
+        fk_jacobian_tool_tip
     );
-    engines!(c, "psm_tool_x1000", "psm.toml", "tool", psm);
+    engines!(
+        c,
+        "psm_tool_x1000",
+        "psm.toml",
+        "tool",
+        psm,
+        fk_tool,
+        fk_jacobian_tool
+    );
 }
 
 criterion_group!(benches, kinematics);

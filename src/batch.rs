@@ -11,10 +11,11 @@
 //! with AVX2 the loop, with the generated function inlined into it, is compiled a second time
 //! with AVX2 enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
 //! --release` gets 256-bit lanes without `-C target-cpu=native`. Elsewhere it runs as
-//! compiled (SSE2 on baseline x86-64). Pass the frame's function itself
-//! (`g::fk_jacobian_tool_tip::<F64x4>`, which the generator marks `#[inline(always)]`): a
+//! compiled (SSE2 on baseline x86-64). For the AVX2 speed pass the frame's function in an
+//! `#[inline(always)]` closure, as below: the generator marks frame functions
+//! `#[inline(always)]`, but a function passed by name goes through a compiler shim, and a
 //! closure over the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`) holds every
-//! frame's code, is too big to inline, and then runs in the baseline build.
+//! frame's code; neither is inlined, and then the function runs in the baseline build.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -22,7 +23,13 @@
 //! let qs = vec![[0.1, -0.2, 0.12, 0.3, 0.4, -0.5]; 10];
 //! let mut poses = vec![nalgebra::Matrix4::zeros(); 10];
 //! let mut jacobians = vec![g::Jacobian::<f64>::zeros(); 10];
-//! fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut poses, &mut jacobians)?;
+//! fk_jacobian_batch(
+//!     #[inline(always)]
+//!     |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
+//!     &qs,
+//!     &mut poses,
+//!     &mut jacobians,
+//! )?;
 //! assert!((poses[9] - g::fk_tool_tip(&qs[9])).abs().max() < 1e-12);
 //! # Ok::<(), poekin::EvalError>(())
 //! ```

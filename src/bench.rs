@@ -245,3 +245,62 @@ pub fn closed_form_ik_row(
         timing,
     })
 }
+
+/// The batch of the classic PSM's `tool_tip` through `#[inline(always)]` closures over its
+/// frame functions (the form that the AVX2 build of the batch loop inlines; the by-index
+/// dispatcher that the `simd_x4` rows go through is not inlined and runs the baseline
+/// build), ns per configuration. Empty for any other robot or frame.
+pub fn classic_tool_tip_batch_rows(
+    robot: &Robot,
+    frame: usize,
+    qs: &[Vec<f64>],
+    passes: usize,
+) -> Vec<Row> {
+    use crate::batch::{F64x4, fk_batch, fk_jacobian_batch};
+    use crate::generated::psm_classic as g;
+    let m = robot.model();
+    if m.robot != g::ROBOT || m.frames[frame].name != "tool_tip" {
+        return Vec::new();
+    }
+    let Ok(arrays) = qs
+        .iter()
+        .map(|q| <[f64; g::N]>::try_from(q.as_slice()))
+        .collect::<Result<Vec<_>, _>>()
+    else {
+        return Vec::new();
+    };
+    let n = arrays.len();
+    let mut poses = vec![nalgebra::Matrix4::zeros(); n];
+    let mut jacobians = vec![g::Jacobian::<f64>::zeros(); n];
+    let fk = time_per_call(n, passes, || {
+        let _ = fk_batch(
+            #[inline(always)]
+            |q: &[F64x4; g::N]| g::fk_tool_tip(q),
+            black_box(&arrays),
+            &mut poses,
+        );
+        black_box(&poses);
+    });
+    let fkj = time_per_call(n, passes, || {
+        let _ = fk_jacobian_batch(
+            #[inline(always)]
+            |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
+            black_box(&arrays),
+            &mut poses,
+            &mut jacobians,
+        );
+        black_box(&jacobians);
+    });
+    vec![
+        Row {
+            engine: "simd_x4_fn",
+            function: "fk".into(),
+            timing: fk,
+        },
+        Row {
+            engine: "simd_x4_fn",
+            function: "fk_jacobian".into(),
+            timing: fkj,
+        },
+    ]
+}

@@ -111,13 +111,20 @@ fn batch_of_frame_functions_equals_runtime() {
     let mut jacobians = vec![psm_classic::Jacobian::<f64>::zeros(); n];
     let mut only_poses = vec![Matrix4::zeros(); n];
     fk_jacobian_batch(
-        psm_classic::fk_jacobian_tool_tip::<F64x4>,
+        #[inline(always)]
+        |q: &[F64x4; psm_classic::N]| psm_classic::fk_jacobian_tool_tip(q),
         &qs,
         &mut poses,
         &mut jacobians,
     )
     .unwrap();
-    fk_batch(psm_classic::fk_tool_tip::<F64x4>, &qs, &mut only_poses).unwrap();
+    fk_batch(
+        #[inline(always)]
+        |q: &[F64x4; psm_classic::N]| psm_classic::fk_tool_tip(q),
+        &qs,
+        &mut only_poses,
+    )
+    .unwrap();
     for (k, q) in qs.iter().enumerate() {
         // Against the scalar generated code everywhere, and the runtime evaluator within the
         // limits: at 3e6 rad the two evaluators' different rounding of the angle sums (one

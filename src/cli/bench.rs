@@ -50,6 +50,7 @@ pub(crate) fn run(
             let _ = writeln!(std::io::stderr(), "note: no generated rows: {e}");
         }
     }
+    rows.extend(bench::classic_tool_tip_batch_rows(&robot, f, &qs, passes));
     rows.extend(bench::closed_form_ik_row(&robot, f, &qs, passes));
     rows.push(bench::fast_sin_cos_row(&robot, f, &qs, passes));
     let trig = bench::sin_cos_row(&robot, f, &qs, passes);
