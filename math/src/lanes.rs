@@ -32,7 +32,7 @@ pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         let w2 = f * PIO2_2T - ((r - r2) - w);
         let y0 = r2 - w2;
         let y1 = (r2 - y0) - w2;
-        rare |= !(x.abs() < LIMIT) | (y0.abs() < x.abs() * CANCEL);
+        rare |= (x.abs() >= LIMIT) | x.is_nan() | (y0.abs() < x.abs() * CANCEL);
         let ks = k_sin(y0, y1);
         let kc = k_cos(y0, y1);
         let odd = n & 1 != 0;

@@ -112,7 +112,7 @@ fn rem_pio2_medium(x: f64, ix: u32) -> (i32, f64, f64) {
 #[inline(never)]
 pub(crate) fn sin_cos_outside(x: f64) -> (f64, f64) {
     if !x.is_finite() {
-        return (x - x, x - x);
+        return (f64::NAN, f64::NAN);
     }
     let (n, y0, y1) = crate::reduce_large::rem_pio2_large(x);
     quadrant(n, k_sin(y0, y1), k_cos(y0, y1))
