@@ -261,7 +261,8 @@ fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst) {
             1 => (2.0 * rng.unit() - 1.0) * 2f64.powi(21),
             2 => (2.0 * rng.unit() - 1.0) * 2f64.powf(61.0 * rng.unit() - 40.0),
             _ => {
-                let k = (rng.next() % (1 << 21)) as f64;
+                // k >= 1: stepping down from the bits of 0.0 would give a NaN.
+                let k = (rng.next() % ((1 << 21) - 1) + 1) as f64;
                 let near = k * std::f64::consts::FRAC_PI_2;
                 let d = (rng.next() % 64) as i64 - 32;
                 f64::from_bits((near.to_bits() as i64 + d) as u64)
