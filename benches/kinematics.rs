@@ -1,11 +1,16 @@
 //! Criterion benchmarks of FK, space Jacobian and fused FK + Jacobian of the PSM tool frames,
-//! for the runtime, DH and generated engines, plus the libm sin_cos calls alone.
-//! `poekin bench SPEC` reports the same quantities as a table or JSON.
+//! for the runtime, DH and generated engines, the four-lane batch (runtime CPU dispatch),
+//! closed-form IK, and the sin_cos calls of the generated FK alone (libm's and
+//! poekin-math's). `poekin bench SPEC` reports the same quantities, with the ratio of each
+//! to the libm sin_cos calls, as a table or JSON.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Matrix4;
+use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
+use poekin::ik::{Ik, Method};
 use poekin::{Robot, bench, dh_eval, poe};
 
 fn spec(robot: &str) -> Robot {
@@ -14,7 +19,7 @@ fn spec(robot: &str) -> Robot {
 }
 
 macro_rules! engines {
-    ($c:expr, $label:literal, $file:literal, $frame:literal, $m:ident) => {{
+    ($c:expr, $label:literal, $file:literal, $frame:literal, $m:ident, $fk:ident, $fkj:ident) => {{
         let robot = spec($file);
         let f = robot.frame(Some($frame)).unwrap();
         let m = robot.model();
@@ -75,10 +80,52 @@ macro_rules! engines {
                 })
             })
         });
+        let mut poses = vec![Matrix4::zeros(); arrays.len()];
+        let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); arrays.len()];
+        g.bench_function("simd_x4/fk", |b| {
+            b.iter(|| {
+                // The frame's own function: the AVX2 build of the loop inlines it.
+                fk_batch($m::$fk::<F64x4>, black_box(&arrays), &mut poses).unwrap();
+                black_box(&poses);
+            })
+        });
+        g.bench_function("simd_x4/fk_jacobian", |b| {
+            b.iter(|| {
+                fk_jacobian_batch(
+                    #[inline(always)]
+                    |q: &[F64x4; $m::N]| $m::$fkj(q),
+                    black_box(&arrays),
+                    &mut poses,
+                    &mut jacobians,
+                )
+                .unwrap();
+                black_box(&jacobians);
+            })
+        });
+        if let Ok(mut ik) = Ik::for_robot(&robot, f) {
+            if ik.closed_form().is_ok() {
+                let targets: Vec<Matrix4<f64>> =
+                    qs.iter().map(|q| robot.fk(f, q).unwrap()).collect();
+                g.bench_function("runtime/ik_closed_form", |b| {
+                    b.iter(|| {
+                        targets.iter().for_each(|t| {
+                            let _ = black_box(ik.solve(&Method::ClosedForm, black_box(t), None));
+                        })
+                    })
+                });
+            }
+        }
         g.bench_function("libm/sin_cos_of_fk_angles", |b| {
             b.iter(|| {
                 angles.iter().flatten().for_each(|&x| {
                     black_box(black_box(x).sin_cos());
+                })
+            })
+        });
+        g.bench_function("poekin_math/sin_cos_of_fk_angles", |b| {
+            b.iter(|| {
+                angles.iter().flatten().for_each(|&x| {
+                    black_box(poekin_math::sin_cos(black_box(x)));
                 })
             })
         });
@@ -93,9 +140,19 @@ fn kinematics(c: &mut Criterion) {
         "psm_classic_tool_tip_x1000",
         "psm-classic.toml",
         "tool_tip",
-        psm_classic
+        psm_classic,
+        fk_tool_tip,
+        fk_jacobian_tool_tip
     );
-    engines!(c, "psm_tool_x1000", "psm.toml", "tool", psm);
+    engines!(
+        c,
+        "psm_tool_x1000",
+        "psm.toml",
+        "tool",
+        psm,
+        fk_tool,
+        fk_jacobian_tool
+    );
 }
 
 criterion_group!(benches, kinematics);

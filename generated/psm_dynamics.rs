@@ -3,6 +3,8 @@
 // Robot `psm_dynamics`: dVRK PSM dynamic model of Wang et al. 2019: 16-frame modified-DH tree, wrist in motor space; illustrative (not identified) parameters.
 // Units: m, rad. Poses are in the base frame; twists are [omega; v].
 //
+// Needs the crates `nalgebra` and `poekin-math` (for its fused sin/cos).
+//
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                      adds  muls  negs sincos
 //   fk_l_1                           0     0     2      1
@@ -115,13 +117,13 @@ pub const DEFAULT_FRAME: usize = 10;
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     ::nalgebra::Matrix4::new(
         t0,
@@ -144,7 +146,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
@@ -164,7 +166,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
@@ -184,13 +186,13 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -226,13 +228,13 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -254,13 +256,13 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -275,13 +277,13 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [c_pitch, -s_pitch, zero, zero, zero, zero],
@@ -296,15 +298,15 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -340,14 +342,14 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = c_yaw * s_pitch;
     ::nalgebra::Matrix4::new(
@@ -371,13 +373,13 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -392,14 +394,14 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [-s_pitch, -c_pitch, zero, zero, zero, k_0_04009 * s_pitch],
@@ -414,16 +416,16 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = -c_yaw;
@@ -461,7 +463,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -469,8 +471,8 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -502,7 +504,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -510,8 +512,8 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -533,7 +535,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -541,7 +543,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_04009 * c_pitch;
     let t1 = k_0_14454 * s_pitch;
     let t2 = k_0_14454 * c_pitch;
@@ -563,7 +565,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -572,8 +574,8 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -627,7 +629,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -635,8 +637,8 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -668,7 +670,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -676,8 +678,8 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -699,7 +701,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -707,7 +709,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_04009 * c_pitch;
     let t1 = k_0_18262 * s_pitch;
     let t2 = k_0_18262 * c_pitch;
@@ -729,7 +731,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -738,8 +740,8 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -793,7 +795,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -801,8 +803,8 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -828,14 +830,14 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -850,7 +852,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -862,7 +864,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
         T,
     >(-0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -884,7 +886,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -893,9 +895,9 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -935,7 +937,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -943,8 +945,8 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -970,14 +972,14 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -992,7 +994,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, _, _, _, _, _] = *q;
@@ -1001,7 +1003,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_m0_14454: T = ::nalgebra::convert::<f64, T>(-0.14454);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -1023,7 +1025,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
@@ -1032,9 +1034,9 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -1074,15 +1076,15 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -1106,15 +1108,15 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1129,7 +1131,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -1138,7 +1140,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let t0 = k_0_4318 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [-c_pitch, zero, s_pitch, zero, -(t0 * c_pitch), zero],
@@ -1153,7 +1155,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -1161,8 +1163,8 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -1201,14 +1203,14 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1234,14 +1236,14 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1256,7 +1258,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, _, _, _, _] = *q;
@@ -1264,7 +1266,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
@@ -1286,15 +1288,15 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = -t1;
@@ -1334,19 +1336,19 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         c_yaw * s_roll + t0 * c_roll,
         c_yaw * c_roll - t0 * s_roll,
@@ -1368,15 +1370,15 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -1405,16 +1407,16 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1437,7 +1439,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
@@ -1445,8 +1447,8 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1455,7 +1457,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = -t4;
     let t9 = k_0_516 - t6;
     (
@@ -1499,25 +1501,25 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
     let t7 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t7);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t7);
     let t8 = s_l_5 * k_0_015600000000000003;
     let t9 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t10 = t4 * s_l_5 - t1 * c_l_5;
@@ -1545,7 +1547,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
@@ -1554,8 +1556,8 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1563,7 +1565,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t4 = c_yaw * c_pitch;
     let t5 = t2 * q_insertion;
     let t6 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t7 = c_yaw * c_roll - t1 * s_roll;
     let t8 = c_pitch * s_roll;
     let t9 = s_yaw * c_roll + t3 * s_roll;
@@ -1602,7 +1604,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
@@ -1610,16 +1612,16 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let t0 = k_1_0186 * q_motor_5;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = -s_l_5;
     let t2 = k_0_015600000000000003 * c_l_5;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t3 = s_l_5 * s_roll;
     let t4 = c_l_5 * s_roll;
     let t5 = s_l_5 * c_roll;
     let t6 = c_l_5 * c_roll;
     let t7 = t2 + (k_0_015600000000000003 - t2) - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t8 = t7 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1642,7 +1644,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
@@ -1651,8 +1653,8 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1661,7 +1663,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
@@ -1669,7 +1671,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
     let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t14);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t17 = t9 * s_l_5 - t2 * c_l_5;
@@ -1725,7 +1727,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
@@ -1735,13 +1737,13 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
@@ -1749,14 +1751,14 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
     let t10 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t10);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t10);
     let t11 = s_l_5 * k_0_015600000000000003;
     let t12 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t13 = t5 * s_l_5 - t1 * c_l_5;
     let t14 = t7 * s_l_5 + s_pitch * c_l_5;
     let t15 = t9 * s_l_5 + t3 * c_l_5;
     let t16 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t16);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t16);
     let t17 = s_jaw1 * k_0_006500000000000002;
     let t18 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
     let t19 = t4 * s_jaw1 + t13 * c_jaw1;
@@ -1786,7 +1788,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
@@ -1798,8 +1800,8 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1808,7 +1810,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
@@ -1816,7 +1818,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
     let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t14);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t17 = t9 * c_l_5 + t2 * s_l_5;
@@ -1868,7 +1870,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
@@ -1880,11 +1882,11 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = k_0_006500000000000002 * c_jaw1;
     let t2 = t1 + (k_0_006500000000000002 - t1);
     let t3 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t3);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t3);
     let t4 = -s_l_5;
     let t5 = s_jaw1 * s_l_5;
     let t6 = c_jaw1 * s_l_5;
@@ -1892,7 +1894,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = c_jaw1 * c_l_5;
     let t9 = t2 * s_l_5 - k_0_015600000000000003 * s_l_5;
     let t10 = -t8;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t11 = c_jaw1 * c_roll - t5 * s_roll;
     let t12 = s_jaw1 * c_roll + t6 * s_roll;
     let t13 = c_l_5 * s_roll;
@@ -1903,7 +1905,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t18 = t9 * c_roll;
     let t19 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5 + t2 * c_l_5
         - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1940,7 +1942,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
@@ -1952,8 +1954,8 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1962,7 +1964,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
@@ -1970,7 +1972,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
     let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t14);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t17 = t9 * c_l_5 + t2 * s_l_5;
@@ -1983,7 +1985,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
     let t24 = s_pitch * t16 - t11 * t15 - t6;
     let t25 = t4 * t16 - t13 * t15 - t7;
     let t26 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (s_jaw1, c_jaw1) = ::nalgebra::SimdComplexField::simd_sin_cos(t26);
+    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t26);
     let t27 = s_jaw1 * k_0_006500000000000002;
     let t28 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
     let t29 = t8 * s_jaw1 + t18 * c_jaw1;
@@ -2053,7 +2055,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
@@ -2063,13 +2065,13 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
@@ -2077,14 +2079,14 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
     let t10 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t10);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t10);
     let t11 = s_l_5 * k_0_015600000000000003;
     let t12 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t13 = t5 * s_l_5 - t1 * c_l_5;
     let t14 = t7 * s_l_5 + s_pitch * c_l_5;
     let t15 = t9 * s_l_5 + t3 * c_l_5;
     let t16 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t16);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t16);
     let t17 = s_jaw2 * k_0_006500000000000002;
     let t18 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
     let t19 = t4 * s_jaw2 + t13 * c_jaw2;
@@ -2114,7 +2116,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
@@ -2126,8 +2128,8 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -2136,7 +2138,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
@@ -2144,7 +2146,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
     let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t14);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t17 = t9 * c_l_5 + t2 * s_l_5;
@@ -2196,7 +2198,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
@@ -2208,11 +2210,11 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t0);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = k_0_006500000000000002 * c_jaw2;
     let t2 = t1 + (k_0_006500000000000002 - t1);
     let t3 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t3);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t3);
     let t4 = -s_l_5;
     let t5 = s_jaw2 * s_l_5;
     let t6 = c_jaw2 * s_l_5;
@@ -2220,7 +2222,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t8 = c_jaw2 * c_l_5;
     let t9 = t2 * s_l_5 - k_0_015600000000000003 * s_l_5;
     let t10 = -t8;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t11 = c_jaw2 * c_roll - t5 * s_roll;
     let t12 = s_jaw2 * c_roll + t6 * s_roll;
     let t13 = c_l_5 * s_roll;
@@ -2231,7 +2233,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t18 = t9 * c_roll;
     let t19 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5 + t2 * c_l_5
         - q_insertion;
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t20 = t19 * c_pitch - t18 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -2268,7 +2270,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline]
-pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
@@ -2280,8 +2282,8 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::nalgebra::SimdComplexField::simd_sin_cos(q_yaw);
-    let (s_pitch, c_pitch) = ::nalgebra::SimdComplexField::simd_sin_cos(q_pitch);
+    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -2290,7 +2292,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::nalgebra::SimdComplexField::simd_sin_cos(q_roll);
+    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
@@ -2298,7 +2300,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
     let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::nalgebra::SimdComplexField::simd_sin_cos(t14);
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
     let t17 = t9 * c_l_5 + t2 * s_l_5;
@@ -2311,7 +2313,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
     let t24 = s_pitch * t16 - t11 * t15 - t6;
     let t25 = t4 * t16 - t13 * t15 - t7;
     let t26 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (s_jaw2, c_jaw2) = ::nalgebra::SimdComplexField::simd_sin_cos(t26);
+    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t26);
     let t27 = s_jaw2 * k_0_006500000000000002;
     let t28 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
     let t29 = t8 * s_jaw2 + t18 * c_jaw2;
@@ -2381,13 +2383,13 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `rotor_6` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [_, _, _, _, _, q_motor_6, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_motor_6, c_motor_6) = ::nalgebra::SimdComplexField::simd_sin_cos(q_motor_6);
+    let (s_motor_6, c_motor_6) = ::poekin_math::SinCos::sin_cos_fast(q_motor_6);
     ::nalgebra::Matrix4::new(
         c_motor_6,
         -s_motor_6,
@@ -2409,9 +2411,9 @@ pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_rotor_6<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2429,9 +2431,9 @@ pub fn jacobian_space_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in frame `rotor_6` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_rotor_6<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2449,13 +2451,13 @@ pub fn jacobian_body_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `rotor_6` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [_, _, _, _, _, q_motor_6, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_motor_6, c_motor_6) = ::nalgebra::SimdComplexField::simd_sin_cos(q_motor_6);
+    let (s_motor_6, c_motor_6) = ::poekin_math::SinCos::sin_cos_fast(q_motor_6);
     (
         ::nalgebra::Matrix4::new(
             c_motor_6,
@@ -2490,13 +2492,13 @@ pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `rotor_7` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [_, _, _, _, _, _, q_motor_7] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_motor_7, c_motor_7) = ::nalgebra::SimdComplexField::simd_sin_cos(q_motor_7);
+    let (s_motor_7, c_motor_7) = ::poekin_math::SinCos::sin_cos_fast(q_motor_7);
     ::nalgebra::Matrix4::new(
         c_motor_7,
         -s_motor_7,
@@ -2518,9 +2520,9 @@ pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_rotor_7<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2538,9 +2540,9 @@ pub fn jacobian_space_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in frame `rotor_7` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_rotor_7<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
@@ -2558,13 +2560,13 @@ pub fn jacobian_body_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `rotor_7` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [_, _, _, _, _, _, q_motor_7] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let (s_motor_7, c_motor_7) = ::nalgebra::SimdComplexField::simd_sin_cos(q_motor_7);
+    let (s_motor_7, c_motor_7) = ::poekin_math::SinCos::sin_cos_fast(q_motor_7);
     (
         ::nalgebra::Matrix4::new(
             c_motor_7,
@@ -2599,7 +2601,7 @@ pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw_coupling` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [_, _, _, _, _, q_motor_6, q_motor_7] = *q;
@@ -2607,9 +2609,7 @@ pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let t0 = q_motor_6 * k_1_2178 - k_1_2178 * q_motor_7;
-    let (s_jaw_coupling, c_jaw_coupling) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        t0,
-    );
+    let (s_jaw_coupling, c_jaw_coupling) = ::poekin_math::SinCos::sin_cos_fast(t0);
     ::nalgebra::Matrix4::new(
         c_jaw_coupling,
         s_jaw_coupling,
@@ -2631,9 +2631,9 @@ pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Space Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_space_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
@@ -2652,9 +2652,9 @@ pub fn jacobian_space_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Body Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in frame `jaw_coupling` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn jacobian_body_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
@@ -2673,18 +2673,16 @@ pub fn jacobian_body_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
 }
 /// Pose of frame `jaw_coupling` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline]
-pub fn fk_jacobian_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
-    q: &[T; N],
-) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
+pub fn fk_jacobian_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [_, _, _, _, _, q_motor_6, q_motor_7] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let t0 = q_motor_6 * k_1_2178 - k_1_2178 * q_motor_7;
-    let (s_jaw_coupling, c_jaw_coupling) = ::nalgebra::SimdComplexField::simd_sin_cos(
-        t0,
-    );
+    let (s_jaw_coupling, c_jaw_coupling) = ::poekin_math::SinCos::sin_cos_fast(t0);
     (
         ::nalgebra::Matrix4::new(
             c_jaw_coupling,
@@ -2718,7 +2716,7 @@ pub fn fk_jacobian_jaw_coupling<T: ::nalgebra::SimdRealField + Copy>(
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<::nalgebra::Matrix4<T>> {
@@ -2743,7 +2741,7 @@ pub fn fk<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
+pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<(::nalgebra::Matrix4<T>, Jacobian<T>)> {
@@ -2768,7 +2766,7 @@ pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {
@@ -2793,7 +2791,7 @@ pub fn jacobian_space<T: ::nalgebra::SimdRealField + Copy>(
     }
 }
 /// Body Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
-pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy>(
+pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
 ) -> Option<Jacobian<T>> {

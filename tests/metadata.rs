@@ -29,7 +29,7 @@ fn version(v: &str) -> Vec<u64> {
         .collect()
 }
 
-const PUBLISHED: [&str; 2] = ["poekin", "poekin-codegen"];
+const PUBLISHED: [&str; 3] = ["poekin", "poekin-codegen", "poekin-math"];
 
 /// Packages reachable from the published crates through normal and build dependencies
 /// (dev-dependencies do not constrain a user's compiler).

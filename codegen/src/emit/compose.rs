@@ -257,6 +257,7 @@ pub fn emit_frame(
     fi: usize,
     base: &Base,
     ancestor: &[FnCounts],
+    fast_sin_cos: bool,
 ) -> Result<(TokenStream, Vec<FnCounts>), String> {
     let frame = &model.frames[fi];
     let fname = frame.name.to_lowercase();
@@ -293,7 +294,11 @@ pub fn emit_frame(
             })
             .collect()
     };
-    let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
+    let generic = if fast_sin_cos {
+        quote!(<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>)
+    } else {
+        quote!(<T: ::nalgebra::SimdRealField + Copy>)
+    };
     let fr = &frame.name;
     let an = &model.frames[base.ancestor].name;
     // Short docs: the joint list of every function would be O(N) per frame.
@@ -305,12 +310,19 @@ pub fn emit_frame(
     );
 
     // fk_<frame>
-    let fk_body = lower(&kin.g, &pose_ids, &joint_names, &kin.angle_names);
+    let fk_body = lower(
+        &kin.g,
+        &pose_ids,
+        &joint_names,
+        &kin.angle_names,
+        fast_sin_cos,
+    );
     let fk_name = format!("fk_{fname}");
     if fk_body.non_finite {
         return Err(fk_name);
     }
     let fk_pat = reads(&fk_body.joints);
+    let fk_allow = super::lint_allows(fk_body.approx_constant, false);
     let fk_stmts = fk_body.stmts;
     let local = pose_out.assemble(&mut fk_body.outputs.into_iter());
     let fk_ident = ident(&fk_name);
@@ -325,12 +337,13 @@ pub fn emit_frame(
     for (_, c) in &moved {
         flat.extend_from_slice(c);
     }
-    let fkj_body = lower(&kin.g, &flat, &joint_names, &kin.angle_names);
+    let fkj_body = lower(&kin.g, &flat, &joint_names, &kin.angle_names, fast_sin_cos);
     let fkj_name = format!("fk_jacobian_{fname}");
     if fkj_body.non_finite {
         return Err(fkj_name);
     }
     let fkj_pat = reads(&fkj_body.joints);
+    let fkj_allow = super::lint_allows(fkj_body.approx_constant, false);
     let fkj_stmts = fkj_body.stmts;
     let mut outs = fkj_body.outputs.into_iter();
     let fkj_local = pose_out.assemble(&mut outs);
@@ -369,6 +382,7 @@ pub fn emit_frame(
     );
     let tokens = quote! {
         #[doc = #doc]
+        #fk_allow
         pub fn #fk_ident #generic (q: &[T; N]) -> ::nalgebra::Matrix4<T> {
             #(#fk_pat)*
             #fk_stmts
@@ -384,6 +398,7 @@ pub fn emit_frame(
             to_body(&t, &jac)
         }
         #[doc = #fkj_doc]
+        #fkj_allow
         pub fn #fkj_ident #generic (q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
             #(#fkj_pat)*
             #fkj_stmts

@@ -119,8 +119,9 @@ pub struct Generated {
     pub counts: Vec<FnCounts>,
 }
 
-/// Emits the module body for `model`; `sha256` is the spec file's digest.
-pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
+/// Emits the module body for `model`; `sha256` is the spec file's digest. `fast_sin_cos`: see
+/// [`rust::lower`]; it also adds the bound `T: poekin_math::SinCos`.
+pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Generated, EmitError> {
     check_names("joint", model.joints.iter().map(|j| j.name.as_str()))?;
     check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
     // The dispatchers are generated too: a frame called `jacobian` would define a second
@@ -209,7 +210,11 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
     let mut dispatch_fkj = Vec::new();
     let mut dispatch_body = Vec::new();
     let mut dispatch_space = Vec::new();
-    let generic = quote!(<T: ::nalgebra::SimdRealField + Copy>);
+    let generic = if fast_sin_cos {
+        quote!(<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>)
+    } else {
+        quote!(<T: ::nalgebra::SimdRealField + Copy>)
+    };
     let jac_ty = quote!(Jacobian<T>);
     let plan = compose::plan(model);
     let mut frame_items: Vec<TokenStream> = vec![TokenStream::new(); model.frames.len()];
@@ -231,7 +236,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
         let fname = frame.name.to_lowercase();
         if let Some(base) = &plan[fi] {
             let anc = &frame_counts[base.ancestor];
-            let (tokens, fn_counts) = compose::emit_frame(model, fi, base, anc)
+            let (tokens, fn_counts) = compose::emit_frame(model, fi, base, anc, fast_sin_cos)
                 .map_err(|function| EmitError::NotFinite { function })?;
             frame_items[fi] = tokens;
             frame_counts[fi] = fn_counts;
@@ -255,7 +260,7 @@ pub fn generate(model: &Model, sha256: &str) -> Result<Generated, EmitError> {
                 let mut kin = Kin::new(model);
                 let outs = build(&mut kin);
                 let flat: Vec<usize> = outs.iter().flat_map(|o| o.ids()).collect();
-                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names);
+                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names, fast_sin_cos);
                 let pattern = (0..n).map(|j| {
                     if body.joints.contains(&j) {
                         let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
