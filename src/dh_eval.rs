@@ -41,7 +41,7 @@ pub fn fk_jacobian_space(model: &Model, row: usize, q: &[f64]) -> (Matrix4<f64>,
         if r.kind == DhKind::Fixed {
             continue;
         }
-        let (z, p) = dh::joint_axis(table.convention, parent, own);
+        let (z, p) = dh::row_axis(table.convention, r, parent, own);
         let (w, v) = dh::screw_of_axis(r.kind, &z, &p);
         let col = Vector6::new(w.x, w.y, w.z, v.x, v.y, v.z);
         for g in &r.drive {

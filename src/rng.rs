@@ -20,10 +20,22 @@ impl SplitMix64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    /// Fills `q` uniformly within `[lower, upper]`.
+    /// Fills `q` uniformly within `[lower, upper]` (within [`sampling_range`]: a joint without
+    /// finite limits is drawn from [-pi, pi]).
     pub fn fill_within(&mut self, lower: &[f64], upper: &[f64], q: &mut [f64]) {
         for ((x, l), u) in q.iter_mut().zip(lower).zip(upper) {
+            let (l, u) = sampling_range(*l, *u);
             *x = l + (u - l) * self.next_f64();
         }
+    }
+}
+
+/// The range sampled for a joint with limits `[lower, upper]`: the limits themselves, or
+/// [-pi, pi] (rad, one full turn) when either is infinite, as for a continuous joint.
+pub fn sampling_range(lower: f64, upper: f64) -> (f64, f64) {
+    if lower.is_finite() && upper.is_finite() {
+        (lower, upper)
+    } else {
+        (-std::f64::consts::PI, std::f64::consts::PI)
     }
 }

@@ -12,7 +12,11 @@ use crate::spec::{DhConvention, DhKind};
 /// `c0 cos x - s0 sin x`, so a right-angle offset contributes no rounding noise.
 pub fn row_transform(conv: DhConvention, row: &DhRow, x: f64) -> Matrix4<f64> {
     if let Some(t) = row.transform {
-        return t;
+        // A URDF-shaped jointed row moves about/along its axis after its origin.
+        return match &row.axis {
+            Some(axis) if x != 0.0 => t * crate::origin::motion(row.kind, axis, x),
+            _ => t,
+        };
     }
     let (st0, ct0) = row.theta.sin_cos();
     let (st, ct, d) = match row.kind {
@@ -81,6 +85,23 @@ pub fn joint_axis(
         Vector3::new(t[(0, 2)], t[(1, 2)], t[(2, 2)]),
         Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]),
     )
+}
+
+/// The world-frame joint axis `(z, p)` of any row: a URDF-shaped row's `axis` mapped by the
+/// rotation of its own world pose (through its origin), else the DH convention's z axis.
+pub fn row_axis(
+    conv: DhConvention,
+    row: &DhRow,
+    parent: &Matrix4<f64>,
+    own: &Matrix4<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    match &row.axis {
+        Some(axis) => (
+            own.fixed_view::<3, 3>(0, 0) * axis,
+            Vector3::new(own[(0, 3)], own[(1, 3)], own[(2, 3)]),
+        ),
+        None => joint_axis(conv, parent, own),
+    }
 }
 
 /// Space screw `(omega, v)` of a jointed row from its world axis: revolute `[z; p × z]`,

@@ -17,6 +17,7 @@ pub mod emit;
 pub mod error;
 pub mod fold;
 pub mod model;
+pub mod origin;
 pub mod se3;
 pub mod sha256;
 pub mod spec;

@@ -33,12 +33,21 @@ pub struct Joint {
     pub name: String,
     /// Revolute (rad) or prismatic (m).
     pub kind: JointKind,
-    /// Lower limit (rad or m).
+    /// Lower limit (rad or m); `-inf` for a continuous joint.
     pub lower: f64,
-    /// Upper limit (rad or m).
+    /// Upper limit (rad or m); `+inf` for a continuous joint.
     pub upper: f64,
     /// Velocity limit (rad/s or m/s), if given.
     pub velocity: Option<f64>,
+}
+
+impl Joint {
+    /// Whether this is a continuous joint: revolute without limits (`lower = -inf`,
+    /// `upper = +inf`). Sampling (`poekin check`, IK restarts) draws its values from
+    /// [-pi, pi]; IK treats it as unbounded.
+    pub fn is_continuous(&self) -> bool {
+        self.kind == JointKind::Revolute && self.lower == f64::NEG_INFINITY && self.upper == f64::INFINITY
+    }
 }
 
 /// One term of a coupling: `gain * q[joint]`.
@@ -114,8 +123,12 @@ pub struct DhRow {
     pub theta: Angle,
     /// Joint gains (empty for fixed rows).
     pub drive: Vec<Gain>,
-    /// A constant transform replacing the DH parameters (fixed rows only).
+    /// A constant transform replacing the DH parameters: the whole row (fixed rows), or the
+    /// origin of a URDF-shaped jointed row, which then moves about/along `axis`.
     pub transform: Option<Matrix4<f64>>,
+    /// URDF-shaped jointed rows: the unit joint axis in the row's own frame
+    /// (see [`crate::origin`]).
+    pub axis: Option<Vector3<f64>>,
 }
 
 /// The DH model of the robot.
@@ -439,12 +452,11 @@ impl Builder<'_> {
                     },
                 );
             }
-            let lower = self.finite(&format!("{f}.lower"), j.lower.span(), *j.lower.get_ref())?;
-            let upper = self.finite(&format!("{f}.upper"), j.upper.span(), *j.upper.get_ref())?;
+            let (kind, lower, upper) = self.limits(&f, j)?;
             if lower >= upper {
                 return self.err(
                     format!("{f}.lower"),
-                    Some(j.lower.span()),
+                    j.lower.as_ref().map(|l| l.span()),
                     SpecErrorKind::LimitOrder { lower, upper },
                 );
             }
@@ -466,7 +478,7 @@ impl Builder<'_> {
             };
             joints.push(Joint {
                 name,
-                kind: *j.kind.get_ref(),
+                kind,
                 lower,
                 upper,
                 velocity,
@@ -480,6 +492,46 @@ impl Builder<'_> {
             );
         }
         Ok(joints)
+    }
+
+    /// Kind and limits of `[[joints]]` entry `f`: a continuous joint is revolute with infinite
+    /// limits and must not give any; the others need both (rad, angle expressions allowed, or m).
+    fn limits(&self, f: &str, j: &spec::RawJoint) -> Res<(JointKind, f64, f64)> {
+        let (kind, continuous) = match *j.kind.get_ref() {
+            spec::RawJointKind::Revolute => (JointKind::Revolute, false),
+            spec::RawJointKind::Continuous => (JointKind::Revolute, true),
+            spec::RawJointKind::Prismatic => (JointKind::Prismatic, false),
+        };
+        if continuous {
+            if let Some((key, l)) = [("lower", &j.lower), ("upper", &j.upper)]
+                .into_iter()
+                .find_map(|(k, l)| l.as_ref().map(|l| (k, l)))
+            {
+                return self.err(
+                    format!("{f}.{key}"),
+                    Some(l.span()),
+                    SpecErrorKind::Invalid(
+                        "a continuous joint has no limits: remove lower and upper, or make it revolute".into(),
+                    ),
+                );
+            }
+            return Ok((kind, f64::NEG_INFINITY, f64::INFINITY));
+        }
+        for (key, l) in [("lower", &j.lower), ("upper", &j.upper)] {
+            if l.is_none() {
+                return self.err(
+                    format!("{f}.{key}"),
+                    Some(j.name.span()),
+                    SpecErrorKind::Parse(format!(
+                        "missing field `{key}` (only continuous joints have no limits)"
+                    )),
+                );
+            }
+        }
+        let revolute = kind == JointKind::Revolute;
+        let lower = self.angle(&format!("{f}.lower"), &j.lower, revolute)?.rad;
+        let upper = self.angle(&format!("{f}.upper"), &j.upper, revolute)?.rad;
+        Ok((kind, lower, upper))
     }
 
     fn screws(&self, raw: &RawSpec, joints: &[Joint]) -> Res<Vec<Screw>> {
@@ -705,7 +757,21 @@ impl Builder<'_> {
         screws: &mut Vec<Screw>,
         frames: &mut Vec<Frame>,
     ) -> Res<Dh> {
-        let conv = *raw.convention.get_ref();
+        // The convention only matters for rows given by DH parameters.
+        let dh_shaped = |r: &spec::RawDhRow| r.origin.is_none() && r.axis.is_none() && r.transform.is_none();
+        let conv = match (&raw.convention, raw.rows.iter().position(dh_shaped)) {
+            (Some(c), _) => *c.get_ref(),
+            (None, None) => DhConvention::Modified,
+            (None, Some(i)) => {
+                return self.err(
+                    "dh.convention",
+                    Some(raw.rows[i].name.span()),
+                    SpecErrorKind::Invalid(format!(
+                        "required because dh.rows[{i}] gives DH parameters: convention = \"modified\" or \"standard\""
+                    )),
+                );
+            }
+        };
         let mut rows: Vec<DhRow> = Vec::new();
         let mut parent_names = Vec::new();
         for (i, r) in raw.rows.iter().enumerate() {
@@ -760,6 +826,9 @@ impl Builder<'_> {
                     self.drive(&format!("{f}.drive"), d, joints, jk)?
                 }
             };
+            let urdf = crate::origin::urdf_row(r, kind, AXIS_TOL).or_else(|e| {
+                self.err(format!("{f}.{}", e.field), e.span, SpecErrorKind::Invalid(e.message))
+            })?;
             let transform = match &r.transform {
                 Some(t) => {
                     if kind != DhKind::Fixed {
@@ -811,7 +880,8 @@ impl Builder<'_> {
                 d,
                 theta,
                 drive,
-                transform,
+                transform: urdf.as_ref().map(|u| u.origin).or(transform),
+                axis: urdf.and_then(|u| u.axis),
             });
         }
         for (i, p) in parent_names.iter().enumerate() {
@@ -886,7 +956,7 @@ impl Builder<'_> {
                 continue;
             }
             let parent = row.parent.map_or(Matrix4::identity(), |p| world[p]);
-            let (z, p) = dh::joint_axis(conv, &parent, &world[i]);
+            let (z, p) = dh::row_axis(conv, row, &parent, &world[i]);
             let (omega, v) = dh::screw_of_axis(row.kind, &z, &p);
             let kind = if row.kind == DhKind::Prismatic {
                 JointKind::Prismatic

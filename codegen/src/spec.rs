@@ -36,6 +36,19 @@ impl JointKind {
     }
 }
 
+/// Joint kinds as written in `[[joints]]`: a continuous joint is a revolute joint without
+/// limits (stored as [`JointKind::Revolute`] with infinite limits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RawJointKind {
+    /// Rotation with limits; values in rad.
+    Revolute,
+    /// Rotation without limits; values in rad.
+    Continuous,
+    /// Translation; values in m.
+    Prismatic,
+}
+
 /// DH row kinds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -140,12 +153,14 @@ pub struct RawSpec {
 pub struct RawJoint {
     /// Joint name.
     pub name: Spanned<String>,
-    /// revolute (rad) or prismatic (m).
-    pub kind: Spanned<JointKind>,
-    /// Lower limit (rad or m).
-    pub lower: Spanned<f64>,
-    /// Upper limit (rad or m).
-    pub upper: Spanned<f64>,
+    /// revolute (rad), continuous (rad, no limits) or prismatic (m).
+    pub kind: Spanned<RawJointKind>,
+    /// Lower limit (rad, number or angle expression, or m); none for continuous joints.
+    #[serde(default)]
+    pub lower: Option<Spanned<RawAngle>>,
+    /// Upper limit (rad, number or angle expression, or m); none for continuous joints.
+    #[serde(default)]
+    pub upper: Option<Spanned<RawAngle>>,
     /// Velocity limit (rad/s or m/s).
     #[serde(default)]
     pub velocity: Option<Spanned<f64>>,
@@ -193,8 +208,9 @@ pub struct RawFrame {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawDh {
-    /// modified (Craig) or standard.
-    pub convention: Spanned<DhConvention>,
+    /// modified (Craig) or standard; required when a row gives DH parameters.
+    #[serde(default)]
+    pub convention: Option<Spanned<DhConvention>>,
     /// Rows, each a frame of the tree.
     pub rows: Vec<RawDhRow>,
 }
@@ -230,6 +246,12 @@ pub struct RawDhRow {
     /// Constant 4x4 transform from the parent (fixed rows only, instead of a/alpha/d/theta).
     #[serde(default)]
     pub transform: Option<Spanned<[[f64; 4]; 4]>>,
+    /// URDF-shaped row: the joint frame in the parent's frame (see [`crate::origin`]).
+    #[serde(default)]
+    pub origin: Option<Spanned<crate::origin::RawOrigin>>,
+    /// URDF-shaped jointed row: the unit joint axis in the row's own frame.
+    #[serde(default)]
+    pub axis: Option<Spanned<RawVec3>>,
 }
 
 /// Parses TOML text into a [`RawSpec`]; `file` is used in error messages only.
@@ -484,9 +506,9 @@ mod tests {
         assert_eq!(e.field, "joints[0].upper");
         assert!(matches!(e.kind, SpecErrorKind::Parse(_)));
         let e = err(
-            "format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nkind = \"revolute\"\nlower = 0\n",
+            "format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nlower = 0\n",
         );
-        assert_eq!(e.field, "joints[0].upper");
+        assert_eq!(e.field, "joints[0].kind");
         assert_eq!(e.location.map(|l| (l.line, l.column)), Some((3, 1)));
         let e = err("robot = \"r\"\n");
         assert_eq!(e.field, "format_version");

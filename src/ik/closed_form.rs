@@ -594,6 +594,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             c.v[0] = q.clamp(lo, hi);
             return c;
         }
+        // A continuous joint: the copies within one turn around 0.
+        let (lo, hi) = crate::rng::sampling_range(lo, hi);
         let period = 2.0 * PI / ax.gain.abs();
         let kmin = ((lo - LIMIT_SLACK - q) / period).ceil() as i64;
         let kmax = ((hi + LIMIT_SLACK - q) / period).floor() as i64;
@@ -776,7 +778,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             return;
         }
         let j4 = a4.joint;
-        let (lo4, hi4) = (cf.lower[j4], cf.upper[j4]);
+        let (lo4, hi4) = crate::rng::sampling_range(cf.lower[j4], cf.upper[j4]);
         let before = self.found.len();
         // q0's roll first, then a grid over the roll range, nearest to q0's roll first.
         let r0 = self.q0[j4].clamp(lo4, hi4);

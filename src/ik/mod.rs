@@ -348,7 +348,8 @@ impl Reach {
         let corners = if n <= 10 { 1usize << n } else { 0 };
         for c in 0..corners {
             for (i, x) in q.iter_mut().enumerate() {
-                *x = if c >> i & 1 == 1 { hi[i] } else { lo[i] };
+                let (l, h) = crate::rng::sampling_range(lo[i], hi[i]);
+                *x = if c >> i & 1 == 1 { h } else { l };
             }
             pts.push(translation(&kin.fk(&q)));
         }
@@ -375,12 +376,15 @@ pub(crate) fn clamp_into(q: &mut [f64], lo: &[f64], hi: &[f64]) {
     }
 }
 
-/// The default q0: the middle of every joint's range.
+/// The default q0: the middle of every joint's range (0 for a continuous joint).
 pub fn mid_limits(lower: &[f64], upper: &[f64]) -> Vec<f64> {
     lower
         .iter()
         .zip(upper)
-        .map(|(l, u)| 0.5 * (l + u))
+        .map(|(l, u)| {
+            let (l, u) = crate::rng::sampling_range(*l, *u);
+            0.5 * (l + u)
+        })
         .collect()
 }
 

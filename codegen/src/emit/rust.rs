@@ -62,6 +62,14 @@ pub fn f64_tokens(x: f64) -> TokenStream {
         (c::E, "E"),
     ];
     let mag = x.abs();
+    if mag == f64::INFINITY {
+        // The limits of a continuous joint.
+        return if x < 0.0 {
+            quote!(::core::f64::NEG_INFINITY)
+        } else {
+            quote!(::core::f64::INFINITY)
+        };
+    }
     let body = match named.iter().find(|(v, _)| *v == mag) {
         Some((_, n)) => {
             let n = ident(n);
