@@ -5,7 +5,9 @@
 mod bench;
 mod bench_ik;
 mod check;
+mod export;
 mod ik;
+mod import;
 mod lines;
 mod path;
 
@@ -119,6 +121,12 @@ enum Command {
     Path(path::PathArgs),
     /// Benchmark every IK method on seeded reachable targets.
     BenchIk(bench_ik::BenchIkArgs),
+    /// Convert another robot description (URDF) into a spec, printed on stdout.
+    #[command(subcommand)]
+    Import(import::ImportFormat),
+    /// Write a spec in another robot description format (URDF) on stdout.
+    #[command(subcommand)]
+    Export(export::ExportFormat),
 }
 
 /// Entry point of the `poekin` binary.
@@ -188,6 +196,8 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Ik(args) => ik::run(args),
         Command::Path(args) => path::run(args),
         Command::BenchIk(args) => bench_ik::run(args),
+        Command::Import(format) => import::run(format),
+        Command::Export(format) => export::run(format),
     }
 }
 

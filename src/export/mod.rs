@@ -1,0 +1,3 @@
+//! Exporters: a validated model written in other robot description formats.
+
+pub mod urdf;

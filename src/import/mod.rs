@@ -1,0 +1,88 @@
+//! Importers: robot descriptions in other formats turned into a poekin spec (TOML text).
+//!
+//! Each format is a submodule with an `import_file` / `import_str` pair returning the spec
+//! text or an [`ImportError`] that names the file, the element and the problem.
+
+pub mod urdf;
+
+use std::fmt;
+
+/// An import failure: the file, where in it (1-based line and column, when known), the element
+/// (e.g. `<joint name="elbow"> <origin rpy>`, or a command-line option such as `--tip`) and
+/// what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ImportError {
+    /// The file as named by the caller.
+    pub file: String,
+    /// 1-based line and column of the element, when known.
+    pub location: Option<(u64, u64)>,
+    /// The element or option at fault.
+    pub element: String,
+    /// The problem.
+    pub message: String,
+}
+
+impl fmt::Display for ImportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some((line, col)) = self.location {
+            write!(f, ":{line}:{col}")?;
+        }
+        write!(f, ": {}: {}", self.element, self.message)
+    }
+}
+
+impl std::error::Error for ImportError {}
+
+/// Lower-case hex SHA-256 of `bytes` (named in the header of an imported spec).
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// A number as TOML: the shortest decimal that reads back as the same `f64` (so a number
+/// written `1.57079632679` in the source stays `1.57079632679`), always a float literal.
+pub(crate) fn toml_f64(x: f64) -> String {
+    // `{:?}` is the shortest round-trip form and keeps a `.0` or an exponent, so TOML never
+    // reads it as an integer.
+    format!("{x:?}")
+}
+
+/// A spec name (`[A-Za-z_][A-Za-z0-9_]*`, not `base`) for a name from another format: other
+/// characters become `_`, a leading digit gets a `_` prefix, `base` becomes `base_`.
+pub(crate) fn spec_name(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    if s == "base" {
+        s.push('_');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_numbers() {
+        assert_eq!(spec_name("base"), "base_");
+        assert_eq!(spec_name("arm/link-1"), "arm_link_1");
+        assert_eq!(spec_name("1st"), "_1st");
+        assert_eq!(toml_f64(1.57079632679), "1.57079632679");
+        assert_eq!(toml_f64(0.0), "0.0");
+        assert_eq!(toml_f64(1e-20).parse::<f64>().unwrap(), 1e-20);
+        // Known answer (FIPS 180-2 example "abc").
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+}
