@@ -54,7 +54,9 @@ impl Reference {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                 Rotation3::from_axis_angle(&axis, x).to_homogeneous()
             }
-            urdf_rs::JointType::Prismatic => Translation3::from(axis.into_inner() * x).to_homogeneous(),
+            urdf_rs::JointType::Prismatic => {
+                Translation3::from(axis.into_inner() * x).to_homogeneous()
+            }
             urdf_rs::JointType::Fixed => Matrix4::identity(),
             ref t => panic!("joint type {t:?} in a test"),
         };
@@ -70,7 +72,9 @@ impl Reference {
 fn configurations(robot: &Robot, n: usize) -> Vec<Vec<f64>> {
     let mut state = 0x1234_5678_9abc_def0u64;
     let mut next = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     (0..n)
@@ -104,7 +108,12 @@ fn by_name(robot: &Robot, q: &[f64]) -> HashMap<String, f64> {
 
 /// Largest pose difference over frames named like URDF links (`renames`: frame -> link) and
 /// configurations, for both of poekin's engines.
-fn compare(robot: &Robot, reference: &Reference, base: &str, renames: &[(&str, &str)]) -> (f64, usize) {
+fn compare(
+    robot: &Robot,
+    reference: &Reference,
+    base: &str,
+    renames: &[(&str, &str)],
+) -> (f64, usize) {
     let mut worst = 0.0f64;
     let mut compared = 0;
     for q in configurations(robot, 200) {
@@ -153,18 +162,28 @@ fn ur5_matches_the_urdf_chain() {
         .map(|b| format!("{b:02x}"))
         .collect();
     assert!(spec.contains(&format!("# sha256 of the source: {hash}")));
-    assert!(spec.contains("# link \"base\" is named base_ here"), "{spec}");
-    assert!(spec.starts_with("# Imported by `poekin import urdf` from tests/fixtures/urdf/ur5.urdf"));
+    assert!(
+        spec.contains("# link \"base\" is named base_ here"),
+        "{spec}"
+    );
+    assert!(
+        spec.starts_with("# Imported by `poekin import urdf` from tests/fixtures/urdf/ur5.urdf")
+    );
 }
 
 #[test]
 fn ur5_matches_the_hand_written_dh_spec() {
     // The published DH table (robots/ur5/ur5.toml) against the URDF: the DH base is the URDF's
-    // `base` link (rotated by pi about z) and the DH flange is tool0 up to a constant rotation.
-    let (_, robot, _) = import("ur5.urdf", &UrdfOptions {
-        base: Some("base".into()),
-        tips: vec!["tool0".into()],
-    });
+    // `base` link (rotated by pi about z, a sibling of the arm, here frame `base_`) and the DH
+    // flange is tool0 up to a constant rotation.
+    let (_, robot, _) = import(
+        "ur5.urdf",
+        &UrdfOptions {
+            base: None,
+            tips: vec!["base".into(), "tool0".into()],
+        },
+    );
+    let dh_base = robot.frame(Some("base_")).unwrap();
     let dh = Robot::from_file("robots/ur5/ur5.toml").unwrap();
     let flange = dh.frame(Some("flange")).unwrap();
     let tool0 = robot.frame(Some("tool0")).unwrap();
@@ -172,11 +191,16 @@ fn ur5_matches_the_hand_written_dh_spec() {
     let mut constant: Option<Matrix4<f64>> = None;
     let mut worst = 0.0f64;
     for q in configurations(&robot, 100) {
-        let a = robot.fk(tool0, &q).unwrap();
+        let a =
+            robot.fk(dh_base, &q).unwrap().try_inverse().unwrap() * robot.fk(tool0, &q).unwrap();
         let b = dh.fk(flange, &q).unwrap();
         let c = b.try_inverse().unwrap() * a;
         // Same joint values, positions agree to the URDF's rounded 1.570796325 (~2e-9 rad).
-        worst = worst.max((a.fixed_view::<3, 1>(0, 3) - b.fixed_view::<3, 1>(0, 3)).abs().max());
+        worst = worst.max(
+            (a.fixed_view::<3, 1>(0, 3) - b.fixed_view::<3, 1>(0, 3))
+                .abs()
+                .max(),
+        );
         match constant {
             None => constant = Some(c),
             Some(c0) => assert!((c - c0).abs().max() < 1e-8),
@@ -197,21 +221,35 @@ fn mixed_robot_matches_the_urdf_chain() {
     assert!(m.joints[1].is_continuous());
     assert!(spec.contains("kind = \"continuous\""));
     // grip_right mimics grip_mirror, which mimics grip: gain 2, offset 0.005.
-    assert!(spec.contains("drive = { grip = 2.0 }\noffset = 0.005"), "{spec}");
+    assert!(
+        spec.contains("drive = { grip = 2.0 }\noffset = 0.005"),
+        "{spec}"
+    );
     assert!(spec.contains("1.57079632679") && spec.contains("1.5707963267948966"));
     // Every link a frame; tips default to every leaf.
     assert_eq!(m.frames.len(), 10);
     assert_eq!(compared, 10 * 200);
-    assert!(spec.contains("# base link: world; tips: camera, finger_left, finger_right, tip_left"), "{spec}");
+    assert!(
+        spec.contains("# base link: world; tips: finger_left, finger_right, tip_left, camera"),
+        "{spec}"
+    );
 }
 
 #[test]
 fn tips_select_the_links_on_the_way() {
-    let (_, robot, reference) = import("mixed.urdf", &UrdfOptions {
-        base: Some("turret".into()),
-        tips: vec!["palm".into()],
-    });
-    let names: Vec<&str> = robot.model().frames.iter().map(|f| f.name.as_str()).collect();
+    let (_, robot, reference) = import(
+        "mixed.urdf",
+        &UrdfOptions {
+            base: Some("turret".into()),
+            tips: vec!["palm".into()],
+        },
+    );
+    let names: Vec<&str> = robot
+        .model()
+        .frames
+        .iter()
+        .map(|f| f.name.as_str())
+        .collect();
     assert_eq!(names, ["turret", "arm", "wrist", "palm"]);
     let (worst, _) = compare(&robot, &reference, "turret", &[]);
     assert!(worst < 1e-12);
@@ -222,42 +260,100 @@ fn poekin_check_accepts_imported_specs() {
     // PoE (derived screws) against the row-by-row evaluator, continuous joints sampled too.
     for name in ["ur5.urdf", "mixed.urdf"] {
         let spec = import_file(Path::new(FIXTURES).join(name), &UrdfOptions::default()).unwrap();
-        let path = std::env::temp_dir().join(format!("poekin_urdf_check_{}_{name}.toml", std::process::id()));
+        let path = std::env::temp_dir().join(format!(
+            "poekin_urdf_check_{}_{name}.toml",
+            std::process::id()
+        ));
         std::fs::write(&path, spec).unwrap();
         let out = Command::new(env!("CARGO_BIN_EXE_poekin"))
-            .args(["check", path.to_str().unwrap(), "--samples", "200", "--tol", "1e-12"])
+            .args([
+                "check",
+                path.to_str().unwrap(),
+                "--samples",
+                "200",
+                "--tol",
+                "1e-12",
+            ])
             .output()
             .unwrap();
         let _ = std::fs::remove_file(&path);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
     }
 }
 
 #[test]
 fn cli_import_prints_the_spec() {
     let out = Command::new(env!("CARGO_BIN_EXE_poekin"))
-        .args(["import", "urdf", "tests/fixtures/urdf/mixed.urdf", "--base", "turret", "--tip", "palm", "camera"])
+        .args([
+            "import",
+            "urdf",
+            "tests/fixtures/urdf/mixed.urdf",
+            "--base",
+            "turret",
+            "--tip",
+            "palm",
+            "camera",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("# base link: turret; tips: palm, camera"), "{text}");
+    assert!(
+        text.contains("# base link: turret; tips: palm, camera"),
+        "{text}"
+    );
     Robot::from_source(&text, "stdout").unwrap();
 }
 
 #[test]
 fn bad_urdf_files_name_file_and_element() {
     let cases: [(&str, &str, &str); 11] = [
-        ("truncated.urdf", "<robot>", "not well-formed XML"),
-        ("unknown_type.urdf", "<joint name=\"j2\">", "unknown joint type \"hinge\""),
+        (
+            "truncated.urdf",
+            "<joint name=\"j\">",
+            "not well-formed XML",
+        ),
+        (
+            "unknown_type.urdf",
+            "<joint name=\"j2\">",
+            "unknown joint type \"hinge\"",
+        ),
         ("floating.urdf", "<joint name=\"j2\">", "floating joints"),
         ("planar.urdf", "<joint name=\"j2\">", "planar joints"),
-        ("cycle.urdf", "<joint name=\"j2\"> <child link=\"a\">", "already the child of joint \"j0\""),
+        (
+            "cycle.urdf",
+            "<joint name=\"j2\"> <child link=\"a\">",
+            "already the child of joint \"j0\"",
+        ),
         ("loop.urdf", "<joint name=", "cycle"),
-        ("mimic_unknown.urdf", "<joint name=\"j2\"> <mimic joint=\"j9\">", "unknown joint \"j9\""),
-        ("wrong_number.urdf", "<joint name=\"j2\"> <origin xyz>", "\"abc\" is not a finite number"),
-        ("wrong_count.urdf", "<joint name=\"j2\"> <origin xyz>", "expected 3 numbers, found 2"),
-        ("no_limits.urdf", "<joint name=\"j2\"> <limit>", "needs finite limits"),
+        (
+            "mimic_unknown.urdf",
+            "<joint name=\"j2\"> <mimic joint=\"j9\">",
+            "unknown joint \"j9\"",
+        ),
+        (
+            "wrong_number.urdf",
+            "<joint name=\"j2\"> <origin xyz>",
+            "\"abc\" is not a finite number",
+        ),
+        (
+            "wrong_count.urdf",
+            "<joint name=\"j2\"> <origin xyz>",
+            "expected 3 numbers, found 2",
+        ),
+        (
+            "no_limits.urdf",
+            "<joint name=\"j2\"> <limit>",
+            "needs finite limits",
+        ),
         ("zero_axis.urdf", "<joint name=\"j2\"> <axis> xyz", "zero"),
     ];
     for (file, element, part) in cases {
@@ -268,16 +364,45 @@ fn bad_urdf_files_name_file_and_element() {
         assert!(e.element.starts_with(element), "{file}: {msg}");
         assert!(e.message.contains(part), "{file}: {msg}");
     }
-    let e = import_file(Path::new(FIXTURES).join("bad/not_robot.urdf"), &UrdfOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("root element must be <robot>"), "{e}");
+    let e = import_file(
+        Path::new(FIXTURES).join("bad/not_robot.urdf"),
+        &UrdfOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("root element must be <robot>"),
+        "{e}"
+    );
     // Positions where the element is known.
-    let e = import_file(Path::new(FIXTURES).join("bad/unknown_type.urdf"), &UrdfOptions::default()).unwrap_err();
+    let e = import_file(
+        Path::new(FIXTURES).join("bad/unknown_type.urdf"),
+        &UrdfOptions::default(),
+    )
+    .unwrap_err();
     assert_eq!(e.location, Some((12, 3)), "{e}");
     // Options naming links that are not there or not below the base.
     let mixed = Path::new(FIXTURES).join("mixed.urdf");
-    let e = import_file(&mixed, &UrdfOptions { base: Some("arm".into()), tips: vec!["camera".into()] }).unwrap_err();
-    assert!(e.to_string().contains("tip link \"camera\" is not below the base link \"arm\""), "{e}");
-    let e = import_file(&mixed, &UrdfOptions { base: Some("nope".into()), tips: vec![] }).unwrap_err();
+    let e = import_file(
+        &mixed,
+        &UrdfOptions {
+            base: Some("arm".into()),
+            tips: vec!["camera".into()],
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("tip link \"camera\" is not below the base link \"arm\""),
+        "{e}"
+    );
+    let e = import_file(
+        &mixed,
+        &UrdfOptions {
+            base: Some("nope".into()),
+            tips: vec![],
+        },
+    )
+    .unwrap_err();
     assert_eq!(e.element, "--base");
     // Truncated and garbage input of every length never panics.
     let text = std::fs::read_to_string(&mixed).unwrap();
@@ -296,22 +421,34 @@ fn export_round_trip(spec: &str) -> String {
     let reference = Reference::new(&text);
     // The independent URDF evaluator against poekin, frame by frame.
     let (worst, compared) = compare(&robot, &reference, "base", &[]);
-    assert!(worst < 1e-12, "{spec}: exported URDF vs poekin: max |dT| = {worst:e}");
+    assert!(
+        worst < 1e-12,
+        "{spec}: exported URDF vs poekin: max |dT| = {worst:e}"
+    );
     assert_eq!(compared, robot.model().frames.len() * 200);
     // Import it back: the same FK on every frame.
-    let back = import_str(&text, "exported.urdf", &UrdfOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let back = import_str(&text, "exported.urdf", &UrdfOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
     let again = Robot::from_source(&back, "exported.toml").unwrap();
     let mut worst = 0.0f64;
     for q in configurations(&robot, 200) {
         let named = by_name(&robot, &q);
-        let q2: Vec<f64> = again.model().joints.iter().map(|j| named[&j.name]).collect();
+        let q2: Vec<f64> = again
+            .model()
+            .joints
+            .iter()
+            .map(|j| named[&j.name])
+            .collect();
         for (f, frame) in robot.model().frames.iter().enumerate() {
             let g = again.frame(Some(&frame.name)).unwrap();
             let d = robot.fk(f, &q).unwrap() - again.fk(g, &q2).unwrap();
             worst = worst.max(d.abs().max());
         }
     }
-    assert!(worst < 1e-12, "{spec}: export + import: max |dT| = {worst:e}");
+    assert!(
+        worst < 1e-12,
+        "{spec}: export + import: max |dT| = {worst:e}"
+    );
     text
 }
 
@@ -321,7 +458,10 @@ fn shipped_specs_survive_export_and_import() {
     assert!(classic.contains("<link name=\"tool_tip\"/>"));
     let tree = export_round_trip("psm-spec/psm.toml");
     // The parallelogram: pitch drives three screws, two of them as mimics.
-    assert!(tree.matches("<mimic joint=\"pitch\"").count() >= 2, "{tree}");
+    assert!(
+        tree.matches("<mimic joint=\"pitch\"").count() >= 2,
+        "{tree}"
+    );
 }
 
 #[test]
@@ -338,7 +478,11 @@ fn urdfdom_accepts_the_export() {
             .expect("check_urdf is not installed: apt-get install -y liburdfdom-tools");
         let _ = std::fs::remove_file(&path);
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "{spec}: {stdout}{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{spec}: {stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(stdout.contains("root Link: base"), "{stdout}");
         assert!(stdout.contains("Successfully Parsed XML"), "{stdout}");
     }

@@ -88,9 +88,11 @@ impl Angle {
             return Err(format!("angle {text:?} is not a finite number"));
         }
         let quarters = match v.exact {
-            Some((pi, c)) if c.num == 0 && 2 % pi.den == 0 => {
-                Some(pi.num.checked_mul(2 / pi.den).ok_or_else(|| too_large(text))?)
-            }
+            Some((pi, c)) if c.num == 0 && 2 % pi.den == 0 => Some(
+                pi.num
+                    .checked_mul(2 / pi.den)
+                    .ok_or_else(|| too_large(text))?,
+            ),
             _ => None,
         };
         Ok(Angle { rad: v.f, quarters })
@@ -175,6 +177,14 @@ enum Exact {
     Overflow,
 }
 
+/// The exact result of `f`, or [`Exact::Overflow`] when it returns `None`.
+fn exact(f: impl FnOnce() -> Option<(Q, Q)>) -> Exact {
+    match f() {
+        Some(e) => Exact::Known(Some(e)),
+        None => Exact::Overflow,
+    }
+}
+
 fn lift(r: Option<Option<(Q, Q)>>) -> Exact {
     match r {
         Some(e) => Exact::Known(e),
@@ -191,7 +201,11 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn skip_ws(&mut self) {
-        while self.chars.get(self.pos).is_some_and(|(_, c)| c.is_whitespace()) {
+        while self
+            .chars
+            .get(self.pos)
+            .is_some_and(|(_, c)| c.is_whitespace())
+        {
             self.pos += 1;
         }
     }
@@ -234,9 +248,9 @@ impl Parser<'_> {
                 (a.f + b.f, e)
             } else {
                 let e = match (a.exact, b.exact) {
-                    (Some((p1, c1)), Some((p2, c2))) => lift((|| {
-                        Some(Some((p1.add(p2.neg()?)?, c1.add(c2.neg()?)?)))
-                    })()),
+                    (Some((p1, c1)), Some((p2, c2))) => {
+                        exact(|| Some((p1.add(p2.neg()?)?, c1.add(c2.neg()?)?)))
+                    }
                     _ => Exact::Known(None),
                 };
                 (a.f - b.f, e)
@@ -257,9 +271,9 @@ impl Parser<'_> {
                     (Some((p1, _)), Some((p2, _))) if p1.num != 0 && p2.num != 0 => {
                         Exact::Known(None)
                     }
-                    (Some((p1, c1)), Some((p2, c2))) => lift((|| {
-                        Some(Some((p1.mul(c2)?.add(p2.mul(c1)?)?, c1.mul(c2)?)))
-                    })()),
+                    (Some((p1, c1)), Some((p2, c2))) => {
+                        exact(|| Some((p1.mul(c2)?.add(p2.mul(c1)?)?, c1.mul(c2)?)))
+                    }
                     _ => Exact::Known(None),
                 };
                 (a.f * b.f, e)
@@ -269,7 +283,7 @@ impl Parser<'_> {
                 }
                 let e = match (a.exact, b.exact) {
                     (Some((p1, c1)), Some((p2, c2))) if p2.num == 0 => {
-                        lift((|| Some(Some((p1.div(c2)?, c1.div(c2)?))))())
+                        exact(|| Some((p1.div(c2)?, c1.div(c2)?)))
                     }
                     _ => Exact::Known(None),
                 };
@@ -297,7 +311,7 @@ impl Parser<'_> {
                     return Ok(v);
                 }
                 let e = match v.exact {
-                    Some((p, k)) => lift((|| Some(Some((p.neg()?, k.neg()?))))()),
+                    Some((p, k)) => exact(|| Some((p.neg()?, k.neg()?))),
                     None => Exact::Known(None),
                 };
                 self.combine(-v.f, e)
@@ -335,7 +349,10 @@ impl Parser<'_> {
                     self.pos += 1;
                 }
                 let word: String = self.chars[start..self.pos].iter().map(|p| p.1).collect();
-                if matches!(word.to_ascii_lowercase().as_str(), "nan" | "inf" | "infinity") {
+                if matches!(
+                    word.to_ascii_lowercase().as_str(),
+                    "nan" | "inf" | "infinity"
+                ) {
                     return Err(format!("angle {:?} is not a finite number", self.text));
                 }
                 if word == "pi" {
@@ -379,10 +396,13 @@ impl Parser<'_> {
             self.pos = start;
             return Err(self.unexpected("a number"));
         };
-        let m: String = self.chars[start..mantissa_end].iter().map(|p| p.1).collect();
+        let m: String = self.chars[start..mantissa_end]
+            .iter()
+            .map(|p| p.1)
+            .collect();
         if mantissa_end == self.pos
             && !m.contains('.')
-            && m.parse::<u64>().map_or(true, |n| n > EXACT_MAX)
+            && !m.parse::<u64>().is_ok_and(|n| n <= EXACT_MAX)
         {
             // An integer the exact form cannot hold: refused rather than silently inexact.
             return Err(too_large(self.text));
@@ -390,10 +410,7 @@ impl Parser<'_> {
         let exact = if mantissa_end == self.pos {
             let (int, frac) = m.split_once('.').unwrap_or((&m, ""));
             let digits = format!("{int}{frac}");
-            match (
-                digits.parse::<i64>(),
-                10i64.checked_pow(frac.len() as u32),
-            ) {
+            match (digits.parse::<i64>(), 10i64.checked_pow(frac.len() as u32)) {
                 (Ok(n), Some(d)) => Q::new(n, d).map(|c| (Q::ZERO, c)),
                 _ => None,
             }

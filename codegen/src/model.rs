@@ -46,7 +46,9 @@ impl Joint {
     /// `upper = +inf`). Sampling (`poekin check`, IK restarts) draws its values from
     /// [-pi, pi]; IK treats it as unbounded.
     pub fn is_continuous(&self) -> bool {
-        self.kind == JointKind::Revolute && self.lower == f64::NEG_INFINITY && self.upper == f64::INFINITY
+        self.kind == JointKind::Revolute
+            && self.lower == f64::NEG_INFINITY
+            && self.upper == f64::INFINITY
     }
 }
 
@@ -758,7 +760,8 @@ impl Builder<'_> {
         frames: &mut Vec<Frame>,
     ) -> Res<Dh> {
         // The convention only matters for rows given by DH parameters.
-        let dh_shaped = |r: &spec::RawDhRow| r.origin.is_none() && r.axis.is_none() && r.transform.is_none();
+        let dh_shaped =
+            |r: &spec::RawDhRow| r.origin.is_none() && r.axis.is_none() && r.transform.is_none();
         let conv = match (&raw.convention, raw.rows.iter().position(dh_shaped)) {
             (Some(c), _) => *c.get_ref(),
             (None, None) => DhConvention::Modified,
@@ -827,7 +830,11 @@ impl Builder<'_> {
                 }
             };
             let urdf = crate::origin::urdf_row(r, kind, AXIS_TOL).or_else(|e| {
-                self.err(format!("{f}.{}", e.field), e.span, SpecErrorKind::Invalid(e.message))
+                self.err(
+                    format!("{f}.{}", e.field),
+                    e.span,
+                    SpecErrorKind::Invalid(e.message),
+                )
             })?;
             let transform = match &r.transform {
                 Some(t) => {

@@ -55,7 +55,11 @@ pub struct UrdfRow {
     pub axis: Option<Vector3<f64>>,
 }
 
-fn fail<T>(field: &str, span: Option<Range<usize>>, message: impl Into<String>) -> Result<T, RowError> {
+fn fail<T>(
+    field: &str,
+    span: Option<Range<usize>>,
+    message: impl Into<String>,
+) -> Result<T, RowError> {
     Err(RowError {
         field: field.to_string(),
         span,
@@ -68,14 +72,22 @@ fn finite(field: &str, x: &Spanned<f64>) -> Result<f64, RowError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        fail(field, Some(x.span()), format!("value must be finite, found {v}"))
+        fail(
+            field,
+            Some(x.span()),
+            format!("value must be finite, found {v}"),
+        )
     }
 }
 
 fn angle(field: &str, a: &Spanned<RawAngle>) -> Result<Angle, RowError> {
     match a.get_ref() {
         RawAngle::Number(x) if x.is_finite() => Ok(Angle::from_rad(*x)),
-        RawAngle::Number(x) => fail(field, Some(a.span()), format!("value must be finite, found {x}")),
+        RawAngle::Number(x) => fail(
+            field,
+            Some(a.span()),
+            format!("value must be finite, found {x}"),
+        ),
         RawAngle::Expr(e) => Angle::parse(e).or_else(|m| fail(field, Some(a.span()), m)),
     }
 }
@@ -143,7 +155,9 @@ pub fn urdf_row(r: &RawDhRow, kind: DhKind, axis_tol: f64) -> Result<Option<Urdf
                 return fail(
                     "axis",
                     Some(a.span()),
-                    format!("joint axis must be a unit vector: |axis| = {n} (tolerance {axis_tol:e})"),
+                    format!(
+                        "joint axis must be a unit vector: |axis| = {n} (tolerance {axis_tol:e})"
+                    ),
                 );
             }
             Some(v)
@@ -153,7 +167,9 @@ pub fn urdf_row(r: &RawDhRow, kind: DhKind, axis_tol: f64) -> Result<Option<Urdf
     // joint, so it is folded into the origin: origin * M(offset) * M(x) = origin * M(offset + x).
     let origin = match (&r.offset, &axis) {
         (None, _) => origin,
-        (Some(o), None) => return fail("offset", Some(o.span()), "a fixed row has no joint offset"),
+        (Some(o), None) => {
+            return fail("offset", Some(o.span()), "a fixed row has no joint offset");
+        }
         (Some(o), Some(a)) => {
             let m = match (kind, o.get_ref()) {
                 (DhKind::Prismatic, RawAngle::Expr(e)) => {
@@ -281,6 +297,9 @@ mod tests {
                 assert!((a - b).abs().max() < 1e-15, "{axis:?} {x}");
             }
         }
-        assert_eq!(axis_rotation(&Vector3::new(0.6, 0.0, -0.8), 0.0), Matrix3::identity());
+        assert_eq!(
+            axis_rotation(&Vector3::new(0.6, 0.0, -0.8), 0.0),
+            Matrix3::identity()
+        );
     }
 }

@@ -505,9 +505,7 @@ mod tests {
         );
         assert_eq!(e.field, "joints[0].upper");
         assert!(matches!(e.kind, SpecErrorKind::Parse(_)));
-        let e = err(
-            "format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nlower = 0\n",
-        );
+        let e = err("format_version = 1\nrobot = \"r\"\n[[joints]]\nname = \"a\"\nlower = 0\n");
         assert_eq!(e.field, "joints[0].kind");
         assert_eq!(e.location.map(|l| (l.line, l.column)), Some((3, 1)));
         let e = err("robot = \"r\"\n");

@@ -33,7 +33,11 @@ pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
     let cp = r[(0, 0)].hypot(r[(1, 0)]);
     let pitch = (-r[(2, 0)]).atan2(cp);
     if cp > 1e-10 {
-        [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
+        [
+            r[(2, 1)].atan2(r[(2, 2)]),
+            pitch,
+            r[(1, 0)].atan2(r[(0, 0)]),
+        ]
     } else {
         // Gimbal lock (pitch = ±pi/2): only roll ∓ yaw is determined; take yaw = 0, so that
         // R = Ry(pitch) Rx(roll) with R[1][1] = cos roll, R[1][2] = -sin roll.
@@ -43,7 +47,11 @@ pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
 
 fn num(x: f64) -> String {
     // Shortest round-trip form; `-0.0` is written as 0 (the same pose).
-    if x == 0.0 { "0".into() } else { format!("{x:?}") }
+    if x == 0.0 {
+        "0".into()
+    } else {
+        format!("{x:?}")
+    }
 }
 
 fn triple(v: &[f64; 3]) -> String {
@@ -84,7 +92,11 @@ impl Writer {
         }
         let t = se3::translation(&j.origin);
         let rpy = rpy_of(&se3::rotation(&j.origin));
-        let _ = writeln!(self.text, "  <joint name=\"{}\" type=\"{}\">", j.name, j.kind);
+        let _ = writeln!(
+            self.text,
+            "  <joint name=\"{}\" type=\"{}\">",
+            j.name, j.kind
+        );
         let _ = writeln!(
             self.text,
             "    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    <origin xyz=\"{}\" rpy=\"{}\"/>",
@@ -94,7 +106,11 @@ impl Writer {
             triple(&rpy)
         );
         if let Some(a) = j.axis {
-            let _ = writeln!(self.text, "    <axis xyz=\"{}\"/>", triple(&[a.x, a.y, a.z]));
+            let _ = writeln!(
+                self.text,
+                "    <axis xyz=\"{}\"/>",
+                triple(&[a.x, a.y, a.z])
+            );
         }
         if let Some((lo, hi, v)) = j.limit {
             let _ = writeln!(
@@ -161,7 +177,9 @@ pub fn export(model: &Model) -> Result<String, String> {
             }
             None => ("base", Matrix4::identity(), 0),
         };
-        if f.parent.is_some_and(|p| !f.path.starts_with(&model.frames[p].path)) {
+        if f.parent
+            .is_some_and(|p| !f.path.starts_with(&model.frames[p].path))
+        {
             return Err(format!(
                 "frame {:?}: its path does not continue its parent's",
                 f.name
@@ -230,7 +248,11 @@ pub fn export(model: &Model) -> Result<String, String> {
                         base_name.clone(),
                         axis,
                         Some((joint.name.as_str(), g.gain)),
-                        (a.min(b), a.max(b), joint.velocity.unwrap_or(0.0) * g.gain.abs()),
+                        (
+                            a.min(b),
+                            a.max(b),
+                            joint.velocity.unwrap_or(0.0) * g.gain.abs(),
+                        ),
                     )
                 };
                 w.joint(UrdfJoint {

@@ -32,7 +32,12 @@ const MAX_MIMIC_CHAIN: usize = 64;
 
 type Pos = Option<(u64, u64)>;
 
-fn error(file: &str, location: Pos, element: impl Into<String>, message: impl Into<String>) -> ImportError {
+fn error(
+    file: &str,
+    location: Pos,
+    element: impl Into<String>,
+    message: impl Into<String>,
+) -> ImportError {
     ImportError {
         file: file.to_string(),
         location,
@@ -46,8 +51,8 @@ fn error(file: &str, location: Pos, element: impl Into<String>, message: impl In
 pub fn import_file(path: impl AsRef<Path>, opts: &UrdfOptions) -> Result<String, ImportError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| error(&file, None, "file", format!("cannot read: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| error(&file, None, "file", format!("cannot read: {e}")))?;
     let source = String::from_utf8(bytes)
         .map_err(|e| error(&file, None, "file", format!("not UTF-8 text: {e}")))?;
     import_str(&source, &file, opts)
@@ -140,11 +145,15 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                         .map(|a| a.value.as_str())
                 };
                 let local = name.local_name.as_str();
-                let fail = |element: String, message: String| Err(error(file, at, element, message));
+                let fail =
+                    |element: String, message: String| Err(error(file, at, element, message));
                 let desc = match (stack.len(), local) {
                     (0, "robot") => "<robot>".to_string(),
                     (0, other) => {
-                        return fail(format!("<{other}>"), "the root element must be <robot>".into());
+                        return fail(
+                            format!("<{other}>"),
+                            "the root element must be <robot>".into(),
+                        );
                     }
                     (1, "link" | "joint") => {
                         let Some(n) = get("name") else {
@@ -157,7 +166,10 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                             &mut located.joints
                         };
                         if let Some((l, c)) = map.get(n) {
-                            return fail(desc, format!("duplicate {local} name (first at line {l}, column {c})"));
+                            return fail(
+                                desc,
+                                format!("duplicate {local} name (first at line {l}, column {c})"),
+                            );
                         }
                         map.insert(n.to_string(), at.unwrap_or((0, 0)));
                         if local == "joint" {
@@ -166,7 +178,10 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                                 Some(t) if !JOINT_TYPES.contains(&t) => {
                                     return fail(
                                         desc,
-                                        format!("unknown joint type {t:?}; URDF joint types are {}", JOINT_TYPES.join(", ")),
+                                        format!(
+                                            "unknown joint type {t:?}; URDF joint types are {}",
+                                            JOINT_TYPES.join(", ")
+                                        ),
                                     );
                                 }
                                 Some(_) => {}
@@ -179,7 +194,9 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                         let checks: &[(&str, usize)] = match child {
                             "origin" => &[("xyz", 3), ("rpy", 3)],
                             "axis" => &[("xyz", 3)],
-                            "limit" => &[("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)],
+                            "limit" => {
+                                &[("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)]
+                            }
                             "mimic" => &[("multiplier", 1), ("offset", 1)],
                             _ => &[],
                         };
@@ -204,7 +221,10 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                         if child == "axis" {
                             let v = numbers(get("xyz").unwrap_or(""), 3).unwrap_or_default();
                             if v.iter().all(|x| *x == 0.0) {
-                                return fail(format!("{desc} xyz"), "the joint axis is zero".into());
+                                return fail(
+                                    format!("{desc} xyz"),
+                                    "the joint axis is zero".into(),
+                                );
                             }
                         }
                         desc
@@ -252,11 +272,18 @@ fn toml_str(s: &str) -> String {
 
 /// Text for a `#` comment: one line, no control characters.
 fn comment_text(s: &str) -> String {
-    s.chars().map(|c| if c.is_control() { '?' } else { c }).collect()
+    s.chars()
+        .map(|c| if c.is_control() { '?' } else { c })
+        .collect()
 }
 
 fn vec3(v: &[f64; 3]) -> String {
-    format!("[{}, {}, {}]", toml_f64(v[0]), toml_f64(v[1]), toml_f64(v[2]))
+    format!(
+        "[{}, {}, {}]",
+        toml_f64(v[0]),
+        toml_f64(v[1]),
+        toml_f64(v[2])
+    )
 }
 
 impl Importer<'_> {
@@ -266,7 +293,12 @@ impl Importer<'_> {
         } else {
             format!("<joint name=\"{}\"> {what}", j.name)
         };
-        error(self.file, self.located.joints.get(&j.name).copied(), element, message)
+        error(
+            self.file,
+            self.located.joints.get(&j.name).copied(),
+            element,
+            message,
+        )
     }
 
     fn spec(&self, opts: &UrdfOptions, sha256: &str) -> Result<String, ImportError> {
@@ -290,7 +322,11 @@ impl Importer<'_> {
         for (k, j) in r.joints.iter().enumerate() {
             let find = |what: &str, name: &str| {
                 link_index.get(name).copied().ok_or_else(|| {
-                    self.joint_err(j, &format!("<{what} link=\"{name}\">"), format!("{name:?} is not a <link> of this robot"))
+                    self.joint_err(
+                        j,
+                        &format!("<{what} link=\"{name}\">"),
+                        format!("{name:?} is not a <link> of this robot"),
+                    )
                 })
             };
             let p = find("parent", &j.parent.link)?;
@@ -315,20 +351,35 @@ impl Importer<'_> {
             while let Some(k) = parent_joint[cur] {
                 cur = link_index[r.joints[k].parent.link.as_str()];
                 if seen.contains(&cur) {
-                    let names: Vec<&str> = seen.iter().rev().map(|&i| r.links[i].name.as_str()).collect();
+                    let names: Vec<&str> = seen
+                        .iter()
+                        .rev()
+                        .map(|&i| r.links[i].name.as_str())
+                        .collect();
                     return Err(self.joint_err(
                         &r.joints[k],
                         "",
-                        format!("the joints form a cycle through links {} -> {}", names.join(" -> "), r.links[cur].name),
+                        format!(
+                            "the joints form a cycle through links {} -> {}",
+                            names.join(" -> "),
+                            r.links[cur].name
+                        ),
                     ));
                 }
                 seen.push(cur);
             }
         }
-        let roots: Vec<usize> = (0..r.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
+        let roots: Vec<usize> = (0..r.links.len())
+            .filter(|&i| parent_joint[i].is_none())
+            .collect();
         let base = match &opts.base {
             Some(b) => *link_index.get(b.as_str()).ok_or_else(|| {
-                error(file, None, "--base", format!("no link named {b:?} in this robot"))
+                error(
+                    file,
+                    None,
+                    "--base",
+                    format!("no link named {b:?} in this robot"),
+                )
             })?,
             None => match roots.as_slice() {
                 [one] => *one,
@@ -339,7 +390,10 @@ impl Importer<'_> {
                         file,
                         None,
                         "<robot>",
-                        format!("several root links ({}): choose the base with --base", names.join(", ")),
+                        format!(
+                            "several root links ({}): choose the base with --base",
+                            names.join(", ")
+                        ),
                     ));
                 }
             },
@@ -349,22 +403,39 @@ impl Importer<'_> {
         let mut stack = vec![base];
         while let Some(l) = stack.pop() {
             below.push(l);
-            stack.extend(children[l].iter().rev().map(|&k| link_index[r.joints[k].child.link.as_str()]));
+            stack.extend(
+                children[l]
+                    .iter()
+                    .rev()
+                    .map(|&k| link_index[r.joints[k].child.link.as_str()]),
+            );
         }
         let tips: Vec<usize> = if opts.tips.is_empty() {
-            below.iter().copied().filter(|&l| children[l].is_empty()).collect()
+            below
+                .iter()
+                .copied()
+                .filter(|&l| children[l].is_empty())
+                .collect()
         } else {
             let mut t = Vec::new();
             for name in &opts.tips {
                 let Some(&l) = link_index.get(name.as_str()) else {
-                    return Err(error(file, None, "--tip", format!("no link named {name:?} in this robot")));
+                    return Err(error(
+                        file,
+                        None,
+                        "--tip",
+                        format!("no link named {name:?} in this robot"),
+                    ));
                 };
                 if !below.contains(&l) {
                     return Err(error(
                         file,
                         self.located.links.get(name).copied(),
                         format!("<link name=\"{name}\">"),
-                        format!("tip link {name:?} is not below the base link {:?}", r.links[base].name),
+                        format!(
+                            "tip link {name:?} is not below the base link {:?}",
+                            r.links[base].name
+                        ),
                     ));
                 }
                 if !t.contains(&l) {
@@ -380,15 +451,30 @@ impl Importer<'_> {
             let mut cur = t;
             while cur != base {
                 used[cur] = true;
-                cur = link_index[r.joints[parent_joint[cur].expect("below the base")].parent.link.as_str()];
+                cur = link_index[r.joints[parent_joint[cur].expect("below the base")]
+                    .parent
+                    .link
+                    .as_str()];
             }
         }
-        let rows: Vec<usize> = below.iter().copied().filter(|&l| used[l] && l != base).collect();
+        let rows: Vec<usize> = below
+            .iter()
+            .copied()
+            .filter(|&l| used[l] && l != base)
+            .collect();
 
         // Spec names, checked to stay distinct.
         let mut renamed = Vec::new();
-        let link_name = self.names(r.links.iter().map(|l| l.name.as_str()), "link", &mut renamed)?;
-        let joint_name = self.names(r.joints.iter().map(|j| j.name.as_str()), "joint", &mut renamed)?;
+        let link_name = self.names(
+            r.links.iter().map(|l| l.name.as_str()),
+            "link",
+            &mut renamed,
+        )?;
+        let joint_name = self.names(
+            r.joints.iter().map(|j| j.name.as_str()),
+            "joint",
+            &mut renamed,
+        )?;
 
         // Rows (one per used link below the base) and the joints that drive them.
         let mut actuated: Vec<usize> = Vec::new();
@@ -419,11 +505,12 @@ impl Importer<'_> {
                 }
             };
             let parent = &link_name[link_index[j.parent.link.as_str()]];
+            let type_name = format!("{:?}", j.joint_type).to_lowercase();
             let _ = writeln!(
                 row_text,
                 "\n# <joint name={:?} type={:?}>\n[[dh.rows]]\nname = \"{}\"\nparent = \"{}\"\nkind = \"{kind}\"\norigin = {{ xyz = {}, rpy = {} }}",
                 j.name,
-                format!("{:?}", j.joint_type).to_lowercase(),
+                type_name,
                 link_name[l],
                 parent,
                 vec3(&j.origin.xyz),
@@ -431,7 +518,11 @@ impl Importer<'_> {
             );
             if kind == "fixed" {
                 if j.mimic.is_some() {
-                    return Err(self.joint_err(j, "<mimic>", "a fixed joint cannot mimic another joint"));
+                    return Err(self.joint_err(
+                        j,
+                        "<mimic>",
+                        "a fixed joint cannot mimic another joint",
+                    ));
                 }
                 continue;
             }
@@ -449,7 +540,12 @@ impl Importer<'_> {
             if !actuated.contains(&driver) {
                 actuated.push(driver);
             }
-            let _ = writeln!(row_text, "drive = {{ {} = {} }}", joint_name[driver], toml_f64(gain));
+            let _ = writeln!(
+                row_text,
+                "drive = {{ {} = {} }}",
+                joint_name[driver],
+                toml_f64(gain)
+            );
             if offset != 0.0 {
                 let _ = writeln!(row_text, "offset = {}", toml_f64(offset));
             }
@@ -463,11 +559,19 @@ impl Importer<'_> {
             let kind = match j.joint_type {
                 JointType::Continuous => "continuous",
                 // URDF 1.2: a revolute joint without lower and upper has no limits.
-                JointType::Revolute if lim.lower == f64::NEG_INFINITY && lim.upper == f64::INFINITY => "continuous",
+                JointType::Revolute
+                    if lim.lower == f64::NEG_INFINITY && lim.upper == f64::INFINITY =>
+                {
+                    "continuous"
+                }
                 JointType::Revolute => "revolute",
                 _ => "prismatic",
             };
-            let _ = writeln!(joints_text, "\n[[joints]]\nname = \"{}\"\nkind = \"{kind}\"", joint_name[k]);
+            let _ = writeln!(
+                joints_text,
+                "\n[[joints]]\nname = \"{}\"\nkind = \"{kind}\"",
+                joint_name[k]
+            );
             if kind != "continuous" {
                 if !(bounded && lim.lower < lim.upper) {
                     return Err(self.joint_err(
@@ -479,7 +583,12 @@ impl Importer<'_> {
                         ),
                     ));
                 }
-                let _ = writeln!(joints_text, "lower = {}\nupper = {}", toml_f64(lim.lower), toml_f64(lim.upper));
+                let _ = writeln!(
+                    joints_text,
+                    "lower = {}\nupper = {}",
+                    toml_f64(lim.lower),
+                    toml_f64(lim.upper)
+                );
             }
             if lim.velocity.is_finite() && lim.velocity > 0.0 {
                 let _ = writeln!(joints_text, "velocity = {}", toml_f64(lim.velocity));
@@ -496,7 +605,11 @@ impl Importer<'_> {
 
         let tip_names: Vec<&str> = tips.iter().map(|&t| r.links[t].name.as_str()).collect();
         let mut out = String::new();
-        let _ = writeln!(out, "# Imported by `poekin import urdf` from {}", comment_text(file));
+        let _ = writeln!(
+            out,
+            "# Imported by `poekin import urdf` from {}",
+            comment_text(file)
+        );
         let _ = writeln!(out, "# sha256 of the source: {sha256}");
         let _ = writeln!(
             out,
@@ -505,15 +618,26 @@ impl Importer<'_> {
             comment_text(&tip_names.join(", "))
         );
         for (what, from, to) in &renamed {
-            let _ = writeln!(out, "# {what} {} is named {to} here", comment_text(&format!("{from:?}")));
+            let _ = writeln!(
+                out,
+                "# {what} {} is named {to} here",
+                comment_text(&format!("{from:?}"))
+            );
         }
         let _ = writeln!(out, "format_version = 1");
         let _ = writeln!(out, "robot = \"{}\"", spec_name(&r.name));
-        let _ = writeln!(out, "description = {}", toml_str(&format!("URDF robot {:?}", r.name)));
+        let _ = writeln!(
+            out,
+            "description = {}",
+            toml_str(&format!("URDF robot {:?}", r.name))
+        );
         let default = tips.first().copied().unwrap_or(base);
         let _ = writeln!(out, "default_frame = \"{}\"", link_name[default]);
         out.push_str(&joints_text);
-        let _ = writeln!(out, "\n# URDF-shaped rows: one per link, named after it; no DH convention needed.\n[dh]");
+        let _ = writeln!(
+            out,
+            "\n# URDF-shaped rows: one per link, named after it; no DH convention needed.\n[dh]"
+        );
         out.push_str(&row_text);
         Ok(out)
     }
@@ -530,12 +654,18 @@ impl Importer<'_> {
         for n in names {
             let s = spec_name(n);
             if let Some(first) = seen.get(&s) {
-                let pos = if what == "link" { &self.located.links } else { &self.located.joints };
+                let pos = if what == "link" {
+                    &self.located.links
+                } else {
+                    &self.located.joints
+                };
                 return Err(error(
                     self.file,
                     pos.get(n).copied(),
                     format!("<{what} name=\"{n}\">"),
-                    format!("becomes the spec name {s:?}, as {what} {first:?} does: rename one of them"),
+                    format!(
+                        "becomes the spec name {s:?}, as {what} {first:?} does: rename one of them"
+                    ),
                 ));
             }
             if s != n {
@@ -549,7 +679,11 @@ impl Importer<'_> {
 
     /// The actuated joint driving joint `k`, with the gain and offset of `k`'s value in terms of
     /// it (a mimic of a mimic composes: `q_k = m1 (m2 q + o2) + o1`).
-    fn driver(&self, k: usize, index: &HashMap<&str, usize>) -> Result<(usize, f64, f64), ImportError> {
+    fn driver(
+        &self,
+        k: usize,
+        index: &HashMap<&str, usize>,
+    ) -> Result<(usize, f64, f64), ImportError> {
         let r = self.robot;
         let (mut cur, mut gain, mut offset) = (k, 1.0, 0.0);
         for _ in 0..MAX_MIMIC_CHAIN {
@@ -559,7 +693,11 @@ impl Importer<'_> {
             };
             let what = format!("<mimic joint=\"{}\">", m.joint);
             let Some(&d) = index.get(m.joint.as_str()) else {
-                return Err(self.joint_err(j, &what, format!("mimics unknown joint {:?}", m.joint)));
+                return Err(self.joint_err(
+                    j,
+                    &what,
+                    format!("mimics unknown joint {:?}", m.joint),
+                ));
             };
             let dj = &r.joints[d];
             let same = (is_rotary(&j.joint_type) && is_rotary(&dj.joint_type))
@@ -577,13 +715,21 @@ impl Importer<'_> {
             }
             let mul = m.multiplier.unwrap_or(1.0);
             if mul == 0.0 {
-                return Err(self.joint_err(j, &what, "mimic multiplier 0: the joint would not move"));
+                return Err(self.joint_err(
+                    j,
+                    &what,
+                    "mimic multiplier 0: the joint would not move",
+                ));
             }
             // value(cur) = mul * value(d) + off, and value(k) = gain * value(cur) + offset.
             offset += gain * m.offset.unwrap_or(0.0);
             gain *= mul;
             cur = d;
         }
-        Err(self.joint_err(&r.joints[k], "<mimic>", format!("mimic chain longer than {MAX_MIMIC_CHAIN} joints (a mimic cycle?)")))
+        Err(self.joint_err(
+            &r.joints[k],
+            "<mimic>",
+            format!("mimic chain longer than {MAX_MIMIC_CHAIN} joints (a mimic cycle?)"),
+        ))
     }
 }
