@@ -82,7 +82,7 @@ mod tests {
         assert_eq!(spec_name("base"), "base_");
         assert_eq!(spec_name("arm/link-1"), "arm_link_1");
         assert_eq!(spec_name("1st"), "_1st");
-        assert_eq!(toml_f64(1.57079632679), "1.57079632679");
+        assert_eq!(toml_f64(1.2345678901), "1.2345678901");
         assert_eq!(toml_f64(0.0), "0.0");
         assert_eq!(toml_f64(1e-20).parse::<f64>().unwrap(), 1e-20);
         // Known answer (FIPS 180-2 example "abc").
