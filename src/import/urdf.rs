@@ -121,7 +121,8 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
     loop {
         let event = reader.next();
         let p = reader.position();
-        let at = Some((p.row + 1, p.column + 1));
+        let pos = (p.row + 1, p.column + 1);
+        let at = Some(pos);
         let event = match event {
             Ok(e) => e,
             Err(e) => {
@@ -171,7 +172,7 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                                 format!("duplicate {local} name (first at line {l}, column {c})"),
                             );
                         }
-                        map.insert(n.to_string(), at.unwrap_or((0, 0)));
+                        map.insert(n.to_string(), pos);
                         if local == "joint" {
                             match get("type") {
                                 None => return fail(desc, "has no type attribute".into()),
