@@ -11,6 +11,7 @@ pub mod compare;
 pub mod dh_eval;
 pub mod dynamics;
 pub mod error;
+pub mod export;
 pub mod generated;
 pub mod ik;
 pub mod import;

@@ -1,18 +1,11 @@
-//! `poekin import dvrk ARM.json [TOOL.json]`: print the spec of a dVRK arm (and tool).
+//! `poekin import dvrk ARM.json [TOOL.json]`: print the spec of a dVRK arm (and tool); a
+//! variant of `poekin import` (`src/cli/import.rs`).
 
 use std::process::ExitCode;
 
-use clap::{Args, Subcommand};
+use clap::Args;
 
 use crate::import::dvrk::{self, Options, Source};
-
-/// `poekin import FORMAT …`.
-#[derive(Subcommand)]
-pub(crate) enum ImportCommand {
-    /// A dVRK arm file (share/kinematic/*.json), optionally followed by a tool file
-    /// (share/tool/*.json); prints the spec (TOML) on stdout.
-    Dvrk(ImportDvrkArgs),
-}
 
 #[derive(Args)]
 pub(crate) struct ImportDvrkArgs {
@@ -43,8 +36,8 @@ pub(crate) struct ImportDvrkArgs {
     robot: Option<String>,
 }
 
-pub(crate) fn run(command: ImportCommand) -> Result<ExitCode, String> {
-    let ImportCommand::Dvrk(args) = command;
+/// `poekin import dvrk`: prints the spec (TOML) on stdout.
+pub(crate) fn run(args: ImportDvrkArgs) -> Result<ExitCode, String> {
     let arm = Source::read(&args.arm).map_err(|e| e.to_string())?;
     let tool = args
         .tool

@@ -6,7 +6,9 @@ mod bench;
 mod bench_ik;
 mod check;
 mod compare;
+mod export;
 mod ik;
+mod import;
 mod import_dvrk;
 mod lines;
 mod path;
@@ -125,9 +127,12 @@ enum Command {
     BenchIk(bench_ik::BenchIkArgs),
     /// How far two models of one robot disagree (optionally after fitting base and tool).
     Compare(compare::CompareArgs),
-    /// Import a robot description into a spec (printed on stdout).
+    /// Convert another robot description (URDF, dVRK JSON) into a spec, printed on stdout.
     #[command(subcommand)]
-    Import(import_dvrk::ImportCommand),
+    Import(import::ImportFormat),
+    /// Write a spec in another robot description format (URDF) on stdout.
+    #[command(subcommand)]
+    Export(export::ExportFormat),
 }
 
 /// Most samples, configurations or targets one command draws (`--samples`, `--configs`,
@@ -215,7 +220,8 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Ik(args) => ik::run(args),
         Command::Path(args) => path::run(args),
         Command::BenchIk(args) => bench_ik::run(args),
-        Command::Import(command) => import_dvrk::run(command),
+        Command::Import(format) => import::run(format),
+        Command::Export(format) => export::run(format),
         Command::Compare(args) => compare::run(args),
     }
 }

@@ -651,6 +651,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             c.clamped = u8::from(c.v[0] != q);
             return c;
         }
+        // A continuous joint: the copies within one turn around 0.
+        let (lo, hi) = crate::rng::sampling_range(lo, hi);
         let period = 2.0 * PI / ax.gain.abs();
         let kmin = ((lo - LIMIT_SLACK - q) / period).ceil() as i64;
         let kmax = ((hi + LIMIT_SLACK - q) / period).floor() as i64;

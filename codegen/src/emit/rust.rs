@@ -71,6 +71,14 @@ fn named_constant(mag: f64) -> Option<&'static str> {
 /// such as 1.5708 stays 1.5708; see [`looks_like_std_constant`]).
 pub fn f64_tokens(x: f64) -> TokenStream {
     let mag = x.abs();
+    if mag == f64::INFINITY {
+        // The limits of a continuous joint.
+        return if x < 0.0 {
+            quote!(::core::f64::NEG_INFINITY)
+        } else {
+            quote!(::core::f64::INFINITY)
+        };
+    }
     let body = match named_constant(mag) {
         Some(n) => {
             let n = ident(n);
@@ -113,8 +121,8 @@ pub fn looks_like_std_constant(x: f64) -> bool {
         (c::SQRT_2, 5),
         (c::TAU, 3),
     ];
-    if named_constant(x.abs()).is_some() {
-        return false; // written as the named constant itself
+    if !x.is_finite() || named_constant(x.abs()).is_some() {
+        return false; // written as a named constant itself (infinite: a continuous joint)
     }
     let lit = Literal::f64_unsuffixed(x.abs()).to_string();
     KNOWN.iter().any(|&(k, min_digits)| {
