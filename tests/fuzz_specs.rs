@@ -73,7 +73,7 @@ fn mutate(rng: &mut SplitMix64, text: &[u8]) -> Vec<u8> {
     let mut t = text.to_vec();
     let pick = |rng: &mut SplitMix64, n: usize| (rng.next_u64() % (n as u64 + 1)) as usize;
     // Mostly one mutation, so that many inputs stay valid and reach the later stages.
-    for _ in 0..1 + usize::from(rng.next_u64() % 4 == 0) {
+    for _ in 0..1 + usize::from(rng.next_u64().is_multiple_of(4)) {
         let at = pick(rng, t.len());
         match rng.next_u64() % 8 {
             0 => {
@@ -99,7 +99,7 @@ fn mutate(rng: &mut SplitMix64, text: &[u8]) -> Vec<u8> {
             6 => {
                 // Deep nesting: arrays or inline tables hundreds of levels deep.
                 let depth = 1 + pick(rng, 600);
-                let (open, close) = if rng.next_u64() % 2 == 0 {
+                let (open, close) = if rng.next_u64().is_multiple_of(2) {
                     ("[", "]")
                 } else {
                     ("{a=", "}")

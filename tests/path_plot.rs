@@ -384,7 +384,7 @@ fn bad_numbers_and_output_paths_are_clear_errors() {
         (
             vec!["--normal".into(), "0,0,nan".into()],
             1,
-            "--normal must be a finite number".into(),
+            "--normal: NaN is not a finite number".into(),
         ),
         (
             vec!["--svg".into(), "/nonexistent-dir/a.svg".into()],

@@ -237,7 +237,7 @@ fn file_name(robot: &str) -> String {
 ///     .compile()?;
 /// assert_eq!(written, [dir.join("arm.rs")]);
 /// let code = std::fs::read_to_string(&written[0])?;
-/// assert!(code.contains("pub fn fk_tip<T: ::nalgebra::SimdRealField + Copy>"));
+/// assert!(code.contains("pub fn fk_tip<T: ::nalgebra::SimdRealField + Copy"));
 /// # std::fs::remove_dir_all(&dir)?;
 /// # Ok(())
 /// # }

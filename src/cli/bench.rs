@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use serde_json::json;
 
-use super::lines::compiled_for;
+use super::lines::compiled_code;
 use crate::Robot;
 use crate::bench::{self, Row};
 
@@ -25,7 +25,7 @@ pub(crate) fn run(
     let qs = bench::configurations(&robot, configs.max(1), 1);
     bench::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
     let mut rows = bench::model_rows(&robot, f, &qs, passes);
-    let generated = compiled_for(&robot, spec);
+    let generated = compiled_code(&robot, spec);
     match &generated {
         Ok(c) => {
             let [fk, js, fkj, bfk, bfkj] = c
@@ -47,7 +47,10 @@ pub(crate) fn run(
             }
         }
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "note: no generated rows: {e}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "note: no generated or batch rows (they time the code compiled into poekin): {e}"
+            );
         }
     }
     rows.extend(bench::classic_tool_tip_batch_rows(&robot, f, &qs, passes));

@@ -208,8 +208,10 @@ pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
     }
     let _ = writeln!(
         out,
-        "{}: frame {frame_name}, kinematics {engine}, {} targets (FK of seeded random q within limits, seed {}); success = position <= 1e-6 m, orientation <= 1e-6 rad, q within limits",
-        args.spec, args.targets, args.seed
+        "{}: frame {frame_name}, kinematics {engine}, {} (FK of seeded random q within limits, seed {}); success = position <= 1e-6 m, orientation <= 1e-6 rad, q within limits",
+        args.spec,
+        super::count(args.targets, "target"),
+        args.seed
     );
     let _ = writeln!(
         out,

@@ -41,16 +41,16 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
     let m = robot.model();
     let from_spec = m.frames.iter().filter(|f| f.origin == Origin::Spec).count();
     say!(
-        "{spec}: valid: robot {}, {} joints ({}), {} screws, {} frames ({} from the spec, {} derived from DH), default frame {}",
+        "{spec}: valid: robot {}, {} ({}), {}, {} ({} from the spec, {} derived from DH), default frame {}",
         m.robot,
-        m.dof(),
+        super::count(m.dof(), "joint"),
         m.joints
             .iter()
             .map(|j| j.name.as_str())
             .collect::<Vec<_>>()
             .join(", "),
-        m.screws.len(),
-        m.frames.len(),
+        super::count(m.screws.len(), "screw"),
+        super::count(m.frames.len(), "frame"),
         from_spec,
         m.frames.len() - from_spec,
         m.frames[m.default_frame].name,

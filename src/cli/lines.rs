@@ -11,7 +11,14 @@ use crate::{Engine, JacobianKind, Robot, poe};
 
 /// The compiled-in code for this spec, refusing a spec file whose bytes differ from the one
 /// the code was generated from (the generated engine would silently answer for another robot).
+/// The message suggests `--engine runtime`, so only commands that take `--engine` call this;
+/// `bench` calls [`compiled_code`] and words its own note.
 pub(crate) fn compiled_for(robot: &Robot, spec: &str) -> Result<&'static Compiled, String> {
+    compiled_code(robot, spec).map_err(|e| format!("--engine generated: {e}; use --engine runtime"))
+}
+
+/// [`compiled_for`] without the option hint: why there is no compiled-in code for `spec`.
+pub(crate) fn compiled_code(robot: &Robot, spec: &str) -> Result<&'static Compiled, String> {
     let name = &robot.model().robot;
     let known = generated::ALL
         .iter()
@@ -19,13 +26,13 @@ pub(crate) fn compiled_for(robot: &Robot, spec: &str) -> Result<&'static Compile
         .collect::<Vec<_>>()
         .join(", ");
     let c = generated::by_robot(name)
-        .ok_or_else(|| format!("--engine generated: no compiled-in code for robot {name:?} (compiled in: {known}); use --engine runtime"))?;
+        .ok_or_else(|| format!("no compiled-in code for robot {name:?} (compiled in: {known})"))?;
     let sha = poekin_codegen::SpecSource::read(spec)
         .map_err(|e| e.to_string())?
         .sha256();
     if sha != c.sha256 {
         return Err(format!(
-            "--engine generated: {spec} (sha256 {sha}) is not the spec the compiled-in code for {name:?} was generated from (sha256 {}); rebuild poekin with this spec or use --engine runtime",
+            "{spec} (sha256 {sha}) is not the spec the compiled-in code for {name:?} was generated from (sha256 {}); rebuild poekin with this spec",
             c.sha256
         ));
     }

@@ -135,6 +135,15 @@ enum Command {
     Export(export::ExportFormat),
 }
 
+/// `n` and the noun, singular for one: "1 frame", "14 frames".
+pub(crate) fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// Most samples, configurations or targets one command draws (`--samples`, `--configs`,
 /// `--targets`): each is a joint vector in memory, and a million is minutes of work already.
 pub(crate) const MAX_COUNT: usize = 1_000_000;

@@ -232,8 +232,8 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
         .fold(0.0, f64::max);
     let _ = writeln!(
         std::io::stderr(),
-        "path: {} points, {converged} converged, max position error {max_pe:.3e} m, max orientation error {max_oe:.3e} rad",
-        targets.len()
+        "path: {}, {converged} converged, max position error {max_pe:.3e} m, max orientation error {max_oe:.3e} rad",
+        super::count(targets.len(), "point")
     );
     let outputs = [
         (Figure::Path, Format::Svg, &args.svg),

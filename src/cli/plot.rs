@@ -225,9 +225,9 @@ fn draw_path<DB: DrawingBackend>(
         &[
             d.header(),
             format!(
-                "{}: {} points, {}; max position error {} mm, max orientation error {} rad",
+                "{}: {}, {}; max position error {} mm, max orientation error {} rad",
                 d.source,
-                d.target.len(),
+                super::count(d.target.len(), "point"),
                 d.failed_text(),
                 sci(max_pe * 1e3),
                 sci(max_oe)

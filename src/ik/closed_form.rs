@@ -910,12 +910,12 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
 
     /// Checks `q` by FK (polishing it when it misses by rounding) and keeps it if it passes;
     /// its pose errors (m, rad) then, and whether it was polished.
-    fn check(&mut self, q: &mut Vec<f64>) -> Option<(f64, f64, bool)> {
+    fn check(&mut self, q: &mut [f64]) -> Option<(f64, f64, bool)> {
         let (mut pe, mut oe) = pose_error(&self.kin.fk(q), self.target);
         let polished = pe > VERIFY_TOL || oe > VERIFY_TOL;
         if polished {
             if self.limits && self.nearest.as_ref().is_none_or(|n| pe + oe < n.0) {
-                self.nearest = Some((pe + oe, q.clone()));
+                self.nearest = Some((pe + oe, q.to_vec()));
             }
             // Near a degenerate configuration rounding can leave a true solution just above
             // the tolerance: refine it numerically (within the limits) and check it again.

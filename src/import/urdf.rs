@@ -202,10 +202,10 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                             _ => &[],
                         };
                         for (attr, n) in checks {
-                            if let Some(v) = get(attr) {
-                                if let Err(m) = numbers(v, *n) {
-                                    return fail(format!("{} <{child} {attr}>", stack[1]), m);
-                                }
+                            if let Some(v) = get(attr)
+                                && let Err(m) = numbers(v, *n)
+                            {
+                                return fail(format!("{} <{child} {attr}>", stack[1]), m);
                             }
                         }
                         let required = match child {
@@ -214,10 +214,10 @@ fn locate(source: &str, file: &str) -> Result<Located, ImportError> {
                             "axis" => Some("xyz"),
                             _ => None,
                         };
-                        if let Some(attr) = required {
-                            if get(attr).is_none() {
-                                return fail(desc, format!("has no {attr} attribute"));
-                            }
+                        if let Some(attr) = required
+                            && get(attr).is_none()
+                        {
+                            return fail(desc, format!("has no {attr} attribute"));
                         }
                         if child == "axis" {
                             let v = numbers(get("xyz").unwrap_or(""), 3).unwrap_or_default();

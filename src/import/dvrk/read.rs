@@ -240,12 +240,12 @@ pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, DvrkError> {
             }
         }
     }
-    if let Some(p) = get(top, "snake-like") {
-        if doc.boolean(&p.value, "snake-like")? {
-            notes.push(
+    if let Some(p) = get(top, "snake-like")
+        && doc.boolean(&p.value, "snake-like")?
+    {
+        notes.push(
                 "snake-like tool: its DH rows are imported as independent joints (the dVRK couples them in robManipulatorPSMSnake)".into(),
             );
-        }
     }
     Ok(DvrkFile {
         convention: conv.unwrap_or(Convention::Modified),
