@@ -11,11 +11,14 @@
 //! with AVX2 the loop, with the generated function inlined into it, is compiled a second time
 //! with AVX2 enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
 //! --release` gets 256-bit lanes without `-C target-cpu=native`. Elsewhere it runs as
-//! compiled (SSE2 on baseline x86-64). For the AVX2 speed pass the frame's function in an
-//! `#[inline(always)]` closure, as below: the generator marks frame functions
-//! `#[inline(always)]`, but a function passed by name goes through a compiler shim, and a
-//! closure over the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`) holds every
-//! frame's code; neither is inlined, and then the function runs in the baseline build.
+//! compiled (SSE2 on baseline x86-64). The AVX2 copy only helps when the generated function
+//! is inlined into it, so pass the frame's function in an `#[inline(always)]` closure, as
+//! below: a function passed by name goes through a compiler shim, and a closure over the
+//! by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`) holds every frame's code; neither
+//! is inlined, and then the function runs in the baseline build. Generated frame functions
+//! are `#[inline]`, not `#[inline(always)]` (a spec's composed frames call their ancestors',
+//! and forced inlining would make that code quadratic again), so inlining stays the
+//! compiler's choice; `poekin bench`'s `simd_x4_fn` row measures what it chose.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -112,7 +115,7 @@ pub fn fk_batch<const N: usize>(
     Ok(())
 }
 
-/// [`fk_loop`] compiled with AVX2; the generated function (`#[inline(always)]`) and the lane
+/// [`fk_loop`] compiled with AVX2; the generated function (when inlined) and the lane
 /// arithmetic are inlined into it, so they are compiled with AVX2 too.
 ///
 /// # Safety
