@@ -5,8 +5,9 @@
 #![allow(clippy::result_large_err)]
 
 pub mod batch;
+// Timing helpers shared by `poekin bench` and the criterion benches: not public API.
+#[doc(hidden)]
 pub mod bench;
-pub mod cli;
 pub mod compare;
 pub mod dh_eval;
 pub mod dynamics;

@@ -1,5 +1,8 @@
-//! The `poekin` command-line tool; see `poekin --help`.
+//! The `poekin` command-line tool; see `poekin --help`. Its modules live in `src/cli/` and are
+//! part of this binary only, not of the library's API.
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    poekin::cli::main()
+    cli::main()
 }

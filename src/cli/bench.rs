@@ -8,8 +8,8 @@ use std::process::ExitCode;
 use serde_json::json;
 
 use super::lines::compiled_code;
-use crate::Robot;
-use crate::bench::{self, Row};
+use poekin::Robot;
+use poekin::bench::{self, Row};
 
 pub(crate) fn run(
     spec: &str,

@@ -8,8 +8,8 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::ik::{IkEngineArg, solver_for};
-use crate::Robot;
-use crate::ik::{DlsOptions, GdOptions, Ik, Kinematics, Method, SplitMix64};
+use poekin::Robot;
+use poekin::ik::{DlsOptions, GdOptions, Ik, Kinematics, Method, SplitMix64};
 
 /// `poekin bench-ik SPEC …`
 #[derive(clap::Args, Debug)]

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use poekin_codegen::model::Origin;
 
-use crate::{Engine, JacobianKind, Robot};
+use poekin::{Engine, JacobianKind, Robot};
 
 /// Largest absolute entry; NaN if any entry is NaN.
 fn max_abs<'a>(m: impl IntoIterator<Item = &'a f64>) -> f64 {
@@ -59,7 +59,7 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         say!("no [dh] table: nothing to cross-check");
         return Ok(ExitCode::SUCCESS);
     };
-    let qs = crate::bench::configurations(&robot, samples, seed);
+    let qs = poekin::bench::configurations(&robot, samples, seed);
     let mut worst = (0.0f64, 0.0f64);
     let mut failed = false;
     for (f, frame) in m.frames.iter().enumerate() {

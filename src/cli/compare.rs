@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::Args;
 use nalgebra::Matrix4;
 
-use crate::compare::{CompareOptions, Errors, compare};
+use poekin::compare::{CompareOptions, Errors, compare};
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {

@@ -19,7 +19,7 @@ pub(crate) fn run(format: ExportFormat) -> Result<ExitCode, String> {
     let text = match format {
         ExportFormat::Urdf { spec } => {
             let robot = super::load(&spec)?;
-            crate::export::urdf::export(robot.model()).map_err(|e| format!("{spec}: {e}"))?
+            poekin::export::urdf::export(robot.model()).map_err(|e| format!("{spec}: {e}"))?
         }
     };
     super::emit_stdout(&text)?;

@@ -8,8 +8,8 @@ use nalgebra::Matrix4;
 use serde_json::{Value, json};
 
 use super::lines::{compiled_for, each_line, parse_q, q_of_line};
-use crate::Robot;
-use crate::ik::{
+use poekin::Robot;
+use poekin::ik::{
     DlsOptions, GdOptions, GeneratedKinematics, Ik, IkResult, Kinematics, Method, RobotKinematics,
 };
 

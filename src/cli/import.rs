@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Subcommand;
 
-use crate::import::urdf::{self, UrdfOptions};
+use poekin::import::urdf::{self, UrdfOptions};
 
 /// Source formats of `poekin import`; a new format is one more variant.
 #[derive(Subcommand)]

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use crate::import::dvrk::{self, Options, Source};
+use poekin::import::dvrk::{self, Options, Source};
 
 #[derive(Args)]
 pub(crate) struct ImportDvrkArgs {

@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use serde_json::{Value, json};
 
 use super::EngineArg;
-use crate::generated::{self, Compiled};
-use crate::{Engine, JacobianKind, Robot, poe};
+use poekin::generated::{self, Compiled};
+use poekin::{Engine, JacobianKind, Robot, poe};
 
 /// The compiled-in code for this spec, refusing a spec file whose bytes differ from the one
 /// the code was generated from (the generated engine would silently answer for another robot).

@@ -20,7 +20,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use crate::{JacobianKind, Robot};
+use poekin::{JacobianKind, Robot};
 
 #[derive(Parser)]
 #[command(

@@ -12,8 +12,8 @@ use super::ik::{Solver, SolverArgs};
 use super::lines::parse_q;
 use super::plot::{self, Figure, Format, JointTrace, PathPlot};
 use super::poses;
-use crate::Robot;
-use crate::ik::{IkResult, Kinematics, Method};
+use poekin::Robot;
+use poekin::ik::{IkResult, Kinematics, Method};
 
 /// Most path points `poekin path` follows (arc points or poses): a million solves take seconds
 /// to minutes and the CSV about 300 MB; more is an error, not an allocation failure.
