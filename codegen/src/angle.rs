@@ -294,17 +294,24 @@ impl Parser<'_> {
         Ok(a)
     }
 
+    /// Steps past an opening sign or parenthesis, one level deeper; refuses nesting beyond
+    /// `MAX_DEPTH` (a recursive parser must not overflow the stack on hostile input).
+    fn enter(&mut self) -> Result<(), String> {
+        self.pos += 1;
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(format!(
+                "angle {:?}: nested deeper than {MAX_DEPTH} levels",
+                self.text
+            ));
+        }
+        Ok(())
+    }
+
     fn unary(&mut self) -> Result<Val, String> {
         match self.peek() {
             Some(c @ ('-' | '+')) => {
-                self.pos += 1;
-                self.depth += 1;
-                if self.depth > MAX_DEPTH {
-                    return Err(format!(
-                        "angle {:?}: nested deeper than {MAX_DEPTH} levels",
-                        self.text
-                    ));
-                }
+                self.enter()?;
                 let v = self.unary()?;
                 self.depth -= 1;
                 if c == '+' {
@@ -323,14 +330,7 @@ impl Parser<'_> {
     fn atom(&mut self) -> Result<Val, String> {
         match self.peek() {
             Some('(') => {
-                self.pos += 1;
-                self.depth += 1;
-                if self.depth > MAX_DEPTH {
-                    return Err(format!(
-                        "angle {:?}: nested deeper than {MAX_DEPTH} levels",
-                        self.text
-                    ));
-                }
+                self.enter()?;
                 let v = self.expr()?;
                 if self.peek() != Some(')') {
                     return Err(self.unexpected("')'"));
