@@ -344,7 +344,7 @@ fn mass_data_is_kept() {
     );
     assert_eq!(m.moments, [0.0001; 3]);
     assert!(imp.toml.contains(
-        "# inertia (dVRK, not read by poekin yet): mass = 0.1 kg, com = [0.0, 0.0, -0.01] m"
+        "# mass data (dVRK, at the end of this file): mass = 0.1 kg, com = [0.0, 0.0, -0.01] m"
     ));
     let mtm = dvrk::import(&fixture("MTML.json"), None, &Options::default()).unwrap();
     assert!(

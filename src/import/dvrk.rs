@@ -16,12 +16,14 @@
 //!   (mtsIntuitiveResearchKitPSM::ConfigureTool); `base-offset` becomes a first fixed row
 //!   `base_offset`.
 //!
-//! Jaw limits, coupling matrices, `ftmax` and mass data are kept in the spec as comments and
-//! joint descriptions (the spec format has no fields for them yet); [`Import::masses`] has the
-//! mass data for programs.
+//! Mass data become the spec's `[dynamics]` bodies (inertia about the centre of mass as cisst
+//! computes it, gravity -9.81 m/s^2 along the base z axis); jaw limits, coupling matrices and
+//! `ftmax` are kept in the spec as comments and joint descriptions (the spec format has no
+//! fields for them); [`Import::masses`] has the mass data as read, for programs.
 
 mod cisst;
 mod emit;
+mod inertia;
 mod json;
 mod read;
 

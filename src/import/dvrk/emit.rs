@@ -305,7 +305,7 @@ pub(super) fn import(
             let mut m = m.clone();
             m.row = p.name.clone();
             comments.push(format!(
-                "inertia (dVRK, not read by poekin yet): mass = {:?} kg, com = {} m, moments = {} kg m^2, axes = [{}, {}, {}]",
+                "mass data (dVRK, at the end of this file): mass = {:?} kg, com = {} m, moments = {} kg m^2, axes = [{}, {}, {}]",
                 m.mass,
                 read::fmt_row(&m.com),
                 read::fmt_row(&m.moments),
@@ -509,6 +509,7 @@ pub(super) fn import(
         }
         parent = r.name.clone();
     }
+    out.push_str(&super::inertia::dynamics_section(&masses));
     Ok(Import { toml: out, masses })
 }
 

@@ -334,16 +334,31 @@ fn link(doc: &Doc<'_>, obj: &Object<'_>, el: &str) -> Result<Link, DvrkError> {
                 "principal moments of inertia must be >= 0",
             ));
         }
+        let axes = [
+            [z("x1", 1.0)?, z("x2", 0.0)?, z("x3", 0.0)?],
+            [z("y1", 0.0)?, z("y2", 1.0)?, z("y3", 0.0)?],
+            [z("z1", 0.0)?, z("z2", 0.0)?, z("z3", 1.0)?],
+        ];
+        if super::inertia::principal_axes(&axes).is_none() {
+            let p = get(obj, "x1").map_or(obj.range, |p| p.range);
+            return Err(doc.err(
+                p,
+                &join(el, "x1"),
+                format!(
+                    "the principal axes (x1 x2 x3), (y1 y2 y3), (z1 z2 z3) = {}, {}, {} are not a right-handed orthonormal frame (to {:e} after normalising)",
+                    fmt_row(&axes[0]),
+                    fmt_row(&axes[1]),
+                    fmt_row(&axes[2]),
+                    super::inertia::AXES_TOL
+                ),
+            ));
+        }
         Some(LinkMass {
             row: String::new(),
             mass: z("mass", 0.0)?,
             com: [z("cx", 0.0)?, z("cy", 0.0)?, z("cz", 0.0)?],
             moments,
-            axes: [
-                [z("x1", 1.0)?, z("x2", 0.0)?, z("x3", 0.0)?],
-                [z("y1", 0.0)?, z("y2", 1.0)?, z("y3", 0.0)?],
-                [z("z1", 0.0)?, z("z2", 0.0)?, z("z3", 1.0)?],
-            ],
+            axes,
         })
     } else {
         None
