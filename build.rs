@@ -2,7 +2,25 @@
 //! src/generated.rs), and of the test fixtures into OUT_DIR/fixtures (used by tests only).
 
 fn main() -> Result<(), poekin_codegen::Error> {
-    poekin_codegen::compile_specs(&["psm-spec/psm.toml", "psm-spec/psm-classic.toml"])?;
+    let mut shipped = poekin_codegen::Config::new();
+    shipped
+        .spec("psm-spec/psm.toml")
+        .spec("psm-spec/psm-classic.toml");
+    // The dVRK arms with their default frame only (what the dVRK reports as measured_cp):
+    // every frame of every arm would be several times the code, for frames the runtime
+    // evaluator serves as well.
+    for (spec, frame) in [
+        ("robots/dvrk/ecm.toml", "roll"),
+        ("robots/dvrk/ecm-si.toml", "roll"),
+        ("robots/dvrk/mtml.toml", "wrist_roll"),
+        ("robots/dvrk/mtmr.toml", "wrist_roll"),
+        ("robots/dvrk/psm-si.toml", "tool_tip"),
+        ("robots/dvrk/psm-si-physical.toml", "insertion2"),
+        ("robots/dvrk/ecm-si-physical.toml", "insertion"),
+    ] {
+        shipped.spec(spec).frames([frame]);
+    }
+    shipped.compile()?;
     let out = std::path::PathBuf::from(
         std::env::var_os("OUT_DIR").ok_or(poekin_codegen::Error::NoOutDir)?,
     );
@@ -25,5 +43,14 @@ fn main() -> Result<(), poekin_codegen::Error> {
     ] {
         config.spec(spec);
     }
+    // Frame selection on a deep chain (tests/codegen_config.rs): `r29` alone is written out in
+    // full; with `r20` it is composed from `r20`.
+    config
+        .spec("tests/fixtures/codegen/deep_chain.toml")
+        .module("deep_chain_tip")
+        .frames(["r29"])
+        .spec("tests/fixtures/codegen/deep_chain.toml")
+        .module("deep_chain_sparse")
+        .frames(["r29", "r20"]);
     config.compile().map(|_| ())
 }

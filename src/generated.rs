@@ -1,6 +1,11 @@
 //! Kinematics generated at build time from the shipped specs by `build.rs` (byte-identical to
 //! the reviewed files in `generated/`, which a test keeps true), and a registry of them so the
 //! CLI can serve `--engine generated`.
+//!
+//! The dVRK arms of `robots/dvrk/` are compiled in with their default frame only (the frame
+//! the dVRK reports as `measured_cp`), chosen with `poekin_codegen::Config::frames`: every
+//! frame of every arm would be several times the code for frames nobody asks the CLI for. The
+//! runtime evaluator serves the other frames.
 
 use std::hint::black_box;
 
@@ -9,37 +14,178 @@ use nalgebra::{Matrix4, Matrix6xX};
 use crate::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use crate::bench::{Timing, time_per_call};
 
-/// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
+/// Declares a module holding the code `poekin_codegen` generated into `OUT_DIR` for the spec
+/// whose module is named `$module` (`$OUT_DIR/$module.rs`, see `Config::module`), with the
+/// attributes and doc comments given:
 ///
+/// ```ignore
+/// // src/lib.rs of a crate whose build.rs ran `Config::new().spec("arm.toml").compile()`
+/// poekin::include_robot!(
+///     /// My arm: `fk_tip`, `jacobian_space_tip`, ...
+///     pub mod arm
+/// );
 /// ```
-/// use poekin::generated::psm as g;
 ///
-/// // yaw, pitch (rad), insertion (m), roll, wrist pitch, wrist yaw, jaw (rad)
-/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
-/// let t = g::fk_tool(&q); // pose of the jaw bisector `tool` in the base frame (m)
-/// let (t2, j) = g::fk_jacobian_tool(&q); // and its 6x7 space Jacobian, rows [omega; v]
-/// assert_eq!(t, t2);
-/// assert_eq!((j.nrows(), j.ncols()), (6, g::N));
-/// assert_eq!(g::FRAMES[g::DEFAULT_FRAME], "tool");
-/// ```
-pub mod psm {
-    include!(concat!(env!("OUT_DIR"), "/psm.rs"));
+/// It stands for `pub mod arm { include!(concat!(env!("OUT_DIR"), "/arm.rs")); }`; `OUT_DIR`
+/// is the calling crate's. A crate that does not depend on `poekin` (the generated code needs
+/// only `nalgebra` and `poekin-math`) brings every module of its build script into scope with
+/// the index the build script writes:
+/// `include!(concat!(env!("OUT_DIR"), "/poekin_robots.rs"));`.
+///
+/// `include_robot!(pub mod name = "arm")` names the module differently from the generated
+/// file `arm.rs`.
+#[macro_export]
+macro_rules! include_robot {
+    ($(#[$attr:meta])* $vis:vis mod $module:ident) => {
+        $(#[$attr])*
+        $vis mod $module {
+            include!(concat!(env!("OUT_DIR"), "/", stringify!($module), ".rs"));
+        }
+    };
+    ($(#[$attr:meta])* $vis:vis mod $module:ident = $file:literal) => {
+        $(#[$attr])*
+        $vis mod $module {
+            include!(concat!(env!("OUT_DIR"), "/", $file, ".rs"));
+        }
+    };
 }
 
-/// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
-///
-/// ```
-/// use poekin::generated::psm_classic as g;
-///
-/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
-/// let t = g::fk_tool_tip(&q); // measured_cp: tool_tip in the base frame (m)
-/// let t32 = g::fk_tool_tip(&q.map(|x| x as f32)); // the same code in f32
-/// assert!((t.cast::<f32>() - t32).abs().max() < 1e-5);
-/// assert_eq!(g::JOINT_NAMES[2], "insertion");
-/// ```
-pub mod psm_classic {
-    include!(concat!(env!("OUT_DIR"), "/psm_classic.rs"));
-}
+include_robot!(
+    /// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
+    ///
+    /// ```
+    /// use poekin::generated::psm as g;
+    ///
+    /// // yaw, pitch (rad), insertion (m), roll, wrist pitch, wrist yaw, jaw (rad)
+    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
+    /// let t = g::fk_tool(&q); // pose of the jaw bisector `tool` in the base frame (m)
+    /// let (t2, j) = g::fk_jacobian_tool(&q); // and its 6x7 space Jacobian, rows [omega; v]
+    /// assert_eq!(t, t2);
+    /// assert_eq!((j.nrows(), j.ncols()), (6, g::N));
+    /// assert_eq!(g::FRAMES[g::DEFAULT_FRAME], "tool");
+    /// ```
+    pub mod psm
+);
+
+include_robot!(
+    /// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
+    ///
+    /// ```
+    /// use poekin::generated::psm_classic as g;
+    ///
+    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+    /// let t = g::fk_tool_tip(&q); // measured_cp: tool_tip in the base frame (m)
+    /// let t32 = g::fk_tool_tip(&q.map(|x| x as f32)); // the same code in f32
+    /// assert!((t.cast::<f32>() - t32).abs().max() < 1e-5);
+    /// assert_eq!(g::JOINT_NAMES[2], "insertion");
+    /// ```
+    pub mod psm_classic
+);
+
+include_robot!(
+    /// `robots/dvrk/ecm.toml`, imported from the dVRK configuration `ECM.json`: the classic ECM (4 joints), frame `roll`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::ecm as g;
+    ///
+    /// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
+    /// let t = g::fk_roll(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
+    /// ```
+    pub mod ecm
+);
+
+include_robot!(
+    /// `robots/dvrk/ecm-si.toml`, imported from the dVRK configuration `ECM_Si.json`: the ECM Si (4 joints), frame `roll`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::ecm_si as g;
+    ///
+    /// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
+    /// let t = g::fk_roll(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
+    /// ```
+    pub mod ecm_si
+);
+
+include_robot!(
+    /// `robots/dvrk/mtml.toml`, imported from the dVRK configuration `MTML.json`: the left MTM (7 joints, standard DH), frame `wrist_roll`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::mtml as g;
+    ///
+    /// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
+    /// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
+    /// ```
+    pub mod mtml
+);
+
+include_robot!(
+    /// `robots/dvrk/mtmr.toml`, imported from the dVRK configuration `MTMR.json`: the right MTM (7 joints, standard DH), frame `wrist_roll`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::mtmr as g;
+    ///
+    /// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
+    /// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
+    /// ```
+    pub mod mtmr
+);
+
+include_robot!(
+    /// `robots/dvrk/psm-si.toml`, imported from the dVRK configuration `PSM_Si.json` + `LARGE_NEEDLE_DRIVER_420006.json`: the PSM Si with the Si large needle driver (6 joints), frame `tool_tip`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::psm_si as g;
+    ///
+    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+    /// let t = g::fk_tool_tip(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["tool_tip"], 6));
+    /// ```
+    pub mod psm_si
+);
+
+include_robot!(
+    /// `robots/dvrk/psm-si-physical.toml`, imported from the dVRK configuration `PSM_Si_physical.json`: the PSM Si's physical linkage (3 joints: yaw, pitch, insertion driving the parallelogram and the two-stage insertion), frame `insertion2`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::psm_si_physical as g;
+    ///
+    /// let q = [0.3, -0.2, 0.12]; // rad, rad, m
+    /// let t = g::fk_insertion2(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["insertion2"], 3));
+    /// ```
+    pub mod psm_si_physical
+);
+
+include_robot!(
+    /// `robots/dvrk/ecm-si-physical.toml`, imported from the dVRK configuration `ECM_Si_physical.json`: the ECM Si's physical linkage (3 joints), frame `insertion`,
+    /// the only frame compiled in.
+    ///
+    /// ```
+    /// use poekin::generated::ecm_si_physical as g;
+    ///
+    /// let q = [0.3, -0.2, 0.1]; // rad, rad, m
+    /// let t = g::fk_insertion(&q); // pose in the base frame (m)
+    /// assert_eq!(g::fk(0, &q), Some(t));
+    /// assert_eq!((g::FRAMES, g::N), (["insertion"], 3));
+    /// ```
+    pub mod ecm_si_physical
+);
 
 /// A pose (base frame, m) with its space Jacobian (6×n, `[omega; v]`).
 pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
@@ -51,14 +197,21 @@ type FkJacobianInto = fn(usize, &[f64], &mut [[f64; 6]]) -> Option<Matrix4<f64>>
 type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 5]>;
 
 /// A compiled-in robot, seen through f64 slices.
+///
+/// Every `frame` argument is an index of the spec's frame list (the model's frame order, as
+/// [`crate::Robot::frame`] returns it); a frame whose code is not compiled in (see
+/// [`Compiled::has_frame`]) gives `None`.
 #[derive(Debug, Clone, Copy)]
 pub struct Compiled {
     /// Robot name of the spec.
     pub robot: &'static str,
     /// SHA-256 of the spec file the code was generated from.
     pub sha256: &'static str,
-    /// Frame names; the index is the frame argument below.
+    /// Names of the frames compiled in; `frames[i]` is the spec's frame `spec_frames[i]`.
     pub frames: &'static [&'static str],
+    /// Index in the spec's frame list of each of [`Compiled::frames`] (`0, 1, …` when every
+    /// frame is compiled in).
+    pub spec_frames: &'static [usize],
     /// Number of joints.
     pub dof: usize,
     /// Lower joint limits (rad or m).
@@ -73,14 +226,26 @@ pub struct Compiled {
 }
 
 impl Compiled {
-    /// Pose of frame `frame` in the base frame; `None` for a wrong frame index or q length.
-    pub fn fk(&self, frame: usize, q: &[f64]) -> Option<Matrix4<f64>> {
-        (self.fk)(frame, q)
+    /// The index in [`Compiled::frames`] (and in the module's `FRAMES`) of the spec's frame
+    /// `frame`, if its code is compiled in.
+    fn local(&self, frame: usize) -> Option<usize> {
+        self.spec_frames.iter().position(|&f| f == frame)
     }
 
-    /// Pose and space Jacobian; `None` for a wrong frame index or q length.
+    /// Whether the code of the spec's frame `frame` is compiled in.
+    pub fn has_frame(&self, frame: usize) -> bool {
+        self.local(frame).is_some()
+    }
+
+    /// Pose of frame `frame` in the base frame; `None` for a frame not compiled in or a wrong
+    /// q length.
+    pub fn fk(&self, frame: usize, q: &[f64]) -> Option<Matrix4<f64>> {
+        (self.fk)(self.local(frame)?, q)
+    }
+
+    /// Pose and space Jacobian; `None` for a frame not compiled in or a wrong q length.
     pub fn fk_jacobian(&self, frame: usize, q: &[f64]) -> Option<PoseJacobian> {
-        (self.fk_jacobian)(frame, q)
+        (self.fk_jacobian)(self.local(frame)?, q)
     }
 
     /// Median time per call (ns) of the generated `fk`, `jacobian_space` and `fk_jacobian` of
@@ -88,32 +253,47 @@ impl Compiled {
     /// the time per configuration of batched `fk` and `fk_jacobian` in 4 SIMD lanes
     /// ([`crate::batch`], gathering and scattering included).
     pub fn bench(&self, frame: usize, qs: &[Vec<f64>], passes: usize) -> Option<[Timing; 5]> {
-        (self.bench)(frame, qs, passes)
+        (self.bench)(self.local(frame)?, qs, passes)
     }
 
     /// Pose, and the space Jacobian written into `j_space` (one `[omega; v]` per joint) without
-    /// allocating; `None` for a wrong frame index or q or buffer length.
+    /// allocating; `None` for a frame not compiled in or a wrong q or buffer length.
     pub fn fk_jacobian_into(
         &self,
         frame: usize,
         q: &[f64],
         j_space: &mut [[f64; 6]],
     ) -> Option<Matrix4<f64>> {
-        (self.fk_jacobian_into)(frame, q, j_space)
+        (self.fk_jacobian_into)(self.local(frame)?, q, j_space)
     }
 
-    /// Body Jacobian; `None` for a wrong frame index or q length.
+    /// Body Jacobian; `None` for a frame not compiled in or a wrong q length.
     pub fn jacobian_body(&self, frame: usize, q: &[f64]) -> Option<Matrix6xX<f64>> {
-        (self.jacobian_body)(frame, q)
+        (self.jacobian_body)(self.local(frame)?, q)
     }
+}
+
+/// `0, 1, …, N - 1`: the spec frames of a module with every frame.
+const fn identity<const N: usize>() -> [usize; N] {
+    let mut a = [0; N];
+    let mut i = 0;
+    while i < N {
+        a[i] = i;
+        i += 1;
+    }
+    a
 }
 
 macro_rules! compiled {
     ($m:ident) => {
+        compiled!($m, &const { identity::<{ $m::FRAMES.len() }>() })
+    };
+    ($m:ident, $spec_frames:expr) => {
         Compiled {
             robot: $m::ROBOT,
             sha256: $m::SPEC_SHA256,
             frames: &$m::FRAMES,
+            spec_frames: $spec_frames,
             dof: $m::N,
             lower: &$m::LOWER,
             upper: &$m::UPPER,
@@ -183,7 +363,17 @@ macro_rules! compiled {
 }
 
 /// Every compiled-in robot.
-pub const ALL: [Compiled; 2] = [compiled!(psm), compiled!(psm_classic)];
+pub const ALL: [Compiled; 9] = [
+    compiled!(psm),
+    compiled!(psm_classic),
+    compiled!(ecm, &ecm::SPEC_FRAMES),
+    compiled!(ecm_si, &ecm_si::SPEC_FRAMES),
+    compiled!(mtml, &mtml::SPEC_FRAMES),
+    compiled!(mtmr, &mtmr::SPEC_FRAMES),
+    compiled!(psm_si, &psm_si::SPEC_FRAMES),
+    compiled!(psm_si_physical, &psm_si_physical::SPEC_FRAMES),
+    compiled!(ecm_si_physical, &ecm_si_physical::SPEC_FRAMES),
+];
 
 /// The compiled-in robot of this name.
 pub fn by_robot(robot: &str) -> Option<&'static Compiled> {

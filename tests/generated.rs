@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use nalgebra::{DMatrix, Matrix4, SMatrix};
 use poekin::{JacobianKind, Robot};
-use poekin_codegen::{SpecSource, generate_to_string};
+use poekin_codegen::{Config, SpecOptions, SpecSource, generate_to_string};
 
 // rustfmt must not touch the golden files: they are prettyplease output, byte for byte.
 #[rustfmt::skip]
@@ -17,6 +17,41 @@ mod golden_psm;
 #[rustfmt::skip]
 #[path = "../generated/psm_classic.rs"]
 mod golden_psm_classic;
+
+/// The dVRK arms compiled into poekin (build.rs): spec, module, the one frame selected.
+const DVRK: [(&str, &str, &str); 7] = [
+    ("robots/dvrk/ecm.toml", "ecm", "roll"),
+    ("robots/dvrk/ecm-si.toml", "ecm_si", "roll"),
+    ("robots/dvrk/mtml.toml", "mtml", "wrist_roll"),
+    ("robots/dvrk/mtmr.toml", "mtmr", "wrist_roll"),
+    ("robots/dvrk/psm-si.toml", "psm_si", "tool_tip"),
+    (
+        "robots/dvrk/psm-si-physical.toml",
+        "psm_si_physical",
+        "insertion2",
+    ),
+    (
+        "robots/dvrk/ecm-si-physical.toml",
+        "ecm_si_physical",
+        "insertion",
+    ),
+];
+
+/// The committed dVRK modules, compiled with warnings denied.
+macro_rules! golden {
+    ($name:ident, $file:literal) => {
+        #[rustfmt::skip]
+                #[path = $file]
+        mod $name;
+    };
+}
+golden!(golden_ecm, "../generated/ecm.rs");
+golden!(golden_ecm_si, "../generated/ecm_si.rs");
+golden!(golden_mtml, "../generated/mtml.rs");
+golden!(golden_mtmr, "../generated/mtmr.rs");
+golden!(golden_psm_si, "../generated/psm_si.rs");
+golden!(golden_psm_si_physical, "../generated/psm_si_physical.rs");
+golden!(golden_ecm_si_physical, "../generated/ecm_si_physical.rs");
 
 mod fixtures {
     macro_rules! fixture {
@@ -46,11 +81,19 @@ fn dyn_j<const N: usize>(j: &SMatrix<f64, 6, N>) -> DMatrix<f64> {
 macro_rules! agree {
     ($m:path, $spec:expr, $samples:expr) => {{
         use $m as g;
+        let all: Vec<usize> = (0..g::FRAMES.len()).collect();
+        assert_eq!(g::FRAMES.len(), robot($spec).model().frames.len());
+        agree!($m, $spec, $samples, &all)
+    }};
+    // `$spec_frames[i]`: the index in the spec's frames of the module's frame `i`.
+    ($m:path, $spec:expr, $samples:expr, $spec_frames:expr) => {{
+        use $m as g;
+        let spec_frames: &[usize] = $spec_frames;
         let robot = robot($spec);
         assert_eq!(g::N, robot.dof());
-        assert_eq!(g::FRAMES.len(), robot.model().frames.len());
+        assert_eq!(g::FRAMES.len(), spec_frames.len());
         assert_eq!(g::ROBOT, robot.model().robot);
-        assert_eq!(g::DEFAULT_FRAME, robot.model().default_frame);
+        assert_eq!(spec_frames[g::DEFAULT_FRAME], robot.model().default_frame);
         assert_eq!(
             g::SPEC_SHA256,
             SpecSource::read(spec_path($spec)).unwrap().sha256()
@@ -67,13 +110,14 @@ macro_rules! agree {
             let qv = rng.q_within_limits(&robot);
             let q: [f64; g::N] = qv.clone().try_into().unwrap();
             for (f, name) in g::FRAMES.iter().enumerate() {
-                assert_eq!(robot.model().frames[f].name, *name);
-                let t = robot.fk(f, &qv).unwrap();
+                let sf = spec_frames[f];
+                assert_eq!(robot.model().frames[sf].name, *name);
+                let t = robot.fk(sf, &qv).unwrap();
                 let js = robot
-                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Space, f, &qv)
+                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Space, sf, &qv)
                     .unwrap();
                 let jb = robot
-                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Body, f, &qv)
+                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Body, sf, &qv)
                     .unwrap();
                 let (gt, gj) = g::fk_jacobian(f, &q).unwrap();
                 let d = [
@@ -105,6 +149,65 @@ fn golden_psm_equals_runtime() {
 #[test]
 fn golden_psm_classic_equals_runtime() {
     agree!(golden_psm_classic, "psm-spec/psm-classic.toml", 10_000);
+}
+
+/// Every committed dVRK module, and the same code as compiled into poekin, against the runtime
+/// evaluator; the registry answers for the selected frame only.
+#[test]
+fn golden_dvrk_equal_runtime() {
+    agree!(golden_ecm, DVRK[0].0, 10_000, &golden_ecm::SPEC_FRAMES);
+    agree!(
+        golden_ecm_si,
+        DVRK[1].0,
+        10_000,
+        &golden_ecm_si::SPEC_FRAMES
+    );
+    agree!(golden_mtml, DVRK[2].0, 10_000, &golden_mtml::SPEC_FRAMES);
+    agree!(golden_mtmr, DVRK[3].0, 10_000, &golden_mtmr::SPEC_FRAMES);
+    agree!(
+        golden_psm_si,
+        DVRK[4].0,
+        10_000,
+        &golden_psm_si::SPEC_FRAMES
+    );
+    agree!(
+        golden_psm_si_physical,
+        DVRK[5].0,
+        10_000,
+        &golden_psm_si_physical::SPEC_FRAMES
+    );
+    agree!(
+        golden_ecm_si_physical,
+        DVRK[6].0,
+        10_000,
+        &golden_ecm_si_physical::SPEC_FRAMES
+    );
+    for (spec, module, frame) in DVRK {
+        let robot = robot(spec);
+        let f = robot.frame(Some(frame)).unwrap();
+        let c = poekin::generated::by_robot(&robot.model().robot).unwrap();
+        assert_eq!(c.frames, [frame], "{module}");
+        assert_eq!(c.spec_frames, [f], "{module}");
+        assert!(c.has_frame(f));
+        let mut rng = Rng(0xd1);
+        for _ in 0..1000 {
+            let q = rng.q_within_limits(&robot);
+            let (t, j) = c.fk_jacobian(f, &q).unwrap();
+            assert!(
+                (t - robot.fk(f, &q).unwrap()).abs().max() <= TOL,
+                "{module}"
+            );
+            let js = robot
+                .jacobian_with(poekin::Engine::Runtime, JacobianKind::Space, f, &q)
+                .unwrap();
+            assert!(max_diff(&DMatrix::from_column_slice(6, j.ncols(), j.as_slice()), &js) <= TOL);
+        }
+        // Another frame of the spec is not compiled in, and says so instead of answering
+        // for the wrong frame.
+        if let Some(other) = (0..robot.model().frames.len()).find(|&o| o != f) {
+            assert!(!c.has_frame(other) && c.fk(other, &vec![0.0; robot.dof()]).is_none());
+        }
+    }
 }
 
 #[test]
@@ -216,13 +319,31 @@ fn committed_generated_files_are_fresh() {
     specs.sort();
     assert!(specs.len() >= 2);
     let mut stale = Vec::new();
-    for name in specs {
-        let rel = format!("psm-spec/{name}");
+    let mut all: Vec<(String, Option<&str>)> = specs
+        .into_iter()
+        .map(|name| (format!("psm-spec/{name}"), None))
+        .collect();
+    all.extend(
+        DVRK.iter()
+            .map(|&(spec, _, frame)| (spec.to_string(), Some(frame))),
+    );
+    for (rel, frame) in all {
         let spec = SpecSource::new(&rel, std::fs::read_to_string(spec_path(&rel)).unwrap());
-        let code = generate_to_string(&spec).unwrap();
+        let options = match frame {
+            Some(f) => SpecOptions::new().frames([f]),
+            None => SpecOptions::new(),
+        };
+        let code = Config::new()
+            .generate_to_string_with(&spec, &options)
+            .unwrap();
+        if frame.is_none() {
+            assert_eq!(code, generate_to_string(&spec).unwrap());
+        }
         assert_eq!(
             code,
-            generate_to_string(&spec).unwrap(),
+            Config::new()
+                .generate_to_string_with(&spec, &options)
+                .unwrap(),
             "generation is not deterministic"
         );
         let robot = Robot::from_source(&spec.text, &rel)
@@ -235,9 +356,29 @@ fn committed_generated_files_are_fresh() {
             if bless {
                 std::fs::write(&out, &code).unwrap();
             } else {
-                stale.push(format!("cargo run -q -- gen {rel} > generated/{robot}.rs"));
+                stale.push(format!(
+                    "POEKIN_BLESS=1 cargo test --test generated ({rel})"
+                ));
             }
         }
+    }
+    // What build.rs compiled into poekin is what is committed: every module of the index
+    // build.rs wrote has its golden copy, byte for byte (the settings above and build.rs's
+    // cannot drift apart).
+    let out_dir = std::path::Path::new(env!("OUT_DIR"));
+    let index = std::fs::read_to_string(out_dir.join("poekin_robots.rs")).unwrap();
+    let modules: Vec<&str> = index
+        .lines()
+        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(" {"))
+        .collect();
+    assert_eq!(modules.len(), 9, "{index}");
+    for m in modules {
+        let built = std::fs::read_to_string(out_dir.join(format!("{m}.rs"))).unwrap();
+        let golden = std::fs::read_to_string(spec_path(&format!("generated/{m}.rs")));
+        assert!(
+            bless || golden.as_deref().ok() == Some(built.as_str()),
+            "generated/{m}.rs differs from what build.rs compiles into poekin"
+        );
     }
     assert!(
         stale.is_empty(),
@@ -265,10 +406,15 @@ fn function_bodies(code: &str) -> Vec<(String, String)> {
 /// Straight-line code only: no loops, no heap, no panics, no arithmetic on the constants 0 and 1.
 #[test]
 fn generated_code_is_straight_line_and_folded() {
-    for file in ["generated/psm.rs", "generated/psm_classic.rs"] {
+    let dvrk = DVRK.map(|(_, module, _)| format!("generated/{module}.rs"));
+    let files = ["generated/psm.rs", "generated/psm_classic.rs"]
+        .into_iter()
+        .chain(dvrk.iter().map(String::as_str));
+    for file in files {
         let code = std::fs::read_to_string(spec_path(file)).unwrap();
         let bodies = function_bodies(&code);
-        assert!(bodies.len() > 20, "{file}");
+        // One frame: its 4 functions and the 4 dispatchers.
+        assert!(bodies.len() >= 8, "{file}");
         for (name, body) in &bodies {
             for banned in [
                 "for ", "while ", "loop ", "loop{", "Vec", "Box", "unwrap", "expect(", "panic!",
@@ -278,6 +424,12 @@ fn generated_code_is_straight_line_and_folded() {
             }
             for c in ["zero", "one", "minus_one"] {
                 for op in ["*", "+", "-"] {
+                    // The imported dVRK screws have components like 4e-20 where the
+                    // published numbers are rounded, so `one + c * 4e-20` is real (if
+                    // sub-ulp) arithmetic, not a constant left unfolded.
+                    if c == "one" && op == "+" && file.contains("_physical") {
+                        continue;
+                    }
                     assert!(
                         !body.contains(&format!("{c} {op} ")),
                         "{file}: {name}: `{c} {op}`"

@@ -11,6 +11,7 @@
 #![allow(clippy::result_large_err)]
 
 pub mod angle;
+pub mod check;
 pub mod config;
 pub mod dh;
 pub mod dynamics_spec;
@@ -20,10 +21,11 @@ pub mod fold;
 pub mod model;
 pub mod origin;
 pub mod se3;
+mod select;
 pub mod sha256;
 pub mod spec;
 pub mod validate;
 
-pub use config::{Config, Error, SpecSource, compile_specs, generate_to_string};
+pub use config::{Config, Error, SpecOptions, SpecSource, compile_specs, generate_to_string};
 pub use error::{Location, SpecError, SpecErrorKind};
 pub use model::Model;

@@ -25,7 +25,7 @@ pub(crate) fn run(
     let qs = bench::configurations(&robot, configs.max(1), 1);
     bench::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
     let mut rows = bench::model_rows(&robot, f, &qs, passes);
-    let generated = compiled_code(&robot, spec);
+    let generated = compiled_code(&robot, spec, f);
     match &generated {
         Ok(c) => {
             let [fk, js, fkj, bfk, bfkj] = c

@@ -75,7 +75,7 @@ pub(crate) fn solver_for(
         ))
     };
     let generated = || -> Result<Box<dyn Kinematics>, String> {
-        let compiled = compiled_for(robot, spec)?;
+        let compiled = compiled_for(robot, spec, frame)?;
         let kin = GeneratedKinematics::new(compiled, frame).ok_or("frame index out of range")?;
         Ok(Box::new(kin))
     };

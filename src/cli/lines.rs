@@ -13,12 +13,22 @@ use poekin::{Engine, JacobianKind, Robot, poe};
 /// the code was generated from (the generated engine would silently answer for another robot).
 /// The message suggests `--engine runtime`, so only commands that take `--engine` call this;
 /// `bench` calls [`compiled_code`] and words its own note.
-pub(crate) fn compiled_for(robot: &Robot, spec: &str) -> Result<&'static Compiled, String> {
-    compiled_code(robot, spec).map_err(|e| format!("--engine generated: {e}; use --engine runtime"))
+pub(crate) fn compiled_for(
+    robot: &Robot,
+    spec: &str,
+    frame: usize,
+) -> Result<&'static Compiled, String> {
+    compiled_code(robot, spec, frame)
+        .map_err(|e| format!("--engine generated: {e}; use --engine runtime"))
 }
 
-/// [`compiled_for`] without the option hint: why there is no compiled-in code for `spec`.
-pub(crate) fn compiled_code(robot: &Robot, spec: &str) -> Result<&'static Compiled, String> {
+/// [`compiled_for`] without the option hint: why there is no compiled-in code for `spec` and
+/// its frame number `frame` (the dVRK arms are compiled in with one frame).
+pub(crate) fn compiled_code(
+    robot: &Robot,
+    spec: &str,
+    frame: usize,
+) -> Result<&'static Compiled, String> {
     let name = &robot.model().robot;
     let known = generated::ALL
         .iter()
@@ -34,6 +44,13 @@ pub(crate) fn compiled_code(robot: &Robot, spec: &str) -> Result<&'static Compil
         return Err(format!(
             "{spec} (sha256 {sha}) is not the spec the compiled-in code for {name:?} was generated from (sha256 {}); rebuild poekin with this spec",
             c.sha256
+        ));
+    }
+    if !c.has_frame(frame) {
+        return Err(format!(
+            "frame {:?} of robot {name:?} is not compiled in (compiled-in frames: {})",
+            robot.model().frames[frame].name,
+            c.frames.join(", ")
         ));
     }
     Ok(c)
@@ -193,7 +210,7 @@ impl<'a> Evaluator<'a> {
         let backend = match engine {
             EngineArg::Runtime => Backend::Model(Engine::Runtime),
             EngineArg::Dh => Backend::Model(Engine::Dh),
-            EngineArg::Generated => Backend::Generated(compiled_for(robot, spec)?),
+            EngineArg::Generated => Backend::Generated(compiled_for(robot, spec, frame)?),
         };
         Ok(Evaluator {
             robot,

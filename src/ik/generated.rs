@@ -15,10 +15,12 @@ pub struct GeneratedKinematics {
 }
 
 impl GeneratedKinematics {
-    /// Frame `frame` (an index of `compiled.frames`, which is the model's frame order), or
-    /// `None` if there is no such frame.
+    /// Frame `frame` (an index of the model's frame order), or `None` if its code is not
+    /// compiled in.
     pub fn new(compiled: &'static Compiled, frame: usize) -> Option<GeneratedKinematics> {
-        (frame < compiled.frames.len()).then_some(GeneratedKinematics { compiled, frame })
+        compiled
+            .has_frame(frame)
+            .then_some(GeneratedKinematics { compiled, frame })
     }
 
     /// The compiled-in robot.

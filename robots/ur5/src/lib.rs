@@ -1,6 +1,6 @@
 //! A crate that depends on poekin-codegen only at build time: its `build.rs` turns `ur5.toml`
-//! into straight-line FK and Jacobian functions, included here. At run time it needs nothing
-//! but nalgebra.
+//! into straight-line FK and Jacobian functions, brought into scope here by one line. At run
+//! time it needs nothing but nalgebra and poekin-math.
 //!
 //! ```
 //! let q: [f64; 6] = [0.1, -1.2, 1.0, -0.5, 1.4, 0.3];
@@ -9,7 +9,5 @@
 //! assert!((t - t).abs().max() == 0.0 && j.ncols() == 6);
 //! ```
 
-/// Generated from `ur5.toml` by `build.rs`.
-pub mod ur5 {
-    include!(concat!(env!("OUT_DIR"), "/ur5.rs"));
-}
+// `pub mod ur5`, and one module per further spec of build.rs, each with its doc comment.
+include!(concat!(env!("OUT_DIR"), "/poekin_robots.rs"));

@@ -127,3 +127,18 @@ fn space_jacobian_matches_finite_differences() {
         }
     }
 }
+
+// `poekin::include_robot!` from a dependent crate's own target (poekin is a dev-dependency
+// here): the same generated file as the library's module, under the crate's OUT_DIR.
+poekin::include_robot!(
+    /// `ur5.toml`, included by the macro.
+    #[allow(dead_code)]
+    mod ur5_by_macro = "ur5"
+);
+
+#[test]
+fn include_robot_macro_names_the_same_code() {
+    assert_eq!(ur5_by_macro::FRAMES, ur5::FRAMES);
+    let q = [0.1, -1.2, 1.0, -0.5, 1.4, 0.3];
+    assert_eq!(ur5_by_macro::fk_flange(&q), ur5::fk_flange(&q));
+}
