@@ -183,7 +183,7 @@ lower = -0.5
 upper = 0.25
 [[joints]]
 name = "b"
-kind = "revolute"
+kind = "continuous"
 [dh]
 convention = "modified"
 [[dh.rows]]

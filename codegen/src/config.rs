@@ -707,3 +707,55 @@ pub fn compile_specs(specs: &[impl AsRef<Path>]) -> Result<(), Error> {
     }
     config.compile().map(|_| ())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn module_names_must_be_lower_case_identifiers() {
+        assert_eq!(module_problem("psm_si"), None);
+        for bad in ["fn", "_", "Psm", "psm-si", "1arm", INDEX_STEM, ""] {
+            assert!(module_problem(bad).is_some(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn cross_check_is_on_by_default_and_in_default() {
+        assert_eq!(Config::new().cross_check_setting(), Some(1e-9));
+        assert_eq!(Config::default().cross_check_setting(), Some(1e-9));
+        assert_eq!(Config::new().cross_check(false).cross_check_setting(), None);
+        let mut c = Config::new();
+        c.cross_check_tolerance(1e-6);
+        assert_eq!(c.cross_check_setting(), Some(1e-6));
+    }
+
+    #[test]
+    fn per_spec_settings_apply_to_the_spec_added_last() {
+        let mut c = Config::new();
+        c.spec("a.toml").spec("b.toml").frames(["tip"]).module("b2");
+        assert_eq!(c.specs[0].1, SpecOptions::new());
+        assert_eq!(
+            c.specs[1].1,
+            SpecOptions::new().frames(["tip"]).module("b2")
+        );
+        let e = Config::new()
+            .module("x")
+            .spec("a.toml")
+            .compile()
+            .unwrap_err();
+        assert!(matches!(e, Error::NoSpec { setting: "module" }), "{e}");
+    }
+
+    #[test]
+    fn index_declares_every_module_relative_to_itself() {
+        let index = index_source(&[
+            ("arm".into(), "robots/arm.toml".into(), None),
+            ("arm_tip".into(), "robots/arm.toml".into(), Some(1)),
+        ]);
+        assert!(index.contains("pub mod arm {\n    include!(\"arm.rs\");\n}\n"));
+        assert!(index.contains("`robots/arm.toml` (1 selected frame(s))"));
+        let file: syn::File = syn::parse_str(&index).unwrap();
+        assert_eq!(file.items.len(), 2);
+    }
+}
