@@ -37,21 +37,28 @@ const DVRK: [(&str, &str, &str); 7] = [
     ),
 ];
 
-/// The committed dVRK modules, compiled with warnings denied.
-macro_rules! golden {
-    ($name:ident, $file:literal) => {
-        #[rustfmt::skip]
-                #[path = $file]
-        mod $name;
-    };
-}
-golden!(golden_ecm, "../generated/ecm.rs");
-golden!(golden_ecm_si, "../generated/ecm_si.rs");
-golden!(golden_mtml, "../generated/mtml.rs");
-golden!(golden_mtmr, "../generated/mtmr.rs");
-golden!(golden_psm_si, "../generated/psm_si.rs");
-golden!(golden_psm_si_physical, "../generated/psm_si_physical.rs");
-golden!(golden_ecm_si_physical, "../generated/ecm_si_physical.rs");
+// The committed dVRK modules, compiled with warnings denied.
+#[rustfmt::skip]
+#[path = "../generated/ecm.rs"]
+mod golden_ecm;
+#[rustfmt::skip]
+#[path = "../generated/ecm_si.rs"]
+mod golden_ecm_si;
+#[rustfmt::skip]
+#[path = "../generated/mtml.rs"]
+mod golden_mtml;
+#[rustfmt::skip]
+#[path = "../generated/mtmr.rs"]
+mod golden_mtmr;
+#[rustfmt::skip]
+#[path = "../generated/psm_si.rs"]
+mod golden_psm_si;
+#[rustfmt::skip]
+#[path = "../generated/psm_si_physical.rs"]
+mod golden_psm_si_physical;
+#[rustfmt::skip]
+#[path = "../generated/ecm_si_physical.rs"]
+mod golden_ecm_si_physical;
 
 mod fixtures {
     macro_rules! fixture {
