@@ -8,7 +8,8 @@ fn main() -> Result<(), poekin_codegen::Error> {
         .spec("psm-spec/psm-classic.toml");
     // The dVRK arms with their default frame only (what the dVRK reports as measured_cp):
     // every frame of every arm would be several times the code, for frames the runtime
-    // evaluator serves as well.
+    // evaluator serves as well. Their files' point masses (`[dynamics]`) are for the runtime
+    // dynamics; only psm-dynamics.toml's dynamics are generated.
     for (spec, frame) in [
         ("robots/dvrk/ecm.toml", "roll"),
         ("robots/dvrk/ecm-si.toml", "roll"),
@@ -18,7 +19,7 @@ fn main() -> Result<(), poekin_codegen::Error> {
         ("robots/dvrk/psm-si-physical.toml", "insertion2"),
         ("robots/dvrk/ecm-si-physical.toml", "insertion"),
     ] {
-        shipped.spec(spec).frames([frame]);
+        shipped.spec(spec).frames([frame]).kinematics_only();
     }
     shipped.compile()?;
     let out = std::path::PathBuf::from(

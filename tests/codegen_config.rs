@@ -192,6 +192,34 @@ fn bad_frame_selections_are_errors() {
     assert!(e.contains("no frames selected"), "{e}");
 }
 
+/// A spec with `[dynamics]` keeps every body's frame in a frame selection, unless only its
+/// kinematics are generated; then the module is the kinematic module of those frames.
+#[test]
+fn kinematics_only_frees_the_frame_selection_from_the_bodies() {
+    let spec = source("robots/dvrk/psm-si.toml");
+    let config = Config::new();
+    let tip = SpecOptions::new().frames(["tool_tip"]);
+    let e = config
+        .generate_to_string_with(&spec, &tip)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("dynamics.bodies[0] hangs on frame \"insertion\", which is not selected"),
+        "{e}"
+    );
+    let code = config
+        .generate_to_string_with(&spec, &tip.kinematics_only())
+        .unwrap();
+    let names: Vec<String> = functions(&code).into_iter().map(|(n, _)| n).collect();
+    assert!(names.iter().any(|n| n == "fk_tool_tip"), "{names:?}");
+    assert!(
+        names
+            .iter()
+            .all(|n| n.ends_with("tool_tip") || !n.contains("insertion")),
+        "{names:?}"
+    );
+}
+
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("poekin-cfg-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

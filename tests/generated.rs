@@ -337,7 +337,7 @@ fn committed_generated_files_are_fresh() {
     for (rel, frame) in all {
         let spec = SpecSource::new(&rel, std::fs::read_to_string(spec_path(&rel)).unwrap());
         let options = match frame {
-            Some(f) => SpecOptions::new().frames([f]),
+            Some(f) => SpecOptions::new().frames([f]).kinematics_only(),
             None => SpecOptions::new(),
         };
         let code = Config::new()
