@@ -8,21 +8,21 @@
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function              adds  muls  negs sincos
 //   fk_l_5                  21    40     8      4
-//   jacobian_space_l_5      14    34     9      3
-//   jacobian_body_l_5        5    17     5      3
-//   fk_jacobian_l_5         31    57    15      4
+//   jacobian_space_l_5      13    32     9      3
+//   jacobian_body_l_5        3    16     5      3
+//   fk_jacobian_l_5         30    55    15      4
 //   fk_tool                 34    60     3      5
-//   jacobian_space_tool     31    57    12      4
-//   jacobian_body_tool      24    49    12      4
-//   fk_jacobian_tool        51    86    12      5
+//   jacobian_space_tool     30    55    12      4
+//   jacobian_body_tool      21    48    11      4
+//   fk_jacobian_tool        50    84    12      5
 //   fk_jaw1                 35    61     3      5
-//   jacobian_space_jaw1     31    63    15      4
-//   jacobian_body_jaw1      25    50    12      4
-//   fk_jacobian_jaw1        52    93    15      5
+//   jacobian_space_jaw1     30    61    15      4
+//   jacobian_body_jaw1      22    49    11      4
+//   fk_jacobian_jaw1        51    91    15      5
 //   fk_jaw2                 35    61     3      5
-//   jacobian_space_jaw2     31    63    15      4
-//   jacobian_body_jaw2      25    50    12      4
-//   fk_jacobian_jaw2        52    93    15      5
+//   jacobian_space_jaw2     30    61    15      4
+//   jacobian_body_jaw2      22    49    11      4
+//   fk_jacobian_jaw2        51    91    15      5
 //   fk_l_1                   0     0     2      1
 //   jacobian_space_l_1       0     0     0      0
 //   jacobian_body_l_1        0     0     0      0
@@ -35,14 +35,14 @@
 //   jacobian_space_l_21      0     0     2      1
 //   jacobian_body_l_21       0     1     2      1
 //   fk_jacobian_l_21         0     7     6      2
-//   fk_l_22                 16    26     3      2
+//   fk_l_22                 10    16     2      2
 //   jacobian_space_l_22      3    10     2      2
-//   jacobian_body_l_22      10     8     0      1
-//   fk_jacobian_l_22        19    30     5      2
-//   fk_l_23                 16    26     3      2
+//   jacobian_body_l_22       2     4     0      1
+//   fk_jacobian_l_22        13    20     4      2
+//   fk_l_23                 10    16     2      2
 //   jacobian_space_l_23      3    10     2      2
-//   jacobian_body_l_23      10     8     0      1
-//   fk_jacobian_l_23        19    30     5      2
+//   jacobian_body_l_23       2     4     0      1
+//   fk_jacobian_l_23        13    20     4      2
 //   fk_l_24                  4    10     6      2
 //   jacobian_space_l_24      0     2     3      1
 //   jacobian_body_l_24       1     2     1      1
@@ -60,9 +60,9 @@
 //   jacobian_body_l_31       1     2     3      1
 //   fk_jacobian_l_31         3    10     6      2
 //   fk_l_4                   8    20     3      3
-//   jacobian_space_l_4       4    13     7      2
+//   jacobian_space_l_4       3    11     7      2
 //   jacobian_body_l_4        1     7     6      2
-//   fk_jacobian_l_4         12    28     8      3
+//   fk_jacobian_l_4         11    26     8      3
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm";
@@ -188,14 +188,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t10],
-            [
-                t2,
-                t0,
-                t10,
-                -(t4 * t11 + s_pitch * t6),
-                t4 * t5 - t2 * t6,
-                -(s_pitch * t5 + t2 * t11),
-            ],
+            [t2, t0, t10, -(t4 * t11 + s_pitch * t6), zero, -(s_pitch * t5 + t2 * t11)],
             [
                 -t7,
                 t8,
@@ -222,26 +215,25 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
         q_wrist_pitch,
     );
     let t0 = -s_wrist_pitch;
-    let t1 = k_0_0156 * c_wrist_pitch;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t2 = s_wrist_pitch * s_roll;
-    let t3 = c_wrist_pitch * s_roll;
-    let t4 = s_wrist_pitch * c_roll;
-    let t5 = c_wrist_pitch * c_roll;
-    let t6 = t1 + (k_0_0156 - t1) - q_insertion;
+    let t1 = s_wrist_pitch * s_roll;
+    let t2 = c_wrist_pitch * s_roll;
+    let t3 = s_wrist_pitch * c_roll;
+    let t4 = c_wrist_pitch * c_roll;
+    let t5 = k_0_0156 - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t7 = t6 * c_pitch;
+    let t6 = t5 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                t4 * c_pitch + c_wrist_pitch * s_pitch,
-                -(s_wrist_pitch * s_pitch - t5 * c_pitch),
+                t3 * c_pitch + c_wrist_pitch * s_pitch,
+                -(s_wrist_pitch * s_pitch - t4 * c_pitch),
                 -(s_roll * c_pitch),
-                t2 * t7,
-                t3 * t7,
-                c_roll * t7,
+                t1 * t6,
+                t2 * t6,
+                c_roll * t6,
             ],
-            [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
+            [t1, t2, c_roll, -(t3 * t5), -(t4 * t5), s_roll * t5],
             [zero, zero, zero, c_wrist_pitch, t0, zero],
             [c_wrist_pitch, t0, zero, zero, zero, zero],
             [zero, zero, one, zero, zero, zero],
@@ -318,7 +310,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
                     t0,
                     t21,
                     -(t4 * t22 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t22),
                 ],
                 [
@@ -438,14 +430,7 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t21],
-            [
-                t2,
-                t0,
-                t21,
-                -(t4 * t22 + s_pitch * t7),
-                t4 * t5 - t2 * t7,
-                -(s_pitch * t5 + t2 * t22),
-            ],
+            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
             [
                 -t8,
                 t10,
@@ -476,53 +461,53 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let t0 = k_0_0065 * c_wrist_yaw;
-    let t1 = t0 + (k_0_0065 - t0);
     let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
-    let t2 = -s_wrist_pitch;
-    let t3 = s_wrist_yaw * s_wrist_pitch;
-    let t4 = c_wrist_yaw * s_wrist_pitch;
-    let t5 = s_wrist_yaw * c_wrist_pitch;
-    let t6 = c_wrist_yaw * c_wrist_pitch;
-    let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let t8 = -t5;
-    let t9 = -t6;
+    let t0 = -s_wrist_pitch;
+    let t1 = s_wrist_yaw * s_wrist_pitch;
+    let t2 = c_wrist_yaw * s_wrist_pitch;
+    let t3 = s_wrist_yaw * c_wrist_pitch;
+    let t4 = c_wrist_yaw * c_wrist_pitch;
+    let t5 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t6 = -t3;
+    let t7 = -t4;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t10 = c_wrist_yaw * c_roll + t3 * s_roll;
-    let t11 = t4 * s_roll - s_wrist_yaw * c_roll;
-    let t12 = c_wrist_pitch * s_roll;
-    let t13 = t3 * c_roll - c_wrist_yaw * s_roll;
-    let t14 = s_wrist_yaw * s_roll + t4 * c_roll;
-    let t15 = c_wrist_pitch * c_roll;
-    let t16 = t7 * s_roll;
-    let t17 = t7 * c_roll;
-    let t18 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let t8 = c_wrist_yaw * c_roll + t1 * s_roll;
+    let t9 = t2 * s_roll - s_wrist_yaw * c_roll;
+    let t10 = c_wrist_pitch * s_roll;
+    let t11 = t1 * c_roll - c_wrist_yaw * s_roll;
+    let t12 = s_wrist_yaw * s_roll + t2 * c_roll;
+    let t13 = c_wrist_pitch * c_roll;
+    let t14 = t5 * s_roll;
+    let t15 = t5 * c_roll;
+    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t19 = t18 * c_pitch - t17 * s_pitch;
+    let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                -(t13 * c_pitch + t5 * s_pitch),
-                -(t14 * c_pitch + t6 * s_pitch),
-                -(s_wrist_pitch * s_pitch - t15 * c_pitch),
-                t16 * (t5 * c_pitch - t13 * s_pitch) - t10 * t19,
-                t16 * (t6 * c_pitch - t14 * s_pitch) - t11 * t19,
-                t12 * t19 + t16 * (t15 * s_pitch + s_wrist_pitch * c_pitch),
+                -(t11 * c_pitch + t3 * s_pitch),
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t13 * c_pitch),
+                t14 * (t3 * c_pitch - t11 * s_pitch) - t8 * t17,
+                t14 * (t4 * c_pitch - t12 * s_pitch) - t9 * t17,
+                t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                -t10,
-                -t11,
-                t12,
-                t13 * t18 - t5 * t17,
-                t14 * t18 - t6 * t17,
-                -(t15 * t18 + s_wrist_pitch * t17),
+                -t8,
+                -t9,
+                t10,
+                t11 * t16 - t3 * t15,
+                t12 * t16 - t4 * t15,
+                -(t13 * t16 + s_wrist_pitch * t15),
             ],
-            [zero, zero, zero, t8, t9, t2],
-            [t8, t9, t2, c_wrist_yaw * t7, -(s_wrist_yaw * t7), zero],
-            [-c_wrist_yaw, s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
+            [zero, zero, zero, t6, t7, t0],
+            [t6, t7, t0, c_wrist_yaw * t5, -(s_wrist_yaw * t5), zero],
+            [-c_wrist_yaw, s_wrist_yaw, zero, zero, zero, k_0_0091],
             [zero, zero, one, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -611,7 +596,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                     t0,
                     t33,
                     -(t4 * t34 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t34),
                 ],
                 [
@@ -744,14 +729,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t21],
-            [
-                t2,
-                t0,
-                t21,
-                -(t4 * t22 + s_pitch * t7),
-                t4 * t5 - t2 * t7,
-                -(s_pitch * t5 + t2 * t22),
-            ],
+            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
             [
                 -t8,
                 t10,
@@ -784,54 +762,54 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let t0 = q_wrist_yaw - k_0_5 * q_jaw;
     let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let t1 = k_0_0065 * c_jaw1;
-    let t2 = t1 + (k_0_0065 - t1);
     let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
-    let t3 = -s_wrist_pitch;
-    let t4 = s_jaw1 * s_wrist_pitch;
-    let t5 = c_jaw1 * s_wrist_pitch;
-    let t6 = s_jaw1 * c_wrist_pitch;
-    let t7 = c_jaw1 * c_wrist_pitch;
-    let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let t9 = -t6;
-    let t10 = -t7;
+    let t1 = -s_wrist_pitch;
+    let t2 = s_jaw1 * s_wrist_pitch;
+    let t3 = c_jaw1 * s_wrist_pitch;
+    let t4 = s_jaw1 * c_wrist_pitch;
+    let t5 = c_jaw1 * c_wrist_pitch;
+    let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t7 = -t4;
+    let t8 = -t5;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t11 = c_jaw1 * c_roll + t4 * s_roll;
-    let t12 = t5 * s_roll - s_jaw1 * c_roll;
-    let t13 = c_wrist_pitch * s_roll;
-    let t14 = t4 * c_roll - c_jaw1 * s_roll;
-    let t15 = s_jaw1 * s_roll + t5 * c_roll;
-    let t16 = c_wrist_pitch * c_roll;
-    let t17 = t8 * s_roll;
-    let t18 = t8 * c_roll;
-    let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
+    let t9 = c_jaw1 * c_roll + t2 * s_roll;
+    let t10 = t3 * s_roll - s_jaw1 * c_roll;
+    let t11 = c_wrist_pitch * s_roll;
+    let t12 = t2 * c_roll - c_jaw1 * s_roll;
+    let t13 = s_jaw1 * s_roll + t3 * c_roll;
+    let t14 = c_wrist_pitch * c_roll;
+    let t15 = t6 * s_roll;
+    let t16 = t6 * c_roll;
+    let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t20 = t19 * c_pitch - t18 * s_pitch;
+    let t18 = t17 * c_pitch - t16 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                -(t14 * c_pitch + t6 * s_pitch),
-                -(t15 * c_pitch + t7 * s_pitch),
-                -(s_wrist_pitch * s_pitch - t16 * c_pitch),
-                t17 * (t6 * c_pitch - t14 * s_pitch) - t11 * t20,
-                t17 * (t7 * c_pitch - t15 * s_pitch) - t12 * t20,
-                t13 * t20 + t17 * (t16 * s_pitch + s_wrist_pitch * c_pitch),
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(t13 * c_pitch + t5 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t14 * c_pitch),
+                t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
+                t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
+                t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                -t11,
-                -t12,
-                t13,
-                t14 * t19 - t6 * t18,
-                t15 * t19 - t7 * t18,
-                -(t16 * t19 + s_wrist_pitch * t18),
+                -t9,
+                -t10,
+                t11,
+                t12 * t17 - t4 * t16,
+                t13 * t17 - t5 * t16,
+                -(t14 * t17 + s_wrist_pitch * t16),
             ],
-            [zero, zero, zero, t9, t10, t3],
-            [t9, t10, t3, c_jaw1 * t8, -(s_jaw1 * t8), zero],
-            [-c_jaw1, s_jaw1, zero, zero, zero, -(t2 - k_0_0156)],
+            [zero, zero, zero, t7, t8, t1],
+            [t7, t8, t1, c_jaw1 * t6, -(s_jaw1 * t6), zero],
+            [-c_jaw1, s_jaw1, zero, zero, zero, k_0_0091],
             [zero, zero, one, zero, zero, zero],
             [zero, zero, k_m0_5, zero, zero, zero],
         ]),
@@ -925,7 +903,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                     t0,
                     t34,
                     -(t4 * t35 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t35),
                 ],
                 [
@@ -1058,14 +1036,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t21],
-            [
-                t2,
-                t0,
-                t21,
-                -(t4 * t22 + s_pitch * t7),
-                t4 * t5 - t2 * t7,
-                -(s_pitch * t5 + t2 * t22),
-            ],
+            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
             [
                 -t8,
                 t10,
@@ -1097,54 +1068,54 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let t0 = q_wrist_yaw + k_0_5 * q_jaw;
     let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let t1 = k_0_0065 * c_jaw2;
-    let t2 = t1 + (k_0_0065 - t1);
     let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
-    let t3 = -s_wrist_pitch;
-    let t4 = s_jaw2 * s_wrist_pitch;
-    let t5 = c_jaw2 * s_wrist_pitch;
-    let t6 = s_jaw2 * c_wrist_pitch;
-    let t7 = c_jaw2 * c_wrist_pitch;
-    let t8 = t2 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let t9 = -t6;
-    let t10 = -t7;
+    let t1 = -s_wrist_pitch;
+    let t2 = s_jaw2 * s_wrist_pitch;
+    let t3 = c_jaw2 * s_wrist_pitch;
+    let t4 = s_jaw2 * c_wrist_pitch;
+    let t5 = c_jaw2 * c_wrist_pitch;
+    let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t7 = -t4;
+    let t8 = -t5;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t11 = c_jaw2 * c_roll + t4 * s_roll;
-    let t12 = t5 * s_roll - s_jaw2 * c_roll;
-    let t13 = c_wrist_pitch * s_roll;
-    let t14 = t4 * c_roll - c_jaw2 * s_roll;
-    let t15 = s_jaw2 * s_roll + t5 * c_roll;
-    let t16 = c_wrist_pitch * c_roll;
-    let t17 = t8 * s_roll;
-    let t18 = t8 * c_roll;
-    let t19 = k_0_0156 - k_0_0156 * c_wrist_pitch + t2 * c_wrist_pitch - q_insertion;
+    let t9 = c_jaw2 * c_roll + t2 * s_roll;
+    let t10 = t3 * s_roll - s_jaw2 * c_roll;
+    let t11 = c_wrist_pitch * s_roll;
+    let t12 = t2 * c_roll - c_jaw2 * s_roll;
+    let t13 = s_jaw2 * s_roll + t3 * c_roll;
+    let t14 = c_wrist_pitch * c_roll;
+    let t15 = t6 * s_roll;
+    let t16 = t6 * c_roll;
+    let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t20 = t19 * c_pitch - t18 * s_pitch;
+    let t18 = t17 * c_pitch - t16 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                -(t14 * c_pitch + t6 * s_pitch),
-                -(t15 * c_pitch + t7 * s_pitch),
-                -(s_wrist_pitch * s_pitch - t16 * c_pitch),
-                t17 * (t6 * c_pitch - t14 * s_pitch) - t11 * t20,
-                t17 * (t7 * c_pitch - t15 * s_pitch) - t12 * t20,
-                t13 * t20 + t17 * (t16 * s_pitch + s_wrist_pitch * c_pitch),
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(t13 * c_pitch + t5 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t14 * c_pitch),
+                t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
+                t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
+                t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
             ],
             [
-                -t11,
-                -t12,
-                t13,
-                t14 * t19 - t6 * t18,
-                t15 * t19 - t7 * t18,
-                -(t16 * t19 + s_wrist_pitch * t18),
+                -t9,
+                -t10,
+                t11,
+                t12 * t17 - t4 * t16,
+                t13 * t17 - t5 * t16,
+                -(t14 * t17 + s_wrist_pitch * t16),
             ],
-            [zero, zero, zero, t9, t10, t3],
-            [t9, t10, t3, c_jaw2 * t8, -(s_jaw2 * t8), zero],
-            [-c_jaw2, s_jaw2, zero, zero, zero, -(t2 - k_0_0156)],
+            [zero, zero, zero, t7, t8, t1],
+            [t7, t8, t1, c_jaw2 * t6, -(s_jaw2 * t6), zero],
+            [-c_jaw2, s_jaw2, zero, zero, zero, k_0_0091],
             [zero, zero, one, zero, zero, zero],
             [zero, zero, k_0_5, zero, zero, zero],
         ]),
@@ -1238,7 +1209,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                     t0,
                     t34,
                     -(t4 * t35 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t35),
                 ],
                 [
@@ -1620,29 +1591,22 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-    let t5 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
-    let t6 = c_pitch * t0 - s_pitch * t1;
-    let t7 = s_pitch * t0 + c_pitch * t1;
-    let t8 = s_pitch * t3 - c_pitch * t2;
-    let t9 = s_pitch * t2 + c_pitch * t3;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
     ::nalgebra::Matrix4::new(
-        t6,
-        t7,
-        -c_yaw,
-        t0 * t4 - t1 * t5 - (k_0_04009 * t6 + k_0_14454 * t7),
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
         one,
         zero,
         zero,
-        c_pitch * t4 + s_pitch * t5 - k_0_04009,
-        t8,
-        -t9,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
         -s_yaw,
-        t3 * t5 - t2 * t4 + (k_0_14454 * t9 - k_0_04009 * t8),
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1691,17 +1655,11 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = k_0_04009 * c_pitch;
-    let t1 = k_0_14454 * s_pitch;
-    let t2 = k_0_14454 * c_pitch;
-    let t3 = k_0_04009 * s_pitch;
-    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
-    let t5 = k_0_14454 - t2 + t3 + (t2 - t3);
-    let t6 = c_pitch * t5 - s_pitch * t4;
+    let t0 = k_0_14454 * c_pitch + k_0_04009 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [minus_one, zero, zero, zero, zero, t6],
-            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_14454 * s_pitch - k_0_04009 * c_pitch, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1731,24 +1689,21 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t5 = c_pitch * k_0_14454;
     let t6 = s_pitch * k_0_04009;
     let t7 = k_0_14454 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
+    let t8 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
             t8,
-            t9,
-            -c_yaw,
-            t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_14454 * t9),
+            t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
             one,
             zero,
             zero,
             c_pitch * t4 + s_pitch * t7 - k_0_04009,
-            t10,
-            -t11,
+            zero,
+            t8,
             -s_yaw,
-            t3 * t7 - t2 * t4 + (k_0_14454 * t11 - k_0_04009 * t10),
+            t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1786,29 +1741,22 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-    let t5 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
-    let t6 = c_pitch * t0 - s_pitch * t1;
-    let t7 = s_pitch * t0 + c_pitch * t1;
-    let t8 = s_pitch * t3 - c_pitch * t2;
-    let t9 = s_pitch * t2 + c_pitch * t3;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
     ::nalgebra::Matrix4::new(
-        t6,
-        t7,
-        -c_yaw,
-        t0 * t4 - t1 * t5 - (k_0_04009 * t6 + k_0_18262 * t7),
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
         one,
         zero,
         zero,
-        c_pitch * t4 + s_pitch * t5 - k_0_04009,
-        t8,
-        -t9,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
         -s_yaw,
-        t3 * t5 - t2 * t4 + (k_0_18262 * t9 - k_0_04009 * t8),
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1857,17 +1805,11 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = k_0_04009 * c_pitch;
-    let t1 = k_0_18262 * s_pitch;
-    let t2 = k_0_18262 * c_pitch;
-    let t3 = k_0_04009 * s_pitch;
-    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
-    let t5 = k_0_18262 - t2 + t3 + (t2 - t3);
-    let t6 = c_pitch * t5 - s_pitch * t4;
+    let t0 = k_0_18262 * c_pitch + k_0_04009 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [minus_one, zero, zero, zero, zero, t6],
-            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_18262 * s_pitch - k_0_04009 * c_pitch, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1897,24 +1839,21 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t5 = c_pitch * k_0_18262;
     let t6 = s_pitch * k_0_04009;
     let t7 = k_0_18262 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
+    let t8 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
             t8,
-            t9,
-            -c_yaw,
-            t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_18262 * t9),
+            t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
             one,
             zero,
             zero,
             c_pitch * t4 + s_pitch * t7 - k_0_04009,
-            t10,
-            -t11,
+            zero,
+            t8,
             -s_yaw,
-            t3 * t7 - t2 * t4 + (k_0_18262 * t11 - k_0_04009 * t10),
+            t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2529,22 +2468,20 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
-    let t3 = t1 * q_insertion;
-    let t4 = t2 * q_insertion;
-    let t5 = -t2;
-    let t6 = k_0_516 - s_pitch * q_insertion;
+    let t3 = -t2;
+    let t4 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t1, t0, t5],
+            [zero, zero, zero, t1, t0, t3],
             [
                 t1,
                 t0,
-                t5,
-                -(t2 * t6 + s_pitch * t4),
-                t2 * t3 - t1 * t4,
-                -(s_pitch * t3 + t1 * t6),
+                t3,
+                -(t2 * t4 + s_pitch * (t2 * q_insertion)),
+                zero,
+                -(s_pitch * (t1 * q_insertion) + t1 * t4),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2631,14 +2568,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
                 [zero, zero, zero, t2, t0, t8],
-                [
-                    t2,
-                    t0,
-                    t8,
-                    -(t4 * t9 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
-                    -(s_pitch * t5 + t2 * t9),
-                ],
+                [t2, t0, t8, -(t4 * t9 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t9)],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],

@@ -8,9 +8,9 @@
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                     adds  muls  negs sincos
 //   fk_tool_tip                    33    60     3      5
-//   jacobian_space_tool_tip        29    55     9      4
-//   jacobian_body_tool_tip         24    49     9      4
-//   fk_jacobian_tool_tip           48    84    12      5
+//   jacobian_space_tool_tip        26    49     9      4
+//   jacobian_body_tool_tip         21    48     9      4
+//   fk_jacobian_tool_tip           45    78    12      5
 //   fk_yaw                          0     0     2      1
 //   jacobian_space_yaw              0     0     0      0
 //   jacobian_body_yaw               0     0     0      0
@@ -24,17 +24,17 @@
 //   jacobian_body_insertion         1     1     1      1
 //   fk_jacobian_insertion           3    10     6      2
 //   fk_roll                         7    20     7      3
-//   jacobian_space_roll             3    11     4      2
+//   jacobian_space_roll             0     2     4      2
 //   jacobian_body_roll              1     7     2      2
-//   fk_jacobian_roll               10    26     9      3
+//   fk_jacobian_roll                7    20     9      3
 //   fk_wrist_pitch                 20    40     8      4
-//   jacobian_space_wrist_pitch     13    32     6      3
-//   jacobian_body_wrist_pitch      14    33     5      3
-//   fk_jacobian_wrist_pitch        29    55    12      4
+//   jacobian_space_wrist_pitch     10    26     6      3
+//   jacobian_body_wrist_pitch      13    32     5      3
+//   fk_jacobian_wrist_pitch        26    49    12      4
 //   fk_wrist_yaw                   33    60     9      5
-//   jacobian_space_wrist_yaw       29    55     9      4
-//   jacobian_body_wrist_yaw        29    57     7      4
-//   fk_jacobian_wrist_yaw          48    84    15      5
+//   jacobian_space_wrist_yaw       26    49     9      4
+//   jacobian_body_wrist_yaw        28    56     9      4
+//   fk_jacobian_wrist_yaw          45    78    15      5
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm_classic";
@@ -169,14 +169,7 @@ pub fn jacobian_space_tool_tip<
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, zero, zero, zero],
             [zero, zero, zero, t2, t0, t22],
-            [
-                t2,
-                t0,
-                t22,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
+            [t2, t0, t22, zero, zero, zero],
             [
                 -t8,
                 t10,
@@ -206,51 +199,51 @@ pub fn jacobian_body_tool_tip<
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_m0_0091: T = ::nalgebra::convert::<f64, T>(-0.0091);
     let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let t0 = k_0_0065 * c_wrist_yaw;
-    let t1 = t0 + (k_0_0065 - t0);
     let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
     );
-    let t2 = s_wrist_yaw * s_wrist_pitch;
-    let t3 = c_wrist_yaw * s_wrist_pitch;
-    let t4 = s_wrist_yaw * c_wrist_pitch;
-    let t5 = c_wrist_yaw * c_wrist_pitch;
-    let t6 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let t7 = -t4;
+    let t0 = s_wrist_yaw * s_wrist_pitch;
+    let t1 = c_wrist_yaw * s_wrist_pitch;
+    let t2 = s_wrist_yaw * c_wrist_pitch;
+    let t3 = c_wrist_yaw * c_wrist_pitch;
+    let t4 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t5 = -t2;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_wrist_pitch * s_roll;
-    let t9 = c_wrist_yaw * c_roll + t2 * s_roll;
-    let t10 = s_wrist_yaw * c_roll - t3 * s_roll;
-    let t11 = c_wrist_pitch * c_roll;
-    let t12 = t2 * c_roll - c_wrist_yaw * s_roll;
-    let t13 = s_wrist_yaw * s_roll + t3 * c_roll;
-    let t14 = t6 * s_roll;
-    let t15 = t6 * c_roll;
-    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let t6 = c_wrist_pitch * s_roll;
+    let t7 = c_wrist_yaw * c_roll + t0 * s_roll;
+    let t8 = s_wrist_yaw * c_roll - t1 * s_roll;
+    let t9 = c_wrist_pitch * c_roll;
+    let t10 = t0 * c_roll - c_wrist_yaw * s_roll;
+    let t11 = s_wrist_yaw * s_roll + t1 * c_roll;
+    let t12 = t4 * s_roll;
+    let t13 = t4 * c_roll;
+    let t14 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t17 = t16 * c_pitch - t15 * s_pitch;
+    let t15 = t14 * c_pitch - t13 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                -(t11 * c_pitch - s_wrist_pitch * s_pitch),
-                -(t12 * c_pitch + t4 * s_pitch),
-                t13 * c_pitch + t5 * s_pitch,
-                -(t8 * t17 + t14 * (t11 * s_pitch + s_wrist_pitch * c_pitch)),
-                t14 * (t4 * c_pitch - t12 * s_pitch) - t9 * t17,
-                t14 * (t13 * s_pitch - t5 * c_pitch) - t10 * t17,
+                -(t9 * c_pitch - s_wrist_pitch * s_pitch),
+                -(t10 * c_pitch + t2 * s_pitch),
+                t11 * c_pitch + t3 * s_pitch,
+                -(t6 * t15 + t12 * (t9 * s_pitch + s_wrist_pitch * c_pitch)),
+                t12 * (t2 * c_pitch - t10 * s_pitch) - t7 * t15,
+                t12 * (t11 * s_pitch - t3 * c_pitch) - t8 * t15,
             ],
             [
+                -t6,
+                -t7,
                 -t8,
-                -t9,
-                -t10,
-                t11 * t16 + s_wrist_pitch * t15,
-                t12 * t16 - t4 * t15,
-                t5 * t15 - t13 * t16,
+                t9 * t14 + s_wrist_pitch * t13,
+                t10 * t14 - t2 * t13,
+                t3 * t13 - t11 * t14,
             ],
-            [zero, zero, zero, s_wrist_pitch, t7, t5],
-            [s_wrist_pitch, t7, t5, zero, c_wrist_yaw * t6, s_wrist_yaw * t6],
-            [zero, -c_wrist_yaw, -s_wrist_yaw, t1 - k_0_0156, zero, zero],
+            [zero, zero, zero, s_wrist_pitch, t5, t3],
+            [s_wrist_pitch, t5, t3, zero, c_wrist_yaw * t4, s_wrist_yaw * t4],
+            [zero, -c_wrist_yaw, -s_wrist_yaw, k_m0_0091, zero, zero],
             [minus_one, zero, zero, zero, zero, zero],
         ]),
     )
@@ -327,14 +320,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, zero, zero, zero],
                 [zero, zero, zero, t2, t0, t30],
-                [
-                    t2,
-                    t0,
-                    t30,
-                    t4 * t6 - s_pitch * t7,
-                    t4 * t5 - t2 * t7,
-                    t2 * t6 - s_pitch * t5,
-                ],
+                [t2, t0, t30, zero, zero, zero],
                 [
                     -t8,
                     t10,
@@ -734,31 +720,20 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
+    let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * c_pitch;
-    let t3 = t1 * q_insertion;
-    let t4 = s_pitch * q_insertion;
-    let t5 = t2 * q_insertion;
-    let t6 = -t2;
+    let t2 = -(c_yaw * c_pitch);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t1, t0, t6],
-            [
-                t1,
-                t0,
-                t6,
-                t2 * t4 - s_pitch * t5,
-                t2 * t3 - t1 * t5,
-                t1 * t4 - s_pitch * t3,
-            ],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -811,25 +786,22 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = -t4;
+    let t5 = -t4;
     (
         ::nalgebra::Matrix4::new(
             -(c_yaw * s_roll + t1 * c_roll),
             -(c_yaw * c_roll - t1 * s_roll),
             t2,
-            t5 - t2 * k_0_015600000000000003,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
             -(c_pitch * c_roll),
             c_pitch * s_roll,
             t0,
-            s_pitch * k_0_015600000000000003 - t6,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion,
             -(s_yaw * s_roll - t3 * c_roll),
             -(s_yaw * c_roll + t3 * s_roll),
-            t8,
-            t4 * k_0_015600000000000003 - t7,
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -839,15 +811,8 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                [zero, zero, zero, t2, t0, t8],
-                [
-                    t2,
-                    t0,
-                    t8,
-                    t4 * t6 - s_pitch * t7,
-                    t4 * t5 - t2 * t7,
-                    t2 * t6 - s_pitch * t5,
-                ],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
             ]),
@@ -928,14 +893,7 @@ pub fn jacobian_space_wrist_pitch<
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, zero, zero, zero],
             [zero, zero, zero, t2, t0, t11],
-            [
-                t2,
-                t0,
-                t11,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
+            [t2, t0, t11, zero, zero, zero],
             [
                 -t8,
                 t9,
@@ -958,6 +916,10 @@ pub fn jacobian_body_wrist_pitch<
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_3_469446951953614e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000003469446951953614);
     let k_m3_469446951953614e_18: T = ::nalgebra::convert::<
         f64,
         T,
@@ -966,7 +928,7 @@ pub fn jacobian_body_wrist_pitch<
         q_wrist_pitch,
     );
     let t0 = -s_wrist_pitch;
-    let t1 = k_0_015600000000000003 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t1 = k_3_469446951953614e_18 * s_wrist_pitch;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t2 = s_wrist_pitch * s_roll;
     let t3 = c_wrist_pitch * s_roll;
@@ -1065,14 +1027,7 @@ pub fn fk_jacobian_wrist_pitch<
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, zero, zero, zero],
                 [zero, zero, zero, t2, t0, t21],
-                [
-                    t2,
-                    t0,
-                    t21,
-                    t4 * t6 - s_pitch * t7,
-                    t4 * t5 - t2 * t7,
-                    t2 * t6 - s_pitch * t5,
-                ],
+                [t2, t0, t21, zero, zero, zero],
                 [
                     t19,
                     t10,
@@ -1188,14 +1143,7 @@ pub fn jacobian_space_wrist_yaw<
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, zero, zero, zero],
             [zero, zero, zero, t2, t0, t22],
-            [
-                t2,
-                t0,
-                t22,
-                t4 * t6 - s_pitch * t7,
-                t4 * t5 - t2 * t7,
-                t2 * t6 - s_pitch * t5,
-            ],
+            [t2, t0, t22, zero, zero, zero],
             [
                 -t8,
                 t10,
@@ -1231,7 +1179,7 @@ pub fn jacobian_body_wrist_yaw<
     >(0.0000000000000000026020852139652106);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let t0 = k_0_0065 * s_wrist_yaw - k_0_006500000000000002 * s_wrist_yaw;
+    let t0 = k_2_6020852139652106e_18 * s_wrist_yaw;
     let t1 = k_0_0065 - k_0_0065 * c_wrist_yaw + k_0_006500000000000002 * c_wrist_yaw;
     let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
         q_wrist_pitch,
@@ -1249,8 +1197,8 @@ pub fn jacobian_body_wrist_yaw<
     let t11 = c_wrist_yaw * s_roll - t3 * c_roll;
     let t12 = s_wrist_yaw * s_roll + t4 * c_roll;
     let t13 = c_wrist_pitch * c_roll;
-    let t14 = t0 * c_roll + t7 * s_roll;
-    let t15 = t7 * c_roll - t0 * s_roll;
+    let t14 = t7 * s_roll - t0 * c_roll;
+    let t15 = t0 * s_roll + t7 * c_roll;
     let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t17 = t16 * c_pitch - t15 * s_pitch;
@@ -1277,9 +1225,9 @@ pub fn jacobian_body_wrist_yaw<
                 t5,
                 t6,
                 t2,
-                t0 * t3 - c_wrist_yaw * t7,
-                s_wrist_yaw * t7 + t0 * t4,
-                t0 * c_wrist_pitch,
+                -(c_wrist_yaw * t7 + t0 * t3),
+                s_wrist_yaw * t7 - t0 * t4,
+                -(t0 * c_wrist_pitch),
             ],
             [c_wrist_yaw, -s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
             [zero, zero, one, k_2_6020852139652106e_18, zero, zero],
@@ -1362,14 +1310,7 @@ pub fn fk_jacobian_wrist_yaw<
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, zero, zero, zero],
                 [zero, zero, zero, t2, t0, t33],
-                [
-                    t2,
-                    t0,
-                    t33,
-                    t4 * t6 - s_pitch * t7,
-                    t4 * t5 - t2 * t7,
-                    t2 * t6 - s_pitch * t5,
-                ],
+                [t2, t0, t33, zero, zero, zero],
                 [
                     -t8,
                     t10,

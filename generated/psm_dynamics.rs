@@ -19,14 +19,14 @@
 //   jacobian_space_l_21              0     0     2      1
 //   jacobian_body_l_21               0     1     2      1
 //   fk_jacobian_l_21                 0     7     6      2
-//   fk_l_22                         16    26     3      2
+//   fk_l_22                         10    16     2      2
 //   jacobian_space_l_22              3    10     2      2
-//   jacobian_body_l_22              10     8     0      1
-//   fk_jacobian_l_22                19    30     5      2
-//   fk_l_23                         16    26     3      2
+//   jacobian_body_l_22               2     4     0      1
+//   fk_jacobian_l_22                13    20     4      2
+//   fk_l_23                         10    16     2      2
 //   jacobian_space_l_23              3    10     2      2
-//   jacobian_body_l_23              10     8     0      1
-//   fk_jacobian_l_23                19    30     5      2
+//   jacobian_body_l_23               2     4     0      1
+//   fk_jacobian_l_23                13    20     4      2
 //   fk_l_24                          4    10     6      2
 //   jacobian_space_l_24              0     2     3      1
 //   jacobian_body_l_24               1     2     1      1
@@ -44,21 +44,21 @@
 //   jacobian_body_l_31               1     2     3      1
 //   fk_jacobian_l_31                 3    10     6      2
 //   fk_l_4                           8    20     3      3
-//   jacobian_space_l_4               4    13     7      2
+//   jacobian_space_l_4               3    11     7      2
 //   jacobian_body_l_4                1     7     6      2
-//   fk_jacobian_l_4                 12    28     8      3
+//   fk_jacobian_l_4                 11    26     8      3
 //   fk_l_5                          21    41     8      4
-//   jacobian_space_l_5              14    40     9      3
-//   jacobian_body_l_5                5    18     5      3
-//   fk_jacobian_l_5                 31    64    17      4
+//   jacobian_space_l_5              13    38     9      3
+//   jacobian_body_l_5                3    17     5      3
+//   fk_jacobian_l_5                 30    62    17      4
 //   fk_jaw1                         35    63     4      5
-//   jacobian_space_jaw1             37    76    10      4
-//   jacobian_body_jaw1              25    55    10      4
-//   fk_jacobian_jaw1                58   107    14      5
+//   jacobian_space_jaw1             36    74    10      4
+//   jacobian_body_jaw1              21    52    13      4
+//   fk_jacobian_jaw1                57   105    14      5
 //   fk_jaw2                         35    63     4      5
-//   jacobian_space_jaw2             37    76    10      4
-//   jacobian_body_jaw2              25    55    10      4
-//   fk_jacobian_jaw2                58   107    14      5
+//   jacobian_space_jaw2             36    74    10      4
+//   jacobian_body_jaw2              21    52    13      4
+//   fk_jacobian_jaw2                57   105    14      5
 //   fk_rotor_6                       0     0     1      1
 //   jacobian_space_rotor_6           0     0     0      0
 //   jacobian_body_rotor_6            0     0     0      0
@@ -473,29 +473,22 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-    let t5 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
-    let t6 = c_pitch * t0 - s_pitch * t1;
-    let t7 = s_pitch * t0 + c_pitch * t1;
-    let t8 = s_pitch * t3 - c_pitch * t2;
-    let t9 = s_pitch * t2 + c_pitch * t3;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
     ::nalgebra::Matrix4::new(
-        t6,
-        t7,
-        -c_yaw,
-        t0 * t4 - t1 * t5 - (k_0_04009 * t6 + k_0_14454 * t7),
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
         one,
         zero,
         zero,
-        c_pitch * t4 + s_pitch * t5 - k_0_04009,
-        t8,
-        -t9,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
         -s_yaw,
-        t3 * t5 - t2 * t4 + (k_0_14454 * t9 - k_0_04009 * t8),
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -544,17 +537,11 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = k_0_04009 * c_pitch;
-    let t1 = k_0_14454 * s_pitch;
-    let t2 = k_0_14454 * c_pitch;
-    let t3 = k_0_04009 * s_pitch;
-    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
-    let t5 = k_0_14454 - t2 + t3 + (t2 - t3);
-    let t6 = c_pitch * t5 - s_pitch * t4;
+    let t0 = k_0_14454 * c_pitch + k_0_04009 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [minus_one, zero, zero, zero, zero, t6],
-            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_14454 * s_pitch - k_0_04009 * c_pitch, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -584,24 +571,21 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t5 = c_pitch * k_0_14454;
     let t6 = s_pitch * k_0_04009;
     let t7 = k_0_14454 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
+    let t8 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
             t8,
-            t9,
-            -c_yaw,
-            t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_14454 * t9),
+            t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
             one,
             zero,
             zero,
             c_pitch * t4 + s_pitch * t7 - k_0_04009,
-            t10,
-            -t11,
+            zero,
+            t8,
             -s_yaw,
-            t3 * t7 - t2 * t4 + (k_0_14454 * t11 - k_0_04009 * t10),
+            t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -639,29 +623,22 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-    let t5 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
-    let t6 = c_pitch * t0 - s_pitch * t1;
-    let t7 = s_pitch * t0 + c_pitch * t1;
-    let t8 = s_pitch * t3 - c_pitch * t2;
-    let t9 = s_pitch * t2 + c_pitch * t3;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
     ::nalgebra::Matrix4::new(
-        t6,
-        t7,
-        -c_yaw,
-        t0 * t4 - t1 * t5 - (k_0_04009 * t6 + k_0_18262 * t7),
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
         one,
         zero,
         zero,
-        c_pitch * t4 + s_pitch * t5 - k_0_04009,
-        t8,
-        -t9,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
         -s_yaw,
-        t3 * t5 - t2 * t4 + (k_0_18262 * t9 - k_0_04009 * t8),
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -710,17 +687,11 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = k_0_04009 * c_pitch;
-    let t1 = k_0_18262 * s_pitch;
-    let t2 = k_0_18262 * c_pitch;
-    let t3 = k_0_04009 * s_pitch;
-    let t4 = t0 - k_0_04009 + t1 - (t0 + t1);
-    let t5 = k_0_18262 - t2 + t3 + (t2 - t3);
-    let t6 = c_pitch * t5 - s_pitch * t4;
+    let t0 = k_0_18262 * c_pitch + k_0_04009 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
-            [minus_one, zero, zero, zero, zero, t6],
-            [zero, zero, zero, t6, s_pitch * t5 + c_pitch * t4, zero],
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_18262 * s_pitch - k_0_04009 * c_pitch, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -750,24 +721,21 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t5 = c_pitch * k_0_18262;
     let t6 = s_pitch * k_0_04009;
     let t7 = k_0_18262 - t5 + t6;
-    let t8 = c_pitch * t0 - s_pitch * t1;
-    let t9 = s_pitch * t0 + c_pitch * t1;
-    let t10 = s_pitch * t3 - c_pitch * t2;
-    let t11 = s_pitch * t2 + c_pitch * t3;
+    let t8 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
             t8,
-            t9,
-            -c_yaw,
-            t0 * t4 - t1 * t7 - (k_0_04009 * t8 + k_0_18262 * t9),
+            t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
             one,
             zero,
             zero,
             c_pitch * t4 + s_pitch * t7 - k_0_04009,
-            t10,
-            -t11,
+            zero,
+            t8,
             -s_yaw,
-            t3 * t7 - t2 * t4 + (k_0_18262 * t11 - k_0_04009 * t10),
+            t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1382,22 +1350,20 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
-    let t3 = t1 * q_insertion;
-    let t4 = t2 * q_insertion;
-    let t5 = -t2;
-    let t6 = k_0_516 - s_pitch * q_insertion;
+    let t3 = -t2;
+    let t4 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t1, t0, t5],
+            [zero, zero, zero, t1, t0, t3],
             [
                 t1,
                 t0,
-                t5,
-                -(t2 * t6 + s_pitch * t4),
-                t2 * t3 - t1 * t4,
-                -(s_pitch * t3 + t1 * t6),
+                t3,
+                -(t2 * t4 + s_pitch * (t2 * q_insertion)),
+                zero,
+                -(s_pitch * (t1 * q_insertion) + t1 * t4),
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1484,14 +1450,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
                 [zero, minus_one, zero, zero, zero, zero],
                 [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
                 [zero, zero, zero, t2, t0, t8],
-                [
-                    t2,
-                    t0,
-                    t8,
-                    -(t4 * t9 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
-                    -(s_pitch * t5 + t2 * t9),
-                ],
+                [t2, t0, t8, -(t4 * t9 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t9)],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -1576,14 +1535,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t10],
-            [
-                t2,
-                t0,
-                t10,
-                -(t4 * t11 + s_pitch * t6),
-                t4 * t5 - t2 * t6,
-                -(s_pitch * t5 + t2 * t11),
-            ],
+            [t2, t0, t10, -(t4 * t11 + s_pitch * t6), zero, -(s_pitch * t5 + t2 * t11)],
             [
                 -(t7 * k_1_0186),
                 t8 * k_1_0186,
@@ -1614,26 +1566,25 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let t0 = k_1_0186 * q_motor_5;
     let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = -s_l_5;
-    let t2 = k_0_015600000000000003 * c_l_5;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t3 = s_l_5 * s_roll;
-    let t4 = c_l_5 * s_roll;
-    let t5 = s_l_5 * c_roll;
-    let t6 = c_l_5 * c_roll;
-    let t7 = t2 + (k_0_015600000000000003 - t2) - q_insertion;
+    let t2 = s_l_5 * s_roll;
+    let t3 = c_l_5 * s_roll;
+    let t4 = s_l_5 * c_roll;
+    let t5 = c_l_5 * c_roll;
+    let t6 = k_0_015600000000000003 - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t8 = t7 * c_pitch;
+    let t7 = t6 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                t5 * c_pitch + c_l_5 * s_pitch,
-                -(s_l_5 * s_pitch - t6 * c_pitch),
+                t4 * c_pitch + c_l_5 * s_pitch,
+                -(s_l_5 * s_pitch - t5 * c_pitch),
                 -(s_roll * c_pitch),
-                t3 * t8,
-                t4 * t8,
-                c_roll * t8,
+                t2 * t7,
+                t3 * t7,
+                c_roll * t7,
             ],
-            [t3, t4, c_roll, -(t5 * t7), -(t6 * t7), s_roll * t7],
+            [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
             [zero, zero, zero, c_l_5, t1, zero],
             [c_l_5, t1, zero, zero, zero, zero],
             [zero, zero, k_1_0186, zero, zero, zero],
@@ -1708,7 +1659,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
                     t0,
                     t20,
                     -(t4 * t21 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t21),
                 ],
                 [
@@ -1837,14 +1788,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t22],
-            [
-                t2,
-                t0,
-                t22,
-                -(t4 * t23 + s_pitch * t7),
-                t4 * t5 - t2 * t7,
-                -(s_pitch * t5 + t2 * t23),
-            ],
+            [t2, t0, t22, -(t4 * t23 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t23)],
             [
                 t17 * k_0_8306 - t8 * k_1_0186,
                 t10 * k_1_0186 + t18 * k_0_8306,
@@ -1880,60 +1824,60 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
     let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let t1 = k_0_006500000000000002 * c_jaw1;
-    let t2 = t1 + (k_0_006500000000000002 - t1);
-    let t3 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t3);
-    let t4 = -s_l_5;
-    let t5 = s_jaw1 * s_l_5;
-    let t6 = c_jaw1 * s_l_5;
-    let t7 = s_jaw1 * c_l_5;
-    let t8 = c_jaw1 * c_l_5;
-    let t9 = t2 * s_l_5 - k_0_015600000000000003 * s_l_5;
-    let t10 = -t8;
+    let t1 = q_motor_5 * k_1_0186;
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t1);
+    let t2 = -s_l_5;
+    let t3 = s_jaw1 * s_l_5;
+    let t4 = c_jaw1 * s_l_5;
+    let t5 = s_jaw1 * c_l_5;
+    let t6 = c_jaw1 * c_l_5;
+    let t7 = k_0_0091 * s_l_5;
+    let t8 = -t6;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t11 = c_jaw1 * c_roll - t5 * s_roll;
-    let t12 = s_jaw1 * c_roll + t6 * s_roll;
-    let t13 = c_l_5 * s_roll;
-    let t14 = c_jaw1 * s_roll + t5 * c_roll;
-    let t15 = t6 * c_roll - s_jaw1 * s_roll;
-    let t16 = c_l_5 * c_roll;
-    let t17 = t9 * s_roll;
-    let t18 = t9 * c_roll;
-    let t19 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5 + t2 * c_l_5
-        - q_insertion;
+    let t9 = c_jaw1 * c_roll - t3 * s_roll;
+    let t10 = s_jaw1 * c_roll + t4 * s_roll;
+    let t11 = c_l_5 * s_roll;
+    let t12 = c_jaw1 * s_roll + t3 * c_roll;
+    let t13 = t4 * c_roll - s_jaw1 * s_roll;
+    let t14 = c_l_5 * c_roll;
+    let t15 = t7 * s_roll;
+    let t16 = t7 * c_roll;
+    let t17 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5
+        + k_0_006500000000000002 * c_l_5 - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t20 = t19 * c_pitch - t18 * s_pitch;
+    let t18 = t16 * s_pitch + t17 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                t14 * c_pitch + t7 * s_pitch,
-                -(t15 * c_pitch + t8 * s_pitch),
-                -(s_l_5 * s_pitch - t16 * c_pitch),
-                t17 * (t14 * s_pitch - t7 * c_pitch) - t11 * t20,
-                t17 * (t8 * c_pitch - t15 * s_pitch) - t12 * t20,
-                t13 * t20 + t17 * (t16 * s_pitch + s_l_5 * c_pitch),
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
             ],
             [
-                -t11,
-                -t12,
-                t13,
-                t7 * t18 - t14 * t19,
-                t15 * t19 - t8 * t18,
-                -(t16 * t19 + s_l_5 * t18),
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
             ],
-            [zero, zero, zero, t7, t10, t4],
-            [t7, t10, t4, c_jaw1 * t9, s_jaw1 * t9, zero],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw1 * t7), -(s_jaw1 * t7), zero],
             [
                 -(c_jaw1 * k_1_0186),
                 -(s_jaw1 * k_1_0186),
                 k_m0_8306,
                 zero,
                 zero,
-                -((t2 - k_0_015600000000000003) * k_1_0186),
+                k_0_00926926,
             ],
             [zero, zero, k_1_2178, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2026,7 +1970,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                     t0,
                     t32,
                     -(t4 * t33 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t33),
                 ],
                 [
@@ -2165,14 +2109,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
             [zero, zero, zero, t2, t0, t22],
-            [
-                t2,
-                t0,
-                t22,
-                -(t4 * t23 + s_pitch * t7),
-                t4 * t5 - t2 * t7,
-                -(s_pitch * t5 + t2 * t23),
-            ],
+            [t2, t0, t22, -(t4 * t23 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t23)],
             [
                 t17 * k_0_8306 - t8 * k_1_0186,
                 t10 * k_1_0186 + t18 * k_0_8306,
@@ -2208,60 +2145,60 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
     let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let t1 = k_0_006500000000000002 * c_jaw2;
-    let t2 = t1 + (k_0_006500000000000002 - t1);
-    let t3 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t3);
-    let t4 = -s_l_5;
-    let t5 = s_jaw2 * s_l_5;
-    let t6 = c_jaw2 * s_l_5;
-    let t7 = s_jaw2 * c_l_5;
-    let t8 = c_jaw2 * c_l_5;
-    let t9 = t2 * s_l_5 - k_0_015600000000000003 * s_l_5;
-    let t10 = -t8;
+    let t1 = q_motor_5 * k_1_0186;
+    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t1);
+    let t2 = -s_l_5;
+    let t3 = s_jaw2 * s_l_5;
+    let t4 = c_jaw2 * s_l_5;
+    let t5 = s_jaw2 * c_l_5;
+    let t6 = c_jaw2 * c_l_5;
+    let t7 = k_0_0091 * s_l_5;
+    let t8 = -t6;
     let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t11 = c_jaw2 * c_roll - t5 * s_roll;
-    let t12 = s_jaw2 * c_roll + t6 * s_roll;
-    let t13 = c_l_5 * s_roll;
-    let t14 = c_jaw2 * s_roll + t5 * c_roll;
-    let t15 = t6 * c_roll - s_jaw2 * s_roll;
-    let t16 = c_l_5 * c_roll;
-    let t17 = t9 * s_roll;
-    let t18 = t9 * c_roll;
-    let t19 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5 + t2 * c_l_5
-        - q_insertion;
+    let t9 = c_jaw2 * c_roll - t3 * s_roll;
+    let t10 = s_jaw2 * c_roll + t4 * s_roll;
+    let t11 = c_l_5 * s_roll;
+    let t12 = c_jaw2 * s_roll + t3 * c_roll;
+    let t13 = t4 * c_roll - s_jaw2 * s_roll;
+    let t14 = c_l_5 * c_roll;
+    let t15 = t7 * s_roll;
+    let t16 = t7 * c_roll;
+    let t17 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5
+        + k_0_006500000000000002 * c_l_5 - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t20 = t19 * c_pitch - t18 * s_pitch;
+    let t18 = t16 * s_pitch + t17 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                t14 * c_pitch + t7 * s_pitch,
-                -(t15 * c_pitch + t8 * s_pitch),
-                -(s_l_5 * s_pitch - t16 * c_pitch),
-                t17 * (t14 * s_pitch - t7 * c_pitch) - t11 * t20,
-                t17 * (t8 * c_pitch - t15 * s_pitch) - t12 * t20,
-                t13 * t20 + t17 * (t16 * s_pitch + s_l_5 * c_pitch),
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
             ],
             [
-                -t11,
-                -t12,
-                t13,
-                t7 * t18 - t14 * t19,
-                t15 * t19 - t8 * t18,
-                -(t16 * t19 + s_l_5 * t18),
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
             ],
-            [zero, zero, zero, t7, t10, t4],
-            [t7, t10, t4, c_jaw2 * t9, s_jaw2 * t9, zero],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw2 * t7), -(s_jaw2 * t7), zero],
             [
                 -(c_jaw2 * k_1_0186),
                 -(s_jaw2 * k_1_0186),
                 k_m0_8306,
                 zero,
                 zero,
-                -((t2 - k_0_015600000000000003) * k_1_0186),
+                k_0_00926926,
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, k_1_2178, zero, zero, zero],
@@ -2354,7 +2291,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                     t0,
                     t32,
                     -(t4 * t33 + s_pitch * t7),
-                    t4 * t5 - t2 * t7,
+                    zero,
                     -(s_pitch * t5 + t2 * t33),
                 ],
                 [

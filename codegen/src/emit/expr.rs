@@ -4,8 +4,16 @@
 //! screws and home poses away (`0 * x`, `1 * x`, `x + 0`, `-(-x)`) and reuse an existing node
 //! for an identical expression (common-subexpression elimination for free). Signs are pulled
 //! out of products so that `-1` costs a negation, not a multiplication.
+//!
+//! A graph made with [`Graph::canonical`] also gives every node its canonical polynomial
+//! ([`super::poly`]) and returns, for a node equal to an existing one as a polynomial, that
+//! node (or its negation), and for a node that is exactly a constant, the constant: entries
+//! that are identically zero become literal zeros and identical ones share one name.
 
 use std::collections::HashMap;
+use std::rc::Rc;
+
+use super::poly::{Dyadic, Poly};
 
 /// Index of a node in a [`Graph`].
 pub type Id = usize;
@@ -36,9 +44,47 @@ pub enum Node {
 pub struct Graph {
     nodes: Vec<Node>,
     memo: HashMap<Node, Id>,
+    canon: Option<Box<Canon>>,
+}
+
+/// The polynomial side of a canonicalising graph.
+#[derive(Debug, Default)]
+struct Canon {
+    /// Polynomial of every node (an atom for nodes too large to expand).
+    polys: Vec<Rc<Poly>>,
+    /// First node of each normalised polynomial, and whether the node is its negation.
+    table: HashMap<Rc<Poly>, (Id, bool)>,
+    /// Cosine node of each sine node (for `sin^2 = 1 - cos^2`).
+    cos_of: HashMap<Id, Id>,
+}
+
+/// How a new node's polynomial is formed.
+enum Form {
+    /// The node is an atom (joint, sine, cosine, or too large to expand).
+    Atom,
+    /// The node's polynomial.
+    Poly(Poly),
 }
 
 impl Graph {
+    /// An empty graph that keeps every node in canonical polynomial form (module docs): exact
+    /// cancellation and sharing of equal values, at a bounded cost per node.
+    pub fn canonical() -> Graph {
+        Graph {
+            canon: Some(Box::default()),
+            ..Graph::default()
+        }
+    }
+
+    /// Whether the node is identically zero as a polynomial (a canonical graph folds such
+    /// nodes to the constant 0, so this is `value(id) == Some(0.0)` there).
+    pub fn is_zero(&self, id: Id) -> bool {
+        match &self.canon {
+            Some(c) => c.polys[id].is_zero(),
+            None => self.value(id) == Some(0.0),
+        }
+    }
+
     /// The node behind an id.
     pub fn node(&self, id: Id) -> Node {
         self.nodes[id]
@@ -58,9 +104,104 @@ impl Graph {
         if let Some(&id) = self.memo.get(&n) {
             return id;
         }
+        if self.canon.is_none() {
+            self.nodes.push(n);
+            self.memo.insert(n, self.nodes.len() - 1);
+            return self.nodes.len() - 1;
+        }
+        self.intern_canonical(n)
+    }
+
+    /// Adds `n` with its polynomial (or as an atom), recording it as the table entry of its
+    /// polynomial if it is the first.
+    fn push(&mut self, n: Node, form: Form) -> Id {
+        let id = self.nodes.len();
         self.nodes.push(n);
-        self.memo.insert(n, self.nodes.len() - 1);
-        self.nodes.len() - 1
+        self.memo.insert(n, id);
+        let c = self.canon.as_mut().expect("canonical graph");
+        let p = match form {
+            Form::Atom => Poly::atom(id),
+            Form::Poly(p) => p,
+        };
+        let (np, negated) = p.normalized();
+        c.polys.push(Rc::new(p));
+        c.table.entry(Rc::new(np)).or_insert((id, negated));
+        id
+    }
+
+    fn poly(&self, id: Id) -> &Poly {
+        &self.canon.as_ref().expect("canonical graph").polys[id]
+    }
+
+    /// The polynomial of a node about to be made, from its operands'; `Atom` when it is an
+    /// atom or too large.
+    fn form(&self, n: Node) -> Form {
+        let c = self.canon.as_ref().expect("canonical graph");
+        let cos_of = |a: Id| c.cos_of.get(&a).copied();
+        let p = match n {
+            Node::Const(b) => Dyadic::from_f64(f64::from_bits(b)).map(Poly::constant),
+            Node::Joint(_) | Node::Sin(_) | Node::Cos(_) => None,
+            Node::Add(a, b) => self.poly(a).add(self.poly(b), false),
+            Node::Sub(a, b) => self.poly(a).add(self.poly(b), true),
+            Node::Mul(a, b) => self.poly(a).mul(self.poly(b), &cos_of),
+            Node::Neg(a) => Some(self.poly(a).neg()),
+        };
+        p.map_or(Form::Atom, Form::Poly)
+    }
+
+    fn intern_canonical(&mut self, n: Node) -> Id {
+        let p = match self.form(n) {
+            Form::Atom => {
+                let id = self.push(n, Form::Atom);
+                if let Node::Sin(x) = n {
+                    let c = self.intern(Node::Cos(x));
+                    self.canon.as_mut().expect("canonical").cos_of.insert(id, c);
+                }
+                return id;
+            }
+            Form::Poly(p) => p,
+        };
+        let constant_node = match n {
+            Node::Const(_) => true,
+            Node::Neg(a) => matches!(self.nodes[a], Node::Const(_)),
+            _ => false,
+        };
+        if constant_node {
+            return self.push(n, Form::Poly(p));
+        }
+        // An exact constant (only when the exact value is an f64: nothing is rounded).
+        if let Some(v) = p.as_constant().and_then(Dyadic::to_f64) {
+            let k = self.konst(v);
+            self.memo.insert(n, k);
+            return k;
+        }
+        let (np, negated) = p.normalized();
+        let c = self.canon.as_ref().expect("canonical");
+        if let Some(&(id, first_negated)) = c.table.get(&np) {
+            if first_negated == negated {
+                self.memo.insert(n, id);
+                return id;
+            }
+            if n != Node::Neg(id) {
+                let r = self.neg(id);
+                self.memo.insert(n, r);
+                return r;
+            }
+            // `-id` itself: made below.
+        } else if let Some((k, a)) = p.as_scaled_atom() {
+            // `k * a` (|k| != 1: `a` and `-a` are in the table) as one multiplication.
+            if let Some(kv) = k.to_f64() {
+                let simple = matches!(n, Node::Mul(x, y) if (x == a && self.value(y).is_some())
+                    || (y == a && self.value(x).is_some()))
+                    || n == Node::Neg(a);
+                if !simple {
+                    let r = self.scale(kv, a);
+                    self.memo.insert(n, r);
+                    return r;
+                }
+            }
+        }
+        self.push(n, Form::Poly(p))
     }
 
     /// The constant `x` (finite).

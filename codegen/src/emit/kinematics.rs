@@ -102,7 +102,7 @@ impl<'m> Kin<'m> {
     /// An empty builder for `model`.
     pub fn new(model: &'m Model) -> Kin<'m> {
         Kin {
-            g: Graph::default(),
+            g: Graph::canonical(),
             angle_names: BTreeMap::new(),
             model,
         }

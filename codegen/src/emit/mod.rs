@@ -3,6 +3,7 @@
 pub mod compose;
 pub mod expr;
 pub mod kinematics;
+pub mod poly;
 pub mod rust;
 
 use std::collections::BTreeMap;
