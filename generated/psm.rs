@@ -8,21 +8,21 @@
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function              adds  muls  negs sincos
 //   fk_l_5                  21    40     8      4
-//   jacobian_space_l_5      13    32     9      3
+//   jacobian_space_l_5      10    30     9      3
 //   jacobian_body_l_5        3    16     5      3
-//   fk_jacobian_l_5         30    55    15      4
+//   fk_jacobian_l_5         27    53    15      4
 //   fk_tool                 34    60     3      5
-//   jacobian_space_tool     30    55    12      4
+//   jacobian_space_tool     27    53    12      4
 //   jacobian_body_tool      21    48    11      4
-//   fk_jacobian_tool        50    84    12      5
+//   fk_jacobian_tool        47    82    12      5
 //   fk_jaw1                 35    61     3      5
-//   jacobian_space_jaw1     30    61    15      4
+//   jacobian_space_jaw1     27    59    15      4
 //   jacobian_body_jaw1      22    49    11      4
-//   fk_jacobian_jaw1        51    91    15      5
+//   fk_jacobian_jaw1        48    89    15      5
 //   fk_jaw2                 35    61     3      5
-//   jacobian_space_jaw2     30    61    15      4
+//   jacobian_space_jaw2     27    59    15      4
 //   jacobian_body_jaw2      22    49    11      4
-//   fk_jacobian_jaw2        51    91    15      5
+//   fk_jacobian_jaw2        48    89    15      5
 //   fk_l_1                   0     0     2      1
 //   jacobian_space_l_1       0     0     0      0
 //   jacobian_body_l_1        0     0     0      0
@@ -60,9 +60,9 @@
 //   jacobian_body_l_31       1     2     3      1
 //   fk_jacobian_l_31         3    10     6      2
 //   fk_l_4                   8    20     3      3
-//   jacobian_space_l_4       3    11     7      2
+//   jacobian_space_l_4       0     6     7      2
 //   jacobian_body_l_4        1     7     6      2
-//   fk_jacobian_l_4         11    26     8      3
+//   fk_jacobian_l_4          8    24     8      3
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm";
@@ -121,19 +121,21 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t7 = s_wrist_pitch * k_0_0156;
     let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
@@ -168,34 +170,41 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t7 = c_yaw * c_roll - t1 * s_roll;
-    let t8 = c_pitch * s_roll;
-    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = s_yaw * c_roll + t3 * s_roll;
+    let t8 = s_yaw * k_0_516;
+    let t9 = c_yaw * k_0_516;
     let t10 = -t4;
     let t11 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
             [zero, zero, zero, t2, t0, t10],
-            [t2, t0, t10, -(t4 * t11 + s_pitch * t6), zero, -(s_pitch * t5 + t2 * t11)],
+            [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
             [
+                -t5,
+                t6,
                 -t7,
-                t8,
-                -t9,
-                t6 * t8 - t9 * t11 - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
-                t6 * t7 + t5 * t9 - c_pitch * c_roll * k_0_0156,
-                t5 * t8 + t7 * t11 - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
+                t4 * q_insertion * t6 - t7 * t11
+                    - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
+                t2 * q_insertion * t6 + t5 * t11
+                    - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
             ],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -211,17 +220,20 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
     let t0 = -s_wrist_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t1 = s_wrist_pitch * s_roll;
     let t2 = c_wrist_pitch * s_roll;
     let t3 = s_wrist_pitch * c_roll;
     let t4 = c_wrist_pitch * c_roll;
     let t5 = k_0_0156 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t6 = t5 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -252,8 +264,14 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -262,16 +280,12 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
@@ -279,8 +293,10 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
     let t19 = -t8;
     let t20 = -t12;
-    let t21 = -t4;
-    let t22 = k_0_516 - t6;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
     (
         ::nalgebra::Matrix4::new(
             -t16,
@@ -303,23 +319,16 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t21],
-                [
-                    t2,
-                    t0,
-                    t21,
-                    -(t4 * t22 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t22),
-                ],
+                [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+                [zero, zero, zero, t2, t0, t23],
+                [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
                 [
                     t19,
                     t10,
                     t20,
-                    t7 * t10 - t12 * t22 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                    t5 * t10 + t8 * t22 - t13 * k_0_0156,
+                    t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 + t8 * t24 - t13 * k_0_0156,
                 ],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -336,28 +345,31 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t10 = s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -395,8 +407,14 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -405,16 +423,12 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -422,30 +436,32 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
     let t19 = t5 - (t9 * t14 + t2 * t15);
     let t20 = t4 * t15 - t13 * t14 - t7;
-    let t21 = -t4;
-    let t22 = k_0_516 - t6;
-    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t2, t0, t21],
-            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
             [
                 -t8,
                 t10,
                 -t12,
-                t7 * t10 - t12 * t22 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 + t8 * t22 - t13 * k_0_0156,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
             ],
             [
                 -t16,
                 -t17,
                 -t18,
-                t8 * k_0_0065 + (t17 * t20 - t18 * t23),
+                t8 * k_0_0065 + (t17 * t20 - t18 * t25),
                 t18 * t19 - t16 * t20 - t10 * k_0_0065,
-                t12 * k_0_0065 + (t16 * t23 - t17 * t19),
+                t12 * k_0_0065 + (t16 * t25 - t17 * t19),
             ],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -462,10 +478,14 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t0 = -s_wrist_pitch;
     let t1 = s_wrist_yaw * s_wrist_pitch;
     let t2 = c_wrist_yaw * s_wrist_pitch;
@@ -474,7 +494,6 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t5 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t6 = -t3;
     let t7 = -t4;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_wrist_yaw * c_roll + t1 * s_roll;
     let t9 = t2 * s_roll - s_wrist_yaw * c_roll;
     let t10 = c_wrist_pitch * s_roll;
@@ -485,7 +504,6 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t15 = t5 * c_roll;
     let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
         - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -524,8 +542,16 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -534,16 +560,12 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -555,7 +577,6 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -564,9 +585,11 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t30 = -t16;
     let t31 = -t18;
     let t32 = -t20;
-    let t33 = -t4;
-    let t34 = k_0_516 - t6;
-    let t35 = t23 + k_0_516;
+    let t33 = s_yaw * k_0_516;
+    let t34 = c_yaw * k_0_516;
+    let t35 = -t4;
+    let t36 = k_0_516 - t6;
+    let t37 = t23 + k_0_516;
     (
         ::nalgebra::Matrix4::new(
             t8 * c_wrist_yaw + t17 * s_wrist_yaw,
@@ -589,31 +612,24 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t33],
-                [
-                    t2,
-                    t0,
-                    t33,
-                    -(t4 * t34 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t34),
-                ],
+                [-c_yaw, zero, -s_yaw, -t33, zero, t34],
+                [zero, zero, zero, t2, t0, t35],
+                [t2, t0, t35, -(c_pitch * t34), zero, -(c_pitch * t33)],
                 [
                     -t8,
                     t10,
                     -t12,
-                    t7 * t10 - t12 * t34 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                    t5 * t10 + t8 * t34 - t13 * k_0_0156,
+                    t7 * t10 - t12 * t36 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 + t8 * t36 - t13 * k_0_0156,
                 ],
                 [
                     t30,
                     t31,
                     t32,
-                    t8 * k_0_0065 + (t18 * t24 - t20 * t35),
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t37),
                     t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                    t12 * k_0_0065 + (t16 * t35 - t18 * t22),
+                    t12 * k_0_0065 + (t16 * t37 - t18 * t22),
                 ],
                 [zero, zero, zero, zero, zero, zero],
             ]),
@@ -626,53 +642,57 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t4 = c_yaw * c_roll - t0 * s_roll;
-    let t5 = c_yaw * s_roll + t0 * c_roll;
-    let t6 = c_pitch * s_roll;
-    let t7 = c_pitch * c_roll;
-    let t8 = s_yaw * c_roll + t2 * s_roll;
-    let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let t0 = q_wrist_yaw - q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
         q_wrist_pitch,
-    );
-    let t10 = s_wrist_pitch * k_0_0156;
-    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t15 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t15);
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_yaw * s_roll + t1 * c_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = c_pitch * c_roll;
+    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t10 = s_yaw * s_roll - t3 * c_roll;
+    let t11 = s_wrist_pitch * k_0_0156;
+    let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
     let t16 = s_jaw1 * k_0_0065;
     let t17 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t18 = t12 * c_jaw1 - t4 * s_jaw1;
-    let t19 = t6 * s_jaw1 + t13 * c_jaw1;
-    let t20 = t14 * c_jaw1 - t8 * s_jaw1;
+    let t18 = t13 * c_jaw1 - t5 * s_jaw1;
+    let t19 = t7 * s_jaw1 + t14 * c_jaw1;
+    let t20 = t15 * c_jaw1 - t9 * s_jaw1;
     ::nalgebra::Matrix4::new(
-        t4 * c_jaw1 + t12 * s_jaw1,
+        t5 * c_jaw1 + t13 * s_jaw1,
         t18,
-        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
-        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t16 + t12 * t17)
+        -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
+        t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
             + k_0_0065 * t18,
-        t13 * s_jaw1 - t6 * c_jaw1,
+        t14 * s_jaw1 - t7 * c_jaw1,
         t19,
-        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t17 - t6 * t16)
+        -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
             + k_0_0065 * t19 + k_0_516,
-        t8 * c_jaw1 + t14 * s_jaw1,
+        t9 * c_jaw1 + t15 * s_jaw1,
         t20,
-        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
-        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t16 + t14 * t17) + k_0_0065 * t20,
+        -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
+        t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
+            + k_0_0065 * t20,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -691,8 +711,14 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -701,16 +727,12 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -718,34 +740,36 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
     let t19 = t5 - (t9 * t14 + t2 * t15);
     let t20 = t4 * t15 - t13 * t14 - t7;
-    let t21 = -t4;
-    let t22 = k_0_516 - t6;
-    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
-    let t24 = t8 * k_0_0065 + (t17 * t20 - t18 * t23);
-    let t25 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
-    let t26 = t12 * k_0_0065 + (t16 * t23 - t17 * t19);
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
+    let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t2, t0, t21],
-            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
             [
                 -t8,
                 t10,
                 -t12,
-                t7 * t10 - t12 * t22 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 + t8 * t22 - t13 * k_0_0156,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
             ],
-            [-t16, -t17, -t18, t24, t25, t26],
+            [-t16, -t17, -t18, t26, t27, t28],
             [
                 t16 * k_0_5,
                 t17 * k_0_5,
                 t18 * k_0_5,
-                -(k_0_5 * t24),
-                -(k_0_5 * t25),
                 -(k_0_5 * t26),
+                -(k_0_5 * t27),
+                -(k_0_5 * t28),
             ],
         ]),
     )
@@ -756,18 +780,22 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let t0 = q_wrist_yaw - k_0_5 * q_jaw;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw1, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_jaw1, c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t1 = -s_wrist_pitch;
     let t2 = s_jaw1 * s_wrist_pitch;
     let t3 = c_jaw1 * s_wrist_pitch;
@@ -776,7 +804,6 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t7 = -t4;
     let t8 = -t5;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t9 = c_jaw1 * c_roll + t2 * s_roll;
     let t10 = t3 * s_roll - s_jaw1 * c_roll;
     let t11 = c_wrist_pitch * s_roll;
@@ -787,7 +814,6 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t16 = t6 * c_roll;
     let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
         - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t18 = t17 * c_pitch - t16 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -821,73 +847,78 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let t0 = q_wrist_yaw - q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
         q_wrist_pitch,
-    );
-    let t14 = s_wrist_pitch * k_0_0156;
-    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t22 = t5 - (t9 * t14 + t2 * t15);
-    let t23 = s_pitch * t15 - t11 * t14 - t6;
-    let t24 = t4 * t15 - t13 * t14 - t7;
-    let t25 = q_wrist_yaw - q_jaw * k_0_5;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t25);
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_wrist_pitch * k_0_0156;
+    let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
+    let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
+    let t23 = t6 - (t10 * t15 + t3 * t16);
+    let t24 = s_pitch * t16 - t12 * t15 - t7;
+    let t25 = t5 * t16 - t14 * t15 - t8;
     let t26 = s_jaw1 * k_0_0065;
     let t27 = k_0_0065 - c_jaw1 * k_0_0065;
-    let t28 = t17 * c_jaw1 - t8 * s_jaw1;
-    let t29 = t10 * s_jaw1 + t19 * c_jaw1;
-    let t30 = t21 * c_jaw1 - t12 * s_jaw1;
-    let t31 = -t16;
-    let t32 = -t18;
-    let t33 = -t20;
-    let t34 = -t4;
-    let t35 = k_0_516 - t6;
-    let t36 = t23 + k_0_516;
-    let t37 = t8 * k_0_0065 + (t18 * t24 - t20 * t36);
-    let t38 = t20 * t22 - t16 * t24 - t10 * k_0_0065;
-    let t39 = t12 * k_0_0065 + (t16 * t36 - t18 * t22);
+    let t28 = t18 * c_jaw1 - t9 * s_jaw1;
+    let t29 = t11 * s_jaw1 + t20 * c_jaw1;
+    let t30 = t22 * c_jaw1 - t13 * s_jaw1;
+    let t31 = -t17;
+    let t32 = -t19;
+    let t33 = -t21;
+    let t34 = s_yaw * k_0_516;
+    let t35 = c_yaw * k_0_516;
+    let t36 = -t5;
+    let t37 = k_0_516 - t7;
+    let t38 = t24 + k_0_516;
+    let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
+    let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
+    let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
     (
         ::nalgebra::Matrix4::new(
-            t8 * c_jaw1 + t17 * s_jaw1,
+            t9 * c_jaw1 + t18 * s_jaw1,
             t28,
             t31,
-            t22 + (t8 * t26 + t17 * t27) + k_0_0065 * t28,
-            t19 * s_jaw1 - t10 * c_jaw1,
+            t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
+            t20 * s_jaw1 - t11 * c_jaw1,
             t29,
             t32,
-            t23 + (t19 * t27 - t10 * t26) + k_0_0065 * t29 + k_0_516,
-            t12 * c_jaw1 + t21 * s_jaw1,
+            t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
+            t13 * c_jaw1 + t22 * s_jaw1,
             t30,
             t33,
-            t24 + (t12 * t26 + t21 * t27) + k_0_0065 * t30,
+            t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -896,32 +927,25 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t34],
+                [-c_yaw, zero, -s_yaw, -t34, zero, t35],
+                [zero, zero, zero, t3, t1, t36],
+                [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
                 [
-                    t2,
-                    t0,
-                    t34,
-                    -(t4 * t35 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t35),
+                    -t9,
+                    t11,
+                    -t13,
+                    t8 * t11 - t13 * t37 - t10 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
+                    t6 * t11 + t9 * t37 - t14 * k_0_0156,
                 ],
+                [t31, t32, t33, t39, t40, t41],
                 [
-                    -t8,
-                    t10,
-                    -t12,
-                    t7 * t10 - t12 * t35 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                    t5 * t10 + t8 * t35 - t13 * k_0_0156,
-                ],
-                [t31, t32, t33, t37, t38, t39],
-                [
-                    t16 * k_0_5,
-                    t18 * k_0_5,
-                    t20 * k_0_5,
-                    -(k_0_5 * t37),
-                    -(k_0_5 * t38),
+                    t17 * k_0_5,
+                    t19 * k_0_5,
+                    t21 * k_0_5,
                     -(k_0_5 * t39),
+                    -(k_0_5 * t40),
+                    -(k_0_5 * t41),
                 ],
             ]),
         ),
@@ -933,53 +957,57 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t4 = c_yaw * c_roll - t0 * s_roll;
-    let t5 = c_yaw * s_roll + t0 * c_roll;
-    let t6 = c_pitch * s_roll;
-    let t7 = c_pitch * c_roll;
-    let t8 = s_yaw * c_roll + t2 * s_roll;
-    let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let t0 = q_wrist_yaw + q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
         q_wrist_pitch,
-    );
-    let t10 = s_wrist_pitch * k_0_0156;
-    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
-    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let t15 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t15);
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_yaw * s_roll + t1 * c_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = c_pitch * c_roll;
+    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t10 = s_yaw * s_roll - t3 * c_roll;
+    let t11 = s_wrist_pitch * k_0_0156;
+    let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
     let t16 = s_jaw2 * k_0_0065;
     let t17 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t18 = t12 * c_jaw2 - t4 * s_jaw2;
-    let t19 = t6 * s_jaw2 + t13 * c_jaw2;
-    let t20 = t14 * c_jaw2 - t8 * s_jaw2;
+    let t18 = t13 * c_jaw2 - t5 * s_jaw2;
+    let t19 = t7 * s_jaw2 + t14 * c_jaw2;
+    let t20 = t15 * c_jaw2 - t9 * s_jaw2;
     ::nalgebra::Matrix4::new(
-        t4 * c_jaw2 + t12 * s_jaw2,
+        t5 * c_jaw2 + t13 * s_jaw2,
         t18,
-        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
-        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t16 + t12 * t17)
+        -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
+        t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
             + k_0_0065 * t18,
-        t13 * s_jaw2 - t6 * c_jaw2,
+        t14 * s_jaw2 - t7 * c_jaw2,
         t19,
-        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t17 - t6 * t16)
+        -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
             + k_0_0065 * t19 + k_0_516,
-        t8 * c_jaw2 + t14 * s_jaw2,
+        t9 * c_jaw2 + t15 * s_jaw2,
         t20,
-        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
-        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t16 + t14 * t17) + k_0_0065 * t20,
+        -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
+        t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
+            + k_0_0065 * t20,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -998,8 +1026,14 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1008,16 +1042,12 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1025,34 +1055,36 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
     let t19 = t5 - (t9 * t14 + t2 * t15);
     let t20 = t4 * t15 - t13 * t14 - t7;
-    let t21 = -t4;
-    let t22 = k_0_516 - t6;
-    let t23 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
-    let t24 = t8 * k_0_0065 + (t17 * t20 - t18 * t23);
-    let t25 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
-    let t26 = t12 * k_0_0065 + (t16 * t23 - t17 * t19);
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
+    let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t2, t0, t21],
-            [t2, t0, t21, -(t4 * t22 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t22)],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
             [
                 -t8,
                 t10,
                 -t12,
-                t7 * t10 - t12 * t22 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                t5 * t10 + t8 * t22 - t13 * k_0_0156,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
             ],
-            [-t16, -t17, -t18, t24, t25, t26],
+            [-t16, -t17, -t18, t26, t27, t28],
             [
                 -(t16 * k_0_5),
                 -(t17 * k_0_5),
                 -(t18 * k_0_5),
-                k_0_5 * t24,
-                k_0_5 * t25,
                 k_0_5 * t26,
+                k_0_5 * t27,
+                k_0_5 * t28,
             ],
         ]),
     )
@@ -1063,17 +1095,21 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
     let t0 = q_wrist_yaw + k_0_5 * q_jaw;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw2, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_jaw2, c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t1 = -s_wrist_pitch;
     let t2 = s_jaw2 * s_wrist_pitch;
     let t3 = c_jaw2 * s_wrist_pitch;
@@ -1082,7 +1118,6 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t7 = -t4;
     let t8 = -t5;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t9 = c_jaw2 * c_roll + t2 * s_roll;
     let t10 = t3 * s_roll - s_jaw2 * c_roll;
     let t11 = c_wrist_pitch * s_roll;
@@ -1093,7 +1128,6 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t16 = t6 * c_roll;
     let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
         - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t18 = t17 * c_pitch - t16 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1127,73 +1161,78 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let t0 = q_wrist_yaw + q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
         q_wrist_pitch,
-    );
-    let t14 = s_wrist_pitch * k_0_0156;
-    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-    let t22 = t5 - (t9 * t14 + t2 * t15);
-    let t23 = s_pitch * t15 - t11 * t14 - t6;
-    let t24 = t4 * t15 - t13 * t14 - t7;
-    let t25 = q_wrist_yaw + q_jaw * k_0_5;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t25);
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_wrist_pitch * k_0_0156;
+    let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
+    let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
+    let t23 = t6 - (t10 * t15 + t3 * t16);
+    let t24 = s_pitch * t16 - t12 * t15 - t7;
+    let t25 = t5 * t16 - t14 * t15 - t8;
     let t26 = s_jaw2 * k_0_0065;
     let t27 = k_0_0065 - c_jaw2 * k_0_0065;
-    let t28 = t17 * c_jaw2 - t8 * s_jaw2;
-    let t29 = t10 * s_jaw2 + t19 * c_jaw2;
-    let t30 = t21 * c_jaw2 - t12 * s_jaw2;
-    let t31 = -t16;
-    let t32 = -t18;
-    let t33 = -t20;
-    let t34 = -t4;
-    let t35 = k_0_516 - t6;
-    let t36 = t23 + k_0_516;
-    let t37 = t8 * k_0_0065 + (t18 * t24 - t20 * t36);
-    let t38 = t20 * t22 - t16 * t24 - t10 * k_0_0065;
-    let t39 = t12 * k_0_0065 + (t16 * t36 - t18 * t22);
+    let t28 = t18 * c_jaw2 - t9 * s_jaw2;
+    let t29 = t11 * s_jaw2 + t20 * c_jaw2;
+    let t30 = t22 * c_jaw2 - t13 * s_jaw2;
+    let t31 = -t17;
+    let t32 = -t19;
+    let t33 = -t21;
+    let t34 = s_yaw * k_0_516;
+    let t35 = c_yaw * k_0_516;
+    let t36 = -t5;
+    let t37 = k_0_516 - t7;
+    let t38 = t24 + k_0_516;
+    let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
+    let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
+    let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
     (
         ::nalgebra::Matrix4::new(
-            t8 * c_jaw2 + t17 * s_jaw2,
+            t9 * c_jaw2 + t18 * s_jaw2,
             t28,
             t31,
-            t22 + (t8 * t26 + t17 * t27) + k_0_0065 * t28,
-            t19 * s_jaw2 - t10 * c_jaw2,
+            t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
+            t20 * s_jaw2 - t11 * c_jaw2,
             t29,
             t32,
-            t23 + (t19 * t27 - t10 * t26) + k_0_0065 * t29 + k_0_516,
-            t12 * c_jaw2 + t21 * s_jaw2,
+            t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
+            t13 * c_jaw2 + t22 * s_jaw2,
             t30,
             t33,
-            t24 + (t12 * t26 + t21 * t27) + k_0_0065 * t30,
+            t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1202,32 +1241,25 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t34],
+                [-c_yaw, zero, -s_yaw, -t34, zero, t35],
+                [zero, zero, zero, t3, t1, t36],
+                [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
                 [
-                    t2,
-                    t0,
-                    t34,
-                    -(t4 * t35 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t35),
+                    -t9,
+                    t11,
+                    -t13,
+                    t8 * t11 - t13 * t37 - t10 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
+                    t6 * t11 + t9 * t37 - t14 * k_0_0156,
                 ],
+                [t31, t32, t33, t39, t40, t41],
                 [
-                    -t8,
-                    t10,
-                    -t12,
-                    t7 * t10 - t12 * t35 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
-                    t5 * t10 + t8 * t35 - t13 * k_0_0156,
-                ],
-                [t31, t32, t33, t37, t38, t39],
-                [
-                    -(t16 * k_0_5),
-                    -(t18 * k_0_5),
-                    -(t20 * k_0_5),
-                    k_0_5 * t37,
-                    k_0_5 * t38,
+                    -(t17 * k_0_5),
+                    -(t19 * k_0_5),
+                    -(t21 * k_0_5),
                     k_0_5 * t39,
+                    k_0_5 * t40,
+                    k_0_5 * t41,
                 ],
             ]),
         ),
@@ -1351,8 +1383,9 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -1422,9 +1455,10 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -1466,8 +1500,9 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = c_yaw * s_pitch;
     ::nalgebra::Matrix4::new(
@@ -1541,9 +1576,10 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = -c_yaw;
@@ -1589,8 +1625,9 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
     let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
     let t2 = -c_yaw;
@@ -1623,8 +1660,9 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1679,8 +1717,9 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1739,8 +1778,9 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
     let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
     let t2 = -c_yaw;
@@ -1773,8 +1813,9 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1829,8 +1870,9 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1889,8 +1931,9 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1981,9 +2024,10 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -2031,8 +2075,9 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -2120,9 +2165,10 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -2169,8 +2215,9 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -2201,8 +2248,9 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2249,8 +2297,9 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -2295,8 +2344,9 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -2328,8 +2378,9 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -2381,8 +2432,9 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = -t1;
@@ -2428,13 +2480,18 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         c_yaw * s_roll + t0 * c_roll,
         c_yaw * c_roll - t0 * s_roll,
@@ -2459,30 +2516,24 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * c_pitch;
-    let t3 = -t2;
-    let t4 = k_0_516 - s_pitch * q_insertion;
+    let t2 = -(c_yaw * c_pitch);
+    let t3 = s_yaw * k_0_516;
+    let t4 = c_yaw * k_0_516;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t1, t0, t3],
-            [
-                t1,
-                t0,
-                t3,
-                -(t2 * t4 + s_pitch * (t2 * q_insertion)),
-                zero,
-                -(s_pitch * (t1 * q_insertion) + t1 * t4),
-            ],
+            [-c_yaw, zero, -s_yaw, -t3, zero, t4],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -2498,9 +2549,13 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -2531,33 +2586,36 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = -t4;
-    let t9 = k_0_516 - t6;
+    let t5 = -t4;
+    let t6 = s_yaw * k_0_516;
+    let t7 = c_yaw * k_0_516;
     (
         ::nalgebra::Matrix4::new(
             c_yaw * s_roll + t1 * c_roll,
             c_yaw * c_roll - t1 * s_roll,
             t2,
-            t5 - t2 * k_0_015600000000000003,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
             c_pitch * c_roll,
             -(c_pitch * s_roll),
             t0,
-            s_pitch * k_0_015600000000000003 - t6 + k_0_516,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
             s_yaw * s_roll - t3 * c_roll,
             s_yaw * c_roll + t3 * s_roll,
-            t8,
-            t4 * k_0_015600000000000003 - t7,
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2566,9 +2624,9 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t8],
-                [t2, t0, t8, -(t4 * t9 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t9)],
+                [-c_yaw, zero, -s_yaw, -t6, zero, t7],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],

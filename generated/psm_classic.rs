@@ -8,9 +8,9 @@
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                     adds  muls  negs sincos
 //   fk_tool_tip                    33    60     3      5
-//   jacobian_space_tool_tip        26    49     9      4
+//   jacobian_space_tool_tip        25    49     9      4
 //   jacobian_body_tool_tip         21    48     9      4
-//   fk_jacobian_tool_tip           45    78    12      5
+//   fk_jacobian_tool_tip           44    78    12      5
 //   fk_yaw                          0     0     2      1
 //   jacobian_space_yaw              0     0     0      0
 //   jacobian_body_yaw               0     0     0      0
@@ -28,13 +28,13 @@
 //   jacobian_body_roll              1     7     2      2
 //   fk_jacobian_roll                7    20     9      3
 //   fk_wrist_pitch                 20    40     8      4
-//   jacobian_space_wrist_pitch     10    26     6      3
-//   jacobian_body_wrist_pitch      13    32     5      3
-//   fk_jacobian_wrist_pitch        26    49    12      4
+//   jacobian_space_wrist_pitch      9    26     6      3
+//   jacobian_body_wrist_pitch      12    31     5      3
+//   fk_jacobian_wrist_pitch        25    49    12      4
 //   fk_wrist_yaw                   33    60     9      5
-//   jacobian_space_wrist_yaw       26    49     9      4
-//   jacobian_body_wrist_yaw        28    56     9      4
-//   fk_jacobian_wrist_yaw          45    78    15      5
+//   jacobian_space_wrist_yaw       25    49     9      4
+//   jacobian_body_wrist_yaw        27    55     9      4
+//   fk_jacobian_wrist_yaw          44    78    15      5
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm_classic";
@@ -77,28 +77,31 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t10 = s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -135,8 +138,14 @@ pub fn jacobian_space_tool_tip<
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -145,16 +154,12 @@ pub fn jacobian_space_tool_tip<
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -175,7 +180,7 @@ pub fn jacobian_space_tool_tip<
                 t10,
                 -t12,
                 t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
                 t5 * t10 - t6 * t8 - t13 * k_0_0156,
             ],
             [
@@ -200,17 +205,20 @@ pub fn jacobian_body_tool_tip<
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_m0_0091: T = ::nalgebra::convert::<f64, T>(-0.0091);
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t0 = s_wrist_yaw * s_wrist_pitch;
     let t1 = c_wrist_yaw * s_wrist_pitch;
     let t2 = s_wrist_yaw * c_wrist_pitch;
     let t3 = c_wrist_yaw * c_wrist_pitch;
     let t4 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
     let t5 = -t2;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t6 = c_wrist_pitch * s_roll;
     let t7 = c_wrist_yaw * c_roll + t0 * s_roll;
     let t8 = s_wrist_yaw * c_roll - t1 * s_roll;
@@ -221,7 +229,6 @@ pub fn jacobian_body_tool_tip<
     let t13 = t4 * c_roll;
     let t14 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
         - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t15 = t14 * c_pitch - t13 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -258,8 +265,16 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -268,16 +283,12 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -289,7 +300,6 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -326,7 +336,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
                     t10,
                     -t12,
                     t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
                     t5 * t10 - t6 * t8 - t13 * k_0_0156,
                 ],
                 [
@@ -456,8 +466,9 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -525,9 +536,10 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -568,8 +580,9 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -599,8 +612,9 @@ pub fn jacobian_space_insertion<
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -643,9 +657,10 @@ pub fn fk_jacobian_insertion<
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * c_pitch;
@@ -689,13 +704,18 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         -(c_yaw * s_roll + t0 * c_roll),
         -(c_yaw * c_roll - t0 * s_roll),
@@ -723,8 +743,9 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let [q_yaw, q_pitch, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = -(c_yaw * c_pitch);
@@ -748,9 +769,13 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -779,14 +804,19 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t5 = -t4;
     (
         ::nalgebra::Matrix4::new(
@@ -827,19 +857,21 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * s_roll + t0 * c_roll;
     let t5 = c_pitch * c_roll;
     let t6 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t7 = s_wrist_pitch * k_0_0156;
     let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
@@ -873,34 +905,39 @@ pub fn jacobian_space_wrist_pitch<
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_pitch * s_roll;
-    let t10 = s_yaw * c_roll + t3 * s_roll;
-    let t11 = -t4;
+    let t5 = s_pitch * q_insertion;
+    let t6 = c_yaw * c_roll - t1 * s_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = s_yaw * c_roll + t3 * s_roll;
+    let t9 = -t4;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
             [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, t0, t11],
-            [t2, t0, t11, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t9],
+            [t2, t0, t9, zero, zero, zero],
             [
+                -t6,
+                t7,
                 -t8,
-                t9,
-                -t10,
-                t6 * t10 + t7 * t9 - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
-                t7 * t8 + t5 * t10 - c_pitch * c_roll * k_0_0156,
-                t5 * t9 - t6 * t8 - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
+                t5 * t8 + t4 * q_insertion * t7
+                    - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
+                t2 * q_insertion * t7 - t5 * t6
+                    - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
             ],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -914,7 +951,6 @@ pub fn jacobian_body_wrist_pitch<
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_3_469446951953614e_18: T = ::nalgebra::convert::<
         f64,
@@ -924,21 +960,23 @@ pub fn jacobian_body_wrist_pitch<
         f64,
         T,
     >(-0.000000000000000003469446951953614);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
     let t0 = -s_wrist_pitch;
     let t1 = k_3_469446951953614e_18 * s_wrist_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t2 = s_wrist_pitch * s_roll;
     let t3 = c_wrist_pitch * s_roll;
     let t4 = s_wrist_pitch * c_roll;
     let t5 = c_wrist_pitch * c_roll;
     let t6 = t1 * s_roll;
     let t7 = t1 * c_roll;
-    let t8 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_015600000000000003 * c_wrist_pitch
-        - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t8 = k_0_0156 + k_3_469446951953614e_18 * c_wrist_pitch - q_insertion;
     let t9 = t8 * c_pitch - t7 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -975,8 +1013,14 @@ pub fn fk_jacobian_wrist_pitch<
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -985,16 +1029,12 @@ pub fn fk_jacobian_wrist_pitch<
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
@@ -1033,7 +1073,7 @@ pub fn fk_jacobian_wrist_pitch<
                     t10,
                     t20,
                     t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
                     t5 * t10 - t6 * t8 - t13 * k_0_0156,
                 ],
                 [zero, zero, zero, zero, zero, zero],
@@ -1050,28 +1090,31 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t4 = c_yaw * c_roll - t0 * s_roll;
     let t5 = c_yaw * s_roll + t0 * c_roll;
     let t6 = c_pitch * s_roll;
     let t7 = c_pitch * c_roll;
     let t8 = s_yaw * c_roll + t2 * s_roll;
     let t9 = s_yaw * s_roll - t2 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t10 = s_wrist_pitch * k_0_0156;
     let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
     let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
     let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t15 = s_wrist_yaw * k_0_0065;
     let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
@@ -1109,8 +1152,14 @@ pub fn jacobian_space_wrist_yaw<
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1119,16 +1168,12 @@ pub fn jacobian_space_wrist_yaw<
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1149,7 +1194,7 @@ pub fn jacobian_space_wrist_yaw<
                 t10,
                 -t12,
                 t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
                 t5 * t10 - t6 * t8 - t13 * k_0_0156,
             ],
             [
@@ -1171,26 +1216,28 @@ pub fn jacobian_body_wrist_yaw<
     let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_2_6020852139652106e_18: T = ::nalgebra::convert::<
         f64,
         T,
     >(0.0000000000000000026020852139652106);
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let t0 = k_2_6020852139652106e_18 * s_wrist_yaw;
-    let t1 = k_0_0065 - k_0_0065 * c_wrist_yaw + k_0_006500000000000002 * c_wrist_yaw;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
         q_wrist_pitch,
-    );
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t0 = k_2_6020852139652106e_18 * s_wrist_yaw;
+    let t1 = k_0_0065 + k_2_6020852139652106e_18 * c_wrist_yaw;
     let t2 = -s_wrist_pitch;
     let t3 = s_wrist_yaw * s_wrist_pitch;
     let t4 = c_wrist_yaw * s_wrist_pitch;
     let t5 = s_wrist_yaw * c_wrist_pitch;
     let t6 = c_wrist_yaw * c_wrist_pitch;
     let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_wrist_yaw * c_roll + t3 * s_roll;
     let t9 = s_wrist_yaw * c_roll - t4 * s_roll;
     let t10 = c_wrist_pitch * s_roll;
@@ -1200,7 +1247,6 @@ pub fn jacobian_body_wrist_yaw<
     let t14 = t7 * s_roll - t0 * c_roll;
     let t15 = t0 * s_roll + t7 * c_roll;
     let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t17 = t16 * c_pitch - t15 * s_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1245,8 +1291,16 @@ pub fn fk_jacobian_wrist_yaw<
     let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
     let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1255,16 +1309,12 @@ pub fn fk_jacobian_wrist_yaw<
     let t5 = t2 * q_insertion;
     let t6 = s_pitch * q_insertion;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t8 = c_yaw * c_roll - t1 * s_roll;
     let t9 = c_yaw * s_roll + t1 * c_roll;
     let t10 = c_pitch * s_roll;
     let t11 = c_pitch * c_roll;
     let t12 = s_yaw * c_roll + t3 * s_roll;
     let t13 = s_yaw * s_roll - t3 * c_roll;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t14 = s_wrist_pitch * k_0_0156;
     let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
     let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
@@ -1276,7 +1326,6 @@ pub fn fk_jacobian_wrist_yaw<
     let t22 = t5 - (t9 * t14 + t2 * t15);
     let t23 = s_pitch * t15 - t11 * t14 - t6;
     let t24 = t4 * t15 - t13 * t14 - t7;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t25 = s_wrist_yaw * k_0_0065;
     let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
     let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
@@ -1316,7 +1365,7 @@ pub fn fk_jacobian_wrist_yaw<
                     t10,
                     -t12,
                     t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                    t7 * t8 + t5 * t12 - t11 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
                     t5 * t10 - t6 * t8 - t13 * k_0_0156,
                 ],
                 [

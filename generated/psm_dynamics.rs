@@ -44,21 +44,21 @@
 //   jacobian_body_l_31               1     2     3      1
 //   fk_jacobian_l_31                 3    10     6      2
 //   fk_l_4                           8    20     3      3
-//   jacobian_space_l_4               3    11     7      2
+//   jacobian_space_l_4               0     6     7      2
 //   jacobian_body_l_4                1     7     6      2
-//   fk_jacobian_l_4                 11    26     8      3
+//   fk_jacobian_l_4                  8    24     8      3
 //   fk_l_5                          21    41     8      4
-//   jacobian_space_l_5              13    38     9      3
+//   jacobian_space_l_5              10    36     9      3
 //   jacobian_body_l_5                3    17     5      3
-//   fk_jacobian_l_5                 30    62    17      4
+//   fk_jacobian_l_5                 27    60    17      4
 //   fk_jaw1                         35    63     4      5
-//   jacobian_space_jaw1             36    74    10      4
-//   jacobian_body_jaw1              21    52    13      4
-//   fk_jacobian_jaw1                57   105    14      5
+//   jacobian_space_jaw1             33    72    10      4
+//   jacobian_body_jaw1              20    51    13      4
+//   fk_jacobian_jaw1                54   103    14      5
 //   fk_jaw2                         35    63     4      5
-//   jacobian_space_jaw2             36    74    10      4
-//   jacobian_body_jaw2              21    52    13      4
-//   fk_jacobian_jaw2                57   105    14      5
+//   jacobian_space_jaw2             33    72    10      4
+//   jacobian_body_jaw2              20    51    13      4
+//   fk_jacobian_jaw2                54   103    14      5
 //   fk_rotor_6                       0     0     1      1
 //   jacobian_space_rotor_6           0     0     0      0
 //   jacobian_body_rotor_6            0     0     0      0
@@ -233,8 +233,9 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     ::nalgebra::Matrix4::new(
         -(s_yaw * s_pitch),
         -(s_yaw * c_pitch),
@@ -304,9 +305,10 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = -c_yaw;
     (
         ::nalgebra::Matrix4::new(
@@ -348,8 +350,9 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = c_yaw * s_pitch;
     ::nalgebra::Matrix4::new(
@@ -423,9 +426,10 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = -c_yaw;
@@ -471,8 +475,9 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
     let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
     let t2 = -c_yaw;
@@ -505,8 +510,9 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -561,8 +567,9 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -621,8 +628,9 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
     let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
     let t2 = -c_yaw;
@@ -655,8 +663,9 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -711,8 +720,9 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -771,8 +781,9 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -863,9 +874,10 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -913,8 +925,9 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1002,9 +1015,10 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_yaw;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -1051,8 +1065,9 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * c_pitch;
     let t1 = c_yaw * c_pitch;
     ::nalgebra::Matrix4::new(
@@ -1083,8 +1098,9 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1131,8 +1147,9 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * c_pitch;
@@ -1177,8 +1194,9 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1210,8 +1228,9 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
@@ -1263,8 +1282,9 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = -t1;
@@ -1310,13 +1330,18 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
     let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     ::nalgebra::Matrix4::new(
         c_yaw * s_roll + t0 * c_roll,
         c_yaw * c_roll - t0 * s_roll,
@@ -1341,30 +1366,24 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * c_pitch;
-    let t3 = -t2;
-    let t4 = k_0_516 - s_pitch * q_insertion;
+    let t2 = -(c_yaw * c_pitch);
+    let t3 = s_yaw * k_0_516;
+    let t4 = c_yaw * k_0_516;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t1, t0, t3],
-            [
-                t1,
-                t0,
-                t3,
-                -(t2 * t4 + s_pitch * (t2 * q_insertion)),
-                zero,
-                -(s_pitch * (t1 * q_insertion) + t1 * t4),
-            ],
+            [-c_yaw, zero, -s_yaw, -t3, zero, t4],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
             [zero, zero, zero, zero, zero, zero],
@@ -1380,9 +1399,13 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
     let t0 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t1 = t0 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1413,33 +1436,36 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = -t4;
-    let t9 = k_0_516 - t6;
+    let t5 = -t4;
+    let t6 = s_yaw * k_0_516;
+    let t7 = c_yaw * k_0_516;
     (
         ::nalgebra::Matrix4::new(
             c_yaw * s_roll + t1 * c_roll,
             c_yaw * c_roll - t1 * s_roll,
             t2,
-            t5 - t2 * k_0_015600000000000003,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
             c_pitch * c_roll,
             -(c_pitch * s_roll),
             t0,
-            s_pitch * k_0_015600000000000003 - t6 + k_0_516,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
             s_yaw * s_roll - t3 * c_roll,
             s_yaw * c_roll + t3 * s_roll,
-            t8,
-            t4 * k_0_015600000000000003 - t7,
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1448,9 +1474,9 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t8],
-                [t2, t0, t8, -(t4 * t9 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t9)],
+                [-c_yaw, zero, -s_yaw, -t6, zero, t7],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -1467,37 +1493,41 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t4 = c_yaw * s_roll + t0 * c_roll;
-    let t5 = c_pitch * c_roll;
-    let t6 = s_yaw * s_roll - t2 * c_roll;
-    let t7 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t7);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * s_roll + t1 * c_roll;
+    let t6 = c_pitch * c_roll;
+    let t7 = s_yaw * s_roll - t3 * c_roll;
     let t8 = s_l_5 * k_0_015600000000000003;
     let t9 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t10 = t4 * s_l_5 - t1 * c_l_5;
-    let t11 = t5 * s_l_5 + s_pitch * c_l_5;
-    let t12 = t6 * s_l_5 + t3 * c_l_5;
+    let t10 = t5 * s_l_5 - t2 * c_l_5;
+    let t11 = t6 * s_l_5 + s_pitch * c_l_5;
+    let t12 = t7 * s_l_5 + t4 * c_l_5;
     ::nalgebra::Matrix4::new(
         -t10,
-        -(t4 * c_l_5 + t1 * s_l_5),
-        -(c_yaw * c_roll - t0 * s_roll),
-        t1 * q_insertion - (t4 * t8 + t1 * t9) + k_0_015600000000000003 * t10,
+        -(t5 * c_l_5 + t2 * s_l_5),
+        -(c_yaw * c_roll - t1 * s_roll),
+        t2 * q_insertion - (t5 * t8 + t2 * t9) + k_0_015600000000000003 * t10,
         -t11,
-        -(t5 * c_l_5 - s_pitch * s_l_5),
+        -(t6 * c_l_5 - s_pitch * s_l_5),
         c_pitch * s_roll,
-        s_pitch * t9 - t5 * t8 - s_pitch * q_insertion + k_0_015600000000000003 * t11
+        s_pitch * t9 - t6 * t8 - s_pitch * q_insertion + k_0_015600000000000003 * t11
             + k_0_516,
         -t12,
-        -(t6 * c_l_5 - t3 * s_l_5),
-        -(s_yaw * c_roll + t2 * s_roll),
-        t3 * t9 - t6 * t8 - t3 * q_insertion + k_0_015600000000000003 * t12,
+        -(t7 * c_l_5 - t4 * s_l_5),
+        -(s_yaw * c_roll + t3 * s_roll),
+        t4 * t9 - t7 * t8 - t4 * q_insertion + k_0_015600000000000003 * t12,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1515,38 +1545,44 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
     let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t7 = c_yaw * c_roll - t1 * s_roll;
-    let t8 = c_pitch * s_roll;
-    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = s_yaw * c_roll + t3 * s_roll;
+    let t8 = s_yaw * k_0_516;
+    let t9 = c_yaw * k_0_516;
     let t10 = -t4;
     let t11 = k_0_516 - s_pitch * q_insertion;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
             [zero, zero, zero, t2, t0, t10],
-            [t2, t0, t10, -(t4 * t11 + s_pitch * t6), zero, -(s_pitch * t5 + t2 * t11)],
+            [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
             [
+                -(t5 * k_1_0186),
+                t6 * k_1_0186,
                 -(t7 * k_1_0186),
-                t8 * k_1_0186,
-                -(t9 * k_1_0186),
                 k_1_0186
-                    * (t6 * t8 - t9 * t11
+                    * (t4 * q_insertion * t6 - t7 * t11
                         - (c_yaw * s_roll + t1 * c_roll) * k_0_015600000000000003),
                 k_1_0186
-                    * (t6 * t7 + t5 * t9 - c_pitch * c_roll * k_0_015600000000000003),
+                    * (c_roll * (c_pitch * q_insertion)
+                        - c_pitch * c_roll * k_0_015600000000000003),
                 k_1_0186
-                    * (t5 * t8 + t7 * t11
+                    * (t2 * q_insertion * t6 + t5 * t11
                         - (s_yaw * s_roll - t3 * c_roll) * k_0_015600000000000003),
             ],
             [zero, zero, zero, zero, zero, zero],
@@ -1560,19 +1596,24 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let t0 = k_1_0186 * q_motor_5;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_5, s_roll, s_pitch, _] = sines;
+    let [c_l_5, c_roll, c_pitch, _] = cosines;
     let t1 = -s_l_5;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t2 = s_l_5 * s_roll;
     let t3 = c_l_5 * s_roll;
     let t4 = s_l_5 * c_roll;
     let t5 = c_l_5 * c_roll;
     let t6 = k_0_015600000000000003 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t7 = t6 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1599,51 +1640,57 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t17 = t9 * s_l_5 - t2 * c_l_5;
-    let t18 = t11 * s_l_5 + s_pitch * c_l_5;
-    let t19 = t13 * s_l_5 + t4 * c_l_5;
-    let t20 = -t4;
-    let t21 = k_0_516 - t6;
+    let t17 = t10 * s_l_5 - t3 * c_l_5;
+    let t18 = t12 * s_l_5 + s_pitch * c_l_5;
+    let t19 = t14 * s_l_5 + t5 * c_l_5;
+    let t20 = s_yaw * k_0_516;
+    let t21 = c_yaw * k_0_516;
+    let t22 = -t5;
+    let t23 = k_0_516 - t7;
     (
         ::nalgebra::Matrix4::new(
             -t17,
-            -(t9 * c_l_5 + t2 * s_l_5),
-            -t8,
-            t5 - (t9 * t15 + t2 * t16) + k_0_015600000000000003 * t17,
+            -(t10 * c_l_5 + t3 * s_l_5),
+            -t9,
+            t6 - (t10 * t15 + t3 * t16) + k_0_015600000000000003 * t17,
             -t18,
-            -(t11 * c_l_5 - s_pitch * s_l_5),
-            t10,
-            s_pitch * t16 - t11 * t15 - t6 + k_0_015600000000000003 * t18 + k_0_516,
+            -(t12 * c_l_5 - s_pitch * s_l_5),
+            t11,
+            s_pitch * t16 - t12 * t15 - t7 + k_0_015600000000000003 * t18 + k_0_516,
             -t19,
-            -(t13 * c_l_5 - t4 * s_l_5),
-            -t12,
-            t4 * t16 - t13 * t15 - t7 + k_0_015600000000000003 * t19,
+            -(t14 * c_l_5 - t5 * s_l_5),
+            -t13,
+            t5 * t16 - t14 * t15 - t8 + k_0_015600000000000003 * t19,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1652,23 +1699,18 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t20],
+                [-c_yaw, zero, -s_yaw, -t20, zero, t21],
+                [zero, zero, zero, t3, t1, t22],
+                [t3, t1, t22, -(c_pitch * t21), zero, -(c_pitch * t20)],
                 [
-                    t2,
-                    t0,
-                    t20,
-                    -(t4 * t21 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t21),
-                ],
-                [
-                    -(t8 * k_1_0186),
-                    t10 * k_1_0186,
-                    -(t12 * k_1_0186),
-                    k_1_0186 * (t7 * t10 - t12 * t21 - t9 * k_0_015600000000000003),
-                    k_1_0186 * (t7 * t8 + t5 * t12 - t11 * k_0_015600000000000003),
-                    k_1_0186 * (t5 * t10 + t8 * t21 - t13 * k_0_015600000000000003),
+                    -(t9 * k_1_0186),
+                    t11 * k_1_0186,
+                    -(t13 * k_1_0186),
+                    k_1_0186 * (t8 * t11 - t13 * t23 - t10 * k_0_015600000000000003),
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t12 * k_0_015600000000000003),
+                    k_1_0186 * (t6 * t11 + t9 * t23 - t14 * k_0_015600000000000003),
                 ],
                 [zero, zero, zero, zero, zero, zero],
                 [zero, zero, zero, zero, zero, zero],
@@ -1683,53 +1725,58 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t4 = c_yaw * c_roll - t0 * s_roll;
-    let t5 = c_yaw * s_roll + t0 * c_roll;
-    let t6 = c_pitch * s_roll;
-    let t7 = c_pitch * c_roll;
-    let t8 = s_yaw * c_roll + t2 * s_roll;
-    let t9 = s_yaw * s_roll - t2 * c_roll;
-    let t10 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t10);
-    let t11 = s_l_5 * k_0_015600000000000003;
-    let t12 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t13 = t5 * s_l_5 - t1 * c_l_5;
-    let t14 = t7 * s_l_5 + s_pitch * c_l_5;
-    let t15 = t9 * s_l_5 + t3 * c_l_5;
-    let t16 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t16);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = c_yaw * c_roll - t2 * s_roll;
+    let t7 = c_yaw * s_roll + t2 * c_roll;
+    let t8 = c_pitch * s_roll;
+    let t9 = c_pitch * c_roll;
+    let t10 = s_yaw * c_roll + t4 * s_roll;
+    let t11 = s_yaw * s_roll - t4 * c_roll;
+    let t12 = s_l_5 * k_0_015600000000000003;
+    let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t14 = t7 * s_l_5 - t3 * c_l_5;
+    let t15 = t9 * s_l_5 + s_pitch * c_l_5;
+    let t16 = t11 * s_l_5 + t5 * c_l_5;
     let t17 = s_jaw1 * k_0_006500000000000002;
     let t18 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
-    let t19 = t4 * s_jaw1 + t13 * c_jaw1;
-    let t20 = t14 * c_jaw1 - t6 * s_jaw1;
-    let t21 = t8 * s_jaw1 + t15 * c_jaw1;
+    let t19 = t6 * s_jaw1 + t14 * c_jaw1;
+    let t20 = t15 * c_jaw1 - t8 * s_jaw1;
+    let t21 = t10 * s_jaw1 + t16 * c_jaw1;
     ::nalgebra::Matrix4::new(
-        t4 * c_jaw1 - t13 * s_jaw1,
+        t6 * c_jaw1 - t14 * s_jaw1,
         t19,
-        -(t5 * c_l_5 + t1 * s_l_5),
-        t1 * q_insertion - (t5 * t11 + t1 * t12) + (t13 * t18 - t4 * t17)
+        -(t7 * c_l_5 + t3 * s_l_5),
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
             + k_0_006500000000000002 * t19,
-        -(t6 * c_jaw1 + t14 * s_jaw1),
+        -(t8 * c_jaw1 + t15 * s_jaw1),
         t20,
-        -(t7 * c_l_5 - s_pitch * s_l_5),
-        s_pitch * t12 - t7 * t11 - s_pitch * q_insertion + (t6 * t17 + t14 * t18)
+        -(t9 * c_l_5 - s_pitch * s_l_5),
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
             + k_0_006500000000000002 * t20 + k_0_516,
-        t8 * c_jaw1 - t15 * s_jaw1,
+        t10 * c_jaw1 - t16 * s_jaw1,
         t21,
-        -(t9 * c_l_5 - t3 * s_l_5),
-        t3 * t12 - t9 * t11 - t3 * q_insertion + (t15 * t18 - t8 * t17)
+        -(t11 * c_l_5 - t5 * s_l_5),
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
             + k_0_006500000000000002 * t21,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1743,70 +1790,77 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t17 = t9 * c_l_5 + t2 * s_l_5;
-    let t18 = t11 * c_l_5 - s_pitch * s_l_5;
-    let t19 = t13 * c_l_5 - t4 * s_l_5;
-    let t20 = t5 - (t9 * t15 + t2 * t16);
-    let t21 = t4 * t16 - t13 * t15 - t7;
-    let t22 = -t4;
-    let t23 = k_0_516 - t6;
-    let t24 = s_pitch * t16 - t11 * t15 - t6 + k_0_516;
-    let t25 = t8 * k_0_006500000000000002 + (t18 * t21 - t19 * t24);
-    let t26 = t19 * t20 - t17 * t21 - t10 * k_0_006500000000000002;
-    let t27 = t12 * k_0_006500000000000002 + (t17 * t24 - t18 * t20);
+    let t17 = t10 * c_l_5 + t3 * s_l_5;
+    let t18 = t12 * c_l_5 - s_pitch * s_l_5;
+    let t19 = t14 * c_l_5 - t5 * s_l_5;
+    let t20 = t6 - (t10 * t15 + t3 * t16);
+    let t21 = t5 * t16 - t14 * t15 - t8;
+    let t22 = s_yaw * k_0_516;
+    let t23 = c_yaw * k_0_516;
+    let t24 = -t5;
+    let t25 = k_0_516 - t7;
+    let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
+    let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
+    let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
+    let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t2, t0, t22],
-            [t2, t0, t22, -(t4 * t23 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t23)],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
             [
-                t17 * k_0_8306 - t8 * k_1_0186,
-                t10 * k_1_0186 + t18 * k_0_8306,
-                t19 * k_0_8306 - t12 * k_1_0186,
-                k_1_0186 * (t7 * t10 - t12 * t23 - t9 * k_0_015600000000000003)
-                    - k_0_8306 * t25,
-                k_1_0186 * (t7 * t8 + t5 * t12 - t11 * k_0_015600000000000003)
-                    - k_0_8306 * t26,
-                k_1_0186 * (t5 * t10 + t8 * t23 - t13 * k_0_015600000000000003)
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
                     - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
             ],
             [
                 -(t17 * k_1_2178),
                 -(t18 * k_1_2178),
                 -(t19 * k_1_2178),
-                k_1_2178 * t25,
-                k_1_2178 * t26,
                 k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
             ],
             [zero, zero, zero, zero, zero, zero],
         ]),
@@ -1818,19 +1872,24 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t1);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw1, s_l_5, s_roll, s_pitch] = sines;
+    let [c_jaw1, c_l_5, c_roll, c_pitch] = cosines;
     let t2 = -s_l_5;
     let t3 = s_jaw1 * s_l_5;
     let t4 = c_jaw1 * s_l_5;
@@ -1838,7 +1897,6 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t6 = c_jaw1 * c_l_5;
     let t7 = k_0_0091 * s_l_5;
     let t8 = -t6;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t9 = c_jaw1 * c_roll - t3 * s_roll;
     let t10 = s_jaw1 * c_roll + t4 * s_roll;
     let t11 = c_l_5 * s_roll;
@@ -1847,9 +1905,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t14 = c_l_5 * c_roll;
     let t15 = t7 * s_roll;
     let t16 = t7 * c_roll;
-    let t17 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5
-        + k_0_006500000000000002 * c_l_5 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
     let t18 = t16 * s_pitch + t17 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -1890,71 +1946,78 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let t2 = -s_pitch;
+    let t3 = s_yaw * s_pitch;
+    let t4 = s_yaw * c_pitch;
+    let t5 = c_yaw * s_pitch;
+    let t6 = c_yaw * c_pitch;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
-    let t15 = s_l_5 * k_0_015600000000000003;
-    let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t17 = t9 * c_l_5 + t2 * s_l_5;
-    let t18 = t9 * s_l_5 - t2 * c_l_5;
-    let t19 = t11 * c_l_5 - s_pitch * s_l_5;
-    let t20 = t11 * s_l_5 + s_pitch * c_l_5;
-    let t21 = t13 * c_l_5 - t4 * s_l_5;
-    let t22 = t13 * s_l_5 + t4 * c_l_5;
-    let t23 = t5 - (t9 * t15 + t2 * t16);
-    let t24 = s_pitch * t16 - t11 * t15 - t6;
-    let t25 = t4 * t16 - t13 * t15 - t7;
-    let t26 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (s_jaw1, c_jaw1) = ::poekin_math::SinCos::sin_cos_fast(t26);
+    let t8 = s_pitch * q_insertion;
+    let t9 = t6 * q_insertion;
+    let t10 = c_yaw * c_roll - t3 * s_roll;
+    let t11 = c_yaw * s_roll + t3 * c_roll;
+    let t12 = c_pitch * s_roll;
+    let t13 = c_pitch * c_roll;
+    let t14 = s_yaw * c_roll + t5 * s_roll;
+    let t15 = s_yaw * s_roll - t5 * c_roll;
+    let t16 = s_l_5 * k_0_015600000000000003;
+    let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t18 = t11 * c_l_5 + t4 * s_l_5;
+    let t19 = t11 * s_l_5 - t4 * c_l_5;
+    let t20 = t13 * c_l_5 - s_pitch * s_l_5;
+    let t21 = t13 * s_l_5 + s_pitch * c_l_5;
+    let t22 = t15 * c_l_5 - t6 * s_l_5;
+    let t23 = t15 * s_l_5 + t6 * c_l_5;
+    let t24 = t7 - (t11 * t16 + t4 * t17);
+    let t25 = s_pitch * t17 - t13 * t16 - t8;
+    let t26 = t6 * t17 - t15 * t16 - t9;
     let t27 = s_jaw1 * k_0_006500000000000002;
     let t28 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
-    let t29 = t8 * s_jaw1 + t18 * c_jaw1;
-    let t30 = t20 * c_jaw1 - t10 * s_jaw1;
-    let t31 = t12 * s_jaw1 + t22 * c_jaw1;
-    let t32 = -t4;
-    let t33 = k_0_516 - t6;
-    let t34 = t24 + k_0_516;
-    let t35 = t8 * k_0_006500000000000002 + (t19 * t25 - t21 * t34);
-    let t36 = t21 * t23 - t17 * t25 - t10 * k_0_006500000000000002;
-    let t37 = t12 * k_0_006500000000000002 + (t17 * t34 - t19 * t23);
+    let t29 = t10 * s_jaw1 + t19 * c_jaw1;
+    let t30 = t21 * c_jaw1 - t12 * s_jaw1;
+    let t31 = t14 * s_jaw1 + t23 * c_jaw1;
+    let t32 = s_yaw * k_0_516;
+    let t33 = c_yaw * k_0_516;
+    let t34 = -t6;
+    let t35 = k_0_516 - t8;
+    let t36 = t25 + k_0_516;
+    let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
+    let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
+    let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
     (
         ::nalgebra::Matrix4::new(
-            t8 * c_jaw1 - t18 * s_jaw1,
+            t10 * c_jaw1 - t19 * s_jaw1,
             t29,
-            -t17,
-            t23 + (t18 * t28 - t8 * t27) + k_0_006500000000000002 * t29,
-            -(t10 * c_jaw1 + t20 * s_jaw1),
+            -t18,
+            t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
+            -(t12 * c_jaw1 + t21 * s_jaw1),
             t30,
-            -t19,
-            t24 + (t10 * t27 + t20 * t28) + k_0_006500000000000002 * t30 + k_0_516,
-            t12 * c_jaw1 - t22 * s_jaw1,
+            -t20,
+            t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30 + k_0_516,
+            t14 * c_jaw1 - t23 * s_jaw1,
             t31,
-            -t21,
-            t25 + (t22 * t28 - t12 * t27) + k_0_006500000000000002 * t31,
+            -t22,
+            t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -1963,34 +2026,28 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t32],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
                 [
-                    t2,
-                    t0,
-                    t32,
-                    -(t4 * t33 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t33),
-                ],
-                [
-                    t17 * k_0_8306 - t8 * k_1_0186,
-                    t10 * k_1_0186 + t19 * k_0_8306,
-                    t21 * k_0_8306 - t12 * k_1_0186,
-                    k_1_0186 * (t7 * t10 - t12 * t33 - t9 * k_0_015600000000000003)
-                        - k_0_8306 * t35,
-                    k_1_0186 * (t7 * t8 + t5 * t12 - t11 * k_0_015600000000000003)
-                        - k_0_8306 * t36,
-                    k_1_0186 * (t5 * t10 + t8 * t33 - t13 * k_0_015600000000000003)
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
                         - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
                 ],
                 [
-                    -(t17 * k_1_2178),
-                    -(t19 * k_1_2178),
-                    -(t21 * k_1_2178),
-                    k_1_2178 * t35,
-                    k_1_2178 * t36,
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
                     k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
                 ],
                 [zero, zero, zero, zero, zero, zero],
             ]),
@@ -2004,53 +2061,58 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 ) -> ::nalgebra::Matrix4<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = s_yaw * s_pitch;
-    let t1 = s_yaw * c_pitch;
-    let t2 = c_yaw * s_pitch;
-    let t3 = c_yaw * c_pitch;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t4 = c_yaw * c_roll - t0 * s_roll;
-    let t5 = c_yaw * s_roll + t0 * c_roll;
-    let t6 = c_pitch * s_roll;
-    let t7 = c_pitch * c_roll;
-    let t8 = s_yaw * c_roll + t2 * s_roll;
-    let t9 = s_yaw * s_roll - t2 * c_roll;
-    let t10 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t10);
-    let t11 = s_l_5 * k_0_015600000000000003;
-    let t12 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t13 = t5 * s_l_5 - t1 * c_l_5;
-    let t14 = t7 * s_l_5 + s_pitch * c_l_5;
-    let t15 = t9 * s_l_5 + t3 * c_l_5;
-    let t16 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t16);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = c_yaw * c_roll - t2 * s_roll;
+    let t7 = c_yaw * s_roll + t2 * c_roll;
+    let t8 = c_pitch * s_roll;
+    let t9 = c_pitch * c_roll;
+    let t10 = s_yaw * c_roll + t4 * s_roll;
+    let t11 = s_yaw * s_roll - t4 * c_roll;
+    let t12 = s_l_5 * k_0_015600000000000003;
+    let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t14 = t7 * s_l_5 - t3 * c_l_5;
+    let t15 = t9 * s_l_5 + s_pitch * c_l_5;
+    let t16 = t11 * s_l_5 + t5 * c_l_5;
     let t17 = s_jaw2 * k_0_006500000000000002;
     let t18 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
-    let t19 = t4 * s_jaw2 + t13 * c_jaw2;
-    let t20 = t14 * c_jaw2 - t6 * s_jaw2;
-    let t21 = t8 * s_jaw2 + t15 * c_jaw2;
+    let t19 = t6 * s_jaw2 + t14 * c_jaw2;
+    let t20 = t15 * c_jaw2 - t8 * s_jaw2;
+    let t21 = t10 * s_jaw2 + t16 * c_jaw2;
     ::nalgebra::Matrix4::new(
-        t4 * c_jaw2 - t13 * s_jaw2,
+        t6 * c_jaw2 - t14 * s_jaw2,
         t19,
-        -(t5 * c_l_5 + t1 * s_l_5),
-        t1 * q_insertion - (t5 * t11 + t1 * t12) + (t13 * t18 - t4 * t17)
+        -(t7 * c_l_5 + t3 * s_l_5),
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
             + k_0_006500000000000002 * t19,
-        -(t6 * c_jaw2 + t14 * s_jaw2),
+        -(t8 * c_jaw2 + t15 * s_jaw2),
         t20,
-        -(t7 * c_l_5 - s_pitch * s_l_5),
-        s_pitch * t12 - t7 * t11 - s_pitch * q_insertion + (t6 * t17 + t14 * t18)
+        -(t9 * c_l_5 - s_pitch * s_l_5),
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
             + k_0_006500000000000002 * t20 + k_0_516,
-        t8 * c_jaw2 - t15 * s_jaw2,
+        t10 * c_jaw2 - t16 * s_jaw2,
         t21,
-        -(t9 * c_l_5 - t3 * s_l_5),
-        t3 * t12 - t9 * t11 - t3 * q_insertion + (t15 * t18 - t8 * t17)
+        -(t11 * c_l_5 - t5 * s_l_5),
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
             + k_0_006500000000000002 * t21,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -2064,71 +2126,78 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     q: &[T; N],
 ) -> Jacobian<T> {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
-    let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
     let t15 = s_l_5 * k_0_015600000000000003;
     let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t17 = t9 * c_l_5 + t2 * s_l_5;
-    let t18 = t11 * c_l_5 - s_pitch * s_l_5;
-    let t19 = t13 * c_l_5 - t4 * s_l_5;
-    let t20 = t5 - (t9 * t15 + t2 * t16);
-    let t21 = t4 * t16 - t13 * t15 - t7;
-    let t22 = -t4;
-    let t23 = k_0_516 - t6;
-    let t24 = s_pitch * t16 - t11 * t15 - t6 + k_0_516;
-    let t25 = t8 * k_0_006500000000000002 + (t18 * t21 - t19 * t24);
-    let t26 = t19 * t20 - t17 * t21 - t10 * k_0_006500000000000002;
-    let t27 = t12 * k_0_006500000000000002 + (t17 * t24 - t18 * t20);
+    let t17 = t10 * c_l_5 + t3 * s_l_5;
+    let t18 = t12 * c_l_5 - s_pitch * s_l_5;
+    let t19 = t14 * c_l_5 - t5 * s_l_5;
+    let t20 = t6 - (t10 * t15 + t3 * t16);
+    let t21 = t5 * t16 - t14 * t15 - t8;
+    let t22 = s_yaw * k_0_516;
+    let t23 = c_yaw * k_0_516;
+    let t24 = -t5;
+    let t25 = k_0_516 - t7;
+    let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
+    let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
+    let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
+    let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, t2, t0, t22],
-            [t2, t0, t22, -(t4 * t23 + s_pitch * t7), zero, -(s_pitch * t5 + t2 * t23)],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
             [
-                t17 * k_0_8306 - t8 * k_1_0186,
-                t10 * k_1_0186 + t18 * k_0_8306,
-                t19 * k_0_8306 - t12 * k_1_0186,
-                k_1_0186 * (t7 * t10 - t12 * t23 - t9 * k_0_015600000000000003)
-                    - k_0_8306 * t25,
-                k_1_0186 * (t7 * t8 + t5 * t12 - t11 * k_0_015600000000000003)
-                    - k_0_8306 * t26,
-                k_1_0186 * (t5 * t10 + t8 * t23 - t13 * k_0_015600000000000003)
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
                     - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
             ],
             [zero, zero, zero, zero, zero, zero],
             [
                 -(t17 * k_1_2178),
                 -(t18 * k_1_2178),
                 -(t19 * k_1_2178),
-                k_1_2178 * t25,
-                k_1_2178 * t26,
                 k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
             ],
         ]),
     )
@@ -2139,19 +2208,24 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     q: &[T; N],
 ) -> Jacobian<T> {
     let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t0);
     let t1 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t1);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw2, s_l_5, s_roll, s_pitch] = sines;
+    let [c_jaw2, c_l_5, c_roll, c_pitch] = cosines;
     let t2 = -s_l_5;
     let t3 = s_jaw2 * s_l_5;
     let t4 = c_jaw2 * s_l_5;
@@ -2159,7 +2233,6 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t6 = c_jaw2 * c_l_5;
     let t7 = k_0_0091 * s_l_5;
     let t8 = -t6;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t9 = c_jaw2 * c_roll - t3 * s_roll;
     let t10 = s_jaw2 * c_roll + t4 * s_roll;
     let t11 = c_l_5 * s_roll;
@@ -2168,9 +2241,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t14 = c_l_5 * c_roll;
     let t15 = t7 * s_roll;
     let t16 = t7 * c_roll;
-    let t17 = k_0_015600000000000003 - k_0_015600000000000003 * c_l_5
-        + k_0_006500000000000002 * c_l_5 - q_insertion;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
     let t18 = t16 * s_pitch + t17 * c_pitch;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
@@ -2211,71 +2282,78 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t0 = -s_pitch;
-    let t1 = s_yaw * s_pitch;
-    let t2 = s_yaw * c_pitch;
-    let t3 = c_yaw * s_pitch;
-    let t4 = c_yaw * c_pitch;
-    let t5 = t2 * q_insertion;
-    let t6 = s_pitch * q_insertion;
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let t2 = -s_pitch;
+    let t3 = s_yaw * s_pitch;
+    let t4 = s_yaw * c_pitch;
+    let t5 = c_yaw * s_pitch;
+    let t6 = c_yaw * c_pitch;
     let t7 = t4 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
-    let t8 = c_yaw * c_roll - t1 * s_roll;
-    let t9 = c_yaw * s_roll + t1 * c_roll;
-    let t10 = c_pitch * s_roll;
-    let t11 = c_pitch * c_roll;
-    let t12 = s_yaw * c_roll + t3 * s_roll;
-    let t13 = s_yaw * s_roll - t3 * c_roll;
-    let t14 = q_motor_5 * k_1_0186;
-    let (s_l_5, c_l_5) = ::poekin_math::SinCos::sin_cos_fast(t14);
-    let t15 = s_l_5 * k_0_015600000000000003;
-    let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-    let t17 = t9 * c_l_5 + t2 * s_l_5;
-    let t18 = t9 * s_l_5 - t2 * c_l_5;
-    let t19 = t11 * c_l_5 - s_pitch * s_l_5;
-    let t20 = t11 * s_l_5 + s_pitch * c_l_5;
-    let t21 = t13 * c_l_5 - t4 * s_l_5;
-    let t22 = t13 * s_l_5 + t4 * c_l_5;
-    let t23 = t5 - (t9 * t15 + t2 * t16);
-    let t24 = s_pitch * t16 - t11 * t15 - t6;
-    let t25 = t4 * t16 - t13 * t15 - t7;
-    let t26 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (s_jaw2, c_jaw2) = ::poekin_math::SinCos::sin_cos_fast(t26);
+    let t8 = s_pitch * q_insertion;
+    let t9 = t6 * q_insertion;
+    let t10 = c_yaw * c_roll - t3 * s_roll;
+    let t11 = c_yaw * s_roll + t3 * c_roll;
+    let t12 = c_pitch * s_roll;
+    let t13 = c_pitch * c_roll;
+    let t14 = s_yaw * c_roll + t5 * s_roll;
+    let t15 = s_yaw * s_roll - t5 * c_roll;
+    let t16 = s_l_5 * k_0_015600000000000003;
+    let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t18 = t11 * c_l_5 + t4 * s_l_5;
+    let t19 = t11 * s_l_5 - t4 * c_l_5;
+    let t20 = t13 * c_l_5 - s_pitch * s_l_5;
+    let t21 = t13 * s_l_5 + s_pitch * c_l_5;
+    let t22 = t15 * c_l_5 - t6 * s_l_5;
+    let t23 = t15 * s_l_5 + t6 * c_l_5;
+    let t24 = t7 - (t11 * t16 + t4 * t17);
+    let t25 = s_pitch * t17 - t13 * t16 - t8;
+    let t26 = t6 * t17 - t15 * t16 - t9;
     let t27 = s_jaw2 * k_0_006500000000000002;
     let t28 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
-    let t29 = t8 * s_jaw2 + t18 * c_jaw2;
-    let t30 = t20 * c_jaw2 - t10 * s_jaw2;
-    let t31 = t12 * s_jaw2 + t22 * c_jaw2;
-    let t32 = -t4;
-    let t33 = k_0_516 - t6;
-    let t34 = t24 + k_0_516;
-    let t35 = t8 * k_0_006500000000000002 + (t19 * t25 - t21 * t34);
-    let t36 = t21 * t23 - t17 * t25 - t10 * k_0_006500000000000002;
-    let t37 = t12 * k_0_006500000000000002 + (t17 * t34 - t19 * t23);
+    let t29 = t10 * s_jaw2 + t19 * c_jaw2;
+    let t30 = t21 * c_jaw2 - t12 * s_jaw2;
+    let t31 = t14 * s_jaw2 + t23 * c_jaw2;
+    let t32 = s_yaw * k_0_516;
+    let t33 = c_yaw * k_0_516;
+    let t34 = -t6;
+    let t35 = k_0_516 - t8;
+    let t36 = t25 + k_0_516;
+    let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
+    let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
+    let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
     (
         ::nalgebra::Matrix4::new(
-            t8 * c_jaw2 - t18 * s_jaw2,
+            t10 * c_jaw2 - t19 * s_jaw2,
             t29,
-            -t17,
-            t23 + (t18 * t28 - t8 * t27) + k_0_006500000000000002 * t29,
-            -(t10 * c_jaw2 + t20 * s_jaw2),
+            -t18,
+            t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
+            -(t12 * c_jaw2 + t21 * s_jaw2),
             t30,
-            -t19,
-            t24 + (t10 * t27 + t20 * t28) + k_0_006500000000000002 * t30 + k_0_516,
-            t12 * c_jaw2 - t22 * s_jaw2,
+            -t20,
+            t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30 + k_0_516,
+            t14 * c_jaw2 - t23 * s_jaw2,
             t31,
-            -t21,
-            t25 + (t22 * t28 - t12 * t27) + k_0_006500000000000002 * t31,
+            -t22,
+            t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
             ::nalgebra::zero::<T>(),
@@ -2284,35 +2362,29 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         Jacobian::from_data(
             ::nalgebra::ArrayStorage([
                 [zero, minus_one, zero, zero, zero, zero],
-                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                [zero, zero, zero, t2, t0, t32],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
                 [
-                    t2,
-                    t0,
-                    t32,
-                    -(t4 * t33 + s_pitch * t7),
-                    zero,
-                    -(s_pitch * t5 + t2 * t33),
-                ],
-                [
-                    t17 * k_0_8306 - t8 * k_1_0186,
-                    t10 * k_1_0186 + t19 * k_0_8306,
-                    t21 * k_0_8306 - t12 * k_1_0186,
-                    k_1_0186 * (t7 * t10 - t12 * t33 - t9 * k_0_015600000000000003)
-                        - k_0_8306 * t35,
-                    k_1_0186 * (t7 * t8 + t5 * t12 - t11 * k_0_015600000000000003)
-                        - k_0_8306 * t36,
-                    k_1_0186 * (t5 * t10 + t8 * t33 - t13 * k_0_015600000000000003)
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
                         - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
                 ],
                 [zero, zero, zero, zero, zero, zero],
                 [
-                    -(t17 * k_1_2178),
-                    -(t19 * k_1_2178),
-                    -(t21 * k_1_2178),
-                    k_1_2178 * t35,
-                    k_1_2178 * t36,
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
                     k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
                 ],
             ]),
         ),

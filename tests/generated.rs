@@ -335,7 +335,18 @@ fn one_sin_cos_per_distinct_angle() {
             }
             let fk = format!("fk_{}", frame.name.to_lowercase());
             let body = &bodies.iter().find(|(n, _)| *n == fk).unwrap().1;
-            let calls = body.matches("sin_cos_fast(").count()
+            // One `sin_cos_array([..])` evaluates several angles (padded with a zero lane).
+            let lanes: usize = body
+                .split("sin_cos_array([")
+                .skip(1)
+                .map(|rest| {
+                    let args = &rest[..rest.find("])").unwrap()];
+                    args.split(',').filter(|a| !a.trim().is_empty()).count()
+                        - args.matches("zero::<T>()").count()
+                })
+                .sum();
+            let calls = lanes
+                + body.matches("sin_cos_fast(").count()
                 + body.matches("simd_sin_cos(").count()
                 + body.matches("simd_sin(").count()
                 + body.matches("simd_cos(").count();

@@ -73,15 +73,6 @@ fn jacobian_entries(e: &Expr) -> Vec<&Expr> {
         .collect()
 }
 
-fn is_literal_zero(e: &Expr) -> bool {
-    match e {
-        // `let zero: T = convert(0.0)` or `::nalgebra::zero::<T>()`.
-        Expr::Path(p) => p.path.is_ident("zero"),
-        Expr::Call(_) => call_args(e).0 == "zero",
-        _ => false,
-    }
-}
-
 /// Runtime values of frame `f` at the configurations: pose (row-major 3x4), space and body
 /// Jacobians (column-major).
 fn runtime(robot: &Robot, f: usize, qs: &[Vec<f64>]) -> [Vec<Vec<f64>>; 3] {

@@ -35,12 +35,31 @@ pub use sincos::{sin_cos, sin_cos_f32};
 pub trait SinCos: Sized {
     /// `(sin self, cos self)`, `self` in radians.
     fn sin_cos_fast(self) -> (Self, Self);
+
+    /// `(sin, cos)` of every angle of `x` (rad), with the accuracy of
+    /// [`sin_cos_fast`](SinCos::sin_cos_fast). For f64 this is one call of the branch-free
+    /// [`sin_cos_lanes`] kernel, which the compiler vectorises (two lanes per SSE2
+    /// instruction in a default build: generated code passes an even number of angles);
+    /// other types take the angles one by one.
+    #[inline(always)]
+    fn sin_cos_array<const L: usize>(x: [Self; L]) -> ([Self; L], [Self; L])
+    where
+        Self: Copy,
+    {
+        let sc = x.map(Self::sin_cos_fast);
+        (sc.map(|v| v.0), sc.map(|v| v.1))
+    }
 }
 
 impl SinCos for f64 {
     #[inline]
     fn sin_cos_fast(self) -> (f64, f64) {
         sin_cos(self)
+    }
+
+    #[inline(always)]
+    fn sin_cos_array<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+        sin_cos_lanes(x)
     }
 }
 

@@ -56,6 +56,8 @@ struct Canon {
     table: HashMap<Rc<Poly>, (Id, bool)>,
     /// Cosine node of each sine node (for `sin^2 = 1 - cos^2`).
     cos_of: HashMap<Id, Id>,
+    /// Set while a node is being built from its polynomial (which must not recurse).
+    rebuilding: bool,
 }
 
 /// How a new node's polynomial is formed.
@@ -188,6 +190,9 @@ impl Graph {
                 return r;
             }
             // `-id` itself: made below.
+        } else if let Some(r) = self.cheaper_from_poly(n, &p) {
+            self.memo.insert(n, r);
+            return r;
         } else if let Some((k, a)) = p.as_scaled_atom() {
             // `k * a` (|k| != 1: `a` and `-a` are in the table) as one multiplication.
             if let Some(kv) = k.to_f64() {
@@ -246,6 +251,52 @@ impl Graph {
             Node::Neg(a) => Some(a),
             _ => None,
         }
+    }
+
+    /// Operations of `n` and of its operands that are not atoms or constants: a lower bound
+    /// of what `n` costs beyond what is shared.
+    fn local_cost(&self, n: Node) -> usize {
+        let inner = |x: Id| match self.nodes[x] {
+            Node::Add(..) | Node::Sub(..) | Node::Mul(..) => 1,
+            Node::Neg(a) => usize::from(self.value(a).is_none()),
+            _ => 0,
+        };
+        match n {
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => 1 + inner(a) + inner(b),
+            _ => 0,
+        }
+    }
+
+    /// `n` built term by term from its polynomial, when that takes at most two operations
+    /// and fewer than `n`'s own (`0.2 s^2 + c (0.3 - 0.3 c + 0.5 c)` is `0.2 + 0.3 c`).
+    fn cheaper_from_poly(&mut self, n: Node, p: &Poly) -> Option<Id> {
+        if self.canon.as_ref().is_none_or(|c| c.rebuilding) {
+            return None;
+        }
+        let mut cost = p.len().saturating_sub(1);
+        let mut terms = Vec::with_capacity(p.len());
+        for (m, k) in p.terms() {
+            let k = k.to_f64()?;
+            let degree: u32 = m.iter().map(|&(_, e)| e).sum();
+            cost += degree.saturating_sub(1) as usize + usize::from(k.abs() != 1.0 && degree > 0);
+            terms.push((m.clone(), k));
+        }
+        if cost > 2 || cost >= self.local_cost(n) {
+            return None;
+        }
+        self.canon.as_mut().expect("canonical").rebuilding = true;
+        let mut acc = self.konst(0.0);
+        for (m, k) in terms {
+            let mut t = self.konst(k);
+            for (a, e) in m {
+                for _ in 0..e {
+                    t = self.mul(t, a);
+                }
+            }
+            acc = self.add(acc, t);
+        }
+        self.canon.as_mut().expect("canonical").rebuilding = false;
+        Some(acc)
     }
 
     /// `-a`.

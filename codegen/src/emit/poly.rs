@@ -164,6 +164,11 @@ impl Poly {
         }
     }
 
+    /// The terms `(monomial, coefficient)`, sorted by monomial.
+    pub fn terms(&self) -> &[(Mono, Dyadic)] {
+        &self.terms
+    }
+
     /// Number of terms.
     pub fn len(&self) -> usize {
         self.terms.len()

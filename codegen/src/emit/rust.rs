@@ -153,8 +153,9 @@ fn const_name(x: f64) -> String {
 }
 
 /// Lowers the graph nodes needed for `outputs`. With `fast_sin_cos`, sines and cosines are
-/// `poekin_math::SinCos::sin_cos_fast` (one reduction for both, within 1 ulp); without, nalgebra's
-/// `SimdComplexField` methods.
+/// `poekin_math::SinCos::sin_cos_fast` (one reduction for both, within 1 ulp), and a function
+/// with two or more angles evaluates them all in one `SinCos::sin_cos_array` call; without,
+/// nalgebra's `SimdComplexField` methods.
 pub fn lower(
     g: &Graph,
     outputs: &[Id],
@@ -201,7 +202,77 @@ pub fn lower(
             _ => {}
         }
     }
-    for id in (0..g.len()).filter(|&i| reach[i]) {
+    // With the fused kernel, the angles of a function are evaluated by one call over lanes
+    // (`SinCos::sin_cos_array`, vectorised for f64), so their arguments (sums of joint
+    // values, free of trigonometry) are lowered first and the call comes right after them.
+    let mut pre: BTreeSet<Id> = BTreeSet::new();
+    let mut group = fast_sin_cos && trig.len() >= 2;
+    if group {
+        let mut stack: Vec<Id> = trig.keys().copied().collect();
+        while let Some(id) = stack.pop() {
+            if pre.insert(id) {
+                if matches!(g.node(id), Node::Sin(_) | Node::Cos(_)) {
+                    group = false;
+                    break;
+                }
+                if g.value(id).is_none() {
+                    stack.extend(operands(g.node(id)));
+                }
+            }
+        }
+    }
+    if !group {
+        pre.clear();
+    }
+    let mut order: Vec<Option<Id>> = pre.iter().map(|&i| Some(i)).collect();
+    if group {
+        order.push(None); // the grouped call
+    }
+    order.extend(
+        (0..g.len())
+            .filter(|&i| reach[i] && !pre.contains(&i))
+            .map(Some),
+    );
+    for slot in order {
+        let Some(id) = slot else {
+            let (mut sins, mut coss, mut args) = (Vec::new(), Vec::new(), Vec::new());
+            for (&x, &(sin, cos)) in &trig {
+                let stem = angle_stem(angle_names, &mut taken_angle_names, x);
+                let (sn, cn) = (ident(&format!("s_{stem}")), ident(&format!("c_{stem}")));
+                args.push(expr(g, x, &names));
+                sins.push(if sin.is_some() {
+                    quote!(#sn)
+                } else {
+                    quote!(_)
+                });
+                coss.push(if cos.is_some() {
+                    quote!(#cn)
+                } else {
+                    quote!(_)
+                });
+                if let Some(s) = sin {
+                    names.insert(s, quote!(#sn));
+                }
+                if let Some(c) = cos {
+                    names.insert(c, quote!(#cn));
+                }
+                counts.sincos += 1;
+            }
+            if args.len() % 2 == 1 {
+                // An even number of lanes: pairs of SSE2 instructions in a default build.
+                args.push(quote!(::nalgebra::zero::<T>()));
+                sins.push(quote!(_));
+                coss.push(quote!(_));
+            }
+            // `sines`/`cosines` cannot clash: every other binding has a `q_`, `s_`, `c_`, `k_`
+            // or `t` prefix or is `zero`, `one`, `minus_one`.
+            stmts.extend(quote!(
+                let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([#(#args),*]);
+                let [#(#sins),*] = sines;
+                let [#(#coss),*] = cosines;
+            ));
+            continue;
+        };
         if let Some(x) = g.value(id) {
             if !x.is_finite() {
                 // Reported by the caller; the body is never emitted.
@@ -226,16 +297,7 @@ pub fn lower(
                 if names.contains_key(&id) {
                     continue;
                 }
-                let base = angle_names
-                    .get(&x)
-                    .cloned()
-                    .unwrap_or_else(|| format!("a{x}"));
-                let mut stem = base.clone();
-                let mut k = 1;
-                while !taken_angle_names.insert(stem.clone()) {
-                    k += 1;
-                    stem = format!("{base}_{k}");
-                }
+                let stem = angle_stem(angle_names, &mut taken_angle_names, x);
                 let arg = expr(g, x, &names);
                 let (sin, cos) = trig[&x];
                 let s_used = sin.is_some();
@@ -295,6 +357,22 @@ pub fn lower(
         non_finite,
         approx_constant,
     }
+}
+
+/// The `<stem>` of `s_<stem>`, `c_<stem>` for angle node `x`: its display name, numbered when
+/// taken.
+fn angle_stem(angle_names: &BTreeMap<Id, String>, taken: &mut BTreeSet<String>, x: Id) -> String {
+    let base = angle_names
+        .get(&x)
+        .cloned()
+        .unwrap_or_else(|| format!("a{x}"));
+    let mut stem = base.clone();
+    let mut k = 1;
+    while !taken.insert(stem.clone()) {
+        k += 1;
+        stem = format!("{base}_{k}");
+    }
+    stem
 }
 
 fn operands(n: Node) -> Vec<Id> {
