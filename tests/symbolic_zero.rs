@@ -133,10 +133,13 @@ fn reads_tiny_constant(e: &str, lets: &BTreeMap<String, String>) -> bool {
         if !seen.insert(tok.clone()) {
             continue;
         }
-        if let Some(exp) = tok.strip_prefix("k_").and_then(|k| k.rsplit_once("e_")) {
-            if exp.1.parse::<u32>().is_ok_and(|x| x >= 12) {
-                return true;
-            }
+        // `k_<mantissa>e_<n>` is the constant <mantissa> * 10^-n (rust.rs `const_name`).
+        let tiny = tok
+            .strip_prefix("k_")
+            .and_then(|k| k.rsplit_once("e_"))
+            .is_some_and(|(_, n)| n.parse::<u32>().is_ok_and(|n| n >= 12));
+        if tiny {
+            return true;
         }
         if let Some(def) = lets.get(&tok) {
             stack.extend(idents(def));

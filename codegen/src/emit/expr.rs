@@ -273,8 +273,8 @@ impl Graph {
         if self.canon.as_ref().is_none_or(|c| c.rebuilding) {
             return None;
         }
-        let mut cost = p.len().saturating_sub(1);
-        let mut terms = Vec::with_capacity(p.len());
+        let mut cost = p.term_count().saturating_sub(1);
+        let mut terms = Vec::with_capacity(p.term_count());
         for (m, k) in p.terms() {
             let k = k.to_f64()?;
             let degree: u32 = m.iter().map(|&(_, e)| e).sum();

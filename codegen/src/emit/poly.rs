@@ -97,7 +97,7 @@ impl Dyadic {
     }
 
     /// The exact sum, or `None` if it does not fit.
-    pub fn add(self, o: Dyadic) -> Option<Dyadic> {
+    pub fn checked_add(self, o: Dyadic) -> Option<Dyadic> {
         if self.m == 0 {
             return Some(o);
         }
@@ -111,7 +111,7 @@ impl Dyadic {
     }
 
     /// The exact product, or `None` if it does not fit.
-    pub fn mul(self, o: Dyadic) -> Option<Dyadic> {
+    pub fn checked_mul(self, o: Dyadic) -> Option<Dyadic> {
         if self.m == 0 || o.m == 0 {
             return Some(Dyadic::ZERO);
         }
@@ -123,7 +123,7 @@ impl Dyadic {
     }
 
     /// `-self`.
-    pub fn neg(self) -> Dyadic {
+    pub fn negated(self) -> Dyadic {
         // m is odd, so never i128::MIN.
         Dyadic {
             m: -self.m,
@@ -170,7 +170,7 @@ impl Poly {
     }
 
     /// Number of terms.
-    pub fn len(&self) -> usize {
+    pub fn term_count(&self) -> usize {
         self.terms.len()
     }
 
@@ -205,7 +205,7 @@ impl Poly {
             terms: self
                 .terms
                 .iter()
-                .map(|(m, c)| (m.clone(), c.neg()))
+                .map(|(m, c)| (m.clone(), c.negated()))
                 .collect(),
         }
     }
@@ -221,10 +221,10 @@ impl Poly {
 
     /// `self + sign * o`, or `None` if a coefficient does not fit or the result is too big.
     pub fn add(&self, o: &Poly, negate_o: bool) -> Option<Poly> {
-        let mut terms = Vec::with_capacity(self.len() + o.len());
+        let mut terms = Vec::with_capacity(self.term_count() + o.term_count());
         let (mut i, mut j) = (0, 0);
-        let sgn = |c: Dyadic| if negate_o { c.neg() } else { c };
-        while i < self.len() || j < o.len() {
+        let sgn = |c: Dyadic| if negate_o { c.negated() } else { c };
+        while i < self.term_count() || j < o.term_count() {
             let ord = match (self.terms.get(i), o.terms.get(j)) {
                 (Some(a), Some(b)) => a.0.cmp(&b.0),
                 (Some(_), None) => std::cmp::Ordering::Less,
@@ -241,7 +241,7 @@ impl Poly {
                     j += 1;
                 }
                 std::cmp::Ordering::Equal => {
-                    let c = self.terms[i].1.add(sgn(o.terms[j].1))?;
+                    let c = self.terms[i].1.checked_add(sgn(o.terms[j].1))?;
                     if !c.is_zero() {
                         terms.push((self.terms[i].0.clone(), c));
                     }
@@ -256,13 +256,13 @@ impl Poly {
     /// `self * o` reduced with `sin^2 = 1 - cos^2`; `cos_of(a)` is the cosine atom of a sine
     /// atom `a`. `None` if a coefficient does not fit or the result is too big.
     pub fn mul(&self, o: &Poly, cos_of: &dyn Fn(Atom) -> Option<Atom>) -> Option<Poly> {
-        if self.len() * o.len() > MAX_PAIRS {
+        if self.term_count() * o.term_count() > MAX_PAIRS {
             return None;
         }
         let mut acc: BTreeMap<Mono, Dyadic> = BTreeMap::new();
         for (ma, ca) in &self.terms {
             for (mb, cb) in &o.terms {
-                let c = ca.mul(*cb)?;
+                let c = ca.checked_mul(*cb)?;
                 push_reduced(mono_mul(ma, mb), c, cos_of, &mut acc)?;
                 if acc.len() > 4 * MAX_TERMS {
                     return None;
@@ -312,7 +312,7 @@ fn push_reduced(
     let square = m.iter().position(|&(a, e)| e >= 2 && cos_of(a).is_some());
     let Some(k) = square else {
         let e = acc.entry(m).or_insert(Dyadic::ZERO);
-        *e = e.add(c)?;
+        *e = e.checked_add(c)?;
         return Some(());
     };
     let (s, e) = m[k];
@@ -326,7 +326,7 @@ fn push_reduced(
     // s^e r = s^(e-2) r - s^(e-2) c^2 r
     let with_cos = mono_mul(&rest, &vec![(cos, 2)]);
     push_reduced(rest, c, cos_of, acc)?;
-    push_reduced(with_cos, c.neg(), cos_of, acc)
+    push_reduced(with_cos, c.negated(), cos_of, acc)
 }
 
 #[cfg(test)]
@@ -344,17 +344,17 @@ mod tests {
         }
         assert_eq!(d(-0.0), Dyadic::ZERO);
         // 0.1 + 0.2 is not 0.3 exactly (in f64 it rounds to 0.30000000000000004).
-        let s = d(0.1).add(d(0.2)).unwrap();
+        let s = d(0.1).checked_add(d(0.2)).unwrap();
         assert_ne!(s, d(0.3));
         assert_eq!(s.to_f64(), None, "the exact sum is not an f64");
-        assert!(d(0.1).add(d(-0.1)).unwrap().is_zero());
+        assert!(d(0.1).checked_add(d(-0.1)).unwrap().is_zero());
         // The exact product of two 53-bit mantissas is kept; it is not an f64.
-        let p = d(0.0156).mul(d(0.0065)).unwrap();
+        let p = d(0.0156).checked_mul(d(0.0065)).unwrap();
         assert_eq!(p.to_f64(), None);
         assert_ne!(Dyadic::from_f64(0.0156 * 0.0065), Some(p));
         // Too many bits: refused, never rounded.
-        assert_eq!(d(1.0).add(d(1e-300)), None);
-        assert_eq!(p.mul(p).and_then(|x| x.mul(p)), None);
+        assert_eq!(d(1.0).checked_add(d(1e-300)), None);
+        assert_eq!(p.checked_mul(p).and_then(|x| x.checked_mul(p)), None);
     }
 
     #[test]
