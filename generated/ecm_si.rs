@@ -11,7 +11,7 @@
 //   function              adds  muls  negs sincos
 //   fk_roll                 90   114     3      3
 //   jacobian_space_roll     36    56     1      2
-//   jacobian_body_roll      95   125     5      2
+//   jacobian_body_roll      95   130     5      2
 //   fk_jacobian_roll       110   142     4      3
 
 /// Robot name from the spec.
@@ -129,8 +129,14 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         T,
     >(0.0000000025712435723426622);
     let k_0_000699999999990597: T = ::nalgebra::convert::<f64, T>(0.000699999999990597);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;
@@ -148,7 +154,6 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t14 = k_3_6732051033217936e_6 * q_insertion;
     let t15 = k_3_673205103346574e_6 * q_insertion;
     let t16 = k_0_9999999999865075 * q_insertion;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t17 = k_1_349265144057199e_11 + c_roll * k_0_9999999999865073;
     let t18 = k_0_9999999999865075 * s_roll;
     let t19 = c_roll * k_1_3492435731160292e_11;
@@ -255,8 +260,9 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
         f64,
         T,
     >(0.00000000000000000000000000006468659422812297);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;
@@ -413,7 +419,12 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
         f64,
         T,
     >(0.000000000013492540418269527);
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
     let t0 = k_1_349265144057199e_11 + c_roll * k_0_9999999999865073;
     let t1 = k_0_9999999999865075 * s_roll;
     let t2 = c_roll * k_1_3492435731160292e_11;
@@ -443,52 +454,54 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t22 = k_0_9999999999932537 * t11 + k_3_673205103346574e_6 * t13;
     let t23 = k_3_6732051033217936e_6 * t11 + k_3_673205103346574e_6 * t12
         - k_0_9999999999865075 * t13;
-    let t24 = c_roll * k_1_112557923871187e_22
+    let t24 = k_3_673205103346574e_6 * t19;
+    let t25 = c_roll * k_1_112557923871187e_22
         - (k_1_112557923871187e_22 + q_roll * k_2_3274788146281293e_36)
         + s_roll * k_9_347140921849445e_23
         + (k_2_571243572325298e_9 * t0 + k_2_5712435723426622e_9 * t3
             - k_0_000699999999990597 * t6) + k_3_6732051033217936e_6 * q_insertion;
-    let t25 = c_roll * k_9_347140921699336e_23
+    let t26 = c_roll * k_9_347140921699336e_23
         - (k_9_347140921699336e_23 + q_roll * k_2_350988701644575e_36)
         - s_roll * k_1_1125579238837987e_22
         + (k_2_571243572325298e_9 * t7 + k_2_5712435723426622e_9 * t0
             - k_0_000699999999990597 * t10) + k_3_673205103346574e_6 * q_insertion;
-    let t26 = q_roll * k_6_390927945686908e_31 - k_7_520050017334769e_28
+    let t27 = q_roll * k_6_390927945686908e_31 - k_7_520050017334769e_28
         + c_roll * k_7_520050017334769e_28 - s_roll * k_6_532568702269166e_29
         + (k_2_571243572325298e_9 * t11 + k_2_5712435723426622e_9 * t12
             - k_0_000699999999990597 * t13) - k_0_9999999999865075 * q_insertion;
-    let t27 = k_3_673205103346574e_6 * t25;
-    let t28 = k_3_673205103346574e_6 * t24 - k_0_9999999999932537 * t26;
-    let t29 = k_0_9999999999932537 * t25;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t30 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_pitch;
-    let t31 = k_3_673205103346574e_6 * s_pitch;
-    let t32 = k_3_6732051033217936e_6 - k_3_6732051033217936e_6 * c_pitch;
-    let t33 = k_1_1102230246251565e_16 + c_pitch * k_0_9999999999999999;
-    let t34 = k_0_9999999999932537 * s_pitch;
-    let t35 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_pitch;
-    let t36 = t24 * t30 + t25 * t31 + t26 * t32;
-    let t37 = t24 * t32 - t25 * t34 + t26 * t35;
+    let t28 = k_3_673205103346574e_6 * t26;
+    let t29 = k_3_673205103346574e_6 * t25 - k_0_9999999999932537 * t27;
+    let t30 = k_0_9999999999932537 * t26;
+    let t31 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_pitch;
+    let t32 = k_3_673205103346574e_6 * s_pitch;
+    let t33 = k_3_6732051033217936e_6 - k_3_6732051033217936e_6 * c_pitch;
+    let t34 = k_1_1102230246251565e_16 + c_pitch * k_0_9999999999999999;
+    let t35 = k_0_9999999999932537 * s_pitch;
+    let t36 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_pitch;
+    let t37 = t25 * t31 + t26 * t32 + t27 * t33;
+    let t38 = t25 * t33 - t26 * t35 + t27 * t36;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                -(t18 * t33 - t14 * t31 + t21 * t34),
-                -(t16 * t31 - t19 * t33 - t22 * t34),
-                -(t20 * t33 - t17 * t31 + t23 * t34),
-                (t14 * t32 - t18 * t34 + t21 * t35) * t36
-                    - (t14 * t30 + t18 * t31 + t21 * t32) * t37,
-                (t16 * t30 + t19 * t31 + t22 * t32) * t37
-                    + (t19 * t34 - t16 * t32 - t22 * t35) * t36,
-                (t17 * t32 - t20 * t34 + t23 * t35) * t36
-                    - (t17 * t30 + t20 * t31 + t23 * t32) * t37,
+                -(t18 * t34 - s_pitch * (k_3_673205103346574e_6 * t14) + t21 * t35),
+                -(s_pitch * (k_3_673205103346574e_6 * t16) - t19 * t34
+                    - s_pitch * (k_0_9999999999932537 * t22)),
+                -(t20 * t34 - t17 * t32 + s_pitch * (k_0_9999999999932537 * t23)),
+                (t14 * t33 - t18 * t35 + t21 * t36) * t37
+                    - (t14 * t31 + t18 * t32 + t21 * t33) * t38,
+                (t16 * t31 + t24 * s_pitch + t22 * t33) * t38
+                    + (s_pitch * (k_0_9999999999932537 * t19) - t16 * t33 - t22 * t36)
+                        * t37,
+                (t17 * t33 - t20 * t35 + t23 * t36) * t37
+                    - (t17 * t31 + t20 * t32 + t23 * t33) * t38,
             ],
             [
                 -(k_0_9999999999932537 * t14 + k_3_673205103346574e_6 * t21),
                 k_0_9999999999932537 * t16 + k_3_673205103346574e_6 * t22,
                 -(k_0_9999999999932537 * t17 + k_3_673205103346574e_6 * t23),
-                t14 * t27 - t18 * t28 - t21 * t29,
-                t19 * t28 - t16 * t27 + t22 * t29,
-                t17 * t27 - t20 * t28 - t23 * t29,
+                t14 * t28 - t18 * t29 - t21 * t30,
+                t19 * t29 - t16 * t28 + t22 * t30,
+                t17 * t28 - t20 * t29 - t23 * t30,
             ],
             [
                 zero,
@@ -496,8 +509,7 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
                 zero,
                 k_3_6732051033217936e_6 * t14 + k_3_673205103346574e_6 * t18
                     - k_0_9999999999865075 * t21,
-                k_0_9999999999865075 * t22
-                    - (k_3_6732051033217936e_6 * t16 + k_3_673205103346574e_6 * t19),
+                k_0_9999999999865075 * t22 - (k_3_6732051033217936e_6 * t16 + t24),
                 k_3_6732051033217936e_6 * t17 + k_3_673205103346574e_6 * t20
                     - k_0_9999999999865075 * t23,
             ],
@@ -616,8 +628,14 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         f64,
         T,
     >(0.00000000000000000000000000006468659422812297);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;
@@ -638,7 +656,6 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t17 = t7 * t14 + t8 * t15 - t10 * t16;
     let t18 = t3 * t15 - t1 * t14 - t4 * t16;
     let t19 = t11 * t14 + t12 * t15 - t13 * t16;
-    let (s_roll, c_roll) = ::poekin_math::SinCos::sin_cos_fast(q_roll);
     let t20 = k_1_349265144057199e_11 + c_roll * k_0_9999999999865073;
     let t21 = k_0_9999999999865075 * s_roll;
     let t22 = c_roll * k_1_3492435731160292e_11;

@@ -9,10 +9,10 @@
 //
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                   adds  muls  negs sincos
-//   fk_insertion                 81    98     3      2
+//   fk_insertion                 81    96     3      2
 //   jacobian_space_insertion     51    59     1      2
 //   jacobian_body_insertion      71    78     3      1
-//   fk_jacobian_insertion        93   113     4      2
+//   fk_jacobian_insertion        93   111     4      2
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "ecm_si_physical";
@@ -109,11 +109,12 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     >(0.00000000000956143101809434);
     let k_0_6300187795721279: T = ::nalgebra::convert::<f64, T>(0.6300187795721279);
     let k_0_3822011728128232: T = ::nalgebra::convert::<f64, T>(0.3822011728128232);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * k_2_0510342851533115e_10;
     let t1 = one + c_yaw * k_4_2067416388743556e_20;
     let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t3 = one + c_pitch * k_8_413483277748711e_20;
     let t4 = s_pitch * k_2_0510342847326375e_10;
     let t5 = c_pitch * k_2_0510342855739856e_10;
@@ -142,35 +143,40 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
     let t26 = t23 + s_yaw * t6 + c_yaw * t14;
     let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
-    let t28 = q_insertion * k_4_1020747229795755e_10;
-    let t29 = q_insertion * k_2_9999999997254026e_6;
-    let t30 = q_insertion * k_0_9999999999955;
+    let t28 = q_insertion * k_2_9999999997254026e_6;
+    let t29 = t18 * k_4_1020747229795755e_10;
+    let t30 = t20 * k_0_9999999999955;
+    let t31 = t21 * k_4_1020747229795755e_10;
+    let t32 = t22 * k_2_9999999997254026e_6;
+    let t33 = t24 * k_0_9999999999955;
+    let t34 = t25 * k_4_1020747229795755e_10;
+    let t35 = t27 * k_0_9999999999955;
     ::nalgebra::Matrix4::new(
         -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
             + t20 * k_3_0000000011813154e_6),
         t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
             - t20 * k_3_9941762636547493e_10,
-        t18 * k_4_1020747229795755e_10 + t19 * k_2_9999999997254026e_6
-            - t20 * k_0_9999999999955,
-        c_yaw * t15 + t0 * t16 - s_yaw * t17 + (t18 * t28 + t19 * t29 - t20 * t30)
+        t29 + t19 * k_2_9999999997254026e_6 - t30,
+        c_yaw * t15 + t0 * t16 - s_yaw * t17
+            + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
             + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
                 + t20 * k_0_3822011728128232),
         -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
             + t24 * k_3_0000000011813154e_6),
         t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
             - t24 * k_3_9941762636547493e_10,
-        t21 * k_4_1020747229795755e_10 + t22 * k_2_9999999997254026e_6
-            - t24 * k_0_9999999999955,
-        t1 * t16 - t0 * t15 + t2 * t17 + (t21 * t28 + t22 * t29 - t24 * t30)
+        t31 + t32 - t33,
+        t1 * t16 - t0 * t15 + t2 * t17
+            + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
             + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
                 + t24 * k_0_3822011728128232),
         -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
             + t27 * k_3_0000000011813154e_6),
         t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
             - t27 * k_3_9941762636547493e_10,
-        t25 * k_4_1020747229795755e_10 + t26 * k_2_9999999997254026e_6
-            - t27 * k_0_9999999999955,
-        s_yaw * t15 + t2 * t16 + c_yaw * t17 + (t25 * t28 + t26 * t29 - t27 * t30)
+        t34 + t26 * k_2_9999999997254026e_6 - t35,
+        s_yaw * t15 + t2 * t16 + c_yaw * t17
+            + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
             + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
                 + t27 * k_0_3822011728128232),
         ::nalgebra::zero::<T>(),
@@ -230,11 +236,12 @@ pub fn jacobian_space_insertion<
         T,
     >(0.0000029999999997254026);
     let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * k_2_0510342851533115e_10;
     let t1 = one + c_yaw * k_4_2067416388743556e_20;
     let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t3 = one + c_pitch * k_8_413483277748711e_20;
     let t4 = s_pitch * k_2_0510342847326375e_10;
     let t5 = c_pitch * k_2_0510342855739856e_10;
@@ -527,11 +534,12 @@ pub fn fk_jacobian_insertion<
     >(0.00000000000956143101809434);
     let k_0_6300187795721279: T = ::nalgebra::convert::<f64, T>(0.6300187795721279);
     let k_0_3822011728128232: T = ::nalgebra::convert::<f64, T>(0.3822011728128232);
-    let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
     let t0 = s_yaw * k_2_0510342851533115e_10;
     let t1 = one + c_yaw * k_4_2067416388743556e_20;
     let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-    let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t3 = one + c_pitch * k_8_413483277748711e_20;
     let t4 = s_pitch * k_2_0510342847326375e_10;
     let t5 = c_pitch * k_2_0510342855739856e_10;
@@ -560,39 +568,44 @@ pub fn fk_jacobian_insertion<
     let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
     let t26 = t23 + s_yaw * t6 + c_yaw * t14;
     let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
-    let t28 = q_insertion * k_4_1020747229795755e_10;
-    let t29 = q_insertion * k_2_9999999997254026e_6;
-    let t30 = q_insertion * k_0_9999999999955;
-    let t31 = t18 * k_4_1020747229795755e_10 + t19 * k_2_9999999997254026e_6
-        - t20 * k_0_9999999999955;
-    let t32 = t21 * k_4_1020747229795755e_10 + t22 * k_2_9999999997254026e_6
-        - t24 * k_0_9999999999955;
-    let t33 = t25 * k_4_1020747229795755e_10 + t26 * k_2_9999999997254026e_6
-        - t27 * k_0_9999999999955;
+    let t28 = q_insertion * k_2_9999999997254026e_6;
+    let t29 = t18 * k_4_1020747229795755e_10;
+    let t30 = t20 * k_0_9999999999955;
+    let t31 = t21 * k_4_1020747229795755e_10;
+    let t32 = t22 * k_2_9999999997254026e_6;
+    let t33 = t24 * k_0_9999999999955;
+    let t34 = t25 * k_4_1020747229795755e_10;
+    let t35 = t27 * k_0_9999999999955;
+    let t36 = t29 + t19 * k_2_9999999997254026e_6 - t30;
+    let t37 = t31 + t32 - t33;
+    let t38 = t34 + t26 * k_2_9999999997254026e_6 - t35;
     (
         ::nalgebra::Matrix4::new(
             -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
                 + t20 * k_3_0000000011813154e_6),
             t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
                 - t20 * k_3_9941762636547493e_10,
-            t31,
-            c_yaw * t15 + t0 * t16 - s_yaw * t17 + (t18 * t28 + t19 * t29 - t20 * t30)
+            t36,
+            c_yaw * t15 + t0 * t16 - s_yaw * t17
+                + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
                 + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
                     + t20 * k_0_3822011728128232),
             -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
                 + t24 * k_3_0000000011813154e_6),
             t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
                 - t24 * k_3_9941762636547493e_10,
-            t32,
-            t1 * t16 - t0 * t15 + t2 * t17 + (t21 * t28 + t22 * t29 - t24 * t30)
+            t37,
+            t1 * t16 - t0 * t15 + t2 * t17
+                + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
                 + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
                     + t24 * k_0_3822011728128232),
             -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
                 + t27 * k_3_0000000011813154e_6),
             t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
                 - t27 * k_3_9941762636547493e_10,
-            t33,
-            s_yaw * t15 + t2 * t16 + c_yaw * t17 + (t25 * t28 + t26 * t29 - t27 * t30)
+            t38,
+            s_yaw * t15 + t2 * t16 + c_yaw * t17
+                + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
                 + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
                     + t27 * k_0_3822011728128232),
             ::nalgebra::zero::<T>(),
@@ -617,7 +630,7 @@ pub fn fk_jacobian_insertion<
                         - (s_yaw * k_1_2921935767397007e_10
                             + t2 * k_1_0382189481461259e_6),
                 ],
-                [zero, zero, zero, t31, t32, t33],
+                [zero, zero, zero, t36, t37, t38],
             ]),
         ),
     )

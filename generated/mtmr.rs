@@ -10,9 +10,9 @@
 // Operations per call (adds include subtractions; sincos counts sin_cos calls):
 //   function                    adds  muls  negs sincos
 //   fk_wrist_roll                198   259     0      7
-//   jacobian_space_wrist_roll    216   277     1      6
-//   jacobian_body_wrist_roll     223   316     3      6
-//   fk_jacobian_wrist_roll       280   358     1      7
+//   jacobian_space_wrist_roll    213   273     1      6
+//   jacobian_body_wrist_roll     218   310     5      6
+//   fk_jacobian_wrist_roll       277   354     1      7
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "mtmr";
@@ -253,10 +253,20 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
         f64,
         T,
     >(0.0000036732051033465735);
-    let (s_outer_yaw, c_outer_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_outer_yaw);
-    let (s_shoulder_pitch, c_shoulder_pitch) = ::poekin_math::SinCos::sin_cos_fast(
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
         q_shoulder_pitch,
-    );
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        q_wrist_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw, s_wrist_roll, _] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw, c_wrist_roll, _] = cosines;
     let t0 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
     let t1 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
     let t2 = s_shoulder_pitch * k_3_673205103346574e_6;
@@ -275,9 +285,6 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     let t13 = t10 + s_outer_yaw * t0;
     let t14 = t8 + c_outer_yaw * t3;
     let t15 = s_outer_yaw * t2 + c_outer_yaw * t4;
-    let (s_elbow_pitch, c_elbow_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_elbow_pitch,
-    );
     let t16 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
     let t17 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
     let t18 = k_3_673205103346574e_6 * s_elbow_pitch;
@@ -299,9 +306,6 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     let t31 = t2 * t16 + t4 * t17 + t5 * t18;
     let t32 = t2 * t17 + t4 * t19 + t5 * t20;
     let t33 = t5 * t21 - (t2 * t18 + t4 * t20);
-    let (s_wrist_platform, c_wrist_platform) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_platform,
-    );
     let t34 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
     let t35 = k_0_9999999999999999 * s_wrist_platform;
     let t36 = q_wrist_platform * k_1_232595164407831e_32
@@ -313,9 +317,6 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     let t41 = t29 * t34 - t28 * t35;
     let t42 = t31 * t34 + t32 * t35;
     let t43 = t31 * t35 - t32 * t34;
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t44 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
     let t45 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
     let t46 = k_3_673205103346574e_6 * s_wrist_pitch;
@@ -340,7 +341,6 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     let t59 = t43 * t45 - t42 * t44 - t33 * t46;
     let t60 = t43 * t47 - t42 * t45 - t33 * t48;
     let t61 = t43 * t48 - t42 * t46 + t33 * t49;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t62 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
     let t63 = k_0_9999999999999999 * s_wrist_yaw;
     let t64 = k_1_232595164407831e_32 * q_wrist_yaw
@@ -352,7 +352,6 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     let t69 = t57 * t62 - t56 * t63;
     let t70 = t59 * t62 + t60 * t63;
     let t71 = t60 * t62 - t59 * t63;
-    let (s_wrist_roll, c_wrist_roll) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_roll);
     let t72 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
     let t73 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
     let t74 = s_wrist_roll * k_0_9999999999730149;
@@ -559,14 +558,22 @@ pub fn jacobian_space_wrist_roll<
         f64,
         T,
     >(0.0000000000000000000004235164736271502);
-    let (s_outer_yaw, c_outer_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_outer_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
+        q_shoulder_pitch,
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw] = cosines;
     let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
         + s_outer_yaw * k_0_36449897370403506;
     let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
         - s_outer_yaw * k_1_3388794903832828e_6;
-    let (s_shoulder_pitch, c_shoulder_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_shoulder_pitch,
-    );
     let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
     let t3 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
     let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
@@ -590,9 +597,6 @@ pub fn jacobian_space_wrist_roll<
     let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
     let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
     let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
-    let (s_elbow_pitch, c_elbow_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_elbow_pitch,
-    );
     let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
     let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
     let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
@@ -617,9 +621,6 @@ pub fn jacobian_space_wrist_roll<
     let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
     let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
     let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
-    let (s_wrist_platform, c_wrist_platform) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_platform,
-    );
     let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
     let t43 = k_0_9999999999999999 * s_wrist_platform;
     let t44 = q_wrist_platform * k_1_232595164407831e_32
@@ -634,9 +635,6 @@ pub fn jacobian_space_wrist_roll<
     let t52 = t39 + (t31 * t45 - t30 * t44);
     let t53 = t40 + (t34 * t45 - t33 * t44);
     let t54 = t41 + (t36 * t44 - t37 * t45);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
     let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
     let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
@@ -664,7 +662,6 @@ pub fn jacobian_space_wrist_roll<
     let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
     let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
     let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
     let t77 = k_0_9999999999999999 * s_wrist_yaw;
     let t78 = k_1_232595164407831e_32 * q_wrist_yaw
@@ -680,34 +677,31 @@ pub fn jacobian_space_wrist_roll<
     let t87 = c_outer_yaw * k_3_673205103346574e_6 - s_outer_yaw * k_0_9999999999932537;
     let t88 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
     let t89 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
-    let t90 = t4 * k_0_9999999999932537 - k_3_673205103346574e_6 * t6;
-    let t91 = t19 - k_1_3388794903832828e_6;
-    let t92 = t20 - k_0_36449897370403506;
-    let t93 = t10 - k_0_12879999999811514;
-    let t94 = k_0_9999999999999999 * t32;
-    let t95 = k_0_9999999999999999 * t35;
-    let t96 = k_0_9999999999999999 * t38;
-    let t97 = t39 - k_1_3388794903832828e_6;
-    let t98 = t40 - k_0_36449897370403506;
-    let t99 = t41 - k_0_12879999999811514;
-    let t100 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
-    let t101 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
-    let t102 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
-    let t103 = t52 - k_1_3388794903832828e_6;
-    let t104 = t53 - k_0_36449897370403506;
-    let t105 = t54 - k_0_12879999999811514;
-    let t106 = k_0_9999999999999999 * t66;
-    let t107 = k_0_9999999999999999 * t69;
-    let t108 = k_0_9999999999999999 * t72;
-    let t109 = t73 - k_1_3388794903832828e_6;
-    let t110 = t74 - k_0_36449897370403506;
-    let t111 = t75 - k_0_12879999999811514;
-    let t112 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
-    let t113 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
-    let t114 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
-    let t115 = t73 + (t65 * t79 - t64 * t78) - k_1_3388794903832828e_6;
-    let t116 = t74 + (t68 * t79 - t67 * t78) - k_0_36449897370403506;
-    let t117 = t75 + (t71 * t79 - t70 * t78) - k_0_12879999999811514;
+    let t90 = t10 - k_0_12879999999811514;
+    let t91 = k_0_9999999999999999 * t32;
+    let t92 = k_0_9999999999999999 * t35;
+    let t93 = k_0_9999999999999999 * t38;
+    let t94 = t39 - k_1_3388794903832828e_6;
+    let t95 = t40 - k_0_36449897370403506;
+    let t96 = t41 - k_0_12879999999811514;
+    let t97 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
+    let t98 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
+    let t99 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
+    let t100 = t52 - k_1_3388794903832828e_6;
+    let t101 = t53 - k_0_36449897370403506;
+    let t102 = t54 - k_0_12879999999811514;
+    let t103 = k_0_9999999999999999 * t66;
+    let t104 = k_0_9999999999999999 * t69;
+    let t105 = k_0_9999999999999999 * t72;
+    let t106 = t73 - k_1_3388794903832828e_6;
+    let t107 = t74 - k_0_36449897370403506;
+    let t108 = t75 - k_0_12879999999811514;
+    let t109 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
+    let t110 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
+    let t111 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
+    let t112 = t73 + (t65 * t79 - t64 * t78) - k_1_3388794903832828e_6;
+    let t113 = t74 + (t68 * t79 - t67 * t78) - k_0_36449897370403506;
+    let t114 = t75 + (t71 * t79 - t70 * t78) - k_0_12879999999811514;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [zero, zero, one, zero, zero, zero],
@@ -728,54 +722,55 @@ pub fn jacobian_space_wrist_roll<
             [
                 t88,
                 t89,
-                t90,
+                zero,
                 t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
-                    + t15 * k_0_3644999999999999 + (t90 * t92 - t89 * t93),
+                    + t15 * k_0_3644999999999999 - t89 * t90,
                 t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
-                    + t18 * k_0_3644999999999999 + (t88 * t93 - t90 * t91),
+                    + t18 * k_0_3644999999999999 + t88 * t90,
                 t7 * k_0_3644999999999999
                     - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
-                    + (t89 * t91 - t88 * t92),
+                    + (t89 * (t19 - k_1_3388794903832828e_6)
+                        - t88 * (t20 - k_0_36449897370403506)),
             ],
             [
-                t94,
-                t95,
-                t96,
-                t96 * t98 - t95 * t99 - k_5_551115123125783e_17 * t30,
-                t94 * t99 - t96 * t97 - k_5_551115123125783e_17 * t33,
-                k_5_551115123125783e_17 * t36 + (t95 * t97 - t94 * t98),
+                t91,
+                t92,
+                t93,
+                t93 * t95 - t92 * t96 - k_5_551115123125783e_17 * t30,
+                t91 * t96 - t93 * t94 - k_5_551115123125783e_17 * t33,
+                k_5_551115123125783e_17 * t36 + (t92 * t94 - t91 * t95),
             ],
             [
-                t100,
-                t101,
-                t102,
-                t102 * t104 - t101 * t105
+                t97,
+                t98,
+                t99,
+                t99 * t101 - t98 * t102
                     - (t46 * k_1_0587911840678754e_22 + k_2_7755575615628914e_17 * t47
                         + k_5_551115123125783e_17 * t32),
-                t100 * t105 - t102 * t103
+                t97 * t102 - t99 * t100
                     - (t48 * k_1_0587911840678754e_22 + k_2_7755575615628914e_17 * t49
                         + k_5_551115123125783e_17 * t35),
                 t50 * k_1_0587911840678754e_22 - k_2_7755575615628914e_17 * t51
-                    - k_5_551115123125783e_17 * t38 + (t101 * t103 - t100 * t104),
+                    - k_5_551115123125783e_17 * t38 + (t98 * t100 - t97 * t101),
             ],
             [
-                t106,
-                t107,
-                t108,
-                t108 * t110 - t107 * t111 - k_5_551115123125783e_17 * t64,
-                t106 * t111 - t108 * t109 - k_5_551115123125783e_17 * t67,
-                t107 * t109 - t106 * t110 - k_5_551115123125783e_17 * t70,
+                t103,
+                t104,
+                t105,
+                t105 * t107 - t104 * t108 - k_5_551115123125783e_17 * t64,
+                t103 * t108 - t105 * t106 - k_5_551115123125783e_17 * t67,
+                t104 * t106 - t103 * t107 - k_5_551115123125783e_17 * t70,
             ],
             [
-                t112,
-                t113,
-                t114,
+                t109,
+                t110,
+                t111,
                 t81 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t80
-                    + t66 * k_4_235164736271502e_22 + (t114 * t116 - t113 * t117),
+                    + t66 * k_4_235164736271502e_22 + (t111 * t113 - t110 * t114),
                 t83 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t82
-                    + t69 * k_4_235164736271502e_22 + (t112 * t117 - t114 * t115),
+                    + t69 * k_4_235164736271502e_22 + (t109 * t114 - t111 * t112),
                 t85 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t84
-                    + t72 * k_4_235164736271502e_22 + (t113 * t115 - t112 * t116),
+                    + t72 * k_4_235164736271502e_22 + (t110 * t112 - t109 * t113),
             ],
         ]),
     )
@@ -787,6 +782,7 @@ pub fn jacobian_body_wrist_roll<
 >(q: &[T; N]) -> Jacobian<T> {
     let [_, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
     q_wrist_yaw, q_wrist_roll] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
         f64,
         T,
@@ -832,6 +828,18 @@ pub fn jacobian_body_wrist_roll<
     >(0.00000000005396974292427706);
     let k_0_9999999999460298: T = ::nalgebra::convert::<f64, T>(0.9999999999460298);
     let k_0_9999999999999996: T = ::nalgebra::convert::<f64, T>(0.9999999999999996);
+    let k_2_7755575614879927e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575614879927);
+    let k_2_039038439939241e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439939241);
+    let k_4_078076879878482e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000004078076879878482);
     let k_1_570878563623288e_23: T = ::nalgebra::convert::<
         f64,
         T,
@@ -1000,7 +1008,18 @@ pub fn jacobian_body_wrist_roll<
         f64,
         T,
     >(0.0000013388794903832828);
-    let (s_wrist_roll, c_wrist_roll) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_roll);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_roll,
+        q_wrist_yaw,
+        q_wrist_pitch,
+        q_wrist_platform,
+        q_elbow_pitch,
+        q_shoulder_pitch,
+    ]);
+    let [s_wrist_roll, s_wrist_yaw, s_wrist_pitch, s_wrist_platform, s_elbow_pitch,
+    s_shoulder_pitch] = sines;
+    let [c_wrist_roll, c_wrist_yaw, c_wrist_pitch, c_wrist_platform, c_elbow_pitch,
+    c_shoulder_pitch] = cosines;
     let t0 = k_5_397016167307811e_11 + k_0_9999999999460298 * c_wrist_roll;
     let t1 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
     let t2 = k_0_9999999999730149 * s_wrist_roll;
@@ -1021,186 +1040,174 @@ pub fn jacobian_body_wrist_roll<
         - (k_3_6732051032474524e_6 * t2 + k_2_698487146232058e_11 * t4);
     let t13 = k_0_9999999999662688 * t2 + k_7_3464102065940255e_6 * t4
         + k_3_6732051033465735e_6 * t5;
-    let t14 = k_0_9999999999730149 * t4 - k_7_346410206643586e_6 * t2;
-    let t15 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
+    let t14 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
         - c_wrist_roll * k_4_2351647361572154e_22
         - s_wrist_roll * k_2_7755575615686605e_17
-        + (k_2_7755575615628914e_17 * t2 - k_5_551115123125783e_17 * t1);
-    let t16 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
+        + (k_2_7755575614879927e_17 * s_wrist_roll - k_5_551115123125783e_17 * t1);
+    let t15 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
         + c_wrist_roll * k_3_1113257445361952e_27
         + s_wrist_roll * k_2_0390384399985025e_22
-        - (k_5_551115123125783e_17 * t3 + k_2_7755575615628914e_17 * t4);
-    let t17 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
+        - (k_5_551115123125783e_17 * t3 + k_2_039038439939241e_22 * s_wrist_roll);
+    let t16 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
         - c_wrist_roll * k_2_775557561643559e_17 + s_wrist_roll * k_4_2351647362715e_22
-        + (k_2_7755575615628914e_17 * t5 - k_5_551115123125783e_17 * t4);
-    let t18 = t15 * k_0_9999999999999999;
-    let t19 = k_5_551115123125783e_17 + t16 * k_0_9999999999999999;
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
-    let t20 = k_2_220446049250313e_16 + c_wrist_yaw * k_0_9999999999999998;
-    let t21 = k_0_9999999999999999 * s_wrist_yaw;
-    let t22 = t6 * t20 - t9 * t21;
-    let t23 = t7 * t20 - t10 * t21;
-    let t24 = t8 * t20 - t11 * t21;
-    let t25 = t6 * t21 + t9 * t20;
-    let t26 = t7 * t21 + t10 * t20;
-    let t27 = t8 * t21 + t11 * t20;
-    let t28 = t15 * t20 - t16 * t21
+        + (k_2_7755575615628914e_17 * t5 - k_4_078076879878482e_22 * s_wrist_roll);
+    let t17 = t14 * k_0_9999999999999999;
+    let t18 = k_5_551115123125783e_17 + t15 * k_0_9999999999999999;
+    let t19 = k_2_220446049250313e_16 + c_wrist_yaw * k_0_9999999999999998;
+    let t20 = k_0_9999999999999999 * s_wrist_yaw;
+    let t21 = t6 * t19 - t9 * t20;
+    let t22 = t7 * t19 - t10 * t20;
+    let t23 = t8 * t19 - s_wrist_yaw * (t11 * k_0_9999999999999999);
+    let t24 = t6 * t20 + t9 * t19;
+    let t25 = t7 * t20 + t10 * t19;
+    let t26 = t8 * t20 + t11 * t19;
+    let t27 = t14 * t19 - t15 * t20
         - (q_wrist_yaw * k_1_232595164407831e_32
             + s_wrist_yaw * k_5_5511151231257815e_17);
-    let t29 = c_wrist_yaw * k_5_551115123125782e_17 - k_5_551115123125782e_17
-        + (t15 * t21 + t16 * t20);
-    let t30 = t17 * k_3_673205103346574e_6 - k_1_0587911840678754e_22;
-    let t31 = t17 * k_0_9999999999932537 - k_2_7755575615628914e_17;
-    let t32 = k_5_551115123125783e_17
-        + (t28 * k_3_673205103346574e_6 + t29 * k_0_9999999999932537);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
-    let t33 = k_0_9999999999865076 + c_wrist_pitch * k_1_3492435731251315e_11;
-    let t34 = c_wrist_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
-    let t35 = k_3_673205103346574e_6 * s_wrist_pitch;
-    let t36 = k_1_3492540418269527e_11 + c_wrist_pitch * k_0_9999999999865075;
-    let t37 = k_0_9999999999932537 * s_wrist_pitch;
-    let t38 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
-    let t39 = t22 * t33 + t25 * t34 + t12 * t35;
-    let t40 = t23 * t33 + t26 * t34 - t13 * t35;
-    let t41 = t24 * t33 + t27 * t34 + t14 * t35;
-    let t42 = t22 * t34 + t25 * t36 + t12 * t37;
-    let t43 = t23 * t34 + t26 * t36 - t13 * t37;
-    let t44 = t24 * t34 + t27 * t36 + t14 * t37;
-    let t45 = t12 * t38 - (t22 * t35 + t25 * t37);
-    let t46 = t23 * t35 + t26 * t37 + t13 * t38;
-    let t47 = t14 * t38 - (t24 * t35 + t27 * t37);
-    let t48 = c_wrist_pitch * k_2_039038439952997e_22
+    let t28 = c_wrist_yaw * k_5_551115123125782e_17 - k_5_551115123125782e_17
+        + (t14 * t20 + t15 * t19);
+    let t29 = t16 * k_3_673205103346574e_6 - k_1_0587911840678754e_22;
+    let t30 = t16 * k_0_9999999999932537 - k_2_7755575615628914e_17;
+    let t31 = k_5_551115123125783e_17
+        + (t27 * k_3_673205103346574e_6 + t28 * k_0_9999999999932537);
+    let t32 = k_0_9999999999865076 + c_wrist_pitch * k_1_3492435731251315e_11;
+    let t33 = c_wrist_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
+    let t34 = k_3_673205103346574e_6 * s_wrist_pitch;
+    let t35 = k_1_3492540418269527e_11 + c_wrist_pitch * k_0_9999999999865075;
+    let t36 = k_0_9999999999932537 * s_wrist_pitch;
+    let t37 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
+    let t38 = t21 * t32 + t24 * t33 + t12 * t34;
+    let t39 = t22 * t32 + t25 * t33 - t13 * t34;
+    let t40 = t23 * t32 + t26 * t33;
+    let t41 = t21 * t33 + t24 * t35 + t12 * t36;
+    let t42 = t22 * t33 + t25 * t35 - t13 * t36;
+    let t43 = t23 * t33 + t26 * t35;
+    let t44 = t12 * t37 - (t21 * t34 + t24 * t36);
+    let t45 = t22 * t34 + t25 * t36 + t13 * t37;
+    let t46 = t23 * t34 + t26 * t36;
+    let t47 = c_wrist_pitch * k_2_039038439952997e_22
         - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
-        - s_wrist_pitch * k_1_0195192199839062e_22 + (t28 * t33 + t29 * t34 + t17 * t35);
-    let t49 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
+        - s_wrist_pitch * k_1_0195192199839062e_22 + (t27 * t32 + t28 * t33 + t16 * t34);
+    let t48 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
         + c_wrist_pitch * k_5_5511151230883334e_17
-        - s_wrist_pitch * k_2_7755575615643335e_17 + (t28 * t34 + t29 * t36 + t17 * t37);
-    let t50 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
+        - s_wrist_pitch * k_2_7755575615643335e_17 + (t27 * t33 + t28 * t35 + t16 * t36);
+    let t49 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
         - c_wrist_pitch * k_2_7755575615830585e_17
         - k_5_551115123125782e_17 * s_wrist_pitch
-        + (t17 * t38 - (t28 * t35 + t29 * t37));
-    let t51 = k_0_9999999999999999 * t48;
-    let t52 = k_5_551115123125783e_17 + k_0_9999999999999999 * t49;
-    let (s_wrist_platform, c_wrist_platform) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_platform,
-    );
-    let t53 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_platform;
-    let t54 = k_0_9999999999999999 * s_wrist_platform;
-    let t55 = t39 * t53 - t42 * t54;
-    let t56 = t40 * t53 - t43 * t54;
-    let t57 = t41 * t53 - t44 * t54;
-    let t58 = t39 * t54 + t42 * t53;
-    let t59 = t40 * t54 + t43 * t53;
-    let t60 = t41 * t54 + t44 * t53;
-    let t61 = t48 * t53 - t49 * t54
+        + (t16 * t37 - (t27 * t34 + t28 * t36));
+    let t50 = k_0_9999999999999999 * t47;
+    let t51 = k_5_551115123125783e_17 + k_0_9999999999999999 * t48;
+    let t52 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_platform;
+    let t53 = k_0_9999999999999999 * s_wrist_platform;
+    let t54 = t38 * t52 - t41 * t53;
+    let t55 = t39 * t52 - t42 * t53;
+    let t56 = t40 * t52 - t43 * t53;
+    let t57 = t38 * t53 + t41 * t52;
+    let t58 = t39 * t53 + t42 * t52;
+    let t59 = t40 * t53 + t43 * t52;
+    let t60 = t47 * t52 - t48 * t53
         - (k_1_232595164407831e_32 * q_wrist_platform
             + k_5_5511151231257815e_17 * s_wrist_platform);
-    let t62 = k_5_551115123125782e_17 * c_wrist_platform - k_5_551115123125782e_17
-        + (t48 * t54 + t49 * t53);
-    let t63 = k_5_531846885639939e_7 + k_3_673205103346574e_6 * t50;
-    let t64 = k_0_150599999998984 + k_0_9999999999932537 * t50;
-    let t65 = k_0_3644999999999999
-        - (k_3_673205103346574e_6 * t61 + k_0_9999999999932537 * t62);
-    let (s_elbow_pitch, c_elbow_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_elbow_pitch,
-    );
-    let t66 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
-    let t67 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
-    let t68 = k_3_673205103346574e_6 * s_elbow_pitch;
-    let t69 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
-    let t70 = k_0_9999999999932537 * s_elbow_pitch;
-    let t71 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
-    let t72 = t55 * t66 + t58 * t67 + t45 * t68;
-    let t73 = t56 * t66 + t59 * t67 - t46 * t68;
-    let t74 = t57 * t66 + t60 * t67 + t47 * t68;
-    let t75 = t55 * t67 + t58 * t69 + t45 * t70;
-    let t76 = t56 * t67 + t59 * t69 - t46 * t70;
-    let t77 = t57 * t67 + t60 * t69 + t47 * t70;
-    let t78 = t45 * t71 - (t55 * t68 + t58 * t70);
-    let t79 = t56 * t68 + t59 * t70 + t46 * t71;
-    let t80 = t47 * t71 - (t57 * t68 + t60 * t70);
-    let t81 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
-        + k_5_531846885639939e_7 * s_elbow_pitch + (t61 * t66 + t62 * t67 + t50 * t68);
-    let t82 = k_0_36449999999754085 + k_2_7755575615628914e_17 * q_elbow_pitch
+    let t61 = k_5_551115123125782e_17 * c_wrist_platform - k_5_551115123125782e_17
+        + (t47 * t53 + t48 * t52);
+    let t62 = k_5_531846885639939e_7 + k_3_673205103346574e_6 * t49;
+    let t63 = k_0_150599999998984 + k_0_9999999999932537 * t49;
+    let t64 = k_0_3644999999999999
+        - (k_3_673205103346574e_6 * t60 + k_0_9999999999932537 * t61);
+    let t65 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
+    let t66 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
+    let t67 = k_3_673205103346574e_6 * s_elbow_pitch;
+    let t68 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
+    let t69 = k_0_9999999999932537 * s_elbow_pitch;
+    let t70 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
+    let t71 = t54 * t65 + t57 * t66 + t44 * t67;
+    let t72 = t55 * t65 + t58 * t66 - t45 * t67;
+    let t73 = t56 * t65 + t59 * t66 - t46 * t67;
+    let t74 = t54 * t66 + t57 * t68 + t44 * t69;
+    let t75 = t55 * t66 + t58 * t68 - t45 * t69;
+    let t76 = t56 * t66 + t59 * t68 - t46 * t69;
+    let t77 = t44 * t70 - (t54 * t67 + t57 * t69);
+    let t78 = t55 * t67 + t58 * t69 + t45 * t70;
+    let t79 = t56 * t67 + t59 * t69 + t46 * t70;
+    let t80 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
+        + k_5_531846885639939e_7 * s_elbow_pitch + (t60 * t65 + t61 * t66 + t49 * t67);
+    let t81 = k_0_36449999999754085 + k_2_7755575615628914e_17 * q_elbow_pitch
         - c_elbow_pitch * k_0_36449999999754085 + s_elbow_pitch * k_0_15059999999898396
-        + (t61 * t67 + t62 * t69 + t50 * t70);
-    let t83 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
+        + (t60 * t66 + t61 * t68 + t49 * t69);
+    let t82 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
         + c_elbow_pitch * k_0_15059999999999996 + s_elbow_pitch * k_0_3644999999999998
-        + (t50 * t71 - (t61 * t68 + t62 * t70));
-    let t84 = k_3_673205103346574e_6 * t83 - k_4_7310881730411524e_7;
-    let t85 = k_0_9999999999932537 * t83 - k_0_12879999999724623;
-    let t86 = k_0_364498973706494
-        - (k_3_673205103346574e_6 * t81 + k_0_9999999999932537 * t82);
-    let (s_shoulder_pitch, c_shoulder_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_shoulder_pitch,
-    );
-    let t87 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_shoulder_pitch;
-    let t88 = k_3_6732051033217936e_6 * c_shoulder_pitch - k_3_6732051033217936e_6;
-    let t89 = k_3_673205103346574e_6 * s_shoulder_pitch;
-    let t90 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_shoulder_pitch;
-    let t91 = k_0_9999999999932537 * s_shoulder_pitch;
-    let t92 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_shoulder_pitch;
-    let t93 = k_0_36449897370403506
+        + (t49 * t70 - (t60 * t67 + t61 * t69));
+    let t83 = k_3_673205103346574e_6 * t82;
+    let t84 = k_0_9999999999932537 * t82;
+    let t85 = t83 - k_4_7310881730411524e_7;
+    let t86 = t84 - k_0_12879999999724623;
+    let t87 = k_0_364498973706494
+        - (k_3_673205103346574e_6 * t80 + k_0_9999999999932537 * t81);
+    let t88 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_shoulder_pitch;
+    let t89 = k_3_6732051033217936e_6 * c_shoulder_pitch - k_3_6732051033217936e_6;
+    let t90 = k_3_673205103346574e_6 * s_shoulder_pitch;
+    let t91 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_shoulder_pitch;
+    let t92 = k_0_9999999999932537 * s_shoulder_pitch;
+    let t93 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_shoulder_pitch;
+    let t94 = k_0_36449897370403506
         - (k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
             - k_0_12879999999724623 * s_shoulder_pitch
-            + (t81 * t88 + t82 * t90 + t83 * t91));
-    let t94 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
+            + (t80 * t89 + t81 * t91 + t84 * s_shoulder_pitch));
+    let t95 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
         - k_4_7310881730411524e_7 * s_shoulder_pitch
-        + (t81 * t87 + t82 * t88 + t83 * t89) - k_1_3388794903832828e_6;
+        + (t80 * t88 + t81 * t89 + t83 * s_shoulder_pitch) - k_1_3388794903832828e_6;
     Jacobian::from_data(
         ::nalgebra::ArrayStorage([
             [
-                t78 * t92 - (t72 * t89 + t75 * t91),
-                -(t73 * t89 + t76 * t91 + t79 * t92),
-                t80 * t92 - (t74 * t89 + t77 * t91),
-                (t72 * t87 + t75 * t88 + t78 * t89) * t93
-                    + (t72 * t88 + t75 * t90 + t78 * t91) * t94,
-                (t73 * t87 + t76 * t88 - t79 * t89) * t93
-                    + (t73 * t88 + t76 * t90 - t79 * t91) * t94,
-                (t74 * t87 + t77 * t88 + t80 * t89) * t93
-                    + (t74 * t88 + t77 * t90 + t80 * t91) * t94,
+                t77 * t93 - (t71 * t90 + t74 * t92),
+                -(t72 * t90 + t75 * t92 + t78 * t93),
+                -(t73 * t90 + t76 * t92 + t79 * t93),
+                (t71 * t88 + t74 * t89 + t77 * t90) * t94
+                    + (t71 * t89 + t74 * t91 + t77 * t92) * t95,
+                (t72 * t88 + t75 * t89 - t78 * t90) * t94
+                    + (t72 * t89 + t75 * t91 - t78 * t92) * t95,
+                (t73 * t88 + t76 * t89 - t79 * t90) * t94
+                    + (t73 * t89 + t76 * t91 - t79 * t92) * t95,
             ],
             [
+                k_3_673205103346574e_6 * t74 - k_0_9999999999932537 * t71,
                 k_3_673205103346574e_6 * t75 - k_0_9999999999932537 * t72,
                 k_3_673205103346574e_6 * t76 - k_0_9999999999932537 * t73,
-                k_3_673205103346574e_6 * t77 - k_0_9999999999932537 * t74,
-                t72 * t84 + t75 * t85 + t78 * t86,
-                t73 * t84 + t76 * t85 - t79 * t86,
-                t74 * t84 + t77 * t85 + t80 * t86,
+                t71 * t85 + t74 * t86 + t77 * t87,
+                t72 * t85 + t75 * t86 - t78 * t87,
+                t73 * t85 + t76 * t86 - t79 * t87,
             ],
             [
+                k_3_673205103346574e_6 * t57 - k_0_9999999999932537 * t54,
                 k_3_673205103346574e_6 * t58 - k_0_9999999999932537 * t55,
                 k_3_673205103346574e_6 * t59 - k_0_9999999999932537 * t56,
-                k_3_673205103346574e_6 * t60 - k_0_9999999999932537 * t57,
-                t55 * t63 + t58 * t64 + t45 * t65,
-                t56 * t63 + t59 * t64 - t46 * t65,
-                t57 * t63 + t60 * t64 + t47 * t65,
+                t54 * t62 + t57 * t63 + t44 * t64,
+                t55 * t62 + t58 * t63 - t45 * t64,
+                t56 * t62 + t59 * t63 - t46 * t64,
             ],
             [
-                k_0_9999999999999999 * t45,
+                k_0_9999999999999999 * t44,
+                -(k_0_9999999999999999 * t45),
                 -(k_0_9999999999999999 * t46),
-                k_0_9999999999999999 * t47,
-                t42 * t51 - t39 * t52,
-                t43 * t51 - t40 * t52,
-                t44 * t51 - t41 * t52,
+                t41 * t50 - t38 * t51,
+                t42 * t50 - t39 * t51,
+                t43 * t50 - t40 * t51,
             ],
             [
+                t24 * k_3_673205103346574e_6 - t21 * k_0_9999999999932537,
                 t25 * k_3_673205103346574e_6 - t22 * k_0_9999999999932537,
                 t26 * k_3_673205103346574e_6 - t23 * k_0_9999999999932537,
-                t27 * k_3_673205103346574e_6 - t24 * k_0_9999999999932537,
-                t22 * t30 + t25 * t31 - t12 * t32,
-                t23 * t30 + t26 * t31 + t13 * t32,
-                t24 * t30 + t27 * t31 - t14 * t32,
+                t21 * t29 + t24 * t30 - t12 * t31,
+                t22 * t29 + t25 * t30 + t13 * t31,
+                t23 * t29 + t26 * t30,
             ],
             [
                 t12 * k_0_9999999999999999,
                 -(t13 * k_0_9999999999999999),
-                t14 * k_0_9999999999999999,
-                t9 * t18 - t6 * t19,
-                t10 * t18 - t7 * t19,
-                t11 * t18 - t8 * t19,
+                zero,
+                t9 * t17 - t6 * t18,
+                t10 * t17 - t7 * t18,
+                t11 * t17 - t8 * t18,
             ],
             [
                 k_3_2311742677852644e_27,
@@ -1425,14 +1432,24 @@ pub fn fk_jacobian_wrist_roll<
         f64,
         T,
     >(0.0000000000000000000004235164736271502);
-    let (s_outer_yaw, c_outer_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_outer_yaw);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
+        q_shoulder_pitch,
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        q_wrist_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw, s_wrist_roll, _] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw, c_wrist_roll, _] = cosines;
     let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
         + s_outer_yaw * k_0_36449897370403506;
     let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
         - s_outer_yaw * k_1_3388794903832828e_6;
-    let (s_shoulder_pitch, c_shoulder_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_shoulder_pitch,
-    );
     let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
     let t3 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
     let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
@@ -1456,9 +1473,6 @@ pub fn fk_jacobian_wrist_roll<
     let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
     let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
     let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
-    let (s_elbow_pitch, c_elbow_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_elbow_pitch,
-    );
     let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
     let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
     let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
@@ -1483,9 +1497,6 @@ pub fn fk_jacobian_wrist_roll<
     let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
     let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
     let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
-    let (s_wrist_platform, c_wrist_platform) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_platform,
-    );
     let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
     let t43 = k_0_9999999999999999 * s_wrist_platform;
     let t44 = q_wrist_platform * k_1_232595164407831e_32
@@ -1500,9 +1511,6 @@ pub fn fk_jacobian_wrist_roll<
     let t52 = t39 + (t31 * t45 - t30 * t44);
     let t53 = t40 + (t34 * t45 - t33 * t44);
     let t54 = t41 + (t36 * t44 - t37 * t45);
-    let (s_wrist_pitch, c_wrist_pitch) = ::poekin_math::SinCos::sin_cos_fast(
-        q_wrist_pitch,
-    );
     let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
     let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
     let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
@@ -1530,7 +1538,6 @@ pub fn fk_jacobian_wrist_roll<
     let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
     let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
     let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
-    let (s_wrist_yaw, c_wrist_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_yaw);
     let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
     let t77 = k_0_9999999999999999 * s_wrist_yaw;
     let t78 = k_1_232595164407831e_32 * q_wrist_yaw
@@ -1545,7 +1552,6 @@ pub fn fk_jacobian_wrist_roll<
     let t86 = t73 + (t65 * t79 - t64 * t78);
     let t87 = t74 + (t68 * t79 - t67 * t78);
     let t88 = t75 + (t71 * t79 - t70 * t78);
-    let (s_wrist_roll, c_wrist_roll) = ::poekin_math::SinCos::sin_cos_fast(q_wrist_roll);
     let t89 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
     let t90 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
     let t91 = s_wrist_roll * k_0_9999999999730149;
@@ -1573,34 +1579,31 @@ pub fn fk_jacobian_wrist_roll<
     let t108 = c_outer_yaw * k_3_673205103346574e_6 - s_outer_yaw * k_0_9999999999932537;
     let t109 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
     let t110 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
-    let t111 = t4 * k_0_9999999999932537 - k_3_673205103346574e_6 * t6;
-    let t112 = t19 - k_1_3388794903832828e_6;
-    let t113 = t20 - k_0_36449897370403506;
-    let t114 = t10 - k_0_12879999999811514;
-    let t115 = k_0_9999999999999999 * t32;
-    let t116 = k_0_9999999999999999 * t35;
-    let t117 = k_0_9999999999999999 * t38;
-    let t118 = t39 - k_1_3388794903832828e_6;
-    let t119 = t40 - k_0_36449897370403506;
-    let t120 = t41 - k_0_12879999999811514;
-    let t121 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
-    let t122 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
-    let t123 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
-    let t124 = t52 - k_1_3388794903832828e_6;
-    let t125 = t53 - k_0_36449897370403506;
-    let t126 = t54 - k_0_12879999999811514;
-    let t127 = k_0_9999999999999999 * t66;
-    let t128 = k_0_9999999999999999 * t69;
-    let t129 = k_0_9999999999999999 * t72;
-    let t130 = t73 - k_1_3388794903832828e_6;
-    let t131 = t74 - k_0_36449897370403506;
-    let t132 = t75 - k_0_12879999999811514;
-    let t133 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
-    let t134 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
-    let t135 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
-    let t136 = t86 - k_1_3388794903832828e_6;
-    let t137 = t87 - k_0_36449897370403506;
-    let t138 = t88 - k_0_12879999999811514;
+    let t111 = t10 - k_0_12879999999811514;
+    let t112 = k_0_9999999999999999 * t32;
+    let t113 = k_0_9999999999999999 * t35;
+    let t114 = k_0_9999999999999999 * t38;
+    let t115 = t39 - k_1_3388794903832828e_6;
+    let t116 = t40 - k_0_36449897370403506;
+    let t117 = t41 - k_0_12879999999811514;
+    let t118 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
+    let t119 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
+    let t120 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
+    let t121 = t52 - k_1_3388794903832828e_6;
+    let t122 = t53 - k_0_36449897370403506;
+    let t123 = t54 - k_0_12879999999811514;
+    let t124 = k_0_9999999999999999 * t66;
+    let t125 = k_0_9999999999999999 * t69;
+    let t126 = k_0_9999999999999999 * t72;
+    let t127 = t73 - k_1_3388794903832828e_6;
+    let t128 = t74 - k_0_36449897370403506;
+    let t129 = t75 - k_0_12879999999811514;
+    let t130 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
+    let t131 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
+    let t132 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
+    let t133 = t86 - k_1_3388794903832828e_6;
+    let t134 = t87 - k_0_36449897370403506;
+    let t135 = t88 - k_0_12879999999811514;
     (
         ::nalgebra::Matrix4::new(
             t98 * k_3_6732051032474524e_6 - t99 * k_2_698487146232058e_11
@@ -1652,56 +1655,57 @@ pub fn fk_jacobian_wrist_roll<
                 [
                     t109,
                     t110,
-                    t111,
+                    zero,
                     t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
-                        + t15 * k_0_3644999999999999 + (t111 * t113 - t110 * t114),
+                        + t15 * k_0_3644999999999999 - t110 * t111,
                     t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
-                        + t18 * k_0_3644999999999999 + (t109 * t114 - t111 * t112),
+                        + t18 * k_0_3644999999999999 + t109 * t111,
                     t7 * k_0_3644999999999999
                         - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
-                        + (t110 * t112 - t109 * t113),
+                        + (t110 * (t19 - k_1_3388794903832828e_6)
+                            - t109 * (t20 - k_0_36449897370403506)),
                 ],
                 [
-                    t115,
-                    t116,
-                    t117,
-                    t117 * t119 - t116 * t120 - k_5_551115123125783e_17 * t30,
-                    t115 * t120 - t117 * t118 - k_5_551115123125783e_17 * t33,
-                    k_5_551115123125783e_17 * t36 + (t116 * t118 - t115 * t119),
+                    t112,
+                    t113,
+                    t114,
+                    t114 * t116 - t113 * t117 - k_5_551115123125783e_17 * t30,
+                    t112 * t117 - t114 * t115 - k_5_551115123125783e_17 * t33,
+                    k_5_551115123125783e_17 * t36 + (t113 * t115 - t112 * t116),
                 ],
                 [
-                    t121,
-                    t122,
-                    t123,
-                    t123 * t125 - t122 * t126
+                    t118,
+                    t119,
+                    t120,
+                    t120 * t122 - t119 * t123
                         - (t46 * k_1_0587911840678754e_22
                             + k_2_7755575615628914e_17 * t47
                             + k_5_551115123125783e_17 * t32),
-                    t121 * t126 - t123 * t124
+                    t118 * t123 - t120 * t121
                         - (t48 * k_1_0587911840678754e_22
                             + k_2_7755575615628914e_17 * t49
                             + k_5_551115123125783e_17 * t35),
                     t50 * k_1_0587911840678754e_22 - k_2_7755575615628914e_17 * t51
-                        - k_5_551115123125783e_17 * t38 + (t122 * t124 - t121 * t125),
+                        - k_5_551115123125783e_17 * t38 + (t119 * t121 - t118 * t122),
                 ],
                 [
-                    t127,
-                    t128,
-                    t129,
-                    t129 * t131 - t128 * t132 - k_5_551115123125783e_17 * t64,
-                    t127 * t132 - t129 * t130 - k_5_551115123125783e_17 * t67,
-                    t128 * t130 - t127 * t131 - k_5_551115123125783e_17 * t70,
+                    t124,
+                    t125,
+                    t126,
+                    t126 * t128 - t125 * t129 - k_5_551115123125783e_17 * t64,
+                    t124 * t129 - t126 * t127 - k_5_551115123125783e_17 * t67,
+                    t125 * t127 - t124 * t128 - k_5_551115123125783e_17 * t70,
                 ],
                 [
-                    t133,
-                    t134,
-                    t135,
+                    t130,
+                    t131,
+                    t132,
                     t81 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t80
-                        + t66 * k_4_235164736271502e_22 + (t135 * t137 - t134 * t138),
+                        + t66 * k_4_235164736271502e_22 + (t132 * t134 - t131 * t135),
                     t83 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t82
-                        + t69 * k_4_235164736271502e_22 + (t133 * t138 - t135 * t136),
+                        + t69 * k_4_235164736271502e_22 + (t130 * t135 - t132 * t133),
                     t85 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t84
-                        + t72 * k_4_235164736271502e_22 + (t134 * t136 - t133 * t137),
+                        + t72 * k_4_235164736271502e_22 + (t131 * t133 - t130 * t134),
                 ],
             ]),
         ),
