@@ -22,6 +22,8 @@ fn main() -> Result<(), poekin_codegen::Error> {
         "tests/fixtures/codegen/deep_chain.toml",
         "tests/fixtures/seed_poe.toml",
         "tests/fixtures/psm_classic_literal.toml",
+        "tests/fixtures/codegen/arm_dynamics.toml",
+        "tests/fixtures/psm_classic_dynamics.toml",
     ] {
         config.spec(spec);
     }

@@ -71,6 +71,10 @@
 //   jacobian_space_jaw_coupling      0     0     0      0
 //   jacobian_body_jaw_coupling       0     0     0      0
 //   fk_jacobian_jaw_coupling         1     2     1      1
+//   inverse_dynamics               390   470     1      3
+//   regressor                      347   331    30      3
+//   base_regressor                 184   205    13      3
+//   gravity                         79   109     1      3
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm_dynamics";
@@ -2814,4 +2818,2465 @@ pub fn jacobian_body<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
         15 => Some(jacobian_body_jaw_coupling(q)),
         _ => None,
     }
+}
+/// Number of dynamic parameters (length of `pi`).
+pub const NUM_PARAMETERS: usize = 115;
+/// Names of the entries of `pi`, the runtime's `parameter_names`: per body (spec order) `<frame>.m`, `.mx`, `.my`, `.mz`, `.Ixx`, `.Ixy`, `.Iyy`, `.Ixz`, `.Iyz`, `.Izz` (kg, kg m, kg m^2; first moment and inertia about the frame origin, in the frame's axes), then per axis entry `<screw>.fc`, `.fv`, `.fo` (friction), `.ia` (armature), `.k` (spring), when given.
+pub const PARAMETER_NAMES: [&str; NUM_PARAMETERS] = [
+    "L_1.m",
+    "L_1.mx",
+    "L_1.my",
+    "L_1.mz",
+    "L_1.Ixx",
+    "L_1.Ixy",
+    "L_1.Iyy",
+    "L_1.Ixz",
+    "L_1.Iyz",
+    "L_1.Izz",
+    "L_20.m",
+    "L_20.mx",
+    "L_20.my",
+    "L_20.mz",
+    "L_20.Ixx",
+    "L_20.Ixy",
+    "L_20.Iyy",
+    "L_20.Ixz",
+    "L_20.Iyz",
+    "L_20.Izz",
+    "L_22.m",
+    "L_22.mx",
+    "L_22.my",
+    "L_22.mz",
+    "L_22.Ixx",
+    "L_22.Ixy",
+    "L_22.Iyy",
+    "L_22.Ixz",
+    "L_22.Iyz",
+    "L_22.Izz",
+    "L_23.m",
+    "L_23.mx",
+    "L_23.my",
+    "L_23.mz",
+    "L_23.Ixx",
+    "L_23.Ixy",
+    "L_23.Iyy",
+    "L_23.Ixz",
+    "L_23.Iyz",
+    "L_23.Izz",
+    "L_24.m",
+    "L_24.mx",
+    "L_24.my",
+    "L_24.mz",
+    "L_24.Ixx",
+    "L_24.Ixy",
+    "L_24.Iyy",
+    "L_24.Ixz",
+    "L_24.Iyz",
+    "L_24.Izz",
+    "L_25.m",
+    "L_25.mx",
+    "L_25.my",
+    "L_25.mz",
+    "L_25.Ixx",
+    "L_25.Ixy",
+    "L_25.Iyy",
+    "L_25.Ixz",
+    "L_25.Iyz",
+    "L_25.Izz",
+    "L_30.m",
+    "L_30.mx",
+    "L_30.my",
+    "L_30.mz",
+    "L_30.Ixx",
+    "L_30.Ixy",
+    "L_30.Iyy",
+    "L_30.Ixz",
+    "L_30.Iyz",
+    "L_30.Izz",
+    "L_31.m",
+    "L_31.mx",
+    "L_31.my",
+    "L_31.mz",
+    "L_31.Ixx",
+    "L_31.Ixy",
+    "L_31.Iyy",
+    "L_31.Ixz",
+    "L_31.Iyz",
+    "L_31.Izz",
+    "L_1.fc",
+    "L_1.fv",
+    "L_1.fo",
+    "L_20.fc",
+    "L_20.fv",
+    "L_20.fo",
+    "L_30.fc",
+    "L_30.fv",
+    "L_30.fo",
+    "L_4.fc",
+    "L_4.fv",
+    "L_4.fo",
+    "L_4.ia",
+    "L_4.k",
+    "L_5.fc",
+    "L_5.fv",
+    "L_5.fo",
+    "L_5.ia",
+    "jaw1.fc",
+    "jaw1.fv",
+    "jaw1.fo",
+    "jaw2.fc",
+    "jaw2.fv",
+    "jaw2.fo",
+    "rotor_6.fc",
+    "rotor_6.fv",
+    "rotor_6.fo",
+    "rotor_6.ia",
+    "rotor_7.fc",
+    "rotor_7.fv",
+    "rotor_7.fo",
+    "rotor_7.ia",
+    "jaw_coupling.fc",
+    "jaw_coupling.fv",
+    "jaw_coupling.fo",
+];
+/// The spec's parameter values, in the order of [`PARAMETER_NAMES`] (what [`inverse_dynamics`] uses).
+pub const PARAMETERS: [f64; NUM_PARAMETERS] = [
+    2.0,
+    0.0,
+    -0.06,
+    0.16,
+    0.0346,
+    0.0005,
+    0.0308,
+    0.0,
+    0.0048,
+    0.0078,
+    1.2,
+    0.024,
+    -0.06,
+    0.0,
+    0.009000000000000001,
+    0.0012,
+    0.0034800000000000005,
+    0.0002,
+    0.0,
+    0.009980000000000001,
+    0.6,
+    0.1548,
+    0.0024,
+    0.0,
+    0.00007960000000000127,
+    -0.0006192000000000001,
+    0.0532384,
+    0.0,
+    0.0,
+    0.053248,
+    0.25,
+    0.0125,
+    0.0,
+    0.0005,
+    0.000021000000000000026,
+    0.0,
+    0.0009260000000000002,
+    -0.000025,
+    0.0,
+    0.000925,
+    0.8,
+    0.016,
+    -0.12,
+    0.0,
+    0.026,
+    0.0021000000000000003,
+    0.0013200000000000009,
+    0.0,
+    0.0,
+    0.02682,
+    0.2,
+    0.009600000000000001,
+    0.0,
+    0.0,
+    0.00001,
+    0.0,
+    0.0006208,
+    0.0,
+    0.0,
+    0.0006208,
+    0.45,
+    0.0,
+    0.0,
+    0.09000000000000001,
+    0.024000000000000007,
+    0.0,
+    0.024000000000000007,
+    0.0,
+    0.0,
+    0.0001,
+    0.9,
+    0.0,
+    0.009000000000000001,
+    -0.045000000000000005,
+    0.0033400000000000005,
+    0.0,
+    0.0032500000000000007,
+    0.0,
+    0.00045000000000000004,
+    0.0005899999999999998,
+    0.25,
+    0.2,
+    0.02,
+    0.3,
+    0.25,
+    -0.05,
+    1.2,
+    3.0,
+    0.4,
+    0.02,
+    0.005,
+    0.001,
+    0.0004,
+    0.015,
+    0.015,
+    0.004,
+    0.0005,
+    0.00025,
+    0.01,
+    0.003,
+    0.0,
+    0.01,
+    0.003,
+    -0.0002,
+    0.005,
+    0.002,
+    0.0,
+    0.00015,
+    0.005,
+    0.002,
+    0.0001,
+    0.00015,
+    0.02,
+    0.002,
+    0.0,
+];
+/// Gravitational acceleration in the base frame (m/s^2).
+pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+/// Number of base parameters.
+pub const NUM_BASE_PARAMETERS: usize = 49;
+/// Indices into [`PARAMETER_NAMES`] of the independent regressor columns (ascending): the runtime's `base_parameters(BASE_SAMPLES, BASE_SEED).independent`.
+pub const BASE_PARAMETERS: [usize; NUM_BASE_PARAMETERS] = [
+    1, 9, 19, 22, 32, 45, 46, 48, 60, 61, 62, 63, 70, 71, 72, 73, 75, 80, 81, 82, 83, 84,
+    85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 101, 102, 104, 105, 106,
+    107, 108, 109, 110, 111, 112, 113,
+];
+/// Each base parameter as the combination of full parameters it stands for (coefficients to 6 significant digits), the runtime's `BaseParameters::names`.
+pub const BASE_PARAMETER_NAMES: [&str; NUM_BASE_PARAMETERS] = [
+    "L_1.mx",
+    "L_1.Izz - 0.4318 L_20.my + L_20.Ixx - 0.0415206 L_22.m + L_22.Ixx - 0.0455053 L_23.m + L_23.Ixx - 0.0415206 L_24.m + 0.14272 L_24.my + L_24.Ixx - 0.0415206 L_25.m - 0.14272 L_25.my + L_25.Ixx + L_30.Ixx + L_31.Ixx",
+    "L_20.Izz - 0.04009 L_20.mx - 0.4318 L_20.my - 0.0415206 L_22.m - 0.0455053 L_23.m - 0.0415206 L_24.m - 0.04009 L_24.mx + 0.14272 L_24.my + L_24.Izz - 0.0415206 L_25.m + 0.04009 L_25.mx - 0.14272 L_25.my + L_25.Izz + L_30.Iyy + L_31.Iyy",
+    "L_22.my",
+    "L_23.my",
+    "L_24.Ixy + 0.2159 L_20.mx + 0.020045 L_20.my + L_20.Ixy + 0.00575813 L_22.m + 0.00499481 L_23.m + 0.00575813 L_24.m - 0.07136 L_24.mx + 0.020045 L_24.my + 0.00575813 L_25.m + 0.07136 L_25.mx - 0.020045 L_25.my + L_25.Ixy + L_30.Ixz + L_31.Ixz",
+    "L_24.Iyy - 0.04009 L_20.mx + 0.4318 L_20.my - L_20.Ixx + L_20.Iyy + 0.0415206 L_22.m + 0.0455053 L_23.m + 0.0415206 L_24.m - 0.04009 L_24.mx - 0.14272 L_24.my - L_24.Ixx + 0.0415206 L_25.m + 0.04009 L_25.mx + 0.14272 L_25.my - L_25.Ixx + L_25.Iyy - L_30.Ixx + L_30.Izz - L_31.Ixx + L_31.Izz",
+    "L_24.Iyz - 0.2159 L_1.my - 0.2159 L_20.mz - L_20.Iyz - 0.07136 L_22.mz - 0.03328 L_23.mz - 0.07136 L_24.mz - 0.07136 L_25.mz - L_25.Iyz - L_30.Iyz + L_31.Iyz",
+    "L_30.m",
+    "L_30.mx - 0.5 L_20.mx - 0.020045 L_22.m - 0.020045 L_23.m - 0.020045 L_24.m + 0.5 L_24.mx - 0.020045 L_25.m - 0.5 L_25.mx",
+    "L_30.my - 0.5 L_1.my - 0.5 L_20.mz - 0.5 L_22.mz - 0.5 L_23.mz - 0.5 L_24.mz - 0.5 L_25.mz",
+    "L_30.mz - 0.5 L_20.my - 0.07227 L_22.m - 0.09131 L_23.m - 0.07227 L_24.m + 0.5 L_24.my - 0.07227 L_25.m - 0.5 L_25.my",
+    "L_31.m",
+    "L_31.mx + 0.5 L_20.mx + 0.020045 L_22.m + 0.020045 L_23.m + 0.020045 L_24.m - 0.5 L_24.mx + 0.020045 L_25.m + 0.5 L_25.mx",
+    "L_31.my - 0.5 L_1.my - 0.5 L_20.mz - 0.5 L_22.mz - 0.5 L_23.mz - 0.5 L_24.mz - 0.5 L_25.mz",
+    "L_31.mz + 0.5 L_20.my + 0.07227 L_22.m + 0.09131 L_23.m + 0.07227 L_24.m - 0.5 L_24.my + 0.07227 L_25.m + 0.5 L_25.my",
+    "L_31.Ixy - 0.020045 L_1.my - 0.020045 L_20.mz - L_20.Ixz + 0.020045 L_22.mz + 0.020045 L_23.mz + 0.020045 L_24.mz + L_24.Ixz + 0.020045 L_25.mz - L_25.Ixz - L_30.Ixy",
+    "L_1.fc",
+    "L_1.fv",
+    "L_1.fo",
+    "L_20.fc",
+    "L_20.fv",
+    "L_20.fo",
+    "L_30.fc",
+    "L_30.fv",
+    "L_30.fo",
+    "L_4.fc",
+    "L_4.fv",
+    "L_4.fo",
+    "L_4.ia",
+    "L_4.k",
+    "L_5.fc",
+    "L_5.fv",
+    "L_5.fo - 0.815433 jaw1.fo - 0.815433 jaw2.fo",
+    "L_5.ia",
+    "jaw1.fc",
+    "jaw1.fv",
+    "jaw2.fc",
+    "jaw2.fv",
+    "rotor_6.fc",
+    "rotor_6.fv",
+    "rotor_6.fo + 1.2178 jaw1.fo - 1.2178 jaw_coupling.fo",
+    "rotor_6.ia",
+    "rotor_7.fc",
+    "rotor_7.fv",
+    "rotor_7.fo + 1.2178 jaw2.fo + 1.2178 jaw_coupling.fo",
+    "rotor_7.ia",
+    "jaw_coupling.fc",
+    "jaw_coupling.fv",
+];
+/// Number of random states the base parameters were found from.
+pub const BASE_SAMPLES: usize = 300;
+/// SplitMix64 seed of those states.
+pub const BASE_SEED: u64 = 1;
+/// Inverse dynamics (N m or N per joint) with the spec's parameters [`PARAMETERS`]: `tau = M(q) qdd + c(q, qd) + g(q)` plus every friction, armature and spring term. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+#[inline]
+pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+) -> [T; N] {
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
+    let q_sign_l_1 = friction_sign(q_yaw_dot);
+    let q_sign_l_20 = friction_sign(q_pitch_dot);
+    let q_sign_l_30 = friction_sign(q_insertion_dot);
+    let q_sign_l_4 = friction_sign(q_roll_dot);
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
+    let q_sign_jaw1 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_jaw2 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_rotor_6 = friction_sign(q_motor_6_dot);
+    let q_sign_rotor_7 = friction_sign(q_motor_7_dot);
+    let q_sign_jaw_coupling = friction_sign(
+        q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_06: T = ::nalgebra::convert::<f64, T>(0.06);
+    let k_0_0005: T = ::nalgebra::convert::<f64, T>(0.0005);
+    let k_0_0078: T = ::nalgebra::convert::<f64, T>(0.0078);
+    let k_1_2: T = ::nalgebra::convert::<f64, T>(1.2);
+    let k_0_024: T = ::nalgebra::convert::<f64, T>(0.024);
+    let k_0_009000000000000001: T = ::nalgebra::convert::<f64, T>(0.009000000000000001);
+    let k_0_0012: T = ::nalgebra::convert::<f64, T>(0.0012);
+    let k_0_0034800000000000005: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0034800000000000005);
+    let k_0_0002: T = ::nalgebra::convert::<f64, T>(0.0002);
+    let k_0_009980000000000001: T = ::nalgebra::convert::<f64, T>(0.009980000000000001);
+    let k_0_6: T = ::nalgebra::convert::<f64, T>(0.6);
+    let k_0_1548: T = ::nalgebra::convert::<f64, T>(0.1548);
+    let k_0_0024: T = ::nalgebra::convert::<f64, T>(0.0024);
+    let k_7_960000000000127e_5: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00007960000000000127);
+    let k_0_0006192000000000001: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0006192000000000001);
+    let k_0_0532384: T = ::nalgebra::convert::<f64, T>(0.0532384);
+    let k_0_25: T = ::nalgebra::convert::<f64, T>(0.25);
+    let k_0_0125: T = ::nalgebra::convert::<f64, T>(0.0125);
+    let k_2_1000000000000026e_5: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000021000000000000026);
+    let k_0_0009260000000000002: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0009260000000000002);
+    let k_2_5e_5: T = ::nalgebra::convert::<f64, T>(0.000025);
+    let k_0_8: T = ::nalgebra::convert::<f64, T>(0.8);
+    let k_0_016: T = ::nalgebra::convert::<f64, T>(0.016);
+    let k_0_12: T = ::nalgebra::convert::<f64, T>(0.12);
+    let k_0_026: T = ::nalgebra::convert::<f64, T>(0.026);
+    let k_0_0021000000000000003: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0021000000000000003);
+    let k_0_0013200000000000009: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0013200000000000009);
+    let k_0_02682: T = ::nalgebra::convert::<f64, T>(0.02682);
+    let k_0_2: T = ::nalgebra::convert::<f64, T>(0.2);
+    let k_0_009600000000000001: T = ::nalgebra::convert::<f64, T>(0.009600000000000001);
+    let k_1e_5: T = ::nalgebra::convert::<f64, T>(0.00001);
+    let k_0_0006208: T = ::nalgebra::convert::<f64, T>(0.0006208);
+    let k_0_45: T = ::nalgebra::convert::<f64, T>(0.45);
+    let k_0_09000000000000001: T = ::nalgebra::convert::<f64, T>(0.09000000000000001);
+    let k_0_024000000000000007: T = ::nalgebra::convert::<f64, T>(0.024000000000000007);
+    let k_0_0001: T = ::nalgebra::convert::<f64, T>(0.0001);
+    let k_0_9: T = ::nalgebra::convert::<f64, T>(0.9);
+    let k_0_045000000000000005: T = ::nalgebra::convert::<f64, T>(0.045000000000000005);
+    let k_0_0033400000000000005: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0033400000000000005);
+    let k_0_0032500000000000007: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0032500000000000007);
+    let k_0_00045000000000000004: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00045000000000000004);
+    let k_0_0005899999999999998: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0005899999999999998);
+    let k_0_02: T = ::nalgebra::convert::<f64, T>(0.02);
+    let k_0_3: T = ::nalgebra::convert::<f64, T>(0.3);
+    let k_0_05: T = ::nalgebra::convert::<f64, T>(0.05);
+    let k_3_0: T = ::nalgebra::convert::<f64, T>(3.0);
+    let k_0_4: T = ::nalgebra::convert::<f64, T>(0.4);
+    let k_0_005: T = ::nalgebra::convert::<f64, T>(0.005);
+    let k_0_001: T = ::nalgebra::convert::<f64, T>(0.001);
+    let k_0_0004: T = ::nalgebra::convert::<f64, T>(0.0004);
+    let k_0_015: T = ::nalgebra::convert::<f64, T>(0.015);
+    let k_0_004: T = ::nalgebra::convert::<f64, T>(0.004);
+    let k_0_0005093: T = ::nalgebra::convert::<f64, T>(0.0005093);
+    let k_0_00025: T = ::nalgebra::convert::<f64, T>(0.00025);
+    let k_0_01: T = ::nalgebra::convert::<f64, T>(0.01);
+    let k_0_003: T = ::nalgebra::convert::<f64, T>(0.003);
+    let k_0_00016612000000000002: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00016612000000000002);
+    let k_0_00024356: T = ::nalgebra::convert::<f64, T>(0.00024356);
+    let k_0_002: T = ::nalgebra::convert::<f64, T>(0.002);
+    let k_0_00015: T = ::nalgebra::convert::<f64, T>(0.00015);
+    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let t0 = k_9_81 * c_l_1;
+    let t1 = k_9_81 * s_l_1;
+    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t2 = q_yaw_dot * c_l_20;
+    let t3 = q_yaw_dot * s_l_20;
+    let t4 = t0 * s_l_20;
+    let t5 = t0 * c_l_20;
+    let t6 = q_yaw_ddot * c_l_20 - q_pitch_dot * t3;
+    let t7 = q_yaw_ddot * s_l_20 + q_pitch_dot * t2;
+    let t8 = -q_pitch;
+    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t8);
+    let t9 = q_pitch_dot * k_0_14454;
+    let t10 = q_pitch_dot * k_0_04009;
+    let t11 = t3 * k_0_04009;
+    let t12 = t2 * k_0_14454 + t11;
+    let t13 = t3 * s_l_22 - t2 * c_l_22;
+    let t14 = t2 * s_l_22 + t3 * c_l_22;
+    let t15 = s_l_22 * t10;
+    let t16 = c_l_22 * t9 - t15;
+    let t17 = c_l_22 * t10;
+    let t18 = s_l_22 * t9 + t17;
+    let t19 = t7 * k_0_04009;
+    let t20 = t4 - q_pitch_ddot * k_0_14454;
+    let t21 = t5 + q_pitch_ddot * k_0_04009;
+    let t22 = t6 * k_0_14454 + t19 - t1;
+    let t23 = s_l_22 * t21;
+    let t24 = c_l_22 * t21;
+    let t25 = t7 * s_l_22 - t6 * c_l_22 - q_pitch_dot * t14;
+    let t26 = t6 * s_l_22 + t7 * c_l_22 + q_pitch_dot * t13;
+    let t27 = q_pitch_dot * t18 - (c_l_22 * t20 + t23);
+    let t28 = s_l_22 * t20 - t24 + q_pitch_dot * t16;
+    let t29 = q_pitch_dot * k_0_18262;
+    let t30 = t11 + t2 * k_0_18262;
+    let t31 = c_l_22 * t29 - t15;
+    let t32 = t17 + s_l_22 * t29;
+    let t33 = t4 - q_pitch_ddot * k_0_18262;
+    let t34 = t19 + t6 * k_0_18262 - t1;
+    let t35 = q_pitch_dot * t32 - (t23 + c_l_22 * t33);
+    let t36 = s_l_22 * t33 - t24 + q_pitch_dot * t31;
+    let t37 = t12 - t14 * k_0_516;
+    let t38 = c_l_20 * t13 + s_l_20 * t14;
+    let t39 = s_l_20 * t13;
+    let t40 = c_l_20 * t14;
+    let t41 = t40 - t39;
+    let t42 = c_l_20 * t16;
+    let t43 = s_l_20 * t18;
+    let t44 = t42 - t43;
+    let t45 = s_l_20 * t16 + c_l_20 * t18;
+    let t46 = t22 - t26 * k_0_516;
+    let t47 = c_l_20 * t25 + s_l_20 * t26;
+    let t48 = s_l_20 * t25;
+    let t49 = c_l_20 * t26;
+    let t50 = c_l_20 * t27 + s_l_20 * t28;
+    let t51 = s_l_20 * t27;
+    let t52 = c_l_20 * t28;
+    let t53 = q_pitch_dot * t38;
+    let t54 = t47 + q_pitch_dot * t41;
+    let t55 = t49 - t48 - t53;
+    let t56 = q_pitch_dot * t45;
+    let t57 = t50 - t56;
+    let t58 = t52 - t51 - q_pitch_dot * t44;
+    let t59 = t12 - t14 * k_0_096;
+    let t60 = t39 - t40;
+    let t61 = t43 - t42;
+    let t62 = t22 - t26 * k_0_096;
+    let t63 = t53 + (t48 - t49);
+    let t64 = t51 - t52 - q_pitch_dot * t61;
+    let t65 = q_insertion * q_pitch_dot;
+    let t66 = t44 + q_pitch_dot * k_0_28726 - t65;
+    let t67 = t37 - (t38 * k_0_28726 + t41 * k_0_040090000000000015) + q_insertion * t38;
+    let t68 = q_insertion * q_pitch_ddot;
+    let t69 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t45);
+    let t70 = q_pitch_dot * q_insertion_dot;
+    let t71 = t57 + q_pitch_ddot * k_0_28726 - t68 - t70;
+    let t72 = t46 - (t54 * k_0_28726 + t55 * k_0_040090000000000015) + q_insertion * t54
+        + q_insertion_dot * t38;
+    let t73 = t11 + q_insertion * t2;
+    let t74 = q_insertion_dot + t10;
+    let t75 = t4 - t68 - t70;
+    let t76 = t19 - t1 + q_insertion * t6 + q_insertion_dot * t2;
+    let t77 = q_insertion_ddot + t21;
+    let t78 = q_motor_5_dot * k_0_8306;
+    let t79 = q_motor_6_dot * k_1_2178;
+    let t80 = q_motor_7_dot * k_1_2178;
+    let t81 = t6 * k_0_009000000000000001;
+    let t82 = t2 * k_0_009000000000000001;
+    let t83 = t82 - t3 * k_0_0012 + q_pitch_dot * k_0_0002;
+    let t84 = t2 * k_0_0012 - t3 * k_0_0034800000000000005;
+    let t85 = t2 * k_0_0002 + q_pitch_dot * k_0_009980000000000001;
+    let t86 = t18 * k_0_1548 + t16 * k_0_0024;
+    let t87 = t16 * k_0_6;
+    let t88 = t18 * k_0_6;
+    let t89 = t12 * k_0_6 - (t14 * k_0_1548 - t13 * k_0_0024);
+    let t90 = t13 * k_2_5e_5 + t32 * k_0_0125;
+    let t91 = t31 * k_0_25 + t14 * k_0_0005;
+    let t92 = t32 * k_0_25 + t13 * k_0_0005;
+    let t93 = t30 * k_0_25 - t14 * k_0_0125;
+    let t94 = t30 * t92 - t32 * t93
+        + (t25 * k_2_1000000000000026e_5 - t36 * k_0_0005 - t14 * t90);
+    let t95 = t30 * t91 - t31 * t93
+        + (t26 * k_0_0009260000000000002 + (t35 * k_0_0005 - t34 * k_0_0125)
+            + t13 * t90);
+    let t96 = t32 * t91 - t31 * t92
+        + (t36 * k_0_0125 - t25 * k_2_5e_5
+            + (t13 * (t14 * k_0_0009260000000000002 + (t31 * k_0_0005 - t30 * k_0_0125))
+                - t14 * (t13 * k_2_1000000000000026e_5 + t32 * k_0_0005)));
+    let t97 = t35 * k_0_25 + t26 * k_0_0005 + t14 * t93;
+    let t98 = t36 * k_0_25 - t25 * k_0_0005 - t13 * t93;
+    let t99 = t34 * k_0_25 - t26 * k_0_0125 - (t13 * t92 + t14 * t91);
+    let t100 = t38 * k_0_026 + t41 * k_0_0021000000000000003 - t37 * k_0_12;
+    let t101 = t38 * k_0_0021000000000000003 + t41 * k_0_0013200000000000009
+        - t37 * k_0_016;
+    let t102 = q_pitch_dot * k_0_02682 + (t44 * k_0_12 - t45 * k_0_016);
+    let t103 = t44 * k_0_8 + q_pitch_dot * k_0_12;
+    let t104 = q_pitch_dot * k_0_016 - t45 * k_0_8;
+    let t105 = t37 * k_0_8 - (t41 * k_0_016 + t38 * k_0_12);
+    let t106 = t38 * k_1e_5;
+    let t107 = t60 * k_0_0006208 - t59 * k_0_009600000000000001;
+    let t108 = q_pitch_dot * k_0_0006208 + t45 * k_0_009600000000000001;
+    let t109 = t61 * k_0_2;
+    let t110 = t45 * k_0_2 + q_pitch_dot * k_0_009600000000000001;
+    let t111 = t59 * k_0_2 - t60 * k_0_009600000000000001;
+    let t112 = t45 * t111 - t59 * t110
+        + ((q_pitch_dot * t60 - t47) * k_1e_5 + (t60 * t108 - q_pitch_dot * t107));
+    let t113 = t59 * t109 - t61 * t111
+        + (t63 * k_0_0006208 - t62 * k_0_009600000000000001
+            + (t38 * t108 - q_pitch_dot * t106));
+    let t114 = t61 * t110 - t45 * t109
+        + (q_pitch_ddot * k_0_0006208 + t64 * k_0_009600000000000001
+            + (t60 * t106 - t38 * t107));
+    let t115 = (t56 - t50) * k_0_2 + (t60 * t111 - q_pitch_dot * t110);
+    let t116 = t64 * k_0_2 + q_pitch_ddot * k_0_009600000000000001
+        + (q_pitch_dot * t109 + t38 * t111);
+    let t117 = t62 * k_0_2 - t63 * k_0_009600000000000001 - (t38 * t110 + t60 * t109);
+    let t118 = t41 * k_0_0001;
+    let t119 = t38 * k_0_024000000000000007 + t67 * k_0_09000000000000001;
+    let t120 = t66 * k_0_09000000000000001 - q_pitch_dot * k_0_024000000000000007;
+    let t121 = t69 * k_0_45;
+    let t122 = t66 * k_0_45 - q_pitch_dot * k_0_09000000000000001;
+    let t123 = t67 * k_0_45 + t38 * k_0_09000000000000001;
+    let t124 = t71 * k_0_45 - q_pitch_ddot * k_0_09000000000000001
+        + (t41 * t123 - q_pitch_dot * t121);
+    let t125 = t41 * t122 - t38 * t121 - (t72 * k_0_45 + t54 * k_0_09000000000000001);
+    let t126 = (q_insertion_ddot + (t58 + q_pitch_ddot * k_0_040090000000000015))
+        * k_0_45 + (q_pitch_dot * t122 - t38 * t123);
+    let t127 = t2 * k_0_0033400000000000005
+        + (t74 * k_0_009000000000000001 - t73 * k_0_045000000000000005);
+    let t128 = t65 * k_0_045000000000000005
+        - (q_pitch_dot * k_0_0032500000000000007 + t3 * k_0_00045000000000000004);
+    let t129 = t65 * k_0_009000000000000001
+        - (q_pitch_dot * k_0_00045000000000000004 + t3 * k_0_0005899999999999998);
+    let t130 = t3 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
+        - t65 * k_0_9;
+    let t131 = t2 * k_0_045000000000000005 - t73 * k_0_9;
+    let t132 = t82 + t74 * k_0_9;
+    let t133 = t6 * k_0_045000000000000005 - t76 * k_0_9 - (t3 * t130 + t2 * t132);
+    let t134 = t81 + t77 * k_0_9 + (t2 * t131 + q_pitch_dot * t130);
+    let t135 = t54 * k_0_026 + t55 * k_0_0021000000000000003 - t46 * k_0_12
+        + (t41 * t102 - q_pitch_dot * t101) - (t45 * t105 + t37 * t104)
+        + (t69 * t123 - t67 * t121
+            + (t54 * k_0_024000000000000007 + t72 * k_0_09000000000000001
+                - (q_pitch_dot * t118 + t41 * t120)) - q_insertion * t125
+            + k_0_28726 * t125);
+    let t136 = t37 * t103 - t44 * t105
+        + (t54 * k_0_0021000000000000003 + t55 * k_0_0013200000000000009 - t46 * k_0_016
+            + (q_pitch_dot * t100 - t38 * t102))
+        + (t67 * t122 - t66 * t123 + (t55 * k_0_0001 + (t38 * t120 + q_pitch_dot * t119))
+            + k_0_040090000000000015 * t125);
+    let t137 = t44 * t104 + t45 * t103
+        + (q_pitch_ddot * k_0_02682 + (t58 * k_0_016 + t57 * k_0_12)
+            + (t38 * t101 - t41 * t100))
+        + (k_0_040090000000000015 * t126 + k_0_28726 * t124
+            - (t69 * t122 - t66 * t121
+                + (t71 * k_0_09000000000000001 - q_pitch_ddot * k_0_024000000000000007
+                    + (t41 * t119 - t38 * t118)) + q_insertion * t124));
+    let t138 = t57 * k_0_8 + q_pitch_ddot * k_0_12 + (t41 * t105 - q_pitch_dot * t104)
+        + t124;
+    let t139 = t58 * k_0_8 + q_pitch_ddot * k_0_016 + (q_pitch_dot * t103 - t38 * t105)
+        + t126;
+    let t140 = t46 * k_0_8 - (t55 * k_0_016 + t54 * k_0_12) + (t38 * t104 - t41 * t103)
+        - t125;
+    let t141 = s_l_20 * t115 + c_l_20 * t116;
+    let t142 = s_l_20 * t138 + c_l_20 * t139;
+    let t143 = t12 * t88 - t18 * t89
+        + (t25 * k_7_960000000000127e_5 - t26 * k_0_0006192000000000001 + t22 * k_0_0024
+            - t14 * t86) - (c_l_20 * t112 - s_l_20 * t113)
+        + (c_l_20 * t135 - s_l_20 * t136);
+    let t144 = t12 * t87 - t16 * t89
+        + (t26 * k_0_0532384 - t25 * k_0_0006192000000000001 - t22 * k_0_1548
+            + t13 * t86) - (s_l_20 * t112 + c_l_20 * t113 + k_0_096 * t117)
+        + (s_l_20 * t135 + c_l_20 * t136 - k_0_516 * t140);
+    let t145 = t18 * t87 - t16 * t88
+        + (t28 * k_0_1548 - t27 * k_0_0024
+            + (t13 * (t14 * k_0_0532384 - t13 * k_0_0006192000000000001 - t12 * k_0_1548)
+                - t14
+                    * (t13 * k_7_960000000000127e_5 - t14 * k_0_0006192000000000001
+                        + t12 * k_0_0024))) + (t114 - k_0_096 * t141)
+        + (t137 + k_0_516 * t142);
+    let t146 = t27 * k_0_6 + t14 * t89 - (c_l_20 * t115 - s_l_20 * t116)
+        + (c_l_20 * t138 - s_l_20 * t139);
+    let t147 = t28 * k_0_6 - t13 * t89 - t141 + t142;
+    let t148 = t140
+        + (t22 * k_0_6 - (t26 * k_0_1548 - t25 * k_0_0024) - (t13 * t88 + t14 * t87)
+            + t117);
+    let t149 = q_sign_jaw1 * k_0_01;
+    let t150 = (t79 - t78) * k_0_003;
+    let t151 = k_0_01 * q_sign_jaw2;
+    let t152 = (t80 - t78) * k_0_003;
+    let t153 = k_1_2178 * (k_0_02 * q_sign_jaw_coupling);
+    let t154 = k_1_2178 * ((t80 - t79) * k_0_002);
+    [
+        q_yaw_ddot * k_0_0078 + t0 * k_0_06
+            + (c_l_20
+                * (t81 - t7 * k_0_0012 + q_pitch_ddot * k_0_0002 + t1 * k_0_06
+                    - (t3 * t85 + q_pitch_dot * t84)
+                    + (t6 * k_0_0033400000000000005
+                        + (t77 * k_0_009000000000000001 - t76 * k_0_045000000000000005)
+                        + (t3 * t128 - q_pitch_dot * t129) - (t73 * t132 + t74 * t131)
+                        - q_insertion * t133)
+                    + (k_0_18262 * t99 - (c_l_22 * t94 - s_l_22 * t95))
+                    + (k_0_14454 * t148 - (c_l_22 * t143 - s_l_22 * t144)))
+                - s_l_20
+                    * (t6 * k_0_0012 - t7 * k_0_0034800000000000005 + t1 * k_0_024
+                        + (q_pitch_dot * t83 - t2 * t85)
+                        + (t73 * t130 - t65 * t131
+                            + (t2 * t128 + q_pitch_dot * t127
+                                - (q_pitch_ddot * k_0_00045000000000000004
+                                    + t7 * k_0_0005899999999999998
+                                    + t75 * k_0_009000000000000001)) + k_0_04009 * t133)
+                        - (s_l_22 * t94 + c_l_22 * t95 + k_0_04009 * t99)
+                        - (s_l_22 * t143 + c_l_22 * t144 + k_0_04009 * t148)))
+            + k_0_25 * q_sign_l_1 + q_yaw_dot * k_0_2 + k_0_02,
+        t114 + t137 - t96 - t145
+            + (t6 * k_0_0002 + q_pitch_ddot * k_0_009980000000000001
+                + (t5 * k_0_024 + t4 * k_0_06) + (t2 * t84 + t3 * t83)
+                + (k_0_04009 * t134
+                    - (t74 * t130 + t65 * t132
+                        - (q_pitch_ddot * k_0_0032500000000000007
+                            + t7 * k_0_00045000000000000004
+                            + t75 * k_0_045000000000000005 + (t3 * t127 + t2 * t129))
+                        + q_insertion
+                            * (t75 * k_0_9
+                                + (t7 * k_0_009000000000000001
+                                    + q_pitch_ddot * k_0_045000000000000005)
+                                + (t3 * t131 - q_pitch_dot * t132))))
+                + (t96
+                    + (k_0_18262 * (c_l_22 * t97 - s_l_22 * t98)
+                        - k_0_04009 * (s_l_22 * t97 + c_l_22 * t98)))
+                + (t145
+                    + (k_0_14454 * (c_l_22 * t146 - s_l_22 * t147)
+                        - k_0_04009 * (s_l_22 * t146 + c_l_22 * t147))))
+            + q_sign_l_20 * k_0_3 + q_pitch_dot * k_0_25 - k_0_05,
+        t126 + t134 + k_1_2 * q_sign_l_30 + q_insertion_dot * k_3_0 + k_0_4,
+        k_0_02 * q_sign_l_4 + q_roll_dot * k_0_005 + k_0_001 + q_roll_ddot * k_0_0004
+            + q_roll * k_0_015,
+        k_1_0186 * (k_0_015 * q_sign_l_5)
+            + k_1_0186 * (q_motor_5_dot * k_1_0186 * k_0_004) + k_0_0005093
+            + k_1_0186 * (q_motor_5_ddot * k_1_0186 * k_0_00025) - k_0_8306 * t149
+            - k_0_8306 * t150 - k_0_8306 * t151 - k_0_8306 * t152
+            + k_0_00016612000000000002,
+        k_1_2178 * t149 + k_1_2178 * t150 + k_0_005 * q_sign_rotor_6
+            + q_motor_6_dot * k_0_002 + q_motor_6_ddot * k_0_00015 - t153 - t154,
+        k_0_0001
+            + (k_1_2178 * t151 + k_1_2178 * t152 - k_0_00024356
+                + k_0_005 * q_sign_rotor_7 + q_motor_7_dot * k_0_002)
+            + q_motor_7_ddot * k_0_00015 + t153 + t154,
+    ]
+}
+/// Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`). Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+#[inline]
+pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+) -> [[T; NUM_PARAMETERS]; N] {
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
+    let q_sign_l_1 = friction_sign(q_yaw_dot);
+    let q_sign_l_20 = friction_sign(q_pitch_dot);
+    let q_sign_l_30 = friction_sign(q_insertion_dot);
+    let q_sign_l_4 = friction_sign(q_roll_dot);
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
+    let q_sign_jaw1 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_jaw2 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_rotor_6 = friction_sign(q_motor_6_dot);
+    let q_sign_rotor_7 = friction_sign(q_motor_7_dot);
+    let q_sign_jaw_coupling = friction_sign(
+        q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
+    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let t0 = k_9_81 * c_l_1;
+    let t1 = k_9_81 * s_l_1;
+    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t2 = q_yaw_dot * c_l_20;
+    let t3 = q_yaw_dot * s_l_20;
+    let t4 = t0 * s_l_20;
+    let t5 = t0 * c_l_20;
+    let t6 = q_pitch_dot * t3;
+    let t7 = q_pitch_dot * t2;
+    let t8 = q_yaw_ddot * c_l_20 - t6;
+    let t9 = q_yaw_ddot * s_l_20 + t7;
+    let t10 = -q_pitch;
+    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t10);
+    let t11 = q_pitch_dot * k_0_14454;
+    let t12 = q_pitch_dot * k_0_04009;
+    let t13 = t3 * k_0_04009;
+    let t14 = t2 * k_0_14454 + t13;
+    let t15 = t3 * s_l_22 - t2 * c_l_22;
+    let t16 = t2 * s_l_22 + t3 * c_l_22;
+    let t17 = s_l_22 * t12;
+    let t18 = c_l_22 * t11 - t17;
+    let t19 = c_l_22 * t12;
+    let t20 = s_l_22 * t11 + t19;
+    let t21 = t9 * k_0_04009;
+    let t22 = t4 - q_pitch_ddot * k_0_14454;
+    let t23 = t5 + q_pitch_ddot * k_0_04009;
+    let t24 = t8 * k_0_14454 + t21 - t1;
+    let t25 = s_l_22 * t23;
+    let t26 = c_l_22 * t23;
+    let t27 = t9 * s_l_22 - t8 * c_l_22 - q_pitch_dot * t16;
+    let t28 = t8 * s_l_22 + t9 * c_l_22 + q_pitch_dot * t15;
+    let t29 = q_pitch_dot * t20 - (c_l_22 * t22 + t25);
+    let t30 = s_l_22 * t22 - t26 + q_pitch_dot * t18;
+    let t31 = s_l_20 * k_0_04009;
+    let t32 = c_l_20 * k_0_14454 + t31;
+    let t33 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
+    let t34 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
+    let t35 = s_l_22 * k_0_04009;
+    let t36 = c_l_22 * k_0_14454 - t35;
+    let t37 = c_l_22 * k_0_04009;
+    let t38 = s_l_22 * k_0_14454 + t37;
+    let t39 = q_pitch_dot * k_0_18262;
+    let t40 = t13 + t2 * k_0_18262;
+    let t41 = c_l_22 * t39 - t17;
+    let t42 = t19 + s_l_22 * t39;
+    let t43 = t4 - q_pitch_ddot * k_0_18262;
+    let t44 = t21 + t8 * k_0_18262 - t1;
+    let t45 = s_l_22 * t43 - t26 + q_pitch_dot * t41;
+    let t46 = t31 + c_l_20 * k_0_18262;
+    let t47 = c_l_22 * k_0_18262 - t35;
+    let t48 = t37 + s_l_22 * k_0_18262;
+    let t49 = t14 - t16 * k_0_516;
+    let t50 = c_l_20 * t15 + s_l_20 * t16;
+    let t51 = s_l_20 * t15;
+    let t52 = c_l_20 * t16;
+    let t53 = t52 - t51;
+    let t54 = c_l_20 * t18;
+    let t55 = s_l_20 * t20;
+    let t56 = t54 - t55;
+    let t57 = s_l_20 * t18 + c_l_20 * t20;
+    let t58 = t24 - t28 * k_0_516;
+    let t59 = c_l_20 * t27 + s_l_20 * t28;
+    let t60 = s_l_20 * t27;
+    let t61 = c_l_20 * t28;
+    let t62 = c_l_20 * t29 + s_l_20 * t30;
+    let t63 = s_l_20 * t29;
+    let t64 = c_l_20 * t30;
+    let t65 = q_pitch_dot * t53;
+    let t66 = q_pitch_dot * t50;
+    let t67 = t59 + t65;
+    let t68 = t61 - t60 - t66;
+    let t69 = q_pitch_dot * t57;
+    let t70 = q_pitch_dot * t56;
+    let t71 = t62 - t69;
+    let t72 = t64 - t63 - t70;
+    let t73 = t32 - t34 * k_0_516;
+    let t74 = c_l_20 * t33 + s_l_20 * t34;
+    let t75 = s_l_20 * t33;
+    let t76 = c_l_20 * t34;
+    let t77 = t76 - t75;
+    let t78 = c_l_20 * t36;
+    let t79 = s_l_20 * t38;
+    let t80 = t78 - t79;
+    let t81 = s_l_20 * t36 + c_l_20 * t38;
+    let t82 = t14 - t16 * k_0_096;
+    let t83 = t51 - t52;
+    let t84 = t55 - t54;
+    let t85 = t24 - t28 * k_0_096;
+    let t86 = q_pitch_dot * t83;
+    let t87 = t86 - t59;
+    let t88 = t66 + (t60 - t61);
+    let t89 = q_pitch_dot * t84;
+    let t90 = t69 - t62;
+    let t91 = t63 - t64 - t89;
+    let t92 = t32 - t34 * k_0_096;
+    let t93 = t75 - t76;
+    let t94 = t79 - t78;
+    let t95 = q_insertion * q_pitch_dot;
+    let t96 = t56 + q_pitch_dot * k_0_28726 - t95;
+    let t97 = t49 - (t50 * k_0_28726 + t53 * k_0_040090000000000015) + q_insertion * t50;
+    let t98 = q_insertion * q_pitch_ddot;
+    let t99 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t57);
+    let t100 = q_pitch_dot * q_insertion_dot;
+    let t101 = t71 + q_pitch_ddot * k_0_28726 - t98 - t100;
+    let t102 = t58 - (t67 * k_0_28726 + t68 * k_0_040090000000000015) + q_insertion * t67
+        + q_insertion_dot * t50;
+    let t103 = q_insertion_ddot + (t72 + q_pitch_ddot * k_0_040090000000000015);
+    let t104 = t73 - (t74 * k_0_28726 + t77 * k_0_040090000000000015)
+        + q_insertion * t74;
+    let t105 = k_0_040090000000000015 - t81;
+    let t106 = t80 + k_0_28726 - q_insertion;
+    let t107 = t13 + q_insertion * t2;
+    let t108 = q_insertion_dot + t12;
+    let t109 = t4 - t98 - t100;
+    let t110 = t21 - t1 + q_insertion * t8 + q_insertion_dot * t2;
+    let t111 = q_insertion_ddot + t23;
+    let t112 = t31 + q_insertion * c_l_20;
+    let t113 = q_motor_5_dot * k_0_8306;
+    let t114 = q_motor_6_dot * k_1_2178;
+    let t115 = t114 - t113;
+    let t116 = q_motor_7_dot * k_1_2178;
+    let t117 = t116 - t113;
+    let t118 = t3 * t3;
+    let t119 = q_pitch_dot * q_pitch_dot;
+    let t120 = t2 * t3;
+    let t121 = -t120;
+    let t122 = q_pitch_ddot - t120;
+    let t123 = t7 + t9;
+    let t124 = t2 * t2;
+    let t125 = t119 + t124;
+    let t126 = q_pitch_ddot + t120;
+    let t127 = t7 - t9;
+    let t128 = t6 + t8;
+    let t129 = s_l_20 * t7;
+    let t130 = c_l_20 * t8 - t129;
+    let t131 = -(c_l_20 * t123 + s_l_20 * (t8 - t6));
+    let t132 = c_l_20 * t6;
+    let t133 = t132 + s_l_20 * t9;
+    let t134 = s_l_20 * t126;
+    let t135 = t129 - t132;
+    let t136 = t14 * t15;
+    let t137 = t15 * t20;
+    let t138 = t16 * t18;
+    let t139 = t29 + t14 * t16;
+    let t140 = t16 * t16;
+    let t141 = t15 * t16;
+    let t142 = t15 * t15;
+    let t143 = t140 + t142;
+    let t144 = t27 * t33;
+    let t145 = t28 * t33 + t27 * t34;
+    let t146 = t28 * t34;
+    let t147 = t33 * t141 - t34 * t142;
+    let t148 = t33 * t140 - t34 * t141;
+    let t149 = t15 * t40;
+    let t150 = t15 * t42;
+    let t151 = t16 * t41;
+    let t152 = q_pitch_dot * t42 - (t25 + c_l_22 * t43) + t16 * t40;
+    let t153 = t49 * t53;
+    let t154 = t49 * t50;
+    let t155 = t50 * t57;
+    let t156 = t53 * t56;
+    let t157 = t53 * t57;
+    let t158 = q_pitch_dot * t49;
+    let t159 = t53 * t53;
+    let t160 = t119 + t159;
+    let t161 = t50 * t53;
+    let t162 = -t161;
+    let t163 = q_pitch_ddot + t161;
+    let t164 = t50 * t56;
+    let t165 = t50 * t50;
+    let t166 = t119 + t165;
+    let t167 = t161 - q_pitch_ddot;
+    let t168 = t65 + t67;
+    let t169 = t81 * t166;
+    let t170 = t159 + t165;
+    let t171 = t66 + t68;
+    let t172 = t66 * t77;
+    let t173 = t67 * t74 + t172;
+    let t174 = t68 - t66;
+    let t175 = t74 * t174 + t77 * t168;
+    let t176 = t65 * t74;
+    let t177 = t68 * t77 - t176;
+    let t178 = t119 - t165;
+    let t179 = t67 - t65;
+    let t180 = t74 * t163;
+    let t181 = t176 - t172;
+    let t182 = t82 * t83;
+    let t183 = t50 * t82;
+    let t184 = t83 * t84;
+    let t185 = t57 * t83;
+    let t186 = q_pitch_dot * t82;
+    let t187 = t83 * t83;
+    let t188 = t50 * t83;
+    let t189 = q_pitch_ddot - t188;
+    let t190 = t66 + t88;
+    let t191 = t50 * t84;
+    let t192 = q_pitch_ddot + t188;
+    let t193 = t86 + t87;
+    let t194 = t88 - t66;
+    let t195 = t66 * t93;
+    let t196 = t74 * t86;
+    let t197 = q_pitch_dot * t99;
+    let t198 = t53 * t97;
+    let t199 = t53 * t96;
+    let t200 = t50 * t99;
+    let t201 = t50 * t97;
+    let t202 = q_pitch_dot * t96;
+    let t203 = t103 + (t202 - t201);
+    let t204 = q_pitch_dot * t108;
+    let t205 = t3 * t107;
+    let t206 = t3 * t95;
+    let t207 = t2 * t108;
+    let t208 = t2 * t107;
+    let t209 = q_pitch_dot * t95;
+    let t210 = t111 - (t208 + t209);
+    let t211 = q_pitch_dot * t107;
+    let t212 = t3 * t108;
+    let t213 = t2 * t95;
+    let t214 = k_1_2178 * q_sign_jaw_coupling;
+    let t215 = k_1_2178 * (t116 - t114);
+    [
+        [
+            zero,
+            -t1,
+            -t0,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_yaw_ddot,
+            zero,
+            -(t1 * s_l_20),
+            -(t1 * c_l_20),
+            -(c_l_20 * t5 + s_l_20 * t4),
+            t130,
+            t131,
+            t133,
+            c_l_20 * t122 - s_l_20 * (t119 - t124),
+            c_l_20 * (t118 - t119) - t134,
+            t135,
+            t32 * (t24 - (t137 + t138)),
+            t34 * (t138 + (t137 - t24)) - t28 * t32,
+            t33 * (t24 - t138 - t137) + t27 * t32,
+            t33 * (t136 - t30) + t34 * t139 - t32 * t143,
+            t144,
+            t145,
+            t146,
+            t147,
+            t148,
+            zero,
+            t46 * (t44 - (t150 + t151)),
+            t34 * (t151 + (t150 - t44)) - t28 * t46,
+            t33 * (t44 - t151 - t150) + t27 * t46,
+            t33 * (t149 - t45) + t34 * t152 - t46 * t143,
+            t144,
+            t145,
+            t146,
+            t147,
+            t148,
+            zero,
+            t73 * (t58 - (t155 + t156)),
+            t74 * (t158 - t157 + (t157 - t158)) + t77 * (t156 + (t155 - t58))
+                + t73 * (t66 - t68),
+            t74 * (t58 - t156 - t155) + t73 * t168,
+            t74 * (t154 - (t70 + t72)) + t77 * (t153 + (t69 + t71)) - t73 * t170,
+            t173,
+            t175,
+            t177,
+            t180 + t77 * t178,
+            t74 * (t159 - t119) + t77 * (q_pitch_ddot - t161),
+            t181,
+            t92 * (t85 - (t155 + t184)),
+            t93 * (t184 + (t155 - t85)) - t92 * t190,
+            t93 * (t186 - t191 + (t191 - t186)) - t74 * (t85 - t184 - t155) + t92 * t193,
+            t74 * (t183 + (t89 + t91)) + t93 * (t182 + (t90 - t69))
+                - t92 * (t165 + t187),
+            -(t74 * t87 + t195),
+            t93 * t193 - t74 * t190,
+            t196 + t88 * t93,
+            t93 * t178 - t74 * t189,
+            t93 * t192 - t74 * (t187 - t119),
+            t195 - t196,
+            -(t104 * (t199 - t200 - t102)),
+            t77 * (t199 - (t102 + t200)) - t104 * t174,
+            t74 * (t103 + t202 - t201) + t77 * (t197 - t101 - t198) + t104 * t170,
+            t74 * (t200 + (t102 - t199)) + t104 * t168,
+            t173,
+            t77 * (t165 - t119) - t180,
+            t181,
+            t175,
+            t74 * (t119 - t159) + t77 * t167,
+            t177,
+            -(t112 * (t206 - t207 - t110)),
+            c_l_20 * (t211 - t212 + (t212 - t211)) - s_l_20 * (t206 - (t110 + t207))
+                + t112 * t123,
+            c_l_20 * (t111 - t209 - t208) - s_l_20 * (t205 + (t204 - t109))
+                + t112 * (t118 + t124),
+            c_l_20 * (t207 + (t110 - t206)) - s_l_20 * (t211 - t213 + (t213 - t211))
+                - t112 * (t6 - t8),
+            t130,
+            c_l_20 * (t120 - q_pitch_ddot) - s_l_20 * (t124 - t119),
+            t135,
+            t131,
+            t134 + c_l_20 * (t119 - t118),
+            t133,
+            q_sign_l_1,
+            q_yaw_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t5,
+            -t4,
+            zero,
+            t120,
+            t124 - t118,
+            t121,
+            t128,
+            t127,
+            q_pitch_ddot,
+            t36 * t139 - t38 * (t30 - t136),
+            -(t36 * t140 + t38 * t141),
+            t36 * t141 + t38 * t142,
+            t28 * t36 + t27 * t38,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t47 * t152 - t48 * (t45 - t149),
+            -(t47 * t140 + t48 * t141),
+            t47 * t141 + t48 * t142,
+            t28 * t47 + t27 * t48,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t80 * (t71 + (t69 + t153)) - t81 * (t72 + (t70 - t154)),
+            t70 + (t72 - t154) - t80 * t160 - t81 * t163,
+            t80 * t167 - (t69 + (t71 + t153)) + t169,
+            t164 - t157 + (t157 - t164) + t80 * t171 - t81 * (t65 - t67),
+            t162,
+            t165 - t159,
+            t161,
+            t179,
+            t171,
+            q_pitch_ddot,
+            t94 * (t90 + (t182 - t69)) + t81 * (t91 + (t89 + t183)),
+            t89 + (t91 + t183) - t94 * (t119 + t187) + t81 * t189,
+            t69 - (t90 + t182) - t94 * t192 - t169,
+            t185 - t191 + (t191 - t185) + t94 * t194 + t81 * (t86 - t87),
+            t188,
+            t165 - t187,
+            -t188,
+            t87 - t86,
+            t194,
+            q_pitch_ddot,
+            t106 * (t101 + (t198 - t197)) + t105 * t203,
+            t105 * t163 - (t201 - t103 - t202 + t106 * t160),
+            t105 * t179 - t106 * t171,
+            t106 * t167 - (t101 + t198 - t197) - t105 * t166,
+            t162,
+            -t179,
+            q_pitch_ddot,
+            -(t159 - t165),
+            -t171,
+            t161,
+            k_0_04009 * t210 - q_insertion * (t109 - (t204 + t205)),
+            q_insertion * (t118 + t119) - (t209 + (t208 - t111)) + k_0_04009 * t122,
+            k_0_04009 * t128 - q_insertion * (t9 - t7),
+            q_insertion * t126 - (t109 - t205 - t204) - k_0_04009 * t125,
+            t120,
+            -t128,
+            q_pitch_ddot,
+            -(t118 - t124),
+            -t127,
+            t121,
+            zero,
+            zero,
+            zero,
+            q_sign_l_20,
+            q_pitch_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t203,
+            t163,
+            t179,
+            -t166,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t210,
+            t122,
+            t128,
+            -t125,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_l_30,
+            q_insertion_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_l_4,
+            q_roll_dot,
+            one,
+            q_roll_ddot,
+            q_roll,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_0186 * q_sign_l_5,
+            k_1_0186 * (q_motor_5_dot * k_1_0186),
+            k_1_0186,
+            k_1_0186 * (q_motor_5_ddot * k_1_0186),
+            -(k_0_8306 * q_sign_jaw1),
+            -(k_0_8306 * t115),
+            k_m0_8306,
+            -(k_0_8306 * q_sign_jaw2),
+            -(k_0_8306 * t117),
+            k_m0_8306,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_2178 * q_sign_jaw1,
+            k_1_2178 * t115,
+            k_1_2178,
+            zero,
+            zero,
+            zero,
+            q_sign_rotor_6,
+            q_motor_6_dot,
+            one,
+            q_motor_6_ddot,
+            zero,
+            zero,
+            zero,
+            zero,
+            -t214,
+            -t215,
+            k_m1_2178,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_2178 * q_sign_jaw2,
+            k_1_2178 * t117,
+            k_1_2178,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_rotor_7,
+            q_motor_7_dot,
+            one,
+            q_motor_7_ddot,
+            t214,
+            t215,
+            k_1_2178,
+        ],
+    ]
+}
+/// Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`]. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+#[inline]
+pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+) -> [[T; NUM_BASE_PARAMETERS]; N] {
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
+    let q_sign_l_1 = friction_sign(q_yaw_dot);
+    let q_sign_l_20 = friction_sign(q_pitch_dot);
+    let q_sign_l_30 = friction_sign(q_insertion_dot);
+    let q_sign_l_4 = friction_sign(q_roll_dot);
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
+    let q_sign_jaw1 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_jaw2 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let q_sign_rotor_6 = friction_sign(q_motor_6_dot);
+    let q_sign_rotor_7 = friction_sign(q_motor_7_dot);
+    let q_sign_jaw_coupling = friction_sign(
+        q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
+            + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
+    );
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let t0 = k_9_81 * c_l_1;
+    let t1 = k_9_81 * s_l_1;
+    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t2 = q_yaw_dot * c_l_20;
+    let t3 = q_yaw_dot * s_l_20;
+    let t4 = t0 * s_l_20;
+    let t5 = q_pitch_dot * t3;
+    let t6 = q_pitch_dot * t2;
+    let t7 = q_yaw_ddot * c_l_20 - t5;
+    let t8 = q_yaw_ddot * s_l_20 + t6;
+    let t9 = -q_pitch;
+    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t9);
+    let t10 = q_pitch_dot * k_0_14454;
+    let t11 = q_pitch_dot * k_0_04009;
+    let t12 = t3 * k_0_04009;
+    let t13 = t3 * s_l_22 - t2 * c_l_22;
+    let t14 = t2 * s_l_22 + t3 * c_l_22;
+    let t15 = s_l_22 * t11;
+    let t16 = c_l_22 * t10 - t15;
+    let t17 = c_l_22 * t11;
+    let t18 = s_l_22 * t10 + t17;
+    let t19 = t8 * k_0_04009;
+    let t20 = t4 - q_pitch_ddot * k_0_14454;
+    let t21 = t0 * c_l_20 + q_pitch_ddot * k_0_04009;
+    let t22 = t7 * k_0_14454 + t19 - t1;
+    let t23 = t8 * s_l_22 - t7 * c_l_22 - q_pitch_dot * t14;
+    let t24 = t7 * s_l_22 + t8 * c_l_22 + q_pitch_dot * t13;
+    let t25 = q_pitch_dot * t18 - (c_l_22 * t20 + s_l_22 * t21);
+    let t26 = s_l_22 * t20 - c_l_22 * t21 + q_pitch_dot * t16;
+    let t27 = s_l_20 * k_0_04009;
+    let t28 = c_l_20 * k_0_14454 + t27;
+    let t29 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
+    let t30 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
+    let t31 = s_l_22 * k_0_04009;
+    let t32 = c_l_22 * k_0_14454 - t31;
+    let t33 = c_l_22 * k_0_04009;
+    let t34 = s_l_22 * k_0_14454 + t33;
+    let t35 = q_pitch_dot * k_0_18262;
+    let t36 = c_l_20 * t13 + s_l_20 * t14;
+    let t37 = c_l_20 * t14 - s_l_20 * t13;
+    let t38 = c_l_20 * t16 - s_l_20 * t18;
+    let t39 = s_l_20 * t16 + c_l_20 * t18;
+    let t40 = q_pitch_dot * t37;
+    let t41 = q_pitch_dot * t36;
+    let t42 = c_l_20 * t23 + s_l_20 * t24 + t40;
+    let t43 = c_l_20 * t24 - s_l_20 * t23 - t41;
+    let t44 = c_l_20 * t29 + s_l_20 * t30;
+    let t45 = c_l_20 * t30 - s_l_20 * t29;
+    let t46 = q_insertion * q_pitch_dot;
+    let t47 = t38 + q_pitch_dot * k_0_28726 - t46;
+    let t48 = t2 * k_0_14454 + t12 - t14 * k_0_516
+        - (t36 * k_0_28726 + t37 * k_0_040090000000000015) + q_insertion * t36;
+    let t49 = q_insertion * q_pitch_ddot;
+    let t50 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t39);
+    let t51 = q_pitch_dot * q_insertion_dot;
+    let t52 = c_l_20 * t25 + s_l_20 * t26 - q_pitch_dot * t39 + q_pitch_ddot * k_0_28726
+        - t49 - t51;
+    let t53 = t22 - t24 * k_0_516 - (t42 * k_0_28726 + t43 * k_0_040090000000000015)
+        + q_insertion * t42 + q_insertion_dot * t36;
+    let t54 = q_insertion_ddot
+        + (c_l_20 * t26 - s_l_20 * t25 - q_pitch_dot * t38
+            + q_pitch_ddot * k_0_040090000000000015);
+    let t55 = t28 - t30 * k_0_516 - (t44 * k_0_28726 + t45 * k_0_040090000000000015)
+        + q_insertion * t44;
+    let t56 = k_0_040090000000000015 - (s_l_20 * t32 + c_l_20 * t34);
+    let t57 = c_l_20 * t32 - s_l_20 * t34 + k_0_28726 - q_insertion;
+    let t58 = t12 + q_insertion * t2;
+    let t59 = q_insertion_dot + t11;
+    let t60 = t4 - t49 - t51;
+    let t61 = t19 - t1 + q_insertion * t7 + q_insertion_dot * t2;
+    let t62 = q_insertion_ddot + t21;
+    let t63 = t27 + q_insertion * c_l_20;
+    let t64 = q_motor_5_dot * k_0_8306;
+    let t65 = q_motor_6_dot * k_1_2178;
+    let t66 = t65 - t64;
+    let t67 = q_motor_7_dot * k_1_2178;
+    let t68 = t67 - t64;
+    let t69 = t3 * t3;
+    let t70 = q_pitch_dot * q_pitch_dot;
+    let t71 = t2 * t3;
+    let t72 = q_pitch_ddot - t71;
+    let t73 = t2 * t2;
+    let t74 = t70 + t73;
+    let t75 = t5 + t7;
+    let t76 = t13 * t14;
+    let t77 = t13 * t13;
+    let t78 = t37 * t37;
+    let t79 = t36 * t37;
+    let t80 = q_pitch_ddot + t79;
+    let t81 = t36 * t36;
+    let t82 = t70 + t81;
+    let t83 = t40 + t42;
+    let t84 = t41 + t43;
+    let t85 = t43 - t41;
+    let t86 = t42 - t40;
+    let t87 = q_pitch_dot * t50;
+    let t88 = t37 * t48;
+    let t89 = t37 * t47;
+    let t90 = t36 * t50;
+    let t91 = t36 * t48;
+    let t92 = q_pitch_dot * t47;
+    let t93 = t54 + (t92 - t91);
+    let t94 = q_pitch_dot * t59;
+    let t95 = t3 * t58;
+    let t96 = t3 * t46;
+    let t97 = t2 * t59;
+    let t98 = t2 * t58;
+    let t99 = q_pitch_dot * t46;
+    let t100 = t62 - (t98 + t99);
+    let t101 = q_pitch_dot * t58;
+    let t102 = t3 * t59;
+    let t103 = t2 * t46;
+    let t104 = k_1_2178 * q_sign_jaw_coupling;
+    let t105 = k_1_2178 * (t67 - t65);
+    [
+        [
+            -t1,
+            q_yaw_ddot,
+            s_l_20 * t6 - c_l_20 * t5,
+            t29 * (t22 - t14 * t16 - t13 * t18) + t23 * t28,
+            t29
+                * (t19 + t7 * k_0_18262 - t1 - t14 * (c_l_22 * t35 - t15)
+                    - t13 * (t17 + s_l_22 * t35)) + t23 * (t27 + c_l_20 * k_0_18262),
+            t44 * t85 + t45 * t83,
+            t43 * t45 - t40 * t44,
+            t44 * (t78 - t70) + t45 * (q_pitch_ddot - t79),
+            -(t55 * (t89 - t90 - t53)),
+            t45 * (t89 - (t53 + t90)) - t55 * t85,
+            t44 * (t54 + t92 - t91) + t45 * (t87 - t52 - t88) + t55 * (t78 + t81),
+            t44 * (t90 + (t53 - t89)) + t55 * t83,
+            -(t63 * (t96 - t97 - t61)),
+            c_l_20 * (t101 - t102 + (t102 - t101)) - s_l_20 * (t96 - (t61 + t97))
+                + t63 * (t6 + t8),
+            c_l_20 * (t62 - t99 - t98) - s_l_20 * (t95 + (t94 - t60))
+                + t63 * (t69 + t73),
+            c_l_20 * (t97 + (t61 - t96)) - s_l_20 * (t101 - t103 + (t103 - t101))
+                - t63 * (t5 - t7),
+            c_l_20 * (t71 - q_pitch_ddot) - s_l_20 * (t73 - t70),
+            q_sign_l_1,
+            q_yaw_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            q_pitch_ddot,
+            t32 * t76 + t34 * t77,
+            (c_l_22 * k_0_18262 - t31) * t76 + (t33 + s_l_22 * k_0_18262) * t77,
+            t81 - t78,
+            t79,
+            t84,
+            t57 * (t52 + (t88 - t87)) + t56 * t93,
+            t56 * t80 - (t91 - t54 - t92 + t57 * (t70 + t78)),
+            t56 * t86 - t57 * t84,
+            t57 * (t79 - q_pitch_ddot) - (t52 + t88 - t87) - t56 * t82,
+            k_0_04009 * t100 - q_insertion * (t60 - (t94 + t95)),
+            q_insertion * (t69 + t70) - (t99 + (t98 - t62)) + k_0_04009 * t72,
+            k_0_04009 * t75 - q_insertion * (t8 - t6),
+            q_insertion * (q_pitch_ddot + t71) - (t60 - t95 - t94) - k_0_04009 * t74,
+            -t75,
+            zero,
+            zero,
+            zero,
+            q_sign_l_20,
+            q_pitch_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            t93,
+            t80,
+            t86,
+            -t82,
+            t100,
+            t72,
+            t75,
+            -t74,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_l_30,
+            q_insertion_dot,
+            one,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_l_4,
+            q_roll_dot,
+            one,
+            q_roll_ddot,
+            q_roll,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_0186 * q_sign_l_5,
+            k_1_0186 * (q_motor_5_dot * k_1_0186),
+            k_1_0186,
+            k_1_0186 * (q_motor_5_ddot * k_1_0186),
+            -(k_0_8306 * q_sign_jaw1),
+            -(k_0_8306 * t66),
+            -(k_0_8306 * q_sign_jaw2),
+            -(k_0_8306 * t68),
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_2178 * q_sign_jaw1,
+            k_1_2178 * t66,
+            zero,
+            zero,
+            q_sign_rotor_6,
+            q_motor_6_dot,
+            one,
+            q_motor_6_ddot,
+            zero,
+            zero,
+            zero,
+            zero,
+            -t104,
+            -t105,
+        ],
+        [
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            zero,
+            k_1_2178 * q_sign_jaw2,
+            k_1_2178 * t68,
+            zero,
+            zero,
+            zero,
+            zero,
+            q_sign_rotor_7,
+            q_motor_7_dot,
+            one,
+            q_motor_7_ddot,
+            t104,
+            t105,
+        ],
+    ]
+}
+/// Generalized gravity forces `g(q)` (N m or N per joint): the gradient of the bodies' potential energy (springs excluded). Input `q` in the order of [`JOINT_NAMES`].
+#[inline]
+pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+) -> [T; N] {
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
+    let k_0_06: T = ::nalgebra::convert::<f64, T>(0.06);
+    let k_0_0005: T = ::nalgebra::convert::<f64, T>(0.0005);
+    let k_0_024: T = ::nalgebra::convert::<f64, T>(0.024);
+    let k_0_009000000000000001: T = ::nalgebra::convert::<f64, T>(0.009000000000000001);
+    let k_0_6: T = ::nalgebra::convert::<f64, T>(0.6);
+    let k_0_1548: T = ::nalgebra::convert::<f64, T>(0.1548);
+    let k_0_0024: T = ::nalgebra::convert::<f64, T>(0.0024);
+    let k_0_25: T = ::nalgebra::convert::<f64, T>(0.25);
+    let k_0_0125: T = ::nalgebra::convert::<f64, T>(0.0125);
+    let k_0_8: T = ::nalgebra::convert::<f64, T>(0.8);
+    let k_0_016: T = ::nalgebra::convert::<f64, T>(0.016);
+    let k_0_12: T = ::nalgebra::convert::<f64, T>(0.12);
+    let k_0_2: T = ::nalgebra::convert::<f64, T>(0.2);
+    let k_0_009600000000000001: T = ::nalgebra::convert::<f64, T>(0.009600000000000001);
+    let k_0_45: T = ::nalgebra::convert::<f64, T>(0.45);
+    let k_0_09000000000000001: T = ::nalgebra::convert::<f64, T>(0.09000000000000001);
+    let k_0_9: T = ::nalgebra::convert::<f64, T>(0.9);
+    let k_0_045000000000000005: T = ::nalgebra::convert::<f64, T>(0.045000000000000005);
+    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
+    let t0 = k_9_81 * c_l_1;
+    let t1 = k_9_81 * s_l_1;
+    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
+    let t2 = t0 * s_l_20;
+    let t3 = t0 * c_l_20;
+    let t4 = -q_pitch;
+    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t4);
+    let t5 = t2 * c_l_22 + t3 * s_l_22;
+    let t6 = t2 * s_l_22 - t3 * c_l_22;
+    let t7 = c_l_20 * t5;
+    let t8 = s_l_20 * t6;
+    let t9 = t8 - t7;
+    let t10 = s_l_20 * t5 + c_l_20 * t6;
+    let t11 = t6 * k_0_0005;
+    let t12 = t1 * k_0_0125 - t5 * k_0_0005;
+    let t13 = t6 * k_0_0125;
+    let t14 = t5 * k_0_25;
+    let t15 = t6 * k_0_25;
+    let t16 = t1 * k_0_25;
+    let t17 = t1 * k_0_009600000000000001;
+    let t18 = t10 * k_0_009600000000000001;
+    let t19 = (t7 - t8) * k_0_2;
+    let t20 = t10 * k_0_2;
+    let t21 = t1 * k_0_2;
+    let t22 = t9 * k_0_45;
+    let t23 = t1 * k_0_45;
+    let t24 = t10 * k_0_45;
+    let t25 = t1 * k_0_9;
+    let t26 = t3 * k_0_9;
+    let t27 = t1 * k_0_12
+        + (k_0_28726 * t23 - (t1 * k_0_09000000000000001 + q_insertion * t23));
+    let t28 = t1 * k_0_016 + k_0_040090000000000015 * t23;
+    let t29 = t10 * k_0_016 + t9 * k_0_12
+        + (k_0_040090000000000015 * t24 + k_0_28726 * t22
+            - (t9 * k_0_09000000000000001 + q_insertion * t22));
+    let t30 = t9 * k_0_8 + t22;
+    let t31 = t10 * k_0_8 + t24;
+    let t32 = t1 * k_0_8 + t23;
+    let t33 = s_l_20 * t19 - c_l_20 * t20;
+    let t34 = s_l_20 * t30 + c_l_20 * t31;
+    let t35 = s_l_20 * t17 - t1 * k_0_0024 + (c_l_20 * t27 - s_l_20 * t28);
+    let t36 = t1 * k_0_1548 + (k_0_096 * t21 - c_l_20 * t17)
+        + (s_l_20 * t27 + c_l_20 * t28 + k_0_516 * t32);
+    let t37 = t6 * k_0_1548 + t5 * k_0_0024 - (t18 + k_0_096 * t33)
+        + (t29 + k_0_516 * t34);
+    let t38 = c_l_20 * t30 - s_l_20 * t31 - (t5 * k_0_6 + (c_l_20 * t19 + s_l_20 * t20));
+    let t39 = t6 * k_0_6 - t33 + t34;
+    let t40 = t32 + (t1 * k_0_6 + t21);
+    [
+        t0 * k_0_06
+            + (c_l_20
+                * (t1 * k_0_06
+                    + (t3 * k_0_009000000000000001 + t1 * k_0_045000000000000005
+                        - q_insertion * t25)
+                    + (c_l_22 * t11 + s_l_22 * t12 - k_0_18262 * t16)
+                    - (c_l_22 * t35 - s_l_22 * t36 + k_0_14454 * t40))
+                - s_l_20
+                    * (t1 * k_0_024 + (k_0_04009 * t25 - t2 * k_0_009000000000000001)
+                        + (k_0_04009 * t16 - (c_l_22 * t12 - s_l_22 * t11))
+                        + (k_0_04009 * t40 - (s_l_22 * t35 + c_l_22 * t36)))),
+        t29 - t18 - t13 - t37
+            + (t3 * k_0_024 + t2 * k_0_06
+                + (k_0_04009 * t26
+                    - (q_insertion * (t2 * k_0_9) - t2 * k_0_045000000000000005))
+                + (t13
+                    - (k_0_04009 * (c_l_22 * t15 - s_l_22 * t14)
+                        + k_0_18262 * (c_l_22 * t14 + s_l_22 * t15)))
+                + (t37
+                    + (k_0_14454 * (c_l_22 * t38 - s_l_22 * t39)
+                        - k_0_04009 * (s_l_22 * t38 + c_l_22 * t39)))),
+        t24 + t26,
+        zero,
+        zero,
+        zero,
+        zero,
+    ]
+}
+/// `sign(x)` with `sign(0) = 0`, lane by lane.
+#[inline]
+fn friction_sign<T: ::nalgebra::SimdRealField + Copy>(x: T) -> T {
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    ::nalgebra::SimdValue::select(
+        one,
+        ::nalgebra::SimdPartialOrd::simd_gt(x, zero),
+        zero,
+    )
+        - ::nalgebra::SimdValue::select(
+            one,
+            ::nalgebra::SimdPartialOrd::simd_lt(x, zero),
+            zero,
+        )
 }

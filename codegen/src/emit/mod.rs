@@ -1,6 +1,9 @@
 //! The emitter: validated model → symbolic kinematics → formatted Rust source.
 
 pub mod compose;
+pub mod dynamics;
+pub mod dynamics_base;
+pub mod dynamics_sym;
 pub mod expr;
 pub mod kinematics;
 pub mod rust;
@@ -391,6 +394,11 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
             match frame { #(#dispatch_body)* _ => None }
         }
     });
+    if model.dynamics.is_some() {
+        let (tokens, mut fn_counts) = dynamics::emit(model, fast_sin_cos)?;
+        items.extend(tokens);
+        counts.append(&mut fn_counts);
+    }
     Ok(Generated {
         tokens: items,
         counts,
