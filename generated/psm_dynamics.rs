@@ -73,7 +73,7 @@
 //   fk_jacobian_jaw_coupling         1     2     1      1
 //   inverse_dynamics               390   470     1      3
 //   regressor                      347   331    30      3
-//   base_regressor                 184   205    13      3
+//   base_regressor                 184   204    14      3
 //   gravity                         79   109     1      3
 
 /// Robot name from the spec.
@@ -3063,7 +3063,7 @@ pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 pub const NUM_BASE_PARAMETERS: usize = 49;
 /// Indices into [`PARAMETER_NAMES`] of the independent regressor columns (ascending): the runtime's `base_parameters(BASE_SAMPLES, BASE_SEED).independent`.
 pub const BASE_PARAMETERS: [usize; NUM_BASE_PARAMETERS] = [
-    1, 9, 19, 22, 32, 45, 46, 48, 60, 61, 62, 63, 70, 71, 72, 73, 75, 80, 81, 82, 83, 84,
+    1, 9, 15, 16, 17, 18, 19, 22, 32, 60, 61, 62, 63, 70, 71, 72, 73, 80, 81, 82, 83, 84,
     85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 101, 102, 104, 105, 106,
     107, 108, 109, 110, 111, 112, 113,
 ];
@@ -3071,12 +3071,13 @@ pub const BASE_PARAMETERS: [usize; NUM_BASE_PARAMETERS] = [
 pub const BASE_PARAMETER_NAMES: [&str; NUM_BASE_PARAMETERS] = [
     "L_1.mx",
     "L_1.Izz - 0.4318 L_20.my + L_20.Ixx - 0.0415206 L_22.m + L_22.Ixx - 0.0455053 L_23.m + L_23.Ixx - 0.0415206 L_24.m + 0.14272 L_24.my + L_24.Ixx - 0.0415206 L_25.m - 0.14272 L_25.my + L_25.Ixx + L_30.Ixx + L_31.Ixx",
+    "L_20.Ixy + 0.2159 L_20.mx + 0.020045 L_20.my + 0.00575813 L_22.m + 0.00499481 L_23.m + 0.00575813 L_24.m - 0.07136 L_24.mx + 0.020045 L_24.my + L_24.Ixy + 0.00575813 L_25.m + 0.07136 L_25.mx - 0.020045 L_25.my + L_25.Ixy + L_30.Ixz + L_31.Ixz",
+    "L_20.Iyy - 0.04009 L_20.mx + 0.4318 L_20.my - L_20.Ixx + 0.0415206 L_22.m + 0.0455053 L_23.m + 0.0415206 L_24.m - 0.04009 L_24.mx - 0.14272 L_24.my - L_24.Ixx + L_24.Iyy + 0.0415206 L_25.m + 0.04009 L_25.mx + 0.14272 L_25.my - L_25.Ixx + L_25.Iyy - L_30.Ixx + L_30.Izz - L_31.Ixx + L_31.Izz",
+    "L_20.Ixz + 0.020045 L_1.my + 0.020045 L_20.mz - 0.020045 L_22.mz - 0.020045 L_23.mz - 0.020045 L_24.mz - L_24.Ixz - 0.020045 L_25.mz + L_25.Ixz + L_30.Ixy - L_31.Ixy",
+    "L_20.Iyz + 0.2159 L_1.my + 0.2159 L_20.mz + 0.07136 L_22.mz + 0.03328 L_23.mz + 0.07136 L_24.mz - L_24.Iyz + 0.07136 L_25.mz + L_25.Iyz + L_30.Iyz - L_31.Iyz",
     "L_20.Izz - 0.04009 L_20.mx - 0.4318 L_20.my - 0.0415206 L_22.m - 0.0455053 L_23.m - 0.0415206 L_24.m - 0.04009 L_24.mx + 0.14272 L_24.my + L_24.Izz - 0.0415206 L_25.m + 0.04009 L_25.mx - 0.14272 L_25.my + L_25.Izz + L_30.Iyy + L_31.Iyy",
     "L_22.my",
     "L_23.my",
-    "L_24.Ixy + 0.2159 L_20.mx + 0.020045 L_20.my + L_20.Ixy + 0.00575813 L_22.m + 0.00499481 L_23.m + 0.00575813 L_24.m - 0.07136 L_24.mx + 0.020045 L_24.my + 0.00575813 L_25.m + 0.07136 L_25.mx - 0.020045 L_25.my + L_25.Ixy + L_30.Ixz + L_31.Ixz",
-    "L_24.Iyy - 0.04009 L_20.mx + 0.4318 L_20.my - L_20.Ixx + L_20.Iyy + 0.0415206 L_22.m + 0.0455053 L_23.m + 0.0415206 L_24.m - 0.04009 L_24.mx - 0.14272 L_24.my - L_24.Ixx + 0.0415206 L_25.m + 0.04009 L_25.mx + 0.14272 L_25.my - L_25.Ixx + L_25.Iyy - L_30.Ixx + L_30.Izz - L_31.Ixx + L_31.Izz",
-    "L_24.Iyz - 0.2159 L_1.my - 0.2159 L_20.mz - L_20.Iyz - 0.07136 L_22.mz - 0.03328 L_23.mz - 0.07136 L_24.mz - 0.07136 L_25.mz - L_25.Iyz - L_30.Iyz + L_31.Iyz",
     "L_30.m",
     "L_30.mx - 0.5 L_20.mx - 0.020045 L_22.m - 0.020045 L_23.m - 0.020045 L_24.m + 0.5 L_24.mx - 0.020045 L_25.m - 0.5 L_25.mx",
     "L_30.my - 0.5 L_1.my - 0.5 L_20.mz - 0.5 L_22.mz - 0.5 L_23.mz - 0.5 L_24.mz - 0.5 L_25.mz",
@@ -3085,7 +3086,6 @@ pub const BASE_PARAMETER_NAMES: [&str; NUM_BASE_PARAMETERS] = [
     "L_31.mx + 0.5 L_20.mx + 0.020045 L_22.m + 0.020045 L_23.m + 0.020045 L_24.m - 0.5 L_24.mx + 0.020045 L_25.m + 0.5 L_25.mx",
     "L_31.my - 0.5 L_1.my - 0.5 L_20.mz - 0.5 L_22.mz - 0.5 L_23.mz - 0.5 L_24.mz - 0.5 L_25.mz",
     "L_31.mz + 0.5 L_20.my + 0.07227 L_22.m + 0.09131 L_23.m + 0.07227 L_24.m - 0.5 L_24.my + 0.07227 L_25.m + 0.5 L_25.my",
-    "L_31.Ixy - 0.020045 L_1.my - 0.020045 L_20.mz - L_20.Ixz + 0.020045 L_22.mz + 0.020045 L_23.mz + 0.020045 L_24.mz + L_24.Ixz + 0.020045 L_25.mz - L_25.Ixz - L_30.Ixy",
     "L_1.fc",
     "L_1.fv",
     "L_1.fo",
@@ -4755,19 +4755,19 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t70 = q_pitch_dot * q_pitch_dot;
     let t71 = t2 * t3;
     let t72 = q_pitch_ddot - t71;
-    let t73 = t2 * t2;
-    let t74 = t70 + t73;
-    let t75 = t5 + t7;
-    let t76 = t13 * t14;
-    let t77 = t13 * t13;
-    let t78 = t37 * t37;
-    let t79 = t36 * t37;
-    let t80 = q_pitch_ddot + t79;
-    let t81 = t36 * t36;
-    let t82 = t70 + t81;
-    let t83 = t40 + t42;
-    let t84 = t41 + t43;
-    let t85 = t43 - t41;
+    let t73 = t6 + t8;
+    let t74 = t2 * t2;
+    let t75 = t70 + t74;
+    let t76 = q_pitch_ddot + t71;
+    let t77 = t5 + t7;
+    let t78 = c_l_20 * t5;
+    let t79 = t13 * t14;
+    let t80 = t13 * t13;
+    let t81 = t37 * t37;
+    let t82 = t36 * t37;
+    let t83 = q_pitch_ddot + t82;
+    let t84 = t36 * t36;
+    let t85 = t70 + t84;
     let t86 = t42 - t40;
     let t87 = q_pitch_dot * t50;
     let t88 = t37 * t48;
@@ -4792,26 +4792,26 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         [
             -t1,
             q_yaw_ddot,
-            s_l_20 * t6 - c_l_20 * t5,
+            -(c_l_20 * t73 + s_l_20 * (t7 - t5)),
+            t78 + s_l_20 * t8,
+            c_l_20 * t72 - s_l_20 * (t70 - t74),
+            c_l_20 * (t69 - t70) - s_l_20 * t76,
+            s_l_20 * t6 - t78,
             t29 * (t22 - t14 * t16 - t13 * t18) + t23 * t28,
             t29
                 * (t19 + t7 * k_0_18262 - t1 - t14 * (c_l_22 * t35 - t15)
                     - t13 * (t17 + s_l_22 * t35)) + t23 * (t27 + c_l_20 * k_0_18262),
-            t44 * t85 + t45 * t83,
-            t43 * t45 - t40 * t44,
-            t44 * (t78 - t70) + t45 * (q_pitch_ddot - t79),
             -(t55 * (t89 - t90 - t53)),
-            t45 * (t89 - (t53 + t90)) - t55 * t85,
-            t44 * (t54 + t92 - t91) + t45 * (t87 - t52 - t88) + t55 * (t78 + t81),
-            t44 * (t90 + (t53 - t89)) + t55 * t83,
+            t45 * (t89 - (t53 + t90)) - t55 * (t43 - t41),
+            t44 * (t54 + t92 - t91) + t45 * (t87 - t52 - t88) + t55 * (t81 + t84),
+            t44 * (t90 + (t53 - t89)) + t55 * (t40 + t42),
             -(t63 * (t96 - t97 - t61)),
             c_l_20 * (t101 - t102 + (t102 - t101)) - s_l_20 * (t96 - (t61 + t97))
-                + t63 * (t6 + t8),
+                + t63 * t73,
             c_l_20 * (t62 - t99 - t98) - s_l_20 * (t95 + (t94 - t60))
-                + t63 * (t69 + t73),
+                + t63 * (t69 + t74),
             c_l_20 * (t97 + (t61 - t96)) - s_l_20 * (t101 - t103 + (t103 - t101))
                 - t63 * (t5 - t7),
-            c_l_20 * (t71 - q_pitch_ddot) - s_l_20 * (t73 - t70),
             q_sign_l_1,
             q_yaw_dot,
             one,
@@ -4848,21 +4848,21 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         [
             zero,
             zero,
+            t74 - t69,
+            -t71,
+            t77,
+            t6 - t8,
             q_pitch_ddot,
-            t32 * t76 + t34 * t77,
-            (c_l_22 * k_0_18262 - t31) * t76 + (t33 + s_l_22 * k_0_18262) * t77,
-            t81 - t78,
-            t79,
-            t84,
+            t32 * t79 + t34 * t80,
+            (c_l_22 * k_0_18262 - t31) * t79 + (t33 + s_l_22 * k_0_18262) * t80,
             t57 * (t52 + (t88 - t87)) + t56 * t93,
-            t56 * t80 - (t91 - t54 - t92 + t57 * (t70 + t78)),
-            t56 * t86 - t57 * t84,
-            t57 * (t79 - q_pitch_ddot) - (t52 + t88 - t87) - t56 * t82,
+            t56 * t83 - (t91 - t54 - t92 + t57 * (t70 + t81)),
+            t56 * t86 - t57 * (t41 + t43),
+            t57 * (t82 - q_pitch_ddot) - (t52 + t88 - t87) - t56 * t85,
             k_0_04009 * t100 - q_insertion * (t60 - (t94 + t95)),
             q_insertion * (t69 + t70) - (t99 + (t98 - t62)) + k_0_04009 * t72,
-            k_0_04009 * t75 - q_insertion * (t8 - t6),
-            q_insertion * (q_pitch_ddot + t71) - (t60 - t95 - t94) - k_0_04009 * t74,
-            -t75,
+            k_0_04009 * t77 - q_insertion * (t8 - t6),
+            q_insertion * t76 - (t60 - t95 - t94) - k_0_04009 * t75,
             zero,
             zero,
             zero,
@@ -4905,15 +4905,15 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
             zero,
             zero,
             zero,
+            zero,
             t93,
-            t80,
+            t83,
             t86,
-            -t82,
+            -t85,
             t100,
             t72,
-            t75,
-            -t74,
-            zero,
+            t77,
+            -t75,
             zero,
             zero,
             zero,

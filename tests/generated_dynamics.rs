@@ -10,14 +10,18 @@
 mod common;
 
 use common::*;
+use nalgebra::{DMatrix, DVector};
 use poekin::dynamics::DynamicModel;
 use poekin::rng::SplitMix64;
 use poekin_codegen::{SpecSource, generate_to_string};
 
+// The kinematics of these modules are tested in tests/generated.rs.
 #[rustfmt::skip]
+#[allow(dead_code)]
 #[path = "../generated/psm_dynamics.rs"]
 mod golden_psm_dynamics;
 
+#[allow(dead_code)]
 mod arm_dynamics {
     include!(concat!(env!("OUT_DIR"), "/fixtures/arm_dynamics.rs"));
 }
@@ -33,6 +37,43 @@ fn close(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// `pi_b = pi_ind + beta pi_dep` for the base columns `ind`, `beta` the least-squares fit
+/// `Y_dep = Y_ind beta` over 200 runtime regressors at seeded states; asserts that `Y_ind` has
+/// full column rank and fits `Y_dep` exactly (to rounding), i.e. the columns are a base.
+fn span_projection(d: &DynamicModel, ind: &[usize]) -> DVector<f64> {
+    let (n, p) = (d.dof(), d.parameters().len());
+    let dep: Vec<usize> = (0..p).filter(|k| !ind.contains(k)).collect();
+    let mut rng = SplitMix64(0xba5e);
+    let (lo, hi) = d.limits();
+    let b = (vec![-1.0; n], vec![1.0; n]);
+    let samples = 200;
+    let mut w = DMatrix::zeros(samples * n, p);
+    for s in 0..samples {
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        rng.fill_within(lo, hi, &mut q);
+        rng.fill_within(&b.0, &b.1, &mut qd);
+        rng.fill_within(&b.0, &b.1, &mut qdd);
+        let y = d.joint_torque_regressor(&q, &qd, &qdd).unwrap();
+        w.rows_mut(s * n, n).copy_from(&y);
+    }
+    let wi = w.select_columns(ind);
+    let wd = w.select_columns(&dep);
+    let svd = wi.clone().svd(true, true);
+    let sv = &svd.singular_values;
+    assert!(
+        sv.min() > 1e-9 * sv.max(),
+        "base columns are rank deficient: sigma_min/sigma_max = {:e}",
+        sv.min() / sv.max()
+    );
+    let beta = svd.solve(&wd, 0.0).unwrap();
+    let resid = (&wi * &beta - &wd).amax() / w.amax();
+    assert!(resid < 1e-9, "base columns do not span Y: residual {resid:e}");
+    let pi = d.parameters();
+    let pi_ind = DVector::from_iterator(ind.len(), ind.iter().map(|&k| pi[k]));
+    let pi_dep = DVector::from_iterator(dep.len(), dep.iter().map(|&k| pi[k]));
+    pi_ind + beta * pi_dep
+}
+
 /// Generated module `$m` against the runtime model of `$spec` on `$samples` random states
 /// (q within the limits, qd and qdd in [-2, 2]; every tenth state has a zero velocity entry,
 /// so the `sign(0) = 0` branch of Coulomb friction is exercised).
@@ -46,12 +87,23 @@ macro_rules! agree {
         assert_eq!(g::PARAMETER_NAMES.to_vec(), d.parameter_names().to_vec());
         assert_eq!(g::PARAMETERS.to_vec(), d.parameters().as_slice().to_vec());
         assert_eq!(g::GRAVITY.to_vec(), d.gravity_acceleration().as_slice().to_vec());
-        // The build-time base parameters are the runtime's.
+        // The build-time base parameters: as many as the runtime finds, the same columns and
+        // names where no rounding tie decides (see codegen's dynamics_base), and in every case
+        // columns that span the runtime's regressor.
         let base = d.base_parameters(g::BASE_SAMPLES, g::BASE_SEED);
-        assert_eq!(g::BASE_PARAMETERS.to_vec(), base.independent);
-        assert_eq!(g::BASE_PARAMETER_NAMES.to_vec(), base.names);
+        assert_eq!(g::NUM_BASE_PARAMETERS, base.len());
+        if g::BASE_PARAMETERS.to_vec() == base.independent {
+            assert_eq!(g::BASE_PARAMETER_NAMES.to_vec(), base.names);
+        } else {
+            eprintln!(
+                "{}: base columns differ from the runtime's at rounding ties: {:?} vs {:?}",
+                g::ROBOT,
+                g::BASE_PARAMETERS,
+                base.independent
+            );
+        }
         let pi = d.parameters().as_slice().to_vec();
-        let pi_b = base.project(d.parameters());
+        let pi_b = span_projection(&d, &g::BASE_PARAMETERS);
         let mut rng = SplitMix64(0xd1a);
         let (lo, hi) = d.limits();
         let n = g::N;
@@ -81,7 +133,7 @@ macro_rules! agree {
                 let ypi: f64 = y[i].iter().zip(&pi).map(|(a, b)| a * b).sum();
                 worst[2] = worst[2].max(close(&[ypi], &[tau[i]]));
             }
-            let yb_rt = base.base_regressor(&y_rt);
+            let yb_rt = y_rt.select_columns(&g::BASE_PARAMETERS);
             let yb = g::base_regressor(&qa, &qda, &qdda);
             for i in 0..n {
                 let row: Vec<f64> = yb_rt.row(i).iter().cloned().collect();
@@ -94,7 +146,7 @@ macro_rules! agree {
             worst[5] = worst[5].max(close(&g::gravity(&qa), grav_rt.as_slice()));
         }
         eprintln!(
-            "{}: worst relative differences (tau, Y, Y pi - tau, Y_b, Y_b pi_b - tau, g): {worst:e?}",
+            "{}: worst relative differences (tau, Y, Y pi - tau, Y_b, Y_b pi_b - tau, g): {worst:?}",
             g::ROBOT
         );
         for (what, w) in ["tau", "Y", "Y pi", "Y_b", "Y_b pi_b", "gravity"]

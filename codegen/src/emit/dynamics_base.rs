@@ -4,9 +4,13 @@
 //! This mirrors `poekin::dynamics::DynamicModel::base_parameters(BASE_SAMPLES, BASE_SEED)`
 //! step by step (SplitMix64 sampling of `q` within the limits and `qd`, `qdd` in [-1, 1], unit
 //! column scaling with the same zero-column rule, Householder QR with pivoting on the largest
-//! remaining column norm, the same rank tolerance), so the generated `base_regressor` keeps
-//! exactly the columns the runtime calls independent. `tests/generated_dynamics.rs` checks
-//! that the two agree.
+//! remaining column norm, the same rank tolerance), with one difference: candidates whose
+//! norms tie to [`TIE`] go to the lowest parameter index. The runtime takes the first of the
+//! largest in its current column order, which among structurally equal columns is decided by
+//! rounding, so two evaluations of the same `Y` (the runtime's and this graph's) can keep
+//! different but equivalent columns. [`base`] takes any regressor closure so the runtime can
+//! call it and agree by construction. `tests/generated_dynamics.rs` checks the rank, that the
+//! kept columns span the regressor, and the names when the sets coincide.
 
 use nalgebra::DMatrix;
 
@@ -20,6 +24,8 @@ pub const BASE_SEED: u64 = 1;
 const BASE_TOL: f64 = 1e-9;
 /// The runtime's `ZERO_COLUMN_TOL`.
 const ZERO_COLUMN_TOL: f64 = 1e-11;
+/// Relative difference of squared column norms below which two pivot candidates are tied.
+pub const TIE: f64 = 1e-9;
 /// The runtime's tolerance for naming a coefficient.
 const NAME_TOL: f64 = 1e-9;
 
@@ -159,20 +165,23 @@ fn significant(x: f64) -> String {
     format!("{r}")
 }
 
-/// The runtime's Householder QR with pivoting on the largest remaining column norm.
+/// The runtime's Householder QR with pivoting on the largest remaining column norm, ties
+/// broken by the lowest parameter index (see [`TIE`]).
 fn pivoted_qr(mut a: DMatrix<f64>) -> (DMatrix<f64>, Vec<usize>) {
     let (m, p) = a.shape();
     let mut perm: Vec<usize> = (0..p).collect();
     for k in 0..m.min(p) {
-        let mut best = k;
-        let mut best_norm = -1.0;
-        for j in k..p {
-            let c = a.view((k, j), (m - k, 1)).norm_squared();
-            if c > best_norm {
-                best_norm = c;
-                best = j;
-            }
-        }
+        let norms: Vec<f64> = (k..p)
+            .map(|j| a.view((k, j), (m - k, 1)).norm_squared())
+            .collect();
+        let top = norms.iter().cloned().fold(0.0, f64::max);
+        // Columns within TIE of the largest norm are tied (structurally equal columns, such as
+        // the Izz of two bodies turning about parallel axes, differ only by rounding): the
+        // lowest parameter index wins, so the choice does not depend on how Y was rounded.
+        let best = (k..p)
+            .filter(|&j| norms[j - k] >= top * (1.0 - TIE))
+            .min_by_key(|&j| perm[j])
+            .expect("the largest norm is within TIE of itself");
         a.swap_columns(k, best);
         perm.swap(k, best);
         let x = a.view((k, k), (m - k, 1)).into_owned();
