@@ -20,7 +20,10 @@ mod psm_dynamics;
 
 #[allow(dead_code)]
 mod psm_classic_dynamics {
-    include!(concat!(env!("OUT_DIR"), "/fixtures/psm_classic_dynamics.rs"));
+    include!(concat!(
+        env!("OUT_DIR"),
+        "/fixtures/psm_classic_dynamics.rs"
+    ));
 }
 
 /// 10 000 states from SplitMix64 seed 1: per state q within the limits, then qd and qdd in
@@ -44,8 +47,8 @@ fn states(d: &DynamicModel) -> Vec<[Vec<f64>; 3]> {
 macro_rules! group {
     ($c:expr, $label:literal, $spec:literal, $m:ident) => {{
         use $m as g;
-        let robot = Robot::from_file(format!("{}/{}", env!("CARGO_MANIFEST_DIR"), $spec))
-            .expect("spec");
+        let robot =
+            Robot::from_file(format!("{}/{}", env!("CARGO_MANIFEST_DIR"), $spec)).expect("spec");
         let d = DynamicModel::new(robot.model()).expect("dynamics");
         let st = states(&d);
         let arrays: Vec<[[f64; g::N]; 3]> = st
@@ -112,7 +115,12 @@ macro_rules! group {
 }
 
 fn dynamics(c: &mut Criterion) {
-    group!(c, "psm_dynamics", "psm-spec/psm-dynamics.toml", psm_dynamics);
+    group!(
+        c,
+        "psm_dynamics",
+        "psm-spec/psm-dynamics.toml",
+        psm_dynamics
+    );
     group!(
         c,
         "psm_classic_dynamics",

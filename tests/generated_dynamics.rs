@@ -67,7 +67,10 @@ fn span_projection(d: &DynamicModel, ind: &[usize]) -> DVector<f64> {
     );
     let beta = svd.solve(&wd, 0.0).unwrap();
     let resid = (&wi * &beta - &wd).amax() / w.amax();
-    assert!(resid < 1e-9, "base columns do not span Y: residual {resid:e}");
+    assert!(
+        resid < 1e-9,
+        "base columns do not span Y: residual {resid:e}"
+    );
     let pi = d.parameters();
     let pi_ind = DVector::from_iterator(ind.len(), ind.iter().map(|&k| pi[k]));
     let pi_dep = DVector::from_iterator(dep.len(), dep.iter().map(|&k| pi[k]));
@@ -168,7 +171,11 @@ fn psm_generated_dynamics_equal_the_runtime() {
 
 #[test]
 fn fixture_generated_dynamics_equal_the_runtime() {
-    let (d, base) = agree!(arm_dynamics, "tests/fixtures/codegen/arm_dynamics.toml", 500);
+    let (d, base) = agree!(
+        arm_dynamics,
+        "tests/fixtures/codegen/arm_dynamics.toml",
+        500
+    );
     assert!(base.len() < d.parameters().len());
 }
 
@@ -202,7 +209,16 @@ fn coulomb_friction_is_zero_at_rest() {
             .iter()
             .position(|n| *n == "slide.fc")
             .unwrap();
-        assert_eq!(y[2][fc], if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 });
+        assert_eq!(
+            y[2][fc],
+            if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        );
         assert!((f[2] - (1.0 * y[2][fc] + 2.0 * v)).abs() < 1e-12);
     }
 }

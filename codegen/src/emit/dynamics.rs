@@ -172,7 +172,10 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
     for a in d.axes.iter().filter(|a| a.friction.is_some()) {
         input_names.push(format!("sign_{}", model.screws[a.screw].name));
     }
-    super::check_names("joint or dynamics input", input_names.iter().map(|s| s.as_str()))?;
+    super::check_names(
+        "joint or dynamics input",
+        input_names.iter().map(|s| s.as_str()),
+    )?;
     let generic = if fast_sin_cos {
         quote!(<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>)
     } else {
@@ -381,7 +384,10 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
     let values_allow = lint_allows(l.values.iter().any(|&x| looks_like_std_constant(x)), false);
     let grav = d.gravity.iter().map(|&x| f64_tokens(x));
     let grav_allow = lint_allows(d.gravity.iter().any(|&x| looks_like_std_constant(x)), false);
-    let ind = base.independent.iter().map(|&k| Literal::usize_unsuffixed(k));
+    let ind = base
+        .independent
+        .iter()
+        .map(|&k| Literal::usize_unsuffixed(k));
     let base_names = &base.names;
     let samples = Literal::usize_unsuffixed(BASE_SAMPLES);
     let seed = Literal::u64_unsuffixed(BASE_SEED);

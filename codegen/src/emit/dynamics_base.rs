@@ -108,7 +108,13 @@ pub fn base(
     let largest = norms.iter().cloned().fold(0.0, f64::max);
     let scale: Vec<f64> = norms
         .iter()
-        .map(|&c| if c > ZERO_COLUMN_TOL * largest { c } else { 0.0 })
+        .map(|&c| {
+            if c > ZERO_COLUMN_TOL * largest {
+                c
+            } else {
+                0.0
+            }
+        })
         .collect();
     for (j, &c) in scale.iter().enumerate() {
         if c > 0.0 {

@@ -2,6 +2,7 @@
 
 pub mod compose;
 pub mod dynamics;
+pub mod dynamics_alg;
 pub mod dynamics_base;
 pub mod dynamics_sym;
 pub mod expr;
