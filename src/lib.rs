@@ -12,6 +12,7 @@ pub mod compare;
 pub mod dh_eval;
 pub mod dynamics;
 pub mod error;
+pub mod excitation;
 pub mod export;
 pub mod generated;
 pub mod ik;
