@@ -149,8 +149,13 @@ fn coefficients_round_trip_through_json() {
     let back: Fourier = serde_json::from_str(&text).unwrap();
     assert_eq!(back, f);
     let bad = text.replacen("\"f0\":0.18", "\"f0\":-1", 1);
-    let e = serde_json::from_str::<Fourier>(&bad).unwrap_err().to_string();
-    assert!(e.contains("base frequency f0 must be finite and > 0 Hz"), "{e}");
+    let e = serde_json::from_str::<Fourier>(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("base frequency f0 must be finite and > 0 Hz"),
+        "{e}"
+    );
 }
 
 /// The stacked, column-normalised base regressor's condition number, computed here through the
@@ -234,12 +239,19 @@ fn optimised_psm_trajectory_is_within_limits_and_better_conditioned() {
                 limits.lower[i],
                 limits.upper[i]
             );
-            assert!(qd[i].abs() <= limits.velocity[i], "joint {i} speed {}", qd[i]);
+            assert!(
+                qd[i].abs() <= limits.velocity[i],
+                "joint {i} speed {}",
+                qd[i]
+            );
         }
     }
     // check_limits sees the same.
     for c in check_limits(f, &limits, steps) {
-        assert!(c.position_margin >= 0.0 && c.velocity_margin >= 0.0, "{c:?}");
+        assert!(
+            c.position_margin >= 0.0 && c.velocity_margin >= 0.0,
+            "{c:?}"
+        );
     }
 }
 
@@ -283,8 +295,13 @@ fn acceleration_limits_are_respected() {
 #[test]
 fn condition_number_of_a_motionless_trajectory_is_infinite() {
     let (_, d, base) = psm();
-    let still = Fourier::new(0.18, vec![0.1; 7], vec![vec![0.0; 2]; 7], vec![vec![0.0; 2]; 7])
-        .unwrap();
+    let still = Fourier::new(
+        0.18,
+        vec![0.1; 7],
+        vec![vec![0.0; 2]; 7],
+        vec![vec![0.0; 2]; 7],
+    )
+    .unwrap();
     let c = condition_number(&d, &base, &still, 24).unwrap();
     assert!(c.is_infinite() || c > 1e12, "{c}");
 }
@@ -319,27 +336,34 @@ fn bad_inputs_are_clear_errors() {
     }
     let mut bad = limits.clone();
     bad.upper[2] = bad.lower[2];
-    errors.push(msg(optimise(&d, &base, &bad, &Options::default()).unwrap_err()));
+    errors.push(msg(
+        optimise(&d, &base, &bad, &Options::default()).unwrap_err()
+    ));
     let mut bad = limits.clone();
     bad.velocity[0] = 0.0;
-    errors.push(msg(optimise(&d, &base, &bad, &Options::default()).unwrap_err()));
+    errors.push(msg(
+        optimise(&d, &base, &bad, &Options::default()).unwrap_err()
+    ));
     let mut bad = limits.clone();
     bad.lower[3] = f64::NEG_INFINITY;
-    errors.push(msg(optimise(&d, &base, &bad, &Options::default()).unwrap_err()));
+    errors.push(msg(
+        optimise(&d, &base, &bad, &Options::default()).unwrap_err()
+    ));
     errors.push(msg(
         Limits::from_model(r.model(), &[1.0; 3], None).unwrap_err()
     ));
-    errors.push(msg(
-        Fourier::new(0.18, vec![0.0; 2], vec![vec![1.0]; 2], vec![vec![1.0, 2.0]; 2])
-            .unwrap_err(),
-    ));
+    errors.push(msg(Fourier::new(
+        0.18,
+        vec![0.0; 2],
+        vec![vec![1.0]; 2],
+        vec![vec![1.0, 2.0]; 2],
+    )
+    .unwrap_err()));
     let wrong = random_fourier(3, 2, 0.18, 1);
     errors.push(msg(condition_number(&d, &base, &wrong, 10).unwrap_err()));
     let plain = robot("psm-spec/psm-classic.toml");
-    errors.push(msg(
-        DynamicModel::new(plain.model())
-            .map_err(ExcitationError::from)
-            .unwrap_err(),
-    ));
+    errors.push(msg(DynamicModel::new(plain.model())
+        .map_err(ExcitationError::from)
+        .unwrap_err()));
     insta::assert_snapshot!(errors.join("\n"));
 }

@@ -6,6 +6,7 @@ mod bench;
 mod bench_ik;
 mod check;
 mod compare;
+mod excite;
 mod export;
 mod ik;
 mod import;
@@ -133,6 +134,8 @@ enum Command {
     /// Write a spec in another robot description format (URDF) on stdout.
     #[command(subcommand)]
     Export(export::ExportFormat),
+    /// Optimised Fourier excitation trajectory for dynamic identification (CSV, JSON, figure).
+    Excite(excite::ExciteArgs),
 }
 
 /// `n` and the noun, singular for one: "1 frame", "14 frames".
@@ -232,6 +235,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Import(format) => import::run(format),
         Command::Export(format) => export::run(format),
         Command::Compare(args) => compare::run(args),
+        Command::Excite(args) => excite::run(args),
     }
 }
 

@@ -155,9 +155,7 @@ impl Limits {
             }
             let v = self.velocity[i];
             if !(v.is_finite() && v > 0.0) {
-                return Err(bad(format!(
-                    "velocity limit {v} must be finite and > 0"
-                )));
+                return Err(bad(format!("velocity limit {v} must be finite and > 0")));
             }
             if let Some(a) = &self.acceleration {
                 if !(a[i].is_finite() && a[i] > 0.0) {

@@ -28,15 +28,15 @@ pub struct Options {
 }
 
 impl Default for Options {
-    /// The paper's trajectory (6 harmonics at 0.18 Hz), 32 random starts, 600 evaluations.
+    /// The paper's trajectory (6 harmonics at 0.18 Hz), 16 random starts, 300 evaluations.
     fn default() -> Options {
         Options {
             harmonics: 6,
             base_frequency: 0.18,
             samples: None,
             seed: 1,
-            random_starts: 32,
-            evaluations: 600,
+            random_starts: 16,
+            evaluations: 300,
         }
     }
 }
@@ -247,17 +247,27 @@ impl Space<'_> {
     }
 
     /// A random feasible point: offsets in the middle half of each range, coefficients
-    /// uniform, then each joint's harmonics scaled together onto the tightest of its limits
-    /// (times 0.98), so that the candidate moves as much as the limits allow.
+    /// uniform, then each joint's harmonics scaled together to 90 % of the tightest of its
+    /// limits: the candidate moves nearly as much as the limits allow (which excites the
+    /// dynamics most) and leaves COBYLA's first steps room inside the constraints.
     fn random(&self, rng: &mut SplitMix64) -> Vec<f64> {
-        let (w, h) = (self.width(), self.harmonics);
+        let w = self.width();
         let mut x: Vec<f64> = (0..self.len())
             .map(|k| {
                 let u = 2.0 * rng.next_f64() - 1.0;
                 if k % w == 0 { 0.5 * u } else { u }
             })
             .collect();
+        self.shrink_into_limits(&mut x, 0.9);
+        x
+    }
+
+    /// Scales each joint's harmonics (not its offset) by one factor so that its bounds sit at
+    /// `fill` times the tightest limit; offsets are first moved into the range.
+    fn shrink_into_limits(&self, x: &mut [f64], fill: f64) {
+        let (w, h) = (self.width(), self.harmonics);
         for i in 0..self.limits.dof() {
+            x[i * w] = x[i * w].clamp(-0.999, 0.999);
             let tr = self.decode_joint(&x, i);
             let bd = tr.bounds(0);
             let (_, half) = self.mid_half(i);
@@ -268,12 +278,28 @@ impl Space<'_> {
             }
             // All-zero draws cannot happen in practice (53-bit uniforms); a zero bound gives an
             // infinite s, and the coefficients stay zero.
-            let s = if s.is_finite() { 0.98 * s } else { 0.0 };
+            let s = if s.is_finite() { fill * s } else { 0.0 };
             for v in &mut x[i * w + 1..i * w + 1 + 2 * h] {
                 *v *= s;
             }
         }
-        x
+    }
+
+    /// `x` itself when feasible, else `x` with every joint's harmonics shrunk onto 99.9 % of
+    /// its limits (the repair of a final COBYLA iterate that ended slightly outside).
+    fn repaired(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = x.to_vec();
+        if !self.feasible(&y) {
+            for i in 0..self.limits.dof() {
+                let w = self.width();
+                if self.constraints(&y, i).iter().any(|&g| g < 0.0) {
+                    let mut one = y.clone();
+                    self.shrink_into_limits(&mut one, 0.999);
+                    y[i * w..(i + 1) * w].copy_from_slice(&one[i * w..(i + 1) * w]);
+                }
+            }
+        }
+        y
     }
 }
 
@@ -349,6 +375,7 @@ pub fn optimise(
     let count = Cell::new(options.random_starts);
     let best = RefCell::new((start_f, start.clone()));
     let mut status = "random search only".to_string();
+    let mut last = None;
     if options.evaluations > 0 {
         let func = |x: &[f64], _: &mut ()| {
             count.set(count.get() + 1);
@@ -376,7 +403,7 @@ pub fn optimise(
             ftol_rel: 1e-6,
             ..cobyla::StopTols::default()
         };
-        // The first simplex step: a tenth of each scaled variable's range.
+        // The first simplex step: 2.5 % of each scaled variable's range [-1, 1].
         status = match cobyla::minimize(
             func,
             &start,
@@ -384,12 +411,26 @@ pub fn optimise(
             &cons_ref,
             (),
             options.evaluations,
-            cobyla::RhoBeg::All(0.1),
+            cobyla::RhoBeg::All(0.05),
             Some(stop),
         ) {
-            Ok((s, _, _)) => format!("{s:?}"),
-            Err((s, _, _)) => format!("{s:?}"),
+            Ok((s, x, _)) => {
+                last = Some(x);
+                format!("{s:?}")
+            }
+            Err((s, x, _)) => {
+                last = Some(x);
+                format!("{s:?}")
+            }
         };
+    }
+    if let Some(x) = last {
+        let y = space.repaired(&x);
+        let f = eval(&y);
+        count.set(count.get() + 1);
+        if f < best.borrow().0 && space.feasible(&y) {
+            *best.borrow_mut() = (f, y);
+        }
     }
     let (_, x) = best.into_inner();
     let trajectory = space.decode(&x);

@@ -1,0 +1,446 @@
+//! `poekin excite`: an optimised Fourier excitation trajectory for dynamic identification
+//! (see `poekin::excitation`), printed as a summary or JSON, written as CSV, coefficients JSON
+//! and an SVG/PNG figure of the joint positions.
+
+mod figure;
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde_json::{Value, json};
+
+use super::plot::Format;
+use poekin::Robot;
+use poekin::dynamics::DynamicModel;
+use poekin::excitation::{Fourier, JointCheck, Limits, Options, check_limits, condition_number};
+use poekin_codegen::spec::JointKind;
+
+/// Most CSV rows (`--rate` times `--duration`).
+const MAX_ROWS: usize = 1_000_000;
+/// Instants per period of the highest harmonic at which the limits are checked by sampling.
+const CHECK_PER_HARMONIC: usize = 200;
+/// Default speed limits for joints whose spec gives none (rad/s, m/s).
+const DEFAULT_REVOLUTE_SPEED: f64 = 1.5;
+const DEFAULT_PRISMATIC_SPEED: f64 = 0.2;
+
+/// `poekin excite SPEC …`
+#[derive(clap::Args, Debug)]
+pub(crate) struct ExciteArgs {
+    /// Spec file (TOML) with a [dynamics] section.
+    pub spec: String,
+    /// Harmonics per joint (the paper: 6).
+    #[arg(long, default_value_t = 6, value_parser = super::bounded(0, 100))]
+    pub harmonics: usize,
+    /// Base frequency f0 (Hz); the period is 1/f0.
+    #[arg(long, default_value_t = 0.18, allow_negative_numbers = true)]
+    pub f0: f64,
+    /// CSV sample rate (Hz).
+    #[arg(long, default_value_t = 200.0, allow_negative_numbers = true)]
+    pub rate: f64,
+    /// CSV time span (s; default: one period).
+    #[arg(long, allow_negative_numbers = true)]
+    pub duration: Option<f64>,
+    /// Seed of the random search for the optimiser's start.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// COBYLA objective evaluations after the random search (0: random search only).
+    #[arg(long, default_value_t = 300, value_parser = super::bounded(0, super::MAX_ITERATIONS))]
+    pub iterations: usize,
+    /// Random feasible candidates for the start.
+    #[arg(long, default_value_t = 16, value_parser = super::bounded(1, 100_000))]
+    pub starts: usize,
+    /// Regressor instants per period (default: 12 per harmonic).
+    #[arg(long, value_parser = super::bounded(1, 100_000))]
+    pub samples: Option<usize>,
+    /// Speed limits for joints whose spec has no `velocity`: one value for all or one per
+    /// joint, comma-separated (rad/s, m/s). Default: 1.5 rad/s revolute, 0.2 m/s prismatic.
+    #[arg(long, allow_hyphen_values = true)]
+    pub velocity: Option<String>,
+    /// Acceleration limits, one value or one per joint (rad/s^2, m/s^2). Default: none.
+    #[arg(long, allow_hyphen_values = true)]
+    pub acceleration: Option<String>,
+    /// Do not optimise: evaluate the coefficients of this JSON file (as written by
+    /// --coefficients) instead.
+    #[arg(long)]
+    pub from: Option<String>,
+    /// Write t, q, qd, qdd per sample as CSV here.
+    #[arg(long)]
+    pub csv: Option<String>,
+    /// Write the figure (joint positions and limits over time) as SVG.
+    #[arg(long)]
+    pub svg: Option<String>,
+    /// Write the figure as PNG.
+    #[arg(long)]
+    pub png: Option<String>,
+    /// Write the coefficients {f0, q0, a, b} as JSON here (readable by --from).
+    #[arg(long)]
+    pub coefficients: Option<String>,
+    /// One JSON object on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A comma-separated list of `n` numbers, or one number for all `n`.
+fn per_joint(what: &str, text: &str, n: usize) -> Result<Vec<f64>, String> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|e| format!("--{what}: {:?} is not a number ({e})", s.trim()))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.len() {
+        1 => Ok(vec![v[0]; n]),
+        k if k == n => Ok(v),
+        k => Err(format!(
+            "--{what}: {k} values; give one for all joints or one per joint ({n})"
+        )),
+    }
+}
+
+pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
+    let clock = Instant::now();
+    let spec = &args.spec;
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(format!(
+            "--rate must be finite and > 0 Hz, got {}",
+            args.rate
+        ));
+    }
+    let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
+    let model = robot.model();
+    let dynamics = DynamicModel::new(model).map_err(|e| format!("{spec}: {e}"))?;
+    let n = model.joints.len();
+    let velocity = match &args.velocity {
+        Some(t) => per_joint("velocity", t, n)?,
+        None => model
+            .joints
+            .iter()
+            .map(|j| match j.kind {
+                JointKind::Revolute => DEFAULT_REVOLUTE_SPEED,
+                JointKind::Prismatic => DEFAULT_PRISMATIC_SPEED,
+            })
+            .collect(),
+    };
+    let acceleration = match &args.acceleration {
+        Some(t) => Some(per_joint("acceleration", t, n)?),
+        None => None,
+    };
+    let limits = Limits::from_model(model, &velocity, acceleration.as_deref())
+        .map_err(|e| format!("{spec}: {e}"))?;
+    let base = dynamics.base_parameters(300, 1);
+    let options = Options {
+        harmonics: args.harmonics,
+        base_frequency: args.f0,
+        samples: args.samples,
+        seed: args.seed,
+        random_starts: args.starts,
+        evaluations: args.iterations,
+    };
+    let (trajectory, start, status, evaluations, samples) = match &args.from {
+        Some(file) => {
+            let text =
+                std::fs::read_to_string(file).map_err(|e| format!("cannot read {file}: {e}"))?;
+            let f: Fourier = serde_json::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
+            if f.dof() != n {
+                return Err(format!(
+                    "{file}: the coefficients are for {} joints, {} has {n}",
+                    f.dof(),
+                    model.robot
+                ));
+            }
+            let samples = args.samples.unwrap_or(12 * f.harmonics());
+            let c = condition_number(&dynamics, &base, &f, samples).map_err(|e| e.to_string())?;
+            (f, None, format!("read from {file}"), 0, (samples, c))
+        }
+        None => {
+            let best = poekin::excitation::optimise(&dynamics, &base, &limits, &options)
+                .map_err(|e| format!("{spec}: {e}"))?;
+            (
+                best.trajectory,
+                Some((best.start, best.condition_start)),
+                best.status,
+                best.evaluations,
+                (best.samples, best.condition),
+            )
+        }
+    };
+    let (samples, condition) = samples;
+    let check_steps = CHECK_PER_HARMONIC * trajectory.harmonics();
+    let checks = check_limits(&trajectory, &limits, check_steps);
+    let within = checks
+        .iter()
+        .all(|c| c.position_margin >= 0.0 && c.velocity_margin >= 0.0)
+        && acceleration.as_ref().is_none_or(|a| {
+            checks
+                .iter()
+                .zip(a)
+                .all(|(c, lim)| c.max_acceleration <= *lim)
+        });
+    let duration = args.duration.unwrap_or(trajectory.period());
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!(
+            "--duration must be finite and > 0 s, got {duration}"
+        ));
+    }
+    let rows = (duration * args.rate).round();
+    if rows > MAX_ROWS as f64 {
+        return Err(format!(
+            "--rate {} Hz times --duration {duration} s is {rows} rows; at most {MAX_ROWS}",
+            args.rate
+        ));
+    }
+    let times: Vec<f64> = (0..(rows as usize).max(1))
+        .map(|k| k as f64 / args.rate)
+        .collect();
+    let coefficients =
+        serde_json::to_value(&trajectory).map_err(|e| format!("cannot encode: {e}"))?;
+    if let Some(file) = &args.csv {
+        let text = csv(model, &trajectory, &times);
+        std::fs::write(file, text).map_err(|e| format!("cannot write {file}: {e}"))?;
+    }
+    if let Some(file) = &args.coefficients {
+        let text = serde_json::to_string_pretty(&coefficients).expect("a JSON value encodes");
+        std::fs::write(file, text + "\n").map_err(|e| format!("cannot write {file}: {e}"))?;
+    }
+    let figure_files = [(Format::Svg, &args.svg), (Format::Png, &args.png)];
+    if figure_files.iter().any(|(_, f)| f.is_some()) {
+        let fig = figure(model, &trajectory, &times, &checks, &limits, condition);
+        for (format, file) in figure_files {
+            if let Some(file) = file {
+                figure::write(&fig, format, file)?;
+            }
+        }
+    }
+    let seconds = clock.elapsed().as_secs_f64();
+    let summary = Summary {
+        robot: &model.robot,
+        trajectory: &trajectory,
+        samples,
+        base: base.len(),
+        start: start.as_ref().map(|s| s.1),
+        condition,
+        status: &status,
+        evaluations,
+        seed: args.seed,
+        starts: args.starts,
+        checks: &checks,
+        limits: &limits,
+        check_steps,
+        within,
+        seconds,
+    };
+    let text = if args.json {
+        let mut v = summary.json();
+        v["coefficients"] = coefficients;
+        format!("{v}\n")
+    } else {
+        let mut s = summary.text();
+        let _ = writeln!(s, "coefficients: {coefficients}");
+        s
+    };
+    super::emit_stdout(&text)?;
+    Ok(if within {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// The CSV: a header naming every column with its unit, then one row per time sample, every
+/// number in shortest round-trip form.
+fn csv(model: &poekin::Model, f: &Fourier, times: &[f64]) -> String {
+    let mut out = String::from("t [s]");
+    let unit = |k: JointKind| match k {
+        JointKind::Revolute => "rad",
+        JointKind::Prismatic => "m",
+    };
+    for (prefix, suffix) in [("q", ""), ("qd", "/s"), ("qdd", "/s^2")] {
+        for j in &model.joints {
+            let _ = write!(out, ",{prefix}.{} [{}{suffix}]", j.name, unit(j.kind));
+        }
+    }
+    out.push('\n');
+    let n = f.dof();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for &t in times {
+        f.state_into(t, &mut q, &mut qd, &mut qdd);
+        let _ = write!(out, "{t:?}");
+        for x in q.iter().chain(&qd).chain(&qdd) {
+            let _ = write!(out, ",{x:?}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn figure(
+    model: &poekin::Model,
+    f: &Fourier,
+    times: &[f64],
+    checks: &[JointCheck],
+    limits: &Limits,
+    condition: f64,
+) -> figure::Figure {
+    let states: Vec<Vec<f64>> = times.iter().map(|&t| f.state(t).0).collect();
+    figure::Figure {
+        title: vec![
+            format!(
+                "{}: Fourier excitation, {} harmonics, f0 = {} Hz",
+                model.robot,
+                f.harmonics(),
+                f.base_frequency()
+            ),
+            format!(
+                "joint positions over {:.3} s; condition number of the base regressor {:.1}",
+                times.last().copied().unwrap_or(0.0),
+                condition
+            ),
+        ],
+        t: times.to_vec(),
+        panels: model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| figure::Panel {
+                name: j.name.clone(),
+                kind: j.kind,
+                lower: limits.lower[i],
+                upper: limits.upper[i],
+                max_speed: checks[i].max_speed,
+                speed_limit: limits.velocity[i],
+                values: states.iter().map(|q| q[i]).collect(),
+            })
+            .collect(),
+    }
+}
+
+struct Summary<'a> {
+    robot: &'a str,
+    trajectory: &'a Fourier,
+    samples: usize,
+    base: usize,
+    start: Option<f64>,
+    condition: f64,
+    status: &'a str,
+    evaluations: usize,
+    seed: u64,
+    starts: usize,
+    checks: &'a [JointCheck],
+    limits: &'a Limits,
+    check_steps: usize,
+    within: bool,
+    seconds: f64,
+}
+
+impl Summary<'_> {
+    fn json(&self) -> Value {
+        let f = self.trajectory;
+        json!({
+            "robot": self.robot,
+            "harmonics": f.harmonics(),
+            "f0": f.base_frequency(),
+            "period": f.period(),
+            "samples_per_period": self.samples,
+            "base_parameters": self.base,
+            "condition_start": self.start,
+            "condition": self.condition,
+            "optimiser": self.status,
+            "evaluations": self.evaluations,
+            "seed": self.seed,
+            "random_starts": self.starts,
+            "limits_checked_at": self.check_steps + 1,
+            "within_limits": self.within,
+            "seconds": self.seconds,
+            "joints": self.checks.iter().enumerate().map(|(i, c)| json!({
+                "name": c.name,
+                "lower": self.limits.lower[i],
+                "upper": self.limits.upper[i],
+                "min": c.min,
+                "max": c.max,
+                "position_margin": c.position_margin,
+                "max_speed": c.max_speed,
+                "velocity_limit": self.limits.velocity[i],
+                "max_acceleration": c.max_acceleration,
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    fn text(&self) -> String {
+        let f = self.trajectory;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{}: Fourier excitation, {} harmonics, f0 = {} Hz (period {:.4} s); base regressor \
+             ({} base parameters) stacked at {} instants per period",
+            self.robot,
+            f.harmonics(),
+            f.base_frequency(),
+            f.period(),
+            self.base,
+            self.samples
+        );
+        match self.start {
+            Some(c0) => {
+                let _ = writeln!(
+                    s,
+                    "condition number: {c0:.2} (best of {} random starts, seed {}) -> {:.2} \
+                     after {} evaluations (COBYLA: {}), {:.2} s",
+                    self.starts,
+                    self.seed,
+                    self.condition,
+                    self.evaluations,
+                    self.status,
+                    self.seconds
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "condition number: {:.2} ({})",
+                    self.condition, self.status
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+            "joint", "lower", "upper", "min", "max", "margin", "max|qd|", "limit", "max|qdd|"
+        );
+        for (i, c) in self.checks.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.4}",
+                c.name,
+                self.limits.lower[i],
+                self.limits.upper[i],
+                c.min,
+                c.max,
+                c.position_margin,
+                c.max_speed,
+                self.limits.velocity[i],
+                c.max_acceleration
+            );
+        }
+        let pos = self
+            .checks
+            .iter()
+            .map(|c| c.position_margin)
+            .fold(f64::INFINITY, f64::min);
+        let vel = self
+            .checks
+            .iter()
+            .map(|c| c.velocity_margin)
+            .fold(f64::INFINITY, f64::min);
+        let _ = writeln!(
+            s,
+            "limits {} at {} instants of one period: smallest position margin {pos:.4}, \
+             smallest speed margin {vel:.4} (rad or m, per s)",
+            if self.within { "respected" } else { "VIOLATED" },
+            self.check_steps + 1
+        );
+        s
+    }
+}
