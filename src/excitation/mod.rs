@@ -157,13 +157,13 @@ impl Limits {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(format!("velocity limit {v} must be finite and > 0")));
             }
-            if let Some(a) = &self.acceleration {
-                if !(a[i].is_finite() && a[i] > 0.0) {
-                    return Err(bad(format!(
-                        "acceleration limit {} must be finite and > 0",
-                        a[i]
-                    )));
-                }
+            if let Some(a) = &self.acceleration
+                && !(a[i].is_finite() && a[i] > 0.0)
+            {
+                return Err(bad(format!(
+                    "acceleration limit {} must be finite and > 0",
+                    a[i]
+                )));
             }
         }
         Ok(())

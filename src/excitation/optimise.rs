@@ -268,7 +268,7 @@ impl Space<'_> {
         let (w, h) = (self.width(), self.harmonics);
         for i in 0..self.limits.dof() {
             x[i * w] = x[i * w].clamp(-0.999, 0.999);
-            let tr = self.decode_joint(&x, i);
+            let tr = self.decode_joint(x, i);
             let bd = tr.bounds(0);
             let (_, half) = self.mid_half(i);
             let room = (1.0 - x[i * w].abs()) * half;
@@ -302,6 +302,9 @@ impl Space<'_> {
         y
     }
 }
+
+/// One COBYLA constraint: >= 0 when satisfied.
+type Constraint<'a> = dyn Fn(&[f64], &mut ()) -> f64 + 'a;
 
 /// Objective value of a condition number: its logarithm (the condition number spans decades),
 /// and a large finite value for an unexcited or failed point, which COBYLA cannot digest as
@@ -387,12 +390,12 @@ pub fn optimise(
             f
         };
         let n = limits.dof();
-        let cons: Vec<Box<dyn Fn(&[f64], &mut ()) -> f64 + '_>> = (0..n)
+        let cons: Vec<Box<Constraint>> = (0..n)
             .flat_map(|i| {
                 let space = &space;
                 (0..4).map(move |c| {
                     Box::new(move |x: &[f64], _: &mut ()| space.constraints(x, i)[c])
-                        as Box<dyn Fn(&[f64], &mut ()) -> f64>
+                        as Box<Constraint>
                 })
             })
             .collect();

@@ -95,13 +95,21 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
             .fold((lo, hi), |(a, b), &v| (a.min(v), b.max(v)));
         let pad = 0.05 * (y1 - y0).max(1e-9);
         let (y0, y1) = (y0 - pad, y1 + pad);
+        // Millimetres need no decimals to be read at this size.
+        let short = |v: f64| {
+            if scale == 1.0 {
+                fixed(v)
+            } else {
+                format!("{v:.0}")
+            }
+        };
         let caption = format!(
             "{} ({unit}); limits [{}, {}]; max |qd| {} of {} {speed}",
             p.name,
-            fixed(lo),
-            fixed(hi),
-            fixed(p.max_speed * scale),
-            fixed(p.speed_limit * scale)
+            short(lo),
+            short(hi),
+            short(p.max_speed * scale),
+            short(p.speed_limit * scale)
         );
         let area = panel
             .margin(6, 6, 8, 12)
