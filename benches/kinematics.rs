@@ -10,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Matrix4;
 use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
-use poekin::ik::{Ik, Method};
+use poekin::ik::{GeneratedKinematics, Ik, Method};
 use poekin::{Robot, bench, dh_eval, poe};
 
 fn spec(robot: &str) -> Robot {
@@ -110,6 +110,18 @@ macro_rules! engines {
                     b.iter(|| {
                         targets.iter().for_each(|t| {
                             let _ = black_box(ik.solve(&Method::ClosedForm, black_box(t), None));
+                        })
+                    })
+                });
+                // The same over the generated kinematics (the FK check is the generated fk).
+                let compiled = poekin::generated::by_robot($m::ROBOT).expect("compiled in");
+                let kin = GeneratedKinematics::new(compiled, f).expect("frame");
+                let mut ik_gen = Ik::for_model(&robot, f, kin);
+                g.bench_function("generated/ik_closed_form", |b| {
+                    b.iter(|| {
+                        targets.iter().for_each(|t| {
+                            let _ =
+                                black_box(ik_gen.solve(&Method::ClosedForm, black_box(t), None));
                         })
                     })
                 });

@@ -8,8 +8,8 @@
 //!
 //! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
 //! instructions it may use. The batch functions pick them when they run: on an x86-64 CPU
-//! with AVX2 the loop, with the generated function inlined into it, is compiled a second time
-//! with AVX2 enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
+//! with AVX2 and FMA the loop, with the generated function inlined into it, is compiled a
+//! second time with both enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
 //! --release` gets 256-bit lanes without `-C target-cpu=native`. Elsewhere it runs as
 //! compiled (SSE2 on baseline x86-64). The AVX2 copy only helps when the generated function
 //! is inlined into it, so pass the frame's function in an `#[inline(always)]` closure, as
@@ -18,7 +18,12 @@
 //! is inlined, and then the function runs in the baseline build. Generated frame functions
 //! are `#[inline]`, not `#[inline(always)]` (a spec's composed frames call their ancestors',
 //! and forced inlining would make that code quadratic again), so inlining stays the
-//! compiler's choice; `poekin bench`'s `simd_x4_fn` row measures what it chose.
+//! compiler's choice; `poekin bench`'s `simd_x4_fn` row measures what it chose. For the
+//! PSM frames it chooses not to: the five inlined lane sin/cos make `fk_jacobian_tool_tip`
+//! too large, the AVX2 loop calls the baseline (SSE2) build of it, and the batch then costs
+//! more instructions per configuration than the scalar call (the `callgrind_kernels` example
+//! counts them). Only the generated code can change that (a forced-inline or AVX2 build of
+//! the leaf frame functions).
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -89,12 +94,13 @@ fn split<const R: usize, const C: usize>(m: &SMatrix<F64x4, R, C>) -> SMatrix<[f
     m.map(|x| x.0)
 }
 
-/// Whether this CPU runs the AVX2 build of the loops (std caches the CPUID answer). FMA is not
-/// enabled: the generated code has no `mul_add`, and Rust never contracts `a * b + c`, so both
-/// builds execute the same IEEE operations and give bit-identical results.
+/// Whether this CPU runs the AVX2 + FMA build of the loops (std caches the CPUID answer; every
+/// AVX2 CPU so far also has FMA, but they are separate CPUID bits). Enabling FMA changes no
+/// result: the generated code and the lane sin/cos have no `mul_add`, and Rust never contracts
+/// `a * b + c`, so both builds execute the same IEEE operations and give bit-identical results.
 #[cfg(target_arch = "x86_64")]
 fn avx2() -> bool {
-    std::is_x86_feature_detected!("avx2")
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
 }
 
 /// Poses of many configurations (`poses[k]` for `qs[k]`, base frame, m) with a generated
@@ -107,7 +113,7 @@ pub fn fk_batch<const N: usize>(
     check(qs, &[poses.len()])?;
     #[cfg(target_arch = "x86_64")]
     if avx2() {
-        // SAFETY: the CPU has AVX2 (checked just above).
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
         unsafe { fk_loop_avx2(&fk, qs, poses) };
         return Ok(());
     }
@@ -115,13 +121,13 @@ pub fn fk_batch<const N: usize>(
     Ok(())
 }
 
-/// [`fk_loop`] compiled with AVX2; the generated function (when inlined) and the lane
+/// [`fk_loop`] compiled with AVX2 and FMA; the generated function (when inlined) and the lane
 /// arithmetic are inlined into it, so they are compiled with AVX2 too.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn fk_loop_avx2<const N: usize>(
     fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
     qs: &[[f64; N]],
@@ -155,7 +161,7 @@ pub fn fk_jacobian_batch<const N: usize>(
     check(qs, &[poses.len(), jacobians.len()])?;
     #[cfg(target_arch = "x86_64")]
     if avx2() {
-        // SAFETY: the CPU has AVX2 (checked just above).
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
         unsafe { fk_jacobian_loop_avx2(&fk_jacobian, qs, poses, jacobians) };
         return Ok(());
     }
@@ -163,12 +169,12 @@ pub fn fk_jacobian_batch<const N: usize>(
     Ok(())
 }
 
-/// [`fk_jacobian_loop`] compiled with AVX2.
+/// [`fk_jacobian_loop`] compiled with AVX2 and FMA.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn fk_jacobian_loop_avx2<const N: usize>(
     fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
     qs: &[[f64; N]],

@@ -246,6 +246,37 @@ pub fn closed_form_ik_row(
     })
 }
 
+/// [`closed_form_ik_row`] over the compiled-in generated kinematics (the fast path of
+/// [`crate::ik::Ik::for_generated`]; `compiled` must be the code generated from the spec
+/// `robot` was loaded from), engine `generated`.
+pub fn closed_form_ik_generated_row(
+    robot: &Robot,
+    frame: usize,
+    qs: &[Vec<f64>],
+    passes: usize,
+    compiled: &'static crate::generated::Compiled,
+) -> Option<Row> {
+    let kin = crate::ik::GeneratedKinematics::new(compiled, frame)?;
+    let mut ik = crate::ik::Ik::for_model(robot, frame, kin);
+    ik.closed_form().ok()?;
+    let targets: Vec<nalgebra::Matrix4<f64>> = qs
+        .iter()
+        .map(|q| robot.fk(frame, q))
+        .collect::<Result<_, _>>()
+        .ok()?;
+    let method = crate::ik::Method::ClosedForm;
+    let timing = time_per_call(targets.len(), passes, || {
+        for t in &targets {
+            let _ = black_box(ik.solve(&method, black_box(t), None));
+        }
+    });
+    Some(Row {
+        engine: "generated",
+        function: "ik_closed_form".into(),
+        timing,
+    })
+}
+
 /// The batch of the classic PSM's `tool_tip` through `#[inline(always)]` closures over its
 /// frame functions (the form that the AVX2 build of the batch loop inlines; the by-index
 /// dispatcher that the `simd_x4` rows go through is not inlined and runs the baseline

@@ -55,6 +55,11 @@ pub(crate) fn run(
     }
     rows.extend(bench::classic_tool_tip_batch_rows(&robot, f, &qs, passes));
     rows.extend(bench::closed_form_ik_row(&robot, f, &qs, passes));
+    if let Ok(c) = &generated {
+        rows.extend(bench::closed_form_ik_generated_row(
+            &robot, f, &qs, passes, c,
+        ));
+    }
     rows.push(bench::fast_sin_cos_row(&robot, f, &qs, passes));
     let trig = bench::sin_cos_row(&robot, f, &qs, passes);
     let ratio = |name: &str| {

@@ -88,6 +88,9 @@ pub struct ClosedForm {
     passive: Vec<usize>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// Per axis: the sampling range of its joint (rad) and the joint's period `2π / |gain|`
+    /// (unused for the insertion).
+    turns: [(f64, f64, f64); 6],
 }
 
 /// All closed-form solutions of one target.
@@ -409,6 +412,11 @@ impl ClosedForm {
         let rm = f.home.fixed_view::<3, 3>(0, 0).into_owned();
         let pm = translation(&f.home);
         let used: Vec<usize> = axes.iter().map(|x| x.joint).collect();
+        let turns = axes.map(|ax| {
+            let j = &model.joints[ax.joint];
+            let (lo, hi) = crate::rng::sampling_range(j.lower, j.upper);
+            (lo, hi, 2.0 * PI / ax.gain.abs())
+        });
         Ok(ClosedForm {
             axes,
             c,
@@ -423,6 +431,7 @@ impl ClosedForm {
             passive: (0..model.dof()).filter(|j| !used.contains(j)).collect(),
             lower: model.joints.iter().map(|j| j.lower).collect(),
             upper: model.joints.iter().map(|j| j.upper).collect(),
+            turns,
         })
     }
 
@@ -467,7 +476,7 @@ impl ClosedForm {
         target: &Matrix4<f64>,
         q0: &[f64],
     ) -> (IkResult, Option<Vec<f64>>) {
-        let all = self.search(kin, target, q0);
+        let all = self.search(kin, target, q0, true);
         let clamped = || -> Vec<f64> {
             q0.iter()
                 .zip(self.lower.iter().zip(&self.upper))
@@ -507,7 +516,7 @@ impl ClosedForm {
         target: &Matrix4<f64>,
         q0: &[f64],
     ) -> Solutions {
-        let mut out = self.search(kin, target, q0);
+        let mut out = self.search(kin, target, q0, false);
         let dist = |q: &[f64]| -> f64 { q.iter().zip(q0).map(|(a, b)| (a - b) * (a - b)).sum() };
         out.found.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
         Solutions {
@@ -516,7 +525,15 @@ impl ClosedForm {
         }
     }
 
-    fn search<K: Kinematics + ?Sized>(&self, kin: &K, target: &Matrix4<f64>, q0: &[f64]) -> Found {
+    /// Every solution (`nearest_only`: the one nearest q0, which then is the only one
+    /// FK-checked when it passes), or why there is none.
+    fn search<K: Kinematics + ?Sized>(
+        &self,
+        kin: &K,
+        target: &Matrix4<f64>,
+        q0: &[f64],
+        nearest_only: bool,
+    ) -> Found {
         let mut st = Search {
             cf: self,
             kin,
@@ -530,8 +547,34 @@ impl ClosedForm {
             probing: false,
             nearest: None,
             buf: Vec::with_capacity(q0.len()),
+            defer: nearest_only,
+            // One allocation each (a PSM target has at most 16 candidates before 2π copies).
+            pending: if nearest_only {
+                Vec::with_capacity(16)
+            } else {
+                Vec::new()
+            },
+            pending_q: if nearest_only {
+                Vec::with_capacity(16 * q0.len())
+            } else {
+                Vec::new()
+            },
         };
         st.run();
+        if st.defer {
+            if st.degenerate || st.near {
+                // The families need every candidate checked as it is made: start over.
+                st.defer = false;
+                st.pending.clear();
+                st.pending_q.clear();
+                st.found.clear();
+                st.errors.clear();
+                st.nearest = None;
+                st.run();
+            } else {
+                st.check_nearest_first();
+            }
+        }
         if !st.found.is_empty() {
             let dist =
                 |q: &[f64]| -> f64 { q.iter().zip(q0).map(|(a, b)| (a - b) * (a - b)).sum() };
@@ -618,6 +661,27 @@ struct Search<'a, K: Kinematics + ?Sized> {
     nearest: Option<(f64, Vec<f64>)>,
     /// Scratch joint vector.
     buf: Vec<f64>,
+    /// Collect candidates unchecked, then FK-check them nearest to q0 first and keep the
+    /// first that passes ([`Search::check_nearest_first`]); off in the degenerate families,
+    /// which need every candidate checked as it is made.
+    defer: bool,
+    /// The deferred candidates (their joint values are `pending_q[k * dof..]`).
+    pending: Vec<Pending>,
+    pending_q: Vec<f64>,
+}
+
+/// A candidate collected by a deferred search.
+#[derive(Clone, Copy)]
+struct Pending {
+    /// Squared joint-space distance to q0.
+    dist: f64,
+    /// Its joint values are `pending_q[index * dof..]`.
+    index: u32,
+    /// The `emit` call it came from: its 2π copies share one pose.
+    group: u32,
+    /// Some value was outside the limits (within the slack) and clamped into them: not the
+    /// pose of its group, checked on its own.
+    clamped: bool,
 }
 
 /// Joint values of one axis: every 2π copy within the limits (at most 4).
@@ -652,16 +716,22 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             return c;
         }
         // A continuous joint: the copies within one turn around 0.
-        let (lo, hi) = crate::rng::sampling_range(lo, hi);
-        let period = 2.0 * PI / ax.gain.abs();
-        let kmin = ((lo - LIMIT_SLACK - q) / period).ceil() as i64;
-        let kmax = ((hi + LIMIT_SLACK - q) / period).floor() as i64;
+        let (lo, hi, period) = self.cf.turns[k];
+        // The first copy at or above lo - slack: ceil by truncation (|t| is small; `ceil`
+        // is a library call on baseline x86-64).
+        let t = (lo - LIMIT_SLACK - q) / period;
+        let mut s = t as i64;
+        if (s as f64) < t {
+            s += 1;
+        }
         c.n = 0;
-        for s in kmin..=kmax {
-            if c.n == 4 {
+        loop {
+            let x = q + s as f64 * period;
+            // (Also stops at a NaN.)
+            if c.n == 4 || x.is_nan() || x > hi + LIMIT_SLACK {
                 break;
             }
-            let x = q + s as f64 * period;
+            s += 1;
             c.v[c.n] = x.clamp(lo, hi);
             if c.v[c.n] != x {
                 c.clamped |= 1 << c.n;
@@ -874,6 +944,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         }
         let mut idx = [0usize; 6];
         let mut checked = None;
+        let group = self.pending.last().map_or(0, |p| p.group + 1);
         loop {
             for k in 0..6 {
                 q[cf.axes[k].joint] = c[k].v[idx[k]];
@@ -883,15 +954,27 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             if self.probing {
                 checked = Some((0.0, 0.0));
             }
-            match checked {
-                Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
-                _ => match self.check(&mut q) {
-                    // Copies share the pose of values that passed as computed (not polished).
-                    Some((pe, oe, false)) if !clamped => checked = Some((pe, oe)),
-                    // The computed values fail: so do their 2π copies.
-                    None if !clamped => return q,
-                    _ => {}
-                },
+            if self.defer && !self.probing {
+                let dist = q.iter().zip(self.q0).map(|(a, b)| (a - b) * (a - b)).sum();
+                self.pending.push(Pending {
+                    dist,
+                    index: self.pending.len() as u32,
+                    group,
+                    clamped,
+                });
+                self.pending_q.extend_from_slice(&q);
+            } else {
+                match checked {
+                    Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
+                    _ => match self.check(&mut q) {
+                        // Copies share the pose of values that passed as computed (not
+                        // polished).
+                        Some((pe, oe, false)) if !clamped => checked = Some((pe, oe)),
+                        // The computed values fail: so do their 2π copies.
+                        None if !clamped => return q,
+                        _ => {}
+                    },
+                }
             }
             let mut k = 0;
             loop {
@@ -906,6 +989,37 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 k += 1;
             }
         }
+    }
+
+    /// The deferred candidates in order of distance to q0, FK-checked (as in
+    /// [`Search::emit`], the 2π copies of values that failed fail too) until one passes, which is then the one found. Every
+    /// solution is among the candidates, so it is the solution nearest q0; one FK check
+    /// instead of one per branch when the nearest candidate passes.
+    fn check_nearest_first(&mut self) {
+        let dof = self.cf.lower.len();
+        let mut pending = std::mem::take(&mut self.pending);
+        let pending_q = std::mem::take(&mut self.pending_q);
+        pending.sort_unstable_by(|a, b| a.dist.total_cmp(&b.dist).then(a.index.cmp(&b.index)));
+        // Groups (below 64; later ones are always checked) whose values as computed failed:
+        // so do their unclamped copies.
+        let mut failed = 0u64;
+        let bit = |g: u32| 1u64.checked_shl(g).unwrap_or(0);
+        let mut q = std::mem::take(&mut self.buf);
+        for p in &pending {
+            if failed & bit(p.group) != 0 && !p.clamped {
+                continue;
+            }
+            let k = p.index as usize;
+            q.clear();
+            q.extend_from_slice(&pending_q[k * dof..(k + 1) * dof]);
+            if self.check(&mut q).is_some() {
+                break;
+            }
+            if !p.clamped {
+                failed |= bit(p.group);
+            }
+        }
+        self.buf = q;
     }
 
     /// Checks `q` by FK (polishing it when it misses by rounding) and keeps it if it passes;

@@ -89,6 +89,10 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         rtm: &Matrix3<f64>,
         continuum: bool,
     ) {
+        if self.defer {
+            // A deferred search starts over without deferral (see `ClosedForm::search`).
+            return;
+        }
         let cf = self.cf;
         let a6 = cf.axes[5];
         let yc = y - cf.c;
@@ -119,6 +123,10 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         rtm: &Matrix3<f64>,
         continuum: bool,
     ) {
+        if self.defer {
+            // A deferred search starts over without deferral (see `ClosedForm::search`).
+            return;
+        }
         let n = self.q0_rotation(5) * self.cf.n0;
         let e1 = perpendicular(u6c, &n);
         let e2 = u6c.cross(&e1);

@@ -1,0 +1,131 @@
+//! Instruction counts of the kernels of `poekin bench` on the classic PSM (frame `tool_tip`),
+//! repeatable on a loaded machine where wall-clock times are not:
+//!
+//! ```sh
+//! cargo build --release --example callgrind_kernels
+//! valgrind --tool=callgrind --toggle-collect='*measured*' --callgrind-out-file=/tmp/cg.out \
+//!     target/release/examples/callgrind_kernels fk_jacobian 1000
+//! callgrind_annotate /tmp/cg.out | head   # total Ir / 1000 = instructions per call
+//! ```
+//!
+//! Kernels: `libm_sin_cos` (the five `f64::sin_cos` calls of one FK), `fused_sin_cos` (the
+//! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar), `batch_fk`,
+//! `batch_fk_jacobian` (four lanes, runtime CPU dispatch), `ik_generated`, `ik_runtime`
+//! (closed-form IK over the generated or the runtime kinematics). Only `measured` is counted
+//! (setup is not); it prints a checksum so that nothing is optimised away.
+
+use std::hint::black_box;
+
+use nalgebra::Matrix4;
+use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
+use poekin::generated::psm_classic as g;
+use poekin::ik::{GeneratedKinematics, Ik, Method, RobotKinematics};
+use poekin::{Robot, bench};
+
+struct Data {
+    qs: Vec<[f64; g::N]>,
+    angles: Vec<Vec<f64>>,
+    targets: Vec<Matrix4<f64>>,
+}
+
+#[inline(never)]
+fn measured(
+    kernel: &str,
+    d: &Data,
+    ik_gen: &mut Ik<GeneratedKinematics>,
+    ik_rt: &mut Ik<RobotKinematics>,
+) -> f64 {
+    let n = d.qs.len();
+    let mut sum = 0.0;
+    match kernel {
+        "libm_sin_cos" => {
+            for a in &d.angles {
+                for &x in a {
+                    let (s, c) = black_box(x).sin_cos();
+                    sum += s + c;
+                }
+            }
+        }
+        "fused_sin_cos" => {
+            for a in &d.angles {
+                for &x in a {
+                    let (s, c) = poekin_math::sin_cos(black_box(x));
+                    sum += s + c;
+                }
+            }
+        }
+        "fk" => {
+            for q in &d.qs {
+                sum += g::fk_tool_tip(black_box(q))[(0, 3)];
+            }
+        }
+        "fk_jacobian" => {
+            for q in &d.qs {
+                let (t, j) = g::fk_jacobian_tool_tip(black_box(q));
+                sum += t[(0, 3)] + j[(0, 0)];
+            }
+        }
+        "batch_fk" => {
+            let mut poses = vec![Matrix4::zeros(); n];
+            fk_batch(
+                #[inline(always)]
+                |q: &[F64x4; g::N]| g::fk_tool_tip(q),
+                black_box(&d.qs),
+                &mut poses,
+            )
+            .expect("valid batch");
+            sum += poses.iter().map(|t| t[(0, 3)]).sum::<f64>();
+        }
+        "batch_fk_jacobian" => {
+            let mut poses = vec![Matrix4::zeros(); n];
+            let mut jacobians = vec![g::Jacobian::<f64>::zeros(); n];
+            fk_jacobian_batch(
+                #[inline(always)]
+                |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
+                black_box(&d.qs),
+                &mut poses,
+                &mut jacobians,
+            )
+            .expect("valid batch");
+            sum += jacobians.iter().map(|j| j[(0, 0)]).sum::<f64>();
+        }
+        "ik_generated" => {
+            for t in &d.targets {
+                let r = ik_gen.solve(&Method::ClosedForm, black_box(t), None);
+                sum += r.map_or(f64::NAN, |r| r.q[0]);
+            }
+        }
+        "ik_runtime" => {
+            for t in &d.targets {
+                let r = ik_rt.solve(&Method::ClosedForm, black_box(t), None);
+                sum += r.map_or(f64::NAN, |r| r.q[0]);
+            }
+        }
+        other => panic!("unknown kernel {other:?}"),
+    }
+    sum
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let kernel = args.get(1).map_or("fk_jacobian", String::as_str);
+    let count: usize = args.get(2).map_or(Ok(1000), |s| s.parse()).expect("count");
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/psm-spec/psm-classic.toml");
+    let robot = Robot::from_file(spec).expect("shipped spec");
+    let f = robot.frame(Some("tool_tip")).expect("frame");
+    let qs = bench::configurations(&robot, count, 1);
+    let data = Data {
+        qs: qs
+            .iter()
+            .map(|q| q.as_slice().try_into().expect("dof"))
+            .collect(),
+        angles: bench::trig_angles(&robot, f, &qs),
+        targets: qs.iter().map(|q| robot.fk(f, q).expect("fk")).collect(),
+    };
+    let compiled = poekin::generated::by_robot(g::ROBOT).expect("compiled in");
+    let kin = GeneratedKinematics::new(compiled, f).expect("frame");
+    let mut ik_gen = Ik::for_model(&robot, f, kin);
+    let mut ik_rt = Ik::for_robot(&robot, f).expect("closed form");
+    let sum = measured(kernel, &data, &mut ik_gen, &mut ik_rt);
+    println!("{kernel} x{count}: checksum {sum}");
+}
