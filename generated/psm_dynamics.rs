@@ -3272,44 +3272,49 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_00024356: T = ::nalgebra::convert::<f64, T>(0.00024356);
     let k_0_002: T = ::nalgebra::convert::<f64, T>(0.002);
     let k_0_00015: T = ::nalgebra::convert::<f64, T>(0.00015);
-    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let t0 = k_9_81 * c_l_1;
-    let t1 = k_9_81 * s_l_1;
-    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t2 = q_yaw_dot * c_l_20;
-    let t3 = q_yaw_dot * s_l_20;
-    let t4 = t0 * s_l_20;
-    let t5 = t0 * c_l_20;
-    let t6 = q_yaw_ddot * c_l_20 - q_pitch_dot * t3;
-    let t7 = q_yaw_ddot * s_l_20 + q_pitch_dot * t2;
-    let t8 = -q_pitch;
-    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t8);
+    let t0 = -q_pitch;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let t1 = k_9_81 * c_l_1;
+    let t2 = k_9_81 * s_l_1;
+    let t3 = q_yaw_dot * c_l_20;
+    let t4 = q_yaw_dot * s_l_20;
+    let t5 = t1 * s_l_20;
+    let t6 = t1 * c_l_20;
+    let t7 = q_yaw_ddot * c_l_20 - q_pitch_dot * t4;
+    let t8 = q_yaw_ddot * s_l_20 + q_pitch_dot * t3;
     let t9 = q_pitch_dot * k_0_14454;
     let t10 = q_pitch_dot * k_0_04009;
-    let t11 = t3 * k_0_04009;
-    let t12 = t2 * k_0_14454 + t11;
-    let t13 = t3 * s_l_22 - t2 * c_l_22;
-    let t14 = t2 * s_l_22 + t3 * c_l_22;
+    let t11 = t4 * k_0_04009;
+    let t12 = t3 * k_0_14454 + t11;
+    let t13 = t4 * s_l_22 - t3 * c_l_22;
+    let t14 = t3 * s_l_22 + t4 * c_l_22;
     let t15 = s_l_22 * t10;
     let t16 = c_l_22 * t9 - t15;
     let t17 = c_l_22 * t10;
     let t18 = s_l_22 * t9 + t17;
-    let t19 = t7 * k_0_04009;
-    let t20 = t4 - q_pitch_ddot * k_0_14454;
-    let t21 = t5 + q_pitch_ddot * k_0_04009;
-    let t22 = t6 * k_0_14454 + t19 - t1;
+    let t19 = t8 * k_0_04009;
+    let t20 = t5 - q_pitch_ddot * k_0_14454;
+    let t21 = t6 + q_pitch_ddot * k_0_04009;
+    let t22 = t7 * k_0_14454 + t19 - t2;
     let t23 = s_l_22 * t21;
     let t24 = c_l_22 * t21;
-    let t25 = t7 * s_l_22 - t6 * c_l_22 - q_pitch_dot * t14;
-    let t26 = t6 * s_l_22 + t7 * c_l_22 + q_pitch_dot * t13;
+    let t25 = t8 * s_l_22 - t7 * c_l_22 - q_pitch_dot * t14;
+    let t26 = t7 * s_l_22 + t8 * c_l_22 + q_pitch_dot * t13;
     let t27 = q_pitch_dot * t18 - (c_l_22 * t20 + t23);
     let t28 = s_l_22 * t20 - t24 + q_pitch_dot * t16;
     let t29 = q_pitch_dot * k_0_18262;
-    let t30 = t11 + t2 * k_0_18262;
+    let t30 = t11 + t3 * k_0_18262;
     let t31 = c_l_22 * t29 - t15;
     let t32 = t17 + s_l_22 * t29;
-    let t33 = t4 - q_pitch_ddot * k_0_18262;
-    let t34 = t19 + t6 * k_0_18262 - t1;
+    let t33 = t5 - q_pitch_ddot * k_0_18262;
+    let t34 = t19 + t7 * k_0_18262 - t2;
     let t35 = q_pitch_dot * t32 - (t23 + c_l_22 * t33);
     let t36 = s_l_22 * t33 - t24 + q_pitch_dot * t31;
     let t37 = t12 - t14 * k_0_516;
@@ -3349,19 +3354,19 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t71 = t57 + q_pitch_ddot * k_0_28726 - t68 - t70;
     let t72 = t46 - (t54 * k_0_28726 + t55 * k_0_040090000000000015) + q_insertion * t54
         + q_insertion_dot * t38;
-    let t73 = t11 + q_insertion * t2;
+    let t73 = t11 + q_insertion * t3;
     let t74 = q_insertion_dot + t10;
-    let t75 = t4 - t68 - t70;
-    let t76 = t19 - t1 + q_insertion * t6 + q_insertion_dot * t2;
+    let t75 = t5 - t68 - t70;
+    let t76 = t19 - t2 + q_insertion * t7 + q_insertion_dot * t3;
     let t77 = q_insertion_ddot + t21;
     let t78 = q_motor_5_dot * k_0_8306;
     let t79 = q_motor_6_dot * k_1_2178;
     let t80 = q_motor_7_dot * k_1_2178;
-    let t81 = t6 * k_0_009000000000000001;
-    let t82 = t2 * k_0_009000000000000001;
-    let t83 = t82 - t3 * k_0_0012 + q_pitch_dot * k_0_0002;
-    let t84 = t2 * k_0_0012 - t3 * k_0_0034800000000000005;
-    let t85 = t2 * k_0_0002 + q_pitch_dot * k_0_009980000000000001;
+    let t81 = t7 * k_0_009000000000000001;
+    let t82 = t3 * k_0_009000000000000001;
+    let t83 = t82 - t4 * k_0_0012 + q_pitch_dot * k_0_0002;
+    let t84 = t3 * k_0_0012 - t4 * k_0_0034800000000000005;
+    let t85 = t3 * k_0_0002 + q_pitch_dot * k_0_009980000000000001;
     let t86 = t18 * k_0_1548 + t16 * k_0_0024;
     let t87 = t16 * k_0_6;
     let t88 = t18 * k_0_6;
@@ -3418,18 +3423,18 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t125 = t41 * t122 - t38 * t121 - (t72 * k_0_45 + t54 * k_0_09000000000000001);
     let t126 = (q_insertion_ddot + (t58 + q_pitch_ddot * k_0_040090000000000015))
         * k_0_45 + (q_pitch_dot * t122 - t38 * t123);
-    let t127 = t2 * k_0_0033400000000000005
+    let t127 = t3 * k_0_0033400000000000005
         + (t74 * k_0_009000000000000001 - t73 * k_0_045000000000000005);
     let t128 = t65 * k_0_045000000000000005
-        - (q_pitch_dot * k_0_0032500000000000007 + t3 * k_0_00045000000000000004);
+        - (q_pitch_dot * k_0_0032500000000000007 + t4 * k_0_00045000000000000004);
     let t129 = t65 * k_0_009000000000000001
-        - (q_pitch_dot * k_0_00045000000000000004 + t3 * k_0_0005899999999999998);
-    let t130 = t3 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
+        - (q_pitch_dot * k_0_00045000000000000004 + t4 * k_0_0005899999999999998);
+    let t130 = t4 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
         - t65 * k_0_9;
-    let t131 = t2 * k_0_045000000000000005 - t73 * k_0_9;
+    let t131 = t3 * k_0_045000000000000005 - t73 * k_0_9;
     let t132 = t82 + t74 * k_0_9;
-    let t133 = t6 * k_0_045000000000000005 - t76 * k_0_9 - (t3 * t130 + t2 * t132);
-    let t134 = t81 + t77 * k_0_9 + (t2 * t131 + q_pitch_dot * t130);
+    let t133 = t7 * k_0_045000000000000005 - t76 * k_0_9 - (t4 * t130 + t3 * t132);
+    let t134 = t81 + t77 * k_0_9 + (t3 * t131 + q_pitch_dot * t130);
     let t135 = t54 * k_0_026 + t55 * k_0_0021000000000000003 - t46 * k_0_12
         + (t41 * t102 - q_pitch_dot * t101) - (t45 * t105 + t37 * t104)
         + (t69 * t123 - t67 * t121
@@ -3484,40 +3489,40 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t153 = k_1_2178 * (k_0_02 * q_sign_jaw_coupling);
     let t154 = k_1_2178 * ((t80 - t79) * k_0_002);
     [
-        q_yaw_ddot * k_0_0078 + t0 * k_0_06
+        q_yaw_ddot * k_0_0078 + t1 * k_0_06
             + (c_l_20
-                * (t81 - t7 * k_0_0012 + q_pitch_ddot * k_0_0002 + t1 * k_0_06
-                    - (t3 * t85 + q_pitch_dot * t84)
-                    + (t6 * k_0_0033400000000000005
+                * (t81 - t8 * k_0_0012 + q_pitch_ddot * k_0_0002 + t2 * k_0_06
+                    - (t4 * t85 + q_pitch_dot * t84)
+                    + (t7 * k_0_0033400000000000005
                         + (t77 * k_0_009000000000000001 - t76 * k_0_045000000000000005)
-                        + (t3 * t128 - q_pitch_dot * t129) - (t73 * t132 + t74 * t131)
+                        + (t4 * t128 - q_pitch_dot * t129) - (t73 * t132 + t74 * t131)
                         - q_insertion * t133)
                     + (k_0_18262 * t99 - (c_l_22 * t94 - s_l_22 * t95))
                     + (k_0_14454 * t148 - (c_l_22 * t143 - s_l_22 * t144)))
                 - s_l_20
-                    * (t6 * k_0_0012 - t7 * k_0_0034800000000000005 + t1 * k_0_024
-                        + (q_pitch_dot * t83 - t2 * t85)
+                    * (t7 * k_0_0012 - t8 * k_0_0034800000000000005 + t2 * k_0_024
+                        + (q_pitch_dot * t83 - t3 * t85)
                         + (t73 * t130 - t65 * t131
-                            + (t2 * t128 + q_pitch_dot * t127
+                            + (t3 * t128 + q_pitch_dot * t127
                                 - (q_pitch_ddot * k_0_00045000000000000004
-                                    + t7 * k_0_0005899999999999998
+                                    + t8 * k_0_0005899999999999998
                                     + t75 * k_0_009000000000000001)) + k_0_04009 * t133)
                         - (s_l_22 * t94 + c_l_22 * t95 + k_0_04009 * t99)
                         - (s_l_22 * t143 + c_l_22 * t144 + k_0_04009 * t148)))
             + k_0_25 * q_sign_l_1 + q_yaw_dot * k_0_2 + k_0_02,
         t114 + t137 - t96 - t145
-            + (t6 * k_0_0002 + q_pitch_ddot * k_0_009980000000000001
-                + (t5 * k_0_024 + t4 * k_0_06) + (t2 * t84 + t3 * t83)
+            + (t7 * k_0_0002 + q_pitch_ddot * k_0_009980000000000001
+                + (t6 * k_0_024 + t5 * k_0_06) + (t3 * t84 + t4 * t83)
                 + (k_0_04009 * t134
                     - (t74 * t130 + t65 * t132
                         - (q_pitch_ddot * k_0_0032500000000000007
-                            + t7 * k_0_00045000000000000004
-                            + t75 * k_0_045000000000000005 + (t3 * t127 + t2 * t129))
+                            + t8 * k_0_00045000000000000004
+                            + t75 * k_0_045000000000000005 + (t4 * t127 + t3 * t129))
                         + q_insertion
                             * (t75 * k_0_9
-                                + (t7 * k_0_009000000000000001
+                                + (t8 * k_0_009000000000000001
                                     + q_pitch_ddot * k_0_045000000000000005)
-                                + (t3 * t131 - q_pitch_dot * t132))))
+                                + (t4 * t131 - q_pitch_dot * t132))))
                 + (t96
                     + (k_0_18262 * (c_l_22 * t97 - s_l_22 * t98)
                         - k_0_04009 * (s_l_22 * t97 + c_l_22 * t98)))
@@ -3589,38 +3594,43 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
-    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let t0 = k_9_81 * c_l_1;
-    let t1 = k_9_81 * s_l_1;
-    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t2 = q_yaw_dot * c_l_20;
-    let t3 = q_yaw_dot * s_l_20;
-    let t4 = t0 * s_l_20;
-    let t5 = t0 * c_l_20;
-    let t6 = q_pitch_dot * t3;
-    let t7 = q_pitch_dot * t2;
-    let t8 = q_yaw_ddot * c_l_20 - t6;
-    let t9 = q_yaw_ddot * s_l_20 + t7;
-    let t10 = -q_pitch;
-    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t10);
+    let t0 = -q_pitch;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let t1 = k_9_81 * c_l_1;
+    let t2 = k_9_81 * s_l_1;
+    let t3 = q_yaw_dot * c_l_20;
+    let t4 = q_yaw_dot * s_l_20;
+    let t5 = t1 * s_l_20;
+    let t6 = t1 * c_l_20;
+    let t7 = q_pitch_dot * t4;
+    let t8 = q_pitch_dot * t3;
+    let t9 = q_yaw_ddot * c_l_20 - t7;
+    let t10 = q_yaw_ddot * s_l_20 + t8;
     let t11 = q_pitch_dot * k_0_14454;
     let t12 = q_pitch_dot * k_0_04009;
-    let t13 = t3 * k_0_04009;
-    let t14 = t2 * k_0_14454 + t13;
-    let t15 = t3 * s_l_22 - t2 * c_l_22;
-    let t16 = t2 * s_l_22 + t3 * c_l_22;
+    let t13 = t4 * k_0_04009;
+    let t14 = t3 * k_0_14454 + t13;
+    let t15 = t4 * s_l_22 - t3 * c_l_22;
+    let t16 = t3 * s_l_22 + t4 * c_l_22;
     let t17 = s_l_22 * t12;
     let t18 = c_l_22 * t11 - t17;
     let t19 = c_l_22 * t12;
     let t20 = s_l_22 * t11 + t19;
-    let t21 = t9 * k_0_04009;
-    let t22 = t4 - q_pitch_ddot * k_0_14454;
-    let t23 = t5 + q_pitch_ddot * k_0_04009;
-    let t24 = t8 * k_0_14454 + t21 - t1;
+    let t21 = t10 * k_0_04009;
+    let t22 = t5 - q_pitch_ddot * k_0_14454;
+    let t23 = t6 + q_pitch_ddot * k_0_04009;
+    let t24 = t9 * k_0_14454 + t21 - t2;
     let t25 = s_l_22 * t23;
     let t26 = c_l_22 * t23;
-    let t27 = t9 * s_l_22 - t8 * c_l_22 - q_pitch_dot * t16;
-    let t28 = t8 * s_l_22 + t9 * c_l_22 + q_pitch_dot * t15;
+    let t27 = t10 * s_l_22 - t9 * c_l_22 - q_pitch_dot * t16;
+    let t28 = t9 * s_l_22 + t10 * c_l_22 + q_pitch_dot * t15;
     let t29 = q_pitch_dot * t20 - (c_l_22 * t22 + t25);
     let t30 = s_l_22 * t22 - t26 + q_pitch_dot * t18;
     let t31 = s_l_20 * k_0_04009;
@@ -3632,11 +3642,11 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t37 = c_l_22 * k_0_04009;
     let t38 = s_l_22 * k_0_14454 + t37;
     let t39 = q_pitch_dot * k_0_18262;
-    let t40 = t13 + t2 * k_0_18262;
+    let t40 = t13 + t3 * k_0_18262;
     let t41 = c_l_22 * t39 - t17;
     let t42 = t19 + s_l_22 * t39;
-    let t43 = t4 - q_pitch_ddot * k_0_18262;
-    let t44 = t21 + t8 * k_0_18262 - t1;
+    let t43 = t5 - q_pitch_ddot * k_0_18262;
+    let t44 = t21 + t9 * k_0_18262 - t2;
     let t45 = s_l_22 * t43 - t26 + q_pitch_dot * t41;
     let t46 = t31 + c_l_20 * k_0_18262;
     let t47 = c_l_22 * k_0_18262 - t35;
@@ -3701,10 +3711,10 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         + q_insertion * t74;
     let t105 = k_0_040090000000000015 - t81;
     let t106 = t80 + k_0_28726 - q_insertion;
-    let t107 = t13 + q_insertion * t2;
+    let t107 = t13 + q_insertion * t3;
     let t108 = q_insertion_dot + t12;
-    let t109 = t4 - t98 - t100;
-    let t110 = t21 - t1 + q_insertion * t8 + q_insertion_dot * t2;
+    let t109 = t5 - t98 - t100;
+    let t110 = t21 - t2 + q_insertion * t9 + q_insertion_dot * t3;
     let t111 = q_insertion_ddot + t23;
     let t112 = t31 + q_insertion * c_l_20;
     let t113 = q_motor_5_dot * k_0_8306;
@@ -3712,22 +3722,22 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t115 = t114 - t113;
     let t116 = q_motor_7_dot * k_1_2178;
     let t117 = t116 - t113;
-    let t118 = t3 * t3;
+    let t118 = t4 * t4;
     let t119 = q_pitch_dot * q_pitch_dot;
-    let t120 = t2 * t3;
+    let t120 = t3 * t4;
     let t121 = -t120;
     let t122 = q_pitch_ddot - t120;
-    let t123 = t7 + t9;
-    let t124 = t2 * t2;
+    let t123 = t8 + t10;
+    let t124 = t3 * t3;
     let t125 = t119 + t124;
     let t126 = q_pitch_ddot + t120;
-    let t127 = t7 - t9;
-    let t128 = t6 + t8;
-    let t129 = s_l_20 * t7;
-    let t130 = c_l_20 * t8 - t129;
-    let t131 = -(c_l_20 * t123 + s_l_20 * (t8 - t6));
-    let t132 = c_l_20 * t6;
-    let t133 = t132 + s_l_20 * t9;
+    let t127 = t8 - t10;
+    let t128 = t7 + t9;
+    let t129 = s_l_20 * t8;
+    let t130 = c_l_20 * t9 - t129;
+    let t131 = -(c_l_20 * t123 + s_l_20 * (t9 - t7));
+    let t132 = c_l_20 * t7;
+    let t133 = t132 + s_l_20 * t10;
     let t134 = s_l_20 * t126;
     let t135 = t129 - t132;
     let t136 = t14 * t15;
@@ -3799,22 +3809,22 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t202 = q_pitch_dot * t96;
     let t203 = t103 + (t202 - t201);
     let t204 = q_pitch_dot * t108;
-    let t205 = t3 * t107;
-    let t206 = t3 * t95;
-    let t207 = t2 * t108;
-    let t208 = t2 * t107;
+    let t205 = t4 * t107;
+    let t206 = t4 * t95;
+    let t207 = t3 * t108;
+    let t208 = t3 * t107;
     let t209 = q_pitch_dot * t95;
     let t210 = t111 - (t208 + t209);
     let t211 = q_pitch_dot * t107;
-    let t212 = t3 * t108;
-    let t213 = t2 * t95;
+    let t212 = t4 * t108;
+    let t213 = t3 * t95;
     let t214 = k_1_2178 * q_sign_jaw_coupling;
     let t215 = k_1_2178 * (t116 - t114);
     [
         [
             zero,
+            -t2,
             -t1,
-            -t0,
             zero,
             zero,
             zero,
@@ -3823,9 +3833,9 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
             zero,
             q_yaw_ddot,
             zero,
-            -(t1 * s_l_20),
-            -(t1 * c_l_20),
-            -(c_l_20 * t5 + s_l_20 * t4),
+            -(t2 * s_l_20),
+            -(t2 * c_l_20),
+            -(c_l_20 * t6 + s_l_20 * t5),
             t130,
             t131,
             t133,
@@ -3890,7 +3900,7 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
             c_l_20 * (t111 - t209 - t208) - s_l_20 * (t205 + (t204 - t109))
                 + t112 * (t118 + t124),
             c_l_20 * (t207 + (t110 - t206)) - s_l_20 * (t211 - t213 + (t213 - t211))
-                - t112 * (t6 - t8),
+                - t112 * (t7 - t9),
             t130,
             c_l_20 * (t120 - q_pitch_ddot) - s_l_20 * (t124 - t119),
             t135,
@@ -3945,8 +3955,8 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
             zero,
             zero,
             zero,
-            t5,
-            -t4,
+            t6,
+            -t5,
             zero,
             t120,
             t124 - t118,
@@ -4006,7 +4016,7 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
             t161,
             k_0_04009 * t210 - q_insertion * (t109 - (t204 + t205)),
             q_insertion * (t118 + t119) - (t209 + (t208 - t111)) + k_0_04009 * t122,
-            k_0_04009 * t128 - q_insertion * (t9 - t7),
+            k_0_04009 * t128 - q_insertion * (t10 - t8),
             q_insertion * t126 - (t109 - t205 - t204) - k_0_04009 * t125,
             t120,
             -t128,
@@ -4682,34 +4692,39 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let t0 = k_9_81 * c_l_1;
-    let t1 = k_9_81 * s_l_1;
-    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t2 = q_yaw_dot * c_l_20;
-    let t3 = q_yaw_dot * s_l_20;
-    let t4 = t0 * s_l_20;
-    let t5 = q_pitch_dot * t3;
-    let t6 = q_pitch_dot * t2;
-    let t7 = q_yaw_ddot * c_l_20 - t5;
-    let t8 = q_yaw_ddot * s_l_20 + t6;
-    let t9 = -q_pitch;
-    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t9);
+    let t0 = -q_pitch;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let t1 = k_9_81 * c_l_1;
+    let t2 = k_9_81 * s_l_1;
+    let t3 = q_yaw_dot * c_l_20;
+    let t4 = q_yaw_dot * s_l_20;
+    let t5 = t1 * s_l_20;
+    let t6 = q_pitch_dot * t4;
+    let t7 = q_pitch_dot * t3;
+    let t8 = q_yaw_ddot * c_l_20 - t6;
+    let t9 = q_yaw_ddot * s_l_20 + t7;
     let t10 = q_pitch_dot * k_0_14454;
     let t11 = q_pitch_dot * k_0_04009;
-    let t12 = t3 * k_0_04009;
-    let t13 = t3 * s_l_22 - t2 * c_l_22;
-    let t14 = t2 * s_l_22 + t3 * c_l_22;
+    let t12 = t4 * k_0_04009;
+    let t13 = t4 * s_l_22 - t3 * c_l_22;
+    let t14 = t3 * s_l_22 + t4 * c_l_22;
     let t15 = s_l_22 * t11;
     let t16 = c_l_22 * t10 - t15;
     let t17 = c_l_22 * t11;
     let t18 = s_l_22 * t10 + t17;
-    let t19 = t8 * k_0_04009;
-    let t20 = t4 - q_pitch_ddot * k_0_14454;
-    let t21 = t0 * c_l_20 + q_pitch_ddot * k_0_04009;
-    let t22 = t7 * k_0_14454 + t19 - t1;
-    let t23 = t8 * s_l_22 - t7 * c_l_22 - q_pitch_dot * t14;
-    let t24 = t7 * s_l_22 + t8 * c_l_22 + q_pitch_dot * t13;
+    let t19 = t9 * k_0_04009;
+    let t20 = t5 - q_pitch_ddot * k_0_14454;
+    let t21 = t1 * c_l_20 + q_pitch_ddot * k_0_04009;
+    let t22 = t8 * k_0_14454 + t19 - t2;
+    let t23 = t9 * s_l_22 - t8 * c_l_22 - q_pitch_dot * t14;
+    let t24 = t8 * s_l_22 + t9 * c_l_22 + q_pitch_dot * t13;
     let t25 = q_pitch_dot * t18 - (c_l_22 * t20 + s_l_22 * t21);
     let t26 = s_l_22 * t20 - c_l_22 * t21 + q_pitch_dot * t16;
     let t27 = s_l_20 * k_0_04009;
@@ -4733,7 +4748,7 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t45 = c_l_20 * t30 - s_l_20 * t29;
     let t46 = q_insertion * q_pitch_dot;
     let t47 = t38 + q_pitch_dot * k_0_28726 - t46;
-    let t48 = t2 * k_0_14454 + t12 - t14 * k_0_516
+    let t48 = t3 * k_0_14454 + t12 - t14 * k_0_516
         - (t36 * k_0_28726 + t37 * k_0_040090000000000015) + q_insertion * t36;
     let t49 = q_insertion * q_pitch_ddot;
     let t50 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t39);
@@ -4749,10 +4764,10 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         + q_insertion * t44;
     let t56 = k_0_040090000000000015 - (s_l_20 * t32 + c_l_20 * t34);
     let t57 = c_l_20 * t32 - s_l_20 * t34 + k_0_28726 - q_insertion;
-    let t58 = t12 + q_insertion * t2;
+    let t58 = t12 + q_insertion * t3;
     let t59 = q_insertion_dot + t11;
-    let t60 = t4 - t49 - t51;
-    let t61 = t19 - t1 + q_insertion * t7 + q_insertion_dot * t2;
+    let t60 = t5 - t49 - t51;
+    let t61 = t19 - t2 + q_insertion * t8 + q_insertion_dot * t3;
     let t62 = q_insertion_ddot + t21;
     let t63 = t27 + q_insertion * c_l_20;
     let t64 = q_motor_5_dot * k_0_8306;
@@ -4760,16 +4775,16 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t66 = t65 - t64;
     let t67 = q_motor_7_dot * k_1_2178;
     let t68 = t67 - t64;
-    let t69 = t3 * t3;
+    let t69 = t4 * t4;
     let t70 = q_pitch_dot * q_pitch_dot;
-    let t71 = t2 * t3;
+    let t71 = t3 * t4;
     let t72 = q_pitch_ddot - t71;
-    let t73 = t6 + t8;
-    let t74 = t2 * t2;
+    let t73 = t7 + t9;
+    let t74 = t3 * t3;
     let t75 = t70 + t74;
     let t76 = q_pitch_ddot + t71;
-    let t77 = t5 + t7;
-    let t78 = c_l_20 * t5;
+    let t77 = t6 + t8;
+    let t78 = c_l_20 * t6;
     let t79 = t13 * t14;
     let t80 = t13 * t13;
     let t81 = t37 * t37;
@@ -4786,29 +4801,29 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t92 = q_pitch_dot * t47;
     let t93 = t54 + (t92 - t91);
     let t94 = q_pitch_dot * t59;
-    let t95 = t3 * t58;
-    let t96 = t3 * t46;
-    let t97 = t2 * t59;
-    let t98 = t2 * t58;
+    let t95 = t4 * t58;
+    let t96 = t4 * t46;
+    let t97 = t3 * t59;
+    let t98 = t3 * t58;
     let t99 = q_pitch_dot * t46;
     let t100 = t62 - (t98 + t99);
     let t101 = q_pitch_dot * t58;
-    let t102 = t3 * t59;
-    let t103 = t2 * t46;
+    let t102 = t4 * t59;
+    let t103 = t3 * t46;
     let t104 = k_1_2178 * q_sign_jaw_coupling;
     let t105 = k_1_2178 * (t67 - t65);
     [
         [
-            -t1,
+            -t2,
             q_yaw_ddot,
-            -(c_l_20 * t73 + s_l_20 * (t7 - t5)),
-            t78 + s_l_20 * t8,
+            -(c_l_20 * t73 + s_l_20 * (t8 - t6)),
+            t78 + s_l_20 * t9,
             c_l_20 * t72 - s_l_20 * (t70 - t74),
             c_l_20 * (t69 - t70) - s_l_20 * t76,
-            s_l_20 * t6 - t78,
+            s_l_20 * t7 - t78,
             t29 * (t22 - t14 * t16 - t13 * t18) + t23 * t28,
             t29
-                * (t19 + t7 * k_0_18262 - t1 - t14 * (c_l_22 * t35 - t15)
+                * (t19 + t8 * k_0_18262 - t2 - t14 * (c_l_22 * t35 - t15)
                     - t13 * (t17 + s_l_22 * t35)) + t23 * (t27 + c_l_20 * k_0_18262),
             -(t55 * (t89 - t90 - t53)),
             t45 * (t89 - (t53 + t90)) - t55 * (t43 - t41),
@@ -4820,7 +4835,7 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
             c_l_20 * (t62 - t99 - t98) - s_l_20 * (t95 + (t94 - t60))
                 + t63 * (t69 + t74),
             c_l_20 * (t97 + (t61 - t96)) - s_l_20 * (t101 - t103 + (t103 - t101))
-                - t63 * (t5 - t7),
+                - t63 * (t6 - t8),
             q_sign_l_1,
             q_yaw_dot,
             one,
@@ -4860,7 +4875,7 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
             t74 - t69,
             -t71,
             t77,
-            t6 - t8,
+            t7 - t9,
             q_pitch_ddot,
             t32 * t79 + t34 * t80,
             (c_l_22 * k_0_18262 - t31) * t79 + (t33 + s_l_22 * k_0_18262) * t80,
@@ -4870,7 +4885,7 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
             t57 * (t82 - q_pitch_ddot) - (t52 + t88 - t87) - t56 * t85,
             k_0_04009 * t100 - q_insertion * (t60 - (t94 + t95)),
             q_insertion * (t69 + t70) - (t99 + (t98 - t62)) + k_0_04009 * t72,
-            k_0_04009 * t77 - q_insertion * (t8 - t6),
+            k_0_04009 * t77 - q_insertion * (t9 - t7),
             q_insertion * t76 - (t60 - t95 - t94) - k_0_04009 * t75,
             zero,
             zero,
@@ -5195,71 +5210,76 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_09000000000000001: T = ::nalgebra::convert::<f64, T>(0.09000000000000001);
     let k_0_9: T = ::nalgebra::convert::<f64, T>(0.9);
     let k_0_045000000000000005: T = ::nalgebra::convert::<f64, T>(0.045000000000000005);
-    let (s_l_1, c_l_1) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    let t0 = k_9_81 * c_l_1;
-    let t1 = k_9_81 * s_l_1;
-    let (s_l_20, c_l_20) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    let t2 = t0 * s_l_20;
-    let t3 = t0 * c_l_20;
-    let t4 = -q_pitch;
-    let (s_l_22, c_l_22) = ::poekin_math::SinCos::sin_cos_fast(t4);
-    let t5 = t2 * c_l_22 + t3 * s_l_22;
-    let t6 = t2 * s_l_22 - t3 * c_l_22;
+    let t0 = -q_pitch;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let t1 = k_9_81 * c_l_1;
+    let t2 = k_9_81 * s_l_1;
+    let t3 = t1 * s_l_20;
+    let t4 = t1 * c_l_20;
+    let t5 = t3 * c_l_22 + t4 * s_l_22;
+    let t6 = t3 * s_l_22 - t4 * c_l_22;
     let t7 = c_l_20 * t5;
     let t8 = s_l_20 * t6;
     let t9 = t8 - t7;
     let t10 = s_l_20 * t5 + c_l_20 * t6;
     let t11 = t6 * k_0_0005;
-    let t12 = t1 * k_0_0125 - t5 * k_0_0005;
+    let t12 = t2 * k_0_0125 - t5 * k_0_0005;
     let t13 = t6 * k_0_0125;
     let t14 = t5 * k_0_25;
     let t15 = t6 * k_0_25;
-    let t16 = t1 * k_0_25;
-    let t17 = t1 * k_0_009600000000000001;
+    let t16 = t2 * k_0_25;
+    let t17 = t2 * k_0_009600000000000001;
     let t18 = t10 * k_0_009600000000000001;
     let t19 = (t7 - t8) * k_0_2;
     let t20 = t10 * k_0_2;
-    let t21 = t1 * k_0_2;
+    let t21 = t2 * k_0_2;
     let t22 = t9 * k_0_45;
-    let t23 = t1 * k_0_45;
+    let t23 = t2 * k_0_45;
     let t24 = t10 * k_0_45;
-    let t25 = t1 * k_0_9;
-    let t26 = t3 * k_0_9;
-    let t27 = t1 * k_0_12
-        + (k_0_28726 * t23 - (t1 * k_0_09000000000000001 + q_insertion * t23));
-    let t28 = t1 * k_0_016 + k_0_040090000000000015 * t23;
+    let t25 = t2 * k_0_9;
+    let t26 = t4 * k_0_9;
+    let t27 = t2 * k_0_12
+        + (k_0_28726 * t23 - (t2 * k_0_09000000000000001 + q_insertion * t23));
+    let t28 = t2 * k_0_016 + k_0_040090000000000015 * t23;
     let t29 = t10 * k_0_016 + t9 * k_0_12
         + (k_0_040090000000000015 * t24 + k_0_28726 * t22
             - (t9 * k_0_09000000000000001 + q_insertion * t22));
     let t30 = t9 * k_0_8 + t22;
     let t31 = t10 * k_0_8 + t24;
-    let t32 = t1 * k_0_8 + t23;
+    let t32 = t2 * k_0_8 + t23;
     let t33 = s_l_20 * t19 - c_l_20 * t20;
     let t34 = s_l_20 * t30 + c_l_20 * t31;
-    let t35 = s_l_20 * t17 - t1 * k_0_0024 + (c_l_20 * t27 - s_l_20 * t28);
-    let t36 = t1 * k_0_1548 + (k_0_096 * t21 - c_l_20 * t17)
+    let t35 = s_l_20 * t17 - t2 * k_0_0024 + (c_l_20 * t27 - s_l_20 * t28);
+    let t36 = t2 * k_0_1548 + (k_0_096 * t21 - c_l_20 * t17)
         + (s_l_20 * t27 + c_l_20 * t28 + k_0_516 * t32);
     let t37 = t6 * k_0_1548 + t5 * k_0_0024 - (t18 + k_0_096 * t33)
         + (t29 + k_0_516 * t34);
     let t38 = c_l_20 * t30 - s_l_20 * t31 - (t5 * k_0_6 + (c_l_20 * t19 + s_l_20 * t20));
     let t39 = t6 * k_0_6 - t33 + t34;
-    let t40 = t32 + (t1 * k_0_6 + t21);
+    let t40 = t32 + (t2 * k_0_6 + t21);
     [
-        t0 * k_0_06
+        t1 * k_0_06
             + (c_l_20
-                * (t1 * k_0_06
-                    + (t3 * k_0_009000000000000001 + t1 * k_0_045000000000000005
+                * (t2 * k_0_06
+                    + (t4 * k_0_009000000000000001 + t2 * k_0_045000000000000005
                         - q_insertion * t25)
                     + (c_l_22 * t11 + s_l_22 * t12 - k_0_18262 * t16)
                     - (c_l_22 * t35 - s_l_22 * t36 + k_0_14454 * t40))
                 - s_l_20
-                    * (t1 * k_0_024 + (k_0_04009 * t25 - t2 * k_0_009000000000000001)
+                    * (t2 * k_0_024 + (k_0_04009 * t25 - t3 * k_0_009000000000000001)
                         + (k_0_04009 * t16 - (c_l_22 * t12 - s_l_22 * t11))
                         + (k_0_04009 * t40 - (s_l_22 * t35 + c_l_22 * t36)))),
         t29 - t18 - t13 - t37
-            + (t3 * k_0_024 + t2 * k_0_06
+            + (t4 * k_0_024 + t3 * k_0_06
                 + (k_0_04009 * t26
-                    - (q_insertion * (t2 * k_0_9) - t2 * k_0_045000000000000005))
+                    - (q_insertion * (t3 * k_0_9) - t3 * k_0_045000000000000005))
                 + (t13
                     - (k_0_04009 * (c_l_22 * t15 - s_l_22 * t14)
                         + k_0_18262 * (c_l_22 * t14 + s_l_22 * t15)))
