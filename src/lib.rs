@@ -14,6 +14,7 @@ pub mod dynamics;
 pub mod error;
 pub mod export;
 pub mod generated;
+pub mod identify;
 pub mod ik;
 pub mod import;
 pub mod poe;

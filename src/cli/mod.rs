@@ -7,6 +7,7 @@ mod bench_ik;
 mod check;
 mod compare;
 mod export;
+mod identify;
 mod ik;
 mod import;
 mod import_dvrk;
@@ -133,6 +134,8 @@ enum Command {
     /// Write a spec in another robot description format (URDF) on stdout.
     #[command(subcommand)]
     Export(export::ExportFormat),
+    /// Identify dynamic parameters (OLS, WLS, physically consistent) from measured data (CSV).
+    Identify(identify::IdentifyArgs),
 }
 
 /// `n` and the noun, singular for one: "1 frame", "14 frames".
@@ -232,6 +235,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Import(format) => import::run(format),
         Command::Export(format) => export::run(format),
         Command::Compare(args) => compare::run(args),
+        Command::Identify(args) => identify::run(args),
     }
 }
 

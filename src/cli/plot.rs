@@ -156,7 +156,7 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// plotters' ab_glyph text needs a registered font; registering it once per process.
-fn register_font() -> Result<(), String> {
+pub(crate) fn register_font() -> Result<(), String> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         plotters::style::register_font(
@@ -169,11 +169,11 @@ fn register_font() -> Result<(), String> {
     .clone()
 }
 
-fn drawing<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+pub(crate) fn drawing<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
     format!("cannot draw the plot: {e}")
 }
 
-fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
+pub(crate) fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
     let fail = |e: png::EncodingError| format!("cannot encode the PNG: {e}");
     let mut enc = png::Encoder::new(&mut out, w, h);
@@ -185,12 +185,12 @@ fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK)
 }
 
 /// Title lines of a figure at the top of `area`.
-fn title<DB: DrawingBackend>(
+pub(crate) fn title<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     lines: &[String],
 ) -> Result<(), String> {
@@ -548,7 +548,7 @@ fn draw_legend<DB: DrawingBackend>(
 }
 
 /// Columns and rows for `n` panels.
-fn joint_grid(n: usize) -> (usize, usize) {
+pub(crate) fn joint_grid(n: usize) -> (usize, usize) {
     let cols = if n <= 4 { 2 } else { 3 };
     (cols, n.div_ceil(cols))
 }
@@ -723,7 +723,7 @@ fn draw_joints<DB: DrawingBackend>(
 /// A polyline as separate two-point segments: the bitmap backend joins a wide polyline's
 /// segments with miters, which shoot off to infinity where the line turns back on itself
 /// (an arm drawn out to its far end and back to the tool).
-fn segments(
+pub(crate) fn segments(
     pts: Vec<(f64, f64)>,
     style: ShapeStyle,
 ) -> impl Iterator<Item = PathElement<(f64, f64)>> {
@@ -733,7 +733,7 @@ fn segments(
 
 /// `pts` without the points that land on the same pixel as the one before: the bitmap
 /// backend draws a wide line's zero-length segment as a stray spike across the image.
-fn distinct_pixels(map: impl Fn(&(f64, f64)) -> (i32, i32), pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub(crate) fn distinct_pixels(map: impl Fn(&(f64, f64)) -> (i32, i32), pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::with_capacity(pts.len());
     let mut last = None;
     for p in pts {
@@ -748,7 +748,7 @@ fn distinct_pixels(map: impl Fn(&(f64, f64)) -> (i32, i32), pts: &[(f64, f64)]) 
 
 /// Tick labels with as many decimals as an axis spanning `span` needs ("0.05", "120"), and
 /// no "-0".
-fn ticks(span: f64) -> impl Fn(&f64) -> String {
+pub(crate) fn ticks(span: f64) -> impl Fn(&f64) -> String {
     let decimals = (1.0 - span.abs().max(1e-12).log10().floor()).clamp(0.0, 12.0) as usize;
     move |v| {
         let s = format!("{v:.decimals$}");

@@ -1,0 +1,171 @@
+//! `poekin identify`: dynamic parameters from a measured trajectory (dVRK CSV format), by OLS,
+//! WLS and the physically consistent fit, with relative RMS errors on training and validation
+//! data, as a table or JSON, and a plot of measured vs predicted torques.
+
+mod plot;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use poekin::dynamics::DynamicModel;
+use poekin::identify::{
+    Bound, ColumnMap, Method, Options, Preprocess, default_bounds, identify, read_csv,
+};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum MethodArg {
+    Ols,
+    Wls,
+    Consistent,
+    All,
+}
+
+#[derive(Args)]
+pub(crate) struct IdentifyArgs {
+    /// Spec file (TOML) with a [dynamics] section.
+    spec: String,
+    /// Training data: CSV, no header, 3n columns q, qdot, tau (dVRK joint space), one line per
+    /// sample at --rate.
+    data: PathBuf,
+    /// Validation data in the same format (not used for fitting).
+    #[arg(long)]
+    validate: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = MethodArg::All)]
+    method: MethodArg,
+    /// One JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Plot measured vs predicted torque per joint (validation data if given) to an .svg or
+    /// .png file.
+    #[arg(long)]
+    plot: Option<String>,
+    /// Low-pass cutoff (Hz) of the zero-phase 6th-order Butterworth filter; 0: no filtering.
+    #[arg(long, default_value_t = 5.0)]
+    cutoff: f64,
+    /// Sample rate of the data (Hz).
+    #[arg(long, default_value_t = 200.0)]
+    rate: f64,
+    /// Samples dropped at each end after filtering (edge transients).
+    #[arg(long, default_value_t = 200, value_parser = super::bounded(0, super::MAX_COUNT))]
+    trim: usize,
+    /// Extra bound of the consistent fit, NAME=LO:HI (either side may be empty), e.g.
+    /// L_1.m=0.5:3; repeatable. Friction .fc, .fv and motor inertia .ia are >= 0 by default.
+    #[arg(long, allow_hyphen_values = true)]
+    bound: Vec<String>,
+    /// Relative eigenvalue tolerance of the pseudo-inertia check.
+    #[arg(long, default_value_t = 1e-9)]
+    tolerance: f64,
+    /// Print the wall time of each stage on stderr.
+    #[arg(long)]
+    time: bool,
+}
+
+pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
+    let t0 = Instant::now();
+    let robot = super::load(&args.spec)?;
+    let model = DynamicModel::new(robot.model()).map_err(|e| format!("{}: {e}", args.spec))?;
+    let joints: Vec<String> = robot.model().joints.iter().map(|j| j.name.clone()).collect();
+    let map = ColumnMap::dvrk(model.dof());
+    let read = |p: &Path| read_csv(p, &map, args.rate).map_err(|e| e.to_string());
+    let train = read(&args.data)?;
+    let validate = args.validate.as_deref().map(read).transpose()?;
+    let t_read = t0.elapsed();
+    let methods = match args.method {
+        MethodArg::Ols => vec![Method::Ols],
+        MethodArg::Wls => vec![Method::Wls],
+        MethodArg::Consistent => vec![Method::Consistent],
+        MethodArg::All => vec![Method::Ols, Method::Wls, Method::Consistent],
+    };
+    if !(args.cutoff >= 0.0) {
+        return Err(format!("--cutoff {}: must be 0 or positive", args.cutoff));
+    }
+    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
+        return Err(format!("--tolerance {}: must be in (0, 1)", args.tolerance));
+    }
+    let mut bounds = default_bounds(&model);
+    for b in &args.bound {
+        bounds.push(parse_bound(&model, b)?);
+    }
+    let options = Options {
+        preprocess: Preprocess {
+            cutoff: (args.cutoff > 0.0).then_some(args.cutoff),
+            trim: args.trim,
+            ..Preprocess::default()
+        },
+        map_measured: model.coupling().is_some(),
+        methods,
+        bounds,
+        tolerance: args.tolerance,
+        base_samples: 300,
+        base_seed: 1,
+    };
+    let id = identify(&model, &joints, &train, validate.as_ref(), &options)
+        .map_err(|e| e.to_string())?;
+    let t_fit = t0.elapsed();
+    if let Some(file) = &args.plot {
+        plot::write(&id, file)?;
+    }
+    let text = if args.json {
+        serde_json::to_string_pretty(&id.report).map_err(|e| e.to_string())? + "\n"
+    } else {
+        id.report.table()
+    };
+    super::emit_stdout(&text)?;
+    if args.time {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "time: read {:.3} s, preprocess + stack + fits + validation {:.3} s, total {:.3} s",
+            t_read.as_secs_f64(),
+            (t_fit - t_read).as_secs_f64(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    let infeasible = id
+        .report
+        .methods
+        .iter()
+        .any(|m| m.verification.as_ref().is_some_and(|v| !v.feasible));
+    Ok(if infeasible {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `NAME=LO:HI` against the model's parameter names.
+fn parse_bound(model: &DynamicModel, s: &str) -> Result<Bound, String> {
+    let bad = |why: &str| format!("--bound {s:?}: {why} (expected NAME=LO:HI, e.g. L_1.m=0.5:3)");
+    let (name, range) = s.split_once('=').ok_or_else(|| bad("no '='"))?;
+    let (lo, hi) = range.split_once(':').ok_or_else(|| bad("no ':'"))?;
+    let index = model
+        .parameter_names()
+        .iter()
+        .position(|n| n == name.trim())
+        .ok_or_else(|| bad(&format!("no parameter named {:?}", name.trim())))?;
+    let num = |x: &str| -> Result<Option<f64>, String> {
+        let x = x.trim();
+        if x.is_empty() {
+            return Ok(None);
+        }
+        match x.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(Some(v)),
+            _ => Err(bad(&format!("{x:?} is not a finite number"))),
+        }
+    };
+    let (lower, upper) = (num(lo)?, num(hi)?);
+    if let (Some(l), Some(u)) = (lower, upper)
+        && l > u
+    {
+        return Err(bad("lower above upper"));
+    }
+    Ok(Bound {
+        index,
+        name: name.trim().to_string(),
+        lower,
+        upper,
+    })
+}

@@ -1,0 +1,190 @@
+//! The whole identification: preprocess, stack, fit each method, validate, report.
+
+use nalgebra::DVector;
+
+use super::report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary};
+use super::{
+    Bound, ConsistentOptions, IdentifyError, Preprocess, Recording, Stacked, consistent_fit,
+    least_squares, preprocess, relative_rms, wls_weights,
+};
+use crate::dynamics::{BaseParameters, DynamicModel};
+
+/// An identification method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Ordinary least squares on the base parameters.
+    Ols,
+    /// Least squares on the base parameters, each joint's rows divided by its torque range.
+    Wls,
+    /// Physically consistent fit of the full parameters (WLS weighting).
+    Consistent,
+}
+
+impl Method {
+    /// `ols`, `wls`, `consistent`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Ols => "ols",
+            Method::Wls => "wls",
+            Method::Consistent => "consistent",
+        }
+    }
+}
+
+/// Options of [`identify`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Filtering, differentiation and trimming.
+    pub preprocess: Preprocess,
+    /// Whether the recordings are in the measured joint space (`[dynamics.coupling]`).
+    pub map_measured: bool,
+    /// Methods, in report order.
+    pub methods: Vec<Method>,
+    /// Bounds of the consistent fit.
+    pub bounds: Vec<Bound>,
+    /// Relative eigenvalue tolerance of the consistent fit and its verification.
+    pub tolerance: f64,
+    /// Random samples and seed of the base-parameter search.
+    pub base_samples: usize,
+    /// Seed of the base-parameter search.
+    pub base_seed: u64,
+}
+
+/// What [`identify`] found, with the stacked data and predictions (for plots).
+#[derive(Debug, Clone)]
+pub struct Identification {
+    /// The report (table, JSON).
+    pub report: Report,
+    /// The base parameters used.
+    pub base: BaseParameters,
+    /// Training data.
+    pub train: Stacked,
+    /// Validation data.
+    pub validation: Option<Stacked>,
+    /// Per method (report order): predicted training torques and validation torques.
+    pub predictions: Vec<(DVector<f64>, Option<DVector<f64>>)>,
+}
+
+/// Preprocesses `train` (and `validate`), fits every method of `options` on the training data
+/// and reports the relative RMS torque error per joint on both.
+pub fn identify(
+    model: &DynamicModel,
+    joints: &[String],
+    train: &Recording,
+    validate: Option<&Recording>,
+    options: &Options,
+) -> Result<Identification, IdentifyError> {
+    let stack = |r: &Recording| -> Result<Stacked, IdentifyError> {
+        let t = preprocess(model, r, options.map_measured, &options.preprocess)?;
+        Stacked::new(model, &t)
+    };
+    let tr = stack(train)?;
+    let va = validate.map(stack).transpose()?;
+    let base = model.base_parameters(options.base_samples, options.base_seed);
+    let n = tr.n;
+    let mut methods = Vec::new();
+    let mut predictions = Vec::new();
+    for &m in &options.methods {
+        let (report, pt, pv) = match m {
+            Method::Ols | Method::Wls => {
+                let w = if m == Method::Ols {
+                    vec![1.0; n]
+                } else {
+                    wls_weights(&tr)?
+                };
+                let fit = least_squares(&tr, &base, &w)?;
+                let pt = tr.predict_base(&base, &fit.params);
+                let pv = va.as_ref().map(|v| v.predict_base(&base, &fit.params));
+                let parameters = base
+                    .names
+                    .iter()
+                    .zip(fit.params.iter())
+                    .map(|(name, &value)| NamedValue {
+                        name: name.clone(),
+                        value,
+                    })
+                    .collect();
+                (
+                    MethodReport {
+                        method: m.name().to_string(),
+                        parameters,
+                        train_rms: Vec::new(),
+                        validation_rms: None,
+                        condition: Some(fit.condition),
+                        solver: None,
+                        verification: None,
+                    },
+                    pt,
+                    pv,
+                )
+            }
+            Method::Consistent => {
+                let opts = ConsistentOptions {
+                    bounds: options.bounds.clone(),
+                    weights: wls_weights(&tr)?,
+                    tolerance: options.tolerance,
+                    max_rounds: 100,
+                };
+                let fit = consistent_fit(model, &tr, &opts)?;
+                let pt = tr.predict_full(&fit.params);
+                let pv = va.as_ref().map(|v| v.predict_full(&fit.params));
+                let parameters = model
+                    .parameter_names()
+                    .iter()
+                    .zip(fit.params.iter())
+                    .map(|(name, &value)| NamedValue {
+                        name: name.clone(),
+                        value,
+                    })
+                    .collect();
+                (
+                    MethodReport {
+                        method: m.name().to_string(),
+                        parameters,
+                        train_rms: Vec::new(),
+                        validation_rms: None,
+                        condition: None,
+                        solver: Some(SolverSummary {
+                            solver: "Clarabel (cutting planes on SOC cones)".to_string(),
+                            rounds: fit.rounds,
+                            cuts: fit.cuts,
+                            iterations: fit.iterations,
+                        }),
+                        verification: Some(fit.verification),
+                    },
+                    pt,
+                    pv,
+                )
+            }
+        };
+        let mut report = report;
+        report.train_rms = relative_rms(&tr.tau, &pt, n);
+        report.validation_rms = match (&va, &pv) {
+            (Some(v), Some(p)) => Some(relative_rms(&v.tau, p, n)),
+            _ => None,
+        };
+        methods.push(report);
+        predictions.push((pt, pv));
+    }
+    let report = Report {
+        robot: model.robot().to_string(),
+        joints: joints.to_vec(),
+        train: DataSummary {
+            source: tr.source.clone(),
+            samples: tr.samples(),
+        },
+        validation: va.as_ref().map(|v| DataSummary {
+            source: v.source.clone(),
+            samples: v.samples(),
+        }),
+        cutoff: options.preprocess.cutoff,
+        methods,
+    };
+    Ok(Identification {
+        report,
+        base,
+        train: tr,
+        validation: va,
+        predictions,
+    })
+}

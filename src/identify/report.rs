@@ -1,0 +1,179 @@
+//! The validation metric and the identification report (table and JSON).
+
+use nalgebra::DVector;
+use serde::Serialize;
+
+use super::Verification;
+
+/// The paper's metric per joint: `||tau_i - tau_i_predicted|| / ||tau_i||` over the samples
+/// (dimensionless), for stacked vectors of `n` joints (row `k n + i`: sample `k`, joint `i`).
+/// A joint whose measured torque is all zero gets `NaN` unless its prediction is also zero.
+pub fn relative_rms(measured: &DVector<f64>, predicted: &DVector<f64>, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let (mut e, mut m) = (0.0, 0.0);
+            for r in (i..measured.len()).step_by(n) {
+                e += (measured[r] - predicted[r]).powi(2);
+                m += measured[r].powi(2);
+            }
+            if e == 0.0 { 0.0 } else { (e / m).sqrt() }
+        })
+        .collect()
+}
+
+/// One parameter's value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NamedValue {
+    /// Its name (a base parameter's name is the combination it stands for).
+    pub name: String,
+    /// Its value (kg, kg m, kg m^2, N m, N m s, ...).
+    pub value: f64,
+}
+
+/// A data set used in the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DataSummary {
+    /// The file.
+    pub source: String,
+    /// Samples used (after trimming).
+    pub samples: usize,
+}
+
+/// One method's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodReport {
+    /// `ols`, `wls` or `consistent`.
+    pub method: String,
+    /// Base parameters (OLS, WLS) or full physical parameters (consistent).
+    pub parameters: Vec<NamedValue>,
+    /// Relative RMS error per joint on the training data.
+    pub train_rms: Vec<f64>,
+    /// The same on the validation data.
+    pub validation_rms: Option<Vec<f64>>,
+    /// Condition number of the equilibrated base regressor (OLS, WLS).
+    pub condition: Option<f64>,
+    /// Cutting-plane rounds, cuts and interior-point iterations (consistent).
+    pub solver: Option<SolverSummary>,
+    /// Feasibility check (consistent).
+    pub verification: Option<Verification>,
+}
+
+/// How the consistent fit was solved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SolverSummary {
+    /// Solver name.
+    pub solver: String,
+    /// Cutting-plane rounds.
+    pub rounds: usize,
+    /// Eigenvector cuts added.
+    pub cuts: usize,
+    /// Interior-point iterations over all rounds.
+    pub iterations: u32,
+}
+
+/// The whole identification result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Robot name.
+    pub robot: String,
+    /// Joint names (columns of the error tables).
+    pub joints: Vec<String>,
+    /// Training data.
+    pub train: DataSummary,
+    /// Validation data, if any.
+    pub validation: Option<DataSummary>,
+    /// Filter cutoff (Hz), if filtered.
+    pub cutoff: Option<f64>,
+    /// Per method.
+    pub methods: Vec<MethodReport>,
+}
+
+impl Report {
+    /// The report as text: the error table, then each method's parameters and, for the
+    /// consistent fit, the feasibility verification.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let cut = self
+            .cutoff
+            .map_or("unfiltered".to_string(), |c| format!("low-pass {c} Hz"));
+        s.push_str(&format!(
+            "{}: {} training samples ({}), {}\n",
+            self.robot, self.train.samples, self.train.source, cut
+        ));
+        if let Some(v) = &self.validation {
+            s.push_str(&format!("validation: {} samples ({})\n", v.samples, v.source));
+        }
+        s.push_str("\nrelative RMS torque error per joint (||tau - tau_pred|| / ||tau||)\n");
+        s.push_str(&format!("{:<22}", "method / data"));
+        for j in &self.joints {
+            s.push_str(&format!(" {:>10}", short(j)));
+        }
+        s.push('\n');
+        for m in &self.methods {
+            let mut line = |label: &str, v: &[f64]| {
+                s.push_str(&format!("{:<22}", format!("{} {label}", m.method)));
+                for x in v {
+                    s.push_str(&format!(" {x:>10.4}"));
+                }
+                s.push('\n');
+            };
+            line("train", &m.train_rms);
+            if let Some(v) = &m.validation_rms {
+                line("validation", v);
+            }
+        }
+        for m in &self.methods {
+            s.push_str(&format!(
+                "\n{} parameters ({}{})\n",
+                m.method,
+                m.parameters.len(),
+                if m.method == "consistent" {
+                    ", full physical"
+                } else {
+                    ", base"
+                }
+            ));
+            if let Some(c) = m.condition {
+                s.push_str(&format!("condition number {c:.3e}\n"));
+            }
+            for p in &m.parameters {
+                s.push_str(&format!("  {:>14.6e}  {}\n", p.value, p.name));
+            }
+            if let (Some(sv), Some(v)) = (&m.solver, &m.verification) {
+                s.push_str(&format!(
+                    "solver: {}, {} rounds, {} cuts, {} interior-point iterations\n",
+                    sv.solver, sv.rounds, sv.cuts, sv.iterations
+                ));
+                s.push_str(&format!(
+                    "verification (tolerance {:e}, recomputed from the parameters): {}\n",
+                    v.tolerance,
+                    if v.feasible { "FEASIBLE" } else { "NOT FEASIBLE" }
+                ));
+                for b in &v.bodies {
+                    s.push_str(&format!(
+                        "  pseudo-inertia {:<14} min eigenvalue {:>11.3e} (trace {:.3e}) {}\n",
+                        b.body,
+                        b.min_eigenvalue,
+                        b.trace,
+                        if b.ok { "ok" } else { "VIOLATED" }
+                    ));
+                }
+                for b in &v.bounds {
+                    let lo = b.bound.lower.map_or("-inf".into(), |x| format!("{x}"));
+                    let hi = b.bound.upper.map_or("inf".into(), |x| format!("{x}"));
+                    s.push_str(&format!(
+                        "  bound {:<22} {:>11.3e} in [{lo}, {hi}] {}\n",
+                        b.bound.name,
+                        b.value,
+                        if b.ok { "ok" } else { "VIOLATED" }
+                    ));
+                }
+            }
+        }
+        s
+    }
+}
+
+fn short(s: &str) -> String {
+    s.chars().take(10).collect()
+}
