@@ -29,6 +29,7 @@ fn bench(c: &mut Criterion) {
         methods: vec![Method::Ols, Method::Wls, Method::Consistent],
         bounds: default_bounds(&d),
         tolerance: 1e-9,
+        regularization: 1e-6,
         base_samples: 300,
         base_seed: 1,
     };

@@ -99,6 +99,7 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
         methods,
         bounds,
         tolerance: args.tolerance,
+        regularization: 1e-6,
         base_samples: 300,
         base_seed: 1,
     };

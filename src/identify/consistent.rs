@@ -71,6 +71,12 @@ pub struct ConsistentOptions {
     pub tolerance: f64,
     /// Most cutting-plane rounds.
     pub max_rounds: usize,
+    /// A prior (full parameters, e.g. the spec's) and its weight `lambda` (dimensionless, on
+    /// the column-equilibrated parameters): the objective gains `lambda || z - z_prior ||^2`.
+    /// The regressor leaves the non-base directions free and the feasible set is unbounded
+    /// along some of them; a small `lambda` (1e-6) makes the optimum unique and bounded for the
+    /// interior-point solver while moving the base parameters by about `lambda`. `None`: none.
+    pub prior: Option<(DVector<f64>, f64)>,
 }
 
 /// The result of [`consistent_fit`].
@@ -265,7 +271,19 @@ pub fn consistent_fit(
     let mut soc_rows: Vec<(Row, f64)> = vec![(vec![(t, 1.0)], 0.0)];
     for i in 0..p {
         let row: Row = (0..p).filter(|&k| r[(i, k)] != 0.0).map(|k| (k, r[(i, k)])).collect();
-        soc_rows.push((row, -c[i]));
+        soc_rows.push((row, c[i]));
+    }
+    if let Some((prior, lambda)) = &options.prior {
+        if prior.len() != p || !(*lambda >= 0.0) {
+            return Err(IdentifyError::Options(format!(
+                "prior: {} entries (need {p}), weight {lambda} (need >= 0)",
+                prior.len()
+            )));
+        }
+        let s = lambda.sqrt();
+        for k in 0..p {
+            soc_rows.push((vec![(k, s)], s * prior[k] / d[k]));
+        }
     }
     let entry = |b: usize, i: usize, j: usize, s: f64| -> Row {
         coefficients(i, j)
@@ -302,9 +320,9 @@ pub fn consistent_fit(
     let settings = DefaultSettings {
         verbose: false,
         max_iter: 500,
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
+        tol_gap_abs: 1e-9,
+        tol_gap_rel: 1e-9,
+        tol_feas: 1e-9,
         ..DefaultSettings::default()
     };
     let mut rounds = 0;

@@ -112,6 +112,10 @@ pub struct Preprocess {
     pub trim: usize,
     /// Fewest samples left after trimming.
     pub min_samples: usize,
+    /// Whether torques are low-pass filtered too (the paper: yes). Coulomb friction makes the
+    /// true torque jump where a velocity changes sign; filtering smears those jumps, which the
+    /// model (evaluated on the filtered velocity) does not.
+    pub filter_torque: bool,
 }
 
 impl Default for Preprocess {
@@ -121,6 +125,7 @@ impl Default for Preprocess {
             cutoff: Some(5.0),
             trim: 200,
             min_samples: 100,
+            filter_torque: true,
         }
     }
 }
@@ -181,7 +186,11 @@ pub fn preprocess(
             None => v,
         });
         q.push(qf);
-        tau.push(smooth(&rec.tau[j]));
+        tau.push(if options.filter_torque {
+            smooth(&rec.tau[j])
+        } else {
+            rec.tau[j].clone()
+        });
     }
     let keep = options.trim..len - options.trim;
     let mut t = Trajectory {

@@ -44,7 +44,10 @@ pub struct Options {
     pub bounds: Vec<Bound>,
     /// Relative eigenvalue tolerance of the consistent fit and its verification.
     pub tolerance: f64,
-    /// Random samples and seed of the base-parameter search.
+    /// Weight of the spec's parameters as a prior of the consistent fit (see
+    /// [`ConsistentOptions::prior`]; 1e-6 is a good default).
+    pub regularization: f64,
+    /// Random samples of the base-parameter search.
     pub base_samples: usize,
     /// Seed of the base-parameter search.
     pub base_seed: u64,
@@ -124,6 +127,7 @@ pub fn identify(
                     weights: wls_weights(&tr)?,
                     tolerance: options.tolerance,
                     max_rounds: 100,
+                    prior: Some((model.parameters().clone(), options.regularization)),
                 };
                 let fit = consistent_fit(model, &tr, &opts)?;
                 let pt = tr.predict_full(&fit.params);
