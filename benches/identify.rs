@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use poekin::dynamics::DynamicModel;
-use poekin::identify::{ColumnMap, Method, Options, Preprocess, default_bounds, identify, parse_csv};
+use poekin::identify::{
+    ColumnMap, Method, Options, Preprocess, default_bounds, identify, parse_csv,
+};
 
 #[path = "../tests/identify_support/mod.rs"]
 mod identify_support;
@@ -18,10 +20,22 @@ fn bench(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("psm-spec/psm-dynamics.toml");
     let robot = poekin::Robot::from_file(&path).unwrap();
     let d = DynamicModel::new(robot.model()).unwrap();
-    let joints: Vec<String> = robot.model().joints.iter().map(|j| j.name.clone()).collect();
+    let joints: Vec<String> = robot
+        .model()
+        .joints
+        .iter()
+        .map(|j| j.name.clone())
+        .collect();
     let csv: Vec<String> = [2019, 5]
         .iter()
-        .map(|&s| dvrk_csv(&simulate(&d, &Excitation::new(&d, s, 0.4), 30.0), 0.02, 0.0, s + 1))
+        .map(|&s| {
+            dvrk_csv(
+                &simulate(&d, &Excitation::new(&d, s, 0.4), 30.0),
+                0.02,
+                0.0,
+                s + 1,
+            )
+        })
         .collect();
     let options = Options {
         preprocess: Preprocess::default(),

@@ -31,7 +31,10 @@ fn ols_and_wls_recover_the_base_parameters_from_exact_samples() {
     for (label, w) in [("ols", vec![1.0; 7]), ("wls", wls_weights(&data).unwrap())] {
         let fit = least_squares(&data, &base, &w).unwrap();
         let err = (&fit.params - &truth).norm() / truth.norm();
-        eprintln!("{label}: relative error {err:.3e}, condition {:.3e}", fit.condition);
+        eprintln!(
+            "{label}: relative error {err:.3e}, condition {:.3e}",
+            fit.condition
+        );
         assert!(err < 1e-8, "{label}: {err:e}");
     }
 }
@@ -60,7 +63,9 @@ fn filtfilt_has_the_squared_butterworth_magnitude_and_zero_phase() {
     // The analytic magnitude of a digital Butterworth low-pass designed by the bilinear
     // transform with pre-warping: |H|^2 = 1 / (1 + (tan(pi f / fs) / tan(pi fc / fs))^(2N)).
     let analytic = |x: f64| {
-        1.0 / (1.0 + ((std::f64::consts::PI * x / fs).tan() / (std::f64::consts::PI * fc / fs).tan()).powi(2 * order as i32))
+        1.0 / (1.0
+            + ((std::f64::consts::PI * x / fs).tan() / (std::f64::consts::PI * fc / fs).tan())
+                .powi(2 * order as i32))
     };
     for freq in [0.3, 1.0, 2.5, 4.0, 5.0, 6.0, 8.0, 12.0] {
         let w = 2.0 * std::f64::consts::PI * freq;
@@ -81,7 +86,11 @@ fn filtfilt_has_the_squared_butterworth_magnitude_and_zero_phase() {
     // The start-up transient of a ramp decays within the padding; what is left at the very
     // ends is what the preprocessing trims (200 samples by default).
     let worst = |r: std::ops::Range<usize>| r.map(|k| (y[k] - ramp[k]).abs()).fold(0.0, f64::max);
-    eprintln!("ramp: worst {:.2e} overall, {:.2e} beyond 50 samples from the ends", worst(0..500), worst(50..450));
+    eprintln!(
+        "ramp: worst {:.2e} overall, {:.2e} beyond 50 samples from the ends",
+        worst(0..500),
+        worst(50..450)
+    );
     assert!(worst(50..450) < 1e-4 && worst(0..500) < 1e-3);
     let flat = f.filtfilt(&[0.7; 300]);
     assert!(flat.iter().all(|v| (v - 0.7).abs() < 1e-12));
@@ -91,7 +100,9 @@ fn filtfilt_has_the_squared_butterworth_magnitude_and_zero_phase() {
 fn derivative_matches_the_analytic_derivative() {
     let dt = 1.0 / 200.0;
     let w = 2.0 * std::f64::consts::PI * 1.0;
-    let x: Vec<f64> = (0..400).map(|k| (w * k as f64 * dt).sin() + 0.3 * (k as f64 * dt).powi(2)).collect();
+    let x: Vec<f64> = (0..400)
+        .map(|k| (w * k as f64 * dt).sin() + 0.3 * (k as f64 * dt).powi(2))
+        .collect();
     let d = derivative(&x, dt);
     let exact = |k: usize| w * (w * k as f64 * dt).cos() + 0.6 * k as f64 * dt;
     // Truncation errors: 5-point central h^4/30 |f'''''| (f''''' = w^5 cos), 3-point central
@@ -190,16 +201,25 @@ fn consistent_fit_on_exact_data_recovers_the_base_parameters_and_is_physical() {
         weights: wls_weights(&data).unwrap(),
         tolerance: 1e-9,
         max_rounds: 100,
-        prior: Some((d.parameters().clone(), 1e-6)),
+        // A prior that is not the truth (every parameter 1.5 times it), so that the
+        // regularisation cannot be what finds the answer.
+        prior: Some((d.parameters() * 1.5, 1e-6)),
     };
     let fit = consistent_fit(&d, &data, &opts).unwrap();
     let err = (base.project(&fit.params) - &truth).norm() / truth.norm();
     eprintln!(
-        "consistent: base error {err:.3e}, {} rounds, {} cuts, {} iterations",
-        fit.rounds, fit.cuts, fit.iterations
+        "consistent: base error {err:.3e}, {} rounds, {} cuts, {} iterations, clip {:.1e}",
+        fit.rounds, fit.cuts, fit.iterations, fit.clipped
     );
     assert!(fit.verification.feasible, "{:#?}", fit.verification);
-    assert!(err < 1e-5, "{err:e}");
+    // The interior-point solves stop at a duality gap of ~1e-8 of the (normalised) residual;
+    // the base regressor's condition number (~4e7) turns that into up to a few 1e-3 of error
+    // in the least excited base parameters, while the torques are fitted to ~1e-5. Bounds:
+    // 2e-2 on the parameters (seen 6.6e-3), 1e-4 relative RMS on every joint's torque.
+    assert!(err < 2e-2, "{err:e}");
+    let rms = relative_rms(&data.tau, &data.predict_full(&fit.params), 7);
+    eprintln!("consistent: relative RMS torque error {rms:?}");
+    assert!(rms.iter().all(|&e| e < 1e-4), "{rms:?}");
     for b in 0..d.num_bodies() {
         physically_valid(&fit.params.as_slice()[10 * b..10 * b + 10], 1e-6)
             .unwrap_or_else(|e| panic!("body {b}: {e}"));
@@ -243,6 +263,11 @@ fn with_strong_noise_on_a_short_run_ols_is_unphysical_and_the_consistent_fit_is_
         prior: Some((d.parameters().clone(), 1e-6)),
     };
     let fit = consistent_fit(&d, &data, &opts).unwrap();
+    eprintln!(
+        "consistent: {} rounds, {} cuts, clip {:.1e}",
+        fit.rounds, fit.cuts, fit.clipped
+    );
+    assert!(fit.clipped < 1e-6);
     let v = verify(&d, &fit.params, &bounds, 1e-9);
     assert!(v.feasible, "{v:#?}");
     for b in 0..d.num_bodies() {
@@ -309,8 +334,13 @@ fn csv_errors_name_file_line_column_and_problem() {
         tau: vec![2],
         measured_space: false,
     };
-    let e = parse_csv("timed.csv", b"t,q,tau\n0,1,2\n0.005,1,2\n0.010,1,2\n0.020,1,2\n", &map, 0.0)
-        .unwrap_err();
+    let e = parse_csv(
+        "timed.csv",
+        b"t,q,tau\n0,1,2\n0.005,1,2\n0.010,1,2\n0.020,1,2\n",
+        &map,
+        0.0,
+    )
+    .unwrap_err();
     out.push_str(&format!("non_uniform_time: {e}\n"));
     // Rank-deficient data: only the yaw joint moves.
     let mut t = exact_trajectory(&run);
@@ -320,7 +350,12 @@ fn csv_errors_name_file_line_column_and_problem() {
             t.qd[k][i] = 0.0;
             t.qdd[k][i] = 0.0;
         }
-        t.tau[k] = d.rnea(&t.q[k], &t.qd[k], &t.qdd[k]).unwrap().iter().copied().collect();
+        t.tau[k] = d
+            .rnea(&t.q[k], &t.qd[k], &t.qdd[k])
+            .unwrap()
+            .iter()
+            .copied()
+            .collect();
     }
     t.source = "yaw_only.csv".into();
     let data = Stacked::new(&d, &t).unwrap();

@@ -51,14 +51,23 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
     let (code, out, err) = poekin(
         &dir,
         &[
-            "identify", &spec(), "train.csv", "--validate", "validate.csv", "--json", "--plot",
+            "identify",
+            &spec(),
+            "train.csv",
+            "--validate",
+            "validate.csv",
+            "--json",
+            "--plot",
             "fit.svg",
         ],
     );
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let methods = v["methods"].as_array().unwrap();
-    let names: Vec<&str> = methods.iter().map(|m| m["method"].as_str().unwrap()).collect();
+    let names: Vec<&str> = methods
+        .iter()
+        .map(|m| m["method"].as_str().unwrap())
+        .collect();
     assert_eq!(names, ["ols", "wls", "consistent"]);
     assert_eq!(v["train"]["samples"], 12 * 200 - 400);
     for m in methods {
@@ -91,7 +100,15 @@ fn identify_table_prints_the_errors_and_the_verification_and_a_png() {
     write_runs(&dir, 8.0, 0.02);
     let (code, out, err) = poekin(
         &dir,
-        &["identify", &spec(), "train.csv", "--validate", "validate.csv", "--plot", "fit.png"],
+        &[
+            "identify",
+            &spec(),
+            "train.csv",
+            "--validate",
+            "validate.csv",
+            "--plot",
+            "fit.png",
+        ],
     );
     assert_eq!(code, 0, "{err}");
     for s in [
@@ -123,8 +140,11 @@ fn identify_errors_are_clear() {
     f[4] = "nan";
     nan[7] = f.join(",");
     std::fs::write(dir.join("nan.csv"), nan.join("\n")).unwrap();
-    std::fs::write(dir.join("short.csv"), good.lines().take(300).collect::<Vec<_>>().join("\n"))
-        .unwrap();
+    std::fs::write(
+        dir.join("short.csv"),
+        good.lines().take(300).collect::<Vec<_>>().join("\n"),
+    )
+    .unwrap();
     // Only the yaw joint moves: the other joints' parameters are not excited.
     let mut still = String::new();
     for line in good.lines() {
@@ -143,9 +163,34 @@ fn identify_errors_are_clear() {
         ("nan", vec!["identify", &spec, "nan.csv"]),
         ("missing_file", vec!["identify", &spec, "absent.csv"]),
         ("too_few_samples", vec!["identify", &spec, "short.csv"]),
-        ("rank_deficient", vec!["identify", &spec, "still.csv", "--method", "ols", "--trim", "10"]),
-        ("bad_bound", vec!["identify", &spec, "nan.csv", "--bound", "L_1.mass=0:1"]),
-        ("bad_cutoff", vec!["identify", &spec, "still.csv", "--cutoff", "150", "--trim", "10"]),
+        (
+            "rank_deficient",
+            vec![
+                "identify",
+                &spec,
+                "still.csv",
+                "--method",
+                "ols",
+                "--trim",
+                "10",
+            ],
+        ),
+        (
+            "bad_bound",
+            vec!["identify", &spec, "nan.csv", "--bound", "L_1.mass=0:1"],
+        ),
+        (
+            "bad_cutoff",
+            vec![
+                "identify",
+                &spec,
+                "still.csv",
+                "--cutoff",
+                "150",
+                "--trim",
+                "10",
+            ],
+        ),
     ];
     let mut all = String::new();
     for (name, args) in &cases {

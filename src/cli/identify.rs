@@ -67,7 +67,12 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
     let t0 = Instant::now();
     let robot = super::load(&args.spec)?;
     let model = DynamicModel::new(robot.model()).map_err(|e| format!("{}: {e}", args.spec))?;
-    let joints: Vec<String> = robot.model().joints.iter().map(|j| j.name.clone()).collect();
+    let joints: Vec<String> = robot
+        .model()
+        .joints
+        .iter()
+        .map(|j| j.name.clone())
+        .collect();
     let map = ColumnMap::dvrk(model.dof());
     let read = |p: &Path| read_csv(p, &map, args.rate).map_err(|e| e.to_string());
     let train = read(&args.data)?;

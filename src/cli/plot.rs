@@ -733,7 +733,10 @@ pub(crate) fn segments(
 
 /// `pts` without the points that land on the same pixel as the one before: the bitmap
 /// backend draws a wide line's zero-length segment as a stray spike across the image.
-pub(crate) fn distinct_pixels(map: impl Fn(&(f64, f64)) -> (i32, i32), pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub(crate) fn distinct_pixels(
+    map: impl Fn(&(f64, f64)) -> (i32, i32),
+    pts: &[(f64, f64)],
+) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::with_capacity(pts.len());
     let mut last = None;
     for p in pts {

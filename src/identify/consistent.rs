@@ -21,9 +21,7 @@
 //! LMI-constrained optimum. [`verify`] then checks the result independently of the solver.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DVector, Matrix3, Matrix4, SymmetricEigen};
 use serde::Serialize;
 
@@ -72,7 +70,7 @@ pub struct ConsistentOptions {
     /// Most cutting-plane rounds.
     pub max_rounds: usize,
     /// A prior (full parameters, e.g. the spec's) and its weight `lambda` (dimensionless, on
-    /// the column-equilibrated parameters): the objective gains `lambda || z - z_prior ||^2`.
+    /// the column-equilibrated parameters): the objective gains `lambda || z - z_prior ||^2 / || z_prior ||^2`.
     /// The regressor leaves the non-base directions free and the feasible set is unbounded
     /// along some of them; a small `lambda` (1e-6) makes the optimum unique and bounded for the
     /// interior-point solver while moving the base parameters by about `lambda`. `None`: none.
@@ -90,6 +88,9 @@ pub struct ConsistentFit {
     pub cuts: usize,
     /// Interior-point iterations over all rounds.
     pub iterations: u32,
+    /// Largest negative eigenvalue raised to zero by the final clip, relative to its body's
+    /// trace (the solver's own tolerance, ~1e-9, leaves the last cuts that far outside).
+    pub clipped: f64,
     /// The independent check of the result.
     pub verification: Verification,
 }
@@ -270,7 +271,10 @@ pub fn consistent_fit(
     let t = p; // the epigraph variable
     let mut soc_rows: Vec<(Row, f64)> = vec![(vec![(t, 1.0)], 0.0)];
     for i in 0..p {
-        let row: Row = (0..p).filter(|&k| r[(i, k)] != 0.0).map(|k| (k, r[(i, k)])).collect();
+        let row: Row = (0..p)
+            .filter(|&k| r[(i, k)] != 0.0)
+            .map(|k| (k, r[(i, k)]))
+            .collect();
         soc_rows.push((row, c[i]));
     }
     if let Some((prior, lambda)) = &options.prior {
@@ -280,7 +284,9 @@ pub fn consistent_fit(
                 prior.len()
             )));
         }
-        let s = lambda.sqrt();
+        // Relative to the prior's size, so that `lambda` means the same for any data.
+        let z0 = DVector::from_fn(p, |k, _| prior[k] / d[k]);
+        let s = lambda.sqrt() / z0.norm().max(f64::MIN_POSITIVE);
         for k in 0..p {
             soc_rows.push((vec![(k, s)], s * prior[k] / d[k]));
         }
@@ -298,13 +304,13 @@ pub fn consistent_fit(
         for i in 0..4 {
             for j in i + 1..4 {
                 // [[a, x], [x, c]] >= 0  <=>  || (2x, a - c) || <= a + c.
-                let (ea, ec, ex) = (entry(b, i, i, 1.0), entry(b, j, j, 1.0), entry(b, i, j, 2.0));
+                let (ea, ec, ex) = (
+                    entry(b, i, i, 1.0),
+                    entry(b, j, j, 1.0),
+                    entry(b, i, j, 2.0),
+                );
                 let neg: Row = ec.iter().map(|&(k, v)| (k, -v)).collect();
-                minors.push([
-                    [ea.clone(), ec.clone()].concat(),
-                    ex,
-                    [ea, neg].concat(),
-                ]);
+                minors.push([[ea.clone(), ec.clone()].concat(), ex, [ea, neg].concat()]);
             }
         }
     }
@@ -320,14 +326,12 @@ pub fn consistent_fit(
     let settings = DefaultSettings {
         verbose: false,
         max_iter: 500,
-        tol_gap_abs: 1e-9,
-        tol_gap_rel: 1e-9,
-        tol_feas: 1e-9,
         ..DefaultSettings::default()
     };
     let mut rounds = 0;
     let mut cuts = 0;
     let mut iterations = 0;
+    let mut largest_clip = 0.0;
     loop {
         rounds += 1;
         let z = solve(p + 1, &soc_rows, &minors, &linear, settings.clone())
@@ -354,23 +358,56 @@ pub fn consistent_fit(
                             row.push((10 * b + k, coef * d[10 * b + k]));
                         }
                     }
-                    linear.push((row, 0.1 * options.tolerance * scale));
+                    linear.push((row, options.tolerance * scale));
                     added += 1;
                 }
             }
         }
         cuts += added;
         if added == 0 || rounds >= options.max_rounds {
+            let pi = clip(model, pi, &mut largest_clip);
             let verification = verify(model, &pi, &options.bounds, options.tolerance);
             return Ok(ConsistentFit {
                 params: pi,
                 rounds,
                 cuts,
                 iterations,
+                clipped: largest_clip,
                 verification,
             });
         }
     }
+}
+
+/// Each body's pseudo-inertia with its negative eigenvalues set to zero (the parameters read
+/// back from the clipped matrix: `m = J_33`, `h = J_{0..3, 3}`, `I = tr(S) 1 - S`); records the
+/// largest clip relative to the trace.
+fn clip(model: &DynamicModel, mut pi: DVector<f64>, largest: &mut f64) -> DVector<f64> {
+    for b in 0..model.num_bodies() {
+        let j = pseudo_inertia(&pi.as_slice()[10 * b..10 * b + 10]);
+        let eig = SymmetricEigen::new(j);
+        let min = eig.eigenvalues.min();
+        if min >= 0.0 {
+            continue;
+        }
+        *largest = f64::max(*largest, -min / j.trace().abs().max(f64::MIN_POSITIVE));
+        let lam = eig.eigenvalues.map(|x| x.max(0.0));
+        let jc = &eig.eigenvectors * Matrix4::from_diagonal(&lam) * eig.eigenvectors.transpose();
+        let sm = jc.fixed_view::<3, 3>(0, 0).into_owned();
+        let i = Matrix3::identity() * sm.trace() - sm;
+        let p = &mut pi.as_mut_slice()[10 * b..10 * b + 10];
+        p[0] = jc[(3, 3)];
+        p[1] = jc[(0, 3)];
+        p[2] = jc[(1, 3)];
+        p[3] = jc[(2, 3)];
+        p[4] = i[(0, 0)];
+        p[5] = i[(0, 1)];
+        p[6] = i[(1, 1)];
+        p[7] = i[(0, 2)];
+        p[8] = i[(1, 2)];
+        p[9] = i[(2, 2)];
+    }
+    pi
 }
 
 /// One Clarabel solve: minimise the last variable `t` subject to the objective cone
@@ -418,7 +455,15 @@ fn solve(
         .map_err(|e| format!("problem setup refused: {e}"))?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+        // A stalled solve still returns its best iterate; it is accepted only because
+        // everything that matters about it (the LMIs, the bounds) is verified afterwards.
+        SolverStatus::Solved
+        | SolverStatus::AlmostSolved
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::MaxIterations
+        | SolverStatus::NumericalError
+            if solver.solution.x.iter().all(|v| v.is_finite()) =>
+        {
             Ok((solver.solution.x.clone(), solver.info.iterations))
         }
         s => Err(format!(

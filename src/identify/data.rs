@@ -76,9 +76,12 @@ impl ColumnMap {
                     v.len()
                 ));
             }
-            v.iter()
-                .find(|&&c| c >= self.columns)
-                .map(|c| format!("column map: {what} column {c} is not below {}", self.columns))
+            v.iter().find(|&&c| c >= self.columns).map(|c| {
+                format!(
+                    "column map: {what} column {c} is not below {}",
+                    self.columns
+                )
+            })
         };
         let mut problems = vec![bad("q", &self.q), bad("tau", &self.tau)];
         if let Some(qd) = &self.qd {
@@ -169,7 +172,11 @@ pub fn parse_csv(
     for record in reader.records() {
         let record = record.map_err(|e| {
             let line = e.position().map_or(0, |p| p.line());
-            err(line, None, format!("not readable as CSV: {}", e.kind_text()))
+            err(
+                line,
+                None,
+                format!("not readable as CSV: {}", e.kind_text()),
+            )
         })?;
         let line = record.position().map_or(0, |p| p.line());
         last_line = line;
@@ -228,7 +235,10 @@ pub fn parse_csv(
 /// The sample rate of uniformly increasing time stamps, or the line and problem.
 fn rate_from_times(times: &[(u64, f64)]) -> Result<f64, (u64, String)> {
     if times.len() < 2 {
-        return Err((times[0].0, "one time stamp gives no sample rate".to_string()));
+        return Err((
+            times[0].0,
+            "one time stamp gives no sample rate".to_string(),
+        ));
     }
     let span = times[times.len() - 1].1 - times[0].1;
     let step = span / (times.len() - 1) as f64;

@@ -106,7 +106,8 @@ pub fn least_squares(
     weights: &[f64],
 ) -> Result<LinearFit, IdentifyError> {
     let wb = base.base_regressor(&data.w);
-    let (x, condition) = solve_weighted(&wb, &data.tau, data.n, weights, &base.names, &data.source)?;
+    let (x, condition) =
+        solve_weighted(&wb, &data.tau, data.n, weights, &base.names, &data.source)?;
     Ok(LinearFit {
         params: x,
         condition,

@@ -101,7 +101,10 @@ impl Report {
             self.robot, self.train.samples, self.train.source, cut
         ));
         if let Some(v) = &self.validation {
-            s.push_str(&format!("validation: {} samples ({})\n", v.samples, v.source));
+            s.push_str(&format!(
+                "validation: {} samples ({})\n",
+                v.samples, v.source
+            ));
         }
         s.push_str("\nrelative RMS torque error per joint (||tau - tau_pred|| / ||tau||)\n");
         s.push_str(&format!("{:<22}", "method / data"));
@@ -147,7 +150,11 @@ impl Report {
                 s.push_str(&format!(
                     "verification (tolerance {:e}, recomputed from the parameters): {}\n",
                     v.tolerance,
-                    if v.feasible { "FEASIBLE" } else { "NOT FEASIBLE" }
+                    if v.feasible {
+                        "FEASIBLE"
+                    } else {
+                        "NOT FEASIBLE"
+                    }
                 ));
                 for b in &v.bodies {
                     s.push_str(&format!(

@@ -7,8 +7,8 @@ use plotters::prelude::*;
 use poekin::identify::Identification;
 
 use crate::cli::plot::{
-    Format, distinct_pixels, drawing, encode_png, font, joint_grid, register_font, segments,
-    ticks, title,
+    Format, distinct_pixels, drawing, encode_png, font, joint_grid, register_font, segments, ticks,
+    title,
 };
 
 const MEASURED: RGBColor = RGBColor(40, 40, 40);
@@ -25,7 +25,9 @@ pub(crate) fn write(id: &Identification, file: &str) -> Result<(), String> {
     } else if file.to_ascii_lowercase().ends_with(".svg") {
         Format::Svg
     } else {
-        return Err(format!("--plot {file}: the file name must end in .svg or .png"));
+        return Err(format!(
+            "--plot {file}: the file name must end in .svg or .png"
+        ));
     };
     let bytes = render(id, format)?;
     std::fs::write(file, bytes).map_err(|e| format!("cannot write {file}: {e}"))
@@ -59,7 +61,10 @@ pub(crate) fn render(id: &Identification, format: Format) -> Result<Vec<u8>, Str
     }
 }
 
-fn draw<DB: DrawingBackend>(id: &Identification, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(
+    id: &Identification,
+    root: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(drawing)?;
     let r = &id.report;
     let (data, which) = match &id.validation {
@@ -69,7 +74,13 @@ fn draw<DB: DrawingBackend>(id: &Identification, root: &DrawingArea<DB, Shift>) 
     let preds: Vec<_> = id
         .predictions
         .iter()
-        .map(|(t, v)| if id.validation.is_some() { v.as_ref() } else { Some(t) })
+        .map(|(t, v)| {
+            if id.validation.is_some() {
+                v.as_ref()
+            } else {
+                Some(t)
+            }
+        })
         .collect();
     let (top, body) = root.split_vertically(90);
     let legend: Vec<String> = r
@@ -103,11 +114,17 @@ fn draw<DB: DrawingBackend>(id: &Identification, root: &DrawingArea<DB, Shift>) 
         }
         let (mut y0, mut y1) = all
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
         let pad = ((y1 - y0) * 0.1).max(1e-6);
         y0 -= pad;
         y1 += pad;
-        let unit = if r.joints[j] == "insertion" { "N" } else { "N m" };
+        let unit = if r.joints[j] == "insertion" {
+            "N"
+        } else {
+            "N m"
+        };
         let errs: Vec<String> = r
             .methods
             .iter()
@@ -145,7 +162,10 @@ fn draw<DB: DrawingBackend>(id: &Identification, root: &DrawingArea<DB, Shift>) 
             .draw()
             .map_err(drawing)?;
         let line = |v: Vec<f64>| -> Vec<(f64, f64)> {
-            v.into_iter().enumerate().map(|(k, y)| (k as f64, y)).collect()
+            v.into_iter()
+                .enumerate()
+                .map(|(k, y)| (k as f64, y))
+                .collect()
         };
         let m = line(measured);
         chart
