@@ -25,7 +25,8 @@ pub fn tool_matrix() -> Matrix3<f64> {
 }
 
 pub fn psm() -> (Robot, DynamicModel) {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("psm-spec/psm-dynamics.toml");
+    let path =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("psm-spec/psm-dynamics.toml");
     let robot = Robot::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
     let d = DynamicModel::new(robot.model()).unwrap();
     (robot, d)
