@@ -84,7 +84,7 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
         MethodArg::Consistent => vec![Method::Consistent],
         MethodArg::All => vec![Method::Ols, Method::Wls, Method::Consistent],
     };
-    if !(args.cutoff >= 0.0) {
+    if args.cutoff.is_nan() || args.cutoff < 0.0 {
         return Err(format!("--cutoff {}: must be 0 or positive", args.cutoff));
     }
     if !(args.tolerance > 0.0 && args.tolerance < 1.0) {

@@ -278,7 +278,7 @@ pub fn consistent_fit(
         soc_rows.push((row, c[i]));
     }
     if let Some((prior, lambda)) = &options.prior {
-        if prior.len() != p || !(*lambda >= 0.0) {
+        if prior.len() != p || lambda.is_nan() || *lambda < 0.0 {
             return Err(IdentifyError::Options(format!(
                 "prior: {} entries (need {p}), weight {lambda} (need >= 0)",
                 prior.len()
@@ -392,7 +392,7 @@ fn clip(model: &DynamicModel, mut pi: DVector<f64>, largest: &mut f64) -> DVecto
         }
         *largest = f64::max(*largest, -min / j.trace().abs().max(f64::MIN_POSITIVE));
         let lam = eig.eigenvalues.map(|x| x.max(0.0));
-        let jc = &eig.eigenvectors * Matrix4::from_diagonal(&lam) * eig.eigenvectors.transpose();
+        let jc = eig.eigenvectors * Matrix4::from_diagonal(&lam) * eig.eigenvectors.transpose();
         let sm = jc.fixed_view::<3, 3>(0, 0).into_owned();
         let i = Matrix3::identity() * sm.trace() - sm;
         let p = &mut pi.as_mut_slice()[10 * b..10 * b + 10];

@@ -242,7 +242,7 @@ fn rate_from_times(times: &[(u64, f64)]) -> Result<f64, (u64, String)> {
     }
     let span = times[times.len() - 1].1 - times[0].1;
     let step = span / (times.len() - 1) as f64;
-    if !(step > 0.0) {
+    if step.is_nan() || step <= 0.0 {
         return Err((times[0].0, "time does not increase".to_string()));
     }
     for w in times.windows(2) {

@@ -155,7 +155,7 @@ pub(crate) fn solve_weighted(
     let s = &svd.singular_values;
     let (smax, smin) = (s.max(), s.min());
     let condition = smax / smin;
-    if !(condition <= MAX_CONDITION) {
+    if condition.is_nan() || condition > MAX_CONDITION {
         // The least determined direction: its largest component names a parameter.
         let k = s.imin();
         let v = svd.v_t.as_ref().expect("requested").row(k).transpose();
