@@ -15,6 +15,7 @@ pub mod error;
 pub mod excitation;
 pub mod export;
 pub mod generated;
+pub mod identify;
 pub mod ik;
 pub mod import;
 pub mod poe;

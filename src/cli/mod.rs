@@ -8,6 +8,7 @@ mod check;
 mod compare;
 mod excite;
 mod export;
+mod identify;
 mod ik;
 mod import;
 mod import_dvrk;
@@ -136,6 +137,8 @@ enum Command {
     Export(export::ExportFormat),
     /// Optimised Fourier excitation trajectory for dynamic identification (CSV, JSON, figure).
     Excite(excite::ExciteArgs),
+    /// Identify dynamic parameters (OLS, WLS, physically consistent) from measured data (CSV).
+    Identify(identify::IdentifyArgs),
 }
 
 /// `n` and the noun, singular for one: "1 frame", "14 frames".
@@ -236,6 +239,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Export(format) => export::run(format),
         Command::Compare(args) => compare::run(args),
         Command::Excite(args) => excite::run(args),
+        Command::Identify(args) => identify::run(args),
     }
 }
 

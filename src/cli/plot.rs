@@ -548,7 +548,7 @@ fn draw_legend<DB: DrawingBackend>(
 }
 
 /// Columns and rows for `n` panels.
-fn joint_grid(n: usize) -> (usize, usize) {
+pub(crate) fn joint_grid(n: usize) -> (usize, usize) {
     let cols = if n <= 4 { 2 } else { 3 };
     (cols, n.div_ceil(cols))
 }
