@@ -21,7 +21,7 @@ pub use consistent::{
 };
 pub use data::{ColumnMap, Recording, parse_csv, read_csv};
 pub use filter::{Butterworth, derivative};
-pub use fit::{LinearFit, Stacked, least_squares, wls_weights};
+pub use fit::{LinearFit, MAX_CONDITION, Stacked, least_squares, wls_weights};
 pub use pipeline::{Identification, Method, Options, identify};
 pub use report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary, relative_rms};
 
