@@ -26,7 +26,7 @@ pub(crate) fn principal_axes(axes: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     let mut e = [[0.0; 3]; 3];
     for (k, a) in axes.iter().enumerate() {
         let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        if n.is_nan() || n <= 0.0 || !n.is_finite() {
+        if !n.is_finite() || n <= 0.0 {
             return None;
         }
         e[k] = [a[0] / n, a[1] / n, a[2] / n];
