@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# One run, one table: poekin on the classic PSM (frame tool_tip) next to the libm floor and
+# Pinocchio C++, on the same core in the same minutes, so that the machine's load moves all
+# columns alike. Not part of CI (it needs the `pin` wheel; see benches/pinocchio/README.md).
+#
+#   bash benches/side_by_side.sh            # CORE=0 by default; PINOCCHIO_PREFIX to override
+#
+# Rows: scalar generated FK, fused FK + space Jacobian, the batch per configuration (default
+# build: the AVX2/FMA path is chosen at run time), closed-form IK (`poekin bench`, median of
+# 31 passes over 10 000 configurations), the five `f64::sin_cos` calls of one FK alone, and
+# generated inverse dynamics and regressor (`cargo bench --bench dynamics`, criterion median)
+# against Pinocchio's `rnea` and `computeJointTorqueRegressor` on the same arm and states.
+# Without Pinocchio the table has its poekin and libm columns only.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+CORE=${CORE:-0}
+P=${PINOCCHIO_PREFIX:-$(ls -d /tmp/pinvenv/lib/python3*/site-packages/cmeel.prefix 2>/dev/null | head -1)}
+OUT=target/side_by_side
+mkdir -p "$OUT"
+
+cargo build --release --quiet --bin poekin
+have_pin=0
+if [ -n "$P" ] && [ -d "$P/include/pinocchio" ]; then
+  have_pin=1
+  flags=(-std=c++17 -O3 -DNDEBUG -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+    -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30
+    -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -I"$P/include" -I"$P/include/eigen3")
+  libs=(-L"$P/lib" -lpinocchio_default -Wl,-rpath,"$P/lib")
+  for b in psm_classic psm_dynamics; do
+    if [ ! -x "$OUT/$b" ] || [ "benches/pinocchio/$b.cpp" -nt "$OUT/$b" ]; then
+      g++ "${flags[@]}" "benches/pinocchio/$b.cpp" -o "$OUT/$b" "${libs[@]}"
+    fi
+  done
+else
+  echo "Pinocchio not found (set PINOCCHIO_PREFIX to the wheel's cmeel.prefix); poekin and libm only" >&2
+fi
+
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$OUT/load.txt"
+taskset -c "$CORE" target/release/poekin bench psm-spec/psm-classic.toml --json >"$OUT/poekin.json"
+if [ $have_pin = 1 ]; then
+  taskset -c "$CORE" "$OUT/psm_classic" >"$OUT/pinocchio_kinematics.txt"
+  taskset -c "$CORE" "$OUT/psm_dynamics" >"$OUT/pinocchio_dynamics.txt"
+fi
+taskset -c "$CORE" cargo bench --quiet --bench dynamics -- psm_classic_dynamics/generated \
+  >"$OUT/criterion.txt" 2>&1
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" | tee -a "$OUT/load.txt"
+
+python3 - "$OUT" "$have_pin" <<'EOF'
+import json, re, sys, pathlib
+out, have_pin = pathlib.Path(sys.argv[1]), sys.argv[2] == "1"
+b = json.loads((out / "poekin.json").read_text())
+row = {(r["engine"], r["function"]): r["median_ns"] for r in b["rows"]}
+libm = row[("libm", "sin_cos x5")]
+pin = {}
+if have_pin:
+    for f in ("pinocchio_kinematics.txt", "pinocchio_dynamics.txt"):
+        for line in (out / f).read_text().splitlines():
+            m = re.match(r"pinocchio (.*?)(?: \(.*\))?: ([0-9.]+) ns", line)
+            if m:
+                pin[m.group(1)] = float(m.group(2))
+def crit(name):
+    p = pathlib.Path("target/criterion/psm_classic_dynamics") / name / "new/estimates.json"
+    return json.loads(p.read_text())["median"]["point_estimate"]
+rows = [
+    ("generated FK (scalar)", row[("generated", "fk")], pin.get("fk")),
+    ("generated FK + space Jacobian (fused)", row[("generated", "fk_jacobian")], pin.get("fk + frame Jacobian")),
+    ("batch FK, per configuration", row[("simd_x4", "fk")], None),
+    ("batch FK + Jacobian, per configuration", row[("simd_x4", "fk_jacobian")], None),
+    ("closed-form IK (generated)", row[("generated", "ik_closed_form")], None),
+    ("poekin_math sin_cos x5", row[("poekin_math", "sin_cos x5")], None),
+    ("libm f64::sin_cos x5", libm, None),
+    ("generated inverse dynamics", crit("generated_inverse_dynamics"), pin.get("rnea")),
+    ("generated regressor", crit("generated_regressor"), pin.get("computeJointTorqueRegressor")),
+]
+lines = ["| classic PSM | poekin ns | / libm sin_cos x5 | Pinocchio ns | Pinocchio / poekin |",
+         "|---|---|---|---|---|"]
+for name, ns, p in rows:
+    ps = f"{p:.1f}" if p else "-"
+    ratio = f"{p / ns:.2f}x" if p else "-"
+    lines.append(f"| {name} | {ns:.1f} | {ns / libm:.2f} | {ps} | {ratio} |")
+text = "\n".join(lines)
+print(text)
+(out / "table.md").write_text(text + "\n")
+EOF
