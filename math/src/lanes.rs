@@ -46,9 +46,10 @@ pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     (s, c)
 }
 
+/// Every lane through the scalar code (rare lanes of the vector kernels).
 #[cold]
 #[inline(never)]
-fn scalar<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+pub(crate) fn scalar<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let sc = x.map(|x| {
         if x.abs() < LIMIT {
             crate::sin_cos(x)

@@ -24,10 +24,14 @@
 
 #![warn(missing_docs)]
 
+#[cfg(target_arch = "x86_64")]
+mod avx2_fma;
+mod dispatch;
 mod lanes;
 mod reduce_large;
 mod sincos;
 
+pub use dispatch::Kernel;
 pub use lanes::sin_cos_lanes;
 pub use sincos::{sin_cos, sin_cos_f32};
 
@@ -37,10 +41,10 @@ pub trait SinCos: Sized {
     fn sin_cos_fast(self) -> (Self, Self);
 
     /// `(sin, cos)` of every angle of `x` (rad), with the accuracy of
-    /// [`sin_cos_fast`](SinCos::sin_cos_fast). For f64 this is one call of the branch-free
-    /// [`sin_cos_lanes`] kernel, which the compiler vectorises (two lanes per SSE2
-    /// instruction in a default build: generated code passes an even number of angles);
-    /// other types take the angles one by one.
+    /// [`sin_cos_fast`](SinCos::sin_cos_fast). For f64 this is one call of the fastest
+    /// [`Kernel`] the CPU has (AVX2 + FMA, four lanes per instruction, chosen at run time
+    /// even in a default build; else the branch-free [`sin_cos_lanes`], which the compiler
+    /// vectorises for the build's target); other types take the angles one by one.
     #[inline(always)]
     fn sin_cos_array<const L: usize>(x: [Self; L]) -> ([Self; L], [Self; L])
     where
@@ -59,7 +63,7 @@ impl SinCos for f64 {
 
     #[inline(always)]
     fn sin_cos_array<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
-        sin_cos_lanes(x)
+        dispatch::sin_cos_array(x)
     }
 }
 

@@ -7,9 +7,12 @@
 //!   random sweeps: `sweep_1e6` always, `sweep_1e8` on demand (`cargo test --release -p
 //!   poekin-math -- --ignored`).
 //!
-//! Errors are in ulps of the exact value; the bound under test is 1 ulp.
+//! Every f64 array kernel (`Kernel::ALL`: the portable lanes and, on a CPU that has AVX2 and
+//! FMA, the intrinsics kernel that `sin_cos_array` selects there) runs through the same table
+//! and sweeps as the scalar `sin_cos`. Errors are in ulps of the exact value; the bound under
+//! test is 1 ulp.
 
-use poekin_math::{sin_cos, sin_cos_f32, sin_cos_lanes};
+use poekin_math::{Kernel, SinCos, sin_cos, sin_cos_f32};
 
 /// The documented bound (ulp).
 const BOUND: f64 = 1.0;
@@ -183,17 +186,73 @@ fn mpmath_table_within_one_ulp() {
         let (fs, fc) = sin_cos(x);
         ws.see(ulps(fs, s), x);
         wc.see(ulps(fc, c), x);
-        let (ls, lc) = sin_cos_lanes([0.25, x]);
-        ws.see(ulps(ls[1], s), x);
-        wc.see(ulps(lc[1], c), x);
         huge += usize::from(x.abs() > 1e300);
     }
     assert!(huge >= 3, "the table reaches f64::MAX");
-    eprintln!("table: sin {ws:?}, cos {wc:?}");
+    eprintln!("table, scalar: sin {ws:?}, cos {wc:?}");
     assert!(
         ws.ulps <= BOUND && wc.ulps <= BOUND,
         "sin {ws:?} cos {wc:?}"
     );
+    for k in available_kernels() {
+        let (mut ws, mut wc) = (Worst::default(), Worst::default());
+        for &(x, s, c) in &t {
+            // x in lanes 1 and 5 (the second group of four), -x in lane 4.
+            let (ls, lc) = run(k, [0.25, x, 0.5, -1.0, -x, x]);
+            ws.see(ulps(ls[1], s).max(ulps(ls[5], s)).max(ulps(-ls[4], s)), x);
+            wc.see(ulps(lc[1], c).max(ulps(lc[5], c)).max(ulps(lc[4], c)), x);
+            let (ls, lc) = run(k, [x, 0.75]);
+            ws.see(ulps(ls[0], s), x);
+            wc.see(ulps(lc[0], c), x);
+        }
+        eprintln!("table, {k:?}: sin {ws:?}, cos {wc:?}");
+        assert!(
+            ws.ulps <= BOUND && wc.ulps <= BOUND,
+            "{k:?}: sin {ws:?} cos {wc:?}"
+        );
+    }
+}
+
+/// The kernels this CPU runs (always the portable one), each printed so that a log shows
+/// which were tested.
+fn available_kernels() -> Vec<Kernel> {
+    let ks: Vec<Kernel> = Kernel::ALL
+        .into_iter()
+        .filter(|k| k.is_available())
+        .collect();
+    eprintln!("kernels tested on this CPU: {ks:?}");
+    ks
+}
+
+fn run<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
+    k.sin_cos(x)
+        .unwrap_or_else(|| panic!("{k:?} is available but returned None"))
+}
+
+#[test]
+fn each_kernel_runs_where_the_cpu_has_it() {
+    // Independent of the crate's own detection: std's, asked here.
+    #[cfg(target_arch = "x86_64")]
+    let fma = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    let fma = false;
+    assert_eq!(Kernel::Avx2Fma.is_available(), fma);
+    assert_eq!(Kernel::Avx2Fma.sin_cos([1.0]).is_some(), fma);
+    let forced = std::env::var("POEKIN_MATH_KERNEL").is_ok_and(|v| v == "portable");
+    let want = if fma && !forced {
+        Kernel::Avx2Fma
+    } else {
+        Kernel::Portable
+    };
+    assert_eq!(Kernel::selected(), want);
+    // sin_cos_array is the selected kernel, bit for bit.
+    let x = [0.3, -2.0, 1e-9, 3.0, 1e7, f64::NAN, 0.0];
+    let (s, c) = <f64 as SinCos>::sin_cos_array(x);
+    let (ks, kc) = run(want, x);
+    for l in 0..x.len() {
+        assert_eq!(s[l].to_bits(), ks[l].to_bits(), "sin lane {l}");
+        assert_eq!(c[l].to_bits(), kc[l].to_bits(), "cos lane {l}");
+    }
 }
 
 #[test]
@@ -231,6 +290,31 @@ fn zeros_infinities_nan() {
     // The smallest subnormal: sin x = x, cos x = 1, exactly.
     let tiny = f64::from_bits(1);
     assert_eq!(sin_cos(-tiny), (-tiny, 1.0));
+    for k in available_kernels() {
+        let x = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -tiny,
+            tiny,
+            -f64::MIN_POSITIVE,
+        ];
+        let (s, c) = run(k, x);
+        assert!(s[0] == 0.0 && s[0].is_sign_positive() && c[0] == 1.0, "{k:?}");
+        assert!(s[1] == 0.0 && s[1].is_sign_negative() && c[1] == 1.0, "{k:?}");
+        for l in 2..5 {
+            assert!(s[l].is_nan() && c[l].is_nan(), "{k:?} lane {l}");
+        }
+        for l in 5..8 {
+            assert_eq!((s[l], c[l]), (x[l], 1.0), "{k:?} lane {l}");
+        }
+        // The same in a group of its own (no rare lane beside them).
+        let (s, c) = run(k, [0.0, -0.0, -tiny, f64::MIN_POSITIVE]);
+        assert_eq!(s.map(f64::to_bits), [0.0, -0.0, -tiny, f64::MIN_POSITIVE].map(f64::to_bits));
+        assert_eq!(c, [1.0; 4], "{k:?}");
+    }
 }
 
 /// SplitMix64, so the sweep is the same on every run.
@@ -252,9 +336,13 @@ impl Rng {
 
 /// `count` arguments in four families: uniform on [-pi, pi] (joint angles), uniform on
 /// [-2^21, 2^21], random magnitudes 2^-40 .. 2^21, and near multiples of pi/2 (up to 2^21).
-fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst) {
+fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst, Vec<(Kernel, Worst, Worst)>) {
     let mut rng = Rng(seed);
-    let (mut ws, mut wc, mut ws32, mut wc32) = Default::default();
+    let (mut ws, mut wc, mut ws32, mut wc32): (Worst, Worst, Worst, Worst) = Default::default();
+    let mut kernels: Vec<(Kernel, Worst, Worst)> = available_kernels()
+        .into_iter()
+        .map(|k| (k, Worst::default(), Worst::default()))
+        .collect();
     for i in 0..count {
         let x = match i % 4 {
             0 => (2.0 * rng.unit() - 1.0) * std::f64::consts::PI,
@@ -272,24 +360,30 @@ fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst) {
         let (fs, fc) = sin_cos(x);
         Worst::see(&mut ws, ulps(fs, s), x);
         Worst::see(&mut wc, ulps(fc, c), x);
-        // The lane version, with x in lane 0 and -x in lane 1 (sin odd, cos even).
-        let (ls, lc) = sin_cos_lanes([x, -x, 0.5, x]);
-        Worst::see(&mut ws, ulps(ls[0], s).max(ulps(-ls[1], s)), x);
-        Worst::see(&mut wc, ulps(lc[0], c).max(ulps(lc[1], c)), x);
+        // Each array kernel, with x in lanes 0 and 5 and -x in lane 1 (sin odd, cos even).
+        for (k, ks, kc) in &mut kernels {
+            let (ls, lc) = run(*k, [x, -x, 0.5, 1.0, -2.0, x]);
+            ks.see(ulps(ls[0], s).max(ulps(-ls[1], s)).max(ulps(ls[5], s)), x);
+            kc.see(ulps(lc[0], c).max(ulps(lc[1], c)).max(ulps(lc[5], c)), x);
+        }
         let x32 = x as f32;
         let (s, c) = reference(f64::from(x32));
         let (fs, fc) = sin_cos_f32(x32);
         Worst::see(&mut ws32, ulps_f32(fs, s), f64::from(x32));
         Worst::see(&mut wc32, ulps_f32(fc, c), f64::from(x32));
     }
-    (ws, wc, ws32, wc32)
+    (ws, wc, ws32, wc32, kernels)
 }
 
 fn check_sweep(count: usize, seed: u64) {
-    let (ws, wc, ws32, wc32) = sweep(count, seed);
+    let (ws, wc, ws32, wc32, kernels) = sweep(count, seed);
     eprintln!("{count} arguments: f64 sin {ws:?} cos {wc:?}; f32 sin {ws32:?} cos {wc32:?}");
     for w in [&ws, &wc, &ws32, &wc32] {
         assert!(w.ulps <= BOUND, "{w:?}");
+    }
+    for (k, ks, kc) in &kernels {
+        eprintln!("{count} arguments, {k:?}: sin {ks:?} cos {kc:?}");
+        assert!(ks.ulps <= BOUND && kc.ulps <= BOUND, "{k:?}: sin {ks:?} cos {kc:?}");
     }
 }
 

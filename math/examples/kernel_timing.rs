@@ -1,0 +1,97 @@
+//! Time per call of each f64 array kernel on the generated FK's call shape (six angles: the
+//! classic PSM's five and a zero pad), against five libm `f64::sin_cos` calls and five of the
+//! scalar `poekin_math::sin_cos`:
+//!
+//! ```sh
+//! cargo run --release -p poekin-math --example kernel_timing
+//! ```
+//!
+//! The angles are random within [-pi, pi]; each row is the median ns per call of 21 passes.
+//! A run under `valgrind --tool=callgrind --toggle-collect='*measured*'` with an argument
+//! (the row name) counts instructions of that row only.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use poekin_math::Kernel;
+
+const CALLS: usize = 4096;
+
+#[inline(never)]
+fn measured(row: &str, xs: &[[f64; 6]]) -> f64 {
+    let mut sum = 0.0;
+    match row {
+        "libm" => {
+            for a in xs {
+                for &x in &a[..5] {
+                    let (s, c) = black_box(x).sin_cos();
+                    sum += s + c;
+                }
+            }
+        }
+        "scalar" => {
+            for a in xs {
+                for &x in &a[..5] {
+                    let (s, c) = poekin_math::sin_cos(black_box(x));
+                    sum += s + c;
+                }
+            }
+        }
+        "array" => {
+            for a in xs {
+                let (s, c) = <f64 as poekin_math::SinCos>::sin_cos_array(black_box(*a));
+                sum += s[0] + c[4];
+            }
+        }
+        _ => {
+            let k = match row {
+                "portable" => Kernel::Portable,
+                "avx2_fma" => Kernel::Avx2Fma,
+                _ => panic!("unknown row {row:?}"),
+            };
+            for a in xs {
+                if let Some((s, c)) = k.sin_cos(black_box(*a)) {
+                    sum += s[0] + c[4];
+                }
+            }
+        }
+    }
+    sum
+}
+
+fn main() {
+    let mut state = 1u64;
+    let mut unit = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let xs: Vec<[f64; 6]> = (0..CALLS)
+        .map(|_| {
+            let mut a = [0.0; 6];
+            for x in &mut a[..5] {
+                *x = (2.0 * unit() - 1.0) * std::f64::consts::PI;
+            }
+            a
+        })
+        .collect();
+    if let Some(row) = std::env::args().nth(1) {
+        println!("{row}: checksum {}", measured(&row, &xs));
+        return;
+    }
+    println!("selected kernel: {:?}", Kernel::selected());
+    for row in ["libm", "scalar", "array", "portable", "avx2_fma"] {
+        if row == "avx2_fma" && !Kernel::Avx2Fma.is_available() {
+            println!("{row:>9}: not on this CPU");
+            continue;
+        }
+        let mut ns: Vec<f64> = (0..21)
+            .map(|_| {
+                let t = Instant::now();
+                black_box(measured(row, &xs));
+                t.elapsed().as_secs_f64() * 1e9 / CALLS as f64
+            })
+            .collect();
+        ns.sort_by(f64::total_cmp);
+        println!("{row:>9}: {:6.1} ns per 5 angles (min {:.1})", ns[10], ns[0]);
+    }
+}
