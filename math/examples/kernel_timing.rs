@@ -62,7 +62,9 @@ fn measured(row: &str, xs: &[[f64; 6]]) -> f64 {
 fn main() {
     let mut state = 1u64;
     let mut unit = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     let xs: Vec<[f64; 6]> = (0..CALLS)
@@ -92,6 +94,9 @@ fn main() {
             })
             .collect();
         ns.sort_by(f64::total_cmp);
-        println!("{row:>9}: {:6.1} ns per 5 angles (min {:.1})", ns[10], ns[0]);
+        println!(
+            "{row:>9}: {:6.1} ns per 5 angles (min {:.1})",
+            ns[10], ns[0]
+        );
     }
 }

@@ -302,8 +302,14 @@ fn zeros_infinities_nan() {
             -f64::MIN_POSITIVE,
         ];
         let (s, c) = run(k, x);
-        assert!(s[0] == 0.0 && s[0].is_sign_positive() && c[0] == 1.0, "{k:?}");
-        assert!(s[1] == 0.0 && s[1].is_sign_negative() && c[1] == 1.0, "{k:?}");
+        assert!(
+            s[0] == 0.0 && s[0].is_sign_positive() && c[0] == 1.0,
+            "{k:?}"
+        );
+        assert!(
+            s[1] == 0.0 && s[1].is_sign_negative() && c[1] == 1.0,
+            "{k:?}"
+        );
         for l in 2..5 {
             assert!(s[l].is_nan() && c[l].is_nan(), "{k:?} lane {l}");
         }
@@ -312,7 +318,10 @@ fn zeros_infinities_nan() {
         }
         // The same in a group of its own (no rare lane beside them).
         let (s, c) = run(k, [0.0, -0.0, -tiny, f64::MIN_POSITIVE]);
-        assert_eq!(s.map(f64::to_bits), [0.0, -0.0, -tiny, f64::MIN_POSITIVE].map(f64::to_bits));
+        assert_eq!(
+            s.map(f64::to_bits),
+            [0.0, -0.0, -tiny, f64::MIN_POSITIVE].map(f64::to_bits)
+        );
         assert_eq!(c, [1.0; 4], "{k:?}");
     }
 }
@@ -334,14 +343,45 @@ impl Rng {
     }
 }
 
+/// Worst sin and cos errors of one implementation over a sweep.
+#[derive(Debug)]
+struct Line {
+    name: String,
+    sin: Worst,
+    cos: Worst,
+}
+
+impl Line {
+    fn new(name: String) -> Line {
+        Line {
+            name,
+            sin: Worst::default(),
+            cos: Worst::default(),
+        }
+    }
+}
+
+/// Below this |x| the array kernels stay on their vector path (beyond it, and for NaN, they
+/// hand the array to the scalar code): 2^20 pi/2 rounded down.
+const VECTOR_RANGE: f64 = 1.647e6;
+
 /// `count` arguments in four families: uniform on [-pi, pi] (joint angles), uniform on
 /// [-2^21, 2^21], random magnitudes 2^-40 .. 2^21, and near multiples of pi/2 (up to 2^21).
-fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst, Vec<(Kernel, Worst, Worst)>) {
+/// Lines: scalar f64, f32 (in f32 ulps), then each array kernel over all arguments and over
+/// those of its vector path alone.
+fn sweep(count: usize, seed: u64) -> Vec<Line> {
     let mut rng = Rng(seed);
-    let (mut ws, mut wc, mut ws32, mut wc32): (Worst, Worst, Worst, Worst) = Default::default();
-    let mut kernels: Vec<(Kernel, Worst, Worst)> = available_kernels()
+    let mut scalar = Line::new("scalar sin_cos".into());
+    let mut single = Line::new("sin_cos_f32 (f32 ulps)".into());
+    let mut kernels: Vec<(Kernel, Line, Line)> = available_kernels()
         .into_iter()
-        .map(|k| (k, Worst::default(), Worst::default()))
+        .map(|k| {
+            (
+                k,
+                Line::new(format!("{k:?}")),
+                Line::new(format!("{k:?}, |x| < {VECTOR_RANGE:e}")),
+            )
+        })
         .collect();
     for i in 0..count {
         let x = match i % 4 {
@@ -358,32 +398,41 @@ fn sweep(count: usize, seed: u64) -> (Worst, Worst, Worst, Worst, Vec<(Kernel, W
         };
         let (s, c) = reference(x);
         let (fs, fc) = sin_cos(x);
-        Worst::see(&mut ws, ulps(fs, s), x);
-        Worst::see(&mut wc, ulps(fc, c), x);
+        scalar.sin.see(ulps(fs, s), x);
+        scalar.cos.see(ulps(fc, c), x);
         // Each array kernel, with x in lanes 0 and 5 and -x in lane 1 (sin odd, cos even).
-        for (k, ks, kc) in &mut kernels {
+        for (k, all, vector) in &mut kernels {
             let (ls, lc) = run(*k, [x, -x, 0.5, 1.0, -2.0, x]);
-            ks.see(ulps(ls[0], s).max(ulps(-ls[1], s)).max(ulps(ls[5], s)), x);
-            kc.see(ulps(lc[0], c).max(ulps(lc[1], c)).max(ulps(lc[5], c)), x);
+            let us = ulps(ls[0], s).max(ulps(-ls[1], s)).max(ulps(ls[5], s));
+            let uc = ulps(lc[0], c).max(ulps(lc[1], c)).max(ulps(lc[5], c));
+            all.sin.see(us, x);
+            all.cos.see(uc, x);
+            if x.abs() < VECTOR_RANGE {
+                vector.sin.see(us, x);
+                vector.cos.see(uc, x);
+            }
         }
         let x32 = x as f32;
         let (s, c) = reference(f64::from(x32));
         let (fs, fc) = sin_cos_f32(x32);
-        Worst::see(&mut ws32, ulps_f32(fs, s), f64::from(x32));
-        Worst::see(&mut wc32, ulps_f32(fc, c), f64::from(x32));
+        single.sin.see(ulps_f32(fs, s), f64::from(x32));
+        single.cos.see(ulps_f32(fc, c), f64::from(x32));
     }
-    (ws, wc, ws32, wc32, kernels)
+    let mut lines = vec![scalar, single];
+    for (_, all, vector) in kernels {
+        lines.push(all);
+        lines.push(vector);
+    }
+    lines
 }
 
 fn check_sweep(count: usize, seed: u64) {
-    let (ws, wc, ws32, wc32, kernels) = sweep(count, seed);
-    eprintln!("{count} arguments: f64 sin {ws:?} cos {wc:?}; f32 sin {ws32:?} cos {wc32:?}");
-    for w in [&ws, &wc, &ws32, &wc32] {
-        assert!(w.ulps <= BOUND, "{w:?}");
-    }
-    for (k, ks, kc) in &kernels {
-        eprintln!("{count} arguments, {k:?}: sin {ks:?} cos {kc:?}");
-        assert!(ks.ulps <= BOUND && kc.ulps <= BOUND, "{k:?}: sin {ks:?} cos {kc:?}");
+    for line in sweep(count, seed) {
+        eprintln!(
+            "{count} arguments, {}: sin {:?} cos {:?}",
+            line.name, line.sin, line.cos
+        );
+        assert!(line.sin.ulps <= BOUND && line.cos.ulps <= BOUND, "{line:?}");
     }
 }
 
