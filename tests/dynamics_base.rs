@@ -95,3 +95,73 @@ fn planar_arm_has_six_base_parameters() {
     }
     eprintln!("{:?}", base.names);
 }
+
+/// The shared selection on a synthetic regressor with structurally equal columns: `[a, b, a,
+/// 2b]` and `[2b, a, b, a]`. Every column scaled to unit norm ties with its twin, and the tie
+/// goes to the lower index whatever the rounding, so the kept columns are `[0, 1]` both times,
+/// named by their exact combinations.
+#[test]
+fn ties_go_to_the_lowest_parameter_index() {
+    use nalgebra::DMatrix;
+    use poekin_codegen::emit::dynamics_base::select_base;
+    let names: Vec<String> = (0..4).map(|k| format!("c{k}")).collect();
+    // Two independent functions of the state (2 joints): a = (q0 qdd0, sin q1), b = (qd0, qd1^2).
+    let ab = |q: &[f64], qd: &[f64], qdd: &[f64]| {
+        (
+            [q[0] * qdd[0], q[1].sin()],
+            [qd[0], qd[1] * qd[1] + 0.1 * q[0]],
+        )
+    };
+    let first = select_base(2, &[-1.0; 2], &[1.0; 2], &names, 50, 3, |q, qd, qdd| {
+        let (a, b) = ab(q, qd, qdd);
+        DMatrix::from_fn(2, 4, |i, k| [a[i], b[i], a[i], 2.0 * b[i]][k])
+    });
+    assert_eq!(first.independent, [0, 1]);
+    assert_eq!(first.names, ["c0 + c2", "c1 + 2 c3"]);
+    let second = select_base(2, &[-1.0; 2], &[1.0; 2], &names, 50, 3, |q, qd, qdd| {
+        let (a, b) = ab(q, qd, qdd);
+        DMatrix::from_fn(2, 4, |i, k| [2.0 * b[i], a[i], b[i], a[i]][k])
+    });
+    assert_eq!(second.independent, [0, 1]);
+    assert_eq!(second.names, ["c0 + 0.5 c2", "c1 + c3"]);
+    assert!(second.pivots[1] > 1e-3 && second.pivots[2] < 1e-12, "{:?}", second.pivots);
+}
+
+/// On the PSM, whenever a dependent column equals an independent one up to sign (structurally
+/// equal columns, equal to rounding over the samples), the independent one has the lower index: the
+/// tie rule of the shared selection, seen from outside it.
+#[test]
+fn psm_keeps_the_lower_index_of_equal_columns() {
+    let d = model("psm-spec/psm-dynamics.toml");
+    let base = d.base_parameters(300, 1);
+    let n = d.dof();
+    let mut rng = SplitMix64(5);
+    let (lo, hi) = d.limits();
+    let mut w = nalgebra::DMatrix::zeros(40 * n, d.parameters().len());
+    for s in 0..40 {
+        let mut q = vec![0.0; n];
+        rng.fill_within(lo, hi, &mut q);
+        let qd: Vec<f64> = (0..n).map(|_| 2.0 * rng.next_f64() - 1.0).collect();
+        let qdd: Vec<f64> = (0..n).map(|_| 2.0 * rng.next_f64() - 1.0).collect();
+        let y = d.joint_torque_regressor(&q, &qd, &qdd).unwrap();
+        w.rows_mut(s * n, n).copy_from(&y);
+    }
+    let mut equal_pairs = 0;
+    for &i in &base.independent {
+        for &k in &base.dependent {
+            let (ci, ck) = (w.column(i), w.column(k));
+            let apart = (ci - ck).norm().min((ci + ck).norm());
+            if ci.norm() > 1e-9 && apart <= 1e-12 * ci.norm() {
+                equal_pairs += 1;
+                assert!(
+                    i < k,
+                    "kept {} over the equal, lower {}",
+                    d.parameter_names()[i],
+                    d.parameter_names()[k]
+                );
+            }
+        }
+    }
+    eprintln!("{equal_pairs} independent/dependent pairs of equal columns");
+    assert!(equal_pairs > 0, "the PSM has structurally equal columns");
+}

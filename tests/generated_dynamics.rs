@@ -28,6 +28,9 @@ mod arm_dynamics {
 
 /// Agreement required: `1e-10` relative to the larger of 1 and the largest reference entry.
 const TOL: f64 = 1e-10;
+/// Agreement of the generated base regressor with the runtime regressor at the runtime's base
+/// columns, relative like [`TOL`].
+const BASE_REGRESSOR_TOL: f64 = 1e-12;
 
 fn close(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
@@ -90,21 +93,19 @@ macro_rules! agree {
         assert_eq!(g::PARAMETER_NAMES.to_vec(), d.parameter_names().to_vec());
         assert_eq!(g::PARAMETERS.to_vec(), d.parameters().as_slice().to_vec());
         assert_eq!(g::GRAVITY.to_vec(), d.gravity_acceleration().as_slice().to_vec());
-        // The build-time base parameters: as many as the runtime finds, the same columns and
-        // names where no rounding tie decides (see codegen's dynamics_base), and in every case
-        // columns that span the runtime's regressor.
+        // The build-time base parameters: one selection (codegen's dynamics_base::select_base)
+        // run on the generated regressor graph at build time and on the runtime's regressor
+        // here, so the same columns under the same names; and, checked independently by least
+        // squares, columns that span the runtime's regressor.
         let base = d.base_parameters(g::BASE_SAMPLES, g::BASE_SEED);
         assert_eq!(g::NUM_BASE_PARAMETERS, base.len());
-        if g::BASE_PARAMETERS.to_vec() == base.independent {
-            assert_eq!(g::BASE_PARAMETER_NAMES.to_vec(), base.names);
-        } else {
-            eprintln!(
-                "{}: base columns differ from the runtime's at rounding ties: {:?} vs {:?}",
-                g::ROBOT,
-                g::BASE_PARAMETERS,
-                base.independent
-            );
-        }
+        assert_eq!(
+            g::BASE_PARAMETERS.to_vec(),
+            base.independent,
+            "{}: generated and runtime base columns",
+            g::ROBOT
+        );
+        assert_eq!(g::BASE_PARAMETER_NAMES.to_vec(), base.names);
         let pi = d.parameters().as_slice().to_vec();
         let pi_b = span_projection(&d, &g::BASE_PARAMETERS);
         let mut rng = SplitMix64(0xd1a);
@@ -136,7 +137,7 @@ macro_rules! agree {
                 let ypi: f64 = y[i].iter().zip(&pi).map(|(a, b)| a * b).sum();
                 worst[2] = worst[2].max(close(&[ypi], &[tau[i]]));
             }
-            let yb_rt = y_rt.select_columns(&g::BASE_PARAMETERS);
+            let yb_rt = base.base_regressor(&y_rt);
             let yb = g::base_regressor(&qa, &qda, &qdda);
             for i in 0..n {
                 let row: Vec<f64> = yb_rt.row(i).iter().cloned().collect();
@@ -156,7 +157,9 @@ macro_rules! agree {
             .iter()
             .zip(worst)
         {
-            assert!(w <= TOL, "{}: {what} differs by {w:e}", g::ROBOT);
+            // The generated and runtime base regressors (the same columns) agree to 1e-12.
+            let tol = if *what == "Y_b" { BASE_REGRESSOR_TOL } else { TOL };
+            assert!(w <= tol, "{}: {what} differs by {w:e}", g::ROBOT);
         }
         (d, base)
     }};

@@ -2,9 +2,11 @@
 // PSM (the modified-DH rows of psm-spec/psm-classic.toml) with the inertias of
 // tests/fixtures/psm_classic_dynamics.toml, over 10 000 SplitMix64 states (seed 1: q within
 // the joint limits, then qd and qdd in [-1, 1], per state), the states benches/dynamics.rs
-// times poekin on. Prints the torque and the regressor at a few fixed states as JSON
-// (`--json`), the source of tests/reference/dynamics/pinocchio_psm_classic.json. Not part of
-// the build or CI; see benches/pinocchio/README.md.
+// times poekin on. Prints the torque and the regressor at a few seeded states as JSON
+// (`--json`) for a look by hand; the test reference of the same arm,
+// tests/reference/dynamics/pinocchio_psm_classic.json, is written by Pinocchio's Python API
+// (pinocchio_psm_classic_gen.py next to it), whose first state is the fixed state below. Not
+// part of the build or CI; see benches/pinocchio/README.md.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
