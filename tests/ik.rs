@@ -615,3 +615,36 @@ fn generated_kinematics_is_the_fast_path() {
         }
     }
 }
+
+#[test]
+fn closed_form_names_the_joint_limit_in_the_way() {
+    // Wrist pitch beyond its limit (1.39626): every branch of this pose has |wrist pitch|
+    // 1.6 or yaw beyond its range, while the insertion (0.12) is in range.
+    for (spec, frame) in SPECS {
+        let (robot, f, mut ik) = solver(spec, frame);
+        let t = robot
+            .fk(f, &pad(&robot, &[0.3, -0.2, 0.12, 0.7, 1.6, 0.5]))
+            .unwrap();
+        let r = ik.solve(&Method::ClosedForm, &t, None).unwrap();
+        assert!(!r.converged, "{spec}: {r:?}");
+        assert_eq!(r.reason, Some(Failure::JointLimits), "{spec}: {r:?}");
+        assert_within(&ik, &r, spec);
+        // The reported errors are those of the returned q, measured by FK.
+        let (pe, _) = pose_errors(&robot.fk(f, &r.q).unwrap(), &t);
+        assert!((pe - r.position_error).abs() < 1e-12, "{spec}: {r:?}");
+        assert!(ik.solve_all(&t, None).unwrap().is_empty());
+    }
+}
+
+/// Position error (m) and the trace-based rotation angle (rad) between two poses, written
+/// independently of the library's.
+fn pose_errors(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
+    let dp = (0..3)
+        .map(|i| (a[(i, 3)] - b[(i, 3)]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let tr: f64 = (0..3)
+        .map(|i| (0..3).map(|k| a[(k, i)] * b[(k, i)]).sum::<f64>())
+        .sum();
+    (dp, (0.5 * (tr - 1.0)).clamp(-1.0, 1.0).acos())
+}

@@ -4,17 +4,24 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use poekin::ik::{DlsOptions, GdOptions, Ik, Method};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (the tests run in parallel threads).
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        ALLOCS.with(|n| n.set(n.get() + 1));
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -36,9 +43,9 @@ fn iterations_do_not_allocate() {
     let mut t = robot.fk(f, &[0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.0]).unwrap();
     t[(2, 3)] -= 0.15;
     let count = |m: &Method, ik: &mut Ik<_>| {
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocs();
         let r = ik.solve(m, &t, None).unwrap();
-        (ALLOCS.load(Ordering::Relaxed) - before, r.iterations)
+        (allocs() - before, r.iterations)
     };
     let dls = |n| {
         Method::Dls(DlsOptions {
@@ -69,4 +76,28 @@ fn iterations_do_not_allocate() {
         a1, a2,
         "GD: {a1} allocations for {i1} iterations, {a2} for {i2}"
     );
+}
+
+#[test]
+fn closed_form_allocates_only_its_result() {
+    for spec in ["psm-spec/psm-classic.toml", "psm-spec/psm.toml"] {
+        let robot = common::robot(spec);
+        let f = robot.frame(None).unwrap();
+        let mut ik = Ik::for_robot(&robot, f).unwrap();
+        let mut rng = common::Rng(77);
+        let targets: Vec<_> = (0..50)
+            .map(|_| robot.fk(f, &rng.q_within_limits(&robot)).unwrap())
+            .collect();
+        // The first solves size the reused buffers.
+        for t in &targets {
+            ik.solve(&Method::ClosedForm, t, None).unwrap();
+        }
+        for (n, t) in targets.iter().enumerate() {
+            let before = allocs();
+            let r = ik.solve(&Method::ClosedForm, t, None).unwrap();
+            let made = allocs() - before;
+            assert!(r.converged, "{spec} #{n}: {r:?}");
+            assert_eq!(made, 1, "{spec} #{n}: {made} allocations (1 is the result's q)");
+        }
+    }
 }

@@ -17,6 +17,12 @@ fn skew_part(r: &Matrix3<f64>) -> Vector3<f64> {
 pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
     let s = skew_part(r).norm();
     let c = 0.5 * (r.trace() - 1.0);
+    // The angles of verified solutions are ~1e-15: atan(t) = t - t^3/3 + t^5/5 - ..., whose
+    // t^5 term is below 2^-53 relative for t < 1e-5 (no libm call on that hot path).
+    if c > 0.0 && s < 1e-5 * c {
+        let t = s / c;
+        return t - t * t * t * (1.0 / 3.0);
+    }
     s.atan2(c)
 }
 
@@ -126,7 +132,7 @@ pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
 /// Rotation about the unit axis `w` by `theta` (Rodrigues).
 #[inline]
 pub fn rot(w: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = poekin_math::sin_cos(theta);
     rot_sc(w, s, c)
 }
 
@@ -177,6 +183,51 @@ pub fn subproblem1(w: &Vector3<f64>, u: &Vector3<f64>, v: &Vector3<f64>) -> Opti
 /// [`subproblem1`] with the sine and cosine of the angle (no trigonometric call for them).
 #[inline]
 pub fn subproblem1_sc(w: &Vector3<f64>, u: &Vector3<f64>, v: &Vector3<f64>) -> Option<Angle> {
+    subproblem1_xy(w, u, v).map(|a| a.angle())
+}
+
+/// An angle solved as its sine and cosine; the angle itself (one `atan2`) only on demand,
+/// so that a branch pruned by its sine and cosine costs no inverse-trigonometric call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SinCos {
+    /// `h sin(theta)`, `h cos(theta)` for some `h > 0` (the angle is `atan2(y, x)`).
+    y: f64,
+    x: f64,
+    pub sin: f64,
+    pub cos: f64,
+}
+
+impl SinCos {
+    /// The angle (rad, in `[-pi, pi]`): one `atan2` (poekin's, see `ik::atan`).
+    #[inline]
+    pub fn theta(&self) -> f64 {
+        super::atan::atan2(self.y, self.x)
+    }
+
+    /// As an [`Angle`] (the angle by libm's `atan2`, as the public subproblems have it).
+    #[inline]
+    pub fn angle(&self) -> Angle {
+        Angle {
+            theta: self.y.atan2(self.x),
+            sin: self.sin,
+            cos: self.cos,
+        }
+    }
+
+    /// `rot(w, theta)^T v` (`w` unit; Rodrigues on the vector, no matrix).
+    #[inline]
+    pub fn rot_t(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+        v * self.cos - w.cross(v) * self.sin + w * (w.dot(v) * (1.0 - self.cos))
+    }
+}
+
+/// [`subproblem1_sc`] without the angle: its sine and cosine (one square root).
+#[inline]
+pub(crate) fn subproblem1_xy(
+    w: &Vector3<f64>,
+    u: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Option<SinCos> {
     let up = u - w * w.dot(u);
     let vp = v - w * w.dot(v);
     let (nu, nv) = (up.norm_squared(), vp.norm_squared());
@@ -189,8 +240,9 @@ pub fn subproblem1_sc(w: &Vector3<f64>, u: &Vector3<f64>, v: &Vector3<f64>) -> O
     if h == 0.0 {
         return None;
     }
-    Some(Angle {
-        theta: y.atan2(x),
+    Some(SinCos {
+        y,
+        x,
         sin: y / h,
         cos: x / h,
     })
@@ -230,14 +282,33 @@ pub fn subproblem2_sc(
     q: &Vector3<f64>,
     out: &mut [(Angle, Angle); 2],
 ) -> usize {
+    let mut xy = [None; 2];
+    let n = subproblem2_xy(w1, w2, p, q, &mut xy);
+    for (o, t) in out.iter_mut().zip(&xy[..n]) {
+        if let Some((t1, t2)) = t {
+            *o = (t1.angle(), t2.angle());
+        }
+    }
+    n
+}
+
+/// [`subproblem2_sc`] without the angles (written as `Some`, up to two).
+#[inline]
+pub(crate) fn subproblem2_xy(
+    w1: &Vector3<f64>,
+    w2: &Vector3<f64>,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    out: &mut [Option<(SinCos, SinCos)>; 2],
+) -> usize {
     let mut zs = [Vector3::zeros(); 2];
     let nz = subproblem2_z(w1, w2, p, q, &mut zs);
     let mut n = 0;
     for z in &zs[..nz] {
-        let (Some(t2), Some(t1)) = (subproblem1_sc(w2, p, z), subproblem1_sc(w1, z, q)) else {
+        let (Some(t2), Some(t1)) = (subproblem1_xy(w2, p, z), subproblem1_xy(w1, z, q)) else {
             continue;
         };
-        out[n] = (t1, t2);
+        out[n] = Some((t1, t2));
         n += 1;
     }
     n
@@ -308,6 +379,23 @@ mod tests {
             assert!((rotation_angle(&rot(&w, theta)) - theta).abs() < 1e-12);
         }
         assert_eq!(se3_log(&Matrix4::identity()), Vector6::zeros());
+    }
+
+    #[test]
+    fn small_rotation_angles_match_atan2() {
+        let w = Vector3::new(0.3, -0.5, 0.81).normalize();
+        for theta in [0.0, 1e-300, 1e-15, 3e-12, 1e-9, 2e-7, 1e-6, 9e-6, 1.1e-5, 1e-3] {
+            let r = rot(&w, theta);
+            let s = skew_part(&r).norm();
+            let c = 0.5 * (r.trace() - 1.0);
+            let got = rotation_angle(&r);
+            assert!(
+                (got - s.atan2(c)).abs() <= 2.0 * f64::EPSILON * got,
+                "{theta}: {got:e} vs {:e}",
+                s.atan2(c)
+            );
+            assert!((got - theta).abs() <= 4e-15 * theta, "{theta}: {got:e}");
+        }
     }
 
     #[test]

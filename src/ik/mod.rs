@@ -27,6 +27,7 @@
 //! `converged = false` and a [`Failure`] reason, never a hang or a panic. Bad targets (NaN,
 //! infinity, a rotation block that is not orthonormal) are [`IkError`]s.
 
+mod atan;
 pub mod closed_form;
 pub mod dls;
 pub mod gd;
@@ -306,6 +307,8 @@ pub(crate) struct Workspace {
     pub jb: Vec<[f64; 6]>,
     pub g: Vec<f64>,
     pub free: Vec<usize>,
+    /// The closed form's buffers.
+    pub cf: closed_form::Scratch,
 }
 
 impl Workspace {
@@ -319,6 +322,7 @@ impl Workspace {
             jb: vec![[0.0; 6]; n],
             g: vec![0.0; n],
             free: Vec::with_capacity(n),
+            cf: closed_form::Scratch::default(),
         }
     }
 }
@@ -509,7 +513,7 @@ impl<K: Kinematics> Ik<K> {
                     .closed
                     .as_ref()
                     .map_err(|m| IkError::Unsupported(m.clone()))?;
-                let (mut r, seed) = cf.solve_or_handover(&self.kin, &target, q0);
+                let (mut r, seed) = cf.solve_or_handover(&self.kin, &target, q0, &mut self.ws.cf);
                 if !r.converged && self.reach.excludes(&translation(&target)) {
                     // Far outside the workspace, whatever the geometry says of the branch.
                     r.reason = Some(Failure::Unreachable);
@@ -529,7 +533,7 @@ impl<K: Kinematics> Ik<K> {
             Method::Dls(opts) => {
                 let seed = match &self.closed {
                     Ok(cf) if opts.closed_form_seed => {
-                        let r = cf.solve(&self.kin, &target, q0);
+                        let (r, _) = cf.solve_or_handover(&self.kin, &target, q0, &mut self.ws.cf);
                         r.converged.then_some(r.q)
                     }
                     _ => None,

@@ -25,7 +25,9 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{Copies, Kinematics, Search, rot, subproblem1_sc, subproblem2_z};
+use super::{Copies, NO_COPIES, Search};
+use crate::ik::Kinematics;
+use crate::ik::log::{rot, subproblem1_xy, subproblem2_z};
 
 /// Grid points over the circle of directions.
 const GRID: usize = 64;
@@ -37,17 +39,18 @@ const REFINE: usize = 24;
 /// Which family, with what the target fixes.
 #[derive(Clone, Copy)]
 enum Family {
-    /// W = C: `x = R1 R2 R4 R5`, `u5t = x u5`; parameter: the shaft direction.
+    /// W = C: `x = R1 R2 R4 R5`, `u5t = x u5`, `u5r = R_T R_M^T u5`; parameter: the shaft
+    /// direction.
     Shaft {
         x: Matrix3<f64>,
         u5t: Vector3<f64>,
-        rtm: Matrix3<f64>,
+        u5r: Vector3<f64>,
     },
     /// Wrist-yaw axis through C: parameter: the common normal's direction.
     Normal {
         y: Vector3<f64>,
         u6c: Vector3<f64>,
-        rtm: Matrix3<f64>,
+        u5r: Vector3<f64>,
     },
 }
 
@@ -86,7 +89,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         &mut self,
         y: &Vector3<f64>,
         u6c: &Vector3<f64>,
-        rtm: &Matrix3<f64>,
+        u5r: &Vector3<f64>,
         continuum: bool,
     ) {
         if self.defer {
@@ -112,7 +115,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let s0 = self.q0_rotation(2) * cf.axes[2].u;
         let e1 = perpendicular(&u5t, &s0);
         let e2 = u5t.cross(&e1);
-        self.family(&Family::Shaft { x, u5t, rtm: *rtm }, &e1, &e2, continuum);
+        self.family(&Family::Shaft { x, u5t, u5r: *u5r }, &e1, &e2, continuum);
     }
 
     /// Wrist-yaw axis through C (see the module documentation).
@@ -120,7 +123,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         &mut self,
         y: &Vector3<f64>,
         u6c: &Vector3<f64>,
-        rtm: &Matrix3<f64>,
+        u5r: &Vector3<f64>,
         continuum: bool,
     ) {
         if self.defer {
@@ -133,7 +136,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let fam = Family::Normal {
             y: *y,
             u6c: *u6c,
-            rtm: *rtm,
+            u5r: *u5r,
         };
         self.family(&fam, &e1, &e2, continuum);
     }
@@ -141,13 +144,16 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// Emits the member of `fam` nearest q0 (or, when not `continuum` or not enforcing the
     /// limits, the first member found, q0's direction first).
     fn family(&mut self, fam: &Family, e1: &Vector3<f64>, e2: &Vector3<f64>, continuum: bool) {
-        let dir = |psi: f64| e1 * psi.cos() + e2 * psi.sin();
-        let before = self.found.len();
+        let dir = |psi: f64| {
+            let (s, c) = poekin_math::sin_cos(psi);
+            e1 * c + e2 * s
+        };
+        let before = self.n_found();
         if !continuum || !self.limits {
             // The first member that passes (polished, when near the family), q0's first.
             for k in 0..GRID {
                 self.member(fam, &dir(TAU * k as f64 / GRID as f64));
-                if self.found.len() > before {
+                if self.n_found() > before {
                     return;
                 }
             }
@@ -158,17 +164,16 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             st.probing = true;
             st.member(fam, &dir(psi));
             st.probing = false;
-            let d = st.found[before..]
-                .iter()
-                .map(|q| {
-                    q.iter()
+            let d = (before..st.n_found())
+                .map(|k| {
+                    st.found(k)
+                        .iter()
                         .zip(st.q0)
                         .map(|(a, b)| (a - b) * (a - b))
                         .sum::<f64>()
                 })
                 .fold(f64::INFINITY, f64::min);
-            st.found.truncate(before);
-            st.errors.truncate(before);
+            st.truncate_found(before);
             d
         };
         let mut best = (probe(self, 0.0), 0.0);
@@ -225,16 +230,12 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let cf = self.cf;
         let [a1, a2, a3, a4, a5, _] = cf.axes;
         match *fam {
-            Family::Normal { y, u6c, rtm } => {
-                self.wrist_point(&(y - v * cf.a), &y, &u6c, &rtm);
+            Family::Normal { y, u6c, u5r } => {
+                self.wrist_point(&(y - v * cf.a), &y, &u6c, &u5r);
             }
-            Family::Shaft { x, u5t, rtm } => {
+            Family::Shaft { x, u5t, u5r } => {
                 let d = a3.u;
-                let mut c = [Copies {
-                    v: [0.0; 4],
-                    n: 0,
-                    clamped: 0,
-                }; 6];
+                let mut c: [Copies; 6] = [NO_COPIES; 6];
                 c[2] = self.copies(2, -cf.lambda0);
                 if c[2].n == 0 {
                     return;
@@ -243,26 +244,29 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 let nz = subproblem2_z(&a1.u, &a2.u, &d, v, &mut zs);
                 for z in &zs[..nz] {
                     let (Some(t2), Some(t1)) =
-                        (subproblem1_sc(&a2.u, &d, z), subproblem1_sc(&a1.u, z, v))
+                        (subproblem1_xy(&a2.u, &d, z), subproblem1_xy(&a1.u, z, v))
                     else {
                         continue;
                     };
-                    c[1] = self.copies(1, t2.theta);
-                    c[0] = self.copies(0, t1.theta);
+                    c[1] = self.copies_sc(1, &t2);
+                    c[0] = self.copies_sc(0, &t1);
                     if c[0].n == 0 || c[1].n == 0 {
                         continue;
                     }
-                    let r12 = t1.rot(&a1.u) * t2.rot(&a2.u);
-                    let Some(t4) = subproblem1_sc(&a4.u, &a5.u, &r12.tr_mul(&u5t)) else {
+                    let r12t = |v: &Vector3<f64>| t2.rot_t(&a2.u, &t1.rot_t(&a1.u, v));
+                    let Some(t4) = subproblem1_xy(&a4.u, &a5.u, &r12t(&u5t)) else {
                         continue;
                     };
-                    let r4 = t4.rot(&a4.u);
-                    let r5 = r4.tr_mul(&r12.tr_mul(&x));
-                    let Some(t5) = subproblem1_sc(&a5.u, &d, &(r5 * d)) else {
+                    // R5 d = (R1 R2 R4)^T x d.
+                    let r5d = t4.rot_t(&a4.u, &r12t(&(x * d)));
+                    let Some(t5) = subproblem1_xy(&a5.u, &d, &r5d) else {
                         continue;
                     };
-                    let x6 = r12.tr_mul(&rtm);
-                    self.finish(&mut c, &x6, &(r4 * t5.rot(&a5.u)), t4.theta, t5.theta);
+                    c[3] = self.copies_sc(3, &t4);
+                    if c[3].n == 0 {
+                        continue;
+                    }
+                    self.finish(&mut c, &t4, &t5, &r12t(&u5r));
                 }
             }
         }
