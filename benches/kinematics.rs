@@ -84,8 +84,15 @@ macro_rules! engines {
         let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); arrays.len()];
         g.bench_function("simd_x4/fk", |b| {
             b.iter(|| {
-                // The frame's own function: the AVX2 build of the loop inlines it.
-                fk_batch($m::$fk::<F64x4>, black_box(&arrays), &mut poses).unwrap();
+                // The frame's own function in an `#[inline(always)]` closure: the AVX2
+                // build of the loop inlines it (see `poekin::batch`).
+                fk_batch(
+                    #[inline(always)]
+                    |q: &[F64x4; $m::N]| $m::$fk(q),
+                    black_box(&arrays),
+                    &mut poses,
+                )
+                .unwrap();
                 black_box(&poses);
             })
         });

@@ -10,7 +10,9 @@
 //!
 //! Kernels: `libm_sin_cos` (the five `f64::sin_cos` calls of one FK), `fused_sin_cos` (the
 //! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar), `batch_fk`,
-//! `batch_fk_jacobian` (four lanes, runtime CPU dispatch), `ik_generated`, `ik_runtime`
+//! `batch_fk_jacobian` (four lanes, runtime CPU dispatch, the frame's functions in
+//! `#[inline(always)]` closures), `batch_fk_jacobian_by_index` (the same through the by-index
+//! dispatcher, as `poekin bench`'s `simd_x4` row), `ik_generated`, `ik_runtime`
 //! (closed-form IK over the generated or the runtime kinematics). Only `measured` is counted
 //! (setup is not); it prints a checksum so that nothing is optimised away.
 
@@ -82,6 +84,18 @@ fn measured(
             fk_jacobian_batch(
                 #[inline(always)]
                 |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
+                black_box(&d.qs),
+                &mut poses,
+                &mut jacobians,
+            )
+            .expect("valid batch");
+            sum += jacobians.iter().map(|j| j[(0, 0)]).sum::<f64>();
+        }
+        "batch_fk_jacobian_by_index" => {
+            let mut poses = vec![Matrix4::zeros(); n];
+            let mut jacobians = vec![g::Jacobian::<f64>::zeros(); n];
+            fk_jacobian_batch(
+                |q: &[F64x4; g::N]| g::fk_jacobian(g::DEFAULT_FRAME, q).expect("frame"),
                 black_box(&d.qs),
                 &mut poses,
                 &mut jacobians,

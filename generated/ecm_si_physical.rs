@@ -33,7 +33,7 @@ pub const DEFAULT_FRAME: usize = 0;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -186,7 +186,7 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     )
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -287,7 +287,7 @@ pub fn jacobian_space_insertion<
     )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -452,7 +452,7 @@ pub fn jacobian_body_insertion<
     )
 }
 /// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -59,7 +59,7 @@ pub const DEFAULT_FRAME: usize = 0;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `wrist_roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -420,7 +420,7 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -776,7 +776,7 @@ pub fn jacobian_space_wrist_roll<
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_roll`: maps qdot to the twist `[omega; v]` in frame `wrist_roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1221,7 +1221,7 @@ pub fn jacobian_body_wrist_roll<
     )
 }
 /// Pose of frame `wrist_roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -114,7 +114,7 @@ pub const DEFAULT_FRAME: usize = 1;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -161,7 +161,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -212,7 +212,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -255,7 +255,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -337,7 +337,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -397,7 +397,7 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -468,7 +468,7 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in frame `tool` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -532,7 +532,7 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -637,7 +637,7 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -700,7 +700,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -775,7 +775,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -842,7 +842,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -952,7 +952,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1015,7 +1015,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1090,7 +1090,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1156,7 +1156,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1266,7 +1266,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1295,7 +1295,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1315,7 +1315,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1335,7 +1335,7 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1377,7 +1377,7 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1406,7 +1406,7 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1427,7 +1427,7 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1448,7 +1448,7 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1493,7 +1493,7 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1525,7 +1525,7 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1546,7 +1546,7 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1568,7 +1568,7 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1616,7 +1616,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1651,7 +1651,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1683,7 +1683,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1707,7 +1707,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1769,7 +1769,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1804,7 +1804,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1836,7 +1836,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1860,7 +1860,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1922,7 +1922,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1958,7 +1958,7 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1980,7 +1980,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2014,7 +2014,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2066,7 +2066,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2102,7 +2102,7 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2124,7 +2124,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2155,7 +2155,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2207,7 +2207,7 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2240,7 +2240,7 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2264,7 +2264,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2288,7 +2288,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2337,7 +2337,7 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2371,7 +2371,7 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2394,7 +2394,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2424,7 +2424,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2473,7 +2473,7 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2512,7 +2512,7 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2541,7 +2541,7 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2577,7 +2577,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -70,7 +70,7 @@ pub const DEFAULT_FRAME: usize = 0;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -129,7 +129,7 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -195,7 +195,7 @@ pub fn jacobian_space_tool_tip<
     )
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -256,7 +256,7 @@ pub fn jacobian_body_tool_tip<
     )
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -352,7 +352,7 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     )
 }
 /// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -381,7 +381,7 @@ pub fn fk_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -400,7 +400,7 @@ pub fn jacobian_space_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `yaw`: maps qdot to the twist `[omega; v]` in frame `yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -419,7 +419,7 @@ pub fn jacobian_body_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -460,7 +460,7 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -489,7 +489,7 @@ pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -509,7 +509,7 @@ pub fn jacobian_space_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
     )
 }
 /// Body Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in frame `pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -529,7 +529,7 @@ pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Pose of frame `pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -573,7 +573,7 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -605,7 +605,7 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     )
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -627,7 +627,7 @@ pub fn jacobian_space_insertion<
     )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -649,7 +649,7 @@ pub fn jacobian_body_insertion<
     )
 }
 /// Pose of frame `insertion` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -698,7 +698,7 @@ pub fn fk_jacobian_insertion<
     )
 }
 /// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -736,7 +736,7 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -761,7 +761,7 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in frame `roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -796,7 +796,7 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -850,7 +850,7 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -897,7 +897,7 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -944,7 +944,7 @@ pub fn jacobian_space_wrist_pitch<
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in frame `wrist_pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1004,7 +1004,7 @@ pub fn jacobian_body_wrist_pitch<
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1082,7 +1082,7 @@ pub fn fk_jacobian_wrist_pitch<
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1143,7 +1143,7 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1209,7 +1209,7 @@ pub fn jacobian_space_wrist_yaw<
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in frame `wrist_yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1281,7 +1281,7 @@ pub fn jacobian_body_wrist_yaw<
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -120,7 +120,7 @@ pub const DEFAULT_FRAME: usize = 10;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -149,7 +149,7 @@ pub fn fk_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -169,7 +169,7 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -189,7 +189,7 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -231,7 +231,7 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -260,7 +260,7 @@ pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -281,7 +281,7 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -302,7 +302,7 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -347,7 +347,7 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -379,7 +379,7 @@ pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -400,7 +400,7 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -422,7 +422,7 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -470,7 +470,7 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -505,7 +505,7 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -537,7 +537,7 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -561,7 +561,7 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -623,7 +623,7 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -658,7 +658,7 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -690,7 +690,7 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -714,7 +714,7 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -776,7 +776,7 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -812,7 +812,7 @@ pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -834,7 +834,7 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -868,7 +868,7 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -920,7 +920,7 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -956,7 +956,7 @@ pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -978,7 +978,7 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1009,7 +1009,7 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1061,7 +1061,7 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1094,7 +1094,7 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1118,7 +1118,7 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1142,7 +1142,7 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1191,7 +1191,7 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1225,7 +1225,7 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1248,7 +1248,7 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1278,7 +1278,7 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1327,7 +1327,7 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1366,7 +1366,7 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1395,7 +1395,7 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1431,7 +1431,7 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1489,7 +1489,7 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1539,7 +1539,7 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1595,7 +1595,7 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1639,7 +1639,7 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -1723,7 +1723,7 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -1789,7 +1789,7 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1871,7 +1871,7 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -1945,7 +1945,7 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2059,7 +2059,7 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2125,7 +2125,7 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2207,7 +2207,7 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
@@ -2281,7 +2281,7 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2395,7 +2395,7 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     )
 }
 /// Pose of frame `rotor_6` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2423,7 +2423,7 @@ pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_rotor_6<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2443,7 +2443,7 @@ pub fn jacobian_space_rotor_6<
     )
 }
 /// Body Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in frame `rotor_6` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_rotor_6<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2463,7 +2463,7 @@ pub fn jacobian_body_rotor_6<
     )
 }
 /// Pose of frame `rotor_6` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2504,7 +2504,7 @@ pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Pose of frame `rotor_7` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2532,7 +2532,7 @@ pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_rotor_7<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2552,7 +2552,7 @@ pub fn jacobian_space_rotor_7<
     )
 }
 /// Body Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in frame `rotor_7` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_rotor_7<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2572,7 +2572,7 @@ pub fn jacobian_body_rotor_7<
     )
 }
 /// Pose of frame `rotor_7` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
@@ -2613,7 +2613,7 @@ pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     )
 }
 /// Pose of frame `jaw_coupling` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -2643,7 +2643,7 @@ pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_jaw_coupling<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2664,7 +2664,7 @@ pub fn jacobian_space_jaw_coupling<
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in frame `jaw_coupling` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_jaw_coupling<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -2685,7 +2685,7 @@ pub fn jacobian_body_jaw_coupling<
     )
 }
 /// Pose of frame `jaw_coupling` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_jaw_coupling<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -40,7 +40,7 @@ pub const DEFAULT_FRAME: usize = 0;
 /// A 6 x N Jacobian: rows are the twist `[omega; v]`, columns the joints in the order of `q`.
 pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 /// Pose of frame `tool_tip` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
@@ -375,7 +375,7 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     )
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_space_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -678,7 +678,7 @@ pub fn jacobian_space_tool_tip<
     )
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn jacobian_body_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
@@ -1087,7 +1087,7 @@ pub fn jacobian_body_tool_tip<
     )
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
-#[inline]
+#[inline(always)]
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {

@@ -8,22 +8,18 @@
 //!
 //! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
 //! instructions it may use. The batch functions pick them when they run: on an x86-64 CPU
-//! with AVX2 and FMA the loop, with the generated function inlined into it, is compiled a
-//! second time with both enabled and chosen by `is_x86_feature_detected!`, so a plain `cargo build
-//! --release` gets 256-bit lanes without `-C target-cpu=native`. Elsewhere it runs as
-//! compiled (SSE2 on baseline x86-64). The AVX2 copy only helps when the generated function
-//! is inlined into it, so pass the frame's function in an `#[inline(always)]` closure, as
-//! below: a function passed by name goes through a compiler shim, and a closure over the
-//! by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`) holds every frame's code; neither
-//! is inlined, and then the function runs in the baseline build. Generated frame functions
-//! are `#[inline]`, not `#[inline(always)]` (a spec's composed frames call their ancestors',
-//! and forced inlining would make that code quadratic again), so inlining stays the
-//! compiler's choice; `poekin bench`'s `simd_x4_fn` row measures what it chose. For the
-//! PSM frames it chooses not to: the five inlined lane sin/cos make `fk_jacobian_tool_tip`
-//! too large, the AVX2 loop calls the baseline (SSE2) build of it, and the batch then costs
-//! more instructions per configuration than the scalar call (the `callgrind_kernels` example
-//! counts them). Only the generated code can change that (a forced-inline or AVX2 build of
-//! the leaf frame functions).
+//! with AVX2 and FMA the loop is compiled a second time with both enabled and chosen by
+//! `is_x86_feature_detected!`, so a plain `cargo build --release` gets 256-bit lanes without
+//! `-C target-cpu=native`. Elsewhere it runs as compiled (SSE2 on baseline x86-64).
+//!
+//! The AVX2 copy holds only the code inlined into it. Generated frame functions are
+//! `#[inline(always)]`, and so are the lane sin/cos and the lane arithmetic, so a frame's
+//! function passed in an `#[inline(always)]` closure, as below, runs entirely as AVX2 code.
+//! Not inlined, and so run as baseline code from the AVX2 loop: a closure without the
+//! attribute (its body, the whole frame function, is too large for the compiler's
+//! heuristic), and the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`, which holds
+//! every frame's code). `poekin bench` times both forms (`simd_x4_fn` and `simd_x4` rows),
+//! and the `callgrind_kernels` example counts their instructions.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};

@@ -96,6 +96,17 @@ impl<const L: usize> SinCos for simba::simd::AutoSimd<[f64; L]> {
         let (s, c) = sin_cos_lanes(self.0);
         (simba::simd::AutoSimd(s), simba::simd::AutoSimd(c))
     }
+
+    /// A loop, not the default's `array::map`: `map` is not inlined at these sizes, so a
+    /// caller compiled for AVX2 (`poekin::batch`) would run its sin/cos as baseline code.
+    #[inline(always)]
+    fn sin_cos_array<const M: usize>(x: [Self; M]) -> ([Self; M], [Self; M]) {
+        let (mut s, mut c) = (x, x);
+        for ((sl, cl), xl) in s.iter_mut().zip(c.iter_mut()).zip(x) {
+            (*sl, *cl) = xl.sin_cos_fast();
+        }
+        (s, c)
+    }
 }
 
 impl<const L: usize> SinCos for simba::simd::AutoSimd<[f32; L]> {

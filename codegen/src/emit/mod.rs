@@ -302,9 +302,17 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
                     }
                 };
                 let allows = lint_allows(body.approx_constant, has_non_snake_ident(&func));
+                // Forced, not `#[inline]`: a caller compiled with more instructions (the AVX2
+                // loop of `poekin::batch`, a `#[target_feature]` or `multiversion` function)
+                // gets its own build of the body only when it is inlined, and the compiler's
+                // heuristic declines these bodies at lane types (four inlined sin/cos). A
+                // straight-line function calls no other frame's, so forcing it costs one copy
+                // per call site: the by-index dispatchers below carry no inline attribute and
+                // hold the one copy the registry calls, and neither do the composed frames of
+                // deep chains (compose.rs), so the code stays linear in the spec.
                 quote! {
                     #[doc = #doc]
-                    #[inline]
+                    #[inline(always)]
                     #allows
                     #func
                 }
