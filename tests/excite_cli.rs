@@ -8,7 +8,23 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use common::spec_path;
+use poekin::identify::{ColumnMap, parse_csv};
 use serde_json::Value;
+
+/// Joint vector in the dVRK's joint space: the wrist `[wrist_pitch, wrist_yaw, jaw] = M [q5,
+/// q6, q7]` with the tool matrix of tests/reference/dynamics/wang_psm_dynamics.md.
+fn dvrk_space(x: &[f64]) -> Vec<f64> {
+    let m = [
+        [1.0186, 0.0, 0.0],
+        [-0.8306, 0.6089, 0.6089],
+        [0.0, -1.2177, 1.2177],
+    ];
+    let mut o = x.to_vec();
+    for r in 0..3 {
+        o[4 + r] = (0..3).map(|c| m[r][c] * x[4 + c]).sum();
+    }
+    o
+}
 
 fn poekin(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_poekin"))
@@ -81,7 +97,9 @@ fn psm_run_writes_csv_figures_and_coefficients() {
     let b: Vec<Vec<f64>> = serde_json::from_value(file["b"].clone()).unwrap();
 
     // The CSV: header with joints and units, one period at 50 Hz, values equal to the
-    // paper's formula evaluated here from the printed coefficients.
+    // paper's formula evaluated here from the printed coefficients, the wrist in the dVRK's
+    // joint space through the tool matrix of the reference sheet
+    // (tests/reference/dynamics/wang_psm_dynamics.md).
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -89,9 +107,15 @@ fn psm_run_writes_csv_figures_and_coefficients() {
     assert_eq!(header[0], "t [s]");
     assert_eq!(header[1], "q.yaw [rad]");
     assert_eq!(header[3], "q.insertion [m]");
+    assert_eq!(
+        header[5..8],
+        ["q.wrist_pitch [rad]", "q.wrist_yaw [rad]", "q.jaw [rad]"]
+    );
     assert_eq!(header[8], "qd.yaw [rad/s]");
     assert_eq!(header[10], "qd.insertion [m/s]");
+    assert_eq!(header[14], "qd.jaw [rad/s]");
     assert_eq!(header[15], "qdd.yaw [rad/s^2]");
+    assert_eq!(header[21], "qdd.jaw [rad/s^2]");
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
@@ -101,23 +125,93 @@ fn psm_run_writes_csv_figures_and_coefficients() {
         [1.588, 0.925025, 0.24, 4.53786, 1.3708, 1.6, 1.6],
     );
     let speed = [1.5, 1.5, 0.2, 1.5, 1.5, 1.5, 1.5];
-    for (k, r) in rows.iter().enumerate() {
-        let t = r[0];
-        assert_eq!(t, k as f64 / 50.0);
+    let model_state = |t: f64| {
+        let (mut q, mut qd, mut qdd) = (q0.clone(), vec![0.0; 7], vec![0.0; 7]);
         for i in 0..7 {
-            let (mut q, mut qd, mut qdd) = (q0[i], 0.0, 0.0);
             for h in 0..3 {
                 let w = 2.0 * PI * (h + 1) as f64 * f0;
                 let (s, c) = (w * t).sin_cos();
-                q += (a[i][h] * s - b[i][h] * c) / w;
-                qd += a[i][h] * c + b[i][h] * s;
-                qdd += w * (b[i][h] * c - a[i][h] * s);
+                q[i] += (a[i][h] * s - b[i][h] * c) / w;
+                qd[i] += a[i][h] * c + b[i][h] * s;
+                qdd[i] += w * (b[i][h] * c - a[i][h] * s);
             }
-            assert!((r[1 + i] - q).abs() < 1e-12, "row {k} q[{i}]");
-            assert!((r[8 + i] - qd).abs() < 1e-12, "row {k} qd[{i}]");
-            assert!((r[15 + i] - qdd).abs() < 1e-11, "row {k} qdd[{i}]");
-            assert!(r[1 + i] >= lo[i] && r[1 + i] <= hi[i], "row {k} joint {i}");
-            assert!(r[8 + i].abs() <= speed[i], "row {k} joint {i} speed");
+        }
+        [q, qd, qdd]
+    };
+    for (k, r) in rows.iter().enumerate() {
+        let t = r[0];
+        assert_eq!(t, k as f64 / 50.0);
+        let [q, qd, qdd] = model_state(t);
+        let [mq, mqd, mqdd] = [&q, &qd, &qdd].map(|x| dvrk_space(x));
+        for i in 0..7 {
+            assert!((r[1 + i] - mq[i]).abs() < 1e-12, "row {k} q[{i}]");
+            assert!((r[8 + i] - mqd[i]).abs() < 1e-12, "row {k} qd[{i}]");
+            assert!((r[15 + i] - mqdd[i]).abs() < 1e-11, "row {k} qdd[{i}]");
+            assert!(q[i] >= lo[i] && q[i] <= hi[i], "row {k} joint {i}");
+            assert!(qd[i].abs() <= speed[i], "row {k} joint {i} speed");
+        }
+    }
+
+    // Round trip into `poekin identify`'s reader: the CSV read with a column map in the
+    // measured space and mapped by the spec's coupling gives back the model coordinates.
+    let robot = poekin::Robot::from_file(spec("psm-spec/psm-dynamics.toml")).unwrap();
+    let d = poekin::dynamics::DynamicModel::new(robot.model()).unwrap();
+    let map = ColumnMap {
+        columns: 22,
+        header: true,
+        time: Some(0),
+        q: (1..8).collect(),
+        qd: Some((8..15).collect()),
+        // The accelerations stand in for the torques, which an excitation has not.
+        tau: (15..22).collect(),
+        measured_space: true,
+    };
+    let rec = parse_csv("excite.csv", text.as_bytes(), &map, 0.0).unwrap();
+    assert!((rec.rate - 50.0).abs() < 1e-9, "{}", rec.rate);
+    assert_eq!(rec.len(), rows.len());
+    let qd_rec = rec.qd.as_ref().unwrap();
+    for k in 0..rec.len() {
+        let [q, qd, qdd] = model_state(k as f64 / 50.0);
+        let back = |s: &[Vec<f64>]| {
+            let m: Vec<f64> = s.iter().map(|x| x[k]).collect();
+            d.joints_from_measured(&m).unwrap()
+        };
+        let (bq, bqd, bqdd) = (back(&rec.q), back(qd_rec), back(&rec.tau));
+        for i in 0..7 {
+            assert!((bq[i] - q[i]).abs() < 1e-12, "sample {k} q[{i}]");
+            assert!((bqd[i] - qd[i]).abs() < 1e-12, "sample {k} qd[{i}]");
+            assert!((bqdd[i] - qdd[i]).abs() < 1e-11, "sample {k} qdd[{i}]");
+        }
+    }
+
+    // --csv-space model writes the model's coordinates, as optimised.
+    let model_csv = tmp("psm_model.csv");
+    let out = poekin(&[
+        "excite",
+        &spec("psm-spec/psm-dynamics.toml"),
+        "--from",
+        coef.to_str().unwrap(),
+        "--rate",
+        "50",
+        "--csv",
+        model_csv.to_str().unwrap(),
+        "--csv-space",
+        "model",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&model_csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header[5..8],
+        ["q.motor_5 [rad]", "q.motor_6 [rad]", "q.motor_7 [rad]"]
+    );
+    for (k, l) in lines.enumerate() {
+        let r: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let [q, qd, _] = model_state(k as f64 / 50.0);
+        for i in 0..7 {
+            assert!((r[1 + i] - q[i]).abs() < 1e-12, "row {k} q[{i}]");
+            assert!((r[8 + i] - qd[i]).abs() < 1e-12, "row {k} qd[{i}]");
         }
     }
 

@@ -6,9 +6,9 @@ mod identify_support;
 use identify_support::*;
 use nalgebra::DVector;
 use poekin::identify::{
-    Butterworth, ColumnMap, ConsistentOptions, Preprocess, Stacked, Trajectory, consistent_fit,
-    default_bounds, derivative, least_squares, parse_csv, preprocess, relative_rms, verify,
-    wls_weights,
+    Butterworth, ColumnMap, ConsistentOptions, Preprocess, Stacked, TorqueFilter, Trajectory,
+    consistent_fit, default_bounds, derivative, least_squares, parse_csv, preprocess, relative_rms,
+    stack, verify, wls_weights,
 };
 
 fn exact_trajectory(run: &Run) -> Trajectory {
@@ -97,6 +97,48 @@ fn filtfilt_has_the_squared_butterworth_magnitude_and_zero_phase() {
 }
 
 #[test]
+fn filtfilt_matches_scipy_butter_and_sosfiltfilt() {
+    // tests/reference/filter: scipy's `butter(order, fc, fs=200, output="sos")` and
+    // `sosfiltfilt(sos, x, padtype="odd", padlen)` of a signal with a square wave, a component
+    // above the cutoff and a ramp; padlen as poekin pads. An odd and an even order.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reference/filter/scipy_sosfiltfilt.json");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let x = nums(&v["x"]);
+    let rate = v["rate"].as_f64().unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for c in cases {
+        let order = c["order"].as_u64().unwrap() as usize;
+        let cutoff = c["cutoff"].as_f64().unwrap();
+        let f = Butterworth::new(order, cutoff, rate).unwrap();
+        assert_eq!(
+            f.pad_length(x.len()),
+            c["padlen"].as_u64().unwrap() as usize
+        );
+        let y = f.filtfilt(&x);
+        let want = nums(&c["y"]);
+        let worst = y
+            .iter()
+            .zip(&want)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!("order {order}, {cutoff} Hz: worst difference from scipy {worst:.2e}");
+        // Rounding only (the signal is of order 1-6): the two differ in how the gain is spread
+        // over the sections and in the order of the sections.
+        assert!(worst < 1e-11, "order {order}: {worst:e}");
+    }
+}
+
+#[test]
 fn derivative_matches_the_analytic_derivative() {
     let dt = 1.0 / 200.0;
     let w = 2.0 * std::f64::consts::PI * 1.0;
@@ -122,21 +164,21 @@ fn dvrk_map() -> ColumnMap {
     ColumnMap::dvrk(7)
 }
 
-/// The CSV of a run through the whole preprocessing path (filter, differentiation, coupling).
+/// The CSV of a run through the whole preprocessing path (filter, differentiation, coupling,
+/// stacking).
 fn through_csv(
     d: &poekin::dynamics::DynamicModel,
     csv: &str,
     cutoff: f64,
-    filter_torque: bool,
+    torque_filter: TorqueFilter,
 ) -> Stacked {
     let rec = parse_csv("synthetic.csv", csv.as_bytes(), &dvrk_map(), RATE).unwrap();
     let opts = Preprocess {
         cutoff: Some(cutoff),
-        filter_torque,
+        torque_filter,
         ..Preprocess::default()
     };
-    let t = preprocess(d, &rec, true, &opts).unwrap();
-    Stacked::new(d, &t).unwrap()
+    stack(d, &rec, true, &opts).unwrap()
 }
 
 #[test]
@@ -144,7 +186,7 @@ fn the_csv_path_recovers_the_base_parameters_within_the_filter_error() {
     let (_, d) = psm();
     let run = simulate(&d, &Excitation::new(&d, 2019, 0.4), 30.0);
     let csv = dvrk_csv(&run, 0.0, 0.0, 0);
-    let data = through_csv(&d, &csv, 5.0, false);
+    let data = through_csv(&d, &csv, 5.0, TorqueFilter::Off);
     assert_eq!(data.samples(), 6000 - 400);
     let base = d.base_parameters(300, 1);
     let truth = base.project(d.parameters());
@@ -162,6 +204,48 @@ fn the_csv_path_recovers_the_base_parameters_within_the_filter_error() {
         assert!(err < 1e-2, "{label}: {err:e}");
         assert!(rms.iter().all(|&e| e < 1e-6), "{rms:?}");
     }
+}
+
+/// Relative error of the OLS base parameters against the truth and the worst joint's relative
+/// RMS torque error of the fit.
+fn ols_errors(d: &poekin::dynamics::DynamicModel, data: &Stacked) -> (f64, f64) {
+    let base = d.base_parameters(300, 1);
+    let truth = base.project(d.parameters());
+    let fit = least_squares(data, &base, &[1.0; 7]).unwrap();
+    let err = (&fit.params - &truth).norm() / truth.norm();
+    let rms = relative_rms(&data.tau, &data.predict_base(&base, &fit.params), 7);
+    (err, rms.iter().copied().fold(0.0, f64::max))
+}
+
+#[test]
+fn parallel_filtering_recovers_the_base_parameters_that_torque_only_filtering_misses() {
+    let (_, d) = psm();
+    let run = simulate(&d, &Excitation::new(&d, 2019, 0.4), 30.0);
+    // Noise-free: every error left is the preprocessing's.
+    let csv = dvrk_csv(&run, 0.0, 0.0, 0);
+    let mut seen = Vec::new();
+    for tf in [TorqueFilter::Parallel, TorqueFilter::TorqueOnly] {
+        let data = through_csv(&d, &csv, 5.0, tf);
+        assert_eq!(data.samples(), 6000 - 400);
+        let (err, rms) = ols_errors(&d, &data);
+        eprintln!(
+            "{}: base parameter error {err:.3e}, worst joint rms {rms:.3e}",
+            tf.name()
+        );
+        seen.push((err, rms));
+    }
+    let [(par_err, par_rms), (tor_err, tor_rms)] = seen[..] else {
+        unreachable!()
+    };
+    // Parallel: F(tau) = F(Y) pi holds exactly, so what is left is the filtered-signal error
+    // of the regressor's arguments (as unfiltered, see the test above). Seen: PAR_ERR, PAR_RMS.
+    assert!(par_err < 1e-2, "parallel: {par_err:e}");
+    assert!(par_rms < 1e-5, "parallel: {par_rms:e}");
+    // Torque-only, the paper's path: the smeared Coulomb jumps are a model error that the fit
+    // spreads over the parameters. Seen: TOR_ERR, TOR_RMS. The bounds above reject it by far:
+    // they can fail.
+    assert!(tor_err > 10.0 * 1e-2, "torque-only: {tor_err:e}");
+    assert!(tor_rms > 100.0 * 1e-5, "torque-only: {tor_rms:e}");
 }
 
 /// The independent physical-consistency criterion: mass positive, the rotational inertia about

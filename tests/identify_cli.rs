@@ -57,7 +57,6 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
             "--validate",
             "validate.csv",
             "--json",
-            "--no-torque-filter",
             "--plot",
             "fit.svg",
         ],
@@ -71,6 +70,7 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
         .collect();
     assert_eq!(names, ["ols", "wls", "consistent"]);
     assert_eq!(v["train"]["samples"], 12 * 200 - 400);
+    assert_eq!(v["torque_filter"], "parallel");
     for m in methods {
         let val: Vec<f64> = m["validation_rms"]
             .as_array()
@@ -79,8 +79,9 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
             .map(|x| x.as_f64().unwrap())
             .collect();
         assert_eq!(val.len(), 7);
-        // Noise-free data: the model is exact, so a held-out trajectory is predicted to the
-        // filter and differentiation error.
+        // Noise-free data: the model is exact and the torques and regressor are filtered in
+        // parallel, so a held-out trajectory is predicted to the filter and differentiation
+        // error.
         assert!(val.iter().all(|&e| e < 1e-3), "{}: {val:?}", m["method"]);
     }
     assert_eq!(methods[0]["parameters"].as_array().unwrap().len(), 49);

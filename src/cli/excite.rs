@@ -24,6 +24,13 @@ const CHECK_PER_HARMONIC: usize = 200;
 const DEFAULT_REVOLUTE_SPEED: f64 = 1.5;
 const DEFAULT_PRISMATIC_SPEED: f64 = 0.2;
 
+/// Joint space of the excitation CSV.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CsvSpace {
+    Measured,
+    Model,
+}
+
 /// `poekin excite SPEC …`
 #[derive(clap::Args, Debug)]
 pub(crate) struct ExciteArgs {
@@ -67,6 +74,13 @@ pub(crate) struct ExciteArgs {
     /// Write t, q, qd, qdd per sample as CSV here.
     #[arg(long)]
     pub csv: Option<String>,
+    /// Joint space of the CSV. measured: the robot's (the dVRK's), the coupled joints of the
+    /// spec's [dynamics.coupling] replaced by the measured coordinates (for the PSM
+    /// [wrist_pitch, wrist_yaw, jaw] = M [motor_5, motor_6, motor_7]), as the robot is
+    /// commanded and as `poekin identify` reads its logs; the same as model for a spec without
+    /// a coupling. model: the model's coordinates, as optimised.
+    #[arg(long, value_enum, default_value_t = CsvSpace::Measured)]
+    pub csv_space: CsvSpace,
     /// Write the figure (joint positions and limits over time) as SVG.
     #[arg(long)]
     pub svg: Option<String>,
@@ -198,7 +212,11 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
     let coefficients =
         serde_json::to_value(&trajectory).map_err(|e| format!("cannot encode: {e}"))?;
     if let Some(file) = &args.csv {
-        let text = csv(model, &trajectory, &times);
+        let coupling = match args.csv_space {
+            CsvSpace::Measured => dynamics.coupling(),
+            CsvSpace::Model => None,
+        };
+        let text = csv(model, coupling, &trajectory, &times);
         std::fs::write(file, text).map_err(|e| format!("cannot write {file}: {e}"))?;
     }
     if let Some(file) = &args.coefficients {
@@ -250,23 +268,48 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
 }
 
 /// The CSV: a header naming every column with its unit, then one row per time sample, every
-/// number in shortest round-trip form.
-fn csv(model: &poekin::Model, f: &Fourier, times: &[f64]) -> String {
+/// number in shortest round-trip form. With a `coupling`, the coupled joints' columns are the
+/// measured coordinates `matrix x[joints]` (positions, velocities and accelerations alike:
+/// the map is linear and constant), named by `coupling.measured`, in the unit of the joint
+/// they replace.
+fn csv(
+    model: &poekin::Model,
+    coupling: Option<&poekin_codegen::dynamics_spec::Coupling>,
+    f: &Fourier,
+    times: &[f64],
+) -> String {
     let mut out = String::from("t [s]");
     let unit = |k: JointKind| match k {
         JointKind::Revolute => "rad",
         JointKind::Prismatic => "m",
     };
+    let mut names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    if let Some(c) = coupling {
+        for (&j, name) in c.joints.iter().zip(&c.measured) {
+            names[j] = name.as_str();
+        }
+    }
     for (prefix, suffix) in [("q", ""), ("qd", "/s"), ("qdd", "/s^2")] {
-        for j in &model.joints {
-            let _ = write!(out, ",{prefix}.{} [{}{suffix}]", j.name, unit(j.kind));
+        for (j, name) in model.joints.iter().zip(&names) {
+            let _ = write!(out, ",{prefix}.{name} [{}{suffix}]", unit(j.kind));
         }
     }
     out.push('\n');
     let n = f.dof();
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let to_measured = |x: &mut [f64]| {
+        if let Some(c) = coupling {
+            let sub: Vec<f64> = c.joints.iter().map(|&j| x[j]).collect();
+            for (r, &j) in c.joints.iter().enumerate() {
+                x[j] = (0..sub.len()).map(|k| c.matrix[(r, k)] * sub[k]).sum();
+            }
+        }
+    };
     for &t in times {
         f.state_into(t, &mut q, &mut qd, &mut qdd);
+        to_measured(&mut q);
+        to_measured(&mut qd);
+        to_measured(&mut qdd);
         let _ = write!(out, "{t:?}");
         for x in q.iter().chain(&qd).chain(&qdd) {
             let _ = write!(out, ",{x:?}");

@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 
 use poekin::dynamics::DynamicModel;
 use poekin::identify::{
-    Bound, ColumnMap, Method, Options, Preprocess, default_bounds, identify, read_csv,
+    Bound, ColumnMap, Method, Options, Preprocess, TorqueFilter, default_bounds, identify, read_csv,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -21,6 +21,13 @@ pub(crate) enum MethodArg {
     Wls,
     Consistent,
     All,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum TorqueFilterArg {
+    Parallel,
+    TorqueOnly,
+    Off,
 }
 
 #[derive(Args)]
@@ -45,9 +52,14 @@ pub(crate) struct IdentifyArgs {
     /// Low-pass cutoff (Hz) of the zero-phase 6th-order Butterworth filter; 0: no filtering.
     #[arg(long, default_value_t = 5.0)]
     cutoff: f64,
-    /// Leave the measured torques unfiltered (the paper filters them like the positions;
-    /// filtering smears the jumps Coulomb friction makes where a velocity changes sign).
-    #[arg(long)]
+    /// How the torques are filtered. parallel: the torques and every column of the
+    /// regressor with the same zero-phase filter, so tau_f = Y_f pi holds exactly (Coulomb
+    /// friction jumps are smeared alike on both sides); torque-only: the torques alone (the
+    /// paper), a model error where a velocity changes sign; off: neither.
+    #[arg(long, value_enum, default_value_t = TorqueFilterArg::Parallel)]
+    torque_filter: TorqueFilterArg,
+    /// Same as --torque-filter off.
+    #[arg(long, conflicts_with = "torque_filter")]
     no_torque_filter: bool,
     /// Sample rate of the data (Hz).
     #[arg(long, default_value_t = 200.0)]
@@ -101,7 +113,11 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
     let options = Options {
         preprocess: Preprocess {
             cutoff: (args.cutoff > 0.0).then_some(args.cutoff),
-            filter_torque: !args.no_torque_filter,
+            torque_filter: match (args.no_torque_filter, args.torque_filter) {
+                (true, _) | (_, TorqueFilterArg::Off) => TorqueFilter::Off,
+                (_, TorqueFilterArg::TorqueOnly) => TorqueFilter::TorqueOnly,
+                (_, TorqueFilterArg::Parallel) => TorqueFilter::Parallel,
+            },
             trim: args.trim,
             ..Preprocess::default()
         },

@@ -2,8 +2,31 @@
 //!
 //! The filter is a digital Butterworth low-pass (bilinear transform with a pre-warped cutoff, as
 //! scipy's `butter`), realised as second-order sections and run forward then backward
-//! ([`Butterworth::filtfilt`], scipy's `sosfiltfilt`): the phase cancels exactly and the
-//! magnitude is squared, `|H(f)|^2 = 1 / (1 + (tan(pi f / fs) / tan(pi fc / fs))^(2 order))`.
+//! ([`Butterworth::filtfilt`], scipy's `sosfiltfilt` with odd padding): the phase cancels
+//! exactly and the magnitude is squared,
+//! `|H(f)|^2 = 1 / (1 + (tan(pi f / fs) / tan(pi fc / fs))^(2 order))`. The tests check it
+//! against that formula and against scipy's own output (tests/reference/filter).
+//!
+//! # Why not a crate
+//!
+//! The project prefers the field's well-kept crate to hand-written commodity code. The
+//! candidates on crates.io (2026-12) do not qualify:
+//! - `sci-rs` 0.4.1 (the scipy port: `butter_dyn`, `sosfiltfilt_dyn`) designs the Nth-order
+//!   filter and filters forward-backward, but its last release is of 2024-11 and it pins
+//!   `nalgebra` 0.33 and `ndarray` 0.16, non-optional: 9 crates new to the tree, among them a
+//!   second `nalgebra` and `simba` (this crate uses 0.35), for ~40 lines of arithmetic. Its
+//!   `sosfiltfilt_dyn` pads a fixed `3 (2 sections + 1)` samples (scipy's default, 21 for
+//!   order 6: shorter than the filter's memory at a 5 Hz cutoff) and panics on a signal
+//!   shorter than that.
+//! - `butterworth` 0.1.0 (two releases, 2024) filters in one high-order transfer-function
+//!   section (the form scipy warns is ill-conditioned at high order and low cutoff).
+//! - `iir_filters` 0.1.3 (last change 2023) designs but has neither forward-backward filtering
+//!   nor steady-state initial conditions; `biquad` designs second-order sections only; `idsp`
+//!   is fixed-point DSP for embedded targets (and needs Rust 1.91).
+//!
+//! The design below is scipy's algorithm in closed form (each section's DC gain 1, so the
+//! steady state of a constant input is that input); the padding is three time constants of
+//! the cutoff rather than scipy's fixed default.
 
 use super::IdentifyError;
 

@@ -1,6 +1,7 @@
 //! Dynamic parameter identification from measured joint data: reading a recording
 //! ([`read_csv`], [`ColumnMap`]), zero-phase filtering and differentiation ([`Butterworth`],
-//! [`derivative`], [`preprocess`]), the stacked regressor ([`Stacked`]), ordinary and weighted
+//! [`derivative`], [`preprocess`]), the stacked regressor ([`Stacked`]; [`stack`] with the
+//! torques and the regressor filtered in parallel, [`TorqueFilter`]), ordinary and weighted
 //! least squares on the base parameters ([`least_squares`], [`wls_weights`]), the physically
 //! consistent fit of the full parameters ([`consistent_fit`], checked by [`verify`]), and the
 //! relative RMS torque error per joint ([`relative_rms`]).
@@ -12,6 +13,7 @@ mod consistent;
 mod data;
 mod filter;
 mod fit;
+mod parallel;
 mod pipeline;
 mod report;
 
@@ -22,6 +24,7 @@ pub use consistent::{
 pub use data::{ColumnMap, Recording, parse_csv, read_csv};
 pub use filter::{Butterworth, derivative};
 pub use fit::{LinearFit, MAX_CONDITION, Stacked, least_squares, wls_weights};
+pub use parallel::stack;
 pub use pipeline::{Identification, Method, Options, identify};
 pub use report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary, relative_rms};
 
@@ -98,7 +101,36 @@ impl Trajectory {
     }
 }
 
-/// How a recording becomes a [`Trajectory`].
+/// How the measured torques are filtered, relative to the regressor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TorqueFilter {
+    /// Parallel filtering (the default): the same zero-phase low-pass as the positions is
+    /// applied to the torques and to every column of the stacked regressor, joint row by joint
+    /// row, after the regressor is evaluated on the filtered signals ([`stack`]). The filter is
+    /// linear, so `tau = Y pi` becomes `F(tau) = F(Y) pi` exactly: the jumps Coulomb friction
+    /// makes where a velocity changes sign are smeared equally on both sides.
+    #[default]
+    Parallel,
+    /// The torques only (the paper's preprocessing): the regressor, evaluated on the filtered
+    /// velocity, keeps sharp `sign(qdot)` jumps that the filtered torque no longer has, a model
+    /// error even on noise-free data.
+    TorqueOnly,
+    /// Torques and regressor unfiltered (noise in the torques stays in the fit).
+    Off,
+}
+
+impl TorqueFilter {
+    /// `parallel`, `torque-only`, `off`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TorqueFilter::Parallel => "parallel",
+            TorqueFilter::TorqueOnly => "torque-only",
+            TorqueFilter::Off => "off",
+        }
+    }
+}
+
+/// How a recording becomes a [`Trajectory`] (and, by [`stack`], a [`Stacked`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Preprocess {
     /// Butterworth order (the paper: 6).
@@ -110,10 +142,9 @@ pub struct Preprocess {
     pub trim: usize,
     /// Fewest samples left after trimming.
     pub min_samples: usize,
-    /// Whether torques are low-pass filtered too (the paper: yes). Coulomb friction makes the
-    /// true torque jump where a velocity changes sign; filtering smears those jumps, which the
-    /// model (evaluated on the filtered velocity) does not.
-    pub filter_torque: bool,
+    /// How the torques are filtered (the paper: [`TorqueFilter::TorqueOnly`]; the default:
+    /// [`TorqueFilter::Parallel`]). Without a cutoff nothing is filtered.
+    pub torque_filter: TorqueFilter,
 }
 
 impl Default for Preprocess {
@@ -123,7 +154,7 @@ impl Default for Preprocess {
             cutoff: Some(5.0),
             trim: 200,
             min_samples: 100,
-            filter_torque: true,
+            torque_filter: TorqueFilter::Parallel,
         }
     }
 }
@@ -134,7 +165,22 @@ impl Default for Preprocess {
 /// differentiated) velocity, then filtered; `trim` samples are cut at each end; measured joint
 /// space is mapped to the model's coordinates when `map_measured` (positions, velocities,
 /// accelerations by `joints_from_measured`, torques by `torques_from_measured`).
+///
+/// The torques are filtered only under [`TorqueFilter::TorqueOnly`]: under
+/// [`TorqueFilter::Parallel`] they are returned unfiltered, for [`stack`] to filter them
+/// together with the regressor.
 pub fn preprocess(
+    model: &DynamicModel,
+    rec: &Recording,
+    map_measured: bool,
+    options: &Preprocess,
+) -> Result<Trajectory, IdentifyError> {
+    let t = preprocess_untrimmed(model, rec, map_measured, options)?;
+    Ok(trim(t, options.trim))
+}
+
+/// [`preprocess`] without the trimming (the length is checked as if trimmed).
+fn preprocess_untrimmed(
     model: &DynamicModel,
     rec: &Recording,
     map_measured: bool,
@@ -159,10 +205,7 @@ pub fn preprocess(
             ),
         });
     }
-    let filter = match options.cutoff {
-        Some(fc) => Some(Butterworth::new(options.order, fc, rec.rate)?),
-        None => None,
-    };
+    let filter = options.filter(rec.rate)?;
     let smooth = |x: &[f64]| match &filter {
         Some(f) => f.filtfilt(x),
         None => x.to_vec(),
@@ -184,22 +227,21 @@ pub fn preprocess(
             None => v,
         });
         q.push(qf);
-        tau.push(if options.filter_torque {
+        tau.push(if options.torque_filter == TorqueFilter::TorqueOnly {
             smooth(&rec.tau[j])
         } else {
             rec.tau[j].clone()
         });
     }
-    let keep = options.trim..len - options.trim;
     let mut t = Trajectory {
         source: rec.source.clone(),
-        q: Vec::with_capacity(keep.len()),
-        qd: Vec::with_capacity(keep.len()),
-        qdd: Vec::with_capacity(keep.len()),
-        tau: Vec::with_capacity(keep.len()),
+        q: Vec::with_capacity(len),
+        qd: Vec::with_capacity(len),
+        qdd: Vec::with_capacity(len),
+        tau: Vec::with_capacity(len),
     };
     let sample = |s: &[Vec<f64>], k: usize| -> Vec<f64> { s.iter().map(|x| x[k]).collect() };
-    for k in keep {
+    for k in 0..len {
         let (mut a, mut b, mut c, mut d) = (
             sample(&q, k),
             sample(&qd, k),
@@ -218,4 +260,23 @@ pub fn preprocess(
         t.tau.push(d);
     }
     Ok(t)
+}
+
+/// Drops `trim` samples at each end.
+fn trim(mut t: Trajectory, trim: usize) -> Trajectory {
+    let keep = trim..t.len() - trim;
+    for s in [&mut t.q, &mut t.qd, &mut t.qdd, &mut t.tau] {
+        s.truncate(keep.end);
+        s.drain(..keep.start);
+    }
+    t
+}
+
+impl Preprocess {
+    /// The low-pass filter at sample rate `rate` (Hz), if there is a cutoff.
+    fn filter(&self, rate: f64) -> Result<Option<Butterworth>, IdentifyError> {
+        self.cutoff
+            .map(|fc| Butterworth::new(self.order, fc, rate))
+            .transpose()
+    }
 }

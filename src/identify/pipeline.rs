@@ -5,7 +5,7 @@ use nalgebra::DVector;
 use super::report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary};
 use super::{
     Bound, ConsistentOptions, IdentifyError, Preprocess, Recording, Stacked, consistent_fit,
-    least_squares, preprocess, relative_rms, wls_weights,
+    least_squares, relative_rms, stack, wls_weights,
 };
 use crate::dynamics::{BaseParameters, DynamicModel};
 
@@ -77,12 +77,11 @@ pub fn identify(
     validate: Option<&Recording>,
     options: &Options,
 ) -> Result<Identification, IdentifyError> {
-    let stack = |r: &Recording| -> Result<Stacked, IdentifyError> {
-        let t = preprocess(model, r, options.map_measured, &options.preprocess)?;
-        Stacked::new(model, &t)
+    let stacked = |r: &Recording| -> Result<Stacked, IdentifyError> {
+        stack(model, r, options.map_measured, &options.preprocess)
     };
-    let tr = stack(train)?;
-    let va = validate.map(stack).transpose()?;
+    let tr = stacked(train)?;
+    let va = validate.map(stacked).transpose()?;
     let base = model.base_parameters(options.base_samples, options.base_seed);
     let n = tr.n;
     let mut methods = Vec::new();
@@ -182,6 +181,10 @@ pub fn identify(
             samples: v.samples(),
         }),
         cutoff: options.preprocess.cutoff,
+        torque_filter: options
+            .preprocess
+            .cutoff
+            .map(|_| options.preprocess.torque_filter.name().to_string()),
         methods,
     };
     Ok(Identification {

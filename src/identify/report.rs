@@ -84,6 +84,8 @@ pub struct Report {
     pub validation: Option<DataSummary>,
     /// Filter cutoff (Hz), if filtered.
     pub cutoff: Option<f64>,
+    /// How the torques were filtered ([`super::TorqueFilter::name`]), if filtered.
+    pub torque_filter: Option<String>,
     /// Per method.
     pub methods: Vec<MethodReport>,
 }
@@ -93,9 +95,12 @@ impl Report {
     /// consistent fit, the feasibility verification.
     pub fn table(&self) -> String {
         let mut s = String::new();
-        let cut = self
-            .cutoff
-            .map_or("unfiltered".to_string(), |c| format!("low-pass {c} Hz"));
+        let cut = self.cutoff.map_or("unfiltered".to_string(), |c| {
+            format!(
+                "low-pass {c} Hz, torque filter {}",
+                self.torque_filter.as_deref().unwrap_or("?")
+            )
+        });
         s.push_str(&format!(
             "{}: {} training samples ({}), {}\n",
             self.robot, self.train.samples, self.train.source, cut
