@@ -124,7 +124,11 @@ fn ties_go_to_the_lowest_parameter_index() {
     });
     assert_eq!(second.independent, [0, 1]);
     assert_eq!(second.names, ["c0 + 0.5 c2", "c1 + c3"]);
-    assert!(second.pivots[1] > 1e-3 && second.pivots[2] < 1e-12, "{:?}", second.pivots);
+    assert!(
+        second.pivots[1] > 1e-3 && second.pivots[2] < 1e-12,
+        "{:?}",
+        second.pivots
+    );
 }
 
 /// On the PSM, whenever a dependent column equals an independent one up to sign (structurally

@@ -117,7 +117,11 @@ fn column_map(d: &DynamicModel, reference: &Value) -> Vec<usize> {
     let mut sorted = map.clone();
     sorted.sort();
     sorted.dedup();
-    assert_eq!(sorted.len(), map.len(), "two poekin parameters map to one column");
+    assert_eq!(
+        sorted.len(),
+        map.len(),
+        "two poekin parameters map to one column"
+    );
     map
 }
 
@@ -155,10 +159,12 @@ fn first_state_is_the_cpp_benchs_fixed_state() {
     assert_eq!(vec_f64(field(s, "q")), [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]);
     assert_eq!(vec_f64(field(s, "qd")), [0.5, -0.4, 0.1, 1.0, -0.7, 0.3]);
     assert_eq!(vec_f64(field(s, "qdd")), [1.0, 0.5, -0.2, -1.0, 0.4, 0.8]);
-    // psm_dynamics.cpp's output (17 significant digits for the first three joints).
+    // psm_dynamics.cpp's output (its %.17g digits 0.65196439901636927, 0.20055056418894709
+    // and -5.4269175891284185 for the first three joints, written here as the same doubles'
+    // shortest forms; 3 digits for the wrist).
     let printed: [f64; 6] = [
-        0.651_964_399_016_369_27,
-        0.200_550_564_188_947_09,
+        0.651_964_399_016_369_3,
+        0.200_550_564_188_947_1,
         -5.426_917_589_128_418_5,
         8.96e-6,
         1.026e-4,
@@ -184,8 +190,8 @@ fn runtime_and_generated_dynamics_equal_pinocchio() {
     let states = field(&r, "states").as_array().unwrap();
     assert!(states.len() >= 20, "{} states", states.len());
     let names = [
-        "tau rt", "tau gen", "Y rt", "Y gen", "Y pi rt", "Y pi gen", "Y_pin pi", "M rt",
-        "M gen", "g rt", "g gen", "nle rt", "nle gen",
+        "tau rt", "tau gen", "Y rt", "Y gen", "Y pi rt", "Y pi gen", "Y_pin pi", "M rt", "M gen",
+        "g rt", "g gen", "nle rt", "nle gen",
     ];
     let mut worst = [0.0f64; 13];
     let mut worst_abs = [0.0f64; 13];
@@ -243,12 +249,19 @@ fn runtime_and_generated_dynamics_equal_pinocchio() {
         ];
         for (k, (a, b)) in pairs.iter().enumerate() {
             let e = rel(a, b);
-            assert!(e <= TOL, "{label}: {} differs from Pinocchio by {e:e}", names[k]);
+            assert!(
+                e <= TOL,
+                "{label}: {} differs from Pinocchio by {e:e}",
+                names[k]
+            );
             worst[k] = worst[k].max(e);
             worst_abs[k] = worst_abs[k].max(max_diff(a, b));
         }
     }
-    assert!(rest >= 2 && no_acc >= 1, "the states include rest and zero acceleration");
+    assert!(
+        rest >= 2 && no_acc >= 1,
+        "the states include rest and zero acceleration"
+    );
     for k in 0..names.len() {
         eprintln!(
             "{:>9}: max relative {:.2e}, max abs {:.2e}",
@@ -283,7 +296,10 @@ fn base_regressor_equals_pinocchios_columns() {
         worst[0] = worst[0].max(rel(&yb, &yb_ref));
         worst[1] = worst[1].max(rel(&(&yb * &pi_b), &tau));
     }
-    eprintln!("Y_b vs Pinocchio {:.2e}, Y_b pi_b vs tau {:.2e}", worst[0], worst[1]);
+    eprintln!(
+        "Y_b vs Pinocchio {:.2e}, Y_b pi_b vs tau {:.2e}",
+        worst[0], worst[1]
+    );
     assert!(worst[0] <= TOL, "Y_b differs by {:e}", worst[0]);
     assert!(worst[1] <= TOL, "Y_b pi_b differs by {:e}", worst[1]);
 }
