@@ -5,6 +5,9 @@
 //! and inlinable polynomial kernels, at most 1 ulp from the correctly rounded value for every
 //! argument (see [`sin_cos`] for the measured bound), where `f64::sin_cos` makes two separate
 //! library calls. simba's SIMD lane types keep their own vectorised `simd_sin_cos`.
+//! Functions with several angles call [`SinCos::sin_cos_array`] once with all of them; for
+//! `f64` that runs the fastest [`Kernel`] of the CPU (AVX2 + FMA where present, chosen at
+//! run time), within the same bound.
 //!
 //! A crate that instantiates generated code at another scalar type (a dual number, say)
 //! implements the trait for it in one line through the generic path:
