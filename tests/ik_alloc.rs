@@ -97,7 +97,10 @@ fn closed_form_allocates_only_its_result() {
             let r = ik.solve(&Method::ClosedForm, t, None).unwrap();
             let made = allocs() - before;
             assert!(r.converged, "{spec} #{n}: {r:?}");
-            assert_eq!(made, 1, "{spec} #{n}: {made} allocations (1 is the result's q)");
+            assert_eq!(
+                made, 1,
+                "{spec} #{n}: {made} allocations (1 is the result's q)"
+            );
         }
     }
 }

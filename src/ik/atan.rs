@@ -101,6 +101,9 @@ mod tests {
             check(t, 1.0);
             check(-1.0, -t);
         }
-        assert!(worst > 0.0, "bit-identical to libm everywhere is implausible");
+        assert!(
+            worst > 0.0,
+            "bit-identical to libm everywhere is implausible"
+        );
     }
 }
