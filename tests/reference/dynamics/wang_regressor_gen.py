@@ -13,7 +13,9 @@ is Python 2.7 code; to run it under Python 3 this script only
   * puts the package's root, `dynamics/` and `kinematics/` on sys.path (its implicit relative
     imports `from dynamics import Dynamics`, `from geometry import Geometry`),
   * compiles kinematics/geometry.py with its one Python-2 print statement (`print arg,`, in the
-    dead `if verbose:` branch; verbose = False) rewritten as `print(arg, end=' ')`,
+    dead `if verbose:` branch; verbose = False) rewritten as `print(arg, end=' ')`, and without
+    `sympy.simplify` of the velocities of frames that carry no link inertia (10..16): Dynamics
+    never reads them, and simplifying them is most of the build time,
   * stubs kinematics/frame_drawer.py (matplotlib plotting only, never called here),
   * provides `scipy.hstack` (removed from SciPy; it was numpy.hstack) for dynamics/dyn_param_dep.py,
   * seeds numpy's global generator before `Dynamics` (its base-parameter QR draws random samples).
@@ -69,6 +71,14 @@ def load_package(pkg):
     py2 = "print arg,"
     assert src.count(py2) == 1, "geometry.py is not the expected version"
     src = src.replace(py2, "print(arg, end=' ')")
+    # Speed only: the velocities of frames without link inertia (10..16) are never used by
+    # Dynamics (its energies sum over use_inertia frames), so they are not simplified.
+    for line in ("self.v_cw[num] = sympy.simplify(v_cw)",
+                 "self.w_b[num] = sympy.simplify(so32vec(self.R[num].transpose() * dR))"):
+        assert src.count(line) == 1, "geometry.py is not the expected version"
+        lhs, rhs = line.split(" = ", 1)
+        arg = rhs[len("sympy.simplify("):-1]
+        src = src.replace(line, "%s = %s if self.rbt_df.use_inertia[num] else %s" % (lhs, rhs, arg))
     geometry = types.ModuleType("geometry")
     geometry.__file__ = path
     exec(compile(src, path, "exec"), geometry.__dict__)
