@@ -14,6 +14,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
+mod store;
+
 use super::dynamics_base::{self, BASE_SAMPLES, BASE_SEED};
 use super::dynamics_sym::{Inputs, Tree, coord};
 use super::expr::{Graph, Id};
@@ -131,7 +133,7 @@ fn regressor_graph(
     n: usize,
     angle_names: &mut BTreeMap<Id, String>,
 ) -> (Graph, Vec<Id>) {
-    let mut g = Graph::default();
+    let mut g = Graph::canonical();
     let inp = inputs(&mut g, n, true);
     let fw = tree.forward(&mut g, &inp, true, true, angle_names);
     let p = l.names.len();
@@ -193,7 +195,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
                         g: &Graph,
                         angle_names: &BTreeMap<Id, String>,
                         outs: &[Id],
-                        assemble: &dyn Fn(Vec<TokenStream>) -> TokenStream|
+                        assemble: &dyn Fn(TokenStream, Vec<TokenStream>) -> TokenStream|
      -> Result<TokenStream, EmitError> {
         let body = lower(g, outs, &input_names, angle_names, fast_sin_cos);
         if body.non_finite {
@@ -244,14 +246,12 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         } else {
             quote!(let [#(#pq),*] = *q;)
         };
-        let stmts = body.stmts;
-        let result = assemble(body.outputs);
+        let result = assemble(body.stmts, body.outputs);
         let fn_ident = ident(name);
         let func = quote! {
             pub fn #fn_ident #generic #args -> #ret {
                 #lets
                 #signs
-                #stmts
                 #result
             }
         };
@@ -262,7 +262,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         });
         Ok(quote! { #[doc = #doc] #[inline] #allows #func })
     };
-    let vector = |o: Vec<TokenStream>| quote!([#(#o),*]);
+    let vector = |s: TokenStream, o: Vec<TokenStream>| quote!(#s [#(#o),*]);
     let mut state_doc = String::from(
         " Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2).",
     );
@@ -274,7 +274,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
 
     // inverse_dynamics
     let mut angles = BTreeMap::new();
-    let mut g = Graph::default();
+    let mut g = Graph::canonical();
     let inp = inputs(&mut g, n, true);
     let fw = tree.forward(&mut g, &inp, true, false, &mut angles);
     let mut tau = tree.backward(&mut g, &fw, n);
@@ -320,17 +320,20 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         dynamics_base::regressor_matrix(&g, &y, n, &x)
     });
     let nb = base.independent.len();
-    let rows = |width: usize| {
-        move |o: Vec<TokenStream>| {
-            let r = o.chunks(width.max(1)).map(|c| quote!([#(#c),*]));
-            if width == 0 {
-                let e = (0..n).map(|_| quote!([]));
-                quote!([#(#e),*])
-            } else {
-                quote!([#(#r),*])
-            }
-        }
+    // The non-zero entries of a row-major `n x width` matrix, their positions, and the body
+    // that stores them (module `store`).
+    let sparse = |m: &[Id], width: usize| {
+        let (outs, at): (Vec<Id>, Vec<(usize, usize)>) = m
+            .iter()
+            .enumerate()
+            .filter(|&(_, &id)| g.value(id) != Some(0.0))
+            .map(|(k, &id)| (id, (k / width, k % width)))
+            .unzip();
+        let assemble =
+            move |s: TokenStream, o: Vec<TokenStream>| store::interleave(s, o, &at, n, width);
+        (outs, assemble)
     };
+    let (y_outs, y_assemble) = sparse(&y, p);
     let f_y = function(
         "regressor",
         format!(
@@ -340,13 +343,14 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         quote!([[T; NUM_PARAMETERS]; N]),
         &g,
         &angles,
-        &y,
-        &rows(p),
+        &y_outs,
+        &y_assemble,
     )?;
     let yb: Vec<Id> = (0..n)
         .flat_map(|r| base.independent.iter().map(move |&k| (r, k)))
         .map(|(r, k)| y[r * p + k])
         .collect();
+    let (yb_outs, yb_assemble) = sparse(&yb, nb);
     let f_yb = function(
         "base_regressor",
         format!(
@@ -356,13 +360,13 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         quote!([[T; NUM_BASE_PARAMETERS]; N]),
         &g,
         &angles,
-        &yb,
-        &rows(nb),
+        &yb_outs,
+        &yb_assemble,
     )?;
 
     // gravity
     let mut angles = BTreeMap::new();
-    let mut g = Graph::default();
+    let mut g = Graph::canonical();
     let inp = inputs(&mut g, n, false);
     let fw = tree.forward(&mut g, &inp, true, false, &mut angles);
     let tau = tree.backward(&mut g, &fw, n);
