@@ -71,10 +71,10 @@
 //   jacobian_space_jaw_coupling      0     0     0      0
 //   jacobian_body_jaw_coupling       0     0     0      0
 //   fk_jacobian_jaw_coupling         1     2     1      1
-//   inverse_dynamics               390   470     1      3
-//   regressor                      347   331    30      3
-//   base_regressor                 184   204    14      3
-//   gravity                         79   109     1      3
+//   inverse_dynamics               382   468     1      3
+//   regressor                      202   274    32      3
+//   base_regressor                 143   199    15      3
+//   gravity                         76   106     1      3
 
 /// Robot name from the spec.
 pub const ROBOT: &str = "psm_dynamics";
@@ -3319,231 +3319,215 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t36 = s_l_22 * t33 - t24 + q_pitch_dot * t31;
     let t37 = t12 - t14 * k_0_516;
     let t38 = c_l_20 * t13 + s_l_20 * t14;
-    let t39 = s_l_20 * t13;
-    let t40 = c_l_20 * t14;
-    let t41 = t40 - t39;
-    let t42 = c_l_20 * t16;
-    let t43 = s_l_20 * t18;
-    let t44 = t42 - t43;
-    let t45 = s_l_20 * t16 + c_l_20 * t18;
-    let t46 = t22 - t26 * k_0_516;
-    let t47 = c_l_20 * t25 + s_l_20 * t26;
-    let t48 = s_l_20 * t25;
-    let t49 = c_l_20 * t26;
-    let t50 = c_l_20 * t27 + s_l_20 * t28;
-    let t51 = s_l_20 * t27;
-    let t52 = c_l_20 * t28;
-    let t53 = q_pitch_dot * t38;
-    let t54 = t47 + q_pitch_dot * t41;
-    let t55 = t49 - t48 - t53;
-    let t56 = q_pitch_dot * t45;
-    let t57 = t50 - t56;
-    let t58 = t52 - t51 - q_pitch_dot * t44;
-    let t59 = t12 - t14 * k_0_096;
-    let t60 = t39 - t40;
-    let t61 = t43 - t42;
-    let t62 = t22 - t26 * k_0_096;
-    let t63 = t53 + (t48 - t49);
-    let t64 = t51 - t52 - q_pitch_dot * t61;
-    let t65 = q_insertion * q_pitch_dot;
-    let t66 = t44 + q_pitch_dot * k_0_28726 - t65;
-    let t67 = t37 - (t38 * k_0_28726 + t41 * k_0_040090000000000015) + q_insertion * t38;
-    let t68 = q_insertion * q_pitch_ddot;
-    let t69 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t45);
-    let t70 = q_pitch_dot * q_insertion_dot;
-    let t71 = t57 + q_pitch_ddot * k_0_28726 - t68 - t70;
-    let t72 = t46 - (t54 * k_0_28726 + t55 * k_0_040090000000000015) + q_insertion * t54
+    let t39 = c_l_20 * t14 - s_l_20 * t13;
+    let t40 = c_l_20 * t16 - s_l_20 * t18;
+    let t41 = s_l_20 * t16 + c_l_20 * t18;
+    let t42 = t22 - t26 * k_0_516;
+    let t43 = c_l_20 * t25 + s_l_20 * t26 + q_pitch_dot * t39;
+    let t44 = c_l_20 * t26 - s_l_20 * t25 - q_pitch_dot * t38;
+    let t45 = c_l_20 * t27 + s_l_20 * t28 - q_pitch_dot * t41;
+    let t46 = c_l_20 * t28 - s_l_20 * t27 - q_pitch_dot * t40;
+    let t47 = t12 - t14 * k_0_096;
+    let t48 = t22 - t26 * k_0_096;
+    let t49 = q_insertion * q_pitch_dot;
+    let t50 = t40 + q_pitch_dot * k_0_28726 - t49;
+    let t51 = t37 - (t38 * k_0_28726 + t39 * k_0_040090000000000015) + q_insertion * t38;
+    let t52 = q_insertion * q_pitch_ddot;
+    let t53 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t41);
+    let t54 = q_pitch_dot * q_insertion_dot;
+    let t55 = t45 + q_pitch_ddot * k_0_28726 - t52 - t54;
+    let t56 = t42 - (t43 * k_0_28726 + t44 * k_0_040090000000000015) + q_insertion * t43
         + q_insertion_dot * t38;
-    let t73 = t11 + q_insertion * t3;
-    let t74 = q_insertion_dot + t10;
-    let t75 = t5 - t68 - t70;
-    let t76 = t19 - t2 + q_insertion * t7 + q_insertion_dot * t3;
-    let t77 = q_insertion_ddot + t21;
-    let t78 = q_motor_5_dot * k_0_8306;
-    let t79 = q_motor_6_dot * k_1_2178;
-    let t80 = q_motor_7_dot * k_1_2178;
-    let t81 = t7 * k_0_009000000000000001;
-    let t82 = t3 * k_0_009000000000000001;
-    let t83 = t82 - t4 * k_0_0012 + q_pitch_dot * k_0_0002;
-    let t84 = t3 * k_0_0012 - t4 * k_0_0034800000000000005;
-    let t85 = t3 * k_0_0002 + q_pitch_dot * k_0_009980000000000001;
-    let t86 = t18 * k_0_1548 + t16 * k_0_0024;
-    let t87 = t16 * k_0_6;
-    let t88 = t18 * k_0_6;
-    let t89 = t12 * k_0_6 - (t14 * k_0_1548 - t13 * k_0_0024);
-    let t90 = t13 * k_2_5e_5 + t32 * k_0_0125;
-    let t91 = t31 * k_0_25 + t14 * k_0_0005;
-    let t92 = t32 * k_0_25 + t13 * k_0_0005;
-    let t93 = t30 * k_0_25 - t14 * k_0_0125;
-    let t94 = t30 * t92 - t32 * t93
-        + (t25 * k_2_1000000000000026e_5 - t36 * k_0_0005 - t14 * t90);
-    let t95 = t30 * t91 - t31 * t93
+    let t57 = t11 + q_insertion * t3;
+    let t58 = q_insertion_dot + t10;
+    let t59 = t5 - t52 - t54;
+    let t60 = t19 - t2 + q_insertion * t7 + q_insertion_dot * t3;
+    let t61 = q_insertion_ddot + t21;
+    let t62 = q_motor_5_dot * k_0_8306;
+    let t63 = q_motor_6_dot * k_1_2178;
+    let t64 = q_motor_7_dot * k_1_2178;
+    let t65 = t7 * k_0_009000000000000001;
+    let t66 = t3 * k_0_009000000000000001;
+    let t67 = t66 - t4 * k_0_0012 + q_pitch_dot * k_0_0002;
+    let t68 = t3 * k_0_0012 - t4 * k_0_0034800000000000005;
+    let t69 = t3 * k_0_0002 + q_pitch_dot * k_0_009980000000000001;
+    let t70 = t18 * k_0_1548 + t16 * k_0_0024;
+    let t71 = t16 * k_0_6;
+    let t72 = t18 * k_0_6;
+    let t73 = t12 * k_0_6 - (t14 * k_0_1548 - t13 * k_0_0024);
+    let t74 = t13 * k_2_5e_5 + t32 * k_0_0125;
+    let t75 = t31 * k_0_25 + t14 * k_0_0005;
+    let t76 = t32 * k_0_25 + t13 * k_0_0005;
+    let t77 = t30 * k_0_25 - t14 * k_0_0125;
+    let t78 = t30 * t76 - t32 * t77
+        + (t25 * k_2_1000000000000026e_5 - t36 * k_0_0005 - t14 * t74);
+    let t79 = t30 * t75 - t31 * t77
         + (t26 * k_0_0009260000000000002 + (t35 * k_0_0005 - t34 * k_0_0125)
-            + t13 * t90);
-    let t96 = t32 * t91 - t31 * t92
+            + t13 * t74);
+    let t80 = t32 * t75 - t31 * t76
         + (t36 * k_0_0125 - t25 * k_2_5e_5
             + (t13 * (t14 * k_0_0009260000000000002 + (t31 * k_0_0005 - t30 * k_0_0125))
                 - t14 * (t13 * k_2_1000000000000026e_5 + t32 * k_0_0005)));
-    let t97 = t35 * k_0_25 + t26 * k_0_0005 + t14 * t93;
-    let t98 = t36 * k_0_25 - t25 * k_0_0005 - t13 * t93;
-    let t99 = t34 * k_0_25 - t26 * k_0_0125 - (t13 * t92 + t14 * t91);
-    let t100 = t38 * k_0_026 + t41 * k_0_0021000000000000003 - t37 * k_0_12;
-    let t101 = t38 * k_0_0021000000000000003 + t41 * k_0_0013200000000000009
+    let t81 = t35 * k_0_25 + t26 * k_0_0005 + t14 * t77;
+    let t82 = t36 * k_0_25 - t25 * k_0_0005 - t13 * t77;
+    let t83 = t34 * k_0_25 - t26 * k_0_0125 - (t13 * t76 + t14 * t75);
+    let t84 = t38 * k_0_026 + t39 * k_0_0021000000000000003 - t37 * k_0_12;
+    let t85 = t38 * k_0_0021000000000000003 + t39 * k_0_0013200000000000009
         - t37 * k_0_016;
-    let t102 = q_pitch_dot * k_0_02682 + (t44 * k_0_12 - t45 * k_0_016);
-    let t103 = t44 * k_0_8 + q_pitch_dot * k_0_12;
-    let t104 = q_pitch_dot * k_0_016 - t45 * k_0_8;
-    let t105 = t37 * k_0_8 - (t41 * k_0_016 + t38 * k_0_12);
-    let t106 = t38 * k_1e_5;
-    let t107 = t60 * k_0_0006208 - t59 * k_0_009600000000000001;
-    let t108 = q_pitch_dot * k_0_0006208 + t45 * k_0_009600000000000001;
-    let t109 = t61 * k_0_2;
-    let t110 = t45 * k_0_2 + q_pitch_dot * k_0_009600000000000001;
-    let t111 = t59 * k_0_2 - t60 * k_0_009600000000000001;
-    let t112 = t45 * t111 - t59 * t110
-        + ((q_pitch_dot * t60 - t47) * k_1e_5 + (t60 * t108 - q_pitch_dot * t107));
-    let t113 = t59 * t109 - t61 * t111
-        + (t63 * k_0_0006208 - t62 * k_0_009600000000000001
-            + (t38 * t108 - q_pitch_dot * t106));
-    let t114 = t61 * t110 - t45 * t109
-        + (q_pitch_ddot * k_0_0006208 + t64 * k_0_009600000000000001
-            + (t60 * t106 - t38 * t107));
-    let t115 = (t56 - t50) * k_0_2 + (t60 * t111 - q_pitch_dot * t110);
-    let t116 = t64 * k_0_2 + q_pitch_ddot * k_0_009600000000000001
-        + (q_pitch_dot * t109 + t38 * t111);
-    let t117 = t62 * k_0_2 - t63 * k_0_009600000000000001 - (t38 * t110 + t60 * t109);
-    let t118 = t41 * k_0_0001;
-    let t119 = t38 * k_0_024000000000000007 + t67 * k_0_09000000000000001;
-    let t120 = t66 * k_0_09000000000000001 - q_pitch_dot * k_0_024000000000000007;
-    let t121 = t69 * k_0_45;
-    let t122 = t66 * k_0_45 - q_pitch_dot * k_0_09000000000000001;
-    let t123 = t67 * k_0_45 + t38 * k_0_09000000000000001;
-    let t124 = t71 * k_0_45 - q_pitch_ddot * k_0_09000000000000001
-        + (t41 * t123 - q_pitch_dot * t121);
-    let t125 = t41 * t122 - t38 * t121 - (t72 * k_0_45 + t54 * k_0_09000000000000001);
-    let t126 = (q_insertion_ddot + (t58 + q_pitch_ddot * k_0_040090000000000015))
-        * k_0_45 + (q_pitch_dot * t122 - t38 * t123);
-    let t127 = t3 * k_0_0033400000000000005
-        + (t74 * k_0_009000000000000001 - t73 * k_0_045000000000000005);
-    let t128 = t65 * k_0_045000000000000005
+    let t86 = q_pitch_dot * k_0_02682 + (t40 * k_0_12 - t41 * k_0_016);
+    let t87 = t40 * k_0_8 + q_pitch_dot * k_0_12;
+    let t88 = q_pitch_dot * k_0_016 - t41 * k_0_8;
+    let t89 = t37 * k_0_8 - (t39 * k_0_016 + t38 * k_0_12);
+    let t90 = t38 * k_1e_5;
+    let t91 = t39 * k_0_0006208 + t47 * k_0_009600000000000001;
+    let t92 = q_pitch_dot * k_0_0006208 + t41 * k_0_009600000000000001;
+    let t93 = t40 * k_0_2;
+    let t94 = t41 * k_0_2 + q_pitch_dot * k_0_009600000000000001;
+    let t95 = t47 * k_0_2 + t39 * k_0_009600000000000001;
+    let t96 = t41 * t95 - t47 * t94 + (q_pitch_dot * t91 - t39 * t92 - t43 * k_1e_5);
+    let t97 = t40 * t95 - t47 * t93
+        + (t38 * t92 - q_pitch_dot * t90
+            - (t44 * k_0_0006208 + t48 * k_0_009600000000000001));
+    let t98 = t41 * t93 - t40 * t94
+        + (q_pitch_ddot * k_0_0006208 - t46 * k_0_009600000000000001
+            + (t38 * t91 - t39 * t90));
+    let t99 = t45 * k_0_2 + (t39 * t95 + q_pitch_dot * t94);
+    let t100 = q_pitch_ddot * k_0_009600000000000001 - t46 * k_0_2
+        + (t38 * t95 - q_pitch_dot * t93);
+    let t101 = t48 * k_0_2 + t44 * k_0_009600000000000001 - (t38 * t94 + t39 * t93);
+    let t102 = t39 * k_0_0001;
+    let t103 = t38 * k_0_024000000000000007 + t51 * k_0_09000000000000001;
+    let t104 = t50 * k_0_09000000000000001 - q_pitch_dot * k_0_024000000000000007;
+    let t105 = t53 * k_0_45;
+    let t106 = t50 * k_0_45 - q_pitch_dot * k_0_09000000000000001;
+    let t107 = t51 * k_0_45 + t38 * k_0_09000000000000001;
+    let t108 = t55 * k_0_45 - q_pitch_ddot * k_0_09000000000000001
+        + (t39 * t107 - q_pitch_dot * t105);
+    let t109 = t39 * t106 - t38 * t105 - (t56 * k_0_45 + t43 * k_0_09000000000000001);
+    let t110 = (q_insertion_ddot + (t46 + q_pitch_ddot * k_0_040090000000000015))
+        * k_0_45 + (q_pitch_dot * t106 - t38 * t107);
+    let t111 = t3 * k_0_0033400000000000005
+        + (t58 * k_0_009000000000000001 - t57 * k_0_045000000000000005);
+    let t112 = t49 * k_0_045000000000000005
         - (q_pitch_dot * k_0_0032500000000000007 + t4 * k_0_00045000000000000004);
-    let t129 = t65 * k_0_009000000000000001
+    let t113 = t49 * k_0_009000000000000001
         - (q_pitch_dot * k_0_00045000000000000004 + t4 * k_0_0005899999999999998);
-    let t130 = t4 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
-        - t65 * k_0_9;
-    let t131 = t3 * k_0_045000000000000005 - t73 * k_0_9;
-    let t132 = t82 + t74 * k_0_9;
-    let t133 = t7 * k_0_045000000000000005 - t76 * k_0_9 - (t4 * t130 + t3 * t132);
-    let t134 = t81 + t77 * k_0_9 + (t3 * t131 + q_pitch_dot * t130);
-    let t135 = t54 * k_0_026 + t55 * k_0_0021000000000000003 - t46 * k_0_12
-        + (t41 * t102 - q_pitch_dot * t101) - (t45 * t105 + t37 * t104)
-        + (t69 * t123 - t67 * t121
-            + (t54 * k_0_024000000000000007 + t72 * k_0_09000000000000001
-                - (q_pitch_dot * t118 + t41 * t120)) - q_insertion * t125
-            + k_0_28726 * t125);
-    let t136 = t37 * t103 - t44 * t105
-        + (t54 * k_0_0021000000000000003 + t55 * k_0_0013200000000000009 - t46 * k_0_016
-            + (q_pitch_dot * t100 - t38 * t102))
-        + (t67 * t122 - t66 * t123 + (t55 * k_0_0001 + (t38 * t120 + q_pitch_dot * t119))
-            + k_0_040090000000000015 * t125);
-    let t137 = t44 * t104 + t45 * t103
-        + (q_pitch_ddot * k_0_02682 + (t58 * k_0_016 + t57 * k_0_12)
-            + (t38 * t101 - t41 * t100))
-        + (k_0_040090000000000015 * t126 + k_0_28726 * t124
-            - (t69 * t122 - t66 * t121
-                + (t71 * k_0_09000000000000001 - q_pitch_ddot * k_0_024000000000000007
-                    + (t41 * t119 - t38 * t118)) + q_insertion * t124));
-    let t138 = t57 * k_0_8 + q_pitch_ddot * k_0_12 + (t41 * t105 - q_pitch_dot * t104)
-        + t124;
-    let t139 = t58 * k_0_8 + q_pitch_ddot * k_0_016 + (q_pitch_dot * t103 - t38 * t105)
-        + t126;
-    let t140 = t46 * k_0_8 - (t55 * k_0_016 + t54 * k_0_12) + (t38 * t104 - t41 * t103)
-        - t125;
-    let t141 = s_l_20 * t115 + c_l_20 * t116;
-    let t142 = s_l_20 * t138 + c_l_20 * t139;
-    let t143 = t12 * t88 - t18 * t89
+    let t114 = t4 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
+        - t49 * k_0_9;
+    let t115 = t3 * k_0_045000000000000005 - t57 * k_0_9;
+    let t116 = t66 + t58 * k_0_9;
+    let t117 = t7 * k_0_045000000000000005 - t60 * k_0_9 - (t4 * t114 + t3 * t116);
+    let t118 = t65 + t61 * k_0_9 + (t3 * t115 + q_pitch_dot * t114);
+    let t119 = t43 * k_0_026 + t44 * k_0_0021000000000000003 - t42 * k_0_12
+        + (t39 * t86 - q_pitch_dot * t85) - (t41 * t89 + t37 * t88)
+        + (t53 * t107 - t51 * t105
+            + (t43 * k_0_024000000000000007 + t56 * k_0_09000000000000001
+                - (q_pitch_dot * t102 + t39 * t104)) - q_insertion * t109
+            + k_0_28726 * t109);
+    let t120 = t37 * t87 - t40 * t89
+        + (t43 * k_0_0021000000000000003 + t44 * k_0_0013200000000000009 - t42 * k_0_016
+            + (q_pitch_dot * t84 - t38 * t86))
+        + (t51 * t106 - t50 * t107 + (t44 * k_0_0001 + (t38 * t104 + q_pitch_dot * t103))
+            + k_0_040090000000000015 * t109);
+    let t121 = t40 * t88 + t41 * t87
+        + (q_pitch_ddot * k_0_02682 + (t46 * k_0_016 + t45 * k_0_12)
+            + (t38 * t85 - t39 * t84))
+        + (k_0_28726 * t108
+            + (k_0_040090000000000015 * t110
+                - (t53 * t106 - t50 * t105
+                    + (t55 * k_0_09000000000000001
+                        - q_pitch_ddot * k_0_024000000000000007
+                        + (t39 * t103 - t38 * t102)) + q_insertion * t108)));
+    let t122 = t45 * k_0_8 + q_pitch_ddot * k_0_12 + (t39 * t89 - q_pitch_dot * t88)
+        + t108;
+    let t123 = t46 * k_0_8 + q_pitch_ddot * k_0_016 + (q_pitch_dot * t87 - t38 * t89)
+        + t110;
+    let t124 = t42 * k_0_8 - (t44 * k_0_016 + t43 * k_0_12) + (t38 * t88 - t39 * t87)
+        - t109;
+    let t125 = c_l_20 * t100 - s_l_20 * t99;
+    let t126 = s_l_20 * t122 + c_l_20 * t123;
+    let t127 = t12 * t72 - t18 * t73
         + (t25 * k_7_960000000000127e_5 - t26 * k_0_0006192000000000001 + t22 * k_0_0024
-            - t14 * t86) - (c_l_20 * t112 - s_l_20 * t113)
-        + (c_l_20 * t135 - s_l_20 * t136);
-    let t144 = t12 * t87 - t16 * t89
+            - t14 * t70) - (c_l_20 * t96 - s_l_20 * t97)
+        + (c_l_20 * t119 - s_l_20 * t120);
+    let t128 = t12 * t71 - t16 * t73
         + (t26 * k_0_0532384 - t25 * k_0_0006192000000000001 - t22 * k_0_1548
-            + t13 * t86) - (s_l_20 * t112 + c_l_20 * t113 + k_0_096 * t117)
-        + (s_l_20 * t135 + c_l_20 * t136 - k_0_516 * t140);
-    let t145 = t18 * t87 - t16 * t88
+            + t13 * t70) - (s_l_20 * t96 + c_l_20 * t97 + k_0_096 * t101)
+        + (s_l_20 * t119 + c_l_20 * t120 - k_0_516 * t124);
+    let t129 = t18 * t71 - t16 * t72
         + (t28 * k_0_1548 - t27 * k_0_0024
             + (t13 * (t14 * k_0_0532384 - t13 * k_0_0006192000000000001 - t12 * k_0_1548)
                 - t14
                     * (t13 * k_7_960000000000127e_5 - t14 * k_0_0006192000000000001
-                        + t12 * k_0_0024))) + (t114 - k_0_096 * t141)
-        + (t137 + k_0_516 * t142);
-    let t146 = t27 * k_0_6 + t14 * t89 - (c_l_20 * t115 - s_l_20 * t116)
-        + (c_l_20 * t138 - s_l_20 * t139);
-    let t147 = t28 * k_0_6 - t13 * t89 - t141 + t142;
-    let t148 = t140
-        + (t22 * k_0_6 - (t26 * k_0_1548 - t25 * k_0_0024) - (t13 * t88 + t14 * t87)
-            + t117);
-    let t149 = q_sign_jaw1 * k_0_01;
-    let t150 = (t79 - t78) * k_0_003;
-    let t151 = k_0_01 * q_sign_jaw2;
-    let t152 = (t80 - t78) * k_0_003;
-    let t153 = k_1_2178 * (k_0_02 * q_sign_jaw_coupling);
-    let t154 = k_1_2178 * ((t80 - t79) * k_0_002);
+                        + t12 * k_0_0024))) + (t98 - k_0_096 * t125)
+        + (t121 + k_0_516 * t126);
+    let t130 = t27 * k_0_6 + t14 * t73 + (c_l_20 * t99 + s_l_20 * t100)
+        + (c_l_20 * t122 - s_l_20 * t123);
+    let t131 = t28 * k_0_6 - t13 * t73 - t125 + t126;
+    let t132 = t124
+        + (t22 * k_0_6 - (t26 * k_0_1548 - t25 * k_0_0024) - (t13 * t72 + t14 * t71)
+            + t101);
+    let t133 = q_sign_jaw1 * k_0_01;
+    let t134 = (t63 - t62) * k_0_003;
+    let t135 = k_0_01 * q_sign_jaw2;
+    let t136 = (t64 - t62) * k_0_003;
+    let t137 = k_1_2178 * (k_0_02 * q_sign_jaw_coupling);
+    let t138 = k_1_2178 * ((t64 - t63) * k_0_002);
     [
         q_yaw_ddot * k_0_0078 + t1 * k_0_06
             + (c_l_20
-                * (t81 - t8 * k_0_0012 + q_pitch_ddot * k_0_0002 + t2 * k_0_06
-                    - (t4 * t85 + q_pitch_dot * t84)
+                * (t65 - t8 * k_0_0012 + q_pitch_ddot * k_0_0002 + t2 * k_0_06
+                    - (t4 * t69 + q_pitch_dot * t68)
                     + (t7 * k_0_0033400000000000005
-                        + (t77 * k_0_009000000000000001 - t76 * k_0_045000000000000005)
-                        + (t4 * t128 - q_pitch_dot * t129) - (t73 * t132 + t74 * t131)
-                        - q_insertion * t133)
-                    + (k_0_18262 * t99 - (c_l_22 * t94 - s_l_22 * t95))
-                    + (k_0_14454 * t148 - (c_l_22 * t143 - s_l_22 * t144)))
+                        + (t61 * k_0_009000000000000001 - t60 * k_0_045000000000000005)
+                        + (t4 * t112 - q_pitch_dot * t113) - (t57 * t116 + t58 * t115)
+                        - q_insertion * t117)
+                    + (k_0_18262 * t83 - (c_l_22 * t78 - s_l_22 * t79))
+                    + (k_0_14454 * t132 - (c_l_22 * t127 - s_l_22 * t128)))
                 - s_l_20
                     * (t7 * k_0_0012 - t8 * k_0_0034800000000000005 + t2 * k_0_024
-                        + (q_pitch_dot * t83 - t3 * t85)
-                        + (t73 * t130 - t65 * t131
-                            + (t3 * t128 + q_pitch_dot * t127
+                        + (q_pitch_dot * t67 - t3 * t69)
+                        + (t57 * t114 - t49 * t115
+                            + (t3 * t112 + q_pitch_dot * t111
                                 - (q_pitch_ddot * k_0_00045000000000000004
                                     + t8 * k_0_0005899999999999998
-                                    + t75 * k_0_009000000000000001)) + k_0_04009 * t133)
-                        - (s_l_22 * t94 + c_l_22 * t95 + k_0_04009 * t99)
-                        - (s_l_22 * t143 + c_l_22 * t144 + k_0_04009 * t148)))
+                                    + t59 * k_0_009000000000000001)) + k_0_04009 * t117)
+                        - (s_l_22 * t78 + c_l_22 * t79 + k_0_04009 * t83)
+                        - (s_l_22 * t127 + c_l_22 * t128 + k_0_04009 * t132)))
             + k_0_25 * q_sign_l_1 + q_yaw_dot * k_0_2 + k_0_02,
-        t114 + t137 - t96 - t145
+        t98 + t121 - t80 - t129
             + (t7 * k_0_0002 + q_pitch_ddot * k_0_009980000000000001
-                + (t6 * k_0_024 + t5 * k_0_06) + (t3 * t84 + t4 * t83)
-                + (k_0_04009 * t134
-                    - (t74 * t130 + t65 * t132
+                + (t6 * k_0_024 + t5 * k_0_06) + (t3 * t68 + t4 * t67)
+                + (k_0_04009 * t118
+                    - (t58 * t114 + t49 * t116
                         - (q_pitch_ddot * k_0_0032500000000000007
                             + t8 * k_0_00045000000000000004
-                            + t75 * k_0_045000000000000005 + (t4 * t127 + t3 * t129))
+                            + t59 * k_0_045000000000000005 + (t4 * t111 + t3 * t113))
                         + q_insertion
-                            * (t75 * k_0_9
+                            * (t59 * k_0_9
                                 + (t8 * k_0_009000000000000001
                                     + q_pitch_ddot * k_0_045000000000000005)
-                                + (t4 * t131 - q_pitch_dot * t132))))
-                + (t96
-                    + (k_0_18262 * (c_l_22 * t97 - s_l_22 * t98)
-                        - k_0_04009 * (s_l_22 * t97 + c_l_22 * t98)))
-                + (t145
-                    + (k_0_14454 * (c_l_22 * t146 - s_l_22 * t147)
-                        - k_0_04009 * (s_l_22 * t146 + c_l_22 * t147))))
+                                + (t4 * t115 - q_pitch_dot * t116))))
+                + (t80
+                    + (k_0_18262 * (c_l_22 * t81 - s_l_22 * t82)
+                        - k_0_04009 * (s_l_22 * t81 + c_l_22 * t82)))
+                + (k_0_14454 * (c_l_22 * t130 - s_l_22 * t131)
+                    + (t129 - k_0_04009 * (s_l_22 * t130 + c_l_22 * t131))))
             + q_sign_l_20 * k_0_3 + q_pitch_dot * k_0_25 - k_0_05,
-        t126 + t134 + k_1_2 * q_sign_l_30 + q_insertion_dot * k_3_0 + k_0_4,
+        t110 + t118 + k_1_2 * q_sign_l_30 + q_insertion_dot * k_3_0 + k_0_4,
         k_0_02 * q_sign_l_4 + q_roll_dot * k_0_005 + k_0_001 + q_roll_ddot * k_0_0004
             + q_roll * k_0_015,
         k_1_0186 * (k_0_015 * q_sign_l_5)
             + k_1_0186 * (q_motor_5_dot * k_1_0186 * k_0_004) + k_0_0005093
-            + k_1_0186 * (q_motor_5_ddot * k_1_0186 * k_0_00025) - k_0_8306 * t149
-            - k_0_8306 * t150 - k_0_8306 * t151 - k_0_8306 * t152
+            + k_1_0186 * (q_motor_5_ddot * k_1_0186 * k_0_00025) - k_0_8306 * t133
+            - k_0_8306 * t134 - k_0_8306 * t135 - k_0_8306 * t136
             + k_0_00016612000000000002,
-        k_1_2178 * t149 + k_1_2178 * t150 + k_0_005 * q_sign_rotor_6
-            + q_motor_6_dot * k_0_002 + q_motor_6_ddot * k_0_00015 - t153 - t154,
+        k_1_2178 * t133 + k_1_2178 * t134 + k_0_005 * q_sign_rotor_6
+            + q_motor_6_dot * k_0_002 + q_motor_6_ddot * k_0_00015 - t137 - t138,
         k_0_0001
-            + (k_1_2178 * t151 + k_1_2178 * t152 - k_0_00024356
+            + (k_1_2178 * t135 + k_1_2178 * t136 - k_0_00024356
                 + k_0_005 * q_sign_rotor_7 + q_motor_7_dot * k_0_002)
-            + q_motor_7_ddot * k_0_00015 + t153 + t154,
+            + q_motor_7_ddot * k_0_00015 + t137 + t138,
     ]
 }
 /// Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`). Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
@@ -3579,9 +3563,37 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
             + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
     );
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let mut y = [[::nalgebra::zero::<T>(); 115]; 7];
+    y[0][9] = q_yaw_ddot;
+    y[0][80] = q_sign_l_1;
+    y[0][81] = q_yaw_dot;
+    y[1][19] = q_pitch_ddot;
+    y[1][49] = q_pitch_ddot;
+    y[1][59] = q_pitch_ddot;
+    y[1][66] = q_pitch_ddot;
+    y[1][76] = q_pitch_ddot;
+    y[1][83] = q_sign_l_20;
+    y[1][84] = q_pitch_dot;
+    y[2][86] = q_sign_l_30;
+    y[2][87] = q_insertion_dot;
+    y[3][89] = q_sign_l_4;
+    y[3][90] = q_roll_dot;
+    y[3][92] = q_roll_ddot;
+    y[3][93] = q_roll;
+    y[5][104] = q_sign_rotor_6;
+    y[5][105] = q_motor_6_dot;
+    y[5][107] = q_motor_6_ddot;
+    y[6][108] = q_sign_rotor_7;
+    y[6][109] = q_motor_7_dot;
+    y[6][111] = q_motor_7_ddot;
     let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    y[0][82] = one;
+    y[1][85] = one;
+    y[2][88] = one;
+    y[3][91] = one;
+    y[5][106] = one;
+    y[6][110] = one;
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
@@ -3590,10 +3602,24 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    y[4][94] = k_1_0186 * q_sign_l_5;
+    y[4][95] = k_1_0186 * (q_motor_5_dot * k_1_0186);
+    y[4][96] = k_1_0186;
+    y[4][97] = k_1_0186 * (q_motor_5_ddot * k_1_0186);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    y[4][98] = -(k_0_8306 * q_sign_jaw1);
+    y[4][101] = -(k_0_8306 * q_sign_jaw2);
     let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
+    y[4][100] = k_m0_8306;
+    y[4][103] = k_m0_8306;
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    y[5][98] = k_1_2178 * q_sign_jaw1;
+    y[5][100] = k_1_2178;
+    y[6][101] = k_1_2178 * q_sign_jaw2;
+    y[6][103] = k_1_2178;
+    y[6][114] = k_1_2178;
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
+    y[5][114] = k_m1_2178;
     let t0 = -q_pitch;
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
         q_yaw,
@@ -3605,1047 +3631,299 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
+    y[0][1] = -t2;
+    y[0][11] = -(t2 * s_l_20);
+    y[0][12] = -(t2 * c_l_20);
     let t3 = q_yaw_dot * c_l_20;
     let t4 = q_yaw_dot * s_l_20;
-    let t5 = t1 * s_l_20;
-    let t6 = t1 * c_l_20;
-    let t7 = q_pitch_dot * t4;
-    let t8 = q_pitch_dot * t3;
-    let t9 = q_yaw_ddot * c_l_20 - t7;
-    let t10 = q_yaw_ddot * s_l_20 + t8;
-    let t11 = q_pitch_dot * k_0_14454;
-    let t12 = q_pitch_dot * k_0_04009;
-    let t13 = t4 * k_0_04009;
-    let t14 = t3 * k_0_14454 + t13;
-    let t15 = t4 * s_l_22 - t3 * c_l_22;
-    let t16 = t3 * s_l_22 + t4 * c_l_22;
-    let t17 = s_l_22 * t12;
-    let t18 = c_l_22 * t11 - t17;
-    let t19 = c_l_22 * t12;
-    let t20 = s_l_22 * t11 + t19;
-    let t21 = t10 * k_0_04009;
-    let t22 = t5 - q_pitch_ddot * k_0_14454;
-    let t23 = t6 + q_pitch_ddot * k_0_04009;
-    let t24 = t9 * k_0_14454 + t21 - t2;
-    let t25 = s_l_22 * t23;
-    let t26 = c_l_22 * t23;
-    let t27 = t10 * s_l_22 - t9 * c_l_22 - q_pitch_dot * t16;
-    let t28 = t9 * s_l_22 + t10 * c_l_22 + q_pitch_dot * t15;
-    let t29 = q_pitch_dot * t20 - (c_l_22 * t22 + t25);
-    let t30 = s_l_22 * t22 - t26 + q_pitch_dot * t18;
-    let t31 = s_l_20 * k_0_04009;
-    let t32 = c_l_20 * k_0_14454 + t31;
-    let t33 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
-    let t34 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
-    let t35 = s_l_22 * k_0_04009;
-    let t36 = c_l_22 * k_0_14454 - t35;
-    let t37 = c_l_22 * k_0_04009;
-    let t38 = s_l_22 * k_0_14454 + t37;
-    let t39 = q_pitch_dot * k_0_18262;
-    let t40 = t13 + t3 * k_0_18262;
-    let t41 = c_l_22 * t39 - t17;
-    let t42 = t19 + s_l_22 * t39;
-    let t43 = t5 - q_pitch_ddot * k_0_18262;
-    let t44 = t21 + t9 * k_0_18262 - t2;
-    let t45 = s_l_22 * t43 - t26 + q_pitch_dot * t41;
-    let t46 = t31 + c_l_20 * k_0_18262;
-    let t47 = c_l_22 * k_0_18262 - t35;
-    let t48 = t37 + s_l_22 * k_0_18262;
-    let t49 = t14 - t16 * k_0_516;
-    let t50 = c_l_20 * t15 + s_l_20 * t16;
-    let t51 = s_l_20 * t15;
-    let t52 = c_l_20 * t16;
-    let t53 = t52 - t51;
-    let t54 = c_l_20 * t18;
-    let t55 = s_l_20 * t20;
-    let t56 = t54 - t55;
-    let t57 = s_l_20 * t18 + c_l_20 * t20;
-    let t58 = t24 - t28 * k_0_516;
-    let t59 = c_l_20 * t27 + s_l_20 * t28;
-    let t60 = s_l_20 * t27;
-    let t61 = c_l_20 * t28;
-    let t62 = c_l_20 * t29 + s_l_20 * t30;
-    let t63 = s_l_20 * t29;
-    let t64 = c_l_20 * t30;
-    let t65 = q_pitch_dot * t53;
-    let t66 = q_pitch_dot * t50;
-    let t67 = t59 + t65;
-    let t68 = t61 - t60 - t66;
-    let t69 = q_pitch_dot * t57;
-    let t70 = q_pitch_dot * t56;
-    let t71 = t62 - t69;
-    let t72 = t64 - t63 - t70;
-    let t73 = t32 - t34 * k_0_516;
-    let t74 = c_l_20 * t33 + s_l_20 * t34;
-    let t75 = s_l_20 * t33;
-    let t76 = c_l_20 * t34;
-    let t77 = t76 - t75;
-    let t78 = c_l_20 * t36;
-    let t79 = s_l_20 * t38;
-    let t80 = t78 - t79;
-    let t81 = s_l_20 * t36 + c_l_20 * t38;
-    let t82 = t14 - t16 * k_0_096;
-    let t83 = t51 - t52;
-    let t84 = t55 - t54;
-    let t85 = t24 - t28 * k_0_096;
-    let t86 = q_pitch_dot * t83;
-    let t87 = t86 - t59;
-    let t88 = t66 + (t60 - t61);
-    let t89 = q_pitch_dot * t84;
-    let t90 = t69 - t62;
-    let t91 = t63 - t64 - t89;
-    let t92 = t32 - t34 * k_0_096;
-    let t93 = t75 - t76;
-    let t94 = t79 - t78;
-    let t95 = q_insertion * q_pitch_dot;
-    let t96 = t56 + q_pitch_dot * k_0_28726 - t95;
-    let t97 = t49 - (t50 * k_0_28726 + t53 * k_0_040090000000000015) + q_insertion * t50;
-    let t98 = q_insertion * q_pitch_ddot;
-    let t99 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t57);
-    let t100 = q_pitch_dot * q_insertion_dot;
-    let t101 = t71 + q_pitch_ddot * k_0_28726 - t98 - t100;
-    let t102 = t58 - (t67 * k_0_28726 + t68 * k_0_040090000000000015) + q_insertion * t67
-        + q_insertion_dot * t50;
-    let t103 = q_insertion_ddot + (t72 + q_pitch_ddot * k_0_040090000000000015);
-    let t104 = t73 - (t74 * k_0_28726 + t77 * k_0_040090000000000015)
-        + q_insertion * t74;
-    let t105 = k_0_040090000000000015 - t81;
-    let t106 = t80 + k_0_28726 - q_insertion;
-    let t107 = t13 + q_insertion * t3;
-    let t108 = q_insertion_dot + t12;
-    let t109 = t5 - t98 - t100;
-    let t110 = t21 - t2 + q_insertion * t9 + q_insertion_dot * t3;
-    let t111 = q_insertion_ddot + t23;
-    let t112 = t31 + q_insertion * c_l_20;
-    let t113 = q_motor_5_dot * k_0_8306;
-    let t114 = q_motor_6_dot * k_1_2178;
-    let t115 = t114 - t113;
-    let t116 = q_motor_7_dot * k_1_2178;
-    let t117 = t116 - t113;
-    let t118 = t4 * t4;
-    let t119 = q_pitch_dot * q_pitch_dot;
-    let t120 = t3 * t4;
-    let t121 = -t120;
-    let t122 = q_pitch_ddot - t120;
-    let t123 = t8 + t10;
-    let t124 = t3 * t3;
-    let t125 = t119 + t124;
-    let t126 = q_pitch_ddot + t120;
-    let t127 = t8 - t10;
-    let t128 = t7 + t9;
-    let t129 = s_l_20 * t8;
-    let t130 = c_l_20 * t9 - t129;
-    let t131 = -(c_l_20 * t123 + s_l_20 * (t9 - t7));
-    let t132 = c_l_20 * t7;
-    let t133 = t132 + s_l_20 * t10;
-    let t134 = s_l_20 * t126;
-    let t135 = t129 - t132;
-    let t136 = t14 * t15;
-    let t137 = t15 * t20;
-    let t138 = t16 * t18;
-    let t139 = t29 + t14 * t16;
-    let t140 = t16 * t16;
-    let t141 = t15 * t16;
-    let t142 = t15 * t15;
-    let t143 = t140 + t142;
-    let t144 = t27 * t33;
-    let t145 = t28 * t33 + t27 * t34;
-    let t146 = t28 * t34;
-    let t147 = t33 * t141 - t34 * t142;
-    let t148 = t33 * t140 - t34 * t141;
-    let t149 = t15 * t40;
-    let t150 = t15 * t42;
-    let t151 = t16 * t41;
-    let t152 = q_pitch_dot * t42 - (t25 + c_l_22 * t43) + t16 * t40;
-    let t153 = t49 * t53;
-    let t154 = t49 * t50;
-    let t155 = t50 * t57;
-    let t156 = t53 * t56;
-    let t157 = t53 * t57;
-    let t158 = q_pitch_dot * t49;
-    let t159 = t53 * t53;
-    let t160 = t119 + t159;
-    let t161 = t50 * t53;
-    let t162 = -t161;
-    let t163 = q_pitch_ddot + t161;
-    let t164 = t50 * t56;
-    let t165 = t50 * t50;
-    let t166 = t119 + t165;
-    let t167 = t161 - q_pitch_ddot;
-    let t168 = t65 + t67;
-    let t169 = t81 * t166;
-    let t170 = t159 + t165;
-    let t171 = t66 + t68;
-    let t172 = t66 * t77;
-    let t173 = t67 * t74 + t172;
-    let t174 = t68 - t66;
-    let t175 = t74 * t174 + t77 * t168;
-    let t176 = t65 * t74;
-    let t177 = t68 * t77 - t176;
-    let t178 = t119 - t165;
-    let t179 = t67 - t65;
-    let t180 = t74 * t163;
-    let t181 = t176 - t172;
-    let t182 = t82 * t83;
-    let t183 = t50 * t82;
-    let t184 = t83 * t84;
-    let t185 = t57 * t83;
-    let t186 = q_pitch_dot * t82;
-    let t187 = t83 * t83;
-    let t188 = t50 * t83;
-    let t189 = q_pitch_ddot - t188;
-    let t190 = t66 + t88;
-    let t191 = t50 * t84;
-    let t192 = q_pitch_ddot + t188;
-    let t193 = t86 + t87;
-    let t194 = t88 - t66;
-    let t195 = t66 * t93;
-    let t196 = t74 * t86;
-    let t197 = q_pitch_dot * t99;
-    let t198 = t53 * t97;
-    let t199 = t53 * t96;
-    let t200 = t50 * t99;
-    let t201 = t50 * t97;
-    let t202 = q_pitch_dot * t96;
-    let t203 = t103 + (t202 - t201);
-    let t204 = q_pitch_dot * t108;
-    let t205 = t4 * t107;
-    let t206 = t4 * t95;
-    let t207 = t3 * t108;
-    let t208 = t3 * t107;
-    let t209 = q_pitch_dot * t95;
-    let t210 = t111 - (t208 + t209);
-    let t211 = q_pitch_dot * t107;
-    let t212 = t4 * t108;
-    let t213 = t3 * t95;
-    let t214 = k_1_2178 * q_sign_jaw_coupling;
-    let t215 = k_1_2178 * (t116 - t114);
-    [
-        [
-            zero,
-            -t2,
-            -t1,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_yaw_ddot,
-            zero,
-            -(t2 * s_l_20),
-            -(t2 * c_l_20),
-            -(c_l_20 * t6 + s_l_20 * t5),
-            t130,
-            t131,
-            t133,
-            c_l_20 * t122 - s_l_20 * (t119 - t124),
-            c_l_20 * (t118 - t119) - t134,
-            t135,
-            t32 * (t24 - (t137 + t138)),
-            t34 * (t138 + (t137 - t24)) - t28 * t32,
-            t33 * (t24 - t138 - t137) + t27 * t32,
-            t33 * (t136 - t30) + t34 * t139 - t32 * t143,
-            t144,
-            t145,
-            t146,
-            t147,
-            t148,
-            zero,
-            t46 * (t44 - (t150 + t151)),
-            t34 * (t151 + (t150 - t44)) - t28 * t46,
-            t33 * (t44 - t151 - t150) + t27 * t46,
-            t33 * (t149 - t45) + t34 * t152 - t46 * t143,
-            t144,
-            t145,
-            t146,
-            t147,
-            t148,
-            zero,
-            t73 * (t58 - (t155 + t156)),
-            t74 * (t158 - t157 + (t157 - t158)) + t77 * (t156 + (t155 - t58))
-                + t73 * (t66 - t68),
-            t74 * (t58 - t156 - t155) + t73 * t168,
-            t74 * (t154 - (t70 + t72)) + t77 * (t153 + (t69 + t71)) - t73 * t170,
-            t173,
-            t175,
-            t177,
-            t180 + t77 * t178,
-            t74 * (t159 - t119) + t77 * (q_pitch_ddot - t161),
-            t181,
-            t92 * (t85 - (t155 + t184)),
-            t93 * (t184 + (t155 - t85)) - t92 * t190,
-            t93 * (t186 - t191 + (t191 - t186)) - t74 * (t85 - t184 - t155) + t92 * t193,
-            t74 * (t183 + (t89 + t91)) + t93 * (t182 + (t90 - t69))
-                - t92 * (t165 + t187),
-            -(t74 * t87 + t195),
-            t93 * t193 - t74 * t190,
-            t196 + t88 * t93,
-            t93 * t178 - t74 * t189,
-            t93 * t192 - t74 * (t187 - t119),
-            t195 - t196,
-            -(t104 * (t199 - t200 - t102)),
-            t77 * (t199 - (t102 + t200)) - t104 * t174,
-            t74 * (t103 + t202 - t201) + t77 * (t197 - t101 - t198) + t104 * t170,
-            t74 * (t200 + (t102 - t199)) + t104 * t168,
-            t173,
-            t77 * (t165 - t119) - t180,
-            t181,
-            t175,
-            t74 * (t119 - t159) + t77 * t167,
-            t177,
-            -(t112 * (t206 - t207 - t110)),
-            c_l_20 * (t211 - t212 + (t212 - t211)) - s_l_20 * (t206 - (t110 + t207))
-                + t112 * t123,
-            c_l_20 * (t111 - t209 - t208) - s_l_20 * (t205 + (t204 - t109))
-                + t112 * (t118 + t124),
-            c_l_20 * (t207 + (t110 - t206)) - s_l_20 * (t211 - t213 + (t213 - t211))
-                - t112 * (t7 - t9),
-            t130,
-            c_l_20 * (t120 - q_pitch_ddot) - s_l_20 * (t124 - t119),
-            t135,
-            t131,
-            t134 + c_l_20 * (t119 - t118),
-            t133,
-            q_sign_l_1,
-            q_yaw_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t6,
-            -t5,
-            zero,
-            t120,
-            t124 - t118,
-            t121,
-            t128,
-            t127,
-            q_pitch_ddot,
-            t36 * t139 - t38 * (t30 - t136),
-            -(t36 * t140 + t38 * t141),
-            t36 * t141 + t38 * t142,
-            t28 * t36 + t27 * t38,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t47 * t152 - t48 * (t45 - t149),
-            -(t47 * t140 + t48 * t141),
-            t47 * t141 + t48 * t142,
-            t28 * t47 + t27 * t48,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t80 * (t71 + (t69 + t153)) - t81 * (t72 + (t70 - t154)),
-            t70 + (t72 - t154) - t80 * t160 - t81 * t163,
-            t80 * t167 - (t69 + (t71 + t153)) + t169,
-            t164 - t157 + (t157 - t164) + t80 * t171 - t81 * (t65 - t67),
-            t162,
-            t165 - t159,
-            t161,
-            t179,
-            t171,
-            q_pitch_ddot,
-            t94 * (t90 + (t182 - t69)) + t81 * (t91 + (t89 + t183)),
-            t89 + (t91 + t183) - t94 * (t119 + t187) + t81 * t189,
-            t69 - (t90 + t182) - t94 * t192 - t169,
-            t185 - t191 + (t191 - t185) + t94 * t194 + t81 * (t86 - t87),
-            t188,
-            t165 - t187,
-            -t188,
-            t87 - t86,
-            t194,
-            q_pitch_ddot,
-            t106 * (t101 + (t198 - t197)) + t105 * t203,
-            t105 * t163 - (t201 - t103 - t202 + t106 * t160),
-            t105 * t179 - t106 * t171,
-            t106 * t167 - (t101 + t198 - t197) - t105 * t166,
-            t162,
-            -t179,
-            q_pitch_ddot,
-            -(t159 - t165),
-            -t171,
-            t161,
-            k_0_04009 * t210 - q_insertion * (t109 - (t204 + t205)),
-            q_insertion * (t118 + t119) - (t209 + (t208 - t111)) + k_0_04009 * t122,
-            k_0_04009 * t128 - q_insertion * (t10 - t8),
-            q_insertion * t126 - (t109 - t205 - t204) - k_0_04009 * t125,
-            t120,
-            -t128,
-            q_pitch_ddot,
-            -(t118 - t124),
-            -t127,
-            t121,
-            zero,
-            zero,
-            zero,
-            q_sign_l_20,
-            q_pitch_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t203,
-            t163,
-            t179,
-            -t166,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t210,
-            t122,
-            t128,
-            -t125,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_l_30,
-            q_insertion_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_l_4,
-            q_roll_dot,
-            one,
-            q_roll_ddot,
-            q_roll,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_0186 * q_sign_l_5,
-            k_1_0186 * (q_motor_5_dot * k_1_0186),
-            k_1_0186,
-            k_1_0186 * (q_motor_5_ddot * k_1_0186),
-            -(k_0_8306 * q_sign_jaw1),
-            -(k_0_8306 * t115),
-            k_m0_8306,
-            -(k_0_8306 * q_sign_jaw2),
-            -(k_0_8306 * t117),
-            k_m0_8306,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_2178 * q_sign_jaw1,
-            k_1_2178 * t115,
-            k_1_2178,
-            zero,
-            zero,
-            zero,
-            q_sign_rotor_6,
-            q_motor_6_dot,
-            one,
-            q_motor_6_ddot,
-            zero,
-            zero,
-            zero,
-            zero,
-            -t214,
-            -t215,
-            k_m1_2178,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_2178 * q_sign_jaw2,
-            k_1_2178 * t117,
-            k_1_2178,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_rotor_7,
-            q_motor_7_dot,
-            one,
-            q_motor_7_ddot,
-            t214,
-            t215,
-            k_1_2178,
-        ],
-    ]
+    let t5 = q_yaw_ddot * c_l_20;
+    y[1][17] = t5;
+    y[1][75] = -t5;
+    y[2][72] = t5;
+    let t6 = q_yaw_ddot * s_l_20;
+    y[1][18] = -t6;
+    y[1][72] = t5 * k_0_04009 - q_insertion * t6;
+    y[1][78] = t6;
+    let t7 = t1 * s_l_20;
+    y[1][12] = -t7;
+    let t8 = t1 * c_l_20;
+    y[1][11] = t8;
+    let t9 = q_pitch_dot * t4;
+    let t10 = q_pitch_dot * t3;
+    let t11 = t5 - t9;
+    let t12 = t6 + t10;
+    let t13 = q_pitch_dot * k_0_14454;
+    let t14 = q_pitch_dot * k_0_04009;
+    let t15 = t4 * k_0_04009;
+    let t16 = t3 * k_0_14454 + t15;
+    let t17 = t4 * s_l_22 - t3 * c_l_22;
+    let t18 = t3 * s_l_22 + t4 * c_l_22;
+    let t19 = s_l_22 * t14;
+    let t20 = c_l_22 * t13 - t19;
+    let t21 = c_l_22 * t14;
+    let t22 = s_l_22 * t13 + t21;
+    let t23 = t12 * k_0_04009;
+    let t24 = t7 - q_pitch_ddot * k_0_14454;
+    let t25 = t8 + q_pitch_ddot * k_0_04009;
+    let t26 = t11 * k_0_14454 + t23 - t2;
+    let t27 = s_l_22 * t25;
+    let t28 = c_l_22 * t25;
+    let t29 = t12 * s_l_22 - t11 * c_l_22 - q_pitch_dot * t18;
+    let t30 = t11 * s_l_22 + t12 * c_l_22 + q_pitch_dot * t17;
+    let t31 = q_pitch_dot * t22 - (c_l_22 * t24 + t27);
+    let t32 = s_l_22 * t24 - t28 + q_pitch_dot * t20;
+    let t33 = s_l_20 * k_0_04009;
+    let t34 = c_l_20 * k_0_14454 + t33;
+    let t35 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
+    let t36 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
+    let t37 = s_l_22 * k_0_04009;
+    let t38 = c_l_22 * k_0_14454 - t37;
+    let t39 = c_l_22 * k_0_04009;
+    let t40 = s_l_22 * k_0_14454 + t39;
+    let t41 = q_pitch_dot * k_0_18262;
+    let t42 = t15 + t3 * k_0_18262;
+    let t43 = c_l_22 * t41 - t19;
+    let t44 = t21 + s_l_22 * t41;
+    let t45 = t7 - q_pitch_ddot * k_0_18262;
+    let t46 = t33 + c_l_20 * k_0_18262;
+    let t47 = c_l_22 * k_0_18262 - t37;
+    let t48 = t39 + s_l_22 * k_0_18262;
+    y[1][33] = t30 * t47 + t29 * t48;
+    let t49 = t16 - t18 * k_0_516;
+    let t50 = c_l_20 * t17 + s_l_20 * t18;
+    let t51 = c_l_20 * t18 - s_l_20 * t17;
+    let t52 = c_l_20 * t20 - s_l_20 * t22;
+    let t53 = s_l_20 * t20 + c_l_20 * t22;
+    let t54 = t26 - t30 * k_0_516;
+    let t55 = c_l_20 * t29 + s_l_20 * t30;
+    y[1][47] = t55;
+    y[2][62] = t55;
+    let t56 = c_l_20 * t30 - s_l_20 * t29;
+    y[1][48] = t56;
+    let t57 = q_pitch_dot * t51;
+    let t58 = q_pitch_dot * t50;
+    let t59 = t55 + t57;
+    let t60 = t56 - t58;
+    let t61 = q_pitch_dot * t53;
+    let t62 = q_pitch_dot * t52;
+    let t63 = c_l_20 * t31 + s_l_20 * t32 - t61;
+    let t64 = c_l_20 * t32 - s_l_20 * t31 - t62;
+    let t65 = t34 - t36 * k_0_516;
+    let t66 = c_l_20 * t35 + s_l_20 * t36;
+    let t67 = c_l_20 * t36 - s_l_20 * t35;
+    let t68 = c_l_20 * t38 - s_l_20 * t40;
+    let t69 = s_l_20 * t38 + c_l_20 * t40;
+    let t70 = t16 - t18 * k_0_096;
+    let t71 = -t55;
+    y[1][57] = t71;
+    y[1][65] = t71;
+    let t72 = -t56;
+    y[1][58] = t72;
+    y[1][68] = t72;
+    let t73 = t34 - t36 * k_0_096;
+    let t74 = q_insertion * q_pitch_dot;
+    let t75 = t52 + q_pitch_dot * k_0_28726 - t74;
+    let t76 = t49 - (t50 * k_0_28726 + t51 * k_0_040090000000000015) + q_insertion * t50;
+    let t77 = q_insertion * q_pitch_ddot;
+    let t78 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t53);
+    let t79 = q_pitch_dot * q_insertion_dot;
+    let t80 = t65 - (t66 * k_0_28726 + t67 * k_0_040090000000000015) + q_insertion * t66;
+    let t81 = k_0_040090000000000015 - t69;
+    let t82 = t68 + k_0_28726 - q_insertion;
+    y[1][62] = t55 * t81 - t56 * t82;
+    let t83 = t15 + q_insertion * t3;
+    let t84 = q_insertion_dot + t14;
+    let t85 = t33 + q_insertion * c_l_20;
+    let t86 = q_motor_5_dot * k_0_8306;
+    let t87 = q_motor_6_dot * k_1_2178;
+    let t88 = t87 - t86;
+    y[4][99] = -(k_0_8306 * t88);
+    y[5][99] = k_1_2178 * t88;
+    let t89 = q_motor_7_dot * k_1_2178;
+    let t90 = t89 - t86;
+    y[4][102] = -(k_0_8306 * t90);
+    y[6][102] = k_1_2178 * t90;
+    let t91 = q_yaw_dot * q_yaw_dot;
+    let t92 = -t1;
+    y[0][2] = t92;
+    y[0][13] = t92;
+    let t93 = t4 * t4;
+    let t94 = q_pitch_dot * q_pitch_dot;
+    let t95 = t3 * t4;
+    y[1][14] = t95;
+    y[1][74] = t95;
+    let t96 = -t95;
+    y[1][16] = t96;
+    y[1][79] = t96;
+    let t97 = q_pitch_ddot - t95;
+    y[2][71] = t97;
+    let t98 = t10 + t12;
+    let t99 = t3 * t3;
+    let t100 = t94 + t99;
+    y[2][73] = -t100;
+    let t101 = q_pitch_ddot + t95;
+    let t102 = t11 - t9;
+    let t103 = s_l_20 * t10;
+    let t104 = c_l_20 * t11 - t103;
+    y[0][14] = t104;
+    y[0][74] = t104;
+    let t105 = t99 - t93;
+    y[1][15] = t105;
+    y[1][77] = t105;
+    let t106 = -(c_l_20 * t98 + s_l_20 * t102);
+    y[0][15] = t106;
+    y[0][77] = t106;
+    let t107 = t103 + s_l_20 * t12;
+    y[0][16] = t107;
+    y[0][79] = t107;
+    let t108 = c_l_20 * t97 - s_l_20 * (t94 - t99);
+    y[0][17] = t108;
+    y[0][75] = -t108;
+    let t109 = c_l_20 * (t93 - t94) - s_l_20 * t101;
+    y[0][18] = t109;
+    y[0][78] = -t109;
+    let t110 = t17 * t22 + t18 * t20;
+    let t111 = t31 + t16 * t18;
+    let t112 = t32 - t16 * t17;
+    y[1][20] = t38 * t111 - t40 * t112;
+    let t113 = t26 - t110;
+    y[0][20] = t34 * t113;
+    y[0][21] = -(t36 * t113 + t30 * t34);
+    y[0][22] = t35 * t113 + t29 * t34;
+    let t114 = t18 * t18;
+    let t115 = t17 * t18;
+    y[1][21] = -(t38 * t114 + t40 * t115);
+    y[1][31] = -(t47 * t114 + t48 * t115);
+    let t116 = t17 * t17;
+    y[1][22] = t38 * t115 + t40 * t116;
+    y[1][32] = t47 * t115 + t48 * t116;
+    let t117 = t36 * t111 - t35 * t112 - t34 * t91;
+    y[0][23] = t117;
+    y[0][43] = t117;
+    y[0][53] = t117;
+    let t118 = t30 * t38 + t29 * t40;
+    y[1][23] = t118;
+    y[1][43] = t118;
+    y[1][53] = t118;
+    let t119 = t29 * t35;
+    y[0][24] = t119;
+    y[0][34] = t119;
+    let t120 = t30 * t35;
+    let t121 = t120 + t120;
+    y[0][25] = t121;
+    y[0][35] = t121;
+    let t122 = t30 * t36;
+    y[0][26] = t122;
+    y[0][36] = t122;
+    let t123 = q_pitch_dot * t44 - (t27 + c_l_22 * t45) + t18 * t42;
+    let t124 = s_l_22 * t45 - t28 + q_pitch_dot * t43 - t17 * t42;
+    y[0][33] = t36 * t123 - t35 * t124 - t46 * t91;
+    y[1][30] = t47 * t123 - t48 * t124;
+    let t125 = t23 + t11 * k_0_18262 - t2 - (t17 * t44 + t18 * t43);
+    y[0][30] = t46 * t125;
+    y[0][31] = -(t36 * t125 + t30 * t46);
+    y[0][32] = t35 * t125 + t29 * t46;
+    let t126 = t63 + (t61 + t49 * t51);
+    let t127 = t64 + (t62 - t49 * t50);
+    y[1][40] = t68 * t126 - t69 * t127;
+    let t128 = t54 - t110;
+    y[0][40] = t65 * t128;
+    let t129 = t51 * t51;
+    let t130 = t94 + t129;
+    let t131 = t50 * t51;
+    y[1][46] = t131;
+    y[1][56] = t131;
+    y[1][69] = t131;
+    let t132 = -t131;
+    y[1][44] = t132;
+    y[1][54] = t132;
+    y[1][64] = t132;
+    let t133 = q_pitch_ddot + t131;
+    y[2][61] = t133;
+    let t134 = t58 - t60;
+    y[0][41] = t65 * t134 - t67 * t128;
+    let t135 = t68 * t130;
+    let t136 = t69 * t133;
+    y[1][41] = t127 - t135 - t136;
+    let t137 = t50 * t50;
+    let t138 = t94 + t137;
+    y[2][63] = -t138;
+    let t139 = t131 - q_pitch_ddot;
+    let t140 = t57 + t59;
+    y[0][42] = t66 * t128 + t65 * t140;
+    let t141 = t68 * t139;
+    let t142 = t69 * t138;
+    y[1][42] = t141 - t126 + t142;
+    let t143 = t58 * t67;
+    let t144 = t59 * t66 + t143;
+    y[0][44] = t144;
+    y[0][54] = t144;
+    y[0][64] = t144;
+    let t145 = t137 - t129;
+    y[1][45] = t145;
+    y[1][55] = t145;
+    y[1][67] = t145;
+    let t146 = t67 * t140 - t66 * t134;
+    y[0][45] = t146;
+    y[0][55] = t146;
+    y[0][67] = t146;
+    let t147 = t60 * t67 - t143;
+    y[0][46] = t147;
+    y[0][56] = t147;
+    y[0][69] = t147;
+    let t148 = t66 * t133 + t67 * (t94 - t137);
+    y[0][47] = t148;
+    let t149 = t66 * (t129 - t94) - t67 * t139;
+    y[0][48] = t149;
+    let t150 = t63 + (t61 + t51 * t70);
+    y[1][52] = t150 - t141 - t142;
+    let t151 = t50 * t70 - t62 - t64;
+    y[1][50] = t68 * t150 + t69 * t151;
+    y[1][51] = t136 + (t135 + t151);
+    let t152 = t26 - t30 * k_0_096 - t110;
+    y[0][50] = t73 * t152;
+    y[0][51] = t67 * t152 - t73 * t134;
+    y[0][52] = -(t66 * t152 + t73 * t140);
+    let t153 = -t148;
+    y[0][57] = t153;
+    y[0][65] = t153;
+    let t154 = -t149;
+    y[0][58] = t154;
+    y[0][68] = t154;
+    let t155 = t63 + q_pitch_ddot * k_0_28726 - t77 - t79
+        + (t51 * t76 - q_pitch_dot * t78);
+    y[1][63] = t82 * t139 - t155 - t81 * t138;
+    let t156 = t51 * t75 - t50 * t78
+        - (t54 - (t59 * k_0_28726 + t60 * k_0_040090000000000015) + q_insertion * t59
+            + q_insertion_dot * t50);
+    y[0][60] = -(t80 * t156);
+    y[0][61] = t67 * t156 + t80 * t134;
+    y[0][63] = t80 * t140 - t66 * t156;
+    let t157 = q_insertion_ddot + (t64 + q_pitch_ddot * k_0_040090000000000015)
+        + (q_pitch_dot * t75 - t50 * t76);
+    y[0][62] = t66 * t157 - t67 * t155 + t80 * t91;
+    y[1][60] = t82 * t155 + t81 * t157;
+    y[1][61] = t157 - t82 * t130 + t81 * t133;
+    y[2][60] = t157;
+    let t158 = t7 - t77 - t79 - (q_pitch_dot * t84 + t4 * t83);
+    y[1][73] = q_insertion * t101 - t158 - k_0_04009 * t100;
+    let t159 = t4 * t74 - t3 * t84
+        - (t23 - t2 + q_insertion * t11 + q_insertion_dot * t3);
+    y[0][70] = -(t85 * t159);
+    y[0][71] = t85 * t98 - s_l_20 * t159;
+    y[0][73] = t85 * t102 - c_l_20 * t159;
+    let t160 = q_insertion_ddot + t25 - (t3 * t83 + q_pitch_dot * t74);
+    y[0][72] = c_l_20 * t160 + s_l_20 * t158 + t85 * t91;
+    y[1][70] = k_0_04009 * t160 - q_insertion * t158;
+    y[1][71] = t160 + q_insertion * (t93 + t94) + k_0_04009 * t97;
+    y[2][70] = t160;
+    let t161 = k_1_2178 * q_sign_jaw_coupling;
+    y[5][112] = -t161;
+    y[6][112] = t161;
+    let t162 = k_1_2178 * (t89 - t87);
+    y[5][113] = -t162;
+    y[6][113] = t162;
+    y
 }
 /// Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`]. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
 #[inline]
@@ -4680,9 +3958,33 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
             + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
     );
-    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let mut y = [[::nalgebra::zero::<T>(); 49]; 7];
+    y[0][1] = q_yaw_ddot;
+    y[0][17] = q_sign_l_1;
+    y[0][18] = q_yaw_dot;
+    y[1][6] = q_pitch_ddot;
+    y[1][20] = q_sign_l_20;
+    y[1][21] = q_pitch_dot;
+    y[2][23] = q_sign_l_30;
+    y[2][24] = q_insertion_dot;
+    y[3][26] = q_sign_l_4;
+    y[3][27] = q_roll_dot;
+    y[3][29] = q_roll_ddot;
+    y[3][30] = q_roll;
+    y[5][39] = q_sign_rotor_6;
+    y[5][40] = q_motor_6_dot;
+    y[5][42] = q_motor_6_ddot;
+    y[6][43] = q_sign_rotor_7;
+    y[6][44] = q_motor_7_dot;
+    y[6][46] = q_motor_7_ddot;
     let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    y[0][19] = one;
+    y[1][22] = one;
+    y[2][25] = one;
+    y[3][28] = one;
+    y[5][41] = one;
+    y[6][45] = one;
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
@@ -4690,8 +3992,16 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
     let k_0_28726: T = ::nalgebra::convert::<f64, T>(0.28726);
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    y[4][31] = k_1_0186 * q_sign_l_5;
+    y[4][32] = k_1_0186 * (q_motor_5_dot * k_1_0186);
+    y[4][33] = k_1_0186;
+    y[4][34] = k_1_0186 * (q_motor_5_ddot * k_1_0186);
     let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    y[4][35] = -(k_0_8306 * q_sign_jaw1);
+    y[4][37] = -(k_0_8306 * q_sign_jaw2);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    y[5][35] = k_1_2178 * q_sign_jaw1;
+    y[6][37] = k_1_2178 * q_sign_jaw2;
     let t0 = -q_pitch;
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
         q_yaw,
@@ -4703,479 +4013,150 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
+    y[0][0] = -t2;
     let t3 = q_yaw_dot * c_l_20;
     let t4 = q_yaw_dot * s_l_20;
-    let t5 = t1 * s_l_20;
-    let t6 = q_pitch_dot * t4;
-    let t7 = q_pitch_dot * t3;
-    let t8 = q_yaw_ddot * c_l_20 - t6;
-    let t9 = q_yaw_ddot * s_l_20 + t7;
-    let t10 = q_pitch_dot * k_0_14454;
-    let t11 = q_pitch_dot * k_0_04009;
-    let t12 = t4 * k_0_04009;
-    let t13 = t4 * s_l_22 - t3 * c_l_22;
-    let t14 = t3 * s_l_22 + t4 * c_l_22;
-    let t15 = s_l_22 * t11;
-    let t16 = c_l_22 * t10 - t15;
-    let t17 = c_l_22 * t11;
-    let t18 = s_l_22 * t10 + t17;
-    let t19 = t9 * k_0_04009;
-    let t20 = t5 - q_pitch_ddot * k_0_14454;
-    let t21 = t1 * c_l_20 + q_pitch_ddot * k_0_04009;
-    let t22 = t8 * k_0_14454 + t19 - t2;
-    let t23 = t9 * s_l_22 - t8 * c_l_22 - q_pitch_dot * t14;
-    let t24 = t8 * s_l_22 + t9 * c_l_22 + q_pitch_dot * t13;
-    let t25 = q_pitch_dot * t18 - (c_l_22 * t20 + s_l_22 * t21);
-    let t26 = s_l_22 * t20 - c_l_22 * t21 + q_pitch_dot * t16;
-    let t27 = s_l_20 * k_0_04009;
-    let t28 = c_l_20 * k_0_14454 + t27;
-    let t29 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
-    let t30 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
-    let t31 = s_l_22 * k_0_04009;
-    let t32 = c_l_22 * k_0_14454 - t31;
-    let t33 = c_l_22 * k_0_04009;
-    let t34 = s_l_22 * k_0_14454 + t33;
-    let t35 = q_pitch_dot * k_0_18262;
-    let t36 = c_l_20 * t13 + s_l_20 * t14;
-    let t37 = c_l_20 * t14 - s_l_20 * t13;
-    let t38 = c_l_20 * t16 - s_l_20 * t18;
-    let t39 = s_l_20 * t16 + c_l_20 * t18;
-    let t40 = q_pitch_dot * t37;
-    let t41 = q_pitch_dot * t36;
-    let t42 = c_l_20 * t23 + s_l_20 * t24 + t40;
-    let t43 = c_l_20 * t24 - s_l_20 * t23 - t41;
-    let t44 = c_l_20 * t29 + s_l_20 * t30;
-    let t45 = c_l_20 * t30 - s_l_20 * t29;
-    let t46 = q_insertion * q_pitch_dot;
-    let t47 = t38 + q_pitch_dot * k_0_28726 - t46;
-    let t48 = t3 * k_0_14454 + t12 - t14 * k_0_516
-        - (t36 * k_0_28726 + t37 * k_0_040090000000000015) + q_insertion * t36;
-    let t49 = q_insertion * q_pitch_ddot;
-    let t50 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t39);
-    let t51 = q_pitch_dot * q_insertion_dot;
-    let t52 = c_l_20 * t25 + s_l_20 * t26 - q_pitch_dot * t39 + q_pitch_ddot * k_0_28726
-        - t49 - t51;
-    let t53 = t22 - t24 * k_0_516 - (t42 * k_0_28726 + t43 * k_0_040090000000000015)
-        + q_insertion * t42 + q_insertion_dot * t36;
-    let t54 = q_insertion_ddot
-        + (c_l_20 * t26 - s_l_20 * t25 - q_pitch_dot * t38
-            + q_pitch_ddot * k_0_040090000000000015);
-    let t55 = t28 - t30 * k_0_516 - (t44 * k_0_28726 + t45 * k_0_040090000000000015)
-        + q_insertion * t44;
-    let t56 = k_0_040090000000000015 - (s_l_20 * t32 + c_l_20 * t34);
-    let t57 = c_l_20 * t32 - s_l_20 * t34 + k_0_28726 - q_insertion;
-    let t58 = t12 + q_insertion * t3;
-    let t59 = q_insertion_dot + t11;
-    let t60 = t5 - t49 - t51;
-    let t61 = t19 - t2 + q_insertion * t8 + q_insertion_dot * t3;
-    let t62 = q_insertion_ddot + t21;
-    let t63 = t27 + q_insertion * c_l_20;
-    let t64 = q_motor_5_dot * k_0_8306;
-    let t65 = q_motor_6_dot * k_1_2178;
-    let t66 = t65 - t64;
-    let t67 = q_motor_7_dot * k_1_2178;
-    let t68 = t67 - t64;
-    let t69 = t4 * t4;
-    let t70 = q_pitch_dot * q_pitch_dot;
-    let t71 = t3 * t4;
-    let t72 = q_pitch_ddot - t71;
-    let t73 = t7 + t9;
-    let t74 = t3 * t3;
-    let t75 = t70 + t74;
-    let t76 = q_pitch_ddot + t71;
-    let t77 = t6 + t8;
-    let t78 = c_l_20 * t6;
-    let t79 = t13 * t14;
-    let t80 = t13 * t13;
-    let t81 = t37 * t37;
-    let t82 = t36 * t37;
-    let t83 = q_pitch_ddot + t82;
-    let t84 = t36 * t36;
-    let t85 = t70 + t84;
-    let t86 = t42 - t40;
-    let t87 = q_pitch_dot * t50;
-    let t88 = t37 * t48;
-    let t89 = t37 * t47;
-    let t90 = t36 * t50;
-    let t91 = t36 * t48;
-    let t92 = q_pitch_dot * t47;
-    let t93 = t54 + (t92 - t91);
-    let t94 = q_pitch_dot * t59;
-    let t95 = t4 * t58;
-    let t96 = t4 * t46;
-    let t97 = t3 * t59;
-    let t98 = t3 * t58;
-    let t99 = q_pitch_dot * t46;
-    let t100 = t62 - (t98 + t99);
-    let t101 = q_pitch_dot * t58;
-    let t102 = t4 * t59;
-    let t103 = t3 * t46;
-    let t104 = k_1_2178 * q_sign_jaw_coupling;
-    let t105 = k_1_2178 * (t67 - t65);
-    [
-        [
-            -t2,
-            q_yaw_ddot,
-            -(c_l_20 * t73 + s_l_20 * (t8 - t6)),
-            t78 + s_l_20 * t9,
-            c_l_20 * t72 - s_l_20 * (t70 - t74),
-            c_l_20 * (t69 - t70) - s_l_20 * t76,
-            s_l_20 * t7 - t78,
-            t29 * (t22 - t14 * t16 - t13 * t18) + t23 * t28,
-            t29
-                * (t19 + t8 * k_0_18262 - t2 - t14 * (c_l_22 * t35 - t15)
-                    - t13 * (t17 + s_l_22 * t35)) + t23 * (t27 + c_l_20 * k_0_18262),
-            -(t55 * (t89 - t90 - t53)),
-            t45 * (t89 - (t53 + t90)) - t55 * (t43 - t41),
-            t44 * (t54 + t92 - t91) + t45 * (t87 - t52 - t88) + t55 * (t81 + t84),
-            t44 * (t90 + (t53 - t89)) + t55 * (t40 + t42),
-            -(t63 * (t96 - t97 - t61)),
-            c_l_20 * (t101 - t102 + (t102 - t101)) - s_l_20 * (t96 - (t61 + t97))
-                + t63 * t73,
-            c_l_20 * (t62 - t99 - t98) - s_l_20 * (t95 + (t94 - t60))
-                + t63 * (t69 + t74),
-            c_l_20 * (t97 + (t61 - t96)) - s_l_20 * (t101 - t103 + (t103 - t101))
-                - t63 * (t6 - t8),
-            q_sign_l_1,
-            q_yaw_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            t74 - t69,
-            -t71,
-            t77,
-            t7 - t9,
-            q_pitch_ddot,
-            t32 * t79 + t34 * t80,
-            (c_l_22 * k_0_18262 - t31) * t79 + (t33 + s_l_22 * k_0_18262) * t80,
-            t57 * (t52 + (t88 - t87)) + t56 * t93,
-            t56 * t83 - (t91 - t54 - t92 + t57 * (t70 + t81)),
-            t56 * t86 - t57 * (t41 + t43),
-            t57 * (t82 - q_pitch_ddot) - (t52 + t88 - t87) - t56 * t85,
-            k_0_04009 * t100 - q_insertion * (t60 - (t94 + t95)),
-            q_insertion * (t69 + t70) - (t99 + (t98 - t62)) + k_0_04009 * t72,
-            k_0_04009 * t77 - q_insertion * (t9 - t7),
-            q_insertion * t76 - (t60 - t95 - t94) - k_0_04009 * t75,
-            zero,
-            zero,
-            zero,
-            q_sign_l_20,
-            q_pitch_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            t93,
-            t83,
-            t86,
-            -t85,
-            t100,
-            t72,
-            t77,
-            -t75,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_l_30,
-            q_insertion_dot,
-            one,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_l_4,
-            q_roll_dot,
-            one,
-            q_roll_ddot,
-            q_roll,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_0186 * q_sign_l_5,
-            k_1_0186 * (q_motor_5_dot * k_1_0186),
-            k_1_0186,
-            k_1_0186 * (q_motor_5_ddot * k_1_0186),
-            -(k_0_8306 * q_sign_jaw1),
-            -(k_0_8306 * t66),
-            -(k_0_8306 * q_sign_jaw2),
-            -(k_0_8306 * t68),
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_2178 * q_sign_jaw1,
-            k_1_2178 * t66,
-            zero,
-            zero,
-            q_sign_rotor_6,
-            q_motor_6_dot,
-            one,
-            q_motor_6_ddot,
-            zero,
-            zero,
-            zero,
-            zero,
-            -t104,
-            -t105,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            zero,
-            k_1_2178 * q_sign_jaw2,
-            k_1_2178 * t68,
-            zero,
-            zero,
-            zero,
-            zero,
-            q_sign_rotor_7,
-            q_motor_7_dot,
-            one,
-            q_motor_7_ddot,
-            t104,
-            t105,
-        ],
-    ]
+    let t5 = q_yaw_ddot * c_l_20;
+    y[1][4] = t5;
+    y[2][15] = t5;
+    let t6 = q_yaw_ddot * s_l_20;
+    y[1][5] = -t6;
+    y[1][15] = t5 * k_0_04009 - q_insertion * t6;
+    let t7 = t1 * s_l_20;
+    let t8 = q_pitch_dot * t4;
+    let t9 = q_pitch_dot * t3;
+    let t10 = t5 - t8;
+    let t11 = t6 + t9;
+    y[0][3] = s_l_20 * t9 + s_l_20 * t11;
+    let t12 = q_pitch_dot * k_0_14454;
+    let t13 = q_pitch_dot * k_0_04009;
+    let t14 = t4 * k_0_04009;
+    let t15 = t4 * s_l_22 - t3 * c_l_22;
+    let t16 = t3 * s_l_22 + t4 * c_l_22;
+    let t17 = s_l_22 * t13;
+    let t18 = c_l_22 * t12 - t17;
+    let t19 = c_l_22 * t13;
+    let t20 = s_l_22 * t12 + t19;
+    let t21 = t11 * k_0_04009;
+    let t22 = t7 - q_pitch_ddot * k_0_14454;
+    let t23 = t1 * c_l_20 + q_pitch_ddot * k_0_04009;
+    let t24 = t10 * k_0_14454 + t21 - t2;
+    let t25 = t11 * s_l_22 - t10 * c_l_22 - q_pitch_dot * t16;
+    let t26 = t10 * s_l_22 + t11 * c_l_22 + q_pitch_dot * t15;
+    let t27 = q_pitch_dot * t20 - (c_l_22 * t22 + s_l_22 * t23);
+    let t28 = s_l_22 * t22 - c_l_22 * t23 + q_pitch_dot * t18;
+    let t29 = s_l_20 * k_0_04009;
+    let t30 = c_l_20 * k_0_14454 + t29;
+    let t31 = s_l_20 * s_l_22 - c_l_20 * c_l_22;
+    y[0][7] = t31 * (t24 - (t15 * t20 + t16 * t18)) + t25 * t30;
+    let t32 = c_l_20 * s_l_22 + s_l_20 * c_l_22;
+    let t33 = s_l_22 * k_0_04009;
+    let t34 = c_l_22 * k_0_14454 - t33;
+    let t35 = c_l_22 * k_0_04009;
+    let t36 = s_l_22 * k_0_14454 + t35;
+    let t37 = q_pitch_dot * k_0_18262;
+    y[0][8] = t31
+        * (t21 + t10 * k_0_18262 - t2
+            - (t15 * (t19 + s_l_22 * t37) + t16 * (c_l_22 * t37 - t17)))
+        + t25 * (t29 + c_l_20 * k_0_18262);
+    let t38 = c_l_20 * t15 + s_l_20 * t16;
+    let t39 = c_l_20 * t16 - s_l_20 * t15;
+    let t40 = c_l_20 * t18 - s_l_20 * t20;
+    let t41 = s_l_20 * t18 + c_l_20 * t20;
+    let t42 = c_l_20 * t25 + s_l_20 * t26;
+    y[2][11] = t42;
+    let t43 = c_l_20 * t26 - s_l_20 * t25;
+    let t44 = q_pitch_dot * t39;
+    let t45 = q_pitch_dot * t38;
+    let t46 = t42 + t44;
+    let t47 = t43 - t45;
+    let t48 = c_l_20 * t31 + s_l_20 * t32;
+    let t49 = c_l_20 * t32 - s_l_20 * t31;
+    let t50 = q_insertion * q_pitch_dot;
+    let t51 = t40 + q_pitch_dot * k_0_28726 - t50;
+    let t52 = t3 * k_0_14454 + t14 - t16 * k_0_516
+        - (t38 * k_0_28726 + t39 * k_0_040090000000000015) + q_insertion * t38;
+    let t53 = q_insertion * q_pitch_ddot;
+    let t54 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t41);
+    let t55 = q_pitch_dot * q_insertion_dot;
+    let t56 = t30 - t32 * k_0_516 - (t48 * k_0_28726 + t49 * k_0_040090000000000015)
+        + q_insertion * t48;
+    let t57 = k_0_040090000000000015 - (s_l_20 * t34 + c_l_20 * t36);
+    let t58 = c_l_20 * t34 - s_l_20 * t36 + k_0_28726 - q_insertion;
+    y[1][11] = t42 * t57 - t43 * t58;
+    let t59 = t14 + q_insertion * t3;
+    let t60 = q_insertion_dot + t13;
+    let t61 = t29 + q_insertion * c_l_20;
+    let t62 = q_motor_5_dot * k_0_8306;
+    let t63 = q_motor_6_dot * k_1_2178;
+    let t64 = t63 - t62;
+    y[4][36] = -(k_0_8306 * t64);
+    y[5][36] = k_1_2178 * t64;
+    let t65 = q_motor_7_dot * k_1_2178;
+    let t66 = t65 - t62;
+    y[4][38] = -(k_0_8306 * t66);
+    y[6][38] = k_1_2178 * t66;
+    let t67 = q_yaw_dot * q_yaw_dot;
+    let t68 = t4 * t4;
+    let t69 = q_pitch_dot * q_pitch_dot;
+    let t70 = t3 * t4;
+    y[1][3] = -t70;
+    let t71 = q_pitch_ddot - t70;
+    y[2][14] = t71;
+    let t72 = t9 + t11;
+    let t73 = t3 * t3;
+    y[0][4] = c_l_20 * t71 - s_l_20 * (t69 - t73);
+    y[1][2] = t73 - t68;
+    let t74 = t69 + t73;
+    y[2][16] = -t74;
+    let t75 = q_pitch_ddot + t70;
+    y[0][5] = c_l_20 * (t68 - t69) - s_l_20 * t75;
+    let t76 = t10 - t8;
+    y[0][2] = -(c_l_20 * t72 + s_l_20 * t76);
+    let t77 = t15 * t16;
+    let t78 = t15 * t15;
+    y[1][7] = t34 * t77 + t36 * t78;
+    y[1][8] = (c_l_22 * k_0_18262 - t33) * t77 + (t35 + s_l_22 * k_0_18262) * t78;
+    let t79 = t38 * t39;
+    let t80 = q_pitch_ddot + t79;
+    y[2][10] = t80;
+    let t81 = t69 + t38 * t38;
+    y[2][12] = -t81;
+    let t82 = c_l_20 * t27 + s_l_20 * t28 - q_pitch_dot * t41 + q_pitch_ddot * k_0_28726
+        - t53 - t55 + (t39 * t52 - q_pitch_dot * t54);
+    y[1][12] = t58 * (t79 - q_pitch_ddot) - t82 - t57 * t81;
+    let t83 = t39 * t51 - t38 * t54
+        - (t24 - t26 * k_0_516 - (t46 * k_0_28726 + t47 * k_0_040090000000000015)
+            + q_insertion * t46 + q_insertion_dot * t38);
+    y[0][9] = -(t56 * t83);
+    y[0][10] = t49 * t83 + t56 * (t45 - t47);
+    y[0][12] = t56 * (t44 + t46) - t48 * t83;
+    let t84 = q_insertion_ddot
+        + (c_l_20 * t28 - s_l_20 * t27 - q_pitch_dot * t40
+            + q_pitch_ddot * k_0_040090000000000015) + (q_pitch_dot * t51 - t38 * t52);
+    y[0][11] = t48 * t84 - t49 * t82 + t56 * t67;
+    y[1][9] = t58 * t82 + t57 * t84;
+    y[1][10] = t84 - t58 * (t69 + t39 * t39) + t57 * t80;
+    y[2][9] = t84;
+    let t85 = t7 - t53 - t55 - (q_pitch_dot * t60 + t4 * t59);
+    y[1][16] = q_insertion * t75 - t85 - k_0_04009 * t74;
+    let t86 = t4 * t50 - t3 * t60
+        - (t21 - t2 + q_insertion * t10 + q_insertion_dot * t3);
+    y[0][13] = -(t61 * t86);
+    y[0][14] = t61 * t72 - s_l_20 * t86;
+    y[0][16] = t61 * t76 - c_l_20 * t86;
+    let t87 = q_insertion_ddot + t23 - (t3 * t59 + q_pitch_dot * t50);
+    y[0][15] = c_l_20 * t87 + s_l_20 * t85 + t61 * t67;
+    y[1][13] = k_0_04009 * t87 - q_insertion * t85;
+    y[1][14] = t87 + q_insertion * (t68 + t69) + k_0_04009 * t71;
+    y[2][13] = t87;
+    let t88 = k_1_2178 * q_sign_jaw_coupling;
+    y[5][47] = -t88;
+    y[6][47] = t88;
+    let t89 = k_1_2178 * (t65 - t63);
+    y[5][48] = -t89;
+    y[6][48] = t89;
+    y
 }
 /// Generalized gravity forces `g(q)` (N m or N per joint): the gradient of the bodies' potential energy (springs excluded). Input `q` in the order of [`JOINT_NAMES`].
 #[inline]
@@ -5199,8 +4180,8 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_6: T = ::nalgebra::convert::<f64, T>(0.6);
     let k_0_1548: T = ::nalgebra::convert::<f64, T>(0.1548);
     let k_0_0024: T = ::nalgebra::convert::<f64, T>(0.0024);
-    let k_0_25: T = ::nalgebra::convert::<f64, T>(0.25);
     let k_0_0125: T = ::nalgebra::convert::<f64, T>(0.0125);
+    let k_2_4525: T = ::nalgebra::convert::<f64, T>(2.4525);
     let k_0_8: T = ::nalgebra::convert::<f64, T>(0.8);
     let k_0_016: T = ::nalgebra::convert::<f64, T>(0.016);
     let k_0_12: T = ::nalgebra::convert::<f64, T>(0.12);
@@ -5225,68 +4206,63 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t4 = t1 * c_l_20;
     let t5 = t3 * c_l_22 + t4 * s_l_22;
     let t6 = t3 * s_l_22 - t4 * c_l_22;
-    let t7 = c_l_20 * t5;
-    let t8 = s_l_20 * t6;
-    let t9 = t8 - t7;
-    let t10 = s_l_20 * t5 + c_l_20 * t6;
-    let t11 = t6 * k_0_0005;
-    let t12 = t2 * k_0_0125 - t5 * k_0_0005;
-    let t13 = t6 * k_0_0125;
-    let t14 = t5 * k_0_25;
-    let t15 = t6 * k_0_25;
-    let t16 = t2 * k_0_25;
-    let t17 = t2 * k_0_009600000000000001;
-    let t18 = t10 * k_0_009600000000000001;
-    let t19 = (t7 - t8) * k_0_2;
-    let t20 = t10 * k_0_2;
-    let t21 = t2 * k_0_2;
-    let t22 = t9 * k_0_45;
-    let t23 = t2 * k_0_45;
-    let t24 = t10 * k_0_45;
-    let t25 = t2 * k_0_9;
-    let t26 = t4 * k_0_9;
-    let t27 = t2 * k_0_12
-        + (k_0_28726 * t23 - (t2 * k_0_09000000000000001 + q_insertion * t23));
-    let t28 = t2 * k_0_016 + k_0_040090000000000015 * t23;
-    let t29 = t10 * k_0_016 + t9 * k_0_12
-        + (k_0_040090000000000015 * t24 + k_0_28726 * t22
-            - (t9 * k_0_09000000000000001 + q_insertion * t22));
-    let t30 = t9 * k_0_8 + t22;
-    let t31 = t10 * k_0_8 + t24;
-    let t32 = t2 * k_0_8 + t23;
-    let t33 = s_l_20 * t19 - c_l_20 * t20;
-    let t34 = s_l_20 * t30 + c_l_20 * t31;
-    let t35 = s_l_20 * t17 - t2 * k_0_0024 + (c_l_20 * t27 - s_l_20 * t28);
-    let t36 = t2 * k_0_1548 + (k_0_096 * t21 - c_l_20 * t17)
-        + (s_l_20 * t27 + c_l_20 * t28 + k_0_516 * t32);
-    let t37 = t6 * k_0_1548 + t5 * k_0_0024 - (t18 + k_0_096 * t33)
-        + (t29 + k_0_516 * t34);
-    let t38 = c_l_20 * t30 - s_l_20 * t31 - (t5 * k_0_6 + (c_l_20 * t19 + s_l_20 * t20));
-    let t39 = t6 * k_0_6 - t33 + t34;
-    let t40 = t32 + (t2 * k_0_6 + t21);
+    let t7 = s_l_20 * t6 - c_l_20 * t5;
+    let t8 = s_l_20 * t5 + c_l_20 * t6;
+    let t9 = t6 * k_0_0005;
+    let t10 = t2 * k_0_0125 - t5 * k_0_0005;
+    let t11 = t6 * k_0_0125;
+    let t12 = s_l_1 * k_2_4525;
+    let t13 = t2 * k_0_009600000000000001;
+    let t14 = t8 * k_0_009600000000000001;
+    let t15 = t7 * k_0_2;
+    let t16 = t8 * k_0_2;
+    let t17 = t2 * k_0_2;
+    let t18 = t7 * k_0_45;
+    let t19 = t2 * k_0_45;
+    let t20 = t8 * k_0_45;
+    let t21 = t2 * k_0_9;
+    let t22 = t4 * k_0_9;
+    let t23 = t2 * k_0_12
+        + (k_0_28726 * t19 - (t2 * k_0_09000000000000001 + q_insertion * t19));
+    let t24 = t2 * k_0_016 + k_0_040090000000000015 * t19;
+    let t25 = t8 * k_0_016 + t7 * k_0_12
+        + (k_0_040090000000000015 * t20 + k_0_28726 * t18
+            - (t7 * k_0_09000000000000001 + q_insertion * t18));
+    let t26 = t7 * k_0_8 + t18;
+    let t27 = t8 * k_0_8 + t20;
+    let t28 = t2 * k_0_8 + t19;
+    let t29 = s_l_20 * t15 + c_l_20 * t16;
+    let t30 = s_l_20 * t26 + c_l_20 * t27;
+    let t31 = s_l_20 * t13 - t2 * k_0_0024 + (c_l_20 * t23 - s_l_20 * t24);
+    let t32 = t2 * k_0_1548 + (k_0_096 * t17 - c_l_20 * t13)
+        + (s_l_20 * t23 + c_l_20 * t24 + k_0_516 * t28);
+    let t33 = t6 * k_0_1548 + t5 * k_0_0024 + (k_0_096 * t29 - t14)
+        + (t25 + k_0_516 * t30);
+    let t34 = c_l_20 * t26 - s_l_20 * t27 - (t5 * k_0_6 + (s_l_20 * t16 - c_l_20 * t15));
+    let t35 = t6 * k_0_6 + t29 + t30;
+    let t36 = t28 + (t2 * k_0_6 + t17);
+    let t37 = c_l_1 * k_2_4525;
     [
         t1 * k_0_06
             + (c_l_20
                 * (t2 * k_0_06
                     + (t4 * k_0_009000000000000001 + t2 * k_0_045000000000000005
-                        - q_insertion * t25)
-                    + (c_l_22 * t11 + s_l_22 * t12 - k_0_18262 * t16)
-                    - (c_l_22 * t35 - s_l_22 * t36 + k_0_14454 * t40))
+                        - q_insertion * t21)
+                    + (c_l_22 * t9 + s_l_22 * t10 - k_0_18262 * t12)
+                    - (c_l_22 * t31 - s_l_22 * t32 + k_0_14454 * t36))
                 - s_l_20
-                    * (t2 * k_0_024 + (k_0_04009 * t25 - t3 * k_0_009000000000000001)
-                        + (k_0_04009 * t16 - (c_l_22 * t12 - s_l_22 * t11))
-                        + (k_0_04009 * t40 - (s_l_22 * t35 + c_l_22 * t36)))),
-        t29 - t18 - t13 - t37
+                    * (t2 * k_0_024 + (k_0_04009 * t21 - t3 * k_0_009000000000000001)
+                        + (k_0_04009 * t12 - (c_l_22 * t10 - s_l_22 * t9))
+                        + (k_0_04009 * t36 - (s_l_22 * t31 + c_l_22 * t32)))),
+        t25 - t14 - t11 - t33
             + (t4 * k_0_024 + t3 * k_0_06
-                + (k_0_04009 * t26
+                + (k_0_04009 * t22
                     - (q_insertion * (t3 * k_0_9) - t3 * k_0_045000000000000005))
-                + (t13
-                    - (k_0_04009 * (c_l_22 * t15 - s_l_22 * t14)
-                        + k_0_18262 * (c_l_22 * t14 + s_l_22 * t15)))
-                + (t37
-                    + (k_0_14454 * (c_l_22 * t38 - s_l_22 * t39)
-                        - k_0_04009 * (s_l_22 * t38 + c_l_22 * t39)))),
-        t24 + t26,
+                + (t11 + (k_0_04009 * (c_l_20 * t37) - k_0_18262 * (s_l_20 * t37)))
+                + (t33
+                    + (k_0_14454 * (c_l_22 * t34 - s_l_22 * t35)
+                        - k_0_04009 * (s_l_22 * t34 + c_l_22 * t35)))),
+        t20 + t22,
         zero,
         zero,
         zero,
