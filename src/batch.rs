@@ -84,19 +84,10 @@ fn gather<const N: usize>(chunk: &[[f64; N]]) -> [F64x4; N] {
     lanes
 }
 
-/// Writes lane `l` of every entry of `m` to `out[l]` (the last chunk may have fewer than four
-/// configurations). Entry by entry into the outputs, with no intermediate matrices: their
-/// copies were half the instructions of a batch call.
+/// Splits lanes once per entry (not once per entry and lane).
 #[inline(always)]
-fn scatter<const R: usize, const C: usize>(
-    m: &SMatrix<F64x4, R, C>,
-    out: &mut [SMatrix<f64, R, C>],
-) {
-    for (lane, o) in out.iter_mut().enumerate() {
-        for (d, x) in o.as_mut_slice().iter_mut().zip(m.as_slice()) {
-            *d = x.0[lane];
-        }
-    }
+fn split<const R: usize, const C: usize>(m: &SMatrix<F64x4, R, C>) -> SMatrix<[f64; LANES], R, C> {
+    m.map(|x| x.0)
 }
 
 /// Whether this CPU runs the AVX2 + FMA build of the loops (std caches the CPUID answer; every
@@ -148,7 +139,10 @@ fn fk_loop<const N: usize>(
     poses: &mut [Matrix4<f64>],
 ) {
     for (chunk, out) in qs.chunks(LANES).zip(poses.chunks_mut(LANES)) {
-        scatter(&fk(&gather(chunk)), out);
+        let t = split(&fk(&gather(chunk)));
+        for (lane, o) in out.iter_mut().enumerate() {
+            *o = t.map(|x| x[lane]);
+        }
     }
 }
 
@@ -196,8 +190,11 @@ fn fk_jacobian_loop<const N: usize>(
     let outputs = poses.chunks_mut(LANES).zip(jacobians.chunks_mut(LANES));
     for (chunk, (tp, jp)) in qs.chunks(LANES).zip(outputs) {
         let (t, j) = fk_jacobian(&gather(chunk));
-        scatter(&t, tp);
-        scatter(&j, jp);
+        let (t, j) = (split(&t), split(&j));
+        for (lane, (o, oj)) in tp.iter_mut().zip(jp.iter_mut()).enumerate() {
+            *o = t.map(|x| x[lane]);
+            *oj = j.map(|x| x[lane]);
+        }
     }
 }
 
