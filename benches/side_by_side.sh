@@ -64,8 +64,8 @@ def crit(name):
 rows = [
     ("generated FK (scalar)", row[("generated", "fk")], pin.get("fk")),
     ("generated FK + space Jacobian (fused)", row[("generated", "fk_jacobian")], pin.get("fk + frame Jacobian")),
-    ("batch FK, per configuration", row[("simd_x4", "fk")], None),
-    ("batch FK + Jacobian, per configuration", row[("simd_x4", "fk_jacobian")], None),
+    ("batch FK, per configuration", row[("simd_x4_fn", "fk")], None),
+    ("batch FK + Jacobian, per configuration", row[("simd_x4_fn", "fk_jacobian")], None),
     ("closed-form IK (generated)", row[("generated", "ik_closed_form")], None),
     ("poekin_math sin_cos x5", row[("poekin_math", "sin_cos x5")], None),
     ("libm f64::sin_cos x5", libm, None),
