@@ -384,8 +384,10 @@ mod tests {
     #[test]
     fn small_rotation_angles_match_atan2() {
         let w = Vector3::new(0.3, -0.5, 0.81).normalize();
+        // Not below ~1e-154: the skew part's norm squares its entries, which underflow there
+        // (the old atan2 form returned 0 as well).
         for theta in [
-            0.0, 1e-300, 1e-15, 3e-12, 1e-9, 2e-7, 1e-6, 9e-6, 1.1e-5, 1e-3,
+            0.0, 1e-150, 1e-15, 3e-12, 1e-9, 2e-7, 1e-6, 9e-6, 1.1e-5, 1e-3,
         ] {
             let r = rot(&w, theta);
             let s = skew_part(&r).norm();
