@@ -238,11 +238,11 @@ fn parallel_filtering_recovers_the_base_parameters_that_torque_only_filtering_mi
         unreachable!()
     };
     // Parallel: F(tau) = F(Y) pi holds exactly, so what is left is the filtered-signal error
-    // of the regressor's arguments (as unfiltered, see the test above). Seen: PAR_ERR, PAR_RMS.
+    // of the regressor's arguments (as unfiltered, see the test above). Seen: 3.8e-3, 2.5e-6.
     assert!(par_err < 1e-2, "parallel: {par_err:e}");
     assert!(par_rms < 1e-5, "parallel: {par_rms:e}");
     // Torque-only, the paper's path: the smeared Coulomb jumps are a model error that the fit
-    // spreads over the parameters. Seen: TOR_ERR, TOR_RMS. The bounds above reject it by far:
+    // spreads over the parameters. Seen: 1.5e4, 0.18. The bounds above reject it by far:
     // they can fail.
     assert!(tor_err > 10.0 * 1e-2, "torque-only: {tor_err:e}");
     assert!(tor_rms > 100.0 * 1e-5, "torque-only: {tor_rms:e}");
