@@ -21,7 +21,8 @@
 
 use core::arch::x86_64::*;
 
-use crate::sincos::{INV_PIO2, TO_INT};
+// fdlibm's coefficients are the scalar kernels' own.
+use crate::sincos::{C1, C2, C3, C4, C5, C6, INV_PIO2, S1, S2, S3, S4, S5, S6, TO_INT};
 
 /// pi/2 as three doubles (159 bits), from mpmath at 400 bits.
 const P1: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
@@ -30,20 +31,6 @@ const P3: f64 = f64::from_bits(0xB91F_1976_B7ED_8FBC);
 
 /// The scalar code's range (`sincos.rs`): beyond it, Payne–Hanek.
 const LIMIT: f64 = f64::from_bits(0x4139_21FB_0000_0000);
-
-// fdlibm's coefficients, as in `sincos.rs`.
-const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549);
-const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6);
-const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5);
-const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D);
-const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB);
-const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C);
-const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C);
-const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177);
-const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
-const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
-const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
-const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
 
 /// `(sin, cos, rare)` of four lanes; `rare` has all bits set in a lane the scalar code must
 /// redo.

@@ -36,20 +36,20 @@ const PIO2_3T: f64 = f64::from_bits(0x397B_839A_2520_49C1);
 pub(crate) const TO_INT: f64 = 1.5 / f64::EPSILON;
 
 // sin(x) ~ x + S1 x^3 + ... + S6 x^13 on [-pi/4, pi/4] (fdlibm k_sin.c, error < 2^-58.3).
-const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549);
-const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6);
-const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5);
-const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D);
-const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB);
-const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C);
+pub(crate) const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549);
+pub(crate) const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6);
+pub(crate) const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5);
+pub(crate) const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D);
+pub(crate) const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB);
+pub(crate) const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C);
 
 // cos(x) ~ 1 - x^2/2 + C1 x^4 + ... + C6 x^14 on [-pi/4, pi/4] (fdlibm k_cos.c, error < 2^-58).
-const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C);
-const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177);
-const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
-const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
-const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
-const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
+pub(crate) const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C);
+pub(crate) const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177);
+pub(crate) const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
+pub(crate) const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
+pub(crate) const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
+pub(crate) const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
 
 /// Upper 32 bits of `|x|` below which the Cody–Waite reduction is exact: `2^20 * pi/2`.
 const MEDIUM_LIMIT: u32 = 0x4139_21FB;

@@ -97,15 +97,7 @@ pub fn identify(
                 let fit = least_squares(&tr, &base, &w)?;
                 let pt = tr.predict_base(&base, &fit.params);
                 let pv = va.as_ref().map(|v| v.predict_base(&base, &fit.params));
-                let parameters = base
-                    .names
-                    .iter()
-                    .zip(fit.params.iter())
-                    .map(|(name, &value)| NamedValue {
-                        name: name.clone(),
-                        value,
-                    })
-                    .collect();
+                let parameters = named(&base.names, fit.params.iter());
                 (
                     MethodReport {
                         method: m.name().to_string(),
@@ -131,15 +123,7 @@ pub fn identify(
                 let fit = consistent_fit(model, &tr, &opts)?;
                 let pt = tr.predict_full(&fit.params);
                 let pv = va.as_ref().map(|v| v.predict_full(&fit.params));
-                let parameters = model
-                    .parameter_names()
-                    .iter()
-                    .zip(fit.params.iter())
-                    .map(|(name, &value)| NamedValue {
-                        name: name.clone(),
-                        value,
-                    })
-                    .collect();
+                let parameters = named(model.parameter_names(), fit.params.iter());
                 (
                     MethodReport {
                         method: m.name().to_string(),
@@ -194,4 +178,16 @@ pub fn identify(
         validation: va,
         predictions,
     })
+}
+
+/// Each parameter's name with its value, in order.
+fn named<'a>(names: &[String], values: impl Iterator<Item = &'a f64>) -> Vec<NamedValue> {
+    names
+        .iter()
+        .zip(values)
+        .map(|(name, &value)| NamedValue {
+            name: name.clone(),
+            value,
+        })
+        .collect()
 }
