@@ -47,6 +47,7 @@ fn measured(row: &str, xs: &[[f64; 6]]) -> f64 {
             let k = match row {
                 "portable" => Kernel::Portable,
                 "avx2_fma" => Kernel::Avx2Fma,
+                "avx512" => Kernel::Avx512,
                 _ => panic!("unknown row {row:?}"),
             };
             for a in xs {
@@ -81,8 +82,9 @@ fn main() {
         return;
     }
     println!("selected kernel: {:?}", Kernel::selected());
-    for row in ["libm", "scalar", "array", "portable", "avx2_fma"] {
-        if row == "avx2_fma" && !Kernel::Avx2Fma.is_available() {
+    for row in ["libm", "scalar", "array", "portable", "avx2_fma", "avx512"] {
+        let missing = |k: Kernel| row == k.name() && !k.is_available();
+        if missing(Kernel::Avx2Fma) || missing(Kernel::Avx512) {
             println!("{row:>9}: not on this CPU");
             continue;
         }

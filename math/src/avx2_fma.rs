@@ -25,12 +25,15 @@ use core::arch::x86_64::*;
 use crate::sincos::{C1, C2, C3, C4, C5, C6, INV_PIO2, S1, S2, S3, S4, S5, S6, TO_INT};
 
 /// pi/2 as three doubles (159 bits), from mpmath at 400 bits.
-const P1: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
-const P2: f64 = f64::from_bits(0x3C91_A626_3314_5C07);
-const P3: f64 = f64::from_bits(0xB91F_1976_B7ED_8FBC);
+pub(crate) const P1: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
+pub(crate) const P2: f64 = f64::from_bits(0x3C91_A626_3314_5C07);
+pub(crate) const P3: f64 = f64::from_bits(0xB91F_1976_B7ED_8FBC);
 
 /// The scalar code's range (`sincos.rs`): beyond it, Payne–Hanek.
-const LIMIT: f64 = f64::from_bits(0x4139_21FB_0000_0000);
+pub(crate) const LIMIT: f64 = f64::from_bits(0x4139_21FB_0000_0000);
+
+/// `vmaskmovpd` masks for the first 0, 1, 2, 3 lanes of a group.
+const TAIL_MASKS: [[i64; 4]; 4] = [[0, 0, 0, 0], [-1, 0, 0, 0], [-1, -1, 0, 0], [-1, -1, -1, 0]];
 
 /// `(sin, cos, rare)` of four lanes; `rare` has all bits set in a lane the scalar code must
 /// redo.
@@ -96,36 +99,48 @@ fn four(x: __m256d) -> (__m256d, __m256d, __m256d) {
     (s, c, ok)
 }
 
-/// `(sin x, cos x)` of every lane, four at a time (the last group padded with zeros).
+/// Writes `(sin x, cos x)` of every lane through `sp` and `cp`, four lanes at a time, and returns
+/// whether every lane took the fast path; if not, the caller must redo the array with the
+/// scalar code.
+///
+/// Full groups are loaded and stored in place; a last group of one to three lanes goes
+/// through `vmaskmovpd` (masked-off lanes are neither read nor written, so nothing beyond the
+/// arrays is touched and no staging buffer is copied). Out-parameters rather than a returned
+/// pair: this function cannot be inlined into its caller (compiled without AVX2), and a
+/// returned array would be stored on this frame's stack and then copied into the caller's.
 ///
 /// # Safety
-/// The CPU must have AVX2 and FMA.
+/// The CPU must have AVX2 and FMA; `sp` and `cp` must each be valid for writing `L` f64.
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn sin_cos<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
-    let mut s = [0.0; L];
-    let mut c = [0.0; L];
+pub(crate) unsafe fn sin_cos_into<const L: usize>(
+    x: &[f64; L],
+    sp: *mut f64,
+    cp: *mut f64,
+) -> bool {
     let mut ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-    let mut i = 0;
-    while i < L {
-        let m = (L - i).min(4);
-        let mut buf = [0.0; 4];
-        buf[..m].copy_from_slice(&x[i..i + m]);
-        // SAFETY: buf holds four f64; loadu/storeu take unaligned pointers.
-        let v = unsafe { _mm256_loadu_pd(buf.as_ptr()) };
-        let (vs, vc, vok) = four(v);
-        ok = _mm256_and_pd(ok, vok);
-        let (mut bs, mut bc) = ([0.0; 4], [0.0; 4]);
+    // SAFETY (both blocks): the lanes accessed lie within x and the L lanes at sp and cp;
+    // vmaskmovpd neither reads nor writes the lanes its mask clears; the unaligned forms
+    // take any address.
+    for g in 0..L / 4 {
         unsafe {
-            _mm256_storeu_pd(bs.as_mut_ptr(), vs);
-            _mm256_storeu_pd(bc.as_mut_ptr(), vc);
+            let (vs, vc, vok) = four(_mm256_loadu_pd(x.as_ptr().add(4 * g)));
+            ok = _mm256_and_pd(ok, vok);
+            _mm256_storeu_pd(sp.add(4 * g), vs);
+            _mm256_storeu_pd(cp.add(4 * g), vc);
         }
-        s[i..i + m].copy_from_slice(&bs[..m]);
-        c[i..i + m].copy_from_slice(&bc[..m]);
-        i += 4;
+    }
+    if L % 4 != 0 {
+        let i = L / 4 * 4;
+        // Lanes 0 .. L % 4 of the last group (the sign bit selects).
+        unsafe {
+            let mask = _mm256_loadu_si256(TAIL_MASKS[L % 4].as_ptr().cast());
+            // Masked-off lanes load as 0, an ordinary argument.
+            let (vs, vc, vok) = four(_mm256_maskload_pd(x.as_ptr().add(i), mask));
+            ok = _mm256_and_pd(ok, vok);
+            _mm256_maskstore_pd(sp.add(i), mask, vs);
+            _mm256_maskstore_pd(cp.add(i), mask, vc);
+        }
     }
     // All four sign bits of ok set: every lane is ordinary.
-    if _mm256_movemask_pd(ok) != 0b1111 {
-        return crate::lanes::scalar(x);
-    }
-    (s, c)
+    _mm256_movemask_pd(ok) == 0b1111
 }

@@ -14,6 +14,7 @@
 //! without FMA, `f64::mul_add` would be a libm call. So there is nothing for it to generate,
 //! and it would add a proc-macro tree to every build of generated code.
 
+use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// An implementation of the f64 array sin/cos (`SinCos::sin_cos_array`), all within 1 ulp.
@@ -27,11 +28,15 @@ pub enum Kernel {
     Portable,
     /// AVX2 and FMA intrinsics, four lanes (x86-64 CPUs that have both, checked at run time).
     Avx2Fma,
+    /// AVX-512F intrinsics, eight lanes with lane masks for shorter arrays (x86-64 CPUs that
+    /// have it, checked at run time); the same operations as [`Kernel::Avx2Fma`], so the
+    /// same results bit for bit.
+    Avx512,
 }
 
 impl Kernel {
     /// Every kernel, available on this CPU or not.
-    pub const ALL: [Kernel; 2] = [Kernel::Portable, Kernel::Avx2Fma];
+    pub const ALL: [Kernel; 3] = [Kernel::Portable, Kernel::Avx2Fma, Kernel::Avx512];
 
     /// Whether this CPU can run the kernel.
     #[inline(always)]
@@ -39,16 +44,28 @@ impl Kernel {
         match self {
             Kernel::Portable => true,
             Kernel::Avx2Fma => has_avx2_fma(),
+            Kernel::Avx512 => has_avx512(),
         }
     }
 
-    /// The kernel `sin_cos_array` uses: the fastest one this CPU has, unless the environment
-    /// variable `POEKIN_MATH_KERNEL=portable` (read once, at the first call) asks for the
-    /// portable one, for comparisons. Any other value than `portable` or `auto` is reported
-    /// once on stderr and ignored.
+    /// The name `POEKIN_MATH_KERNEL` takes for this kernel.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Avx2Fma => "avx2_fma",
+            Kernel::Avx512 => "avx512",
+        }
+    }
+
+    /// The kernel `sin_cos_array` uses: the fastest one this CPU has (AVX-512F, else AVX2 +
+    /// FMA, else portable), unless the environment variable `POEKIN_MATH_KERNEL` (read once,
+    /// at the first call) names another, for comparisons: `portable`, `avx2_fma` (where the
+    /// CPU has it) or `auto`. Any other value, or a kernel this CPU lacks, is reported once on
+    /// stderr and ignored.
     #[inline(always)]
     pub fn selected() -> Kernel {
         match SELECTED.load(Ordering::Relaxed) {
+            AVX512 => Kernel::Avx512,
             AVX2_FMA => Kernel::Avx2Fma,
             PORTABLE => Kernel::Portable,
             _ => select(),
@@ -59,17 +76,25 @@ impl Kernel {
     /// cannot run it.
     #[inline]
     pub fn sin_cos<const L: usize>(self, x: [f64; L]) -> Option<([f64; L], [f64; L])> {
-        match self {
-            Kernel::Portable => Some(crate::sin_cos_lanes(x)),
-            Kernel::Avx2Fma => {
-                #[cfg(target_arch = "x86_64")]
-                if has_avx2_fma() {
-                    // SAFETY: the CPU has AVX2 and FMA (checked just above).
-                    return Some(unsafe { crate::avx2_fma::sin_cos(x) });
-                }
-                None
-            }
+        if !self.is_available() {
+            return None;
         }
+        // SAFETY: the CPU can run self (checked just above).
+        Some(unsafe { run(self, x) })
+    }
+}
+
+/// AVX-512F: known at compile time, else std's cached run-time test (which also checks that
+/// the OS saves the 512-bit state).
+#[inline(always)]
+fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        cfg!(target_feature = "avx512f") || std::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -90,6 +115,7 @@ fn has_avx2_fma() -> bool {
 const UNKNOWN: u8 = 0;
 const PORTABLE: u8 = 1;
 const AVX2_FMA: u8 = 2;
+const AVX512: u8 = 3;
 
 /// [`Kernel::selected`], once known (a relaxed load per call: every thread that races on the
 /// first call computes the same value).
@@ -97,25 +123,35 @@ static SELECTED: AtomicU8 = AtomicU8::new(UNKNOWN);
 
 #[cold]
 fn select() -> Kernel {
-    let forced = match std::env::var("POEKIN_MATH_KERNEL") {
-        Ok(v) if v == "portable" => Some(Kernel::Portable),
-        Ok(v) if v == "auto" => None,
-        Ok(v) => {
-            eprintln!(
-                "poekin-math: ignoring POEKIN_MATH_KERNEL={v:?} (expected \"portable\" or \"auto\")"
-            );
-            None
-        }
-        Err(_) => None,
-    };
-    let k = forced.unwrap_or(if has_avx2_fma() {
+    let best = if has_avx512() {
+        Kernel::Avx512
+    } else if has_avx2_fma() {
         Kernel::Avx2Fma
     } else {
         Kernel::Portable
-    });
+    };
+    let k = match std::env::var("POEKIN_MATH_KERNEL") {
+        Err(_) => best,
+        Ok(v) if v == "auto" => best,
+        Ok(v) => match Kernel::ALL.into_iter().find(|k| k.name() == v) {
+            Some(k) if k.is_available() => k,
+            Some(_) => {
+                eprintln!("poekin-math: ignoring POEKIN_MATH_KERNEL={v:?} (not on this CPU)");
+                best
+            }
+            None => {
+                let names: Vec<&str> = Kernel::ALL.iter().map(|k| k.name()).collect();
+                eprintln!(
+                    "poekin-math: ignoring POEKIN_MATH_KERNEL={v:?} (expected \"auto\" or one of {names:?})"
+                );
+                best
+            }
+        },
+    };
     let code = match k {
         Kernel::Portable => PORTABLE,
         Kernel::Avx2Fma => AVX2_FMA,
+        Kernel::Avx512 => AVX512,
     };
     SELECTED.store(code, Ordering::Relaxed);
     k
@@ -124,10 +160,49 @@ fn select() -> Kernel {
 /// The body of `<f64 as SinCos>::sin_cos_array`.
 #[inline(always)]
 pub(crate) fn sin_cos_array<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
-    #[cfg(target_arch = "x86_64")]
-    if Kernel::selected() == Kernel::Avx2Fma {
-        // SAFETY: selected() picks Avx2Fma only where has_avx2_fma() holds.
-        return unsafe { crate::avx2_fma::sin_cos(x) };
+    // SAFETY: selected() picks a kernel only where is_available() holds.
+    unsafe { run(Kernel::selected(), x) }
+}
+
+/// `(sin, cos)` of every lane of `x` through kernel `k`.
+///
+/// Every kernel writes into one `MaybeUninit` pair, which the scalar code also fills when a
+/// lane needs it: with a value returned per path, the compiler merges them by copying both
+/// arrays on every call (12 loads and 12 stores for six lanes, measured).
+///
+/// # Safety
+/// The CPU must be able to run `k` ([`Kernel::is_available`]).
+#[inline(always)]
+unsafe fn run<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
+    let mut out = MaybeUninit::<([f64; L], [f64; L])>::uninit();
+    let p = out.as_mut_ptr();
+    // SAFETY: in bounds of `out`; each points to the L lanes of one of its arrays.
+    let (sp, cp) = unsafe {
+        (
+            std::ptr::addr_of_mut!((*p).0).cast::<f64>(),
+            std::ptr::addr_of_mut!((*p).1).cast::<f64>(),
+        )
+    };
+    let fast = match k {
+        // SAFETY: the caller vouches for the CPU.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { crate::avx512::sin_cos_into(&x, sp, cp) },
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma => unsafe { crate::avx2_fma::sin_cos_into(&x, sp, cp) },
+        _ => {
+            // f64 has no invalid bit patterns: zeros first, then every lane overwritten.
+            // SAFETY: sp and cp point to L f64 each within `out`, which nothing else borrows.
+            let (s, c) = unsafe {
+                sp.write_bytes(0, L);
+                cp.write_bytes(0, L);
+                (&mut *sp.cast::<[f64; L]>(), &mut *cp.cast::<[f64; L]>())
+            };
+            crate::lanes::sin_cos_lanes_into(&x, s, c)
+        }
+    };
+    if !fast {
+        out.write(crate::lanes::scalar(x));
     }
-    crate::sin_cos_lanes(x)
+    // SAFETY: the kernel wrote every lane of both, or the scalar code just did.
+    unsafe { out.assume_init() }
 }

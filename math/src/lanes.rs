@@ -19,6 +19,21 @@ const CANCEL: f64 = f64::from_bits(0x3CF0_0000_0000_0000);
 pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     let mut s = [0.0; L];
     let mut c = [0.0; L];
+    if !sin_cos_lanes_into(&x, &mut s, &mut c) {
+        return scalar(x);
+    }
+    (s, c)
+}
+
+/// The body of [`sin_cos_lanes`]: writes every lane of `s` and `c` and returns whether all
+/// of them are ordinary (if not, the caller redoes the array with [`scalar`]). Out-parameters
+/// so that `sin_cos_array` can have every kernel write into one object (`dispatch.rs`).
+#[inline(always)]
+pub(crate) fn sin_cos_lanes_into<const L: usize>(
+    x: &[f64; L],
+    s: &mut [f64; L],
+    c: &mut [f64; L],
+) -> bool {
     let mut rare = false;
     for l in 0..L {
         let x = x[l];
@@ -40,10 +55,7 @@ pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         s[l] = if n & 2 != 0 { -a } else { a };
         c[l] = if n.wrapping_add(1) & 2 != 0 { -b } else { b };
     }
-    if rare {
-        return scalar(x);
-    }
-    (s, c)
+    !rare
 }
 
 /// Every lane through the scalar code (rare lanes of the vector kernels).

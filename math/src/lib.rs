@@ -6,8 +6,8 @@
 //! argument (see [`sin_cos`] for the measured bound), where `f64::sin_cos` makes two separate
 //! library calls. simba's SIMD lane types keep their own vectorised `simd_sin_cos`.
 //! Functions with several angles call [`SinCos::sin_cos_array`] once with all of them; for
-//! `f64` that runs the fastest [`Kernel`] of the CPU (AVX2 + FMA where present, chosen at
-//! run time), within the same bound.
+//! `f64` and `f32` that runs the fastest [`Kernel`] of the CPU (AVX-512F, else AVX2 + FMA,
+//! where present, chosen at run time), within the same bound.
 //!
 //! A crate that instantiates generated code at another scalar type (a dual number, say)
 //! implements the trait for it in one line through the generic path:
@@ -29,6 +29,8 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx2_fma;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 mod dispatch;
 mod lanes;
 mod reduce_large;
@@ -45,9 +47,10 @@ pub trait SinCos: Sized {
 
     /// `(sin, cos)` of every angle of `x` (rad), with the accuracy of
     /// [`sin_cos_fast`](SinCos::sin_cos_fast). For f64 this is one call of the fastest
-    /// [`Kernel`] the CPU has (AVX2 + FMA, four lanes per instruction, chosen at run time
-    /// even in a default build; else the branch-free [`sin_cos_lanes`], which the compiler
-    /// vectorises for the build's target); other types take the angles one by one.
+    /// [`Kernel`] the CPU has (AVX-512F with eight lanes per instruction, else AVX2 + FMA
+    /// with four, chosen at run time even in a default build; else the branch-free
+    /// [`sin_cos_lanes`], which the compiler vectorises for the build's target), and f32 runs
+    /// the same kernel on the widened angles; other types take the angles one by one.
     #[inline(always)]
     fn sin_cos_array<const L: usize>(x: [Self; L]) -> ([Self; L], [Self; L])
     where
@@ -74,6 +77,23 @@ impl SinCos for f32 {
     #[inline]
     fn sin_cos_fast(self) -> (f32, f32) {
         sin_cos_f32(self)
+    }
+
+    /// The f64 array kernel on the exact widenings, each result rounded once to f32, as
+    /// [`sin_cos_f32`] does with the scalar f64 code: within 0.5 ulp + 2^-29 ulp.
+    #[inline(always)]
+    fn sin_cos_array<const L: usize>(x: [f32; L]) -> ([f32; L], [f32; L]) {
+        // Loops, not `array::map`, which is not always inlined (see the AutoSimd impl).
+        let mut w = [0.0f64; L];
+        for (w, x) in w.iter_mut().zip(x) {
+            *w = f64::from(x);
+        }
+        let (s, c) = dispatch::sin_cos_array(w);
+        let (mut s32, mut c32) = ([0.0f32; L], [0.0f32; L]);
+        for l in 0..L {
+            (s32[l], c32[l]) = (s[l] as f32, c[l] as f32);
+        }
+        (s32, c32)
     }
 }
 

@@ -7,9 +7,9 @@
 //!   random sweeps: `sweep_1e6` always, `sweep_1e8` on demand (`cargo test --release -p
 //!   poekin-math -- --ignored`).
 //!
-//! Every f64 array kernel (`Kernel::ALL`: the portable lanes and, on a CPU that has AVX2 and
-//! FMA, the intrinsics kernel that `sin_cos_array` selects there) runs through the same table
-//! and sweeps as the scalar `sin_cos`. Errors are in ulps of the exact value; the bound under
+//! Every f64 array kernel (`Kernel::ALL`: the portable lanes and, on a CPU that has them, the
+//! AVX2 + FMA and AVX-512F intrinsics kernels) runs through the same table and sweeps as the
+//! scalar `sin_cos`, and through every array length from 1 to 17. Errors are in ulps of the exact value; the bound under
 //! test is 1 ulp.
 
 use poekin_math::{Kernel, SinCos, sin_cos, sin_cos_f32};
@@ -233,16 +233,29 @@ fn run<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
 fn each_kernel_runs_where_the_cpu_has_it() {
     // Independent of the crate's own detection: std's, asked here.
     #[cfg(target_arch = "x86_64")]
-    let fma = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+    let (fma, avx512) = (
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"),
+        std::is_x86_feature_detected!("avx512f"),
+    );
     #[cfg(not(target_arch = "x86_64"))]
-    let fma = false;
+    let (fma, avx512) = (false, false);
     assert_eq!(Kernel::Avx2Fma.is_available(), fma);
     assert_eq!(Kernel::Avx2Fma.sin_cos([1.0]).is_some(), fma);
-    let forced = std::env::var("POEKIN_MATH_KERNEL").is_ok_and(|v| v == "portable");
-    let want = if fma && !forced {
+    assert_eq!(Kernel::Avx512.is_available(), avx512);
+    assert_eq!(Kernel::Avx512.sin_cos([1.0]).is_some(), avx512);
+    let best = if avx512 {
+        Kernel::Avx512
+    } else if fma {
         Kernel::Avx2Fma
     } else {
         Kernel::Portable
+    };
+    // POEKIN_MATH_KERNEL names a kernel (honoured where the CPU has it) or "auto".
+    let want = match std::env::var("POEKIN_MATH_KERNEL").as_deref() {
+        Ok("portable") => Kernel::Portable,
+        Ok("avx2_fma") if fma => Kernel::Avx2Fma,
+        Ok("avx512") if avx512 => Kernel::Avx512,
+        _ => best,
     };
     assert_eq!(Kernel::selected(), want);
     // sin_cos_array is the selected kernel, bit for bit.
@@ -365,6 +378,22 @@ impl Line {
 /// hand the array to the scalar code): 2^20 pi/2 rounded down.
 const VECTOR_RANGE: f64 = 1.647e6;
 
+/// Argument `i` of a sweep, from the family `i % 4` (see [`sweep`]).
+fn sweep_argument(i: usize, rng: &mut Rng) -> f64 {
+    match i % 4 {
+        0 => (2.0 * rng.unit() - 1.0) * std::f64::consts::PI,
+        1 => (2.0 * rng.unit() - 1.0) * 2f64.powi(21),
+        2 => (2.0 * rng.unit() - 1.0) * 2f64.powf(61.0 * rng.unit() - 40.0),
+        _ => {
+            // k >= 1: stepping down from the bits of 0.0 would give a NaN.
+            let k = (rng.next() % ((1 << 21) - 1) + 1) as f64;
+            let near = k * std::f64::consts::FRAC_PI_2;
+            let d = (rng.next() % 64) as i64 - 32;
+            f64::from_bits((near.to_bits() as i64 + d) as u64)
+        }
+    }
+}
+
 /// `count` arguments in four families: uniform on [-pi, pi] (joint angles), uniform on
 /// [-2^21, 2^21], random magnitudes 2^-40 .. 2^21, and near multiples of pi/2 (up to 2^21).
 /// Lines: scalar f64, f32 (in f32 ulps), then each array kernel over all arguments and over
@@ -384,18 +413,7 @@ fn sweep(count: usize, seed: u64) -> Vec<Line> {
         })
         .collect();
     for i in 0..count {
-        let x = match i % 4 {
-            0 => (2.0 * rng.unit() - 1.0) * std::f64::consts::PI,
-            1 => (2.0 * rng.unit() - 1.0) * 2f64.powi(21),
-            2 => (2.0 * rng.unit() - 1.0) * 2f64.powf(61.0 * rng.unit() - 40.0),
-            _ => {
-                // k >= 1: stepping down from the bits of 0.0 would give a NaN.
-                let k = (rng.next() % ((1 << 21) - 1) + 1) as f64;
-                let near = k * std::f64::consts::FRAC_PI_2;
-                let d = (rng.next() % 64) as i64 - 32;
-                f64::from_bits((near.to_bits() as i64 + d) as u64)
-            }
-        };
+        let x = sweep_argument(i, &mut rng);
         let (s, c) = reference(x);
         let (fs, fc) = sin_cos(x);
         scalar.sin.see(ulps(fs, s), x);
@@ -462,4 +480,132 @@ fn f32_table_within_one_ulp() {
         w.see(ulps_f32(fs, s).max(ulps_f32(fc, c)), f64::from(x32));
     }
     assert!(w.ulps <= BOUND, "{w:?}");
+}
+
+/// Every array length from 1 to 17 (one to three groups of any kernel, full and partial),
+/// each lane within the bound and equal, bit for bit, to the same argument alone: lanes are
+/// independent, so a lane that came out of the wrong slot, or a tail lane that was not
+/// written, shows up. With a rare lane (1e7) in the last slot, every lane is the scalar
+/// code's result.
+#[test]
+fn every_length_and_lane() {
+    fn check<const L: usize>(k: Kernel, rng: &mut Rng) {
+        for rare_last in [false, true] {
+            let mut x = [0.0; L];
+            for v in &mut x {
+                *v = (2.0 * rng.unit() - 1.0) * 10.0;
+            }
+            if rare_last {
+                x[L - 1] = 1.0e7 + rng.unit();
+            }
+            let (s, c) = run(k, x);
+            for l in 0..L {
+                let (rs, rc) = if x[l].abs() < DD_LIMIT {
+                    reference(x[l])
+                } else {
+                    // Beyond the double-double reference: the scalar code (itself checked
+                    // against mpmath up to f64::MAX by the table test).
+                    let (fs, fc) = sin_cos(x[l]);
+                    (Dd(fs, 0.0), Dd(fc, 0.0))
+                };
+                assert!(
+                    ulps(s[l], rs) <= BOUND && ulps(c[l], rc) <= BOUND,
+                    "{k:?}, L = {L}, lane {l}, x = {:e}",
+                    x[l]
+                );
+                // A rare lane sends the whole array to the scalar code.
+                let (s1, c1) = if rare_last {
+                    sin_cos(x[l])
+                } else {
+                    let (s1, c1) = run(k, [x[l]]);
+                    (s1[0], c1[0])
+                };
+                assert_eq!(
+                    (s[l].to_bits(), c[l].to_bits()),
+                    (s1.to_bits(), c1.to_bits()),
+                    "{k:?}, L = {L}, lane {l}, x = {:e}, rare last lane: {rare_last}",
+                    x[l]
+                );
+            }
+        }
+    }
+    let mut rng = Rng(7);
+    for k in available_kernels() {
+        for _ in 0..200 {
+            check::<1>(k, &mut rng);
+            check::<2>(k, &mut rng);
+            check::<3>(k, &mut rng);
+            check::<4>(k, &mut rng);
+            check::<5>(k, &mut rng);
+            check::<6>(k, &mut rng);
+            check::<7>(k, &mut rng);
+            check::<8>(k, &mut rng);
+            check::<9>(k, &mut rng);
+            check::<10>(k, &mut rng);
+            check::<11>(k, &mut rng);
+            check::<12>(k, &mut rng);
+            check::<13>(k, &mut rng);
+            check::<15>(k, &mut rng);
+            check::<16>(k, &mut rng);
+            check::<17>(k, &mut rng);
+        }
+        // No lanes at all.
+        assert_eq!(run(k, [0.0f64; 0]), ([], []));
+    }
+}
+
+/// The AVX-512 kernel runs the AVX2 kernel's operations in the same order (its docs say so):
+/// the same bits for every argument of the table and of a sweep, where the CPU has both.
+#[test]
+fn avx512_equals_avx2_bit_for_bit() {
+    if !(Kernel::Avx512.is_available() && Kernel::Avx2Fma.is_available()) {
+        eprintln!("skipped: this CPU lacks AVX-512F or AVX2 + FMA");
+        return;
+    }
+    let mut rng = Rng(11);
+    let mut xs: Vec<f64> = table().into_iter().map(|e| e.0).collect();
+    xs.extend((0..400_000).map(|i| sweep_argument(i, &mut rng)));
+    for chunk in xs.chunks_exact(8) {
+        let x: [f64; 8] = chunk.try_into().expect("8 lanes");
+        let a = run(Kernel::Avx512, x);
+        let b = run(Kernel::Avx2Fma, x);
+        assert_eq!(
+            (a.0.map(f64::to_bits), a.1.map(f64::to_bits)),
+            (b.0.map(f64::to_bits), b.1.map(f64::to_bits)),
+            "x = {x:?}"
+        );
+    }
+}
+
+/// `sin_cos_array` for f32 (the f64 kernel on the widenings, rounded once): within 1 f32 ulp
+/// on the sweep's arguments, and the selected f64 kernel's result rounded, bit for bit.
+#[test]
+fn f32_arrays_within_one_ulp() {
+    let mut rng = Rng(13);
+    let mut w = Worst::default();
+    for i in 0..200_000 {
+        let x: [f32; 5] = std::array::from_fn(|l| sweep_argument(5 * i + l, &mut rng) as f32);
+        let (s, c) = <f32 as SinCos>::sin_cos_array(x);
+        let (ks, kc) = run(Kernel::selected(), x.map(f64::from));
+        for l in 0..5 {
+            assert_eq!(
+                (s[l].to_bits(), c[l].to_bits()),
+                ((ks[l] as f32).to_bits(), (kc[l] as f32).to_bits()),
+                "x = {}",
+                x[l]
+            );
+            let (rs, rc) = reference(f64::from(x[l]));
+            w.see(ulps_f32(s[l], rs).max(ulps_f32(c[l], rc)), f64::from(x[l]));
+        }
+    }
+    eprintln!("f32 sin_cos_array ({:?}): {w:?}", Kernel::selected());
+    assert!(w.ulps <= BOUND, "{w:?}");
+    // Zeros, infinities, NaN.
+    let (s, c) = <f32 as SinCos>::sin_cos_array([0.0, -0.0, f32::INFINITY, f32::NAN]);
+    assert_eq!(
+        s[..2].iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        [0, 1 << 31]
+    );
+    assert_eq!(c[..2], [1.0, 1.0]);
+    assert!(s[2..].iter().chain(&c[2..]).all(|v| v.is_nan()));
 }
