@@ -8,7 +8,19 @@
 //!
 //! The angles are random within [-pi, pi]; each row is the median ns per call of 21 passes.
 //! A run under `valgrind --tool=callgrind --toggle-collect='*measured*'` with an argument
-//! (the row name) counts instructions of that row only.
+//! (the row name) counts instructions of that row only. Valgrind (3.19 here) does not
+//! emulate AVX-512: under it the CPU reports none, `avx512` prints a zero checksum and
+//! `array` runs the AVX2 kernel. The AVX-512 kernel is straight-line code (for up to eight
+//! lanes) on its fast path, so its count is that of its disassembly up to the `ret`:
+//!
+//! ```sh
+//! objdump -d --no-show-raw-insn -C target/release/examples/kernel_timing | awk '
+//!     /^[0-9a-f]+ <poekin_math::(avx512|avx2_fma)::sin_cos_into>:$/ { n = 0; on = 1; f = $2; next }
+//!     on && /^ / { n++ }  on && /\tret/ { print f, n; on = 0 }'
+//! ```
+//!
+//! (one line per array length: six, then five here). The same count for `avx2_fma`, whose
+//! fast path is straight-line too, agrees with callgrind's.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -43,13 +55,19 @@ fn measured(row: &str, xs: &[[f64; 6]]) -> f64 {
                 sum += s[0] + c[4];
             }
         }
+        // The five angles without the generated code's zero pad.
+        "array5" => {
+            for a in xs {
+                let a: [f64; 5] = a[..5].try_into().expect("five");
+                let (s, c) = <f64 as poekin_math::SinCos>::sin_cos_array(black_box(a));
+                sum += s[0] + c[4];
+            }
+        }
         _ => {
-            let k = match row {
-                "portable" => Kernel::Portable,
-                "avx2_fma" => Kernel::Avx2Fma,
-                "avx512" => Kernel::Avx512,
-                _ => panic!("unknown row {row:?}"),
-            };
+            let k = Kernel::ALL
+                .into_iter()
+                .find(|k| k.name() == row)
+                .unwrap_or_else(|| panic!("unknown row {row:?}"));
             for a in xs {
                 if let Some((s, c)) = k.sin_cos(black_box(*a)) {
                     sum += s[0] + c[4];
@@ -82,7 +100,9 @@ fn main() {
         return;
     }
     println!("selected kernel: {:?}", Kernel::selected());
-    for row in ["libm", "scalar", "array", "portable", "avx2_fma", "avx512"] {
+    for row in [
+        "libm", "scalar", "array", "array5", "portable", "avx2_fma", "avx512",
+    ] {
         let missing = |k: Kernel| row == k.name() && !k.is_available();
         if missing(Kernel::Avx2Fma) || missing(Kernel::Avx512) {
             println!("{row:>9}: not on this CPU");

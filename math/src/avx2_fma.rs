@@ -129,7 +129,7 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
             _mm256_storeu_pd(cp.add(4 * g), vc);
         }
     }
-    if L % 4 != 0 {
+    if !L.is_multiple_of(4) {
         let i = L / 4 * 4;
         // Lanes 0 .. L % 4 of the last group (the sign bit selects).
         unsafe {

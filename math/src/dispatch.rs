@@ -6,6 +6,18 @@
 //! in a build for a CPU with both) and keeps the choice in a static byte, so a call costs a
 //! relaxed load and a predictable branch, no `cpuid`.
 //!
+//! The AVX-512 kernel is not the default although it runs 79 instructions where the AVX2
+//! one runs 184 (six angles): on this project's Xeon the generated FK and FK + J run
+//! 25–40 % slower with it (`poekin bench`, three rounds against AVX2 in one sitting), while
+//! the kernel alone in a loop is 10–15 % faster. That is the signature of the core's lower
+//! clock while 512-bit floating-point instructions run, which the scalar code around the
+//! call pays too. `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs
+//! without that penalty.
+//!
+//! The intrinsics kernels cannot be inlined into generated code (compiled without their
+//! target features), so they are calls; each writes its lanes through two pointers into the
+//! pair `sin_cos_array` returns, which is the one object on every path (see `run`).
+//!
 //! Why not the `multiversion` crate: it clones a function per target and relies on the
 //! compiler to vectorise each clone, and a generic function (here, over the array
 //! length) gets its "direct" dispatcher, a feature test per call as here (its cached
@@ -30,7 +42,8 @@ pub enum Kernel {
     Avx2Fma,
     /// AVX-512F intrinsics, eight lanes with lane masks for shorter arrays (x86-64 CPUs that
     /// have it, checked at run time); the same operations as [`Kernel::Avx2Fma`], so the
-    /// same results bit for bit.
+    /// same results bit for bit. Used only when `POEKIN_MATH_KERNEL=avx512` asks for it
+    /// ([`Kernel::selected`]).
     Avx512,
 }
 
@@ -57,11 +70,11 @@ impl Kernel {
         }
     }
 
-    /// The kernel `sin_cos_array` uses: the fastest one this CPU has (AVX-512F, else AVX2 +
-    /// FMA, else portable), unless the environment variable `POEKIN_MATH_KERNEL` (read once,
-    /// at the first call) names another, for comparisons: `portable`, `avx2_fma` (where the
-    /// CPU has it) or `auto`. Any other value, or a kernel this CPU lacks, is reported once on
-    /// stderr and ignored.
+    /// The kernel `sin_cos_array` uses: AVX2 + FMA where the CPU has both, else portable
+    /// (AVX-512 is slower in generated kinematics on the CPU measured, see the crate README),
+    /// unless the environment variable `POEKIN_MATH_KERNEL` (read once, at the first call)
+    /// names another: `portable`, `avx2_fma`, `avx512` (each where the CPU has it) or `auto`.
+    /// Any other value, or a kernel this CPU lacks, is reported once on stderr and ignored.
     #[inline(always)]
     pub fn selected() -> Kernel {
         match SELECTED.load(Ordering::Relaxed) {
@@ -123,9 +136,8 @@ static SELECTED: AtomicU8 = AtomicU8::new(UNKNOWN);
 
 #[cold]
 fn select() -> Kernel {
-    let best = if has_avx512() {
-        Kernel::Avx512
-    } else if has_avx2_fma() {
+    // Not Avx512 (module docs).
+    let best = if has_avx2_fma() {
         Kernel::Avx2Fma
     } else {
         Kernel::Portable

@@ -6,8 +6,8 @@
 //! argument (see [`sin_cos`] for the measured bound), where `f64::sin_cos` makes two separate
 //! library calls. simba's SIMD lane types keep their own vectorised `simd_sin_cos`.
 //! Functions with several angles call [`SinCos::sin_cos_array`] once with all of them; for
-//! `f64` and `f32` that runs the fastest [`Kernel`] of the CPU (AVX-512F, else AVX2 + FMA,
-//! where present, chosen at run time), within the same bound.
+//! `f64` and `f32` that runs the fastest [`Kernel`] of the CPU (AVX2 + FMA where present,
+//! chosen at run time), within the same bound.
 //!
 //! A crate that instantiates generated code at another scalar type (a dual number, say)
 //! implements the trait for it in one line through the generic path:
@@ -47,10 +47,10 @@ pub trait SinCos: Sized {
 
     /// `(sin, cos)` of every angle of `x` (rad), with the accuracy of
     /// [`sin_cos_fast`](SinCos::sin_cos_fast). For f64 this is one call of the fastest
-    /// [`Kernel`] the CPU has (AVX-512F with eight lanes per instruction, else AVX2 + FMA
-    /// with four, chosen at run time even in a default build; else the branch-free
-    /// [`sin_cos_lanes`], which the compiler vectorises for the build's target), and f32 runs
-    /// the same kernel on the widened angles; other types take the angles one by one.
+    /// [`Kernel`] the CPU has (AVX2 + FMA, four lanes per instruction, chosen at run time
+    /// even in a default build; else the branch-free [`sin_cos_lanes`], which the compiler
+    /// vectorises for the build's target), and f32 runs the same kernel on the widened
+    /// angles; other types take the angles one by one.
     #[inline(always)]
     fn sin_cos_array<const L: usize>(x: [Self; L]) -> ([Self; L], [Self; L])
     where

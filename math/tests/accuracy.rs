@@ -243,9 +243,8 @@ fn each_kernel_runs_where_the_cpu_has_it() {
     assert_eq!(Kernel::Avx2Fma.sin_cos([1.0]).is_some(), fma);
     assert_eq!(Kernel::Avx512.is_available(), avx512);
     assert_eq!(Kernel::Avx512.sin_cos([1.0]).is_some(), avx512);
-    let best = if avx512 {
-        Kernel::Avx512
-    } else if fma {
+    // AVX-512 only on request (dispatch.rs: slower in generated kinematics here).
+    let best = if fma {
         Kernel::Avx2Fma
     } else {
         Kernel::Portable
