@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use serde_json::{Value, json};
 
-use super::plot::Format;
+use super::render::Format;
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
 use poekin::excitation::{Fourier, JointCheck, Limits, Options, check_limits, condition_number};

@@ -16,6 +16,7 @@ mod lines;
 mod path;
 mod plot;
 mod poses;
+mod render;
 
 use std::io::Write;
 use std::process::ExitCode;

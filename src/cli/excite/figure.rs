@@ -1,16 +1,12 @@
 //! The figure of `poekin excite`: one panel per joint, its position over the written time
-//! span with the position limits dashed. Reuses the font, PNG encoding and line helpers of
-//! `plot` (the `path` figures).
+//! span with the position limits dashed.
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use poekin_codegen::spec::JointKind;
 
-use super::super::plot::{
-    Format, distinct_pixels, drawing, encode_png, fixed, font, register_font, segments, ticks,
-    title,
-};
+use crate::cli::render::marks::{distinct_pixels, fixed, segments, ticks};
+use crate::cli::render::{self, Area, Format, drawing, panel};
 
 const LINE: RGBColor = RGBColor(31, 119, 180);
 const LIMIT: RGBColor = RGBColor(120, 120, 120);
@@ -39,50 +35,15 @@ pub(crate) struct Figure {
 
 /// Renders `fig` as `format` into `file`.
 pub(crate) fn write(fig: &Figure, format: Format, file: &str) -> Result<(), String> {
-    let bytes = render(fig, format)?;
-    std::fs::write(file, bytes).map_err(|e| format!("cannot write {file}: {e}"))
+    render::write(file, format, panel::size(fig.panels.len()), |root| {
+        draw(fig, root)
+    })
 }
 
-fn grid(n: usize) -> (usize, usize) {
-    let cols = if n <= 4 { 2 } else { 3 };
-    (cols, n.div_ceil(cols).max(1))
-}
-
-/// Renders `fig` as `format` in memory.
-pub(crate) fn render(fig: &Figure, format: Format) -> Result<Vec<u8>, String> {
-    register_font()?;
-    let (_, rows) = grid(fig.panels.len());
-    let size = (1400, 110 + 300 * rows as u32);
-    match format {
-        Format::Svg => {
-            let mut s = String::new();
-            {
-                let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
-                draw(fig, &root)?;
-                root.present().map_err(drawing)?;
-            }
-            Ok(s.into_bytes())
-        }
-        Format::Png => {
-            let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
-            {
-                let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-                draw(fig, &root)?;
-                root.present().map_err(drawing)?;
-            }
-            encode_png(&buf, size)
-        }
-    }
-}
-
-fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-    root.fill(&WHITE).map_err(drawing)?;
-    let (top, body) = root.split_vertically(90);
-    title(&top, &fig.title)?;
-    let (cols, rows) = grid(fig.panels.len());
-    let areas = body.split_evenly((rows, cols));
+fn draw(fig: &Figure, root: &Area) -> Result<(), String> {
+    let areas = panel::panels(root, &fig.title, fig.panels.len())?;
     let t_end = fig.t.last().copied().unwrap_or(1.0).max(1e-9);
-    for (p, panel) in fig.panels.iter().zip(&areas) {
+    for (p, area) in fig.panels.iter().zip(&areas) {
         let (scale, unit, speed) = match p.kind {
             JointKind::Revolute => (1.0, "rad", "rad/s"),
             JointKind::Prismatic => (1e3, "mm", "mm/s"),
@@ -111,27 +72,15 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
             short(p.max_speed * scale),
             short(p.speed_limit * scale)
         );
-        let area = panel
-            .margin(6, 6, 8, 12)
-            .titled(&caption, font(15))
-            .map_err(drawing)?;
         let fy = ticks(y1 - y0);
-        let mut chart = ChartBuilder::on(&area)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..t_end, y0..y1)
-            .map_err(drawing)?;
-        chart
-            .configure_mesh()
+        let mut chart = panel::chart(area, &caption, 15, 0.0..t_end, y0..y1)?;
+        panel::mesh(&mut chart)
             .x_label_formatter(&|t| format!("{t:.1}"))
             .y_label_formatter(&fy)
             .x_desc("t (s)")
             .y_desc(unit)
             .x_labels(8)
             .y_labels(6)
-            .label_style(font(13))
-            .axis_desc_style(font(14))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(drawing)?;
         for limit in [lo, hi] {
