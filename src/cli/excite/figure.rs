@@ -6,10 +6,10 @@ use plotters::prelude::*;
 use poekin_codegen::spec::JointKind;
 
 use crate::cli::render::marks::{distinct_pixels, fixed, segments, ticks};
-use crate::cli::render::{self, Area, Format, drawing, panel};
+use crate::cli::render::panel::{self, Axis};
+use crate::cli::render::{self, Area, Format, drawing};
 
 const LINE: RGBColor = RGBColor(31, 119, 180);
-const LIMIT: RGBColor = RGBColor(120, 120, 120);
 
 /// One joint's panel.
 pub(crate) struct Panel {
@@ -74,25 +74,18 @@ fn draw(fig: &Figure, root: &Area) -> Result<(), String> {
         );
         let fy = ticks(y1 - y0);
         let mut chart = panel::chart(area, &caption, 15, 0.0..t_end, y0..y1)?;
-        panel::mesh(&mut chart)
-            .x_label_formatter(&|t| format!("{t:.1}"))
-            .y_label_formatter(&fy)
-            .x_desc("t (s)")
-            .y_desc(unit)
-            .x_labels(8)
-            .y_labels(6)
-            .draw()
-            .map_err(drawing)?;
-        for limit in [lo, hi] {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(0.0, limit), (t_end, limit)],
-                    8,
-                    6,
-                    LIMIT.stroke_width(2),
-                ))
-                .map_err(drawing)?;
-        }
+        let time = Axis {
+            desc: "t (s)",
+            labels: 8,
+            format: &|t| format!("{t:.1}"),
+        };
+        let position = Axis {
+            desc: unit,
+            labels: 6,
+            format: &fy,
+        };
+        panel::draw_mesh(&mut chart, time, position)?;
+        panel::limit_lines(&mut chart, &(0.0..t_end), [lo, hi])?;
         let line: Vec<(f64, f64)> = fig.t.iter().copied().zip(vals).collect();
         chart
             .draw_series(segments(

@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use poekin::identify::Identification;
 
 use crate::cli::render::marks::{distinct_pixels, segments, ticks};
-use crate::cli::render::{self, Area, Format, drawing, panel};
+use crate::cli::render::panel::{self, Axis};
+use crate::cli::render::{self, Area, Format, drawing};
 
 const MEASURED: RGBColor = RGBColor(40, 40, 40);
 const METHOD_COLOURS: [RGBColor; 3] = [
@@ -94,15 +95,17 @@ fn draw(id: &Identification, root: &Area) -> Result<(), String> {
         let caption = format!("{} ({unit}); rel. RMS {}", r.joints[j], errs.join(", "));
         let fy = ticks(y1 - y0);
         let mut chart = panel::chart(area, &caption, 15, x_range.clone(), y0..y1)?;
-        panel::mesh(&mut chart)
-            .x_label_formatter(&|k| format!("{k:.0}"))
-            .y_label_formatter(&fy)
-            .x_desc("sample")
-            .y_desc(unit)
-            .x_labels(6)
-            .y_labels(6)
-            .draw()
-            .map_err(drawing)?;
+        let sample = Axis {
+            desc: "sample",
+            labels: 6,
+            format: &|k| format!("{k:.0}"),
+        };
+        let torque = Axis {
+            desc: unit,
+            labels: 6,
+            format: &fy,
+        };
+        panel::draw_mesh(&mut chart, sample, torque)?;
         let line = |v: Vec<f64>| -> Vec<(f64, f64)> {
             v.into_iter()
                 .enumerate()

@@ -9,11 +9,8 @@ use poekin_codegen::spec::JointKind;
 
 use super::{ACHIEVED, FAILED, JointTrace, PathPlot, TARGET, sci};
 use crate::cli::render::marks::{distinct_pixels, fixed, segments, ticks};
-use crate::cli::render::panel::{self, Chart};
+use crate::cli::render::panel::{self, Axis, Chart};
 use crate::cli::render::{Area, drawing};
-
-/// Grey of the dashed limit lines.
-const LIMIT: RGBColor = RGBColor(120, 120, 120);
 
 /// Draws the joints figure of `d` on `root`.
 pub(super) fn draw(d: &PathPlot, root: &Area) -> Result<(), String> {
@@ -75,27 +72,9 @@ fn joint(
     let caption = format!("{} ({unit}); limits [{}, {}]", j.name, fixed(lo), fixed(hi));
     let fy = ticks(y1 - y0);
     let mut chart = panel::chart(area, &caption, 16, x_range.clone(), y0..y1)?;
-    panel::mesh(&mut chart)
-        .x_label_formatter(&|k| format!("{k:.0}"))
-        .y_label_formatter(&fy)
-        .x_desc("path point")
-        .y_desc(unit)
-        .x_labels(8)
-        .y_labels(6)
-        .draw()
-        .map_err(drawing)?;
-    for limit in [lo, hi] {
-        if limit > y0 && limit < y1 {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(x_range.start, limit), (x_range.end, limit)],
-                    8,
-                    6,
-                    LIMIT.stroke_width(2),
-                ))
-                .map_err(drawing)?;
-        }
-    }
+    panel::draw_mesh(&mut chart, path_points(), value_axis(unit, &fy))?;
+    let in_view = [lo, hi].into_iter().filter(|l| *l > y0 && *l < y1);
+    panel::limit_lines(&mut chart, x_range, in_view)?;
     let line: Vec<(f64, f64)> = vals
         .iter()
         .enumerate()
@@ -143,21 +122,32 @@ fn error(
         x_range.clone(),
         (floor..top).log_scale(),
     )?;
-    panel::mesh(&mut chart)
-        .x_desc("path point")
-        .y_desc(if scale == 1.0 { "rad" } else { "mm" })
-        .x_labels(8)
-        .y_labels(6)
-        .x_label_formatter(&|k| format!("{k:.0}"))
-        .y_label_formatter(&|v| sci(*v))
-        .draw()
-        .map_err(drawing)?;
+    let unit = if scale == 1.0 { "rad" } else { "mm" };
+    panel::draw_mesh(&mut chart, path_points(), value_axis(unit, &|v| sci(*v)))?;
     let line: Vec<(f64, f64)> = vals
         .iter()
         .enumerate()
         .map(|(k, &v)| (k as f64, if v == 0.0 { floor } else { v }))
         .collect();
     crossed_line(&mut chart, &line, ACHIEVED, failed)
+}
+
+/// The x axis of every panel: the path point index.
+fn path_points() -> Axis<'static> {
+    Axis {
+        desc: "path point",
+        labels: 8,
+        format: &|k| format!("{k:.0}"),
+    }
+}
+
+/// A panel's y axis in `unit`.
+fn value_axis<'f>(unit: &'f str, format: &'f dyn Fn(&f64) -> String) -> Axis<'f> {
+    Axis {
+        desc: unit,
+        labels: 6,
+        format,
+    }
 }
 
 /// `line` in `colour`, with a red cross at each of the `failed` points.

@@ -1,8 +1,10 @@
 //! Figures of titled panels: the title strip, the grid of panels under it, and the chart and
 //! mesh style of one panel (a time or path-point axis against a value).
 
-use plotters::chart::MeshStyle;
+use std::ops::Range;
+
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::{Area, Backend, drawing, font, title};
@@ -66,20 +68,52 @@ pub(crate) fn chart<'a, X: AsRangedCoord, Y: AsRangedCoord>(
         .map_err(drawing)
 }
 
-/// The mesh of a panel's chart in the figures' style (13-pixel labels, 14-pixel axis
-/// descriptions, light grey grid); the caller adds the axes' descriptions and labels.
-pub(crate) fn mesh<'a, 'b, X, Y, XT, YT>(
-    chart: &'b mut Chart<'a, X, Y>,
-) -> MeshStyle<'static, 'b, X, Y, Backend<'a>>
+/// One axis of a panel: its description, how many labels it gets, and how a label reads.
+pub(crate) struct Axis<'f> {
+    pub desc: &'f str,
+    pub labels: usize,
+    pub format: &'f dyn Fn(&f64) -> String,
+}
+
+/// Draws the mesh of a panel's chart in the figures' style (13-pixel labels, 14-pixel axis
+/// descriptions, light grey grid) with axes `x` and `y`.
+pub(crate) fn draw_mesh<X, Y>(chart: &mut Chart<'_, X, Y>, x: Axis, y: Axis) -> Result<(), String>
 where
-    X: Ranged<ValueType = XT> + ValueFormatter<XT>,
-    Y: Ranged<ValueType = YT> + ValueFormatter<YT>,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let mut mesh = chart.configure_mesh();
-    mesh.label_style(font(13))
+    chart
+        .configure_mesh()
+        .x_label_formatter(x.format)
+        .y_label_formatter(y.format)
+        .x_desc(x.desc)
+        .y_desc(y.desc)
+        .x_labels(x.labels)
+        .y_labels(y.labels)
+        .label_style(font(13))
         .axis_desc_style(font(14))
-        .light_line_style(RGBColor(235, 235, 235));
-    mesh
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(drawing)
+}
+
+/// Dashed grey lines across `x` at each of `levels` (a joint's limits).
+pub(crate) fn limit_lines(
+    chart: &mut Chart<'_, RangedCoordf64, RangedCoordf64>,
+    x: &Range<f64>,
+    levels: impl IntoIterator<Item = f64>,
+) -> Result<(), String> {
+    for level in levels {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x.start, level), (x.end, level)],
+                8,
+                6,
+                RGBColor(120, 120, 120).stroke_width(2),
+            ))
+            .map_err(drawing)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
