@@ -218,6 +218,48 @@ pub fn fast_sin_cos_row(robot: &Robot, frame: usize, qs: &[Vec<f64>], passes: us
     }
 }
 
+/// The same angles as [`sin_cos_row`] in the one `poekin_math::SinCos::sin_cos_array` call
+/// the generated code makes (padded with zeros to an even count, as the emitter pads them),
+/// so the fastest array kernel of the CPU; `None` above 8 angles.
+pub fn sin_cos_array_row(
+    robot: &Robot,
+    frame: usize,
+    qs: &[Vec<f64>],
+    passes: usize,
+) -> Option<Row> {
+    let angles = trig_angles(robot, frame, qs);
+    let k = angles.first().map_or(0, Vec::len);
+    let timing = match k.div_ceil(2) * 2 {
+        0 => return None,
+        2 => time_array::<2>(&angles, passes),
+        4 => time_array::<4>(&angles, passes),
+        6 => time_array::<6>(&angles, passes),
+        8 => time_array::<8>(&angles, passes),
+        _ => return None,
+    };
+    Some(Row {
+        engine: "poekin_math",
+        function: format!("sin_cos_array x{k}"),
+        timing,
+    })
+}
+
+fn time_array<const L: usize>(angles: &[Vec<f64>], passes: usize) -> Timing {
+    let arrays: Vec<[f64; L]> = angles
+        .iter()
+        .map(|a| {
+            let mut x = [0.0; L];
+            x[..a.len()].copy_from_slice(a);
+            x
+        })
+        .collect();
+    time_per_call(arrays.len(), passes, || {
+        for &x in &arrays {
+            black_box(<f64 as poekin_math::SinCos>::sin_cos_array(black_box(x)));
+        }
+    })
+}
+
 /// Closed-form IK of `frame` (runtime evaluator) for the pose of each configuration, median
 /// ns per solve; `None` when the robot has no closed form for that frame.
 pub fn closed_form_ik_row(
@@ -280,7 +322,8 @@ pub fn closed_form_ik_generated_row(
 /// The batch of the classic PSM's `tool_tip` through `#[inline(always)]` closures over its
 /// frame functions (the form that the AVX2 build of the batch loop inlines; the by-index
 /// dispatcher that the `simd_x4` rows go through is not inlined and runs the baseline
-/// build), ns per configuration. Empty for any other robot or frame.
+/// build), ns per configuration (a batch of all of `qs` per pass, divided by its length).
+/// Empty for any other robot or frame.
 pub fn classic_tool_tip_batch_rows(
     robot: &Robot,
     frame: usize,

@@ -61,6 +61,7 @@ pub(crate) fn run(
         ));
     }
     rows.push(bench::fast_sin_cos_row(&robot, f, &qs, passes));
+    rows.extend(bench::sin_cos_array_row(&robot, f, &qs, passes));
     let trig = bench::sin_cos_row(&robot, f, &qs, passes);
     let ratio = |name: &str| {
         rows.iter()
@@ -82,6 +83,7 @@ pub(crate) fn run(
                 "engine": r.engine, "function": r.function,
                 "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
                 "over_libm_sin_cos": r.timing.median_ns / floor,
+                "per": if r.engine.starts_with("simd") { "configuration" } else { "call" },
             })).collect::<Vec<_>>(),
             "generated_fk_over_sin_cos": r_fk,
             "generated_fk_jacobian_over_sin_cos": r_fkj,
@@ -116,6 +118,11 @@ pub(crate) fn run(
                 r.timing.median_ns / floor
             );
         }
+        let _ = writeln!(
+            out,
+            "simd_* rows: ns per configuration of a batch of all {} (four lanes, the CPU's widest kernel)",
+            qs.len()
+        );
         if let (Some(a), Some(b)) = (r_fk, r_fkj) {
             let _ = writeln!(
                 out,

@@ -1,0 +1,197 @@
+//! The AVX2 + FMA build of the batch loops, with the lanes moved in and out of the
+//! generated code's `[F64x4]` values by 4 x 4 transposes (four unpacks and four 128-bit
+//! permutes per 16 values) instead of one scalar move per value and lane.
+//!
+//! Every function here is `#[target_feature(enable = "avx2,fma")]`; the callers in
+//! `super` run them only where `super::avx2_fma()` holds. The closure of a frame function
+//! (and with it the generated code, the lane sin/cos and the lane arithmetic, all
+//! `#[inline(always)]`) is inlined into `fk_batch` / `fk_jacobian_batch`, so it is compiled
+//! for AVX2 too. Only moves change against the portable loop, not one arithmetic operation,
+//! so both give the same bits (checked in `super::tests`).
+
+use core::arch::x86_64::*;
+
+use nalgebra::{Matrix4, SMatrix};
+use simba::simd::AutoSimd;
+
+use super::{F64x4, LANES};
+use crate::EvalError;
+
+/// Rows `a, b, c, d` to columns: `[a0 b0 c0 d0], [a1 b1 c1 d1], ...`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [__m256d; 4] {
+    let ab_lo = _mm256_unpacklo_pd(a, b); // a0 b0 a2 b2
+    let ab_hi = _mm256_unpackhi_pd(a, b); // a1 b1 a3 b3
+    let cd_lo = _mm256_unpacklo_pd(c, d); // c0 d0 c2 d2
+    let cd_hi = _mm256_unpackhi_pd(c, d); // c1 d1 c3 d3
+    [
+        _mm256_permute2f128_pd::<0x20>(ab_lo, cd_lo),
+        _mm256_permute2f128_pd::<0x20>(ab_hi, cd_hi),
+        _mm256_permute2f128_pd::<0x31>(ab_lo, cd_lo),
+        _mm256_permute2f128_pd::<0x31>(ab_hi, cd_hi),
+    ]
+}
+
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn load(x: &F64x4) -> __m256d {
+    // SAFETY: x.0 is four f64; loadu takes an unaligned pointer.
+    unsafe { _mm256_loadu_pd(x.0.as_ptr()) }
+}
+
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn store(x: &mut F64x4, v: __m256d) {
+    // SAFETY: x.0 is four f64; storeu takes an unaligned pointer.
+    unsafe { _mm256_storeu_pd(x.0.as_mut_ptr(), v) }
+}
+
+/// Joint `j` of the four configurations `rows` in lane `l` of `q[j]`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn gather<const N: usize>(rows: [&[f64; N]; LANES]) -> [F64x4; N] {
+    let mut q = [AutoSimd([0.0; LANES]); N];
+    let mut j = 0;
+    while j + 4 <= N {
+        // SAFETY: j + 4 <= N, so each load reads within its row.
+        let [a, b, c, d] = rows;
+        let t = unsafe {
+            transpose(
+                _mm256_loadu_pd(a.as_ptr().add(j)),
+                _mm256_loadu_pd(b.as_ptr().add(j)),
+                _mm256_loadu_pd(c.as_ptr().add(j)),
+                _mm256_loadu_pd(d.as_ptr().add(j)),
+            )
+        };
+        for i in 0..4 {
+            store(&mut q[j + i], t[i]);
+        }
+        j += 4;
+    }
+    if j + 2 <= N {
+        // SAFETY: j + 2 <= N, so each 128-bit load reads within its row.
+        let [r0, r1, r2, r3] = unsafe {
+            [
+                _mm_loadu_pd(rows[0].as_ptr().add(j)),
+                _mm_loadu_pd(rows[1].as_ptr().add(j)),
+                _mm_loadu_pd(rows[2].as_ptr().add(j)),
+                _mm_loadu_pd(rows[3].as_ptr().add(j)),
+            ]
+        };
+        let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(r0), r2); // r0j r0j' r2j r2j'
+        let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(r1), r3);
+        store(&mut q[j], _mm256_unpacklo_pd(a, b));
+        store(&mut q[j + 1], _mm256_unpackhi_pd(a, b));
+        j += 2;
+    }
+    if j < N {
+        q[j] = AutoSimd([rows[0][j], rows[1][j], rows[2][j], rows[3][j]]);
+    }
+    q
+}
+
+/// Lane `l` of `m` to `out[l]`, four entries (of the column-major storage) per transpose.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn scatter<const R: usize, const C: usize>(
+    m: &SMatrix<F64x4, R, C>,
+    out: &mut [SMatrix<f64, R, C>; LANES],
+) {
+    // The lane arithmetic is plain `[f64; 4]` code that LLVM's SLP vectoriser turns into
+    // AVX2 from the stores of whole lanes. Without them (shuffles reading the lanes
+    // straight from the generated code's values) it left most of the FK in scalar `mulsd`:
+    // callgrind counted 337 instructions per configuration instead of 270. `black_box` on
+    // the reference makes the matrix be stored, four lanes per entry, and read back.
+    let m = std::hint::black_box(m);
+    let src = m.as_slice();
+    let [o0, o1, o2, o3] = out;
+    let (o0, o1, o2, o3) = (
+        o0.as_mut_slice(),
+        o1.as_mut_slice(),
+        o2.as_mut_slice(),
+        o3.as_mut_slice(),
+    );
+    let mut e = 0;
+    while e + 4 <= R * C {
+        let t = transpose(
+            load(&src[e]),
+            load(&src[e + 1]),
+            load(&src[e + 2]),
+            load(&src[e + 3]),
+        );
+        // SAFETY: e + 4 <= R * C, the length of each output's storage.
+        unsafe {
+            _mm256_storeu_pd(o0.as_mut_ptr().add(e), t[0]);
+            _mm256_storeu_pd(o1.as_mut_ptr().add(e), t[1]);
+            _mm256_storeu_pd(o2.as_mut_ptr().add(e), t[2]);
+            _mm256_storeu_pd(o3.as_mut_ptr().add(e), t[3]);
+        }
+        e += 4;
+    }
+    while e < R * C {
+        let [a, b, c, d] = src[e].0;
+        (o0[e], o1[e], o2[e], o3[e]) = (a, b, c, d);
+        e += 1;
+    }
+}
+
+/// `super::fk_batch` in this build: the input check, then `poses[k]` for `qs[k]`.
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn fk_batch<const N: usize>(
+    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) -> Result<(), EvalError> {
+    super::check(qs, &[poses.len()])?;
+    let mut q4 = qs.chunks_exact(LANES);
+    let mut t4 = poses.chunks_exact_mut(LANES);
+    for (q, t) in (&mut q4).zip(&mut t4) {
+        let t: &mut [Matrix4<f64>; LANES] = t.try_into().expect("chunks of LANES");
+        scatter(&fk(&gather([&q[0], &q[1], &q[2], &q[3]])), t);
+    }
+    // The short last chunk, padded with copies of its last configuration (the padding
+    // lanes' outputs are dropped).
+    let (q, t) = (q4.remainder(), t4.into_remainder());
+    if let Some(last) = q.last() {
+        let row = |l: usize| q.get(l).unwrap_or(last);
+        let mut tt = [Matrix4::zeros(); LANES];
+        scatter(&fk(&gather([row(0), row(1), row(2), row(3)])), &mut tt);
+        t.copy_from_slice(&tt[..t.len()]);
+    }
+    Ok(())
+}
+
+/// `super::fk_jacobian_batch` in this build: the input check, then the poses and Jacobians.
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn fk_jacobian_batch<const N: usize>(
+    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) -> Result<(), EvalError> {
+    super::check(qs, &[poses.len(), jacobians.len()])?;
+    let mut q4 = qs.chunks_exact(LANES);
+    let mut t4 = poses.chunks_exact_mut(LANES);
+    let mut j4 = jacobians.chunks_exact_mut(LANES);
+    for ((q, t), j) in (&mut q4).zip(&mut t4).zip(&mut j4) {
+        let t: &mut [Matrix4<f64>; LANES] = t.try_into().expect("chunks of LANES");
+        let j: &mut [SMatrix<f64, 6, N>; LANES] = j.try_into().expect("chunks of LANES");
+        let (tl, jl) = fk_jacobian(&gather([&q[0], &q[1], &q[2], &q[3]]));
+        scatter(&tl, t);
+        scatter(&jl, j);
+    }
+    // The short last chunk, as in `fk_batch`.
+    let (q, t, j) = (q4.remainder(), t4.into_remainder(), j4.into_remainder());
+    if let Some(last) = q.last() {
+        let row = |l: usize| q.get(l).unwrap_or(last);
+        let mut tt = [Matrix4::zeros(); LANES];
+        let mut jj = [SMatrix::zeros(); LANES];
+        let (tl, jl) = fk_jacobian(&gather([row(0), row(1), row(2), row(3)]));
+        scatter(&tl, &mut tt);
+        scatter(&jl, &mut jj);
+        t.copy_from_slice(&tt[..t.len()]);
+        j.copy_from_slice(&jj[..j.len()]);
+    }
+    Ok(())
+}

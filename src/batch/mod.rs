@@ -1,0 +1,430 @@
+//! Batched evaluation of generated kinematics in SIMD lanes: four configurations per call of
+//! the same generated function, instantiated at [`F64x4`] instead of `f64`.
+//!
+//! The generated code is generic over `nalgebra::SimdRealField`, so the lanes run the very
+//! same straight-line code, with `poekin_math::sin_cos_lanes` as the trigonometry (the
+//! scalar fused sin/cos written without per-lane branches, same 1-ulp bound). Tests hold
+//! the results to the scalar evaluator at 1e-12.
+//!
+//! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
+//! instructions it may use. The batch functions pick them when they run ([`Kernel`]): on an
+//! x86-64 CPU with AVX2 and FMA the loop is compiled a second time with both enabled and
+//! chosen by `is_x86_feature_detected!`, so a plain `cargo build --release` gets 256-bit
+//! lanes without `-C target-cpu=native`; that build also moves the configurations into lanes
+//! and the results out of them with 4 x 4 transposes (`std::arch` shuffles) rather than one
+//! scalar move per value and lane, which had cost as much as the FK + Jacobian itself.
+//! Elsewhere the loop runs as compiled (SSE2 on baseline x86-64).
+//!
+//! The AVX2 copy holds only the code inlined into it. Generated frame functions are
+//! `#[inline(always)]`, and so are the lane sin/cos and the lane arithmetic, so a frame's
+//! function passed in an `#[inline(always)]` closure, as below, runs entirely as AVX2 code.
+//! Not inlined, and so run as baseline code from the AVX2 loop: a closure without the
+//! attribute (its body, the whole frame function, is too large for the compiler's
+//! heuristic), and the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`, which holds
+//! every frame's code). `poekin bench` times both forms (`simd_x4_fn` and `simd_x4` rows),
+//! and the `callgrind_kernels` example counts their instructions.
+//!
+//! ```
+//! use poekin::batch::{F64x4, fk_jacobian_batch};
+//! use poekin::generated::psm_classic as g;
+//! let qs = vec![[0.1, -0.2, 0.12, 0.3, 0.4, -0.5]; 10];
+//! let mut poses = vec![nalgebra::Matrix4::zeros(); 10];
+//! let mut jacobians = vec![g::Jacobian::<f64>::zeros(); 10];
+//! fk_jacobian_batch(
+//!     #[inline(always)]
+//!     |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
+//!     &qs,
+//!     &mut poses,
+//!     &mut jacobians,
+//! )?;
+//! assert!((poses[9] - g::fk_tool_tip(&qs[9])).abs().max() < 1e-12);
+//! # Ok::<(), poekin::EvalError>(())
+//! ```
+
+use nalgebra::{Matrix4, SMatrix};
+
+use crate::EvalError;
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
+/// Four f64 lanes (simba's array-backed SIMD value: plain `[f64; 4]` arithmetic that the
+/// compiler vectorises).
+pub type F64x4 = simba::simd::AutoF64x4;
+
+/// Lanes per [`F64x4`].
+pub const LANES: usize = 4;
+
+/// An implementation of the batch loops. [`fk_batch`] and [`fk_jacobian_batch`] run
+/// [`Kernel::selected`]; tests and benchmarks run each one the CPU has through
+/// [`Kernel::fk_batch`] and [`Kernel::fk_jacobian_batch`]. All give the same bits (they
+/// differ in moves, not in arithmetic).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// The loop as the build compiled it (SSE2 on baseline x86-64), lanes split entry by
+    /// entry.
+    Portable,
+    /// The loop compiled for AVX2 and FMA, lanes moved by 4 x 4 transposes (x86-64 CPUs
+    /// that have both, checked at run time).
+    Avx2Fma,
+}
+
+impl Kernel {
+    /// Every kernel, available on this CPU or not.
+    pub const ALL: [Kernel; 2] = [Kernel::Portable, Kernel::Avx2Fma];
+
+    /// Whether this CPU can run the kernel.
+    pub fn is_available(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            Kernel::Avx2Fma => avx2_fma(),
+        }
+    }
+
+    /// The fastest kernel this CPU has (std caches the CPUID answer).
+    pub fn selected() -> Kernel {
+        if avx2_fma() {
+            Kernel::Avx2Fma
+        } else {
+            Kernel::Portable
+        }
+    }
+
+    /// [`fk_batch`] through this kernel; `None` (and nothing written) when the CPU cannot
+    /// run it.
+    pub fn fk_batch<const N: usize>(
+        self,
+        fk: impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+        qs: &[[f64; N]],
+        poses: &mut [Matrix4<f64>],
+    ) -> Option<Result<(), EvalError>> {
+        self.is_available().then(|| run_fk(self, fk, qs, poses))
+    }
+
+    /// [`fk_jacobian_batch`] through this kernel; `None` (and nothing written) when the CPU
+    /// cannot run it.
+    pub fn fk_jacobian_batch<const N: usize>(
+        self,
+        fk_jacobian: impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+        qs: &[[f64; N]],
+        poses: &mut [Matrix4<f64>],
+        jacobians: &mut [SMatrix<f64, 6, N>],
+    ) -> Option<Result<(), EvalError>> {
+        self.is_available()
+            .then(|| run_fk_jacobian(self, fk_jacobian, qs, poses, jacobians))
+    }
+}
+
+/// Whether this CPU runs the AVX2 + FMA build of the loops (every AVX2 CPU so far also has
+/// FMA, but they are separate CPUID bits). Enabling FMA changes no result: the generated
+/// code and the lane sin/cos have no `mul_add`, and Rust never contracts `a * b + c`, so
+/// both builds execute the same IEEE operations and give bit-identical results.
+fn avx2_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The lengths, then whether every joint value is finite. Always inlined, so that the AVX2
+/// loops run it as AVX2 code.
+#[inline(always)]
+fn check<const N: usize>(qs: &[[f64; N]], outputs: &[usize]) -> Result<(), EvalError> {
+    for &len in outputs {
+        if len != qs.len() {
+            return Err(EvalError::BatchLength {
+                configurations: qs.len(),
+                outputs: len,
+            });
+        }
+    }
+    if all_finite(qs.as_flattened()) {
+        Ok(())
+    } else {
+        Err(not_finite(qs))
+    }
+}
+
+/// Whether every value is finite, without a branch per value, so that the compiler
+/// vectorises it (an early exit per value had cost 28 instructions per configuration of
+/// six joints; this is about four in the AVX2 build). `v - v` is +0 for a finite `v` and
+/// NaN for an infinity or NaN, and a NaN stays in its accumulator.
+#[inline(always)]
+fn all_finite(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let mut chunks = x.chunks_exact(8);
+    for c in &mut chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v - v;
+        }
+    }
+    for v in chunks.remainder() {
+        acc[0] += v - v;
+    }
+    acc.iter().all(|&a| a == 0.0)
+}
+
+/// The first joint value that is not finite.
+#[cold]
+fn not_finite<const N: usize>(qs: &[[f64; N]]) -> EvalError {
+    for (k, q) in qs.iter().enumerate() {
+        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+            return EvalError::BatchNotFinite {
+                configuration: k,
+                index: i,
+                value: q[i],
+            };
+        }
+    }
+    unreachable!("all_finite found a value that is not finite")
+}
+
+/// Configurations `4c .. 4c + 4` as lanes; a short last chunk repeats its last configuration.
+/// Always inlined, so that it is compiled for the caller's instruction set.
+#[inline(always)]
+fn gather<const N: usize>(chunk: &[[f64; N]]) -> [F64x4; N] {
+    let last = chunk.len() - 1;
+    let mut lanes = [simba::simd::AutoSimd([0.0; LANES]); N];
+    for (j, x) in lanes.iter_mut().enumerate() {
+        for (l, v) in x.0.iter_mut().enumerate() {
+            *v = chunk[l.min(last)][j];
+        }
+    }
+    lanes
+}
+
+/// Splits lanes once per entry (not once per entry and lane).
+#[inline(always)]
+fn split<const R: usize, const C: usize>(m: &SMatrix<F64x4, R, C>) -> SMatrix<[f64; LANES], R, C> {
+    m.map(|x| x.0)
+}
+
+/// Poses of many configurations (`poses[k]` for `qs[k]`, base frame, m) with a generated
+/// `fk_<frame>::<F64x4>`, through the fastest [`Kernel`] of the CPU. Errors, writing
+/// nothing, if the lengths differ or a joint value is not finite.
+pub fn fk_batch<const N: usize>(
+    fk: impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) -> Result<(), EvalError> {
+    run_fk(Kernel::selected(), fk, qs, poses)
+}
+
+/// [`fk_batch`] through `kernel`, which the CPU must have.
+fn run_fk<const N: usize>(
+    kernel: Kernel,
+    fk: impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) -> Result<(), EvalError> {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx2Fma {
+        // SAFETY: the caller made sure that the CPU has AVX2 and FMA.
+        return unsafe { avx2::fk_batch(&fk, qs, poses) };
+    }
+    check(qs, &[poses.len()])?;
+    fk_loop(&fk, qs, poses);
+    Ok(())
+}
+
+/// The portable loop (the caller checked the lengths).
+fn fk_loop<const N: usize>(
+    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) {
+    for (chunk, out) in qs.chunks(LANES).zip(poses.chunks_mut(LANES)) {
+        let t = split(&fk(&gather(chunk)));
+        for (lane, o) in out.iter_mut().enumerate() {
+            *o = t.map(|x| x[lane]);
+        }
+    }
+}
+
+/// Poses and space Jacobians of many configurations with a generated
+/// `fk_jacobian_<frame>::<F64x4>`, through the fastest [`Kernel`] of the CPU. Errors,
+/// writing nothing, if the lengths differ or a joint value is not finite.
+pub fn fk_jacobian_batch<const N: usize>(
+    fk_jacobian: impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) -> Result<(), EvalError> {
+    run_fk_jacobian(Kernel::selected(), fk_jacobian, qs, poses, jacobians)
+}
+
+/// [`fk_jacobian_batch`] through `kernel`, which the CPU must have.
+fn run_fk_jacobian<const N: usize>(
+    kernel: Kernel,
+    fk_jacobian: impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) -> Result<(), EvalError> {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx2Fma {
+        // SAFETY: the caller made sure that the CPU has AVX2 and FMA.
+        return unsafe { avx2::fk_jacobian_batch(&fk_jacobian, qs, poses, jacobians) };
+    }
+    check(qs, &[poses.len(), jacobians.len()])?;
+    fk_jacobian_loop(&fk_jacobian, qs, poses, jacobians);
+    Ok(())
+}
+
+/// The portable loop (the caller checked the lengths).
+fn fk_jacobian_loop<const N: usize>(
+    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) {
+    let outputs = poses.chunks_mut(LANES).zip(jacobians.chunks_mut(LANES));
+    for (chunk, (tp, jp)) in qs.chunks(LANES).zip(outputs) {
+        let (t, j) = fk_jacobian(&gather(chunk));
+        let (t, j) = (split(&t), split(&j));
+        for (lane, (o, oj)) in tp.iter_mut().zip(jp.iter_mut()).enumerate() {
+            *o = t.map(|x| x[lane]);
+            *oj = j.map(|x| x[lane]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generated::psm_classic as g;
+
+    fn qs() -> Vec<[f64; g::N]> {
+        let mut rng = crate::rng::SplitMix64(7);
+        (0..203)
+            .map(|_| {
+                let mut q = [0.0; g::N];
+                rng.fill_within(&g::LOWER, &g::UPPER, &mut q);
+                q
+            })
+            .collect()
+    }
+
+    /// Every kernel the CPU has gives the same bits as the portable one, and all equal the
+    /// scalar generated code to 1e-12, at every length of the last chunk (0 to 3 left over).
+    #[test]
+    fn kernels_agree() {
+        let all = qs();
+        let available: Vec<Kernel> = Kernel::ALL
+            .into_iter()
+            .filter(|k| k.is_available())
+            .collect();
+        assert_eq!(available.contains(&Kernel::Avx2Fma), avx2_fma());
+        assert!(available.contains(&Kernel::selected()));
+        for n in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 203] {
+            let qs = &all[..n];
+            let mut runs = Vec::new();
+            for &k in &available {
+                // Sentinels, so that an entry not written shows.
+                let mut t = vec![Matrix4::repeat(f64::NAN); n];
+                let mut j = vec![g::Jacobian::<f64>::repeat(f64::NAN); n];
+                let mut f = vec![Matrix4::repeat(f64::NAN); n];
+                k.fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, qs, &mut t, &mut j)
+                    .expect("available")
+                    .expect("valid batch");
+                k.fk_batch(
+                    #[inline(always)]
+                    |q: &[F64x4; g::N]| g::fk_tool_tip(q),
+                    qs,
+                    &mut f,
+                )
+                .expect("available")
+                .expect("valid batch");
+                for (i, q) in qs.iter().enumerate() {
+                    let (te, je) = g::fk_jacobian_tool_tip(q);
+                    let d = (t[i] - te)
+                        .abs()
+                        .max()
+                        .max((j[i] - je).abs().max())
+                        .max((f[i] - te).abs().max());
+                    assert!(d <= 1e-12, "{k:?} n {n} configuration {i}: {d:e}");
+                }
+                runs.push((k, t, j, f));
+            }
+            let (_, t0, j0, f0) = &runs[0];
+            for (k, t, j, f) in &runs[1..] {
+                let same =
+                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                let flat = |v: &[Matrix4<f64>]| {
+                    v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>()
+                };
+                let flat_j = |v: &[g::Jacobian<f64>]| {
+                    v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>()
+                };
+                assert!(
+                    same(&flat(t), &flat(t0))
+                        && same(&flat_j(j), &flat_j(j0))
+                        && same(&flat(f), &flat(f0)),
+                    "{k:?} differs from the portable kernel at n {n}"
+                );
+            }
+        }
+    }
+
+    /// Bad input: an error from every kernel, and not one output written.
+    #[test]
+    fn kernels_reject_bad_input_writing_nothing() {
+        let mut qs = qs()[..9].to_vec();
+        qs[8][5] = f64::INFINITY;
+        for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+            let mut t = vec![Matrix4::repeat(7.0); 9];
+            let mut j = vec![g::Jacobian::<f64>::repeat(7.0); 9];
+            let err = k
+                .fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut t, &mut j)
+                .expect("available")
+                .unwrap_err();
+            assert_eq!(
+                err,
+                EvalError::BatchNotFinite {
+                    configuration: 8,
+                    index: 5,
+                    value: f64::INFINITY
+                }
+            );
+            let err = k
+                .fk_batch(g::fk_tool_tip::<F64x4>, &qs[..8], &mut t)
+                .expect("available")
+                .unwrap_err();
+            assert_eq!(
+                err,
+                EvalError::BatchLength {
+                    configurations: 8,
+                    outputs: 9
+                }
+            );
+            let err = k
+                .fk_jacobian_batch(
+                    g::fk_jacobian_tool_tip::<F64x4>,
+                    &qs[..8],
+                    &mut t[..8],
+                    &mut j,
+                )
+                .expect("available")
+                .unwrap_err();
+            assert_eq!(
+                err,
+                EvalError::BatchLength {
+                    configurations: 8,
+                    outputs: 9
+                }
+            );
+            assert!(
+                t.iter().all(|m| m.iter().all(|&x| x == 7.0)),
+                "{k:?} wrote on error"
+            );
+            assert!(
+                j.iter().all(|m| m.iter().all(|&x| x == 7.0)),
+                "{k:?} wrote on error"
+            );
+        }
+    }
+}
