@@ -12,9 +12,14 @@
 //! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar), `batch_fk`,
 //! `batch_fk_jacobian` (four lanes, runtime CPU dispatch, the frame's functions in
 //! `#[inline(always)]` closures), `batch_fk_jacobian_by_index` (the same through the by-index
-//! dispatcher, as `poekin bench`'s `simd_x4` row), `ik_generated`, `ik_runtime`
-//! (closed-form IK over the generated or the runtime kinematics). Only `measured` is counted
-//! (setup is not); it prints a checksum so that nothing is optimised away.
+//! dispatcher, as `poekin bench`'s `simd_x4` row), `sin_cos_array` (the generated FK's one
+//! six-angle `SinCos::sin_cos_array` call, f64), `lanes_sin_cos_x4` (the same six angles of
+//! four configurations as the batch evaluates them, six `sin_cos_lanes::<4>` in an AVX2
+//! build), `avx2_fma_sin_cos_x4` (those 24 values, and `..._x4_unpadded` the 20 without the
+//! emitter's zero angle, through `poekin_math::Kernel::Avx2Fma`), `ik_generated`,
+//! `ik_runtime` (closed-form IK over the generated or the runtime kinematics). Only
+//! `measured` is counted (setup, such as the batch outputs, is not); it prints a checksum so
+//! that nothing is optimised away. Batch and lane kernels: divide by the configurations.
 
 use std::hint::black_box;
 
@@ -30,14 +35,30 @@ struct Data {
     targets: Vec<Matrix4<f64>>,
 }
 
+/// The lane sin/cos of six angle vectors of four lanes compiled for AVX2, as in the batch.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn lanes_sin_cos_avx2(x: &[[f64; 4]; 6]) -> f64 {
+    let mut sum = 0.0;
+    for &v in x {
+        let (s, c) = poekin_math::sin_cos_lanes(black_box(v));
+        sum += s[0] + c[3];
+    }
+    sum
+}
+
 #[inline(never)]
 fn measured(
     kernel: &str,
     d: &Data,
     ik_gen: &mut Ik<GeneratedKinematics>,
     ik_rt: &mut Ik<RobotKinematics>,
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [g::Jacobian<f64>],
 ) -> f64 {
-    let n = d.qs.len();
     let mut sum = 0.0;
     match kernel {
         "libm_sin_cos" => {
@@ -67,38 +88,70 @@ fn measured(
                 sum += t[(0, 3)] + j[(0, 0)];
             }
         }
+        "sin_cos_array" => {
+            for a in &d.angles {
+                let mut x = [0.0; 6];
+                x[..5].copy_from_slice(&a[..5]);
+                let (s, c) = <f64 as poekin_math::SinCos>::sin_cos_array(black_box(x));
+                sum += s[0] + c[4];
+            }
+        }
+        "lanes_sin_cos_x4" | "avx2_fma_sin_cos_x4" | "avx2_fma_sin_cos_x4_unpadded" => {
+            for a in d.angles.chunks_exact(4) {
+                let mut x = [[0.0; 4]; 6];
+                for (l, al) in a.iter().enumerate() {
+                    for (j, &v) in al.iter().take(5).enumerate() {
+                        x[j][l] = v;
+                    }
+                }
+                sum += match kernel {
+                    // SAFETY: checked just before.
+                    "lanes_sin_cos_x4" if poekin_math::Kernel::Avx2Fma.is_available() => unsafe {
+                        lanes_sin_cos_avx2(&x)
+                    },
+                    "avx2_fma_sin_cos_x4" => {
+                        let (s, c) = poekin_math::Kernel::Avx2Fma
+                            .sin_cos::<24>(black_box(*x.as_flattened().first_chunk().unwrap()))
+                            .expect("an AVX2 + FMA CPU");
+                        s[0] + c[23]
+                    }
+                    "avx2_fma_sin_cos_x4_unpadded" => {
+                        let (s, c) = poekin_math::Kernel::Avx2Fma
+                            .sin_cos::<20>(black_box(*x.as_flattened().first_chunk().unwrap()))
+                            .expect("an AVX2 + FMA CPU");
+                        s[0] + c[19]
+                    }
+                    _ => panic!("{kernel} needs an AVX2 + FMA CPU"),
+                };
+            }
+        }
         "batch_fk" => {
-            let mut poses = vec![Matrix4::zeros(); n];
             fk_batch(
                 #[inline(always)]
                 |q: &[F64x4; g::N]| g::fk_tool_tip(q),
                 black_box(&d.qs),
-                &mut poses,
+                poses,
             )
             .expect("valid batch");
             sum += poses.iter().map(|t| t[(0, 3)]).sum::<f64>();
         }
         "batch_fk_jacobian" => {
-            let mut poses = vec![Matrix4::zeros(); n];
-            let mut jacobians = vec![g::Jacobian::<f64>::zeros(); n];
             fk_jacobian_batch(
                 #[inline(always)]
                 |q: &[F64x4; g::N]| g::fk_jacobian_tool_tip(q),
                 black_box(&d.qs),
-                &mut poses,
-                &mut jacobians,
+                poses,
+                jacobians,
             )
             .expect("valid batch");
             sum += jacobians.iter().map(|j| j[(0, 0)]).sum::<f64>();
         }
         "batch_fk_jacobian_by_index" => {
-            let mut poses = vec![Matrix4::zeros(); n];
-            let mut jacobians = vec![g::Jacobian::<f64>::zeros(); n];
             fk_jacobian_batch(
                 |q: &[F64x4; g::N]| g::fk_jacobian(g::DEFAULT_FRAME, q).expect("frame"),
                 black_box(&d.qs),
-                &mut poses,
-                &mut jacobians,
+                poses,
+                jacobians,
             )
             .expect("valid batch");
             sum += jacobians.iter().map(|j| j[(0, 0)]).sum::<f64>();
@@ -140,6 +193,15 @@ fn main() {
     let kin = GeneratedKinematics::new(compiled, f).expect("frame");
     let mut ik_gen = Ik::for_model(&robot, f, kin);
     let mut ik_rt = Ik::for_robot(&robot, f).expect("closed form");
-    let sum = measured(kernel, &data, &mut ik_gen, &mut ik_rt);
+    let mut poses = vec![Matrix4::zeros(); count];
+    let mut jacobians = vec![g::Jacobian::<f64>::zeros(); count];
+    let sum = measured(
+        kernel,
+        &data,
+        &mut ik_gen,
+        &mut ik_rt,
+        &mut poses,
+        &mut jacobians,
+    );
     println!("{kernel} x{count}: checksum {sum}");
 }
