@@ -21,8 +21,15 @@
 //! Not inlined, and so run as baseline code from the AVX2 loop: a closure without the
 //! attribute (its body, the whole frame function, is too large for the compiler's
 //! heuristic), and the by-index dispatcher (`g::fk_jacobian::<F64x4>(frame, q)`, which holds
-//! every frame's code). `poekin bench` times both forms (`simd_x4_fn` and `simd_x4` rows),
-//! and the `callgrind_kernels` example counts their instructions.
+//! every frame's code). `poekin bench` times both forms (`simd_x4_fn` and `simd_x4` rows,
+//! ns per configuration), and the `callgrind_kernels` example counts their instructions.
+//!
+//! Where the instructions go (callgrind, classic PSM `tool_tip`, AVX2 kernel, per
+//! configuration): FK 262 (the scalar FK: 274), FK + space Jacobian 329 (scalar: 276); with
+//! lanes split entry by entry they were 308 and 511. About two thirds of the batch FK is the
+//! lane sin/cos of six angle vectors (the emitter pads the five angles to an even count for
+//! SSE2 pairs, which buys nothing in lanes), the rest the FK arithmetic, the transposes, and
+//! the input check (about 8).
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -154,6 +161,7 @@ fn check<const N: usize>(qs: &[[f64; N]], outputs: &[usize]) -> Result<(), EvalE
 /// six joints; this is about four in the AVX2 build). `v - v` is +0 for a finite `v` and
 /// NaN for an infinity or NaN, and a NaN stays in its accumulator.
 #[inline(always)]
+#[allow(clippy::eq_op)] // `v - v` is the test, not a mistake (see above).
 fn all_finite(x: &[f64]) -> bool {
     let mut acc = [0.0f64; 8];
     let mut chunks = x.chunks_exact(8);
