@@ -4,6 +4,7 @@
 //! text or an [`ImportError`] that names the file, the element and the problem.
 
 pub mod dvrk;
+mod text;
 pub mod urdf;
 
 use std::fmt;
