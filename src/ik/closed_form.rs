@@ -41,7 +41,8 @@
 //!
 //! Layout: `structure` (structure detection, [`ClosedForm::new`]), `construct` (the
 //! analytic construction of the branches), `select` (nearest-first selection, FK
-//! verification, failure reasons), `degenerate` (the two continua).
+//! verification, failure reasons), `degenerate` (the two continua), `kernels` (the
+//! subproblems with their fixed inputs precomputed).
 
 use nalgebra::{Matrix4, Vector3};
 
@@ -50,6 +51,7 @@ use super::{Failure, IkResult, Kinematics};
 
 mod construct;
 mod degenerate;
+mod kernels;
 mod select;
 mod structure;
 
@@ -97,6 +99,18 @@ pub struct ClosedForm {
     /// Per revolute axis with a range under a turn: the limit prefilter on sine and cosine
     /// (`structure::limit_arc`).
     arcs: [Option<[f64; 3]>; 6],
+    /// Per axis: the joint range within which a computed value is its only copy
+    /// (`Search::copies`' fast path): the insertion's limits, and the range of a revolute
+    /// joint whose range (with twice the slack) is shorter than its period.
+    single: [Option<(f64, f64)>; 6],
+    /// The subproblems with fixed inputs: yaw and pitch mapping the insertion direction d
+    /// onto the shaft; pitch `rot(u2) d`, roll `rot(u4) u5`, wrist pitch `rot(u5) u6`,
+    /// wrist yaw `rot(u6) u5`.
+    sp_shaft: kernels::Sp2,
+    sp_pitch: kernels::Sp1,
+    sp_roll: kernels::Sp1,
+    sp_wrist_pitch: kernels::Sp1,
+    sp_wrist_yaw: kernels::Sp1,
 }
 
 /// All closed-form solutions of one target.
@@ -122,9 +136,8 @@ pub(crate) struct Scratch {
     nearest_q: Vec<f64>,
     /// Scratch joint vector.
     buf: Vec<f64>,
-    /// The candidates of a deferred search (their joint values are `pending_q[k * dof..]`).
+    /// The candidates of a deferred search.
     pending: Vec<Pending>,
-    pending_q: Vec<f64>,
 }
 
 impl Scratch {
@@ -134,16 +147,19 @@ impl Scratch {
         self.nearest = None;
         self.nearest_q.clear();
         self.pending.clear();
-        self.pending_q.clear();
     }
 }
 
 /// A candidate collected by a deferred search.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
-    /// Squared joint-space distance to q0.
+    /// Squared joint-space distance to q0 over the six axes' joints (the passive joints,
+    /// the same in every candidate, left out).
     dist: f64,
-    /// Its joint values are `pending_q[index * dof..]`.
+    /// The values of the six axes' joints (yaw, pitch, insertion, roll, wrist pitch, wrist
+    /// yaw).
+    v: [f64; 6],
+    /// Order of collection (breaks ties of `dist`).
     index: u32,
     /// The `emit` call it came from: its 2π copies share one pose.
     group: u32,

@@ -229,8 +229,20 @@ pub(crate) fn subproblem1_xy(
     v: &Vector3<f64>,
 ) -> Option<SinCos> {
     let up = u - w * w.dot(u);
+    subproblem1_xy_projected(w, &up, up.norm_squared(), v)
+}
+
+/// [`subproblem1_xy`] with `u` given by its part `up` perpendicular to `w` and `nu = |up|^2`
+/// (precomputed where `u` is fixed, as in the closed form; the same arithmetic).
+#[inline]
+pub(crate) fn subproblem1_xy_projected(
+    w: &Vector3<f64>,
+    up: &Vector3<f64>,
+    nu: f64,
+    v: &Vector3<f64>,
+) -> Option<SinCos> {
     let vp = v - w * w.dot(v);
-    let (nu, nv) = (up.norm_squared(), vp.norm_squared());
+    let nv = vp.norm_squared();
     if nu < 1e-24 || nv < 1e-24 {
         return None;
     }

@@ -6,14 +6,36 @@
 use nalgebra::Vector3;
 
 use super::{Copies, DEGENERATE_TOL, LIMIT_SLACK, NEAR_TOL, NO_COPIES, Search};
-use crate::ik::log::{SinCos, subproblem1_xy, subproblem2_xy, subproblem2_z};
+use crate::ik::log::{SinCos, subproblem1_xy, subproblem2_xy};
 use crate::ik::{Kinematics, translation};
 
 impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// Joint values of axis `k` for the effective value `theta`.
+    #[inline]
     pub(super) fn copies(&self, k: usize, theta: f64) -> Copies {
         let ax = &self.cf.axes[k];
         let q = (theta - ax.offset) / ax.gain;
+        if self.limits
+            && let Some((lo, hi)) = self.cf.single[k]
+            && q >= lo
+            && q <= hi
+        {
+            // The one copy, as `copies_of` finds it: the insertion as it is; a revolute
+            // joint's first step `s` is 0 (its range is shorter than the period), and
+            // `q + 0.0` is what it stores (+0 for -0).
+            let x = if k == 2 { q } else { q + 0.0 };
+            return Copies {
+                v: [x; 4],
+                n: 1,
+                clamped: 0,
+            };
+        }
+        self.copies_of(k, q)
+    }
+
+    /// [`Search::copies`] of the joint value `q` (any copy count, clamping).
+    fn copies_of(&self, k: usize, q: f64) -> Copies {
+        let ax = &self.cf.axes[k];
         let mut c = Copies {
             v: [q; 4],
             n: 1,
@@ -118,18 +140,17 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     ) {
         let cf = self.cf;
         let y = *y;
-        let [a1, a2, a3, a4, a5, a6] = cf.axes;
-        let d = a3.u;
+        // (By reference: a copy of the six axes costs as much as a subproblem.)
+        let [a1, a2, _, a4, a5, a6] = &cf.axes;
         let mut zs = [Vector3::zeros(); 2];
         let mut rw = [None; 2];
-        let mut c = [NO_COPIES; 6];
         let before = self.n_found();
         let dw = w - cf.c;
         let r = dw.norm();
         if r >= DEGENERATE_TOL {
             for sigma in [1.0, -1.0] {
-                c[2] = self.copies(2, sigma * r - cf.lambda0);
-                if c[2].n == 0 {
+                let c2 = self.copies(2, sigma * r - cf.lambda0);
+                if c2.n == 0 {
                     continue;
                 }
                 let s = dw * (sigma / r);
@@ -146,9 +167,12 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         continue;
                     }
                 }
-                let nz = subproblem2_z(&a1.u, &a2.u, &d, &s, &mut zs);
+                // (Made after the prefilters: most branches end before.)
+                let mut c = [NO_COPIES; 6];
+                c[2] = c2;
+                let nz = cf.sp_shaft.z(&s, &mut zs);
                 for z in &zs[..nz] {
-                    let Some(t2) = subproblem1_xy(&a2.u, &d, z) else {
+                    let Some(t2) = cf.sp_pitch.solve(z) else {
                         continue;
                     };
                     c[1] = self.copies_sc(1, &t2);
@@ -173,7 +197,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         // product (with the home sign), then subproblem 1 twice.
                         let n2 = r12t(&(y - w)) / cf.a;
                         let u5c = n2.cross(&xu6) * cf.s0;
-                        let Some(t4) = subproblem1_xy(&a4.u, &a5.u, &u5c) else {
+                        let Some(t4) = cf.sp_roll.solve(&u5c) else {
                             self.degenerate = true;
                             continue;
                         };
@@ -181,7 +205,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         if c[3].n == 0 {
                             continue;
                         }
-                        let Some(t5) = subproblem1_xy(&a5.u, &a6.u, &t4.rot_t(&a4.u, &xu6)) else {
+                        let Some(t5) = cf.sp_wrist_pitch.solve(&t4.rot_t(&a4.u, &xu6)) else {
                             self.degenerate = true;
                             continue;
                         };
@@ -226,13 +250,13 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         t5: &SinCos,
         v5: &Vector3<f64>,
     ) {
-        let [_, _, _, a4, a5, a6] = self.cf.axes;
+        let cf = self.cf;
         c[4] = self.copies_sc(4, t5);
         if c[4].n == 0 {
             return;
         }
-        let v = t5.rot_t(&a5.u, &t4.rot_t(&a4.u, v5));
-        let Some(t6) = subproblem1_xy(&a6.u, &a5.u, &v) else {
+        let v = t5.rot_t(&cf.axes[4].u, &t4.rot_t(&cf.axes[3].u, v5));
+        let Some(t6) = cf.sp_wrist_yaw.solve(&v) else {
             self.degenerate = true;
             return;
         };

@@ -12,6 +12,19 @@ fn dist2(q: &[f64], q0: &[f64]) -> f64 {
     q.iter().zip(q0).map(|(a, b)| (a - b) * (a - b)).sum()
 }
 
+/// Advances `idx` to the next combination of copies (`idx[k] < c[k].n`, the first axis
+/// fastest); false after the last.
+fn next_combination(idx: &mut [usize; 6], c: &[Copies; 6]) -> bool {
+    for k in 0..6 {
+        idx[k] += 1;
+        if idx[k] < c[k].n {
+            return true;
+        }
+        idx[k] = 0;
+    }
+    false
+}
+
 impl ClosedForm {
     /// Every solution (`nearest_only`: the one nearest q0, which then is the only one
     /// FK-checked when it passes), or why there is none; the solutions are left in `s`.
@@ -126,6 +139,10 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// Checks the first combination by FK (2π copies give the same pose) and keeps every
     /// combination of copies that is new (deferred: collects them all unchecked).
     pub(super) fn emit(&mut self, c: &[Copies; 6]) {
+        if self.defer && !self.probing {
+            self.defer_candidates(c);
+            return;
+        }
         let buf = std::mem::take(&mut self.s.buf);
         let q = self.emit_into(c, buf);
         self.s.buf = q;
@@ -140,7 +157,6 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         }
         let mut idx = [0usize; 6];
         let mut checked = None;
-        let group = self.s.pending.last().map_or(0, |p| p.group + 1);
         loop {
             for k in 0..6 {
                 q[cf.axes[k].joint] = c[k].v[idx[k]];
@@ -150,39 +166,61 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
             if self.probing {
                 checked = Some((0.0, 0.0));
             }
-            if self.defer && !self.probing {
-                self.s.pending.push(Pending {
-                    dist: dist2(&q, self.q0),
-                    index: self.s.pending.len() as u32,
-                    group,
-                    clamped,
-                });
-                self.s.pending_q.extend_from_slice(&q);
-            } else {
-                match checked {
-                    Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
-                    _ => match self.check(&mut q) {
-                        // Copies share the pose of values that passed as computed (not
-                        // polished).
-                        Some((pe, oe, false)) if !clamped => checked = Some((pe, oe)),
-                        // The computed values fail: so do their 2π copies.
-                        None if !clamped => return q,
-                        _ => {}
-                    },
-                }
+            match checked {
+                Some((pe, oe)) if !clamped => self.push(&q, pe, oe),
+                _ => match self.check(&mut q) {
+                    // Copies share the pose of values that passed as computed (not
+                    // polished).
+                    Some((pe, oe, false)) if !clamped => checked = Some((pe, oe)),
+                    // The computed values fail: so do their 2π copies.
+                    None if !clamped => return q,
+                    _ => {}
+                },
             }
-            let mut k = 0;
-            loop {
-                if k == 6 {
-                    return q;
-                }
-                idx[k] += 1;
-                if idx[k] < c[k].n {
-                    break;
-                }
-                idx[k] = 0;
-                k += 1;
+            if !next_combination(&mut idx, c) {
+                return q;
             }
+        }
+    }
+
+    /// The deferred [`Search::emit`]: every combination of copies becomes a [`Pending`]
+    /// candidate (six values and the distance to q0 over them, no joint vector).
+    fn defer_candidates(&mut self, c: &[Copies; 6]) {
+        let axes = &self.cf.axes;
+        let q0: [f64; 6] = std::array::from_fn(|k| self.q0[axes[k].joint]);
+        let group = self.s.pending.last().map_or(0, |p| p.group + 1);
+        let mut idx = [0usize; 6];
+        loop {
+            let v: [f64; 6] = std::array::from_fn(|k| c[k].v[idx[k]]);
+            let mut dist = 0.0;
+            for k in 0..6 {
+                dist += (v[k] - q0[k]) * (v[k] - q0[k]);
+            }
+            self.s.pending.push(Pending {
+                dist,
+                v,
+                index: self.s.pending.len() as u32,
+                group,
+                // A copy moved into the limits is not the same pose: checked on its own.
+                clamped: (0..6).any(|k| c[k].clamped >> idx[k] & 1 == 1),
+            });
+            if !next_combination(&mut idx, c) {
+                return;
+            }
+        }
+    }
+
+    /// Writes candidate `v` (the six axes' values) as a joint vector into `q`: the passive
+    /// joints at q0's values clamped into their limits (as [`Search::emit`] has them).
+    fn candidate_q(&self, v: &[f64; 6], q: &mut Vec<f64>) {
+        let cf = self.cf;
+        // (Every entry is written below: a joint is passive or drives one of the axes.)
+        q.resize(cf.lower.len(), 0.0);
+        for &j in &cf.passive {
+            q[j] = self.q0[j].clamp(cf.lower[j], cf.upper[j]);
+        }
+        for (ax, x) in cf.axes.iter().zip(v) {
+            q[ax.joint] = *x;
         }
     }
 
@@ -192,22 +230,28 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// solution nearest q0; one FK check instead of one per branch when the nearest
     /// candidate passes.
     pub(super) fn check_nearest_first(&mut self) {
-        let dof = self.dof();
         let mut pending = std::mem::take(&mut self.s.pending);
-        let pending_q = std::mem::take(&mut self.s.pending_q);
-        pending.sort_unstable_by(|a, b| a.dist.total_cmp(&b.dist).then(a.index.cmp(&b.index)));
+        let order =
+            |a: &Pending, b: &Pending| a.dist.total_cmp(&b.dist).then(a.index.cmp(&b.index));
+        // The nearest first; the rest is sorted only when it fails (the same order as
+        // sorting them all: the indices are distinct).
+        if let Some(m) = (0..pending.len()).min_by(|&a, &b| order(&pending[a], &pending[b])) {
+            pending.swap(0, m);
+        }
         // Groups (below 64; later ones are always checked) whose values as computed failed:
         // so do their unclamped copies.
         let mut failed = 0u64;
         let bit = |g: u32| 1u64.checked_shl(g).unwrap_or(0);
         let mut q = std::mem::take(&mut self.s.buf);
-        for p in &pending {
+        for i in 0..pending.len() {
+            if i == 1 {
+                pending[1..].sort_unstable_by(order);
+            }
+            let p = pending[i];
             if failed & bit(p.group) != 0 && !p.clamped {
                 continue;
             }
-            let k = p.index as usize;
-            q.clear();
-            q.extend_from_slice(&pending_q[k * dof..(k + 1) * dof]);
+            self.candidate_q(&p.v, &mut q);
             if self.check(&mut q).is_some() {
                 break;
             }
@@ -217,10 +261,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         }
         self.s.buf = q;
         // Back into the scratch (emptied, capacity kept for the next solve).
+        pending.clear();
         self.s.pending = pending;
-        self.s.pending_q = pending_q;
-        self.s.pending.clear();
-        self.s.pending_q.clear();
     }
 
     /// Checks `q` by FK (polishing it when it misses by rounding) and keeps it if it passes;

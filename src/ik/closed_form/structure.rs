@@ -7,6 +7,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use poekin_codegen::model::{Gain, Joint, JointKind, Model};
 use poekin_codegen::se3;
 
+use super::kernels::{Sp1, Sp2};
 use super::{ClosedForm, LIMIT_SLACK, STRUCTURE_TOL};
 use crate::ik::{IkError, translation};
 
@@ -378,8 +379,22 @@ impl ClosedForm {
             passive: (0..model.dof()).filter(|j| !used.contains(j)).collect(),
             lower: model.joints.iter().map(|j| j.lower).collect(),
             upper: model.joints.iter().map(|j| j.upper).collect(),
+            single: std::array::from_fn(|k| {
+                let (lo, hi, period) = turns[k];
+                let j = &model.joints[axes[k].joint];
+                // (A margin over the exact condition against the rounding of the bounds.)
+                match k {
+                    2 => Some((j.lower, j.upper)),
+                    _ => (hi - lo + 4.0 * LIMIT_SLACK < period).then_some((lo, hi)),
+                }
+            }),
             turns,
             arcs,
+            sp_shaft: Sp2::new(&a1.u, &a2.u, &d),
+            sp_pitch: Sp1::new(&a2.u, &d),
+            sp_roll: Sp1::new(&a4.u, &a5.u),
+            sp_wrist_pitch: Sp1::new(&a5.u, &a6.u),
+            sp_wrist_yaw: Sp1::new(&a6.u, &a5.u),
         })
     }
 }

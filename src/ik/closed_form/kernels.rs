@@ -1,0 +1,151 @@
+//! The Paden–Kahan subproblems of the closed form with their fixed inputs precomputed: in
+//! `construct` the axes and the vector being rotated are often fixed by the model (the
+//! insertion direction about the pitch axis, the wrist axes about each other), so only the
+//! target-dependent half of the arithmetic runs per solve. Same operations in the same order
+//! as `ik::log`'s general versions, so the results are bit-identical (tested below).
+
+use nalgebra::Vector3;
+
+use crate::ik::log::{SinCos, subproblem1_xy_projected};
+
+/// Subproblem 1 `rot(w, theta) u = v` for a fixed `w` and `u`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sp1 {
+    w: Vector3<f64>,
+    /// `u` without its component along `w`, and its squared length.
+    up: Vector3<f64>,
+    nu: f64,
+}
+
+impl Sp1 {
+    pub(crate) fn new(w: &Vector3<f64>, u: &Vector3<f64>) -> Sp1 {
+        let up = u - w * w.dot(u);
+        Sp1 {
+            w: *w,
+            up,
+            nu: up.norm_squared(),
+        }
+    }
+
+    /// `log::subproblem1_xy(w, u, v)`.
+    #[inline]
+    pub(crate) fn solve(&self, v: &Vector3<f64>) -> Option<SinCos> {
+        subproblem1_xy_projected(&self.w, &self.up, self.nu, v)
+    }
+}
+
+/// Subproblem 2 `rot(w1, theta1) rot(w2, theta2) p = q` for fixed `w1`, `w2`, `p`: its
+/// intermediate points `z` (`log::subproblem2_z`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sp2 {
+    w1: Vector3<f64>,
+    w2: Vector3<f64>,
+    c12: f64,
+    den: f64,
+    /// `w2 · p`, `|p|^2`.
+    w2p: f64,
+    pp: f64,
+    /// `w1 × w2` and its squared length.
+    x: Vector3<f64>,
+    x2: f64,
+}
+
+impl Sp2 {
+    pub(crate) fn new(w1: &Vector3<f64>, w2: &Vector3<f64>, p: &Vector3<f64>) -> Sp2 {
+        let c12 = w1.dot(w2);
+        let x = w1.cross(w2);
+        Sp2 {
+            w1: *w1,
+            w2: *w2,
+            c12,
+            den: c12 * c12 - 1.0,
+            w2p: w2.dot(p),
+            pp: p.norm_squared(),
+            x,
+            x2: x.norm_squared(),
+        }
+    }
+
+    /// `log::subproblem2_z(w1, w2, p, q, out)`: writes the points into `out`, returns how
+    /// many (0, 1 in the tangent case, 2).
+    #[inline]
+    pub(crate) fn z(&self, q: &Vector3<f64>, out: &mut [Vector3<f64>; 2]) -> usize {
+        let c12 = self.c12;
+        if self.den.abs() < 1e-12 {
+            return 0;
+        }
+        let w1q = self.w1.dot(q);
+        let alpha = (c12 * self.w2p - w1q) / self.den;
+        let beta = (c12 * w1q - self.w2p) / self.den;
+        let g2 = (self.pp - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) / self.x2;
+        if g2 < -1e-12 {
+            return 0;
+        }
+        let g = g2.max(0.0).sqrt();
+        let base = self.w1 * alpha + self.w2 * beta;
+        out[0] = base + self.x * g;
+        if g == 0.0 {
+            return 1;
+        }
+        out[1] = base - self.x * g;
+        2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ik::log::{subproblem1_xy, subproblem2_z};
+    use crate::rng::SplitMix64;
+
+    fn unit(rng: &mut SplitMix64) -> Vector3<f64> {
+        let v = Vector3::new(
+            2.0 * rng.next_f64() - 1.0,
+            2.0 * rng.next_f64() - 1.0,
+            2.0 * rng.next_f64() - 1.0,
+        );
+        v.normalize()
+    }
+
+    /// The precomputed forms give exactly what the general subproblems give, on random
+    /// solvable and unsolvable inputs, coordinate axes and the tangent case included.
+    #[test]
+    fn bit_identical_to_the_general_subproblems() {
+        let mut rng = SplitMix64(77);
+        let e = [Vector3::x(), Vector3::y(), Vector3::z(), -Vector3::y()];
+        let (mut n1, mut n2) = (0, 0);
+        for i in 0..20_000 {
+            let (w1, w2, p) = if i % 4 == 0 {
+                (e[i % 3], e[(i / 4 + 1) % 4], e[(i / 8) % 3])
+            } else {
+                (unit(&mut rng), unit(&mut rng), unit(&mut rng))
+            };
+            // Solvable targets (a rotation of p) and arbitrary unit vectors.
+            let q = if i % 2 == 0 {
+                let (a, b) = (6.0 * rng.next_f64() - 3.0, 6.0 * rng.next_f64() - 3.0);
+                crate::ik::log::rot(&w1, a) * (crate::ik::log::rot(&w2, b) * p)
+            } else {
+                unit(&mut rng)
+            };
+            let sp1 = Sp1::new(&w1, &p);
+            assert_eq!(
+                sp1.solve(&q),
+                subproblem1_xy(&w1, &p, &q),
+                "sp1 {w1} {p} {q}"
+            );
+            n1 += usize::from(sp1.solve(&q).is_some());
+            let (mut a, mut b) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+            let na = Sp2::new(&w1, &w2, &p).z(&q, &mut a);
+            let nb = subproblem2_z(&w1, &w2, &p, &q, &mut b);
+            assert_eq!((na, &a[..na]), (nb, &b[..nb]), "sp2 {w1} {w2} {p} {q}");
+            n2 += na;
+        }
+        // Both kinds of outcome occurred.
+        assert!(n1 > 10_000 && n1 < 20_000, "{n1}");
+        assert!(n2 > 5_000, "{n2}");
+        // The tangent case: one point.
+        let (w1, w2, p) = (Vector3::z(), Vector3::x(), Vector3::y());
+        let mut a = [Vector3::zeros(); 2];
+        assert_eq!(Sp2::new(&w1, &w2, &p).z(&Vector3::z(), &mut a), 1);
+    }
+}
