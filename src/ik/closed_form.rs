@@ -33,11 +33,13 @@
 
 //!
 //! Cost: every angle is solved as its sine and cosine (one square root each; the rotations
-//! applied to vectors, no matrix products), and a branch whose sine and cosine put a joint
-//! outside its limits is dropped before its `atan2`; so [`ClosedForm::solve`] makes one
-//! `atan2` per revolute joint of the branches within the limits (5 on a typical PSM target),
-//! one FK check of the candidate nearest q0, and through [`super::Ik::solve`] no heap
-//! allocation besides the returned `q`.
+//! applied to vectors, no matrix products, with a shortcut about coordinate axes), and a
+//! branch whose sine and cosine put a joint outside its limits is dropped before its `atan2`;
+//! so [`ClosedForm::solve`] makes one `atan2` per revolute joint of the branches within the
+//! limits (5 on a typical PSM target), one FK check of the candidate nearest q0, and through
+//! [`super::Ik::solve`] no heap allocation besides the returned `q`. What depends only on
+//! the model is precomputed (the subproblems' fixed halves, `kernels`; which joints have a
+//! single copy within their limits), and a candidate is six numbers until it is checked.
 //!
 //! Layout: `structure` (structure detection, [`ClosedForm::new`]), `construct` (the
 //! analytic construction of the branches), `select` (nearest-first selection, FK
@@ -111,6 +113,8 @@ pub struct ClosedForm {
     sp_roll: kernels::Sp1,
     sp_wrist_pitch: kernels::Sp1,
     sp_wrist_yaw: kernels::Sp1,
+    /// The six axes' directions, for the rotations applied to vectors.
+    dirs: [kernels::Dir; 6],
 }
 
 /// All closed-form solutions of one target.
@@ -189,6 +193,8 @@ struct Search<'a, K: Kinematics + ?Sized> {
     kin: &'a K,
     target: &'a Matrix4<f64>,
     q0: &'a [f64],
+    /// q0's values of the six axes' joints.
+    q0_axes: [f64; 6],
     /// Prune by the joint limits (otherwise: raw joint values, stop at the first solution).
     limits: bool,
     /// A degenerate configuration was met.

@@ -240,7 +240,7 @@ pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
         )));
     }
     let mut r: Matrix3<f64> = t.fixed_view::<3, 3>(0, 0).into_owned();
-    let err = (r.transpose() * r - Matrix3::identity()).abs().max();
+    let err = ortho_error(&r);
     if err > TARGET_ORTHO_TOL {
         return Err(IkError::NotRigid(format!(
             "rotation block is not orthonormal: max |R^T R - I| = {err:.3e} > {TARGET_ORTHO_TOL:e}"
@@ -258,7 +258,7 @@ pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
     while e > 1e-14 && k < 8 {
         let Some(inv) = r.try_inverse() else { break };
         r = (r + inv.transpose()) * 0.5;
-        e = (r.transpose() * r - Matrix3::identity()).abs().max();
+        e = ortho_error(&r);
         k += 1;
     }
     let mut out = *t;
@@ -268,6 +268,21 @@ pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
     out[(3, 2)] = 0.0;
     out[(3, 3)] = 1.0;
     Ok(out)
+}
+
+/// `max |R^T R - I|` over its entries, from the six distinct ones (it is symmetric): the
+/// column dot products (every solve validates its target, so this is on the IK's hot path).
+fn ortho_error(r: &Matrix3<f64>) -> f64 {
+    let (a, b, c) = (r.column(0), r.column(1), r.column(2));
+    let e = [
+        a.dot(&a) - 1.0,
+        b.dot(&b) - 1.0,
+        c.dot(&c) - 1.0,
+        a.dot(&b),
+        a.dot(&c),
+        b.dot(&c),
+    ];
+    e.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
 }
 
 /// A solver and its options.
@@ -626,5 +641,15 @@ mod tests {
         let c = check_target(&t).unwrap();
         let r = c.fixed_view::<3, 3>(0, 0);
         assert!((r.transpose() * r - Matrix3::identity()).abs().max() <= 1e-14);
+    }
+
+    #[test]
+    fn ortho_error_is_the_largest_entry_of_rt_r_minus_i() {
+        let mut rng = SplitMix64(5);
+        for _ in 0..1000 {
+            let r = Matrix3::from_fn(|_, _| 2.0 * rng.next_f64() - 1.0);
+            let want = (r.transpose() * r - Matrix3::identity()).abs().max();
+            assert_eq!(ortho_error(&r), want, "{r}");
+        }
     }
 }

@@ -11,7 +11,7 @@ use crate::ik::{Kinematics, translation};
 
 impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// Joint values of axis `k` for the effective value `theta`.
-    #[inline]
+    #[inline(always)]
     pub(super) fn copies(&self, k: usize, theta: f64) -> Copies {
         let ax = &self.cf.axes[k];
         let q = (theta - ax.offset) / ax.gain;
@@ -34,6 +34,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     }
 
     /// [`Search::copies`] of the joint value `q` (any copy count, clamping).
+    #[inline(never)]
     fn copies_of(&self, k: usize, q: f64) -> Copies {
         let ax = &self.cf.axes[k];
         let mut c = Copies {
@@ -141,7 +142,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let cf = self.cf;
         let y = *y;
         // (By reference: a copy of the six axes costs as much as a subproblem.)
-        let [a1, a2, _, a4, a5, a6] = &cf.axes;
+        let [a1, _, _, a4, a5, a6] = &cf.axes;
+        let dirs = &cf.dirs;
         let mut zs = [Vector3::zeros(); 2];
         let mut rw = [None; 2];
         let before = self.n_found();
@@ -188,7 +190,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         continue;
                     }
                     // (R1 R2)^T v: the target's directions in link-2 coordinates.
-                    let r12t = |v: &Vector3<f64>| t2.rot_t(&a2.u, &t1.rot_t(&a1.u, v));
+                    let r12t = |v: &Vector3<f64>| dirs[1].rot_t(&t2, &dirs[0].rot_t(&t1, v));
                     let xu6 = r12t(u6c);
                     let v5 = r12t(u5r);
                     if cf.a > 0.0 {
@@ -205,7 +207,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         if c[3].n == 0 {
                             continue;
                         }
-                        let Some(t5) = cf.sp_wrist_pitch.solve(&t4.rot_t(&a4.u, &xu6)) else {
+                        let Some(t5) = cf.sp_wrist_pitch.solve(&dirs[3].rot_t(&t4, &xu6)) else {
                             self.degenerate = true;
                             continue;
                         };
@@ -255,7 +257,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         if c[4].n == 0 {
             return;
         }
-        let v = t5.rot_t(&cf.axes[4].u, &t4.rot_t(&cf.axes[3].u, v5));
+        let v = cf.dirs[4].rot_t(t5, &cf.dirs[3].rot_t(t4, v5));
         let Some(t6) = cf.sp_wrist_yaw.solve(&v) else {
             self.degenerate = true;
             return;

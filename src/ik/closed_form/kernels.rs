@@ -92,6 +92,54 @@ impl Sp2 {
     }
 }
 
+/// A fixed unit axis, recognised once when it is a coordinate axis (as every axis of the
+/// shipped PSM specs is): `SinCos::rot_t` about it then touches two components instead of
+/// nine products.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Dir {
+    /// `sign * e_i`.
+    Coord {
+        i: u8,
+        sign: f64,
+    },
+    General(Vector3<f64>),
+}
+
+impl Dir {
+    pub(crate) fn new(w: &Vector3<f64>) -> Dir {
+        for i in 0..3 {
+            let others_zero = (0..3).all(|j| j == i || w[j] == 0.0);
+            if others_zero && w[i].abs() == 1.0 {
+                return Dir::Coord {
+                    i: i as u8,
+                    sign: w[i],
+                };
+            }
+        }
+        Dir::General(*w)
+    }
+
+    /// `t.rot_t(w, v)` (`rot(w, theta)^T v`), with the same roundings for a coordinate axis
+    /// as the general formula `v c - (w × v) s + w (w·v)(1 - c)` has there (its other
+    /// terms are exact zeros): bit-identical up to the sign of zero components.
+    #[inline(always)]
+    pub(crate) fn rot_t(&self, t: &SinCos, v: &Vector3<f64>) -> Vector3<f64> {
+        let (c, s) = (t.cos, t.sin);
+        match *self {
+            Dir::General(w) => t.rot_t(&w, v),
+            Dir::Coord { i, sign } => {
+                let ss = sign * s;
+                let (x, y, z) = (v.x, v.y, v.z);
+                match i {
+                    0 => Vector3::new(x * c + x * (1.0 - c), y * c + z * ss, z * c - y * ss),
+                    1 => Vector3::new(x * c - z * ss, y * c + y * (1.0 - c), z * c + x * ss),
+                    _ => Vector3::new(x * c + y * ss, y * c - x * ss, z * c + z * (1.0 - c)),
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,5 +195,35 @@ mod tests {
         let (w1, w2, p) = (Vector3::z(), Vector3::x(), Vector3::y());
         let mut a = [Vector3::zeros(); 2];
         assert_eq!(Sp2::new(&w1, &w2, &p).z(&Vector3::z(), &mut a), 1);
+    }
+
+    /// `Dir::rot_t` equals `SinCos::rot_t` bit for bit on vectors without zero components,
+    /// for all six signed coordinate axes and a general one.
+    #[test]
+    fn coordinate_rotations_bit_identical() {
+        let mut rng = SplitMix64(78);
+        let mut axes: Vec<Vector3<f64>> = Vec::new();
+        for i in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut w = Vector3::zeros();
+                w[i] = sign;
+                assert_eq!(Dir::new(&w), Dir::Coord { i: i as u8, sign });
+                axes.push(w);
+            }
+        }
+        let g = Vector3::new(0.6, 0.0, -0.8);
+        assert!(matches!(Dir::new(&g), Dir::General(_)));
+        axes.push(g);
+        for w in &axes {
+            let dir = Dir::new(w);
+            for _ in 0..5000 {
+                let theta = 8.0 * rng.next_f64() - 4.0;
+                let u = w.cross(&unit(&mut rng));
+                let t = crate::ik::log::subproblem1_xy(w, &u, &(crate::ik::log::rot(w, theta) * u))
+                    .expect("solvable");
+                let v = unit(&mut rng) * 10f64.powf(6.0 * rng.next_f64() - 3.0);
+                assert_eq!(dir.rot_t(&t, &v), t.rot_t(w, &v), "{w} {v}");
+            }
+        }
     }
 }

@@ -42,6 +42,7 @@ impl ClosedForm {
             kin,
             target,
             q0,
+            q0_axes: self.axes.map(|a| q0[a.joint]),
             limits: true,
             degenerate: false,
             near: false,
@@ -61,8 +62,12 @@ impl ClosedForm {
             }
         }
         if st.n_found() > 0 {
-            let best = (0..st.n_found())
-                .min_by(|&a, &b| dist2(st.found(a), q0).total_cmp(&dist2(st.found(b), q0)));
+            let best = match st.n_found() {
+                // (The deferred search's usual outcome.)
+                1 => Some(0),
+                n => (0..n)
+                    .min_by(|&a, &b| dist2(st.found(a), q0).total_cmp(&dist2(st.found(b), q0))),
+            };
             return Found {
                 best,
                 failure: None,
@@ -107,7 +112,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
 
     /// Number of solutions found so far.
     pub(super) fn n_found(&self) -> usize {
-        self.s.found.len() / self.dof()
+        // (One error pair per solution: no division by the dof.)
+        self.s.errors.len()
     }
 
     /// Solution `k`.
@@ -186,8 +192,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// The deferred [`Search::emit`]: every combination of copies becomes a [`Pending`]
     /// candidate (six values and the distance to q0 over them, no joint vector).
     fn defer_candidates(&mut self, c: &[Copies; 6]) {
-        let axes = &self.cf.axes;
-        let q0: [f64; 6] = std::array::from_fn(|k| self.q0[axes[k].joint]);
+        let q0 = &self.q0_axes;
         let group = self.s.pending.last().map_or(0, |p| p.group + 1);
         let mut idx = [0usize; 6];
         loop {

@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use poekin_codegen::model::{Gain, Joint, JointKind, Model};
 use poekin_codegen::se3;
 
-use super::kernels::{Sp1, Sp2};
+use super::kernels::{Dir, Sp1, Sp2};
 use super::{ClosedForm, LIMIT_SLACK, STRUCTURE_TOL};
 use crate::ik::{IkError, translation};
 
@@ -395,6 +395,7 @@ impl ClosedForm {
             sp_roll: Sp1::new(&a4.u, &a5.u),
             sp_wrist_pitch: Sp1::new(&a5.u, &a6.u),
             sp_wrist_yaw: Sp1::new(&a6.u, &a5.u),
+            dirs: axes.map(|a| Dir::new(&a.u)),
         })
     }
 }
