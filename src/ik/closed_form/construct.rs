@@ -15,6 +15,13 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     pub(super) fn copies(&self, k: usize, theta: f64) -> Copies {
         let ax = &self.cf.axes[k];
         let q = (theta - ax.offset) / ax.gain;
+        if self.limits && k == 2 {
+            let (lo, hi) = (self.cf.lower[ax.joint], self.cf.upper[ax.joint]);
+            if q < lo - LIMIT_SLACK || q > hi + LIMIT_SLACK {
+                // Outside the range (the usual fate of one of the two signs): no copy.
+                return NO_COPIES;
+            }
+        }
         if self.limits
             && let Some((lo, hi)) = self.cf.single[k]
             && q >= lo
