@@ -33,15 +33,18 @@
 
 //!
 //! Cost: every angle is solved as its sine and cosine (one square root each; the rotations
-//! applied to vectors, no matrix products), and a branch whose sine and cosine put a joint
-//! outside its limits is dropped before its `atan2`; so [`ClosedForm::solve`] makes one
-//! `atan2` per revolute joint of the branches within the limits (5 on a typical PSM target),
-//! one FK check of the candidate nearest q0, and through [`super::Ik::solve`] no heap
-//! allocation besides the returned `q`.
+//! applied to vectors, no matrix products, with a shortcut about coordinate axes), and a
+//! branch whose sine and cosine put a joint outside its limits is dropped before its `atan2`;
+//! so [`ClosedForm::solve`] makes one `atan2` per revolute joint of the branches within the
+//! limits (5 on a typical PSM target), one FK check of the candidate nearest q0, and through
+//! [`super::Ik::solve`] no heap allocation besides the returned `q`. What depends only on
+//! the model is precomputed (the subproblems' fixed halves, `kernels`; which joints have a
+//! single copy within their limits), and a candidate is six numbers until it is checked.
 //!
 //! Layout: `structure` (structure detection, [`ClosedForm::new`]), `construct` (the
 //! analytic construction of the branches), `select` (nearest-first selection, FK
-//! verification, failure reasons), `degenerate` (the two continua).
+//! verification, failure reasons), `degenerate` (the two continua), `kernels` (the
+//! subproblems with their fixed inputs precomputed).
 
 use nalgebra::{Matrix4, Vector3};
 
@@ -50,6 +53,7 @@ use super::{Failure, IkResult, Kinematics};
 
 mod construct;
 mod degenerate;
+mod kernels;
 mod select;
 mod structure;
 
@@ -97,6 +101,20 @@ pub struct ClosedForm {
     /// Per revolute axis with a range under a turn: the limit prefilter on sine and cosine
     /// (`structure::limit_arc`).
     arcs: [Option<[f64; 3]>; 6],
+    /// Per axis: the joint range within which a computed value is its only copy
+    /// (`Search::copies`' fast path): the insertion's limits, and the range of a revolute
+    /// joint whose range (with twice the slack) is shorter than its period.
+    single: [Option<(f64, f64)>; 6],
+    /// The subproblems with fixed inputs: yaw and pitch mapping the insertion direction d
+    /// onto the shaft; pitch `rot(u2) d`, roll `rot(u4) u5`, wrist pitch `rot(u5) u6`,
+    /// wrist yaw `rot(u6) u5`.
+    sp_shaft: kernels::Sp2,
+    sp_pitch: kernels::Sp1,
+    sp_roll: kernels::Sp1,
+    sp_wrist_pitch: kernels::Sp1,
+    sp_wrist_yaw: kernels::Sp1,
+    /// The six axes' directions, for the rotations applied to vectors.
+    dirs: [kernels::Dir; 6],
 }
 
 /// All closed-form solutions of one target.
@@ -122,9 +140,8 @@ pub(crate) struct Scratch {
     nearest_q: Vec<f64>,
     /// Scratch joint vector.
     buf: Vec<f64>,
-    /// The candidates of a deferred search (their joint values are `pending_q[k * dof..]`).
+    /// The candidates of a deferred search.
     pending: Vec<Pending>,
-    pending_q: Vec<f64>,
 }
 
 impl Scratch {
@@ -134,16 +151,19 @@ impl Scratch {
         self.nearest = None;
         self.nearest_q.clear();
         self.pending.clear();
-        self.pending_q.clear();
     }
 }
 
 /// A candidate collected by a deferred search.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
-    /// Squared joint-space distance to q0.
+    /// Squared joint-space distance to q0 over the six axes' joints (the passive joints,
+    /// the same in every candidate, left out).
     dist: f64,
-    /// Its joint values are `pending_q[index * dof..]`.
+    /// The values of the six axes' joints (yaw, pitch, insertion, roll, wrist pitch, wrist
+    /// yaw).
+    v: [f64; 6],
+    /// Order of collection (breaks ties of `dist`).
     index: u32,
     /// The `emit` call it came from: its 2π copies share one pose.
     group: u32,
@@ -173,6 +193,8 @@ struct Search<'a, K: Kinematics + ?Sized> {
     kin: &'a K,
     target: &'a Matrix4<f64>,
     q0: &'a [f64],
+    /// q0's values of the six axes' joints.
+    q0_axes: [f64; 6],
     /// Prune by the joint limits (otherwise: raw joint values, stop at the first solution).
     limits: bool,
     /// A degenerate configuration was met.
