@@ -35,7 +35,8 @@ fn poekin(dir: &PathBuf, args: &[&str]) -> (i32, String, String) {
     )
 }
 
-/// Training (seed 2019) and validation (seed 5) runs of `seconds`, written as CSV.
+/// Training (seed 2019) and validation (seed 5) runs of `seconds`, written as CSV with the
+/// wrist in the dVRK's joint space (read with `--csv-space measured`).
 fn write_runs(dir: &std::path::Path, seconds: f64, tau_noise: f64) {
     let (_, d) = psm();
     for (file, seed) in [("train.csv", 2019), ("validate.csv", 5)] {
@@ -59,6 +60,8 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
             "--json",
             "--plot",
             "fit.svg",
+            "--csv-space",
+            "measured",
         ],
     );
     assert_eq!(code, 0, "{err}");
@@ -110,6 +113,8 @@ fn identify_table_prints_the_errors_and_the_verification_and_a_png() {
             "validate.csv",
             "--plot",
             "fit.png",
+            "--csv-space",
+            "measured",
         ],
     );
     assert_eq!(code, 0, "{err}");
@@ -203,4 +208,65 @@ fn identify_errors_are_clear() {
         all.push_str(&format!("{name}: {err}"));
     }
     insta::assert_snapshot!("identify_cli_errors", all.replace(&spec, "SPEC"));
+}
+
+/// Validation errors per method from `poekin identify --json` output.
+fn validation_errors(out: &str) -> Vec<Vec<f64>> {
+    let v: serde_json::Value = serde_json::from_str(out).unwrap();
+    v["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| {
+            m["validation_rms"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// The reference package's recorded files have the wrist in the model's (motor-side)
+/// coordinates: its logging script reverts the tool coupling before saving. That is the
+/// default; the same file read as dVRK joint space fits the wrist joints badly.
+#[test]
+fn identify_reads_model_space_files_by_default() {
+    let dir = workdir("space");
+    let (_, d) = psm();
+    for (file, seed) in [("train.csv", 2019), ("validate.csv", 5)] {
+        let run = simulate(&d, &Excitation::new(&d, seed, 0.4), 8.0);
+        std::fs::write(dir.join(file), model_csv(&run)).unwrap();
+    }
+    let args = |extra: &[&'static str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "identify",
+            &spec(),
+            "train.csv",
+            "--validate",
+            "validate.csv",
+            "--method",
+            "ols",
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let (code, out, err) = poekin(&dir, &a);
+        assert_eq!(code, 0, "{err}");
+        validation_errors(&out)[0].clone()
+    };
+    let default = run(args(&[]));
+    assert!(default.iter().all(|&e| e < 1e-3), "{default:?}");
+    let model = run(args(&["--csv-space", "model"]));
+    assert_eq!(model, default);
+    let measured = run(args(&["--csv-space", "measured"]));
+    assert!(measured[..4].iter().all(|&e| e < 1e-3), "{measured:?}");
+    assert!(measured[4..].iter().all(|&e| e > 1e-2), "{measured:?}");
 }

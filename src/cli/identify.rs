@@ -30,11 +30,21 @@ pub(crate) enum TorqueFilterArg {
     Off,
 }
 
+/// Joint space of the data files' wrist columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum CsvSpaceArg {
+    /// The robot's measured joint space (for the PSM [wrist_pitch, wrist_yaw, jaw]), mapped to
+    /// the model's coordinates through the spec's [dynamics.coupling].
+    Measured,
+    /// The model's coordinates (for the PSM the motor-side q5..q7), used as they are.
+    Model,
+}
+
 #[derive(Args)]
 pub(crate) struct IdentifyArgs {
     /// Spec file (TOML) with a [dynamics] section.
     spec: String,
-    /// Training data: CSV, no header, 3n columns q, qdot, tau (dVRK joint space), one line per
+    /// Training data: CSV, no header, 3n columns q, qdot, tau (in --csv-space), one line per
     /// sample at --rate.
     data: PathBuf,
     /// Validation data in the same format (not used for fitting).
@@ -61,6 +71,14 @@ pub(crate) struct IdentifyArgs {
     /// Same as --torque-filter off.
     #[arg(long, conflicts_with = "torque_filter")]
     no_torque_filter: bool,
+    /// Joint space of the files. model (the default): the model's coordinates (for the PSM
+    /// the motor-side q5..q7), used as they are; the reference package's logging script
+    /// (run_robot_with_vel.py) reverts the tool coupling before it saves, so its recorded
+    /// files are in this space. measured: the robot's joint space (the dVRK's wrist pitch,
+    /// wrist yaw, jaw, as its ROS topics give them), mapped to the model's coordinates through
+    /// the spec's [dynamics.coupling].
+    #[arg(long, value_enum, default_value_t = CsvSpaceArg::Model)]
+    csv_space: CsvSpaceArg,
     /// Sample rate of the data (Hz).
     #[arg(long, default_value_t = 200.0)]
     rate: f64,
@@ -89,7 +107,8 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|j| j.name.clone())
         .collect();
-    let map = ColumnMap::dvrk(model.dof());
+    let mut map = ColumnMap::dvrk(model.dof());
+    map.measured_space = args.csv_space == CsvSpaceArg::Measured && model.coupling().is_some();
     let read = |p: &Path| read_csv(p, &map, args.rate).map_err(|e| e.to_string());
     let train = read(&args.data)?;
     let validate = args.validate.as_deref().map(read).transpose()?;
@@ -121,7 +140,7 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
             trim: args.trim,
             ..Preprocess::default()
         },
-        map_measured: model.coupling().is_some(),
+        map_measured: map.measured_space,
         methods,
         bounds,
         tolerance: args.tolerance,

@@ -161,3 +161,19 @@ pub fn dvrk_csv(run: &Run, tau_noise: f64, q_noise: f64, seed: u64) -> String {
     }
     out
 }
+
+/// The run in the model's coordinates (the wrist motor-side, as the reference package's logging
+/// script saves it after reverting the coupling): 21 columns q, qdot, tau, no noise.
+pub fn model_csv(run: &Run) -> String {
+    let mut out = String::new();
+    for k in 0..run.q.len() {
+        let fields: Vec<String> = run.q[k]
+            .iter()
+            .chain(&run.qd[k])
+            .chain(&run.tau[k])
+            .map(|x| format!("{x:e}"))
+            .collect();
+        writeln!(out, "{}", fields.join(",")).unwrap();
+    }
+    out
+}
