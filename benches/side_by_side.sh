@@ -8,7 +8,8 @@
 # Rows: scalar generated FK, fused FK + space Jacobian, the batch per configuration (default
 # build: the AVX2/FMA path is chosen at run time), closed-form IK (`poekin bench`, median of
 # 31 passes over 10 000 configurations), the five `f64::sin_cos` calls of one FK alone, and
-# generated inverse dynamics and regressor (`cargo bench --bench dynamics`, criterion median)
+# generated inverse dynamics and regressor, by value and `regressor_into` a reused matrix
+# (`cargo bench --bench dynamics`, criterion median)
 # against Pinocchio's `rnea` and `computeJointTorqueRegressor` on the same arm and states.
 # Without Pinocchio the table has its poekin and libm columns only.
 set -euo pipefail
@@ -70,7 +71,8 @@ rows = [
     ("poekin_math sin_cos x5", row[("poekin_math", "sin_cos x5")], None),
     ("libm f64::sin_cos x5", libm, None),
     ("generated inverse dynamics", crit("generated_inverse_dynamics"), pin.get("rnea")),
-    ("generated regressor", crit("generated_regressor"), pin.get("computeJointTorqueRegressor")),
+    ("generated regressor (by value)", crit("generated_regressor"), pin.get("computeJointTorqueRegressor")),
+    ("generated regressor_into (reused matrix)", crit("generated_regressor_into"), pin.get("computeJointTorqueRegressor")),
 ]
 lines = ["| classic PSM | poekin ns | / libm sin_cos x5 | Pinocchio ns | Pinocchio / poekin |",
          "|---|---|---|---|---|"]

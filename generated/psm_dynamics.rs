@@ -72,7 +72,11 @@
 //   jacobian_body_jaw_coupling       0     0     0      0
 //   fk_jacobian_jaw_coupling         1     2     1      1
 //   inverse_dynamics               382   468     1      3
+//   regressor_into                 202   274    32      3
+//   regressor_into_f64             202   274    32      3
 //   regressor                      202   274    32      3
+//   base_regressor_into            143   199    15      3
+//   base_regressor_into_f64        143   199    15      3
 //   base_regressor                 143   199    15      3
 //   gravity                         76   106     1      3
 
@@ -3530,13 +3534,14 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             + q_motor_7_ddot * k_0_00015 + t137 + t138,
     ]
 }
-/// Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`). Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
-#[inline]
-pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+/// [`regressor`] written into `y`. Writes only the entries that are not structurally zero (zero at every state) and leaves the others as they are: `y` must hold zeros there, as a matrix created zeroed (`[[T::zero(); _]; N]`) does; every call keeps them zero, so one matrix serves a whole loop. Skipping those stores is what makes it faster than the by-value form. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+#[inline(always)]
+pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
     qd: &[T; N],
     qdd: &[T; N],
-) -> [[T; NUM_PARAMETERS]; N] {
+    y: &mut [[T; NUM_PARAMETERS]; N],
+) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
     q_motor_6_dot, q_motor_7_dot] = *qd;
@@ -3563,7 +3568,6 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
             + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
     );
-    let mut y = [[::nalgebra::zero::<T>(); 115]; 7];
     y[0][9] = q_yaw_ddot;
     y[0][80] = q_sign_l_1;
     y[0][81] = q_yaw_dot;
@@ -3923,15 +3927,54 @@ pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let t162 = k_1_2178 * (t89 - t87);
     y[5][113] = -t162;
     y[6][113] = t162;
-    y
 }
-/// Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`]. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+/// [`regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`regressor_into`].
 #[inline]
-pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+pub fn regressor_into_f64(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    y: &mut [[f64; NUM_PARAMETERS]; N],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2_fma(
+            q: &[f64; N],
+            qd: &[f64; N],
+            qdd: &[f64; N],
+            y: &mut [[f64; NUM_PARAMETERS]; N],
+        ) {
+            regressor_into(q, qd, qdd, y)
+        }
+        if ::std::is_x86_feature_detected!("avx2")
+            && ::std::is_x86_feature_detected!("fma")
+        {
+            unsafe { avx2_fma(q, qd, qdd, y) };
+            return;
+        }
+    }
+    regressor_into(q, qd, qdd, y)
+}
+/// Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`). Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts). Returns a new matrix; [`regressor_into`] fills a caller's.
+#[inline]
+pub fn regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
     qd: &[T; N],
     qdd: &[T; N],
-) -> [[T; NUM_BASE_PARAMETERS]; N] {
+) -> [[T; NUM_PARAMETERS]; N] {
+    let mut y = [[::nalgebra::zero::<T>(); NUM_PARAMETERS]; N];
+    regressor_into(q, qd, qdd, &mut y);
+    y
+}
+/// [`base_regressor`] written into `y`. Writes only the entries that are not structurally zero (zero at every state) and leaves the others as they are: `y` must hold zeros there, as a matrix created zeroed (`[[T::zero(); _]; N]`) does; every call keeps them zero, so one matrix serves a whole loop. Skipping those stores is what makes it faster than the by-value form. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
+#[inline(always)]
+pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+    y: &mut [[T; NUM_BASE_PARAMETERS]; N],
+) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
     q_motor_6_dot, q_motor_7_dot] = *qd;
@@ -3958,7 +4001,6 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         q_motor_6_dot * ::nalgebra::convert::<f64, T>(-1.2178)
             + q_motor_7_dot * ::nalgebra::convert::<f64, T>(1.2178),
     );
-    let mut y = [[::nalgebra::zero::<T>(); 49]; 7];
     y[0][1] = q_yaw_ddot;
     y[0][17] = q_sign_l_1;
     y[0][18] = q_yaw_dot;
@@ -4156,6 +4198,44 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t89 = k_1_2178 * (t65 - t63);
     y[5][48] = -t89;
     y[6][48] = t89;
+}
+/// [`base_regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`base_regressor_into`].
+#[inline]
+pub fn base_regressor_into_f64(
+    q: &[f64; N],
+    qd: &[f64; N],
+    qdd: &[f64; N],
+    y: &mut [[f64; NUM_BASE_PARAMETERS]; N],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2_fma(
+            q: &[f64; N],
+            qd: &[f64; N],
+            qdd: &[f64; N],
+            y: &mut [[f64; NUM_BASE_PARAMETERS]; N],
+        ) {
+            base_regressor_into(q, qd, qdd, y)
+        }
+        if ::std::is_x86_feature_detected!("avx2")
+            && ::std::is_x86_feature_detected!("fma")
+        {
+            unsafe { avx2_fma(q, qd, qdd, y) };
+            return;
+        }
+    }
+    base_regressor_into(q, qd, qdd, y)
+}
+/// Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`]. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts). Returns a new matrix; [`base_regressor_into`] fills a caller's.
+#[inline]
+pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+    qd: &[T; N],
+    qdd: &[T; N],
+) -> [[T; NUM_BASE_PARAMETERS]; N] {
+    let mut y = [[::nalgebra::zero::<T>(); NUM_BASE_PARAMETERS]; N];
+    base_regressor_into(q, qd, qdd, &mut y);
     y
 }
 /// Generalized gravity forces `g(q)` (N m or N per joint): the gradient of the bodies' potential energy (springs excluded). Input `q` in the order of [`JOINT_NAMES`].

@@ -191,7 +191,8 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
     let mut function = |name: &str,
                         doc: String,
                         velocities: bool,
-                        ret: TokenStream,
+                        out: Option<TokenStream>,
+                        ret: Option<TokenStream>,
                         g: &Graph,
                         angle_names: &BTreeMap<Id, String>,
                         outs: &[Id],
@@ -236,11 +237,13 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
                 .collect()
         };
         let (pq, pqd, pqdd) = (pattern(0), pattern(n), pattern(2 * n));
+        let out = out.map(|t| quote!(, y: &mut #t));
         let args = if velocities {
-            quote!((q: &[T; N], qd: &[T; N], qdd: &[T; N]))
+            quote!((q: &[T; N], qd: &[T; N], qdd: &[T; N] #out))
         } else {
-            quote!((q: &[T; N]))
+            quote!((q: &[T; N] #out))
         };
+        let ret = ret.map(|t| quote!(-> #t));
         let lets = if velocities {
             quote!(let [#(#pq),*] = *q; let [#(#pqd),*] = *qd; let [#(#pqdd),*] = *qdd;)
         } else {
@@ -249,7 +252,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         let result = assemble(body.stmts, body.outputs);
         let fn_ident = ident(name);
         let func = quote! {
-            pub fn #fn_ident #generic #args -> #ret {
+            pub fn #fn_ident #generic #args #ret {
                 #lets
                 #signs
                 #result
@@ -260,7 +263,14 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
             name: name.to_string(),
             counts: body.counts,
         });
-        Ok(quote! { #[doc = #doc] #[inline] #allows #func })
+        // An `_into` body is inlined into its by-value and f64 forms (the f64 one compiles it
+        // for AVX2), which `#[inline]` alone does not get for a function this long.
+        let inline = if name.ends_with("_into") {
+            quote!(#[inline(always)])
+        } else {
+            quote!(#[inline])
+        };
+        Ok(quote! { #[doc = #doc] #inline #allows #func })
     };
     let vector = |s: TokenStream, o: Vec<TokenStream>| quote!(#s [#(#o),*]);
     let mut state_doc = String::from(
@@ -290,7 +300,8 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
             " Inverse dynamics (N m or N per joint) with the spec's parameters [`PARAMETERS`]: `tau = M(q) qdd + c(q, qd) + g(q)` plus every friction, armature and spring term.{state_doc}"
         ),
         true,
-        quote!([T; N]),
+        None,
+        Some(quote!([T; N])),
         &g,
         &angles,
         &tau,
@@ -321,7 +332,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
     });
     let nb = base.independent.len();
     // The non-zero entries of a row-major `n x width` matrix, their positions, and the body
-    // that stores them (module `store`).
+    // that stores them into `y` (module `store`).
     let sparse = |m: &[Id], width: usize| {
         let (outs, at): (Vec<Id>, Vec<(usize, usize)>) = m
             .iter()
@@ -329,40 +340,97 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
             .filter(|&(_, &id)| g.value(id) != Some(0.0))
             .map(|(k, &id)| (id, (k / width, k % width)))
             .unzip();
-        let assemble =
-            move |s: TokenStream, o: Vec<TokenStream>| store::interleave(s, o, &at, n, width);
+        let assemble = move |s: TokenStream, o: Vec<TokenStream>| store::store_into(s, o, &at);
         (outs, assemble)
     };
+    // The by-value form over the `_into` one.
+    let by_value = |name: &str, doc: String, width: TokenStream| {
+        let (f, into) = (ident(name), ident(&format!("{name}_into")));
+        quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn #f #generic(q: &[T; N], qd: &[T; N], qdd: &[T; N]) -> [[T; #width]; N] {
+                let mut y = [[::nalgebra::zero::<T>(); #width]; N];
+                #into(q, qd, qdd, &mut y);
+                y
+            }
+        }
+    };
+    // The f64 form that runs the `_into` body compiled for AVX2 + FMA where the CPU has them
+    // (the unsafe call is sound: the CPU was just checked for both; a comment saying so would
+    // not survive the token stream). SSE2's two-operand instructions need a register copy
+    // before most operations; the three-operand AVX forms take about a quarter of the
+    // instructions of the classic PSM's regressor off.
+    let dispatch = |name: &str, width: TokenStream| {
+        let (f, inner) = (ident(&format!("{name}_f64")), ident(name));
+        let doc = format!(
+            " [`{name}`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`{name}`]."
+        );
+        quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn #f(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], y: &mut [[f64; #width]; N]) {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    #[target_feature(enable = "avx2,fma")]
+                    fn avx2_fma(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], y: &mut [[f64; #width]; N]) {
+                        #inner(q, qd, qdd, y)
+                    }
+                    if ::std::is_x86_feature_detected!("avx2") && ::std::is_x86_feature_detected!("fma") {
+                        unsafe { avx2_fma(q, qd, qdd, y) };
+                        return;
+                    }
+                }
+                #inner(q, qd, qdd, y)
+            }
+        }
+    };
+    let into_doc = " Writes only the entries that are not structurally zero (zero at every state) and leaves the others as they are: `y` must hold zeros there, as a matrix created zeroed (`[[T::zero(); _]; N]`) does; every call keeps them zero, so one matrix serves a whole loop. Skipping those stores is what makes it faster than the by-value form.";
     let (y_outs, y_assemble) = sparse(&y, p);
-    let f_y = function(
-        "regressor",
-        format!(
-            " Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`).{state_doc}"
-        ),
+    let y_doc = format!(
+        " Joint-torque regressor `Y(q, qd, qdd)`, `y[i][k] = d tau_i / d pi_k`: `inverse_dynamics = Y pi` for every parameter vector `pi` of the layout [`PARAMETER_NAMES`] (the runtime's `parameter_names`).{state_doc}"
+    );
+    let f_y_into = function(
+        "regressor_into",
+        format!(" [`regressor`] written into `y`.{into_doc}{state_doc}"),
         true,
-        quote!([[T; NUM_PARAMETERS]; N]),
+        Some(quote!([[T; NUM_PARAMETERS]; N])),
+        None,
         &g,
         &angles,
         &y_outs,
         &y_assemble,
     )?;
+    let f_y_f64 = dispatch("regressor_into", quote!(NUM_PARAMETERS));
+    let f_y = by_value(
+        "regressor",
+        format!("{y_doc} Returns a new matrix; [`regressor_into`] fills a caller's."),
+        quote!(NUM_PARAMETERS),
+    );
     let yb: Vec<Id> = (0..n)
         .flat_map(|r| base.independent.iter().map(move |&k| (r, k)))
         .map(|(r, k)| y[r * p + k])
         .collect();
     let (yb_outs, yb_assemble) = sparse(&yb, nb);
-    let f_yb = function(
-        "base_regressor",
-        format!(
-            " Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`].{state_doc}"
-        ),
+    let f_yb_into = function(
+        "base_regressor_into",
+        format!(" [`base_regressor`] written into `y`.{into_doc}{state_doc}"),
         true,
-        quote!([[T; NUM_BASE_PARAMETERS]; N]),
+        Some(quote!([[T; NUM_BASE_PARAMETERS]; N])),
+        None,
         &g,
         &angles,
         &yb_outs,
         &yb_assemble,
     )?;
+    let f_yb_f64 = dispatch("base_regressor_into", quote!(NUM_BASE_PARAMETERS));
+    let f_yb = by_value(
+        "base_regressor",
+        format!(
+            " Base regressor `Y_b`: the columns [`BASE_PARAMETERS`] of [`regressor`], so that `Y pi = Y_b pi_b` with `pi_b` the combinations [`BASE_PARAMETER_NAMES`].{state_doc} Returns a new matrix; [`base_regressor_into`] fills a caller's."
+        ),
+        quote!(NUM_BASE_PARAMETERS),
+    );
 
     // gravity
     let mut angles = BTreeMap::new();
@@ -374,7 +442,8 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         "gravity",
         " Generalized gravity forces `g(q)` (N m or N per joint): the gradient of the bodies' potential energy (springs excluded). Input `q` in the order of [`JOINT_NAMES`].".to_string(),
         false,
-        quote!([T; N]),
+        None,
+        Some(quote!([T; N])),
         &g,
         &angles,
         &tau,
@@ -417,7 +486,23 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
         /// SplitMix64 seed of those states.
         pub const BASE_SEED: u64 = #seed;
     });
-    items.extend(quote!(#f_id #f_y #f_yb #f_g));
+    items.extend(quote!(#f_id #f_y_into #f_y_f64 #f_y #f_yb_into #f_yb_f64 #f_yb #f_g));
+    // The by-value and f64 forms execute what their `_into` forms do (the by-value ones and
+    // the fill of the result).
+    for name in ["base_regressor", "regressor"] {
+        let into = format!("{name}_into");
+        let at = counts
+            .iter()
+            .position(|c| c.name == into)
+            .expect("emitted above");
+        let c = counts[at].counts;
+        for (k, f) in [format!("{into}_f64"), name.to_string()]
+            .into_iter()
+            .enumerate()
+        {
+            counts.insert(at + 1 + k, FnCounts { name: f, counts: c });
+        }
+    }
     if needs_sign {
         items.extend(quote! {
             /// `sign(x)` with `sign(0) = 0`, lane by lane.

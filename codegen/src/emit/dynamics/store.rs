@@ -1,11 +1,15 @@
-//! Matrix-valued dynamics functions (`regressor`, `base_regressor`) write each non-zero entry
-//! into a zero-initialised result right after the last statement it reads.
+//! Matrix-valued dynamics functions (`regressor_into`, `base_regressor_into`) store each
+//! non-zero entry into the caller's matrix right after the last statement it reads, and write
+//! nothing for the structurally zero entries.
 //!
 //! Built as one array expression at the end, every temporary an entry reads stays live until
 //! the return, and a function of a few hundred temporaries spends most of its instructions
 //! spilling and reloading them (SSE2 has 16 registers). A store right after the entry's last
-//! operand ends those live ranges where they would end anyway, and the structurally zero
-//! entries cost one fill of the result instead of a value each.
+//! operand ends those live ranges where they would end anyway. (Emitting the statements on
+//! demand, entry by entry in column or row order, measured no better under callgrind: LLVM
+//! reschedules the straight-line code itself.) Not storing the zeros saves a fill of the whole
+//! matrix: a `memset` of a few KB, or one store per zero entry (about 6 % of the classic PSM's
+//! regressor), paid on every call.
 
 use std::collections::{BTreeSet, HashMap};
 
@@ -59,21 +63,13 @@ fn bound(stmt: &TokenStream) -> BTreeSet<String> {
     names
 }
 
-/// The body of a function returning `[[T; cols]; rows]` whose entries at `positions` (row,
-/// column) are `outputs` and all others zero: `stmts` with each entry's store right after the
-/// last statement it reads.
-pub fn interleave(
+/// The body of `fn(.., y: &mut [[T; _]; _])` whose entries at `positions` (row, column) are
+/// `outputs`: `stmts` with each entry's store right after the last statement it reads.
+pub fn store_into(
     stmts: TokenStream,
     outputs: Vec<TokenStream>,
     positions: &[(usize, usize)],
-    rows: usize,
-    cols: usize,
 ) -> TokenStream {
-    let c = Literal::usize_unsuffixed(cols);
-    let r = Literal::usize_unsuffixed(rows);
-    if outputs.is_empty() {
-        return quote!(#stmts [[::nalgebra::zero::<T>(); #c]; #r]);
-    }
     let stmts = split(stmts);
     let mut last: HashMap<String, usize> = HashMap::new();
     for (k, s) in stmts.iter().enumerate() {
@@ -96,13 +92,12 @@ pub fn interleave(
         let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
         after[at].extend(quote!(#y[#i][#j] = #e;));
     }
-    let mut body = quote!(let mut #y = [[::nalgebra::zero::<T>(); #c]; #r];);
+    let mut body = TokenStream::new();
     let mut after = after.into_iter();
     body.extend(after.next());
     for (s, a) in stmts.into_iter().zip(after) {
         body.extend(s);
         body.extend(a);
     }
-    body.extend(quote!(#y));
     body
 }
