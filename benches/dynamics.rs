@@ -82,12 +82,25 @@ macro_rules! group {
                 ))
             })
         });
-        // Into one reused matrix, as an identification loop calls it.
+        // Into one reused matrix (zeroed once: the structural zeros stay), as an
+        // identification loop calls it.
         let mut y = [[0.0; g::NUM_PARAMETERS]; g::N];
         grp.bench_function("generated/regressor_into", |b| {
             b.iter(|| {
                 let s = &arrays[next()];
                 g::regressor_into(
+                    black_box(&s[0]),
+                    black_box(&s[1]),
+                    black_box(&s[2]),
+                    black_box(&mut y),
+                );
+            })
+        });
+        // The same with the AVX2 build where the CPU has it.
+        grp.bench_function("generated/regressor_into_f64", |b| {
+            b.iter(|| {
+                let s = &arrays[next()];
+                g::regressor_into_f64(
                     black_box(&s[0]),
                     black_box(&s[1]),
                     black_box(&s[2]),

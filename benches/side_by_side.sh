@@ -73,6 +73,7 @@ rows = [
     ("generated inverse dynamics", crit("generated_inverse_dynamics"), pin.get("rnea")),
     ("generated regressor (by value)", crit("generated_regressor"), pin.get("computeJointTorqueRegressor")),
     ("generated regressor_into (reused matrix)", crit("generated_regressor_into"), pin.get("computeJointTorqueRegressor")),
+    ("generated regressor_into_f64 (AVX2 build)", crit("generated_regressor_into_f64"), pin.get("computeJointTorqueRegressor")),
 ]
 lines = ["| classic PSM | poekin ns | / libm sin_cos x5 | Pinocchio ns | Pinocchio / poekin |",
          "|---|---|---|---|---|"]
