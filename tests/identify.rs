@@ -355,6 +355,23 @@ fn with_strong_noise_on_a_short_run_ols_is_unphysical_and_the_consistent_fit_is_
     assert!(fit.clipped < 1e-6);
     let v = verify(&d, &fit.params, &bounds, 1e-9);
     assert!(v.feasible, "{v:#?}");
+    // This run needs more than one round, so stopped after one the fit must say it did not
+    // converge, and still be projected to a feasible model.
+    assert!(fit.rounds > 1);
+    let limited = consistent_fit(
+        &d,
+        &data,
+        &ConsistentOptions {
+            max_rounds: 1,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    eprintln!("one round: clip {:.1e}", limited.clipped);
+    assert_eq!(limited.rounds, 1);
+    assert!(!limited.converged);
+    assert!(limited.clipped > fit.clipped);
+    assert!(verify(&d, &limited.params, &bounds, 1e-9).feasible);
     for b in 0..d.num_bodies() {
         physically_valid(&fit.params.as_slice()[10 * b..10 * b + 10], 1e-6)
             .unwrap_or_else(|e| panic!("body {b}: {e}"));

@@ -84,6 +84,12 @@ pub struct ConsistentFit {
     pub params: DVector<f64>,
     /// Cutting-plane rounds solved (1: the 2x2 minors sufficed).
     pub rounds: usize,
+    /// Whether the last round added no cut (every pseudo-inertia within the tolerance).
+    /// `false`: the round limit stopped the loop while the solution still violated cuts; the
+    /// result is then projected onto the feasible set, by [`clipped`](Self::clipped) (the
+    /// solver's own tolerance alone leaves about 1e-9), so it is feasible and that close to
+    /// the optimum.
+    pub converged: bool,
     /// Eigenvector cuts added.
     pub cuts: usize,
     /// Interior-point iterations over all rounds.
@@ -370,6 +376,7 @@ pub fn consistent_fit(
             return Ok(ConsistentFit {
                 params: pi,
                 rounds,
+                converged: added == 0,
                 cuts,
                 iterations,
                 clipped: largest_clip,

@@ -134,6 +134,9 @@ pub fn identify(
                         solver: Some(SolverSummary {
                             solver: "Clarabel (cutting planes on SOC cones)".to_string(),
                             rounds: fit.rounds,
+                            round_limit: opts.max_rounds,
+                            converged: fit.converged,
+                            clipped: fit.clipped,
                             cuts: fit.cuts,
                             iterations: fit.iterations,
                         }),

@@ -65,6 +65,14 @@ pub struct SolverSummary {
     pub solver: String,
     /// Cutting-plane rounds.
     pub rounds: usize,
+    /// Most rounds allowed.
+    pub round_limit: usize,
+    /// Whether the last round added no cut; `false` means the round limit stopped it and the
+    /// result was projected onto the feasible set (by `clipped`), so it is not the optimum.
+    pub converged: bool,
+    /// Largest negative pseudo-inertia eigenvalue raised to zero after the last round,
+    /// relative to its body's trace.
+    pub clipped: f64,
     /// Eigenvector cuts added.
     pub cuts: usize,
     /// Interior-point iterations over all rounds.
@@ -152,6 +160,22 @@ impl Report {
                     "solver: {}, {} rounds, {} cuts, {} interior-point iterations\n",
                     sv.solver, sv.rounds, sv.cuts, sv.iterations
                 ));
+                if sv.converged {
+                    s.push_str(&format!(
+                        "cutting planes converged (final clip {:.1e} of a body's trace)\n",
+                        sv.clipped
+                    ));
+                } else {
+                    // Solver tolerance alone leaves eigenvalues ~1e-9 of the trace outside, so a
+                    // small clip is usual at the limit; its size says how far from the optimum.
+                    s.push_str(&format!(
+                        "cutting planes stopped at the round limit {} with cuts still violated; \
+                         the result was projected onto the feasible set (largest eigenvalue \
+                         raised {:.1e} of a body's trace), so it is feasible, and that close \
+                         to the optimum\n",
+                        sv.round_limit, sv.clipped
+                    ));
+                }
                 s.push_str(&format!(
                     "verification (tolerance {:e}, recomputed from the parameters): {}\n",
                     v.tolerance,
