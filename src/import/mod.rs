@@ -53,9 +53,9 @@ pub(crate) fn toml_f64(x: f64) -> String {
     format!("{x:?}")
 }
 
-/// A spec name (`[A-Za-z_][A-Za-z0-9_]*`, not `base`) for a name from another format: other
-/// characters become `_`, a leading digit gets a `_` prefix, `base` becomes `base_`.
-pub(crate) fn spec_name(name: &str) -> String {
+/// `name` with every character outside `[A-Za-z0-9_]` replaced by `_` and a `_` before a
+/// leading digit (the empty name stays empty; callers name it their own way).
+pub(crate) fn identifier(name: &str) -> String {
     let mut s: String = name
         .chars()
         .map(|c| {
@@ -66,8 +66,18 @@ pub(crate) fn spec_name(name: &str) -> String {
             }
         })
         .collect();
-    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+    if s.starts_with(|c: char| c.is_ascii_digit()) {
         s.insert(0, '_');
+    }
+    s
+}
+
+/// A spec name (`[A-Za-z_][A-Za-z0-9_]*`, not `base`) for a name from another format: other
+/// characters become `_`, a leading digit gets a `_` prefix, `base` becomes `base_`.
+pub(crate) fn spec_name(name: &str) -> String {
+    let mut s = identifier(name);
+    if s.is_empty() {
+        s.push('_');
     }
     if s == "base" {
         s.push('_');

@@ -13,23 +13,11 @@ pub(super) struct Placed<'a> {
 }
 
 pub(super) fn sanitize(raw: &str, index: usize) -> String {
-    let mut s: String = raw
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() {
-        s = format!("link_{}", index + 1);
+    if raw.is_empty() {
+        format!("link_{}", index + 1)
+    } else {
+        crate::import::identifier(raw)
     }
-    if s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert(0, '_');
-    }
-    s
 }
 
 pub(super) fn stem(src: &Source) -> String {
