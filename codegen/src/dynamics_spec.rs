@@ -12,7 +12,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::error::{Location, SpecError, SpecErrorKind};
-use crate::model::{Frame, Gain, Joint, Screw};
+use crate::model::{Frame, Gain, Joint, Screw, names_of};
 
 /// Relative tolerance of the physical-consistency checks of an inertia tensor about its centre
 /// of mass: eigenvalues `>= -INERTIA_TOL * trace` and each principal moment at most the sum of
@@ -309,15 +309,6 @@ impl Ctx<'_> {
     }
 }
 
-fn names<'n>(it: impl Iterator<Item = &'n str>) -> String {
-    let v: Vec<&str> = it.collect();
-    if v.is_empty() {
-        "(none)".into()
-    } else {
-        v.join(", ")
-    }
-}
-
 /// Validates `[dynamics]` against the kinematic model built from the same spec.
 pub(crate) fn build(
     raw: &RawDynamics,
@@ -347,7 +338,7 @@ pub(crate) fn build(
                 &format!("{f}.screw"),
                 &a.screw,
                 "screw",
-                names(screws.iter().map(|s| s.name.as_str())),
+                names_of(screws.iter().map(|s| s.name.as_str())),
             );
         };
         if let Some(k) = axes.iter().position(|o| o.screw == s) {
@@ -429,7 +420,7 @@ fn body(c: &Ctx, f: &str, b: &RawBody, frames: &[Frame], done: &[Body]) -> Res<B
             &format!("{f}.frame"),
             &b.frame,
             "frame",
-            names(frames.iter().map(|fr| fr.name.as_str())),
+            names_of(frames.iter().map(|fr| fr.name.as_str())),
         );
     };
     if let Some(k) = done.iter().position(|o| o.frame == frame) {
@@ -507,7 +498,7 @@ fn coupling(c: &Ctx, k: &RawCoupling, joints: &[Joint]) -> Res<Coupling> {
                 &field,
                 n,
                 "joint",
-                names(joints.iter().map(|j| j.name.as_str())),
+                names_of(joints.iter().map(|j| j.name.as_str())),
             );
         };
         if idx.contains(&j) {

@@ -5,6 +5,7 @@
 //! out: a spec with DH rows only gets its screws and home poses from the DH table at q = 0;
 //! every DH row that is not a declared PoE frame becomes a derived frame.
 
+mod assemble;
 mod builder;
 mod dh_rows;
 mod frames;
@@ -21,6 +22,7 @@ use crate::spec;
 pub use crate::spec::{DhConvention, DhKind, JointKind};
 use crate::validate;
 use builder::Builder;
+pub(crate) use builder::names_of;
 
 /// Tolerance on `|omega| = 1`, `omega · v = 0` (revolute), `|omega| = 0` and `|v| = 1`
 /// (prismatic). Spec values are decimals of exact unit vectors, so 1e-9 admits 9+ digit input
