@@ -297,6 +297,9 @@ fn consistent_fit_on_exact_data_recovers_the_base_parameters_and_is_physical() {
         fit.rounds, fit.cuts, fit.iterations, fit.clipped
     );
     assert!(fit.verification.feasible, "{:#?}", fit.verification);
+    // The cuts close the loop: seen 4 rounds (17 with the plane cuts before the 2x2 cones).
+    assert!(fit.converged && fit.rounds <= 20, "{} rounds", fit.rounds);
+    assert!(fit.clipped <= opts.tolerance, "{:e}", fit.clipped);
     // The interior-point solves stop at a duality gap of ~1e-8 of the (normalised) residual;
     // the base regressor's condition number (~4e7) turns that into up to a few 1e-3 of error
     // in the least excited base parameters, while the torques are fitted to ~1e-5. Bounds:
@@ -352,7 +355,15 @@ fn with_strong_noise_on_a_short_run_ols_is_unphysical_and_the_consistent_fit_is_
         "consistent: {} rounds, {} cuts, clip {:.1e}",
         fit.rounds, fit.cuts, fit.clipped
     );
-    assert!(fit.clipped < 1e-6);
+    // Seen 15 rounds, 159 cuts (the plane cuts before the 2x2 cones: the 100-round limit,
+    // 516 cuts, still 4.8e-9 of a trace outside).
+    assert!(
+        fit.converged && fit.rounds <= 40,
+        "{} rounds, clip {:e}",
+        fit.rounds,
+        fit.clipped
+    );
+    assert!(fit.clipped <= opts.tolerance, "{:e}", fit.clipped);
     let v = verify(&d, &fit.params, &bounds, 1e-9);
     assert!(v.feasible, "{v:#?}");
     // This run needs more than one round, so stopped after one the fit must say it did not

@@ -14,15 +14,28 @@
 //! Clarabel's PSD cone needs its `sdp` feature, which links a system BLAS/LAPACK; so the LMIs
 //! are imposed by cutting planes on its second-order and linear cones instead: every 2x2
 //! principal minor of each `J_b` as a rotated second-order cone from the start (exact
-//! necessary conditions), then, round after round, the cut `v^T J_b(pi) v >= 0` for each
-//! eigenvector `v` of a negative eigenvalue of the current solution's `J_b`, until every
-//! eigenvalue is at least `-tolerance * trace(J_b)`. Each round is a convex conic problem whose
-//! feasible set contains the PSD one, so the rounds' optimal values rise monotonically to the
-//! LMI-constrained optimum. [`verify`] then checks the result independently of the solver.
+//! necessary conditions), then, round after round, for each body whose current `J_b` has an
+//! eigenvalue below `-tolerance * trace(J_b)`, three cuts: the 2x2 block of `J_b` on `(v, w)`,
+//! `v` the eigenvector of the smallest eigenvalue and `w` each other eigenvector, must be
+//! PSD with the margin [`CUT_MARGIN`]` * trace(J_b)` on its diagonal (again a rotated
+//! second-order cone). The loop stops when no body needs a cut (`converged`), or at the round
+//! limit. Each round is a convex conic problem whose feasible set contains the PSD one up to
+//! the margin, so the rounds' optimal values rise to the LMI-constrained optimum (the margin
+//! moves it by about its size, far below any parameter's uncertainty). [`verify`] then checks
+//! the result independently of the solver.
+//!
+//! Why cones and a margin: plane cuts `v^T J_b v >= 0` converge linearly (the next round's
+//! smallest eigenvector tilts off the plane; on the strong-noise test of
+//! `tests/identify.rs` the violation fell by about 0.6 a round and 100 rounds were not
+//! enough), and a cut with no margin is met by the interior-point solver only to its own
+//! tolerance, so the direction it cuts is violated again by ~1e-9 of the trace the next round.
+//! The cones follow the curvature of the PSD boundary in three planes through `v`, and the
+//! margin, well above the solver's tolerance, leaves the round's solution strictly inside its
+//! cuts.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use nalgebra::{DVector, Matrix3, Matrix4, SymmetricEigen};
+use nalgebra::{DVector, Matrix3, Matrix4, SymmetricEigen, Vector4};
 use serde::Serialize;
 
 use super::{IdentifyError, Stacked};
@@ -84,18 +97,18 @@ pub struct ConsistentFit {
     pub params: DVector<f64>,
     /// Cutting-plane rounds solved (1: the 2x2 minors sufficed).
     pub rounds: usize,
-    /// Whether the last round added no cut (every pseudo-inertia within the tolerance).
-    /// `false`: the round limit stopped the loop while the solution still violated cuts; the
-    /// result is then projected onto the feasible set, by [`clipped`](Self::clipped) (the
-    /// solver's own tolerance alone leaves about 1e-9), so it is feasible and that close to
-    /// the optimum.
+    /// Whether the last round needed no cut: every pseudo-inertia's smallest eigenvalue at
+    /// least `-tolerance * trace`. `false`: the round limit stopped the loop while some body
+    /// was further outside; the result is then projected onto the feasible set, by
+    /// [`clipped`](Self::clipped), so it is feasible and that close to the optimum.
     pub converged: bool,
-    /// Eigenvector cuts added.
+    /// Eigenvector cuts added (2x2 cones, three per body and round that needed them).
     pub cuts: usize,
     /// Interior-point iterations over all rounds.
     pub iterations: u32,
     /// Largest negative eigenvalue raised to zero by the final clip, relative to its body's
-    /// trace (the solver's own tolerance, ~1e-9, leaves the last cuts that far outside).
+    /// trace: at most `tolerance` when [`converged`](Self::converged), since eigenvalues in
+    /// `[-tolerance * trace, 0)` are accepted and then clipped.
     pub clipped: f64,
     /// The independent check of the result.
     pub verification: Verification,
@@ -212,6 +225,14 @@ fn coefficients(r: usize, c: usize) -> [f64; 10] {
     out
 }
 
+/// Margin of the eigenvector cuts, relative to the body's pseudo-inertia trace: a cut asks
+/// `v^T J v >= CUT_MARGIN * trace(J)` (and the same of the other diagonal of its 2x2 block).
+/// Well above the interior-point solver's feasibility tolerance (~1e-8 on the scaled
+/// problem), so that a round's solution is strictly inside its cuts (see the module
+/// documentation); chosen on the strong-noise test (margin 1e-7: 51 rounds, 1e-6: 32,
+/// 1e-5: 15), where it changed the residual by 3e-6 of itself.
+pub const CUT_MARGIN: f64 = 1e-5;
+
 /// One linear form of the scaled variables: `(variable, coefficient)` pairs.
 type Row = Vec<(usize, f64)>;
 
@@ -305,7 +326,7 @@ pub fn consistent_fit(
             .map(|(k, v)| (10 * b + k, s * v * d[10 * b + k]))
             .collect()
     };
-    let mut minors: Vec<[Row; 3]> = Vec::new();
+    let mut minors: Vec<[(Row, f64); 3]> = Vec::new();
     for b in 0..model.num_bodies() {
         for i in 0..4 {
             for j in i + 1..4 {
@@ -316,7 +337,11 @@ pub fn consistent_fit(
                     entry(b, i, j, 2.0),
                 );
                 let neg: Row = ec.iter().map(|&(k, v)| (k, -v)).collect();
-                minors.push([[ea.clone(), ec.clone()].concat(), ex, [ea, neg].concat()]);
+                minors.push([
+                    ([ea.clone(), ec.clone()].concat(), 0.0),
+                    (ex, 0.0),
+                    ([ea, neg].concat(), 0.0),
+                ]);
             }
         }
     }
@@ -334,6 +359,20 @@ pub fn consistent_fit(
         max_iter: 500,
         ..DefaultSettings::default()
     };
+    // `s u^T J_b(pi) w` as a row of the scaled variables.
+    let units: Vec<Matrix4<f64>> = (0..10)
+        .map(|k| {
+            let mut unit = [0.0; 10];
+            unit[k] = 1.0;
+            pseudo_inertia(&unit)
+        })
+        .collect();
+    let form = |b: usize, u: &Vector4<f64>, w: &Vector4<f64>, s: f64| -> Row {
+        (0..10)
+            .map(|k| (10 * b + k, s * u.dot(&(units[k] * w)) * d[10 * b + k]))
+            .filter(|&(_, x)| x != 0.0)
+            .collect()
+    };
     let mut rounds = 0;
     let mut cuts = 0;
     let mut iterations = 0;
@@ -349,24 +388,37 @@ pub fn consistent_fit(
             let j = pseudo_inertia(&pi.as_slice()[10 * b..10 * b + 10]);
             let eig = SymmetricEigen::new(j);
             let scale = j.trace().abs();
-            for (e, &lambda) in eig.eigenvalues.iter().enumerate() {
-                if lambda < -options.tolerance * scale {
-                    let v = eig.eigenvectors.column(e);
-                    // v^T J v >= margin: a cut a little inside keeps the solver's own
-                    // tolerance from leaving the result just outside.
-                    let mut row: Row = Vec::new();
-                    for k in 0..10 {
-                        let mut unit = [0.0; 10];
-                        unit[k] = 1.0;
-                        let ek = pseudo_inertia(&unit);
-                        let coef = (v.transpose() * ek * v)[(0, 0)];
-                        if coef != 0.0 {
-                            row.push((10 * b + k, coef * d[10 * b + k]));
-                        }
-                    }
-                    linear.push((row, options.tolerance * scale));
-                    added += 1;
-                }
+            let (low, &lambda) = eig
+                .eigenvalues
+                .iter()
+                .enumerate()
+                .min_by(|x, y| x.1.total_cmp(y.1))
+                .expect("4 eigenvalues");
+            if lambda >= -options.tolerance * scale {
+                continue;
+            }
+            let mu = CUT_MARGIN * scale;
+            let v = eig.eigenvectors.column(low).into_owned();
+            // The 2x2 block of J on (v, w), v the eigenvector of the smallest eigenvalue and
+            // w each other one, PSD with the margin: [[a - mu, x], [x, c - mu]] >= 0 <=>
+            // || (2x, a - c) || <= a + c - 2 mu. Unlike a plane v^T J v >= mu, the cone
+            // follows the curvature of the PSD boundary around v, so the next round's
+            // smallest eigenvector cannot simply tilt off the cut. Together the three blocks
+            // contain v^T J v >= mu for every negative eigenvalue's direction.
+            for e in (0..4).filter(|&e| e != low) {
+                let w = eig.eigenvectors.column(e).into_owned();
+                let (ra, rc, rx) = (
+                    form(b, &v, &v, 1.0),
+                    form(b, &w, &w, 1.0),
+                    form(b, &v, &w, 2.0),
+                );
+                let neg: Row = rc.iter().map(|&(k, x)| (k, -x)).collect();
+                minors.push([
+                    ([ra.clone(), rc].concat(), 2.0 * mu),
+                    (rx, 0.0),
+                    ([ra, neg].concat(), 0.0),
+                ]);
+                added += 1;
             }
         }
         cuts += added;
@@ -422,7 +474,7 @@ fn clip(model: &DynamicModel, mut pi: DVector<f64>, largest: &mut f64) -> DVecto
 fn solve(
     vars: usize,
     soc_rows: &[(Row, f64)],
-    minors: &[[Row; 3]],
+    minors: &[[(Row, f64); 3]],
     linear: &[(Row, f64)],
     settings: DefaultSettings<f64>,
 ) -> Result<(Vec<f64>, u32), String> {
@@ -442,8 +494,8 @@ fn solve(
         push(row, *rhs, &mut b);
     }
     for m in minors {
-        for row in m {
-            push(row, 0.0, &mut b);
+        for (row, rhs) in m {
+            push(row, *rhs, &mut b);
         }
     }
     for (row, rhs) in linear {

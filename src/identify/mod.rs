@@ -18,8 +18,8 @@ mod pipeline;
 mod report;
 
 pub use consistent::{
-    Bound, BoundCheck, ConsistentFit, ConsistentOptions, PseudoInertiaCheck, Verification,
-    consistent_fit, default_bounds, pseudo_inertia, verify,
+    Bound, BoundCheck, CUT_MARGIN, ConsistentFit, ConsistentOptions, PseudoInertiaCheck,
+    Verification, consistent_fit, default_bounds, pseudo_inertia, verify,
 };
 pub use data::{ColumnMap, Recording, parse_csv, read_csv};
 pub use filter::{Butterworth, derivative};

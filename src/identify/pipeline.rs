@@ -132,7 +132,7 @@ pub fn identify(
                         validation_rms: None,
                         condition: None,
                         solver: Some(SolverSummary {
-                            solver: "Clarabel (cutting planes on SOC cones)".to_string(),
+                            solver: "Clarabel (SOC cones, 2x2 eigenvector cuts)".to_string(),
                             rounds: fit.rounds,
                             round_limit: opts.max_rounds,
                             converged: fit.converged,

@@ -71,9 +71,9 @@ pub struct SolverSummary {
     /// result was projected onto the feasible set (by `clipped`), so it is not the optimum.
     pub converged: bool,
     /// Largest negative pseudo-inertia eigenvalue raised to zero after the last round,
-    /// relative to its body's trace.
+    /// relative to its body's trace (at most the tolerance when converged).
     pub clipped: f64,
-    /// Eigenvector cuts added.
+    /// Eigenvector cuts added (2x2 second-order cones).
     pub cuts: usize,
     /// Interior-point iterations over all rounds.
     pub iterations: u32,
@@ -166,8 +166,7 @@ impl Report {
                         sv.clipped
                     ));
                 } else {
-                    // Solver tolerance alone leaves eigenvalues ~1e-9 of the trace outside, so a
-                    // small clip is usual at the limit; its size says how far from the optimum.
+                    // The clip's size says how far from the optimum the limit left it.
                     s.push_str(&format!(
                         "cutting planes stopped at the round limit {} with cuts still violated; \
                          the result was projected onto the feasible set (largest eigenvalue \
