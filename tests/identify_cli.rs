@@ -1,10 +1,12 @@
 //! `poekin identify` end to end on synthetic dVRK CSV files (tests/identify_support).
 
+mod identify_json;
 mod identify_support;
 
 use std::path::PathBuf;
 use std::process::Command;
 
+use identify_json::validation_errors;
 use identify_support::*;
 
 /// A fresh directory under the system temp dir for one test's files.
@@ -74,13 +76,7 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
     assert_eq!(names, ["ols", "wls", "consistent"]);
     assert_eq!(v["train"]["samples"], 12 * 200 - 400);
     assert_eq!(v["torque_filter"], "parallel");
-    for m in methods {
-        let val: Vec<f64> = m["validation_rms"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+    for (m, val) in methods.iter().zip(validation_errors(&v)) {
         assert_eq!(val.len(), 7);
         // Noise-free data: the model is exact and the torques and regressor are filtered in
         // parallel, so a held-out trajectory is predicted to the filter and differentiation
@@ -210,24 +206,6 @@ fn identify_errors_are_clear() {
     insta::assert_snapshot!("identify_cli_errors", all.replace(&spec, "SPEC"));
 }
 
-/// Validation errors per method from `poekin identify --json` output.
-fn validation_errors(out: &str) -> Vec<Vec<f64>> {
-    let v: serde_json::Value = serde_json::from_str(out).unwrap();
-    v["methods"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|m| {
-            m["validation_rms"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect()
-        })
-        .collect()
-}
-
 /// The reference package's recorded files have the wrist in the model's (motor-side)
 /// coordinates: its logging script reverts the tool coupling before saving. That is the
 /// default; the same file read as dVRK joint space fits the wrist joints badly.
@@ -260,7 +238,7 @@ fn identify_reads_model_space_files_by_default() {
         let a: Vec<&str> = a.iter().map(String::as_str).collect();
         let (code, out, err) = poekin(&dir, &a);
         assert_eq!(code, 0, "{err}");
-        validation_errors(&out)[0].clone()
+        validation_errors(&serde_json::from_str(&out).unwrap())[0].clone()
     };
     let default = run(args(&[]));
     assert!(default.iter().all(|&e| e < 1e-3), "{default:?}");

@@ -12,8 +12,12 @@
 //! 101: trained on `one`, validated on `two`; `||tau_f - tau_p|| / ||tau_f||` per joint over the
 //! first period of the validation run, 1111 samples after the 200-sample trim).
 
+mod identify_json;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use identify_json::validation_errors;
 
 /// Validation relative RMS error per joint as published (main_psm.ipynb), OLS, WLS, convex.
 const PAPER_OLS: [f64; 7] = [0.1027, 0.1839, 0.1983, 0.1344, 0.2402, 0.2119, 0.2638];
@@ -110,17 +114,7 @@ fn identify(dir: &Path, extra: &[&str]) -> Vec<Vec<f64>> {
     let methods = v["methods"].as_array().unwrap();
     assert_eq!(methods.len(), 3);
     assert_eq!(methods[2]["verification"]["feasible"], true);
-    methods
-        .iter()
-        .map(|m| {
-            m["validation_rms"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect()
-        })
-        .collect()
+    validation_errors(&v)
 }
 
 fn table(ours: &[Vec<f64>]) -> String {
