@@ -9,7 +9,8 @@
 //! ```
 //!
 //! Kernels: `libm_sin_cos` (the five `f64::sin_cos` calls of one FK), `fused_sin_cos` (the
-//! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar), `batch_fk`,
+//! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar; `fk_all`,
+//! `fk_jacobian_all` with every output stored, as `poekin bench` has them), `batch_fk`,
 //! `batch_fk_jacobian` (four lanes, runtime CPU dispatch, the frame's functions in
 //! `#[inline(always)]` closures), `batch_fk_jacobian_by_index` (the same through the by-index
 //! dispatcher, as `poekin bench`'s `simd_x4` row), `sin_cos_array` (the generated FK's one
@@ -85,6 +86,19 @@ fn measured(
         "fk_jacobian" => {
             for q in &d.qs {
                 let (t, j) = g::fk_jacobian_tool_tip(black_box(q));
+                sum += t[(0, 3)] + j[(0, 0)];
+            }
+        }
+        // Every output kept (black_box of the whole result), as `poekin bench` times them:
+        // above, the compiler drops what the checksum does not read.
+        "fk_all" => {
+            for q in &d.qs {
+                sum += black_box(g::fk_tool_tip(black_box(q)))[(0, 3)];
+            }
+        }
+        "fk_jacobian_all" => {
+            for q in &d.qs {
+                let (t, j) = black_box(g::fk_jacobian_tool_tip(black_box(q)));
                 sum += t[(0, 3)] + j[(0, 0)];
             }
         }
