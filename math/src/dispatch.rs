@@ -124,36 +124,42 @@ impl KernelToken {
 
 /// The body of `<f64 as SinCos>::with_best_kernel` (and f32's).
 ///
-/// Both paths write the result into one `MaybeUninit` through a pointer, for the reason of
-/// `run`: with a value returned per path, the result (52 values for an FK + Jacobian) was
-/// copied once more on every call (a `memcpy`, 76 instructions, measured).
+/// One call through a function pointer, whose result goes straight into the caller's place:
+/// with a call on one path and the inlined body on the other (or both writing one
+/// `MaybeUninit`), the result (52 values for an FK + Jacobian) was copied once more on every
+/// call (a `memcpy` of 64–76 instructions, measured).
 #[inline(always)]
 pub(crate) fn with_best_kernel<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-    let mut out = MaybeUninit::<R>::uninit();
-    let k = Kernel::selected();
     #[cfg(target_arch = "x86_64")]
-    if k == Kernel::Avx2Fma {
-        // SAFETY: selected() picks Avx2Fma only where the CPU has AVX2 and FMA.
-        unsafe { in_avx2_fma(f, &mut out) };
-        // SAFETY: in_avx2_fma wrote it.
-        return unsafe { out.assume_init() };
-    }
-    out.write(f(KernelToken(k)));
-    // SAFETY: written just above.
-    unsafe { out.assume_init() }
+    let run: unsafe fn(F) -> R = if Kernel::selected() == Kernel::Avx2Fma {
+        in_avx2_fma::<R, F>
+    } else {
+        as_compiled::<R, F>
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let run: unsafe fn(F) -> R = as_compiled::<R, F>;
+    // SAFETY: in_avx2_fma only where selected() found AVX2 and FMA.
+    unsafe { run(f) }
 }
 
-/// Writes `f`'s result with the AVX2 + FMA token into `out`, compiled with both: the
-/// `#[inline(always)]` closure of a generated function is inlined here, and the constant
-/// token selects the AVX2 kernel of its `sin_cos_array_in` call at compile time.
+/// `f` with the selected kernel's token, compiled for the build's target (not inlined: one
+/// call site for both paths, see `with_best_kernel`).
+#[inline(never)]
+fn as_compiled<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
+    f(KernelToken(Kernel::selected()))
+}
+
+/// `f` with the AVX2 + FMA token, compiled with both: the `#[inline(always)]` closure of a
+/// generated function is inlined here, and the constant token selects the AVX2 kernel of its
+/// `sin_cos_array_in` call at compile time.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn in_avx2_fma<R, F: FnOnce(KernelToken) -> R>(f: F, out: &mut MaybeUninit<R>) {
-    out.write(f(KernelToken(Kernel::Avx2Fma)));
+unsafe fn in_avx2_fma<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
+    f(KernelToken(Kernel::Avx2Fma))
 }
 
 /// The body of `<f64 as SinCos>::sin_cos_array_in`.
