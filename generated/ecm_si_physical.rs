@@ -37,175 +37,152 @@ pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion] = *q;
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342851533115);
-            let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000042067416388743556);
-            let k_8_413483277748711e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000008413483277748711);
-            let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342855739856);
-            let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342847326375);
-            let k_1_2921893184244502e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000012921893184244502);
-            let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000012921935767397007);
-            let k_0_630019428215207: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.630019428215207);
-            let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000010382189481461259);
-            let k_1_0382189481461523e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000010382189481461523);
-            let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000041020747229795755);
-            let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000029999999997254026);
-            let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
-            let k_3_5966153096571264e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000035966153096571264);
-            let k_0_9999999999935322: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999935322);
-            let k_0_9999999999890322: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999890322);
-            let k_3_5966153108715637e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000035966153108715637);
-            let k_3_0000000011813154e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000030000000011813154);
-            let k_3_9941762636547493e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000039941762636547493);
-            let k_9_56143101809434e_12: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000956143101809434);
-            let k_0_6300187795721279: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.6300187795721279);
-            let k_0_3822011728128232: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3822011728128232);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * k_2_0510342851533115e_10;
-            let t1 = one + c_yaw * k_4_2067416388743556e_20;
-            let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-            let t3 = one + c_pitch * k_8_413483277748711e_20;
-            let t4 = s_pitch * k_2_0510342847326375e_10;
-            let t5 = c_pitch * k_2_0510342855739856e_10;
-            let t6 = t4 - k_2_0510342855739856e_10 + t5;
-            let t7 = s_pitch * k_2_0510342855739856e_10;
-            let t8 = c_pitch * k_2_0510342847326375e_10;
-            let t9 = k_2_0510342847326375e_10 + t7 - t8;
-            let t10 = t5 - (k_2_0510342855739856e_10 + t4);
-            let t11 = k_4_2067416388743556e_20 * c_pitch;
-            let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
-            let t13 = k_2_0510342847326375e_10 - t7 - t8;
-            let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
-            let t15 = k_1_2921893184244502e_10 - c_pitch * k_1_2921893184244502e_10
-                - s_pitch * k_1_2921935767397007e_10;
-            let t16 = k_0_630019428215207 - c_pitch * k_0_630019428215207
-                - s_pitch * k_1_0382189481461259e_6;
-            let t17 = k_1_0382189481461523e_6 - c_pitch * k_1_0382189481461523e_6
-                + s_pitch * k_0_630019428215207;
-            let t18 = c_yaw * t3 + t0 * t10 - s_yaw * t13;
-            let t19 = c_yaw * t6 + t0 * c_pitch - s_yaw * t14;
-            let t20 = c_yaw * t9 + t0 * t12 - s_yaw * c_pitch;
-            let t21 = t1 * t10 - t0 * t3 + t2 * t13;
-            let t22 = t1 * c_pitch - t0 * t6 + t2 * t14;
-            let t23 = t2 * c_pitch;
-            let t24 = t1 * t12 - t0 * t9 + t23;
-            let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
-            let t26 = t23 + s_yaw * t6 + c_yaw * t14;
-            let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
-            let t28 = q_insertion * k_2_9999999997254026e_6;
-            let t29 = t18 * k_4_1020747229795755e_10;
-            let t30 = t20 * k_0_9999999999955;
-            let t31 = t21 * k_4_1020747229795755e_10;
-            let t32 = t22 * k_2_9999999997254026e_6;
-            let t33 = t24 * k_0_9999999999955;
-            let t34 = t25 * k_4_1020747229795755e_10;
-            let t35 = t27 * k_0_9999999999955;
-            ::nalgebra::Matrix4::new(
-                -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
-                    + t20 * k_3_0000000011813154e_6),
-                t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
-                    - t20 * k_3_9941762636547493e_10,
-                t29 + t19 * k_2_9999999997254026e_6 - t30,
-                c_yaw * t15 + t0 * t16 - s_yaw * t17
-                    + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
-                    + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
-                        + t20 * k_0_3822011728128232),
-                -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
-                    + t24 * k_3_0000000011813154e_6),
-                t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
-                    - t24 * k_3_9941762636547493e_10,
-                t31 + t32 - t33,
-                t1 * t16 - t0 * t15 + t2 * t17
-                    + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
-                    + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
-                        + t24 * k_0_3822011728128232),
-                -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
-                    + t27 * k_3_0000000011813154e_6),
-                t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
-                    - t27 * k_3_9941762636547493e_10,
-                t34 + t26 * k_2_9999999997254026e_6 - t35,
-                s_yaw * t15 + t2 * t16 + c_yaw * t17
-                    + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
-                    + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
-                        + t27 * k_0_3822011728128232),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion] = *q;
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342851533115);
+    let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000042067416388743556);
+    let k_8_413483277748711e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000008413483277748711);
+    let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342855739856);
+    let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342847326375);
+    let k_1_2921893184244502e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000012921893184244502);
+    let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000012921935767397007);
+    let k_0_630019428215207: T = ::nalgebra::convert::<f64, T>(0.630019428215207);
+    let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000010382189481461259);
+    let k_1_0382189481461523e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000010382189481461523);
+    let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000041020747229795755);
+    let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000029999999997254026);
+    let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
+    let k_3_5966153096571264e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000035966153096571264);
+    let k_0_9999999999935322: T = ::nalgebra::convert::<f64, T>(0.9999999999935322);
+    let k_0_9999999999890322: T = ::nalgebra::convert::<f64, T>(0.9999999999890322);
+    let k_3_5966153108715637e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000035966153108715637);
+    let k_3_0000000011813154e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000030000000011813154);
+    let k_3_9941762636547493e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000039941762636547493);
+    let k_9_56143101809434e_12: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000956143101809434);
+    let k_0_6300187795721279: T = ::nalgebra::convert::<f64, T>(0.6300187795721279);
+    let k_0_3822011728128232: T = ::nalgebra::convert::<f64, T>(0.3822011728128232);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * k_2_0510342851533115e_10;
+    let t1 = one + c_yaw * k_4_2067416388743556e_20;
+    let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
+    let t3 = one + c_pitch * k_8_413483277748711e_20;
+    let t4 = s_pitch * k_2_0510342847326375e_10;
+    let t5 = c_pitch * k_2_0510342855739856e_10;
+    let t6 = t4 - k_2_0510342855739856e_10 + t5;
+    let t7 = s_pitch * k_2_0510342855739856e_10;
+    let t8 = c_pitch * k_2_0510342847326375e_10;
+    let t9 = k_2_0510342847326375e_10 + t7 - t8;
+    let t10 = t5 - (k_2_0510342855739856e_10 + t4);
+    let t11 = k_4_2067416388743556e_20 * c_pitch;
+    let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
+    let t13 = k_2_0510342847326375e_10 - t7 - t8;
+    let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
+    let t15 = k_1_2921893184244502e_10 - c_pitch * k_1_2921893184244502e_10
+        - s_pitch * k_1_2921935767397007e_10;
+    let t16 = k_0_630019428215207 - c_pitch * k_0_630019428215207
+        - s_pitch * k_1_0382189481461259e_6;
+    let t17 = k_1_0382189481461523e_6 - c_pitch * k_1_0382189481461523e_6
+        + s_pitch * k_0_630019428215207;
+    let t18 = c_yaw * t3 + t0 * t10 - s_yaw * t13;
+    let t19 = c_yaw * t6 + t0 * c_pitch - s_yaw * t14;
+    let t20 = c_yaw * t9 + t0 * t12 - s_yaw * c_pitch;
+    let t21 = t1 * t10 - t0 * t3 + t2 * t13;
+    let t22 = t1 * c_pitch - t0 * t6 + t2 * t14;
+    let t23 = t2 * c_pitch;
+    let t24 = t1 * t12 - t0 * t9 + t23;
+    let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
+    let t26 = t23 + s_yaw * t6 + c_yaw * t14;
+    let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
+    let t28 = q_insertion * k_2_9999999997254026e_6;
+    let t29 = t18 * k_4_1020747229795755e_10;
+    let t30 = t20 * k_0_9999999999955;
+    let t31 = t21 * k_4_1020747229795755e_10;
+    let t32 = t22 * k_2_9999999997254026e_6;
+    let t33 = t24 * k_0_9999999999955;
+    let t34 = t25 * k_4_1020747229795755e_10;
+    let t35 = t27 * k_0_9999999999955;
+    ::nalgebra::Matrix4::new(
+        -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
+            + t20 * k_3_0000000011813154e_6),
+        t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
+            - t20 * k_3_9941762636547493e_10,
+        t29 + t19 * k_2_9999999997254026e_6 - t30,
+        c_yaw * t15 + t0 * t16 - s_yaw * t17
+            + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
+            + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
+                + t20 * k_0_3822011728128232),
+        -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
+            + t24 * k_3_0000000011813154e_6),
+        t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
+            - t24 * k_3_9941762636547493e_10,
+        t31 + t32 - t33,
+        t1 * t16 - t0 * t15 + t2 * t17
+            + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
+            + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
+                + t24 * k_0_3822011728128232),
+        -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
+            + t27 * k_3_0000000011813154e_6),
+        t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
+            - t27 * k_3_9941762636547493e_10,
+        t34 + t26 * k_2_9999999997254026e_6 - t35,
+        s_yaw * t15 + t2 * t16 + c_yaw * t17
+            + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
+            + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
+                + t27 * k_0_3822011728128232),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -213,119 +190,100 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
 pub fn jacobian_space_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342851533115);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_m2_0510342851533115e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(-0.00000000020510342851533115);
-            let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000042067416388743556);
-            let k_8_413483277748711e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000008413483277748711);
-            let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342855739856);
-            let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342847326375);
-            let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000012921935767397007);
-            let k_0_630019428215207: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.630019428215207);
-            let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000010382189481461259);
-            let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000041020747229795755);
-            let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000029999999997254026);
-            let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * k_2_0510342851533115e_10;
-            let t1 = one + c_yaw * k_4_2067416388743556e_20;
-            let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-            let t3 = one + c_pitch * k_8_413483277748711e_20;
-            let t4 = s_pitch * k_2_0510342847326375e_10;
-            let t5 = c_pitch * k_2_0510342855739856e_10;
-            let t6 = t4 - k_2_0510342855739856e_10 + t5;
-            let t7 = s_pitch * k_2_0510342855739856e_10;
-            let t8 = c_pitch * k_2_0510342847326375e_10;
-            let t9 = k_2_0510342847326375e_10 + t7 - t8;
-            let t10 = t5 - (k_2_0510342855739856e_10 + t4);
-            let t11 = k_4_2067416388743556e_20 * c_pitch;
-            let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
-            let t13 = k_2_0510342847326375e_10 - t7 - t8;
-            let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
-            let t15 = t2 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, k_m2_0510342851533115e_10, zero, zero, zero],
-                    [
-                        t0 * k_2_0510342855739856e_10 - c_yaw
-                            + s_yaw * k_2_0510342847326375e_10,
-                        t0 + t1 * k_2_0510342855739856e_10
-                            - t2 * k_2_0510342847326375e_10,
-                        t2 * k_2_0510342855739856e_10 - s_yaw
-                            - c_yaw * k_2_0510342847326375e_10,
-                        -(c_yaw * k_1_2921935767397007e_10 + t0 * k_1_0382189481461259e_6
-                            + s_yaw * k_0_630019428215207),
-                        t0 * k_1_2921935767397007e_10 - t1 * k_1_0382189481461259e_6
-                            + t2 * k_0_630019428215207,
-                        c_yaw * k_0_630019428215207
-                            - (s_yaw * k_1_2921935767397007e_10
-                                + t2 * k_1_0382189481461259e_6),
-                    ],
-                    [
-                        zero,
-                        zero,
-                        zero,
-                        (c_yaw * t3 + t0 * t10 - s_yaw * t13) * k_4_1020747229795755e_10
-                            + (c_yaw * t6 + t0 * c_pitch - s_yaw * t14)
-                                * k_2_9999999997254026e_6
-                            - (c_yaw * t9 + t0 * t12 - s_yaw * c_pitch)
-                                * k_0_9999999999955,
-                        (t1 * t10 - t0 * t3 + t2 * t13) * k_4_1020747229795755e_10
-                            + (t1 * c_pitch - t0 * t6 + t2 * t14)
-                                * k_2_9999999997254026e_6
-                            - (t1 * t12 - t0 * t9 + t15) * k_0_9999999999955,
-                        (s_yaw * t3 + t2 * t10 + c_yaw * t13) * k_4_1020747229795755e_10
-                            + (t15 + s_yaw * t6 + c_yaw * t14) * k_2_9999999997254026e_6
-                            - (s_yaw * t9 + t2 * t12 + c_yaw * c_pitch)
-                                * k_0_9999999999955,
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342851533115);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_m2_0510342851533115e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.00000000020510342851533115);
+    let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000042067416388743556);
+    let k_8_413483277748711e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000008413483277748711);
+    let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342855739856);
+    let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342847326375);
+    let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000012921935767397007);
+    let k_0_630019428215207: T = ::nalgebra::convert::<f64, T>(0.630019428215207);
+    let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000010382189481461259);
+    let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000041020747229795755);
+    let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000029999999997254026);
+    let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * k_2_0510342851533115e_10;
+    let t1 = one + c_yaw * k_4_2067416388743556e_20;
+    let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
+    let t3 = one + c_pitch * k_8_413483277748711e_20;
+    let t4 = s_pitch * k_2_0510342847326375e_10;
+    let t5 = c_pitch * k_2_0510342855739856e_10;
+    let t6 = t4 - k_2_0510342855739856e_10 + t5;
+    let t7 = s_pitch * k_2_0510342855739856e_10;
+    let t8 = c_pitch * k_2_0510342847326375e_10;
+    let t9 = k_2_0510342847326375e_10 + t7 - t8;
+    let t10 = t5 - (k_2_0510342855739856e_10 + t4);
+    let t11 = k_4_2067416388743556e_20 * c_pitch;
+    let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
+    let t13 = k_2_0510342847326375e_10 - t7 - t8;
+    let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
+    let t15 = t2 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, k_m2_0510342851533115e_10, zero, zero, zero],
+            [
+                t0 * k_2_0510342855739856e_10 - c_yaw + s_yaw * k_2_0510342847326375e_10,
+                t0 + t1 * k_2_0510342855739856e_10 - t2 * k_2_0510342847326375e_10,
+                t2 * k_2_0510342855739856e_10 - s_yaw - c_yaw * k_2_0510342847326375e_10,
+                -(c_yaw * k_1_2921935767397007e_10 + t0 * k_1_0382189481461259e_6
+                    + s_yaw * k_0_630019428215207),
+                t0 * k_1_2921935767397007e_10 - t1 * k_1_0382189481461259e_6
+                    + t2 * k_0_630019428215207,
+                c_yaw * k_0_630019428215207
+                    - (s_yaw * k_1_2921935767397007e_10 + t2 * k_1_0382189481461259e_6),
+            ],
+            [
+                zero,
+                zero,
+                zero,
+                (c_yaw * t3 + t0 * t10 - s_yaw * t13) * k_4_1020747229795755e_10
+                    + (c_yaw * t6 + t0 * c_pitch - s_yaw * t14) * k_2_9999999997254026e_6
+                    - (c_yaw * t9 + t0 * t12 - s_yaw * c_pitch) * k_0_9999999999955,
+                (t1 * t10 - t0 * t3 + t2 * t13) * k_4_1020747229795755e_10
+                    + (t1 * c_pitch - t0 * t6 + t2 * t14) * k_2_9999999997254026e_6
+                    - (t1 * t12 - t0 * t9 + t15) * k_0_9999999999955,
+                (s_yaw * t3 + t2 * t10 + c_yaw * t13) * k_4_1020747229795755e_10
+                    + (t15 + s_yaw * t6 + c_yaw * t14) * k_2_9999999997254026e_6
+                    - (s_yaw * t9 + t2 * t12 + c_yaw * c_pitch) * k_0_9999999999955,
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -498,208 +456,183 @@ pub fn jacobian_body_insertion<
 pub fn fk_jacobian_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342851533115);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_m2_0510342851533115e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(-0.00000000020510342851533115);
-            let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000042067416388743556);
-            let k_8_413483277748711e_20: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000008413483277748711);
-            let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342855739856);
-            let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000020510342847326375);
-            let k_1_2921893184244502e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000012921893184244502);
-            let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000012921935767397007);
-            let k_0_630019428215207: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.630019428215207);
-            let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000010382189481461259);
-            let k_1_0382189481461523e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000010382189481461523);
-            let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000041020747229795755);
-            let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000029999999997254026);
-            let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
-            let k_3_5966153096571264e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000035966153096571264);
-            let k_0_9999999999935322: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999935322);
-            let k_0_9999999999890322: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999890322);
-            let k_3_5966153108715637e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000035966153108715637);
-            let k_3_0000000011813154e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000030000000011813154);
-            let k_3_9941762636547493e_10: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000039941762636547493);
-            let k_9_56143101809434e_12: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000956143101809434);
-            let k_0_6300187795721279: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.6300187795721279);
-            let k_0_3822011728128232: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3822011728128232);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * k_2_0510342851533115e_10;
-            let t1 = one + c_yaw * k_4_2067416388743556e_20;
-            let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
-            let t3 = one + c_pitch * k_8_413483277748711e_20;
-            let t4 = s_pitch * k_2_0510342847326375e_10;
-            let t5 = c_pitch * k_2_0510342855739856e_10;
-            let t6 = t4 - k_2_0510342855739856e_10 + t5;
-            let t7 = s_pitch * k_2_0510342855739856e_10;
-            let t8 = c_pitch * k_2_0510342847326375e_10;
-            let t9 = k_2_0510342847326375e_10 + t7 - t8;
-            let t10 = t5 - (k_2_0510342855739856e_10 + t4);
-            let t11 = k_4_2067416388743556e_20 * c_pitch;
-            let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
-            let t13 = k_2_0510342847326375e_10 - t7 - t8;
-            let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
-            let t15 = k_1_2921893184244502e_10 - c_pitch * k_1_2921893184244502e_10
-                - s_pitch * k_1_2921935767397007e_10;
-            let t16 = k_0_630019428215207 - c_pitch * k_0_630019428215207
-                - s_pitch * k_1_0382189481461259e_6;
-            let t17 = k_1_0382189481461523e_6 - c_pitch * k_1_0382189481461523e_6
-                + s_pitch * k_0_630019428215207;
-            let t18 = c_yaw * t3 + t0 * t10 - s_yaw * t13;
-            let t19 = c_yaw * t6 + t0 * c_pitch - s_yaw * t14;
-            let t20 = c_yaw * t9 + t0 * t12 - s_yaw * c_pitch;
-            let t21 = t1 * t10 - t0 * t3 + t2 * t13;
-            let t22 = t1 * c_pitch - t0 * t6 + t2 * t14;
-            let t23 = t2 * c_pitch;
-            let t24 = t1 * t12 - t0 * t9 + t23;
-            let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
-            let t26 = t23 + s_yaw * t6 + c_yaw * t14;
-            let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
-            let t28 = q_insertion * k_2_9999999997254026e_6;
-            let t29 = t18 * k_4_1020747229795755e_10;
-            let t30 = t20 * k_0_9999999999955;
-            let t31 = t21 * k_4_1020747229795755e_10;
-            let t32 = t22 * k_2_9999999997254026e_6;
-            let t33 = t24 * k_0_9999999999955;
-            let t34 = t25 * k_4_1020747229795755e_10;
-            let t35 = t27 * k_0_9999999999955;
-            let t36 = t29 + t19 * k_2_9999999997254026e_6 - t30;
-            let t37 = t31 + t32 - t33;
-            let t38 = t34 + t26 * k_2_9999999997254026e_6 - t35;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
-                        + t20 * k_3_0000000011813154e_6),
-                    t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
-                        - t20 * k_3_9941762636547493e_10,
-                    t36,
-                    c_yaw * t15 + t0 * t16 - s_yaw * t17
-                        + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
-                        + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
-                            + t20 * k_0_3822011728128232),
-                    -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
-                        + t24 * k_3_0000000011813154e_6),
-                    t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
-                        - t24 * k_3_9941762636547493e_10,
-                    t37,
-                    t1 * t16 - t0 * t15 + t2 * t17
-                        + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
-                        + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
-                            + t24 * k_0_3822011728128232),
-                    -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
-                        + t27 * k_3_0000000011813154e_6),
-                    t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
-                        - t27 * k_3_9941762636547493e_10,
-                    t38,
-                    s_yaw * t15 + t2 * t16 + c_yaw * t17
-                        + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
-                        + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
-                            + t27 * k_0_3822011728128232),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, k_m2_0510342851533115e_10, zero, zero, zero],
-                        [
-                            t0 * k_2_0510342855739856e_10 - c_yaw
-                                + s_yaw * k_2_0510342847326375e_10,
-                            t0 + t1 * k_2_0510342855739856e_10
-                                - t2 * k_2_0510342847326375e_10,
-                            t2 * k_2_0510342855739856e_10 - s_yaw
-                                - c_yaw * k_2_0510342847326375e_10,
-                            -(c_yaw * k_1_2921935767397007e_10
-                                + t0 * k_1_0382189481461259e_6
-                                + s_yaw * k_0_630019428215207),
-                            t0 * k_1_2921935767397007e_10 - t1 * k_1_0382189481461259e_6
-                                + t2 * k_0_630019428215207,
-                            c_yaw * k_0_630019428215207
-                                - (s_yaw * k_1_2921935767397007e_10
-                                    + t2 * k_1_0382189481461259e_6),
-                        ],
-                        [zero, zero, zero, t36, t37, t38],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_2_0510342851533115e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342851533115);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_m2_0510342851533115e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.00000000020510342851533115);
+    let k_4_2067416388743556e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000042067416388743556);
+    let k_8_413483277748711e_20: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000008413483277748711);
+    let k_2_0510342855739856e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342855739856);
+    let k_2_0510342847326375e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000020510342847326375);
+    let k_1_2921893184244502e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000012921893184244502);
+    let k_1_2921935767397007e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000012921935767397007);
+    let k_0_630019428215207: T = ::nalgebra::convert::<f64, T>(0.630019428215207);
+    let k_1_0382189481461259e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000010382189481461259);
+    let k_1_0382189481461523e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000010382189481461523);
+    let k_4_1020747229795755e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000041020747229795755);
+    let k_2_9999999997254026e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000029999999997254026);
+    let k_0_9999999999955: T = ::nalgebra::convert::<f64, T>(0.9999999999955);
+    let k_3_5966153096571264e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000035966153096571264);
+    let k_0_9999999999935322: T = ::nalgebra::convert::<f64, T>(0.9999999999935322);
+    let k_0_9999999999890322: T = ::nalgebra::convert::<f64, T>(0.9999999999890322);
+    let k_3_5966153108715637e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000035966153108715637);
+    let k_3_0000000011813154e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000030000000011813154);
+    let k_3_9941762636547493e_10: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000039941762636547493);
+    let k_9_56143101809434e_12: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000956143101809434);
+    let k_0_6300187795721279: T = ::nalgebra::convert::<f64, T>(0.6300187795721279);
+    let k_0_3822011728128232: T = ::nalgebra::convert::<f64, T>(0.3822011728128232);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * k_2_0510342851533115e_10;
+    let t1 = one + c_yaw * k_4_2067416388743556e_20;
+    let t2 = k_2_0510342851533115e_10 - c_yaw * k_2_0510342851533115e_10;
+    let t3 = one + c_pitch * k_8_413483277748711e_20;
+    let t4 = s_pitch * k_2_0510342847326375e_10;
+    let t5 = c_pitch * k_2_0510342855739856e_10;
+    let t6 = t4 - k_2_0510342855739856e_10 + t5;
+    let t7 = s_pitch * k_2_0510342855739856e_10;
+    let t8 = c_pitch * k_2_0510342847326375e_10;
+    let t9 = k_2_0510342847326375e_10 + t7 - t8;
+    let t10 = t5 - (k_2_0510342855739856e_10 + t4);
+    let t11 = k_4_2067416388743556e_20 * c_pitch;
+    let t12 = s_pitch - k_4_2067416388743556e_20 + t11;
+    let t13 = k_2_0510342847326375e_10 - t7 - t8;
+    let t14 = t11 - (k_4_2067416388743556e_20 + s_pitch);
+    let t15 = k_1_2921893184244502e_10 - c_pitch * k_1_2921893184244502e_10
+        - s_pitch * k_1_2921935767397007e_10;
+    let t16 = k_0_630019428215207 - c_pitch * k_0_630019428215207
+        - s_pitch * k_1_0382189481461259e_6;
+    let t17 = k_1_0382189481461523e_6 - c_pitch * k_1_0382189481461523e_6
+        + s_pitch * k_0_630019428215207;
+    let t18 = c_yaw * t3 + t0 * t10 - s_yaw * t13;
+    let t19 = c_yaw * t6 + t0 * c_pitch - s_yaw * t14;
+    let t20 = c_yaw * t9 + t0 * t12 - s_yaw * c_pitch;
+    let t21 = t1 * t10 - t0 * t3 + t2 * t13;
+    let t22 = t1 * c_pitch - t0 * t6 + t2 * t14;
+    let t23 = t2 * c_pitch;
+    let t24 = t1 * t12 - t0 * t9 + t23;
+    let t25 = s_yaw * t3 + t2 * t10 + c_yaw * t13;
+    let t26 = t23 + s_yaw * t6 + c_yaw * t14;
+    let t27 = s_yaw * t9 + t2 * t12 + c_yaw * c_pitch;
+    let t28 = q_insertion * k_2_9999999997254026e_6;
+    let t29 = t18 * k_4_1020747229795755e_10;
+    let t30 = t20 * k_0_9999999999955;
+    let t31 = t21 * k_4_1020747229795755e_10;
+    let t32 = t22 * k_2_9999999997254026e_6;
+    let t33 = t24 * k_0_9999999999955;
+    let t34 = t25 * k_4_1020747229795755e_10;
+    let t35 = t27 * k_0_9999999999955;
+    let t36 = t29 + t19 * k_2_9999999997254026e_6 - t30;
+    let t37 = t31 + t32 - t33;
+    let t38 = t34 + t26 * k_2_9999999997254026e_6 - t35;
+    (
+        ::nalgebra::Matrix4::new(
+            -(t18 * k_3_5966153096571264e_6 + t19 * k_0_9999999999890322
+                + t20 * k_3_0000000011813154e_6),
+            t19 * k_3_5966153108715637e_6 - t18 * k_0_9999999999935322
+                - t20 * k_3_9941762636547493e_10,
+            t36,
+            c_yaw * t15 + t0 * t16 - s_yaw * t17
+                + (q_insertion * t29 + t19 * t28 - q_insertion * t30)
+                + (t18 * k_9_56143101809434e_12 + t19 * k_0_6300187795721279
+                    + t20 * k_0_3822011728128232),
+            -(t21 * k_3_5966153096571264e_6 + t22 * k_0_9999999999890322
+                + t24 * k_3_0000000011813154e_6),
+            t22 * k_3_5966153108715637e_6 - t21 * k_0_9999999999935322
+                - t24 * k_3_9941762636547493e_10,
+            t37,
+            t1 * t16 - t0 * t15 + t2 * t17
+                + (q_insertion * t31 + q_insertion * t32 - q_insertion * t33)
+                + (t21 * k_9_56143101809434e_12 + t22 * k_0_6300187795721279
+                    + t24 * k_0_3822011728128232),
+            -(t25 * k_3_5966153096571264e_6 + t26 * k_0_9999999999890322
+                + t27 * k_3_0000000011813154e_6),
+            t26 * k_3_5966153108715637e_6 - t25 * k_0_9999999999935322
+                - t27 * k_3_9941762636547493e_10,
+            t38,
+            s_yaw * t15 + t2 * t16 + c_yaw * t17
+                + (q_insertion * t34 + t26 * t28 - q_insertion * t35)
+                + (t25 * k_9_56143101809434e_12 + t26 * k_0_6300187795721279
+                    + t27 * k_0_3822011728128232),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, k_m2_0510342851533115e_10, zero, zero, zero],
+                [
+                    t0 * k_2_0510342855739856e_10 - c_yaw
+                        + s_yaw * k_2_0510342847326375e_10,
+                    t0 + t1 * k_2_0510342855739856e_10 - t2 * k_2_0510342847326375e_10,
+                    t2 * k_2_0510342855739856e_10 - s_yaw
+                        - c_yaw * k_2_0510342847326375e_10,
+                    -(c_yaw * k_1_2921935767397007e_10 + t0 * k_1_0382189481461259e_6
+                        + s_yaw * k_0_630019428215207),
+                    t0 * k_1_2921935767397007e_10 - t1 * k_1_0382189481461259e_6
+                        + t2 * k_0_630019428215207,
+                    c_yaw * k_0_630019428215207
+                        - (s_yaw * k_1_2921935767397007e_10
+                            + t2 * k_1_0382189481461259e_6),
+                ],
+                [zero, zero, zero, t36, t37, t38],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

@@ -63,434 +63,360 @@ pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform,
-            q_wrist_pitch, q_wrist_yaw, q_wrist_roll] = *q;
-            let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832828);
-            let k_0_36449897370403506: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403506);
-            let k_0_9999999999865076: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865076);
-            let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492435731251315);
-            let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033217936);
-            let k_3_673205103346574e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000003673205103346574);
-            let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492540418269527);
-            let k_0_9999999999865075: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865075);
-            let k_0_9999999999932537: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932537);
-            let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000011102230246251565);
-            let k_0_9999999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999999);
-            let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832823);
-            let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000047310881730411524);
-            let k_0_36449897370403495: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403495);
-            let k_0_12879999999724623: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999724623);
-            let k_0_12879999999811514: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999811514);
-            let k_5_551115123125783e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125783);
-            let k_0_3644989737064939: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644989737064939);
-            let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388832601698257);
-            let k_5_531846885639939e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000005531846885639939);
-            let k_0_36449999999754085: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449999999754085);
-            let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615628914);
-            let k_0_15059999999898396: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999898396);
-            let k_0_15059999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999999996);
-            let k_0_3644999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999998);
-            let k_2_220446049250313e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000002220446049250313);
-            let k_0_9999999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999998);
-            let k_1_232595164407831e_32: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000000001232595164407831);
-            let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151231257815);
-            let k_5_551115123125782e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125782);
-            let k_2_039038439952997e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002039038439952997);
-            let k_3_927196408396919e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000003927196408396919);
-            let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010195192199839062);
-            let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151230883334);
-            let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000014421363423571622);
-            let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615643335);
-            let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615830585);
-            let k_6_162975822039155e_33: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000006162975822039155);
-            let k_5_397016167307811e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005397016167307811);
-            let k_0_9999999999460298: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460298);
-            let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102064453424);
-            let k_0_9999999999730149: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999730149);
-            let k_0_9999999999460303: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460303);
-            let k_5_396974292427706e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005396974292427706);
-            let k_7_346410206643586e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000007346410206643586);
-            let k_4_440892098500626e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000004440892098500626);
-            let k_0_9999999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999996);
-            let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647361572154);
-            let k_5_769161667010853e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000005769161667010853);
-            let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615686605);
-            let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000000000031113257445361952);
-            let k_7_854392813724833e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000007854392813724833);
-            let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000020390384399985025);
-            let k_2_775557561643559e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000002775557561643559);
-            let k_1_88079096131566e_37: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000000000188079096131566);
-            let k_4_2351647362715e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647362715);
-            let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051032474524);
-            let k_0_9999999999662688: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999662688);
-            let k_2_698487146232058e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000002698487146232058);
-            let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102065940255);
-            let k_0_9999999999932536: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932536);
-            let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033465735);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [
-                    q_outer_yaw,
-                    q_shoulder_pitch,
-                    q_elbow_pitch,
-                    q_wrist_platform,
-                    q_wrist_pitch,
-                    q_wrist_yaw,
-                    q_wrist_roll,
-                ],
-            );
-            let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform,
-            s_wrist_pitch, s_wrist_yaw, s_wrist_roll] = sines;
-            let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform,
-            c_wrist_pitch, c_wrist_yaw, c_wrist_roll] = cosines;
-            let t0 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
-            let t1 = c_shoulder_pitch * k_3_6732051033217936e_6
-                - k_3_6732051033217936e_6;
-            let t2 = s_shoulder_pitch * k_3_673205103346574e_6;
-            let t3 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
-            let t4 = s_shoulder_pitch * k_0_9999999999932537;
-            let t5 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
-            let t6 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
-                - s_shoulder_pitch * k_4_7310881730411524e_7;
-            let t7 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
-                - s_shoulder_pitch * k_0_12879999999724623;
-            let t8 = s_outer_yaw * t1;
-            let t9 = c_outer_yaw * t0 - t8;
-            let t10 = c_outer_yaw * t1;
-            let t11 = t10 - s_outer_yaw * t3;
-            let t12 = c_outer_yaw * t2 - s_outer_yaw * t4;
-            let t13 = t10 + s_outer_yaw * t0;
-            let t14 = t8 + c_outer_yaw * t3;
-            let t15 = s_outer_yaw * t2 + c_outer_yaw * t4;
-            let t16 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
-            let t17 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
-            let t18 = k_3_673205103346574e_6 * s_elbow_pitch;
-            let t19 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
-            let t20 = k_0_9999999999932537 * s_elbow_pitch;
-            let t21 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
-            let t22 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
-                + s_elbow_pitch * k_5_531846885639939e_7;
-            let t23 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
-                - c_elbow_pitch * k_0_36449999999754085
-                + s_elbow_pitch * k_0_15059999999898396;
-            let t24 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
-                + c_elbow_pitch * k_0_15059999999999996
-                + s_elbow_pitch * k_0_3644999999999998;
-            let t25 = t9 * t16 + t11 * t17 - t12 * t18;
-            let t26 = t9 * t17 + t11 * t19 - t12 * t20;
-            let t27 = t9 * t18 + t11 * t20 + t12 * t21;
-            let t28 = t13 * t16 + t14 * t17 - t15 * t18;
-            let t29 = t13 * t17 + t14 * t19 - t15 * t20;
-            let t30 = t13 * t18 + t14 * t20 + t15 * t21;
-            let t31 = t2 * t16 + t4 * t17 + t5 * t18;
-            let t32 = t2 * t17 + t4 * t19 + t5 * t20;
-            let t33 = t5 * t21 - (t2 * t18 + t4 * t20);
-            let t34 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
-            let t35 = k_0_9999999999999999 * s_wrist_platform;
-            let t36 = q_wrist_platform * k_1_232595164407831e_32
-                + s_wrist_platform * k_5_5511151231257815e_17;
-            let t37 = c_wrist_platform * k_5_551115123125782e_17
-                - k_5_551115123125782e_17;
-            let t38 = t25 * t34 + t26 * t35;
-            let t39 = t26 * t34 - t25 * t35;
-            let t40 = t28 * t34 + t29 * t35;
-            let t41 = t29 * t34 - t28 * t35;
-            let t42 = t31 * t34 + t32 * t35;
-            let t43 = t31 * t35 - t32 * t34;
-            let t44 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
-            let t45 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
-            let t46 = k_3_673205103346574e_6 * s_wrist_pitch;
-            let t47 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
-            let t48 = k_0_9999999999932537 * s_wrist_pitch;
-            let t49 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
-            let t50 = c_wrist_pitch * k_2_039038439952997e_22
-                - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
-                - s_wrist_pitch * k_1_0195192199839062e_22;
-            let t51 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
-                + c_wrist_pitch * k_5_5511151230883334e_17
-                - s_wrist_pitch * k_2_7755575615643335e_17;
-            let t52 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
-                - c_wrist_pitch * k_2_7755575615830585e_17
-                - k_5_551115123125782e_17 * s_wrist_pitch;
-            let t53 = t38 * t44 + t39 * t45 - t27 * t46;
-            let t54 = t38 * t45 + t39 * t47 - t27 * t48;
-            let t55 = t38 * t46 + t39 * t48 + t27 * t49;
-            let t56 = t40 * t44 + t41 * t45 - t30 * t46;
-            let t57 = t40 * t45 + t41 * t47 - t30 * t48;
-            let t58 = t40 * t46 + t41 * t48 + t30 * t49;
-            let t59 = t43 * t45 - t42 * t44 - t33 * t46;
-            let t60 = t43 * t47 - t42 * t45 - t33 * t48;
-            let t61 = t43 * t48 - t42 * t46 + t33 * t49;
-            let t62 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
-            let t63 = k_0_9999999999999999 * s_wrist_yaw;
-            let t64 = k_1_232595164407831e_32 * q_wrist_yaw
-                + k_5_5511151231257815e_17 * s_wrist_yaw;
-            let t65 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
-            let t66 = t53 * t62 + t54 * t63;
-            let t67 = t54 * t62 - t53 * t63;
-            let t68 = t56 * t62 + t57 * t63;
-            let t69 = t57 * t62 - t56 * t63;
-            let t70 = t59 * t62 + t60 * t63;
-            let t71 = t60 * t62 - t59 * t63;
-            let t72 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
-            let t73 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
-            let t74 = s_wrist_roll * k_0_9999999999730149;
-            let t75 = k_0_9999999999460303 + c_wrist_roll * k_5_396974292427706e_11;
-            let t76 = s_wrist_roll * k_7_346410206643586e_6;
-            let t77 = k_4_440892098500626e_16 + c_wrist_roll * k_0_9999999999999996;
-            let t78 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
-                - c_wrist_roll * k_4_2351647361572154e_22
-                - s_wrist_roll * k_2_7755575615686605e_17;
-            let t79 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
-                + c_wrist_roll * k_3_1113257445361952e_27
-                + s_wrist_roll * k_2_0390384399985025e_22;
-            let t80 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
-                - c_wrist_roll * k_2_775557561643559e_17
-                + s_wrist_roll * k_4_2351647362715e_22;
-            let t81 = t66 * t72 + t67 * t73 - t55 * t74;
-            let t82 = t66 * t73 + t67 * t75 + t55 * t76;
-            let t83 = t66 * t74 - t67 * t76 + t55 * t77;
-            let t84 = t68 * t72 + t69 * t73 - t58 * t74;
-            let t85 = t68 * t73 + t69 * t75 + t58 * t76;
-            let t86 = t68 * t74 - t69 * t76 + t58 * t77;
-            let t87 = t70 * t72 + t71 * t73 - t61 * t74;
-            let t88 = t70 * t73 + t71 * t75 + t61 * t76;
-            let t89 = t70 * t74 - t71 * t76 + t61 * t77;
-            ::nalgebra::Matrix4::new(
-                t81 * k_3_6732051032474524e_6 - t82 * k_2_698487146232058e_11
-                    + t83 * k_0_9999999999932536,
-                t81 * k_0_9999999999662688 - t82 * k_7_3464102065940255e_6
-                    - t83 * k_3_6732051033465735e_6,
-                k_7_346410206643586e_6 * t81 + k_0_9999999999730149 * t82,
-                k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
-                    + s_outer_yaw * k_0_36449897370403506
-                    + (c_outer_yaw * t6 - s_outer_yaw * t7)
-                    + (t9 * t22 + t11 * t23 + t12 * t24) + (t26 * t37 - t25 * t36)
-                    + (t38 * t50 + t39 * t51 + t27 * t52) + (t54 * t65 - t53 * t64)
-                    + (t66 * t78 + t67 * t79 + t55 * t80)
-                    + (k_2_7755575615628914e_17 * t83 - k_5_551115123125783e_17 * t82)
-                    - k_1_3388794903832828e_6,
-                t84 * k_3_6732051032474524e_6 - t85 * k_2_698487146232058e_11
-                    + t86 * k_0_9999999999932536,
-                t84 * k_0_9999999999662688 - t85 * k_7_3464102065940255e_6
-                    - t86 * k_3_6732051033465735e_6,
-                k_7_346410206643586e_6 * t84 + k_0_9999999999730149 * t85,
-                k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
-                    - s_outer_yaw * k_1_3388794903832828e_6
-                    + (s_outer_yaw * t6 + c_outer_yaw * t7)
-                    + (t13 * t22 + t14 * t23 + t15 * t24) + (t29 * t37 - t28 * t36)
-                    + (t40 * t50 + t41 * t51 + t30 * t52) + (t57 * t65 - t56 * t64)
-                    + (t68 * t78 + t69 * t79 + t58 * t80)
-                    + (k_2_7755575615628914e_17 * t86 - k_5_551115123125783e_17 * t85)
-                    - k_0_36449897370403506,
-                t87 * k_3_6732051032474524e_6 - t88 * k_2_698487146232058e_11
-                    + t89 * k_0_9999999999932536,
-                t87 * k_0_9999999999662688 - t88 * k_7_3464102065940255e_6
-                    - t89 * k_3_6732051033465735e_6,
-                k_7_346410206643586e_6 * t87 + k_0_9999999999730149 * t88,
-                k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
-                    - c_shoulder_pitch * k_0_12879999999811514
-                    + s_shoulder_pitch * k_0_3644989737064939
-                    + (t5 * t24 - (t2 * t22 + t4 * t23)) + (t31 * t36 - t32 * t37)
-                    + (t43 * t51 - t42 * t50 + t33 * t52) + (t60 * t65 - t59 * t64)
-                    + (t70 * t78 + t71 * t79 + t61 * t80)
-                    + (k_2_7755575615628914e_17 * t89 - k_5_551115123125783e_17 * t88)
-                    - k_0_12879999999811514,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
+    q_wrist_yaw, q_wrist_roll] = *q;
+    let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832828);
+    let k_0_36449897370403506: T = ::nalgebra::convert::<f64, T>(0.36449897370403506);
+    let k_0_9999999999865076: T = ::nalgebra::convert::<f64, T>(0.9999999999865076);
+    let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492435731251315);
+    let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033217936);
+    let k_3_673205103346574e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000003673205103346574);
+    let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492540418269527);
+    let k_0_9999999999865075: T = ::nalgebra::convert::<f64, T>(0.9999999999865075);
+    let k_0_9999999999932537: T = ::nalgebra::convert::<f64, T>(0.9999999999932537);
+    let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000011102230246251565);
+    let k_0_9999999999999999: T = ::nalgebra::convert::<f64, T>(0.9999999999999999);
+    let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832823);
+    let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000047310881730411524);
+    let k_0_36449897370403495: T = ::nalgebra::convert::<f64, T>(0.36449897370403495);
+    let k_0_12879999999724623: T = ::nalgebra::convert::<f64, T>(0.12879999999724623);
+    let k_0_12879999999811514: T = ::nalgebra::convert::<f64, T>(0.12879999999811514);
+    let k_5_551115123125783e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125783);
+    let k_0_3644989737064939: T = ::nalgebra::convert::<f64, T>(0.3644989737064939);
+    let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388832601698257);
+    let k_5_531846885639939e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000005531846885639939);
+    let k_0_36449999999754085: T = ::nalgebra::convert::<f64, T>(0.36449999999754085);
+    let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615628914);
+    let k_0_15059999999898396: T = ::nalgebra::convert::<f64, T>(0.15059999999898396);
+    let k_0_15059999999999996: T = ::nalgebra::convert::<f64, T>(0.15059999999999996);
+    let k_0_3644999999999998: T = ::nalgebra::convert::<f64, T>(0.3644999999999998);
+    let k_2_220446049250313e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000002220446049250313);
+    let k_0_9999999999999998: T = ::nalgebra::convert::<f64, T>(0.9999999999999998);
+    let k_1_232595164407831e_32: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000000001232595164407831);
+    let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151231257815);
+    let k_5_551115123125782e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125782);
+    let k_2_039038439952997e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439952997);
+    let k_3_927196408396919e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000003927196408396919);
+    let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010195192199839062);
+    let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151230883334);
+    let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000014421363423571622);
+    let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615643335);
+    let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615830585);
+    let k_6_162975822039155e_33: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000006162975822039155);
+    let k_5_397016167307811e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005397016167307811);
+    let k_0_9999999999460298: T = ::nalgebra::convert::<f64, T>(0.9999999999460298);
+    let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102064453424);
+    let k_0_9999999999730149: T = ::nalgebra::convert::<f64, T>(0.9999999999730149);
+    let k_0_9999999999460303: T = ::nalgebra::convert::<f64, T>(0.9999999999460303);
+    let k_5_396974292427706e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005396974292427706);
+    let k_7_346410206643586e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000007346410206643586);
+    let k_4_440892098500626e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000004440892098500626);
+    let k_0_9999999999999996: T = ::nalgebra::convert::<f64, T>(0.9999999999999996);
+    let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647361572154);
+    let k_5_769161667010853e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000005769161667010853);
+    let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615686605);
+    let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000000000031113257445361952);
+    let k_7_854392813724833e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000007854392813724833);
+    let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000020390384399985025);
+    let k_2_775557561643559e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000002775557561643559);
+    let k_1_88079096131566e_37: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000000000188079096131566);
+    let k_4_2351647362715e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647362715);
+    let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051032474524);
+    let k_0_9999999999662688: T = ::nalgebra::convert::<f64, T>(0.9999999999662688);
+    let k_2_698487146232058e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000002698487146232058);
+    let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102065940255);
+    let k_0_9999999999932536: T = ::nalgebra::convert::<f64, T>(0.9999999999932536);
+    let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033465735);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
+        q_shoulder_pitch,
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        q_wrist_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw, s_wrist_roll, _] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw, c_wrist_roll, _] = cosines;
+    let t0 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
+    let t1 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
+    let t2 = s_shoulder_pitch * k_3_673205103346574e_6;
+    let t3 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
+    let t4 = s_shoulder_pitch * k_0_9999999999932537;
+    let t5 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
+    let t6 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
+        - s_shoulder_pitch * k_4_7310881730411524e_7;
+    let t7 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
+        - s_shoulder_pitch * k_0_12879999999724623;
+    let t8 = s_outer_yaw * t1;
+    let t9 = c_outer_yaw * t0 - t8;
+    let t10 = c_outer_yaw * t1;
+    let t11 = t10 - s_outer_yaw * t3;
+    let t12 = c_outer_yaw * t2 - s_outer_yaw * t4;
+    let t13 = t10 + s_outer_yaw * t0;
+    let t14 = t8 + c_outer_yaw * t3;
+    let t15 = s_outer_yaw * t2 + c_outer_yaw * t4;
+    let t16 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
+    let t17 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
+    let t18 = k_3_673205103346574e_6 * s_elbow_pitch;
+    let t19 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
+    let t20 = k_0_9999999999932537 * s_elbow_pitch;
+    let t21 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
+    let t22 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
+        + s_elbow_pitch * k_5_531846885639939e_7;
+    let t23 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
+        - c_elbow_pitch * k_0_36449999999754085 + s_elbow_pitch * k_0_15059999999898396;
+    let t24 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
+        + c_elbow_pitch * k_0_15059999999999996 + s_elbow_pitch * k_0_3644999999999998;
+    let t25 = t9 * t16 + t11 * t17 - t12 * t18;
+    let t26 = t9 * t17 + t11 * t19 - t12 * t20;
+    let t27 = t9 * t18 + t11 * t20 + t12 * t21;
+    let t28 = t13 * t16 + t14 * t17 - t15 * t18;
+    let t29 = t13 * t17 + t14 * t19 - t15 * t20;
+    let t30 = t13 * t18 + t14 * t20 + t15 * t21;
+    let t31 = t2 * t16 + t4 * t17 + t5 * t18;
+    let t32 = t2 * t17 + t4 * t19 + t5 * t20;
+    let t33 = t5 * t21 - (t2 * t18 + t4 * t20);
+    let t34 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
+    let t35 = k_0_9999999999999999 * s_wrist_platform;
+    let t36 = q_wrist_platform * k_1_232595164407831e_32
+        + s_wrist_platform * k_5_5511151231257815e_17;
+    let t37 = c_wrist_platform * k_5_551115123125782e_17 - k_5_551115123125782e_17;
+    let t38 = t25 * t34 + t26 * t35;
+    let t39 = t26 * t34 - t25 * t35;
+    let t40 = t28 * t34 + t29 * t35;
+    let t41 = t29 * t34 - t28 * t35;
+    let t42 = t31 * t34 + t32 * t35;
+    let t43 = t31 * t35 - t32 * t34;
+    let t44 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
+    let t45 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
+    let t46 = k_3_673205103346574e_6 * s_wrist_pitch;
+    let t47 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
+    let t48 = k_0_9999999999932537 * s_wrist_pitch;
+    let t49 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
+    let t50 = c_wrist_pitch * k_2_039038439952997e_22
+        - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
+        - s_wrist_pitch * k_1_0195192199839062e_22;
+    let t51 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
+        + c_wrist_pitch * k_5_5511151230883334e_17
+        - s_wrist_pitch * k_2_7755575615643335e_17;
+    let t52 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
+        - c_wrist_pitch * k_2_7755575615830585e_17
+        - k_5_551115123125782e_17 * s_wrist_pitch;
+    let t53 = t38 * t44 + t39 * t45 - t27 * t46;
+    let t54 = t38 * t45 + t39 * t47 - t27 * t48;
+    let t55 = t38 * t46 + t39 * t48 + t27 * t49;
+    let t56 = t40 * t44 + t41 * t45 - t30 * t46;
+    let t57 = t40 * t45 + t41 * t47 - t30 * t48;
+    let t58 = t40 * t46 + t41 * t48 + t30 * t49;
+    let t59 = t43 * t45 - t42 * t44 - t33 * t46;
+    let t60 = t43 * t47 - t42 * t45 - t33 * t48;
+    let t61 = t43 * t48 - t42 * t46 + t33 * t49;
+    let t62 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
+    let t63 = k_0_9999999999999999 * s_wrist_yaw;
+    let t64 = k_1_232595164407831e_32 * q_wrist_yaw
+        + k_5_5511151231257815e_17 * s_wrist_yaw;
+    let t65 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
+    let t66 = t53 * t62 + t54 * t63;
+    let t67 = t54 * t62 - t53 * t63;
+    let t68 = t56 * t62 + t57 * t63;
+    let t69 = t57 * t62 - t56 * t63;
+    let t70 = t59 * t62 + t60 * t63;
+    let t71 = t60 * t62 - t59 * t63;
+    let t72 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
+    let t73 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
+    let t74 = s_wrist_roll * k_0_9999999999730149;
+    let t75 = k_0_9999999999460303 + c_wrist_roll * k_5_396974292427706e_11;
+    let t76 = s_wrist_roll * k_7_346410206643586e_6;
+    let t77 = k_4_440892098500626e_16 + c_wrist_roll * k_0_9999999999999996;
+    let t78 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
+        - c_wrist_roll * k_4_2351647361572154e_22
+        - s_wrist_roll * k_2_7755575615686605e_17;
+    let t79 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
+        + c_wrist_roll * k_3_1113257445361952e_27
+        + s_wrist_roll * k_2_0390384399985025e_22;
+    let t80 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
+        - c_wrist_roll * k_2_775557561643559e_17 + s_wrist_roll * k_4_2351647362715e_22;
+    let t81 = t66 * t72 + t67 * t73 - t55 * t74;
+    let t82 = t66 * t73 + t67 * t75 + t55 * t76;
+    let t83 = t66 * t74 - t67 * t76 + t55 * t77;
+    let t84 = t68 * t72 + t69 * t73 - t58 * t74;
+    let t85 = t68 * t73 + t69 * t75 + t58 * t76;
+    let t86 = t68 * t74 - t69 * t76 + t58 * t77;
+    let t87 = t70 * t72 + t71 * t73 - t61 * t74;
+    let t88 = t70 * t73 + t71 * t75 + t61 * t76;
+    let t89 = t70 * t74 - t71 * t76 + t61 * t77;
+    ::nalgebra::Matrix4::new(
+        t81 * k_3_6732051032474524e_6 - t82 * k_2_698487146232058e_11
+            + t83 * k_0_9999999999932536,
+        t81 * k_0_9999999999662688 - t82 * k_7_3464102065940255e_6
+            - t83 * k_3_6732051033465735e_6,
+        k_7_346410206643586e_6 * t81 + k_0_9999999999730149 * t82,
+        k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
+            + s_outer_yaw * k_0_36449897370403506 + (c_outer_yaw * t6 - s_outer_yaw * t7)
+            + (t9 * t22 + t11 * t23 + t12 * t24) + (t26 * t37 - t25 * t36)
+            + (t38 * t50 + t39 * t51 + t27 * t52) + (t54 * t65 - t53 * t64)
+            + (t66 * t78 + t67 * t79 + t55 * t80)
+            + (k_2_7755575615628914e_17 * t83 - k_5_551115123125783e_17 * t82)
+            - k_1_3388794903832828e_6,
+        t84 * k_3_6732051032474524e_6 - t85 * k_2_698487146232058e_11
+            + t86 * k_0_9999999999932536,
+        t84 * k_0_9999999999662688 - t85 * k_7_3464102065940255e_6
+            - t86 * k_3_6732051033465735e_6,
+        k_7_346410206643586e_6 * t84 + k_0_9999999999730149 * t85,
+        k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
+            - s_outer_yaw * k_1_3388794903832828e_6
+            + (s_outer_yaw * t6 + c_outer_yaw * t7) + (t13 * t22 + t14 * t23 + t15 * t24)
+            + (t29 * t37 - t28 * t36) + (t40 * t50 + t41 * t51 + t30 * t52)
+            + (t57 * t65 - t56 * t64) + (t68 * t78 + t69 * t79 + t58 * t80)
+            + (k_2_7755575615628914e_17 * t86 - k_5_551115123125783e_17 * t85)
+            - k_0_36449897370403506,
+        t87 * k_3_6732051032474524e_6 - t88 * k_2_698487146232058e_11
+            + t89 * k_0_9999999999932536,
+        t87 * k_0_9999999999662688 - t88 * k_7_3464102065940255e_6
+            - t89 * k_3_6732051033465735e_6,
+        k_7_346410206643586e_6 * t87 + k_0_9999999999730149 * t88,
+        k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
+            - c_shoulder_pitch * k_0_12879999999811514
+            + s_shoulder_pitch * k_0_3644989737064939
+            + (t5 * t24 - (t2 * t22 + t4 * t23)) + (t31 * t36 - t32 * t37)
+            + (t43 * t51 - t42 * t50 + t33 * t52) + (t60 * t65 - t59 * t64)
+            + (t70 * t78 + t71 * t79 + t61 * t80)
+            + (k_2_7755575615628914e_17 * t89 - k_5_551115123125783e_17 * t88)
+            - k_0_12879999999811514,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
@@ -498,427 +424,355 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
 pub fn jacobian_space_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform,
-            q_wrist_pitch, q_wrist_yaw, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832828);
-            let k_0_36449897370403506: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403506);
-            let k_0_9999999999865076: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865076);
-            let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492435731251315);
-            let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033217936);
-            let k_3_673205103346574e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000003673205103346574);
-            let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492540418269527);
-            let k_0_9999999999865075: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865075);
-            let k_0_9999999999932537: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932537);
-            let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000011102230246251565);
-            let k_0_9999999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999999);
-            let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832823);
-            let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000047310881730411524);
-            let k_0_36449897370403495: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403495);
-            let k_0_12879999999724623: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999724623);
-            let k_0_12879999999811514: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999811514);
-            let k_5_551115123125783e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125783);
-            let k_0_3644989737064939: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644989737064939);
-            let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388832601698257);
-            let k_5_531846885639939e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000005531846885639939);
-            let k_0_36449999999754085: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449999999754085);
-            let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615628914);
-            let k_0_15059999999898396: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999898396);
-            let k_0_15059999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999999996);
-            let k_0_3644999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999998);
-            let k_2_220446049250313e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000002220446049250313);
-            let k_0_9999999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999998);
-            let k_1_232595164407831e_32: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000000001232595164407831);
-            let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151231257815);
-            let k_5_551115123125782e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125782);
-            let k_2_039038439952997e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002039038439952997);
-            let k_3_927196408396919e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000003927196408396919);
-            let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010195192199839062);
-            let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151230883334);
-            let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000014421363423571622);
-            let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615643335);
-            let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615830585);
-            let k_6_162975822039155e_33: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000006162975822039155);
-            let k_0_9999999999730149: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999730149);
-            let k_7_346410206643586e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000007346410206643586);
-            let k_0_364498973706494: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.364498973706494);
-            let k_0_150599999998984: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.150599999998984);
-            let k_0_3644999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999999);
-            let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010587911840678754);
-            let k_2_117582368135751e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002117582368135751);
-            let k_4_235164736271502e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000004235164736271502);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [
-                    q_outer_yaw,
-                    q_shoulder_pitch,
-                    q_elbow_pitch,
-                    q_wrist_platform,
-                    q_wrist_pitch,
-                    q_wrist_yaw,
-                ],
-            );
-            let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform,
-            s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform,
-            c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
-                + s_outer_yaw * k_0_36449897370403506;
-            let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
-                - s_outer_yaw * k_1_3388794903832828e_6;
-            let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
-            let t3 = c_shoulder_pitch * k_3_6732051033217936e_6
-                - k_3_6732051033217936e_6;
-            let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
-            let t5 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
-            let t6 = s_shoulder_pitch * k_0_9999999999932537;
-            let t7 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
-            let t8 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
-                - s_shoulder_pitch * k_4_7310881730411524e_7;
-            let t9 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
-                - s_shoulder_pitch * k_0_12879999999724623;
-            let t10 = k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
-                - c_shoulder_pitch * k_0_12879999999811514
-                + s_shoulder_pitch * k_0_3644989737064939;
-            let t11 = s_outer_yaw * t3;
-            let t12 = c_outer_yaw * t2 - t11;
-            let t13 = c_outer_yaw * t3;
-            let t14 = t13 - s_outer_yaw * t5;
-            let t15 = c_outer_yaw * t4 - s_outer_yaw * t6;
-            let t16 = t13 + s_outer_yaw * t2;
-            let t17 = t11 + c_outer_yaw * t5;
-            let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
-            let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
-            let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
-            let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
-            let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
-            let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
-            let t24 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
-            let t25 = k_0_9999999999932537 * s_elbow_pitch;
-            let t26 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
-            let t27 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
-                + s_elbow_pitch * k_5_531846885639939e_7;
-            let t28 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
-                - c_elbow_pitch * k_0_36449999999754085
-                + s_elbow_pitch * k_0_15059999999898396;
-            let t29 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
-                + c_elbow_pitch * k_0_15059999999999996
-                + s_elbow_pitch * k_0_3644999999999998;
-            let t30 = t12 * t21 + t14 * t22 - t15 * t23;
-            let t31 = t12 * t22 + t14 * t24 - t15 * t25;
-            let t32 = t12 * t23 + t14 * t25 + t15 * t26;
-            let t33 = t16 * t21 + t17 * t22 - t18 * t23;
-            let t34 = t16 * t22 + t17 * t24 - t18 * t25;
-            let t35 = t16 * t23 + t17 * t25 + t18 * t26;
-            let t36 = t4 * t21 + t6 * t22 + t7 * t23;
-            let t37 = t4 * t22 + t6 * t24 + t7 * t25;
-            let t38 = t7 * t26 - (t4 * t23 + t6 * t25);
-            let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
-            let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
-            let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
-            let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
-            let t43 = k_0_9999999999999999 * s_wrist_platform;
-            let t44 = q_wrist_platform * k_1_232595164407831e_32
-                + s_wrist_platform * k_5_5511151231257815e_17;
-            let t45 = c_wrist_platform * k_5_551115123125782e_17
-                - k_5_551115123125782e_17;
-            let t46 = t30 * t42 + t31 * t43;
-            let t47 = t31 * t42 - t30 * t43;
-            let t48 = t33 * t42 + t34 * t43;
-            let t49 = t34 * t42 - t33 * t43;
-            let t50 = t36 * t42 + t37 * t43;
-            let t51 = t36 * t43 - t37 * t42;
-            let t52 = t39 + (t31 * t45 - t30 * t44);
-            let t53 = t40 + (t34 * t45 - t33 * t44);
-            let t54 = t41 + (t36 * t44 - t37 * t45);
-            let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
-            let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
-            let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
-            let t58 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
-            let t59 = k_0_9999999999932537 * s_wrist_pitch;
-            let t60 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
-            let t61 = c_wrist_pitch * k_2_039038439952997e_22
-                - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
-                - s_wrist_pitch * k_1_0195192199839062e_22;
-            let t62 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
-                + c_wrist_pitch * k_5_5511151230883334e_17
-                - s_wrist_pitch * k_2_7755575615643335e_17;
-            let t63 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
-                - c_wrist_pitch * k_2_7755575615830585e_17
-                - k_5_551115123125782e_17 * s_wrist_pitch;
-            let t64 = t46 * t55 + t47 * t56 - t32 * t57;
-            let t65 = t46 * t56 + t47 * t58 - t32 * t59;
-            let t66 = t46 * t57 + t47 * t59 + t32 * t60;
-            let t67 = t48 * t55 + t49 * t56 - t35 * t57;
-            let t68 = t48 * t56 + t49 * t58 - t35 * t59;
-            let t69 = t48 * t57 + t49 * t59 + t35 * t60;
-            let t70 = t51 * t56 - t50 * t55 - t38 * t57;
-            let t71 = t51 * t58 - t50 * t56 - t38 * t59;
-            let t72 = t51 * t59 - t50 * t57 + t38 * t60;
-            let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
-            let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
-            let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
-            let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
-            let t77 = k_0_9999999999999999 * s_wrist_yaw;
-            let t78 = k_1_232595164407831e_32 * q_wrist_yaw
-                + k_5_5511151231257815e_17 * s_wrist_yaw;
-            let t79 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
-            let t80 = t64 * t76 + t65 * t77;
-            let t81 = t65 * t76 - t64 * t77;
-            let t82 = t67 * t76 + t68 * t77;
-            let t83 = t68 * t76 - t67 * t77;
-            let t84 = t70 * t76 + t71 * t77;
-            let t85 = t71 * t76 - t70 * t77;
-            let t86 = c_outer_yaw * k_0_9999999999932537
-                + s_outer_yaw * k_3_673205103346574e_6;
-            let t87 = c_outer_yaw * k_3_673205103346574e_6
-                - s_outer_yaw * k_0_9999999999932537;
-            let t88 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
-            let t89 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
-            let t90 = t10 - k_0_12879999999811514;
-            let t91 = k_0_9999999999999999 * t32;
-            let t92 = k_0_9999999999999999 * t35;
-            let t93 = k_0_9999999999999999 * t38;
-            let t94 = t39 - k_1_3388794903832828e_6;
-            let t95 = t40 - k_0_36449897370403506;
-            let t96 = t41 - k_0_12879999999811514;
-            let t97 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
-            let t98 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
-            let t99 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
-            let t100 = t52 - k_1_3388794903832828e_6;
-            let t101 = t53 - k_0_36449897370403506;
-            let t102 = t54 - k_0_12879999999811514;
-            let t103 = k_0_9999999999999999 * t66;
-            let t104 = k_0_9999999999999999 * t69;
-            let t105 = k_0_9999999999999999 * t72;
-            let t106 = t73 - k_1_3388794903832828e_6;
-            let t107 = t74 - k_0_36449897370403506;
-            let t108 = t75 - k_0_12879999999811514;
-            let t109 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
-            let t110 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
-            let t111 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
-            let t112 = t73 + (t65 * t79 - t64 * t78) - k_1_3388794903832828e_6;
-            let t113 = t74 + (t68 * t79 - t67 * t78) - k_0_36449897370403506;
-            let t114 = t75 + (t71 * t79 - t70 * t78) - k_0_12879999999811514;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, zero, one, zero, zero, zero],
-                    [
-                        -t86,
-                        t87,
-                        zero,
-                        s_outer_yaw * k_0_12879999999724623
-                            - c_outer_yaw * k_4_7310881730411524e_7
-                            + k_0_12879999999811514 * t87,
-                        k_0_12879999999811514 * t86
-                            - (s_outer_yaw * k_4_7310881730411524e_7
-                                + c_outer_yaw * k_0_12879999999724623),
-                        k_0_364498973706494
-                            + (t87 * (t0 - k_1_3388794903832828e_6)
-                                + t86 * (t1 - k_0_36449897370403506)),
-                    ],
-                    [
-                        t88,
-                        t89,
-                        zero,
-                        t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
-                            + t15 * k_0_3644999999999999 - t89 * t90,
-                        t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
-                            + t18 * k_0_3644999999999999 + t88 * t90,
-                        t7 * k_0_3644999999999999
-                            - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
-                            + (t89 * (t19 - k_1_3388794903832828e_6)
-                                - t88 * (t20 - k_0_36449897370403506)),
-                    ],
-                    [
-                        t91,
-                        t92,
-                        t93,
-                        t93 * t95 - t92 * t96 - k_5_551115123125783e_17 * t30,
-                        t91 * t96 - t93 * t94 - k_5_551115123125783e_17 * t33,
-                        k_5_551115123125783e_17 * t36 + (t92 * t94 - t91 * t95),
-                    ],
-                    [
-                        t97,
-                        t98,
-                        t99,
-                        t99 * t101 - t98 * t102
-                            - (t46 * k_1_0587911840678754e_22
-                                + k_2_7755575615628914e_17 * t47
-                                + k_5_551115123125783e_17 * t32),
-                        t97 * t102 - t99 * t100
-                            - (t48 * k_1_0587911840678754e_22
-                                + k_2_7755575615628914e_17 * t49
-                                + k_5_551115123125783e_17 * t35),
-                        t50 * k_1_0587911840678754e_22 - k_2_7755575615628914e_17 * t51
-                            - k_5_551115123125783e_17 * t38 + (t98 * t100 - t97 * t101),
-                    ],
-                    [
-                        t103,
-                        t104,
-                        t105,
-                        t105 * t107 - t104 * t108 - k_5_551115123125783e_17 * t64,
-                        t103 * t108 - t105 * t106 - k_5_551115123125783e_17 * t67,
-                        t104 * t106 - t103 * t107 - k_5_551115123125783e_17 * t70,
-                    ],
-                    [
-                        t109,
-                        t110,
-                        t111,
-                        t81 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t80
-                            + t66 * k_4_235164736271502e_22
-                            + (t111 * t113 - t110 * t114),
-                        t83 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t82
-                            + t69 * k_4_235164736271502e_22
-                            + (t109 * t114 - t111 * t112),
-                        t85 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t84
-                            + t72 * k_4_235164736271502e_22 + (t110 * t112 - t109 * t113),
-                    ],
-                ]),
-            )
-        },
+    let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
+    q_wrist_yaw, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832828);
+    let k_0_36449897370403506: T = ::nalgebra::convert::<f64, T>(0.36449897370403506);
+    let k_0_9999999999865076: T = ::nalgebra::convert::<f64, T>(0.9999999999865076);
+    let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492435731251315);
+    let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033217936);
+    let k_3_673205103346574e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000003673205103346574);
+    let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492540418269527);
+    let k_0_9999999999865075: T = ::nalgebra::convert::<f64, T>(0.9999999999865075);
+    let k_0_9999999999932537: T = ::nalgebra::convert::<f64, T>(0.9999999999932537);
+    let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000011102230246251565);
+    let k_0_9999999999999999: T = ::nalgebra::convert::<f64, T>(0.9999999999999999);
+    let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832823);
+    let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000047310881730411524);
+    let k_0_36449897370403495: T = ::nalgebra::convert::<f64, T>(0.36449897370403495);
+    let k_0_12879999999724623: T = ::nalgebra::convert::<f64, T>(0.12879999999724623);
+    let k_0_12879999999811514: T = ::nalgebra::convert::<f64, T>(0.12879999999811514);
+    let k_5_551115123125783e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125783);
+    let k_0_3644989737064939: T = ::nalgebra::convert::<f64, T>(0.3644989737064939);
+    let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388832601698257);
+    let k_5_531846885639939e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000005531846885639939);
+    let k_0_36449999999754085: T = ::nalgebra::convert::<f64, T>(0.36449999999754085);
+    let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615628914);
+    let k_0_15059999999898396: T = ::nalgebra::convert::<f64, T>(0.15059999999898396);
+    let k_0_15059999999999996: T = ::nalgebra::convert::<f64, T>(0.15059999999999996);
+    let k_0_3644999999999998: T = ::nalgebra::convert::<f64, T>(0.3644999999999998);
+    let k_2_220446049250313e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000002220446049250313);
+    let k_0_9999999999999998: T = ::nalgebra::convert::<f64, T>(0.9999999999999998);
+    let k_1_232595164407831e_32: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000000001232595164407831);
+    let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151231257815);
+    let k_5_551115123125782e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125782);
+    let k_2_039038439952997e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439952997);
+    let k_3_927196408396919e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000003927196408396919);
+    let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010195192199839062);
+    let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151230883334);
+    let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000014421363423571622);
+    let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615643335);
+    let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615830585);
+    let k_6_162975822039155e_33: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000006162975822039155);
+    let k_0_9999999999730149: T = ::nalgebra::convert::<f64, T>(0.9999999999730149);
+    let k_7_346410206643586e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000007346410206643586);
+    let k_0_364498973706494: T = ::nalgebra::convert::<f64, T>(0.364498973706494);
+    let k_0_150599999998984: T = ::nalgebra::convert::<f64, T>(0.150599999998984);
+    let k_0_3644999999999999: T = ::nalgebra::convert::<f64, T>(0.3644999999999999);
+    let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010587911840678754);
+    let k_2_117582368135751e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002117582368135751);
+    let k_4_235164736271502e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000004235164736271502);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
+        q_shoulder_pitch,
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw] = cosines;
+    let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
+        + s_outer_yaw * k_0_36449897370403506;
+    let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
+        - s_outer_yaw * k_1_3388794903832828e_6;
+    let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
+    let t3 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
+    let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
+    let t5 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
+    let t6 = s_shoulder_pitch * k_0_9999999999932537;
+    let t7 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
+    let t8 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
+        - s_shoulder_pitch * k_4_7310881730411524e_7;
+    let t9 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
+        - s_shoulder_pitch * k_0_12879999999724623;
+    let t10 = k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
+        - c_shoulder_pitch * k_0_12879999999811514
+        + s_shoulder_pitch * k_0_3644989737064939;
+    let t11 = s_outer_yaw * t3;
+    let t12 = c_outer_yaw * t2 - t11;
+    let t13 = c_outer_yaw * t3;
+    let t14 = t13 - s_outer_yaw * t5;
+    let t15 = c_outer_yaw * t4 - s_outer_yaw * t6;
+    let t16 = t13 + s_outer_yaw * t2;
+    let t17 = t11 + c_outer_yaw * t5;
+    let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
+    let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
+    let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
+    let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
+    let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
+    let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
+    let t24 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
+    let t25 = k_0_9999999999932537 * s_elbow_pitch;
+    let t26 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
+    let t27 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
+        + s_elbow_pitch * k_5_531846885639939e_7;
+    let t28 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
+        - c_elbow_pitch * k_0_36449999999754085 + s_elbow_pitch * k_0_15059999999898396;
+    let t29 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
+        + c_elbow_pitch * k_0_15059999999999996 + s_elbow_pitch * k_0_3644999999999998;
+    let t30 = t12 * t21 + t14 * t22 - t15 * t23;
+    let t31 = t12 * t22 + t14 * t24 - t15 * t25;
+    let t32 = t12 * t23 + t14 * t25 + t15 * t26;
+    let t33 = t16 * t21 + t17 * t22 - t18 * t23;
+    let t34 = t16 * t22 + t17 * t24 - t18 * t25;
+    let t35 = t16 * t23 + t17 * t25 + t18 * t26;
+    let t36 = t4 * t21 + t6 * t22 + t7 * t23;
+    let t37 = t4 * t22 + t6 * t24 + t7 * t25;
+    let t38 = t7 * t26 - (t4 * t23 + t6 * t25);
+    let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
+    let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
+    let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
+    let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
+    let t43 = k_0_9999999999999999 * s_wrist_platform;
+    let t44 = q_wrist_platform * k_1_232595164407831e_32
+        + s_wrist_platform * k_5_5511151231257815e_17;
+    let t45 = c_wrist_platform * k_5_551115123125782e_17 - k_5_551115123125782e_17;
+    let t46 = t30 * t42 + t31 * t43;
+    let t47 = t31 * t42 - t30 * t43;
+    let t48 = t33 * t42 + t34 * t43;
+    let t49 = t34 * t42 - t33 * t43;
+    let t50 = t36 * t42 + t37 * t43;
+    let t51 = t36 * t43 - t37 * t42;
+    let t52 = t39 + (t31 * t45 - t30 * t44);
+    let t53 = t40 + (t34 * t45 - t33 * t44);
+    let t54 = t41 + (t36 * t44 - t37 * t45);
+    let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
+    let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
+    let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
+    let t58 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
+    let t59 = k_0_9999999999932537 * s_wrist_pitch;
+    let t60 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
+    let t61 = c_wrist_pitch * k_2_039038439952997e_22
+        - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
+        - s_wrist_pitch * k_1_0195192199839062e_22;
+    let t62 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
+        + c_wrist_pitch * k_5_5511151230883334e_17
+        - s_wrist_pitch * k_2_7755575615643335e_17;
+    let t63 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
+        - c_wrist_pitch * k_2_7755575615830585e_17
+        - k_5_551115123125782e_17 * s_wrist_pitch;
+    let t64 = t46 * t55 + t47 * t56 - t32 * t57;
+    let t65 = t46 * t56 + t47 * t58 - t32 * t59;
+    let t66 = t46 * t57 + t47 * t59 + t32 * t60;
+    let t67 = t48 * t55 + t49 * t56 - t35 * t57;
+    let t68 = t48 * t56 + t49 * t58 - t35 * t59;
+    let t69 = t48 * t57 + t49 * t59 + t35 * t60;
+    let t70 = t51 * t56 - t50 * t55 - t38 * t57;
+    let t71 = t51 * t58 - t50 * t56 - t38 * t59;
+    let t72 = t51 * t59 - t50 * t57 + t38 * t60;
+    let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
+    let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
+    let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
+    let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
+    let t77 = k_0_9999999999999999 * s_wrist_yaw;
+    let t78 = k_1_232595164407831e_32 * q_wrist_yaw
+        + k_5_5511151231257815e_17 * s_wrist_yaw;
+    let t79 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
+    let t80 = t64 * t76 + t65 * t77;
+    let t81 = t65 * t76 - t64 * t77;
+    let t82 = t67 * t76 + t68 * t77;
+    let t83 = t68 * t76 - t67 * t77;
+    let t84 = t70 * t76 + t71 * t77;
+    let t85 = t71 * t76 - t70 * t77;
+    let t86 = c_outer_yaw * k_0_9999999999932537 + s_outer_yaw * k_3_673205103346574e_6;
+    let t87 = c_outer_yaw * k_3_673205103346574e_6 - s_outer_yaw * k_0_9999999999932537;
+    let t88 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
+    let t89 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
+    let t90 = t10 - k_0_12879999999811514;
+    let t91 = k_0_9999999999999999 * t32;
+    let t92 = k_0_9999999999999999 * t35;
+    let t93 = k_0_9999999999999999 * t38;
+    let t94 = t39 - k_1_3388794903832828e_6;
+    let t95 = t40 - k_0_36449897370403506;
+    let t96 = t41 - k_0_12879999999811514;
+    let t97 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
+    let t98 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
+    let t99 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
+    let t100 = t52 - k_1_3388794903832828e_6;
+    let t101 = t53 - k_0_36449897370403506;
+    let t102 = t54 - k_0_12879999999811514;
+    let t103 = k_0_9999999999999999 * t66;
+    let t104 = k_0_9999999999999999 * t69;
+    let t105 = k_0_9999999999999999 * t72;
+    let t106 = t73 - k_1_3388794903832828e_6;
+    let t107 = t74 - k_0_36449897370403506;
+    let t108 = t75 - k_0_12879999999811514;
+    let t109 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
+    let t110 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
+    let t111 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
+    let t112 = t73 + (t65 * t79 - t64 * t78) - k_1_3388794903832828e_6;
+    let t113 = t74 + (t68 * t79 - t67 * t78) - k_0_36449897370403506;
+    let t114 = t75 + (t71 * t79 - t70 * t78) - k_0_12879999999811514;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, one, zero, zero, zero],
+            [
+                -t86,
+                t87,
+                zero,
+                s_outer_yaw * k_0_12879999999724623
+                    - c_outer_yaw * k_4_7310881730411524e_7
+                    + k_0_12879999999811514 * t87,
+                k_0_12879999999811514 * t86
+                    - (s_outer_yaw * k_4_7310881730411524e_7
+                        + c_outer_yaw * k_0_12879999999724623),
+                k_0_364498973706494
+                    + (t87 * (t0 - k_1_3388794903832828e_6)
+                        + t86 * (t1 - k_0_36449897370403506)),
+            ],
+            [
+                t88,
+                t89,
+                zero,
+                t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
+                    + t15 * k_0_3644999999999999 - t89 * t90,
+                t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
+                    + t18 * k_0_3644999999999999 + t88 * t90,
+                t7 * k_0_3644999999999999
+                    - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
+                    + (t89 * (t19 - k_1_3388794903832828e_6)
+                        - t88 * (t20 - k_0_36449897370403506)),
+            ],
+            [
+                t91,
+                t92,
+                t93,
+                t93 * t95 - t92 * t96 - k_5_551115123125783e_17 * t30,
+                t91 * t96 - t93 * t94 - k_5_551115123125783e_17 * t33,
+                k_5_551115123125783e_17 * t36 + (t92 * t94 - t91 * t95),
+            ],
+            [
+                t97,
+                t98,
+                t99,
+                t99 * t101 - t98 * t102
+                    - (t46 * k_1_0587911840678754e_22 + k_2_7755575615628914e_17 * t47
+                        + k_5_551115123125783e_17 * t32),
+                t97 * t102 - t99 * t100
+                    - (t48 * k_1_0587911840678754e_22 + k_2_7755575615628914e_17 * t49
+                        + k_5_551115123125783e_17 * t35),
+                t50 * k_1_0587911840678754e_22 - k_2_7755575615628914e_17 * t51
+                    - k_5_551115123125783e_17 * t38 + (t98 * t100 - t97 * t101),
+            ],
+            [
+                t103,
+                t104,
+                t105,
+                t105 * t107 - t104 * t108 - k_5_551115123125783e_17 * t64,
+                t103 * t108 - t105 * t106 - k_5_551115123125783e_17 * t67,
+                t104 * t106 - t103 * t107 - k_5_551115123125783e_17 * t70,
+            ],
+            [
+                t109,
+                t110,
+                t111,
+                t81 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t80
+                    + t66 * k_4_235164736271502e_22 + (t111 * t113 - t110 * t114),
+                t83 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t82
+                    + t69 * k_4_235164736271502e_22 + (t109 * t114 - t111 * t112),
+                t85 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t84
+                    + t72 * k_4_235164736271502e_22 + (t110 * t112 - t109 * t113),
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_roll`: maps qdot to the twist `[omega; v]` in frame `wrist_roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
@@ -926,527 +780,444 @@ pub fn jacobian_space_wrist_roll<
 pub fn jacobian_body_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
-            q_wrist_yaw, q_wrist_roll] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051032474524);
-            let k_0_9999999999662688: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999662688);
-            let k_7_346410206643586e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000007346410206643586);
-            let k_2_698487146232058e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000002698487146232058);
-            let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102065940255);
-            let k_0_9999999999730149: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999730149);
-            let k_0_9999999999932536: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932536);
-            let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033465735);
-            let k_5_551115123125783e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125783);
-            let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615628914);
-            let k_3_2311742677852644e_27: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000000000032311742677852644);
-            let k_8_470329472543003e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000008470329472543003);
-            let k_5_396974292427706e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005396974292427706);
-            let k_0_9999999999460298: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460298);
-            let k_0_9999999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999996);
-            let k_2_7755575614879927e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575614879927);
-            let k_2_039038439939241e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002039038439939241);
-            let k_4_078076879878482e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000004078076879878482);
-            let k_1_570878563623288e_23: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000001570878563623288);
-            let k_m8_643896347816986e_28: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(-0.0000000000000000000000000008643896347816986);
-            let k_7_854392813936681e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000007854392813936681);
-            let k_5_397016167307811e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005397016167307811);
-            let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102064453424);
-            let k_0_9999999999460303: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460303);
-            let k_4_440892098500626e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000004440892098500626);
-            let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647361572154);
-            let k_5_769161667010853e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000005769161667010853);
-            let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615686605);
-            let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000000000031113257445361952);
-            let k_7_854392813724833e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000007854392813724833);
-            let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000020390384399985025);
-            let k_2_775557561643559e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000002775557561643559);
-            let k_1_88079096131566e_37: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000000000188079096131566);
-            let k_4_2351647362715e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647362715);
-            let k_0_9999999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999999);
-            let k_2_220446049250313e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000002220446049250313);
-            let k_0_9999999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999998);
-            let k_1_232595164407831e_32: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000000001232595164407831);
-            let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151231257815);
-            let k_5_551115123125782e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125782);
-            let k_0_9999999999932537: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932537);
-            let k_3_673205103346574e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000003673205103346574);
-            let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010587911840678754);
-            let k_0_9999999999865076: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865076);
-            let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492435731251315);
-            let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033217936);
-            let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492540418269527);
-            let k_0_9999999999865075: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865075);
-            let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000011102230246251565);
-            let k_2_039038439952997e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002039038439952997);
-            let k_3_927196408396919e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000003927196408396919);
-            let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010195192199839062);
-            let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151230883334);
-            let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000014421363423571622);
-            let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615643335);
-            let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615830585);
-            let k_6_162975822039155e_33: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000006162975822039155);
-            let k_5_531846885639939e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000005531846885639939);
-            let k_0_150599999998984: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.150599999998984);
-            let k_0_3644999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999999);
-            let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388832601698257);
-            let k_0_36449999999754085: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449999999754085);
-            let k_0_15059999999898396: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999898396);
-            let k_0_15059999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999999996);
-            let k_0_3644999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999998);
-            let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000047310881730411524);
-            let k_0_12879999999724623: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999724623);
-            let k_0_364498973706494: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.364498973706494);
-            let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832823);
-            let k_0_36449897370403495: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403495);
-            let k_0_36449897370403506: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403506);
-            let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832828);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [
-                    q_wrist_roll,
-                    q_wrist_yaw,
-                    q_wrist_pitch,
-                    q_wrist_platform,
-                    q_elbow_pitch,
-                    q_shoulder_pitch,
-                ],
-            );
-            let [s_wrist_roll, s_wrist_yaw, s_wrist_pitch, s_wrist_platform,
-            s_elbow_pitch, s_shoulder_pitch] = sines;
-            let [c_wrist_roll, c_wrist_yaw, c_wrist_pitch, c_wrist_platform,
-            c_elbow_pitch, c_shoulder_pitch] = cosines;
-            let t0 = k_5_397016167307811e_11 + k_0_9999999999460298 * c_wrist_roll;
-            let t1 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
-            let t2 = k_0_9999999999730149 * s_wrist_roll;
-            let t3 = k_0_9999999999460303 + k_5_396974292427706e_11 * c_wrist_roll;
-            let t4 = k_7_346410206643586e_6 * s_wrist_roll;
-            let t5 = k_4_440892098500626e_16 + k_0_9999999999999996 * c_wrist_roll;
-            let t6 = k_3_6732051032474524e_6 * t0 - k_2_698487146232058e_11 * t1
-                + k_0_9999999999932536 * t2;
-            let t7 = k_0_9999999999662688 * t0 - k_7_3464102065940255e_6 * t1
-                - k_3_6732051033465735e_6 * t2;
-            let t8 = k_7_346410206643586e_6 * t0 + k_0_9999999999730149 * t1;
-            let t9 = k_3_6732051032474524e_6 * t1 - k_2_698487146232058e_11 * t3
-                - k_0_9999999999932536 * t4;
-            let t10 = k_0_9999999999662688 * t1 - k_7_3464102065940255e_6 * t3
-                + k_3_6732051033465735e_6 * t4;
-            let t11 = k_7_346410206643586e_6 * t1 + k_0_9999999999730149 * t3;
-            let t12 = k_0_9999999999932536 * t5
-                - (k_3_6732051032474524e_6 * t2 + k_2_698487146232058e_11 * t4);
-            let t13 = k_0_9999999999662688 * t2 + k_7_3464102065940255e_6 * t4
-                + k_3_6732051033465735e_6 * t5;
-            let t14 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
-                - c_wrist_roll * k_4_2351647361572154e_22
-                - s_wrist_roll * k_2_7755575615686605e_17
-                + (k_2_7755575614879927e_17 * s_wrist_roll
-                    - k_5_551115123125783e_17 * t1);
-            let t15 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
-                + c_wrist_roll * k_3_1113257445361952e_27
-                + s_wrist_roll * k_2_0390384399985025e_22
-                - (k_5_551115123125783e_17 * t3
-                    + k_2_039038439939241e_22 * s_wrist_roll);
-            let t16 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
-                - c_wrist_roll * k_2_775557561643559e_17
-                + s_wrist_roll * k_4_2351647362715e_22
-                + (k_2_7755575615628914e_17 * t5
-                    - k_4_078076879878482e_22 * s_wrist_roll);
-            let t17 = t14 * k_0_9999999999999999;
-            let t18 = k_5_551115123125783e_17 + t15 * k_0_9999999999999999;
-            let t19 = k_2_220446049250313e_16 + c_wrist_yaw * k_0_9999999999999998;
-            let t20 = k_0_9999999999999999 * s_wrist_yaw;
-            let t21 = t6 * t19 - t9 * t20;
-            let t22 = t7 * t19 - t10 * t20;
-            let t23 = t8 * t19 - s_wrist_yaw * (t11 * k_0_9999999999999999);
-            let t24 = t6 * t20 + t9 * t19;
-            let t25 = t7 * t20 + t10 * t19;
-            let t26 = t8 * t20 + t11 * t19;
-            let t27 = t14 * t19 - t15 * t20
-                - (q_wrist_yaw * k_1_232595164407831e_32
-                    + s_wrist_yaw * k_5_5511151231257815e_17);
-            let t28 = c_wrist_yaw * k_5_551115123125782e_17 - k_5_551115123125782e_17
-                + (t14 * t20 + t15 * t19);
-            let t29 = t16 * k_3_673205103346574e_6 - k_1_0587911840678754e_22;
-            let t30 = t16 * k_0_9999999999932537 - k_2_7755575615628914e_17;
-            let t31 = k_5_551115123125783e_17
-                + (t27 * k_3_673205103346574e_6 + t28 * k_0_9999999999932537);
-            let t32 = k_0_9999999999865076 + c_wrist_pitch * k_1_3492435731251315e_11;
-            let t33 = c_wrist_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
-            let t34 = k_3_673205103346574e_6 * s_wrist_pitch;
-            let t35 = k_1_3492540418269527e_11 + c_wrist_pitch * k_0_9999999999865075;
-            let t36 = k_0_9999999999932537 * s_wrist_pitch;
-            let t37 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
-            let t38 = t21 * t32 + t24 * t33 + t12 * t34;
-            let t39 = t22 * t32 + t25 * t33 - t13 * t34;
-            let t40 = t23 * t32 + t26 * t33;
-            let t41 = t21 * t33 + t24 * t35 + t12 * t36;
-            let t42 = t22 * t33 + t25 * t35 - t13 * t36;
-            let t43 = t23 * t33 + t26 * t35;
-            let t44 = t12 * t37 - (t21 * t34 + t24 * t36);
-            let t45 = t22 * t34 + t25 * t36 + t13 * t37;
-            let t46 = t23 * t34 + t26 * t36;
-            let t47 = c_wrist_pitch * k_2_039038439952997e_22
-                - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
-                - s_wrist_pitch * k_1_0195192199839062e_22
-                + (t27 * t32 + t28 * t33 + t16 * t34);
-            let t48 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
-                + c_wrist_pitch * k_5_5511151230883334e_17
-                - s_wrist_pitch * k_2_7755575615643335e_17
-                + (t27 * t33 + t28 * t35 + t16 * t36);
-            let t49 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
-                - c_wrist_pitch * k_2_7755575615830585e_17
-                - k_5_551115123125782e_17 * s_wrist_pitch
-                + (t16 * t37 - (t27 * t34 + t28 * t36));
-            let t50 = k_0_9999999999999999 * t47;
-            let t51 = k_5_551115123125783e_17 + k_0_9999999999999999 * t48;
-            let t52 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_platform;
-            let t53 = k_0_9999999999999999 * s_wrist_platform;
-            let t54 = t38 * t52 - t41 * t53;
-            let t55 = t39 * t52 - t42 * t53;
-            let t56 = t40 * t52 - t43 * t53;
-            let t57 = t38 * t53 + t41 * t52;
-            let t58 = t39 * t53 + t42 * t52;
-            let t59 = t40 * t53 + t43 * t52;
-            let t60 = t47 * t52 - t48 * t53
-                - (k_1_232595164407831e_32 * q_wrist_platform
-                    + k_5_5511151231257815e_17 * s_wrist_platform);
-            let t61 = k_5_551115123125782e_17 * c_wrist_platform
-                - k_5_551115123125782e_17 + (t47 * t53 + t48 * t52);
-            let t62 = k_5_531846885639939e_7 + k_3_673205103346574e_6 * t49;
-            let t63 = k_0_150599999998984 + k_0_9999999999932537 * t49;
-            let t64 = k_0_3644999999999999
-                - (k_3_673205103346574e_6 * t60 + k_0_9999999999932537 * t61);
-            let t65 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
-            let t66 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
-            let t67 = k_3_673205103346574e_6 * s_elbow_pitch;
-            let t68 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
-            let t69 = k_0_9999999999932537 * s_elbow_pitch;
-            let t70 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
-            let t71 = t54 * t65 + t57 * t66 + t44 * t67;
-            let t72 = t55 * t65 + t58 * t66 - t45 * t67;
-            let t73 = t56 * t65 + t59 * t66 - t46 * t67;
-            let t74 = t54 * t66 + t57 * t68 + t44 * t69;
-            let t75 = t55 * t66 + t58 * t68 - t45 * t69;
-            let t76 = t56 * t66 + t59 * t68 - t46 * t69;
-            let t77 = t44 * t70 - (t54 * t67 + t57 * t69);
-            let t78 = t55 * t67 + t58 * t69 + t45 * t70;
-            let t79 = t56 * t67 + t59 * t69 + t46 * t70;
-            let t80 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
-                + k_5_531846885639939e_7 * s_elbow_pitch
-                + (t60 * t65 + t61 * t66 + t49 * t67);
-            let t81 = k_0_36449999999754085 + k_2_7755575615628914e_17 * q_elbow_pitch
-                - c_elbow_pitch * k_0_36449999999754085
-                + s_elbow_pitch * k_0_15059999999898396
-                + (t60 * t66 + t61 * t68 + t49 * t69);
-            let t82 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
-                + c_elbow_pitch * k_0_15059999999999996
-                + s_elbow_pitch * k_0_3644999999999998
-                + (t49 * t70 - (t60 * t67 + t61 * t69));
-            let t83 = k_3_673205103346574e_6 * t82;
-            let t84 = k_0_9999999999932537 * t82;
-            let t85 = t83 - k_4_7310881730411524e_7;
-            let t86 = t84 - k_0_12879999999724623;
-            let t87 = k_0_364498973706494
-                - (k_3_673205103346574e_6 * t80 + k_0_9999999999932537 * t81);
-            let t88 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_shoulder_pitch;
-            let t89 = k_3_6732051033217936e_6 * c_shoulder_pitch
-                - k_3_6732051033217936e_6;
-            let t90 = k_3_673205103346574e_6 * s_shoulder_pitch;
-            let t91 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_shoulder_pitch;
-            let t92 = k_0_9999999999932537 * s_shoulder_pitch;
-            let t93 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_shoulder_pitch;
-            let t94 = k_0_36449897370403506
-                - (k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
-                    - k_0_12879999999724623 * s_shoulder_pitch
-                    + (t80 * t89 + t81 * t91 + t84 * s_shoulder_pitch));
-            let t95 = k_1_3388794903832823e_6
-                - c_shoulder_pitch * k_1_3388794903832823e_6
-                - k_4_7310881730411524e_7 * s_shoulder_pitch
-                + (t80 * t88 + t81 * t89 + t83 * s_shoulder_pitch)
-                - k_1_3388794903832828e_6;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t77 * t93 - (t71 * t90 + t74 * t92),
-                        -(t72 * t90 + t75 * t92 + t78 * t93),
-                        -(t73 * t90 + t76 * t92 + t79 * t93),
-                        (t71 * t88 + t74 * t89 + t77 * t90) * t94
-                            + (t71 * t89 + t74 * t91 + t77 * t92) * t95,
-                        (t72 * t88 + t75 * t89 - t78 * t90) * t94
-                            + (t72 * t89 + t75 * t91 - t78 * t92) * t95,
-                        (t73 * t88 + t76 * t89 - t79 * t90) * t94
-                            + (t73 * t89 + t76 * t91 - t79 * t92) * t95,
-                    ],
-                    [
-                        k_3_673205103346574e_6 * t74 - k_0_9999999999932537 * t71,
-                        k_3_673205103346574e_6 * t75 - k_0_9999999999932537 * t72,
-                        k_3_673205103346574e_6 * t76 - k_0_9999999999932537 * t73,
-                        t71 * t85 + t74 * t86 + t77 * t87,
-                        t72 * t85 + t75 * t86 - t78 * t87,
-                        t73 * t85 + t76 * t86 - t79 * t87,
-                    ],
-                    [
-                        k_3_673205103346574e_6 * t57 - k_0_9999999999932537 * t54,
-                        k_3_673205103346574e_6 * t58 - k_0_9999999999932537 * t55,
-                        k_3_673205103346574e_6 * t59 - k_0_9999999999932537 * t56,
-                        t54 * t62 + t57 * t63 + t44 * t64,
-                        t55 * t62 + t58 * t63 - t45 * t64,
-                        t56 * t62 + t59 * t63 - t46 * t64,
-                    ],
-                    [
-                        k_0_9999999999999999 * t44,
-                        -(k_0_9999999999999999 * t45),
-                        -(k_0_9999999999999999 * t46),
-                        t41 * t50 - t38 * t51,
-                        t42 * t50 - t39 * t51,
-                        t43 * t50 - t40 * t51,
-                    ],
-                    [
-                        t24 * k_3_673205103346574e_6 - t21 * k_0_9999999999932537,
-                        t25 * k_3_673205103346574e_6 - t22 * k_0_9999999999932537,
-                        t26 * k_3_673205103346574e_6 - t23 * k_0_9999999999932537,
-                        t21 * t29 + t24 * t30 - t12 * t31,
-                        t22 * t29 + t25 * t30 + t13 * t31,
-                        t23 * t29 + t26 * t30,
-                    ],
-                    [
-                        t12 * k_0_9999999999999999,
-                        -(t13 * k_0_9999999999999999),
-                        zero,
-                        t9 * t17 - t6 * t18,
-                        t10 * t17 - t7 * t18,
-                        t11 * t17 - t8 * t18,
-                    ],
-                    [
-                        k_3_2311742677852644e_27,
-                        k_8_470329472543003e_22,
-                        k_0_9999999999999996,
-                        k_1_570878563623288e_23,
-                        k_m8_643896347816986e_28,
-                        k_7_854392813936681e_24,
-                    ],
-                ]),
-            )
-        },
+    let [_, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
+    q_wrist_yaw, q_wrist_roll] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051032474524);
+    let k_0_9999999999662688: T = ::nalgebra::convert::<f64, T>(0.9999999999662688);
+    let k_7_346410206643586e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000007346410206643586);
+    let k_2_698487146232058e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000002698487146232058);
+    let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102065940255);
+    let k_0_9999999999730149: T = ::nalgebra::convert::<f64, T>(0.9999999999730149);
+    let k_0_9999999999932536: T = ::nalgebra::convert::<f64, T>(0.9999999999932536);
+    let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033465735);
+    let k_5_551115123125783e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125783);
+    let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615628914);
+    let k_3_2311742677852644e_27: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000000000032311742677852644);
+    let k_8_470329472543003e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000008470329472543003);
+    let k_5_396974292427706e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005396974292427706);
+    let k_0_9999999999460298: T = ::nalgebra::convert::<f64, T>(0.9999999999460298);
+    let k_0_9999999999999996: T = ::nalgebra::convert::<f64, T>(0.9999999999999996);
+    let k_2_7755575614879927e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575614879927);
+    let k_2_039038439939241e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439939241);
+    let k_4_078076879878482e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000004078076879878482);
+    let k_1_570878563623288e_23: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000001570878563623288);
+    let k_m8_643896347816986e_28: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.0000000000000000000000000008643896347816986);
+    let k_7_854392813936681e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000007854392813936681);
+    let k_5_397016167307811e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005397016167307811);
+    let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102064453424);
+    let k_0_9999999999460303: T = ::nalgebra::convert::<f64, T>(0.9999999999460303);
+    let k_4_440892098500626e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000004440892098500626);
+    let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647361572154);
+    let k_5_769161667010853e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000005769161667010853);
+    let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615686605);
+    let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000000000031113257445361952);
+    let k_7_854392813724833e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000007854392813724833);
+    let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000020390384399985025);
+    let k_2_775557561643559e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000002775557561643559);
+    let k_1_88079096131566e_37: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000000000188079096131566);
+    let k_4_2351647362715e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647362715);
+    let k_0_9999999999999999: T = ::nalgebra::convert::<f64, T>(0.9999999999999999);
+    let k_2_220446049250313e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000002220446049250313);
+    let k_0_9999999999999998: T = ::nalgebra::convert::<f64, T>(0.9999999999999998);
+    let k_1_232595164407831e_32: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000000001232595164407831);
+    let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151231257815);
+    let k_5_551115123125782e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125782);
+    let k_0_9999999999932537: T = ::nalgebra::convert::<f64, T>(0.9999999999932537);
+    let k_3_673205103346574e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000003673205103346574);
+    let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010587911840678754);
+    let k_0_9999999999865076: T = ::nalgebra::convert::<f64, T>(0.9999999999865076);
+    let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492435731251315);
+    let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033217936);
+    let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492540418269527);
+    let k_0_9999999999865075: T = ::nalgebra::convert::<f64, T>(0.9999999999865075);
+    let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000011102230246251565);
+    let k_2_039038439952997e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439952997);
+    let k_3_927196408396919e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000003927196408396919);
+    let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010195192199839062);
+    let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151230883334);
+    let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000014421363423571622);
+    let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615643335);
+    let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615830585);
+    let k_6_162975822039155e_33: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000006162975822039155);
+    let k_5_531846885639939e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000005531846885639939);
+    let k_0_150599999998984: T = ::nalgebra::convert::<f64, T>(0.150599999998984);
+    let k_0_3644999999999999: T = ::nalgebra::convert::<f64, T>(0.3644999999999999);
+    let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388832601698257);
+    let k_0_36449999999754085: T = ::nalgebra::convert::<f64, T>(0.36449999999754085);
+    let k_0_15059999999898396: T = ::nalgebra::convert::<f64, T>(0.15059999999898396);
+    let k_0_15059999999999996: T = ::nalgebra::convert::<f64, T>(0.15059999999999996);
+    let k_0_3644999999999998: T = ::nalgebra::convert::<f64, T>(0.3644999999999998);
+    let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000047310881730411524);
+    let k_0_12879999999724623: T = ::nalgebra::convert::<f64, T>(0.12879999999724623);
+    let k_0_364498973706494: T = ::nalgebra::convert::<f64, T>(0.364498973706494);
+    let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832823);
+    let k_0_36449897370403495: T = ::nalgebra::convert::<f64, T>(0.36449897370403495);
+    let k_0_36449897370403506: T = ::nalgebra::convert::<f64, T>(0.36449897370403506);
+    let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832828);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_roll,
+        q_wrist_yaw,
+        q_wrist_pitch,
+        q_wrist_platform,
+        q_elbow_pitch,
+        q_shoulder_pitch,
+    ]);
+    let [s_wrist_roll, s_wrist_yaw, s_wrist_pitch, s_wrist_platform, s_elbow_pitch,
+    s_shoulder_pitch] = sines;
+    let [c_wrist_roll, c_wrist_yaw, c_wrist_pitch, c_wrist_platform, c_elbow_pitch,
+    c_shoulder_pitch] = cosines;
+    let t0 = k_5_397016167307811e_11 + k_0_9999999999460298 * c_wrist_roll;
+    let t1 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
+    let t2 = k_0_9999999999730149 * s_wrist_roll;
+    let t3 = k_0_9999999999460303 + k_5_396974292427706e_11 * c_wrist_roll;
+    let t4 = k_7_346410206643586e_6 * s_wrist_roll;
+    let t5 = k_4_440892098500626e_16 + k_0_9999999999999996 * c_wrist_roll;
+    let t6 = k_3_6732051032474524e_6 * t0 - k_2_698487146232058e_11 * t1
+        + k_0_9999999999932536 * t2;
+    let t7 = k_0_9999999999662688 * t0 - k_7_3464102065940255e_6 * t1
+        - k_3_6732051033465735e_6 * t2;
+    let t8 = k_7_346410206643586e_6 * t0 + k_0_9999999999730149 * t1;
+    let t9 = k_3_6732051032474524e_6 * t1 - k_2_698487146232058e_11 * t3
+        - k_0_9999999999932536 * t4;
+    let t10 = k_0_9999999999662688 * t1 - k_7_3464102065940255e_6 * t3
+        + k_3_6732051033465735e_6 * t4;
+    let t11 = k_7_346410206643586e_6 * t1 + k_0_9999999999730149 * t3;
+    let t12 = k_0_9999999999932536 * t5
+        - (k_3_6732051032474524e_6 * t2 + k_2_698487146232058e_11 * t4);
+    let t13 = k_0_9999999999662688 * t2 + k_7_3464102065940255e_6 * t4
+        + k_3_6732051033465735e_6 * t5;
+    let t14 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
+        - c_wrist_roll * k_4_2351647361572154e_22
+        - s_wrist_roll * k_2_7755575615686605e_17
+        + (k_2_7755575614879927e_17 * s_wrist_roll - k_5_551115123125783e_17 * t1);
+    let t15 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
+        + c_wrist_roll * k_3_1113257445361952e_27
+        + s_wrist_roll * k_2_0390384399985025e_22
+        - (k_5_551115123125783e_17 * t3 + k_2_039038439939241e_22 * s_wrist_roll);
+    let t16 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
+        - c_wrist_roll * k_2_775557561643559e_17 + s_wrist_roll * k_4_2351647362715e_22
+        + (k_2_7755575615628914e_17 * t5 - k_4_078076879878482e_22 * s_wrist_roll);
+    let t17 = t14 * k_0_9999999999999999;
+    let t18 = k_5_551115123125783e_17 + t15 * k_0_9999999999999999;
+    let t19 = k_2_220446049250313e_16 + c_wrist_yaw * k_0_9999999999999998;
+    let t20 = k_0_9999999999999999 * s_wrist_yaw;
+    let t21 = t6 * t19 - t9 * t20;
+    let t22 = t7 * t19 - t10 * t20;
+    let t23 = t8 * t19 - s_wrist_yaw * (t11 * k_0_9999999999999999);
+    let t24 = t6 * t20 + t9 * t19;
+    let t25 = t7 * t20 + t10 * t19;
+    let t26 = t8 * t20 + t11 * t19;
+    let t27 = t14 * t19 - t15 * t20
+        - (q_wrist_yaw * k_1_232595164407831e_32
+            + s_wrist_yaw * k_5_5511151231257815e_17);
+    let t28 = c_wrist_yaw * k_5_551115123125782e_17 - k_5_551115123125782e_17
+        + (t14 * t20 + t15 * t19);
+    let t29 = t16 * k_3_673205103346574e_6 - k_1_0587911840678754e_22;
+    let t30 = t16 * k_0_9999999999932537 - k_2_7755575615628914e_17;
+    let t31 = k_5_551115123125783e_17
+        + (t27 * k_3_673205103346574e_6 + t28 * k_0_9999999999932537);
+    let t32 = k_0_9999999999865076 + c_wrist_pitch * k_1_3492435731251315e_11;
+    let t33 = c_wrist_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
+    let t34 = k_3_673205103346574e_6 * s_wrist_pitch;
+    let t35 = k_1_3492540418269527e_11 + c_wrist_pitch * k_0_9999999999865075;
+    let t36 = k_0_9999999999932537 * s_wrist_pitch;
+    let t37 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
+    let t38 = t21 * t32 + t24 * t33 + t12 * t34;
+    let t39 = t22 * t32 + t25 * t33 - t13 * t34;
+    let t40 = t23 * t32 + t26 * t33;
+    let t41 = t21 * t33 + t24 * t35 + t12 * t36;
+    let t42 = t22 * t33 + t25 * t35 - t13 * t36;
+    let t43 = t23 * t33 + t26 * t35;
+    let t44 = t12 * t37 - (t21 * t34 + t24 * t36);
+    let t45 = t22 * t34 + t25 * t36 + t13 * t37;
+    let t46 = t23 * t34 + t26 * t36;
+    let t47 = c_wrist_pitch * k_2_039038439952997e_22
+        - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
+        - s_wrist_pitch * k_1_0195192199839062e_22 + (t27 * t32 + t28 * t33 + t16 * t34);
+    let t48 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
+        + c_wrist_pitch * k_5_5511151230883334e_17
+        - s_wrist_pitch * k_2_7755575615643335e_17 + (t27 * t33 + t28 * t35 + t16 * t36);
+    let t49 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
+        - c_wrist_pitch * k_2_7755575615830585e_17
+        - k_5_551115123125782e_17 * s_wrist_pitch
+        + (t16 * t37 - (t27 * t34 + t28 * t36));
+    let t50 = k_0_9999999999999999 * t47;
+    let t51 = k_5_551115123125783e_17 + k_0_9999999999999999 * t48;
+    let t52 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_platform;
+    let t53 = k_0_9999999999999999 * s_wrist_platform;
+    let t54 = t38 * t52 - t41 * t53;
+    let t55 = t39 * t52 - t42 * t53;
+    let t56 = t40 * t52 - t43 * t53;
+    let t57 = t38 * t53 + t41 * t52;
+    let t58 = t39 * t53 + t42 * t52;
+    let t59 = t40 * t53 + t43 * t52;
+    let t60 = t47 * t52 - t48 * t53
+        - (k_1_232595164407831e_32 * q_wrist_platform
+            + k_5_5511151231257815e_17 * s_wrist_platform);
+    let t61 = k_5_551115123125782e_17 * c_wrist_platform - k_5_551115123125782e_17
+        + (t47 * t53 + t48 * t52);
+    let t62 = k_5_531846885639939e_7 + k_3_673205103346574e_6 * t49;
+    let t63 = k_0_150599999998984 + k_0_9999999999932537 * t49;
+    let t64 = k_0_3644999999999999
+        - (k_3_673205103346574e_6 * t60 + k_0_9999999999932537 * t61);
+    let t65 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
+    let t66 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
+    let t67 = k_3_673205103346574e_6 * s_elbow_pitch;
+    let t68 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
+    let t69 = k_0_9999999999932537 * s_elbow_pitch;
+    let t70 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
+    let t71 = t54 * t65 + t57 * t66 + t44 * t67;
+    let t72 = t55 * t65 + t58 * t66 - t45 * t67;
+    let t73 = t56 * t65 + t59 * t66 - t46 * t67;
+    let t74 = t54 * t66 + t57 * t68 + t44 * t69;
+    let t75 = t55 * t66 + t58 * t68 - t45 * t69;
+    let t76 = t56 * t66 + t59 * t68 - t46 * t69;
+    let t77 = t44 * t70 - (t54 * t67 + t57 * t69);
+    let t78 = t55 * t67 + t58 * t69 + t45 * t70;
+    let t79 = t56 * t67 + t59 * t69 + t46 * t70;
+    let t80 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
+        + k_5_531846885639939e_7 * s_elbow_pitch + (t60 * t65 + t61 * t66 + t49 * t67);
+    let t81 = k_0_36449999999754085 + k_2_7755575615628914e_17 * q_elbow_pitch
+        - c_elbow_pitch * k_0_36449999999754085 + s_elbow_pitch * k_0_15059999999898396
+        + (t60 * t66 + t61 * t68 + t49 * t69);
+    let t82 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
+        + c_elbow_pitch * k_0_15059999999999996 + s_elbow_pitch * k_0_3644999999999998
+        + (t49 * t70 - (t60 * t67 + t61 * t69));
+    let t83 = k_3_673205103346574e_6 * t82;
+    let t84 = k_0_9999999999932537 * t82;
+    let t85 = t83 - k_4_7310881730411524e_7;
+    let t86 = t84 - k_0_12879999999724623;
+    let t87 = k_0_364498973706494
+        - (k_3_673205103346574e_6 * t80 + k_0_9999999999932537 * t81);
+    let t88 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_shoulder_pitch;
+    let t89 = k_3_6732051033217936e_6 * c_shoulder_pitch - k_3_6732051033217936e_6;
+    let t90 = k_3_673205103346574e_6 * s_shoulder_pitch;
+    let t91 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_shoulder_pitch;
+    let t92 = k_0_9999999999932537 * s_shoulder_pitch;
+    let t93 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_shoulder_pitch;
+    let t94 = k_0_36449897370403506
+        - (k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
+            - k_0_12879999999724623 * s_shoulder_pitch
+            + (t80 * t89 + t81 * t91 + t84 * s_shoulder_pitch));
+    let t95 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
+        - k_4_7310881730411524e_7 * s_shoulder_pitch
+        + (t80 * t88 + t81 * t89 + t83 * s_shoulder_pitch) - k_1_3388794903832828e_6;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t77 * t93 - (t71 * t90 + t74 * t92),
+                -(t72 * t90 + t75 * t92 + t78 * t93),
+                -(t73 * t90 + t76 * t92 + t79 * t93),
+                (t71 * t88 + t74 * t89 + t77 * t90) * t94
+                    + (t71 * t89 + t74 * t91 + t77 * t92) * t95,
+                (t72 * t88 + t75 * t89 - t78 * t90) * t94
+                    + (t72 * t89 + t75 * t91 - t78 * t92) * t95,
+                (t73 * t88 + t76 * t89 - t79 * t90) * t94
+                    + (t73 * t89 + t76 * t91 - t79 * t92) * t95,
+            ],
+            [
+                k_3_673205103346574e_6 * t74 - k_0_9999999999932537 * t71,
+                k_3_673205103346574e_6 * t75 - k_0_9999999999932537 * t72,
+                k_3_673205103346574e_6 * t76 - k_0_9999999999932537 * t73,
+                t71 * t85 + t74 * t86 + t77 * t87,
+                t72 * t85 + t75 * t86 - t78 * t87,
+                t73 * t85 + t76 * t86 - t79 * t87,
+            ],
+            [
+                k_3_673205103346574e_6 * t57 - k_0_9999999999932537 * t54,
+                k_3_673205103346574e_6 * t58 - k_0_9999999999932537 * t55,
+                k_3_673205103346574e_6 * t59 - k_0_9999999999932537 * t56,
+                t54 * t62 + t57 * t63 + t44 * t64,
+                t55 * t62 + t58 * t63 - t45 * t64,
+                t56 * t62 + t59 * t63 - t46 * t64,
+            ],
+            [
+                k_0_9999999999999999 * t44,
+                -(k_0_9999999999999999 * t45),
+                -(k_0_9999999999999999 * t46),
+                t41 * t50 - t38 * t51,
+                t42 * t50 - t39 * t51,
+                t43 * t50 - t40 * t51,
+            ],
+            [
+                t24 * k_3_673205103346574e_6 - t21 * k_0_9999999999932537,
+                t25 * k_3_673205103346574e_6 - t22 * k_0_9999999999932537,
+                t26 * k_3_673205103346574e_6 - t23 * k_0_9999999999932537,
+                t21 * t29 + t24 * t30 - t12 * t31,
+                t22 * t29 + t25 * t30 + t13 * t31,
+                t23 * t29 + t26 * t30,
+            ],
+            [
+                t12 * k_0_9999999999999999,
+                -(t13 * k_0_9999999999999999),
+                zero,
+                t9 * t17 - t6 * t18,
+                t10 * t17 - t7 * t18,
+                t11 * t17 - t8 * t18,
+            ],
+            [
+                k_3_2311742677852644e_27,
+                k_8_470329472543003e_22,
+                k_0_9999999999999996,
+                k_1_570878563623288e_23,
+                k_m8_643896347816986e_28,
+                k_7_854392813936681e_24,
+            ],
+        ]),
     )
 }
 /// Pose of frame `wrist_roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `outer_yaw` (rad), `shoulder_pitch` (rad), `elbow_pitch` (rad), `wrist_platform` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `wrist_roll` (rad).
@@ -1454,581 +1225,490 @@ pub fn jacobian_body_wrist_roll<
 pub fn fk_jacobian_wrist_roll<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform,
-            q_wrist_pitch, q_wrist_yaw, q_wrist_roll] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832828);
-            let k_0_36449897370403506: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403506);
-            let k_0_9999999999865076: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865076);
-            let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492435731251315);
-            let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033217936);
-            let k_3_673205103346574e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000003673205103346574);
-            let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000013492540418269527);
-            let k_0_9999999999865075: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999865075);
-            let k_0_9999999999932537: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932537);
-            let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000011102230246251565);
-            let k_0_9999999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999999);
-            let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388794903832823);
-            let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000047310881730411524);
-            let k_0_36449897370403495: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449897370403495);
-            let k_0_12879999999724623: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999724623);
-            let k_0_12879999999811514: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.12879999999811514);
-            let k_5_551115123125783e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125783);
-            let k_0_3644989737064939: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644989737064939);
-            let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000013388832601698257);
-            let k_5_531846885639939e_7: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000005531846885639939);
-            let k_0_36449999999754085: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.36449999999754085);
-            let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615628914);
-            let k_0_15059999999898396: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999898396);
-            let k_0_15059999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.15059999999999996);
-            let k_0_3644999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999998);
-            let k_2_220446049250313e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000002220446049250313);
-            let k_0_9999999999999998: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999998);
-            let k_1_232595164407831e_32: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000000001232595164407831);
-            let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151231257815);
-            let k_5_551115123125782e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000005551115123125782);
-            let k_2_039038439952997e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002039038439952997);
-            let k_3_927196408396919e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000003927196408396919);
-            let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010195192199839062);
-            let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000055511151230883334);
-            let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000014421363423571622);
-            let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615643335);
-            let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615830585);
-            let k_6_162975822039155e_33: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000006162975822039155);
-            let k_5_397016167307811e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005397016167307811);
-            let k_0_9999999999460298: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460298);
-            let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102064453424);
-            let k_0_9999999999730149: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999730149);
-            let k_0_9999999999460303: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999460303);
-            let k_5_396974292427706e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000005396974292427706);
-            let k_7_346410206643586e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000007346410206643586);
-            let k_4_440892098500626e_16: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000004440892098500626);
-            let k_0_9999999999999996: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999999996);
-            let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647361572154);
-            let k_5_769161667010853e_29: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000000000005769161667010853);
-            let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000027755575615686605);
-            let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000000000031113257445361952);
-            let k_7_854392813724833e_24: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000007854392813724833);
-            let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000020390384399985025);
-            let k_2_775557561643559e_17: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000002775557561643559);
-            let k_1_88079096131566e_37: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000000000000000000000000188079096131566);
-            let k_4_2351647362715e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000042351647362715);
-            let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051032474524);
-            let k_0_9999999999662688: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999662688);
-            let k_2_698487146232058e_11: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000002698487146232058);
-            let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000073464102065940255);
-            let k_0_9999999999932536: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.9999999999932536);
-            let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000036732051033465735);
-            let k_0_364498973706494: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.364498973706494);
-            let k_0_150599999998984: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.150599999998984);
-            let k_0_3644999999999999: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.3644999999999999);
-            let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.00000000000000000000010587911840678754);
-            let k_2_117582368135751e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000002117582368135751);
-            let k_4_235164736271502e_22: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000000004235164736271502);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
+    let [q_outer_yaw, q_shoulder_pitch, q_elbow_pitch, q_wrist_platform, q_wrist_pitch,
+    q_wrist_yaw, q_wrist_roll] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_1_3388794903832828e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832828);
+    let k_0_36449897370403506: T = ::nalgebra::convert::<f64, T>(0.36449897370403506);
+    let k_0_9999999999865076: T = ::nalgebra::convert::<f64, T>(0.9999999999865076);
+    let k_1_3492435731251315e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492435731251315);
+    let k_3_6732051033217936e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033217936);
+    let k_3_673205103346574e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000003673205103346574);
+    let k_1_3492540418269527e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000013492540418269527);
+    let k_0_9999999999865075: T = ::nalgebra::convert::<f64, T>(0.9999999999865075);
+    let k_0_9999999999932537: T = ::nalgebra::convert::<f64, T>(0.9999999999932537);
+    let k_1_1102230246251565e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000011102230246251565);
+    let k_0_9999999999999999: T = ::nalgebra::convert::<f64, T>(0.9999999999999999);
+    let k_1_3388794903832823e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388794903832823);
+    let k_4_7310881730411524e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000047310881730411524);
+    let k_0_36449897370403495: T = ::nalgebra::convert::<f64, T>(0.36449897370403495);
+    let k_0_12879999999724623: T = ::nalgebra::convert::<f64, T>(0.12879999999724623);
+    let k_0_12879999999811514: T = ::nalgebra::convert::<f64, T>(0.12879999999811514);
+    let k_5_551115123125783e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125783);
+    let k_0_3644989737064939: T = ::nalgebra::convert::<f64, T>(0.3644989737064939);
+    let k_1_3388832601698257e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000013388832601698257);
+    let k_5_531846885639939e_7: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000005531846885639939);
+    let k_0_36449999999754085: T = ::nalgebra::convert::<f64, T>(0.36449999999754085);
+    let k_2_7755575615628914e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615628914);
+    let k_0_15059999999898396: T = ::nalgebra::convert::<f64, T>(0.15059999999898396);
+    let k_0_15059999999999996: T = ::nalgebra::convert::<f64, T>(0.15059999999999996);
+    let k_0_3644999999999998: T = ::nalgebra::convert::<f64, T>(0.3644999999999998);
+    let k_2_220446049250313e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000002220446049250313);
+    let k_0_9999999999999998: T = ::nalgebra::convert::<f64, T>(0.9999999999999998);
+    let k_1_232595164407831e_32: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000000001232595164407831);
+    let k_5_5511151231257815e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151231257815);
+    let k_5_551115123125782e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000005551115123125782);
+    let k_2_039038439952997e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002039038439952997);
+    let k_3_927196408396919e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000003927196408396919);
+    let k_1_0195192199839062e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010195192199839062);
+    let k_5_5511151230883334e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000055511151230883334);
+    let k_1_4421363423571622e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000014421363423571622);
+    let k_2_7755575615643335e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615643335);
+    let k_2_7755575615830585e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615830585);
+    let k_6_162975822039155e_33: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000006162975822039155);
+    let k_5_397016167307811e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005397016167307811);
+    let k_0_9999999999460298: T = ::nalgebra::convert::<f64, T>(0.9999999999460298);
+    let k_7_3464102064453424e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102064453424);
+    let k_0_9999999999730149: T = ::nalgebra::convert::<f64, T>(0.9999999999730149);
+    let k_0_9999999999460303: T = ::nalgebra::convert::<f64, T>(0.9999999999460303);
+    let k_5_396974292427706e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000005396974292427706);
+    let k_7_346410206643586e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000007346410206643586);
+    let k_4_440892098500626e_16: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000004440892098500626);
+    let k_0_9999999999999996: T = ::nalgebra::convert::<f64, T>(0.9999999999999996);
+    let k_4_2351647361572154e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647361572154);
+    let k_5_769161667010853e_29: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000000000005769161667010853);
+    let k_2_7755575615686605e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000027755575615686605);
+    let k_3_1113257445361952e_27: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000000000031113257445361952);
+    let k_7_854392813724833e_24: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000007854392813724833);
+    let k_2_0390384399985025e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000020390384399985025);
+    let k_2_775557561643559e_17: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000002775557561643559);
+    let k_1_88079096131566e_37: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000000000000000000000000188079096131566);
+    let k_4_2351647362715e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000042351647362715);
+    let k_3_6732051032474524e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051032474524);
+    let k_0_9999999999662688: T = ::nalgebra::convert::<f64, T>(0.9999999999662688);
+    let k_2_698487146232058e_11: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000002698487146232058);
+    let k_7_3464102065940255e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000073464102065940255);
+    let k_0_9999999999932536: T = ::nalgebra::convert::<f64, T>(0.9999999999932536);
+    let k_3_6732051033465735e_6: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000036732051033465735);
+    let k_0_364498973706494: T = ::nalgebra::convert::<f64, T>(0.364498973706494);
+    let k_0_150599999998984: T = ::nalgebra::convert::<f64, T>(0.150599999998984);
+    let k_0_3644999999999999: T = ::nalgebra::convert::<f64, T>(0.3644999999999999);
+    let k_1_0587911840678754e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00000000000000000000010587911840678754);
+    let k_2_117582368135751e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000002117582368135751);
+    let k_4_235164736271502e_22: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000000004235164736271502);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_outer_yaw,
+        q_shoulder_pitch,
+        q_elbow_pitch,
+        q_wrist_platform,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        q_wrist_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
+    s_wrist_yaw, s_wrist_roll, _] = sines;
+    let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
+    c_wrist_yaw, c_wrist_roll, _] = cosines;
+    let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
+        + s_outer_yaw * k_0_36449897370403506;
+    let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
+        - s_outer_yaw * k_1_3388794903832828e_6;
+    let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
+    let t3 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
+    let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
+    let t5 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
+    let t6 = s_shoulder_pitch * k_0_9999999999932537;
+    let t7 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
+    let t8 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
+        - s_shoulder_pitch * k_4_7310881730411524e_7;
+    let t9 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
+        - s_shoulder_pitch * k_0_12879999999724623;
+    let t10 = k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
+        - c_shoulder_pitch * k_0_12879999999811514
+        + s_shoulder_pitch * k_0_3644989737064939;
+    let t11 = s_outer_yaw * t3;
+    let t12 = c_outer_yaw * t2 - t11;
+    let t13 = c_outer_yaw * t3;
+    let t14 = t13 - s_outer_yaw * t5;
+    let t15 = c_outer_yaw * t4 - s_outer_yaw * t6;
+    let t16 = t13 + s_outer_yaw * t2;
+    let t17 = t11 + c_outer_yaw * t5;
+    let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
+    let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
+    let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
+    let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
+    let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
+    let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
+    let t24 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
+    let t25 = k_0_9999999999932537 * s_elbow_pitch;
+    let t26 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
+    let t27 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
+        + s_elbow_pitch * k_5_531846885639939e_7;
+    let t28 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
+        - c_elbow_pitch * k_0_36449999999754085 + s_elbow_pitch * k_0_15059999999898396;
+    let t29 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
+        + c_elbow_pitch * k_0_15059999999999996 + s_elbow_pitch * k_0_3644999999999998;
+    let t30 = t12 * t21 + t14 * t22 - t15 * t23;
+    let t31 = t12 * t22 + t14 * t24 - t15 * t25;
+    let t32 = t12 * t23 + t14 * t25 + t15 * t26;
+    let t33 = t16 * t21 + t17 * t22 - t18 * t23;
+    let t34 = t16 * t22 + t17 * t24 - t18 * t25;
+    let t35 = t16 * t23 + t17 * t25 + t18 * t26;
+    let t36 = t4 * t21 + t6 * t22 + t7 * t23;
+    let t37 = t4 * t22 + t6 * t24 + t7 * t25;
+    let t38 = t7 * t26 - (t4 * t23 + t6 * t25);
+    let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
+    let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
+    let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
+    let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
+    let t43 = k_0_9999999999999999 * s_wrist_platform;
+    let t44 = q_wrist_platform * k_1_232595164407831e_32
+        + s_wrist_platform * k_5_5511151231257815e_17;
+    let t45 = c_wrist_platform * k_5_551115123125782e_17 - k_5_551115123125782e_17;
+    let t46 = t30 * t42 + t31 * t43;
+    let t47 = t31 * t42 - t30 * t43;
+    let t48 = t33 * t42 + t34 * t43;
+    let t49 = t34 * t42 - t33 * t43;
+    let t50 = t36 * t42 + t37 * t43;
+    let t51 = t36 * t43 - t37 * t42;
+    let t52 = t39 + (t31 * t45 - t30 * t44);
+    let t53 = t40 + (t34 * t45 - t33 * t44);
+    let t54 = t41 + (t36 * t44 - t37 * t45);
+    let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
+    let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
+    let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
+    let t58 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
+    let t59 = k_0_9999999999932537 * s_wrist_pitch;
+    let t60 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
+    let t61 = c_wrist_pitch * k_2_039038439952997e_22
+        - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
+        - s_wrist_pitch * k_1_0195192199839062e_22;
+    let t62 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
+        + c_wrist_pitch * k_5_5511151230883334e_17
+        - s_wrist_pitch * k_2_7755575615643335e_17;
+    let t63 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
+        - c_wrist_pitch * k_2_7755575615830585e_17
+        - k_5_551115123125782e_17 * s_wrist_pitch;
+    let t64 = t46 * t55 + t47 * t56 - t32 * t57;
+    let t65 = t46 * t56 + t47 * t58 - t32 * t59;
+    let t66 = t46 * t57 + t47 * t59 + t32 * t60;
+    let t67 = t48 * t55 + t49 * t56 - t35 * t57;
+    let t68 = t48 * t56 + t49 * t58 - t35 * t59;
+    let t69 = t48 * t57 + t49 * t59 + t35 * t60;
+    let t70 = t51 * t56 - t50 * t55 - t38 * t57;
+    let t71 = t51 * t58 - t50 * t56 - t38 * t59;
+    let t72 = t51 * t59 - t50 * t57 + t38 * t60;
+    let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
+    let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
+    let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
+    let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
+    let t77 = k_0_9999999999999999 * s_wrist_yaw;
+    let t78 = k_1_232595164407831e_32 * q_wrist_yaw
+        + k_5_5511151231257815e_17 * s_wrist_yaw;
+    let t79 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
+    let t80 = t64 * t76 + t65 * t77;
+    let t81 = t65 * t76 - t64 * t77;
+    let t82 = t67 * t76 + t68 * t77;
+    let t83 = t68 * t76 - t67 * t77;
+    let t84 = t70 * t76 + t71 * t77;
+    let t85 = t71 * t76 - t70 * t77;
+    let t86 = t73 + (t65 * t79 - t64 * t78);
+    let t87 = t74 + (t68 * t79 - t67 * t78);
+    let t88 = t75 + (t71 * t79 - t70 * t78);
+    let t89 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
+    let t90 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
+    let t91 = s_wrist_roll * k_0_9999999999730149;
+    let t92 = k_0_9999999999460303 + c_wrist_roll * k_5_396974292427706e_11;
+    let t93 = s_wrist_roll * k_7_346410206643586e_6;
+    let t94 = k_4_440892098500626e_16 + c_wrist_roll * k_0_9999999999999996;
+    let t95 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
+        - c_wrist_roll * k_4_2351647361572154e_22
+        - s_wrist_roll * k_2_7755575615686605e_17;
+    let t96 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
+        + c_wrist_roll * k_3_1113257445361952e_27
+        + s_wrist_roll * k_2_0390384399985025e_22;
+    let t97 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
+        - c_wrist_roll * k_2_775557561643559e_17 + s_wrist_roll * k_4_2351647362715e_22;
+    let t98 = t80 * t89 + t81 * t90 - t66 * t91;
+    let t99 = t80 * t90 + t81 * t92 + t66 * t93;
+    let t100 = t80 * t91 - t81 * t93 + t66 * t94;
+    let t101 = t82 * t89 + t83 * t90 - t69 * t91;
+    let t102 = t82 * t90 + t83 * t92 + t69 * t93;
+    let t103 = t82 * t91 - t83 * t93 + t69 * t94;
+    let t104 = t84 * t89 + t85 * t90 - t72 * t91;
+    let t105 = t84 * t90 + t85 * t92 + t72 * t93;
+    let t106 = t84 * t91 - t85 * t93 + t72 * t94;
+    let t107 = c_outer_yaw * k_0_9999999999932537 + s_outer_yaw * k_3_673205103346574e_6;
+    let t108 = c_outer_yaw * k_3_673205103346574e_6 - s_outer_yaw * k_0_9999999999932537;
+    let t109 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
+    let t110 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
+    let t111 = t10 - k_0_12879999999811514;
+    let t112 = k_0_9999999999999999 * t32;
+    let t113 = k_0_9999999999999999 * t35;
+    let t114 = k_0_9999999999999999 * t38;
+    let t115 = t39 - k_1_3388794903832828e_6;
+    let t116 = t40 - k_0_36449897370403506;
+    let t117 = t41 - k_0_12879999999811514;
+    let t118 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
+    let t119 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
+    let t120 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
+    let t121 = t52 - k_1_3388794903832828e_6;
+    let t122 = t53 - k_0_36449897370403506;
+    let t123 = t54 - k_0_12879999999811514;
+    let t124 = k_0_9999999999999999 * t66;
+    let t125 = k_0_9999999999999999 * t69;
+    let t126 = k_0_9999999999999999 * t72;
+    let t127 = t73 - k_1_3388794903832828e_6;
+    let t128 = t74 - k_0_36449897370403506;
+    let t129 = t75 - k_0_12879999999811514;
+    let t130 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
+    let t131 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
+    let t132 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
+    let t133 = t86 - k_1_3388794903832828e_6;
+    let t134 = t87 - k_0_36449897370403506;
+    let t135 = t88 - k_0_12879999999811514;
+    (
+        ::nalgebra::Matrix4::new(
+            t98 * k_3_6732051032474524e_6 - t99 * k_2_698487146232058e_11
+                + t100 * k_0_9999999999932536,
+            t98 * k_0_9999999999662688 - t99 * k_7_3464102065940255e_6
+                - t100 * k_3_6732051033465735e_6,
+            k_7_346410206643586e_6 * t98 + k_0_9999999999730149 * t99,
+            t86 + (t80 * t95 + t81 * t96 + t66 * t97)
+                + (k_2_7755575615628914e_17 * t100 - k_5_551115123125783e_17 * t99)
+                - k_1_3388794903832828e_6,
+            t101 * k_3_6732051032474524e_6 - t102 * k_2_698487146232058e_11
+                + t103 * k_0_9999999999932536,
+            t101 * k_0_9999999999662688 - t102 * k_7_3464102065940255e_6
+                - t103 * k_3_6732051033465735e_6,
+            k_7_346410206643586e_6 * t101 + k_0_9999999999730149 * t102,
+            t87 + (t82 * t95 + t83 * t96 + t69 * t97)
+                + (k_2_7755575615628914e_17 * t103 - k_5_551115123125783e_17 * t102)
+                - k_0_36449897370403506,
+            t104 * k_3_6732051032474524e_6 - t105 * k_2_698487146232058e_11
+                + t106 * k_0_9999999999932536,
+            t104 * k_0_9999999999662688 - t105 * k_7_3464102065940255e_6
+                - t106 * k_3_6732051033465735e_6,
+            k_7_346410206643586e_6 * t104 + k_0_9999999999730149 * t105,
+            t88 + (t84 * t95 + t85 * t96 + t72 * t97)
+                + (k_2_7755575615628914e_17 * t106 - k_5_551115123125783e_17 * t105)
+                - k_0_12879999999811514,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, zero, one, zero, zero, zero],
                 [
-                    q_outer_yaw,
-                    q_shoulder_pitch,
-                    q_elbow_pitch,
-                    q_wrist_platform,
-                    q_wrist_pitch,
-                    q_wrist_yaw,
-                    q_wrist_roll,
+                    -t107,
+                    t108,
+                    zero,
+                    s_outer_yaw * k_0_12879999999724623
+                        - c_outer_yaw * k_4_7310881730411524e_7
+                        + k_0_12879999999811514 * t108,
+                    k_0_12879999999811514 * t107
+                        - (s_outer_yaw * k_4_7310881730411524e_7
+                            + c_outer_yaw * k_0_12879999999724623),
+                    k_0_364498973706494
+                        + (t108 * (t0 - k_1_3388794903832828e_6)
+                            + t107 * (t1 - k_0_36449897370403506)),
                 ],
-            );
-            let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform,
-            s_wrist_pitch, s_wrist_yaw, s_wrist_roll] = sines;
-            let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform,
-            c_wrist_pitch, c_wrist_yaw, c_wrist_roll] = cosines;
-            let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
-                + s_outer_yaw * k_0_36449897370403506;
-            let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506
-                - s_outer_yaw * k_1_3388794903832828e_6;
-            let t2 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
-            let t3 = c_shoulder_pitch * k_3_6732051033217936e_6
-                - k_3_6732051033217936e_6;
-            let t4 = s_shoulder_pitch * k_3_673205103346574e_6;
-            let t5 = k_1_3492540418269527e_11 + c_shoulder_pitch * k_0_9999999999865075;
-            let t6 = s_shoulder_pitch * k_0_9999999999932537;
-            let t7 = k_1_1102230246251565e_16 + c_shoulder_pitch * k_0_9999999999999999;
-            let t8 = k_1_3388794903832823e_6 - c_shoulder_pitch * k_1_3388794903832823e_6
-                - s_shoulder_pitch * k_4_7310881730411524e_7;
-            let t9 = k_0_36449897370403495 - c_shoulder_pitch * k_0_36449897370403495
-                - s_shoulder_pitch * k_0_12879999999724623;
-            let t10 = k_0_12879999999811514 + q_shoulder_pitch * k_5_551115123125783e_17
-                - c_shoulder_pitch * k_0_12879999999811514
-                + s_shoulder_pitch * k_0_3644989737064939;
-            let t11 = s_outer_yaw * t3;
-            let t12 = c_outer_yaw * t2 - t11;
-            let t13 = c_outer_yaw * t3;
-            let t14 = t13 - s_outer_yaw * t5;
-            let t15 = c_outer_yaw * t4 - s_outer_yaw * t6;
-            let t16 = t13 + s_outer_yaw * t2;
-            let t17 = t11 + c_outer_yaw * t5;
-            let t18 = s_outer_yaw * t4 + c_outer_yaw * t6;
-            let t19 = t0 + (c_outer_yaw * t8 - s_outer_yaw * t9);
-            let t20 = t1 + (s_outer_yaw * t8 + c_outer_yaw * t9);
-            let t21 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_elbow_pitch;
-            let t22 = k_3_6732051033217936e_6 * c_elbow_pitch - k_3_6732051033217936e_6;
-            let t23 = k_3_673205103346574e_6 * s_elbow_pitch;
-            let t24 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_elbow_pitch;
-            let t25 = k_0_9999999999932537 * s_elbow_pitch;
-            let t26 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_elbow_pitch;
-            let t27 = k_1_3388832601698257e_6 - c_elbow_pitch * k_1_3388832601698257e_6
-                + s_elbow_pitch * k_5_531846885639939e_7;
-            let t28 = k_0_36449999999754085 + q_elbow_pitch * k_2_7755575615628914e_17
-                - c_elbow_pitch * k_0_36449999999754085
-                + s_elbow_pitch * k_0_15059999999898396;
-            let t29 = k_5_551115123125783e_17 * q_elbow_pitch - k_0_15059999999999996
-                + c_elbow_pitch * k_0_15059999999999996
-                + s_elbow_pitch * k_0_3644999999999998;
-            let t30 = t12 * t21 + t14 * t22 - t15 * t23;
-            let t31 = t12 * t22 + t14 * t24 - t15 * t25;
-            let t32 = t12 * t23 + t14 * t25 + t15 * t26;
-            let t33 = t16 * t21 + t17 * t22 - t18 * t23;
-            let t34 = t16 * t22 + t17 * t24 - t18 * t25;
-            let t35 = t16 * t23 + t17 * t25 + t18 * t26;
-            let t36 = t4 * t21 + t6 * t22 + t7 * t23;
-            let t37 = t4 * t22 + t6 * t24 + t7 * t25;
-            let t38 = t7 * t26 - (t4 * t23 + t6 * t25);
-            let t39 = t19 + (t12 * t27 + t14 * t28 + t15 * t29);
-            let t40 = t20 + (t16 * t27 + t17 * t28 + t18 * t29);
-            let t41 = t10 + (t7 * t29 - (t4 * t27 + t6 * t28));
-            let t42 = k_2_220446049250313e_16 + c_wrist_platform * k_0_9999999999999998;
-            let t43 = k_0_9999999999999999 * s_wrist_platform;
-            let t44 = q_wrist_platform * k_1_232595164407831e_32
-                + s_wrist_platform * k_5_5511151231257815e_17;
-            let t45 = c_wrist_platform * k_5_551115123125782e_17
-                - k_5_551115123125782e_17;
-            let t46 = t30 * t42 + t31 * t43;
-            let t47 = t31 * t42 - t30 * t43;
-            let t48 = t33 * t42 + t34 * t43;
-            let t49 = t34 * t42 - t33 * t43;
-            let t50 = t36 * t42 + t37 * t43;
-            let t51 = t36 * t43 - t37 * t42;
-            let t52 = t39 + (t31 * t45 - t30 * t44);
-            let t53 = t40 + (t34 * t45 - t33 * t44);
-            let t54 = t41 + (t36 * t44 - t37 * t45);
-            let t55 = k_0_9999999999865076 + k_1_3492435731251315e_11 * c_wrist_pitch;
-            let t56 = k_3_6732051033217936e_6 * c_wrist_pitch - k_3_6732051033217936e_6;
-            let t57 = k_3_673205103346574e_6 * s_wrist_pitch;
-            let t58 = k_1_3492540418269527e_11 + k_0_9999999999865075 * c_wrist_pitch;
-            let t59 = k_0_9999999999932537 * s_wrist_pitch;
-            let t60 = k_1_1102230246251565e_16 + k_0_9999999999999999 * c_wrist_pitch;
-            let t61 = c_wrist_pitch * k_2_039038439952997e_22
-                - (k_2_039038439952997e_22 + q_wrist_pitch * k_3_927196408396919e_24)
-                - s_wrist_pitch * k_1_0195192199839062e_22;
-            let t62 = q_wrist_pitch * k_1_4421363423571622e_29 - k_5_5511151230883334e_17
-                + c_wrist_pitch * k_5_5511151230883334e_17
-                - s_wrist_pitch * k_2_7755575615643335e_17;
-            let t63 = k_2_7755575615830585e_17 - q_wrist_pitch * k_6_162975822039155e_33
-                - c_wrist_pitch * k_2_7755575615830585e_17
-                - k_5_551115123125782e_17 * s_wrist_pitch;
-            let t64 = t46 * t55 + t47 * t56 - t32 * t57;
-            let t65 = t46 * t56 + t47 * t58 - t32 * t59;
-            let t66 = t46 * t57 + t47 * t59 + t32 * t60;
-            let t67 = t48 * t55 + t49 * t56 - t35 * t57;
-            let t68 = t48 * t56 + t49 * t58 - t35 * t59;
-            let t69 = t48 * t57 + t49 * t59 + t35 * t60;
-            let t70 = t51 * t56 - t50 * t55 - t38 * t57;
-            let t71 = t51 * t58 - t50 * t56 - t38 * t59;
-            let t72 = t51 * t59 - t50 * t57 + t38 * t60;
-            let t73 = t52 + (t46 * t61 + t47 * t62 + t32 * t63);
-            let t74 = t53 + (t48 * t61 + t49 * t62 + t35 * t63);
-            let t75 = t54 + (t51 * t62 - t50 * t61 + t38 * t63);
-            let t76 = k_2_220446049250313e_16 + k_0_9999999999999998 * c_wrist_yaw;
-            let t77 = k_0_9999999999999999 * s_wrist_yaw;
-            let t78 = k_1_232595164407831e_32 * q_wrist_yaw
-                + k_5_5511151231257815e_17 * s_wrist_yaw;
-            let t79 = k_5_551115123125782e_17 * c_wrist_yaw - k_5_551115123125782e_17;
-            let t80 = t64 * t76 + t65 * t77;
-            let t81 = t65 * t76 - t64 * t77;
-            let t82 = t67 * t76 + t68 * t77;
-            let t83 = t68 * t76 - t67 * t77;
-            let t84 = t70 * t76 + t71 * t77;
-            let t85 = t71 * t76 - t70 * t77;
-            let t86 = t73 + (t65 * t79 - t64 * t78);
-            let t87 = t74 + (t68 * t79 - t67 * t78);
-            let t88 = t75 + (t71 * t79 - t70 * t78);
-            let t89 = k_5_397016167307811e_11 + c_wrist_roll * k_0_9999999999460298;
-            let t90 = k_7_3464102064453424e_6 - c_wrist_roll * k_7_3464102064453424e_6;
-            let t91 = s_wrist_roll * k_0_9999999999730149;
-            let t92 = k_0_9999999999460303 + c_wrist_roll * k_5_396974292427706e_11;
-            let t93 = s_wrist_roll * k_7_346410206643586e_6;
-            let t94 = k_4_440892098500626e_16 + c_wrist_roll * k_0_9999999999999996;
-            let t95 = k_4_2351647361572154e_22 + q_wrist_roll * k_5_769161667010853e_29
-                - c_wrist_roll * k_4_2351647361572154e_22
-                - s_wrist_roll * k_2_7755575615686605e_17;
-            let t96 = q_wrist_roll * k_7_854392813724833e_24 - k_3_1113257445361952e_27
-                + c_wrist_roll * k_3_1113257445361952e_27
-                + s_wrist_roll * k_2_0390384399985025e_22;
-            let t97 = k_2_775557561643559e_17 + q_wrist_roll * k_1_88079096131566e_37
-                - c_wrist_roll * k_2_775557561643559e_17
-                + s_wrist_roll * k_4_2351647362715e_22;
-            let t98 = t80 * t89 + t81 * t90 - t66 * t91;
-            let t99 = t80 * t90 + t81 * t92 + t66 * t93;
-            let t100 = t80 * t91 - t81 * t93 + t66 * t94;
-            let t101 = t82 * t89 + t83 * t90 - t69 * t91;
-            let t102 = t82 * t90 + t83 * t92 + t69 * t93;
-            let t103 = t82 * t91 - t83 * t93 + t69 * t94;
-            let t104 = t84 * t89 + t85 * t90 - t72 * t91;
-            let t105 = t84 * t90 + t85 * t92 + t72 * t93;
-            let t106 = t84 * t91 - t85 * t93 + t72 * t94;
-            let t107 = c_outer_yaw * k_0_9999999999932537
-                + s_outer_yaw * k_3_673205103346574e_6;
-            let t108 = c_outer_yaw * k_3_673205103346574e_6
-                - s_outer_yaw * k_0_9999999999932537;
-            let t109 = k_3_673205103346574e_6 * t14 - k_0_9999999999932537 * t12;
-            let t110 = k_3_673205103346574e_6 * t17 - k_0_9999999999932537 * t16;
-            let t111 = t10 - k_0_12879999999811514;
-            let t112 = k_0_9999999999999999 * t32;
-            let t113 = k_0_9999999999999999 * t35;
-            let t114 = k_0_9999999999999999 * t38;
-            let t115 = t39 - k_1_3388794903832828e_6;
-            let t116 = t40 - k_0_36449897370403506;
-            let t117 = t41 - k_0_12879999999811514;
-            let t118 = k_3_673205103346574e_6 * t47 - k_0_9999999999932537 * t46;
-            let t119 = k_3_673205103346574e_6 * t49 - k_0_9999999999932537 * t48;
-            let t120 = k_0_9999999999932537 * t50 + k_3_673205103346574e_6 * t51;
-            let t121 = t52 - k_1_3388794903832828e_6;
-            let t122 = t53 - k_0_36449897370403506;
-            let t123 = t54 - k_0_12879999999811514;
-            let t124 = k_0_9999999999999999 * t66;
-            let t125 = k_0_9999999999999999 * t69;
-            let t126 = k_0_9999999999999999 * t72;
-            let t127 = t73 - k_1_3388794903832828e_6;
-            let t128 = t74 - k_0_36449897370403506;
-            let t129 = t75 - k_0_12879999999811514;
-            let t130 = t80 * k_7_346410206643586e_6 + t81 * k_0_9999999999730149;
-            let t131 = t82 * k_7_346410206643586e_6 + t83 * k_0_9999999999730149;
-            let t132 = t84 * k_7_346410206643586e_6 + t85 * k_0_9999999999730149;
-            let t133 = t86 - k_1_3388794903832828e_6;
-            let t134 = t87 - k_0_36449897370403506;
-            let t135 = t88 - k_0_12879999999811514;
-            (
-                ::nalgebra::Matrix4::new(
-                    t98 * k_3_6732051032474524e_6 - t99 * k_2_698487146232058e_11
-                        + t100 * k_0_9999999999932536,
-                    t98 * k_0_9999999999662688 - t99 * k_7_3464102065940255e_6
-                        - t100 * k_3_6732051033465735e_6,
-                    k_7_346410206643586e_6 * t98 + k_0_9999999999730149 * t99,
-                    t86 + (t80 * t95 + t81 * t96 + t66 * t97)
-                        + (k_2_7755575615628914e_17 * t100
-                            - k_5_551115123125783e_17 * t99) - k_1_3388794903832828e_6,
-                    t101 * k_3_6732051032474524e_6 - t102 * k_2_698487146232058e_11
-                        + t103 * k_0_9999999999932536,
-                    t101 * k_0_9999999999662688 - t102 * k_7_3464102065940255e_6
-                        - t103 * k_3_6732051033465735e_6,
-                    k_7_346410206643586e_6 * t101 + k_0_9999999999730149 * t102,
-                    t87 + (t82 * t95 + t83 * t96 + t69 * t97)
-                        + (k_2_7755575615628914e_17 * t103
-                            - k_5_551115123125783e_17 * t102) - k_0_36449897370403506,
-                    t104 * k_3_6732051032474524e_6 - t105 * k_2_698487146232058e_11
-                        + t106 * k_0_9999999999932536,
-                    t104 * k_0_9999999999662688 - t105 * k_7_3464102065940255e_6
-                        - t106 * k_3_6732051033465735e_6,
-                    k_7_346410206643586e_6 * t104 + k_0_9999999999730149 * t105,
-                    t88 + (t84 * t95 + t85 * t96 + t72 * t97)
-                        + (k_2_7755575615628914e_17 * t106
-                            - k_5_551115123125783e_17 * t105) - k_0_12879999999811514,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, zero, one, zero, zero, zero],
-                        [
-                            -t107,
-                            t108,
-                            zero,
-                            s_outer_yaw * k_0_12879999999724623
-                                - c_outer_yaw * k_4_7310881730411524e_7
-                                + k_0_12879999999811514 * t108,
-                            k_0_12879999999811514 * t107
-                                - (s_outer_yaw * k_4_7310881730411524e_7
-                                    + c_outer_yaw * k_0_12879999999724623),
-                            k_0_364498973706494
-                                + (t108 * (t0 - k_1_3388794903832828e_6)
-                                    + t107 * (t1 - k_0_36449897370403506)),
-                        ],
-                        [
-                            t109,
-                            t110,
-                            zero,
-                            t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
-                                + t15 * k_0_3644999999999999 - t110 * t111,
-                            t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
-                                + t18 * k_0_3644999999999999 + t109 * t111,
-                            t7 * k_0_3644999999999999
-                                - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
-                                + (t110 * (t19 - k_1_3388794903832828e_6)
-                                    - t109 * (t20 - k_0_36449897370403506)),
-                        ],
-                        [
-                            t112,
-                            t113,
-                            t114,
-                            t114 * t116 - t113 * t117 - k_5_551115123125783e_17 * t30,
-                            t112 * t117 - t114 * t115 - k_5_551115123125783e_17 * t33,
-                            k_5_551115123125783e_17 * t36 + (t113 * t115 - t112 * t116),
-                        ],
-                        [
-                            t118,
-                            t119,
-                            t120,
-                            t120 * t122 - t119 * t123
-                                - (t46 * k_1_0587911840678754e_22
-                                    + k_2_7755575615628914e_17 * t47
-                                    + k_5_551115123125783e_17 * t32),
-                            t118 * t123 - t120 * t121
-                                - (t48 * k_1_0587911840678754e_22
-                                    + k_2_7755575615628914e_17 * t49
-                                    + k_5_551115123125783e_17 * t35),
-                            t50 * k_1_0587911840678754e_22
-                                - k_2_7755575615628914e_17 * t51
-                                - k_5_551115123125783e_17 * t38
-                                + (t119 * t121 - t118 * t122),
-                        ],
-                        [
-                            t124,
-                            t125,
-                            t126,
-                            t126 * t128 - t125 * t129 - k_5_551115123125783e_17 * t64,
-                            t124 * t129 - t126 * t127 - k_5_551115123125783e_17 * t67,
-                            t125 * t127 - t124 * t128 - k_5_551115123125783e_17 * t70,
-                        ],
-                        [
-                            t130,
-                            t131,
-                            t132,
-                            t81 * k_2_117582368135751e_22
-                                - k_2_7755575615628914e_17 * t80
-                                + t66 * k_4_235164736271502e_22
-                                + (t132 * t134 - t131 * t135),
-                            t83 * k_2_117582368135751e_22
-                                - k_2_7755575615628914e_17 * t82
-                                + t69 * k_4_235164736271502e_22
-                                + (t130 * t135 - t132 * t133),
-                            t85 * k_2_117582368135751e_22
-                                - k_2_7755575615628914e_17 * t84
-                                + t72 * k_4_235164736271502e_22
-                                + (t131 * t133 - t130 * t134),
-                        ],
-                    ]),
-                ),
-            )
-        },
+                [
+                    t109,
+                    t110,
+                    zero,
+                    t12 * k_5_531846885639939e_7 + t14 * k_0_150599999998984
+                        + t15 * k_0_3644999999999999 - t110 * t111,
+                    t16 * k_5_531846885639939e_7 + t17 * k_0_150599999998984
+                        + t18 * k_0_3644999999999999 + t109 * t111,
+                    t7 * k_0_3644999999999999
+                        - (t4 * k_5_531846885639939e_7 + t6 * k_0_150599999998984)
+                        + (t110 * (t19 - k_1_3388794903832828e_6)
+                            - t109 * (t20 - k_0_36449897370403506)),
+                ],
+                [
+                    t112,
+                    t113,
+                    t114,
+                    t114 * t116 - t113 * t117 - k_5_551115123125783e_17 * t30,
+                    t112 * t117 - t114 * t115 - k_5_551115123125783e_17 * t33,
+                    k_5_551115123125783e_17 * t36 + (t113 * t115 - t112 * t116),
+                ],
+                [
+                    t118,
+                    t119,
+                    t120,
+                    t120 * t122 - t119 * t123
+                        - (t46 * k_1_0587911840678754e_22
+                            + k_2_7755575615628914e_17 * t47
+                            + k_5_551115123125783e_17 * t32),
+                    t118 * t123 - t120 * t121
+                        - (t48 * k_1_0587911840678754e_22
+                            + k_2_7755575615628914e_17 * t49
+                            + k_5_551115123125783e_17 * t35),
+                    t50 * k_1_0587911840678754e_22 - k_2_7755575615628914e_17 * t51
+                        - k_5_551115123125783e_17 * t38 + (t119 * t121 - t118 * t122),
+                ],
+                [
+                    t124,
+                    t125,
+                    t126,
+                    t126 * t128 - t125 * t129 - k_5_551115123125783e_17 * t64,
+                    t124 * t129 - t126 * t127 - k_5_551115123125783e_17 * t67,
+                    t125 * t127 - t124 * t128 - k_5_551115123125783e_17 * t70,
+                ],
+                [
+                    t130,
+                    t131,
+                    t132,
+                    t81 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t80
+                        + t66 * k_4_235164736271502e_22 + (t132 * t134 - t131 * t135),
+                    t83 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t82
+                        + t69 * k_4_235164736271502e_22 + (t130 * t135 - t132 * t133),
+                    t85 * k_2_117582368135751e_22 - k_2_7755575615628914e_17 * t84
+                        + t72 * k_4_235164736271502e_22 + (t131 * t133 - t130 * t134),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

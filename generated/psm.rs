@@ -118,50 +118,46 @@ pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_yaw * s_roll + t0 * c_roll;
-            let t5 = c_pitch * c_roll;
-            let t6 = s_yaw * s_roll - t2 * c_roll;
-            let t7 = s_wrist_pitch * k_0_0156;
-            let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
-            let t10 = t5 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t11 = t6 * s_wrist_pitch + t3 * c_wrist_pitch;
-            ::nalgebra::Matrix4::new(
-                -t9,
-                -(t4 * c_wrist_pitch + t1 * s_wrist_pitch),
-                -(c_yaw * c_roll - t0 * s_roll),
-                t1 * q_insertion - (t4 * t7 + t1 * t8) + k_0_0156 * t9,
-                -t10,
-                -(t5 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                c_pitch * s_roll,
-                s_pitch * t8 - t5 * t7 - s_pitch * q_insertion + k_0_0156 * t10
-                    + k_0_516,
-                -t11,
-                -(t6 * c_wrist_pitch - t3 * s_wrist_pitch),
-                -(s_yaw * c_roll + t2 * s_roll),
-                t3 * t8 - t6 * t7 - t3 * q_insertion + k_0_0156 * t11,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_yaw * s_roll + t0 * c_roll;
+    let t5 = c_pitch * c_roll;
+    let t6 = s_yaw * s_roll - t2 * c_roll;
+    let t7 = s_wrist_pitch * k_0_0156;
+    let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t10 = t5 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t11 = t6 * s_wrist_pitch + t3 * c_wrist_pitch;
+    ::nalgebra::Matrix4::new(
+        -t9,
+        -(t4 * c_wrist_pitch + t1 * s_wrist_pitch),
+        -(c_yaw * c_roll - t0 * s_roll),
+        t1 * q_insertion - (t4 * t7 + t1 * t8) + k_0_0156 * t9,
+        -t10,
+        -(t5 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        c_pitch * s_roll,
+        s_pitch * t8 - t5 * t7 - s_pitch * q_insertion + k_0_0156 * t10 + k_0_516,
+        -t11,
+        -(t6 * c_wrist_pitch - t3 * s_wrist_pitch),
+        -(s_yaw * c_roll + t2 * s_roll),
+        t3 * t8 - t6 * t7 - t3 * q_insertion + k_0_0156 * t11,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -169,53 +165,50 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = c_yaw * c_roll - t1 * s_roll;
-            let t6 = c_pitch * s_roll;
-            let t7 = s_yaw * c_roll + t3 * s_roll;
-            let t8 = s_yaw * k_0_516;
-            let t9 = c_yaw * k_0_516;
-            let t10 = -t4;
-            let t11 = k_0_516 - s_pitch * q_insertion;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t8, zero, t9],
-                    [zero, zero, zero, t2, t0, t10],
-                    [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
-                    [
-                        -t5,
-                        t6,
-                        -t7,
-                        t4 * q_insertion * t6 - t7 * t11
-                            - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
-                        t2 * q_insertion * t6 + t5 * t11
-                            - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = s_yaw * c_roll + t3 * s_roll;
+    let t8 = s_yaw * k_0_516;
+    let t9 = c_yaw * k_0_516;
+    let t10 = -t4;
+    let t11 = k_0_516 - s_pitch * q_insertion;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
+            [zero, zero, zero, t2, t0, t10],
+            [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
+            [
+                -t5,
+                t6,
+                -t7,
+                t4 * q_insertion * t6 - t7 * t11
+                    - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
+                t2 * q_insertion * t6 + t5 * t11
+                    - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -223,45 +216,42 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t0 = -s_wrist_pitch;
-            let t1 = s_wrist_pitch * s_roll;
-            let t2 = c_wrist_pitch * s_roll;
-            let t3 = s_wrist_pitch * c_roll;
-            let t4 = c_wrist_pitch * c_roll;
-            let t5 = k_0_0156 - q_insertion;
-            let t6 = t5 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t3 * c_pitch + c_wrist_pitch * s_pitch,
-                        -(s_wrist_pitch * s_pitch - t4 * c_pitch),
-                        -(s_roll * c_pitch),
-                        t1 * t6,
-                        t2 * t6,
-                        c_roll * t6,
-                    ],
-                    [t1, t2, c_roll, -(t3 * t5), -(t4 * t5), s_roll * t5],
-                    [zero, zero, zero, c_wrist_pitch, t0, zero],
-                    [c_wrist_pitch, t0, zero, zero, zero, zero],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
+    let t0 = -s_wrist_pitch;
+    let t1 = s_wrist_pitch * s_roll;
+    let t2 = c_wrist_pitch * s_roll;
+    let t3 = s_wrist_pitch * c_roll;
+    let t4 = c_wrist_pitch * c_roll;
+    let t5 = k_0_0156 - q_insertion;
+    let t6 = t5 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t3 * c_pitch + c_wrist_pitch * s_pitch,
+                -(s_wrist_pitch * s_pitch - t4 * c_pitch),
+                -(s_roll * c_pitch),
+                t1 * t6,
+                t2 * t6,
+                c_roll * t6,
+            ],
+            [t1, t2, c_roll, -(t3 * t5), -(t4 * t5), s_roll * t5],
+            [zero, zero, zero, c_wrist_pitch, t0, zero],
+            [c_wrist_pitch, t0, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -269,84 +259,81 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t17 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t19 = -t8;
-            let t20 = -t12;
-            let t21 = s_yaw * k_0_516;
-            let t22 = c_yaw * k_0_516;
-            let t23 = -t4;
-            let t24 = k_0_516 - t6;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t16,
-                    -(t9 * c_wrist_pitch + t2 * s_wrist_pitch),
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t17 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t19 = -t8;
+    let t20 = -t12;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    (
+        ::nalgebra::Matrix4::new(
+            -t16,
+            -(t9 * c_wrist_pitch + t2 * s_wrist_pitch),
+            t19,
+            t5 - (t9 * t14 + t2 * t15) + k_0_0156 * t16,
+            -t17,
+            -(t11 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+            t10,
+            s_pitch * t15 - t11 * t14 - t6 + k_0_0156 * t17 + k_0_516,
+            -t18,
+            -(t13 * c_wrist_pitch - t4 * s_wrist_pitch),
+            t20,
+            t4 * t15 - t13 * t14 - t7 + k_0_0156 * t18,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+                [zero, zero, zero, t2, t0, t23],
+                [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
+                [
                     t19,
-                    t5 - (t9 * t14 + t2 * t15) + k_0_0156 * t16,
-                    -t17,
-                    -(t11 * c_wrist_pitch - s_pitch * s_wrist_pitch),
                     t10,
-                    s_pitch * t15 - t11 * t14 - t6 + k_0_0156 * t17 + k_0_516,
-                    -t18,
-                    -(t13 * c_wrist_pitch - t4 * s_wrist_pitch),
                     t20,
-                    t4 * t15 - t13 * t14 - t7 + k_0_0156 * t18,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t21, zero, t22],
-                        [zero, zero, zero, t2, t0, t23],
-                        [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
-                        [
-                            t19,
-                            t10,
-                            t20,
-                            t7 * t10 - t12 * t24 - t9 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                            t5 * t10 + t8 * t24 - t13 * k_0_0156,
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 + t8 * t24 - t13 * k_0_0156,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `tool` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -354,61 +341,59 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_yaw * c_roll - t0 * s_roll;
-            let t5 = c_yaw * s_roll + t0 * c_roll;
-            let t6 = c_pitch * s_roll;
-            let t7 = c_pitch * c_roll;
-            let t8 = s_yaw * c_roll + t2 * s_roll;
-            let t9 = s_yaw * s_roll - t2 * c_roll;
-            let t10 = s_wrist_pitch * k_0_0156;
-            let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
-            let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-            let t15 = s_wrist_yaw * k_0_0065;
-            let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
-            let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
-            let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
-            ::nalgebra::Matrix4::new(
-                t4 * c_wrist_yaw + t12 * s_wrist_yaw,
-                t17,
-                -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
-                t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
-                    + k_0_0065 * t17,
-                t13 * s_wrist_yaw - t6 * c_wrist_yaw,
-                t18,
-                -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
-                    + k_0_0065 * t18 + k_0_516,
-                t8 * c_wrist_yaw + t14 * s_wrist_yaw,
-                t19,
-                -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
-                t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16)
-                    + k_0_0065 * t19,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t15 = s_wrist_yaw * k_0_0065;
+    let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
+    let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
+    let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
+    ::nalgebra::Matrix4::new(
+        t4 * c_wrist_yaw + t12 * s_wrist_yaw,
+        t17,
+        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
+            + k_0_0065 * t17,
+        t13 * s_wrist_yaw - t6 * c_wrist_yaw,
+        t18,
+        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
+            + k_0_0065 * t18 + k_0_516,
+        t8 * c_wrist_yaw + t14 * s_wrist_yaw,
+        t19,
+        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16) + k_0_0065 * t19,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -416,73 +401,70 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t19 = t5 - (t9 * t14 + t2 * t15);
-            let t20 = t4 * t15 - t13 * t14 - t7;
-            let t21 = s_yaw * k_0_516;
-            let t22 = c_yaw * k_0_516;
-            let t23 = -t4;
-            let t24 = k_0_516 - t6;
-            let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t21, zero, t22],
-                    [zero, zero, zero, t2, t0, t23],
-                    [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
-                    [
-                        -t8,
-                        t10,
-                        -t12,
-                        t7 * t10 - t12 * t24 - t9 * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                        t5 * t10 + t8 * t24 - t13 * k_0_0156,
-                    ],
-                    [
-                        -t16,
-                        -t17,
-                        -t18,
-                        t8 * k_0_0065 + (t17 * t20 - t18 * t25),
-                        t18 * t19 - t16 * t20 - t10 * k_0_0065,
-                        t12 * k_0_0065 + (t16 * t25 - t17 * t19),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
+            [
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
+            ],
+            [
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t20 - t18 * t25),
+                t18 * t19 - t16 * t20 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t25 - t17 * t19),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `tool`: maps qdot to the twist `[omega; v]` in frame `tool` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -490,66 +472,63 @@ pub fn jacobian_space_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_wrist_yaw, q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t0 = -s_wrist_pitch;
-            let t1 = s_wrist_yaw * s_wrist_pitch;
-            let t2 = c_wrist_yaw * s_wrist_pitch;
-            let t3 = s_wrist_yaw * c_wrist_pitch;
-            let t4 = c_wrist_yaw * c_wrist_pitch;
-            let t5 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-            let t6 = -t3;
-            let t7 = -t4;
-            let t8 = c_wrist_yaw * c_roll + t1 * s_roll;
-            let t9 = t2 * s_roll - s_wrist_yaw * c_roll;
-            let t10 = c_wrist_pitch * s_roll;
-            let t11 = t1 * c_roll - c_wrist_yaw * s_roll;
-            let t12 = s_wrist_yaw * s_roll + t2 * c_roll;
-            let t13 = c_wrist_pitch * c_roll;
-            let t14 = t5 * s_roll;
-            let t15 = t5 * c_roll;
-            let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
-                - q_insertion;
-            let t17 = t16 * c_pitch - t15 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(t11 * c_pitch + t3 * s_pitch),
-                        -(t12 * c_pitch + t4 * s_pitch),
-                        -(s_wrist_pitch * s_pitch - t13 * c_pitch),
-                        t14 * (t3 * c_pitch - t11 * s_pitch) - t8 * t17,
-                        t14 * (t4 * c_pitch - t12 * s_pitch) - t9 * t17,
-                        t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
-                    ],
-                    [
-                        -t8,
-                        -t9,
-                        t10,
-                        t11 * t16 - t3 * t15,
-                        t12 * t16 - t4 * t15,
-                        -(t13 * t16 + s_wrist_pitch * t15),
-                    ],
-                    [zero, zero, zero, t6, t7, t0],
-                    [t6, t7, t0, c_wrist_yaw * t5, -(s_wrist_yaw * t5), zero],
-                    [-c_wrist_yaw, s_wrist_yaw, zero, zero, zero, k_0_0091],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t0 = -s_wrist_pitch;
+    let t1 = s_wrist_yaw * s_wrist_pitch;
+    let t2 = c_wrist_yaw * s_wrist_pitch;
+    let t3 = s_wrist_yaw * c_wrist_pitch;
+    let t4 = c_wrist_yaw * c_wrist_pitch;
+    let t5 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t6 = -t3;
+    let t7 = -t4;
+    let t8 = c_wrist_yaw * c_roll + t1 * s_roll;
+    let t9 = t2 * s_roll - s_wrist_yaw * c_roll;
+    let t10 = c_wrist_pitch * s_roll;
+    let t11 = t1 * c_roll - c_wrist_yaw * s_roll;
+    let t12 = s_wrist_yaw * s_roll + t2 * c_roll;
+    let t13 = c_wrist_pitch * c_roll;
+    let t14 = t5 * s_roll;
+    let t15 = t5 * c_roll;
+    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
+    let t17 = t16 * c_pitch - t15 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(t11 * c_pitch + t3 * s_pitch),
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t13 * c_pitch),
+                t14 * (t3 * c_pitch - t11 * s_pitch) - t8 * t17,
+                t14 * (t4 * c_pitch - t12 * s_pitch) - t9 * t17,
+                t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
+            ],
+            [
+                -t8,
+                -t9,
+                t10,
+                t11 * t16 - t3 * t15,
+                t12 * t16 - t4 * t15,
+                -(t13 * t16 + s_wrist_pitch * t15),
+            ],
+            [zero, zero, zero, t6, t7, t0],
+            [t6, t7, t0, c_wrist_yaw * t5, -(s_wrist_yaw * t5), zero],
+            [-c_wrist_yaw, s_wrist_yaw, zero, zero, zero, k_0_0091],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `tool` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -557,105 +536,104 @@ pub fn jacobian_body_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t22 = t5 - (t9 * t14 + t2 * t15);
-            let t23 = s_pitch * t15 - t11 * t14 - t6;
-            let t24 = t4 * t15 - t13 * t14 - t7;
-            let t25 = s_wrist_yaw * k_0_0065;
-            let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
-            let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
-            let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
-            let t30 = -t16;
-            let t31 = -t18;
-            let t32 = -t20;
-            let t33 = s_yaw * k_0_516;
-            let t34 = c_yaw * k_0_516;
-            let t35 = -t4;
-            let t36 = k_0_516 - t6;
-            let t37 = t23 + k_0_516;
-            (
-                ::nalgebra::Matrix4::new(
-                    t8 * c_wrist_yaw + t17 * s_wrist_yaw,
-                    t27,
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
+    let t25 = s_wrist_yaw * k_0_0065;
+    let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
+    let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
+    let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
+    let t30 = -t16;
+    let t31 = -t18;
+    let t32 = -t20;
+    let t33 = s_yaw * k_0_516;
+    let t34 = c_yaw * k_0_516;
+    let t35 = -t4;
+    let t36 = k_0_516 - t6;
+    let t37 = t23 + k_0_516;
+    (
+        ::nalgebra::Matrix4::new(
+            t8 * c_wrist_yaw + t17 * s_wrist_yaw,
+            t27,
+            t30,
+            t22 + (t8 * t25 + t17 * t26) + k_0_0065 * t27,
+            t19 * s_wrist_yaw - t10 * c_wrist_yaw,
+            t28,
+            t31,
+            t23 + (t19 * t26 - t10 * t25) + k_0_0065 * t28 + k_0_516,
+            t12 * c_wrist_yaw + t21 * s_wrist_yaw,
+            t29,
+            t32,
+            t24 + (t12 * t25 + t21 * t26) + k_0_0065 * t29,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t33, zero, t34],
+                [zero, zero, zero, t2, t0, t35],
+                [t2, t0, t35, -(c_pitch * t34), zero, -(c_pitch * t33)],
+                [
+                    -t8,
+                    t10,
+                    -t12,
+                    t7 * t10 - t12 * t36 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 + t8 * t36 - t13 * k_0_0156,
+                ],
+                [
                     t30,
-                    t22 + (t8 * t25 + t17 * t26) + k_0_0065 * t27,
-                    t19 * s_wrist_yaw - t10 * c_wrist_yaw,
-                    t28,
                     t31,
-                    t23 + (t19 * t26 - t10 * t25) + k_0_0065 * t28 + k_0_516,
-                    t12 * c_wrist_yaw + t21 * s_wrist_yaw,
-                    t29,
                     t32,
-                    t24 + (t12 * t25 + t21 * t26) + k_0_0065 * t29,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t33, zero, t34],
-                        [zero, zero, zero, t2, t0, t35],
-                        [t2, t0, t35, -(c_pitch * t34), zero, -(c_pitch * t33)],
-                        [
-                            -t8,
-                            t10,
-                            -t12,
-                            t7 * t10 - t12 * t36 - t9 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                            t5 * t10 + t8 * t36 - t13 * k_0_0156,
-                        ],
-                        [
-                            t30,
-                            t31,
-                            t32,
-                            t8 * k_0_0065 + (t18 * t24 - t20 * t37),
-                            t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                            t12 * k_0_0065 + (t16 * t37 - t18 * t22),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t37),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t37 - t18 * t22),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -663,64 +641,62 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw,
-            ] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_wrist_yaw - q_jaw * k_0_5;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1] = cosines;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = c_yaw * c_roll - t1 * s_roll;
-            let t6 = c_yaw * s_roll + t1 * c_roll;
-            let t7 = c_pitch * s_roll;
-            let t8 = c_pitch * c_roll;
-            let t9 = s_yaw * c_roll + t3 * s_roll;
-            let t10 = s_yaw * s_roll - t3 * c_roll;
-            let t11 = s_wrist_pitch * k_0_0156;
-            let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t16 = s_jaw1 * k_0_0065;
-            let t17 = k_0_0065 - c_jaw1 * k_0_0065;
-            let t18 = t13 * c_jaw1 - t5 * s_jaw1;
-            let t19 = t7 * s_jaw1 + t14 * c_jaw1;
-            let t20 = t15 * c_jaw1 - t9 * s_jaw1;
-            ::nalgebra::Matrix4::new(
-                t5 * c_jaw1 + t13 * s_jaw1,
-                t18,
-                -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
-                t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
-                    + k_0_0065 * t18,
-                t14 * s_jaw1 - t7 * c_jaw1,
-                t19,
-                -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
-                    + k_0_0065 * t19 + k_0_516,
-                t9 * c_jaw1 + t15 * s_jaw1,
-                t20,
-                -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
-                t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
-                    + k_0_0065 * t20,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_wrist_yaw - q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_yaw * s_roll + t1 * c_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = c_pitch * c_roll;
+    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t10 = s_yaw * s_roll - t3 * c_roll;
+    let t11 = s_wrist_pitch * k_0_0156;
+    let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t16 = s_jaw1 * k_0_0065;
+    let t17 = k_0_0065 - c_jaw1 * k_0_0065;
+    let t18 = t13 * c_jaw1 - t5 * s_jaw1;
+    let t19 = t7 * s_jaw1 + t14 * c_jaw1;
+    let t20 = t15 * c_jaw1 - t9 * s_jaw1;
+    ::nalgebra::Matrix4::new(
+        t5 * c_jaw1 + t13 * s_jaw1,
+        t18,
+        -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
+        t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
+            + k_0_0065 * t18,
+        t14 * s_jaw1 - t7 * c_jaw1,
+        t19,
+        -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
+            + k_0_0065 * t19 + k_0_516,
+        t9 * c_jaw1 + t15 * s_jaw1,
+        t20,
+        -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
+        t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
+            + k_0_0065 * t20,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -728,77 +704,74 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t19 = t5 - (t9 * t14 + t2 * t15);
-            let t20 = t4 * t15 - t13 * t14 - t7;
-            let t21 = s_yaw * k_0_516;
-            let t22 = c_yaw * k_0_516;
-            let t23 = -t4;
-            let t24 = k_0_516 - t6;
-            let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
-            let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
-            let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
-            let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t21, zero, t22],
-                    [zero, zero, zero, t2, t0, t23],
-                    [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
-                    [
-                        -t8,
-                        t10,
-                        -t12,
-                        t7 * t10 - t12 * t24 - t9 * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                        t5 * t10 + t8 * t24 - t13 * k_0_0156,
-                    ],
-                    [-t16, -t17, -t18, t26, t27, t28],
-                    [
-                        t16 * k_0_5,
-                        t17 * k_0_5,
-                        t18 * k_0_5,
-                        -(k_0_5 * t26),
-                        -(k_0_5 * t27),
-                        -(k_0_5 * t28),
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
+    let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
+            [
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
+            ],
+            [-t16, -t17, -t18, t26, t27, t28],
+            [
+                t16 * k_0_5,
+                t17 * k_0_5,
+                t18 * k_0_5,
+                -(k_0_5 * t26),
+                -(k_0_5 * t27),
+                -(k_0_5 * t28),
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -806,69 +779,66 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-            let t0 = q_wrist_yaw - k_0_5 * q_jaw;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [t0, q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_jaw1, s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_jaw1, c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t1 = -s_wrist_pitch;
-            let t2 = s_jaw1 * s_wrist_pitch;
-            let t3 = c_jaw1 * s_wrist_pitch;
-            let t4 = s_jaw1 * c_wrist_pitch;
-            let t5 = c_jaw1 * c_wrist_pitch;
-            let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-            let t7 = -t4;
-            let t8 = -t5;
-            let t9 = c_jaw1 * c_roll + t2 * s_roll;
-            let t10 = t3 * s_roll - s_jaw1 * c_roll;
-            let t11 = c_wrist_pitch * s_roll;
-            let t12 = t2 * c_roll - c_jaw1 * s_roll;
-            let t13 = s_jaw1 * s_roll + t3 * c_roll;
-            let t14 = c_wrist_pitch * c_roll;
-            let t15 = t6 * s_roll;
-            let t16 = t6 * c_roll;
-            let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
-                - q_insertion;
-            let t18 = t17 * c_pitch - t16 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(t12 * c_pitch + t4 * s_pitch),
-                        -(t13 * c_pitch + t5 * s_pitch),
-                        -(s_wrist_pitch * s_pitch - t14 * c_pitch),
-                        t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
-                        t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
-                        t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
-                    ],
-                    [
-                        -t9,
-                        -t10,
-                        t11,
-                        t12 * t17 - t4 * t16,
-                        t13 * t17 - t5 * t16,
-                        -(t14 * t17 + s_wrist_pitch * t16),
-                    ],
-                    [zero, zero, zero, t7, t8, t1],
-                    [t7, t8, t1, c_jaw1 * t6, -(s_jaw1 * t6), zero],
-                    [-c_jaw1, s_jaw1, zero, zero, zero, k_0_0091],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, k_m0_5, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_m0_5: T = ::nalgebra::convert::<f64, T>(-0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
+    let t0 = q_wrist_yaw - k_0_5 * q_jaw;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw1, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_jaw1, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t1 = -s_wrist_pitch;
+    let t2 = s_jaw1 * s_wrist_pitch;
+    let t3 = c_jaw1 * s_wrist_pitch;
+    let t4 = s_jaw1 * c_wrist_pitch;
+    let t5 = c_jaw1 * c_wrist_pitch;
+    let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t7 = -t4;
+    let t8 = -t5;
+    let t9 = c_jaw1 * c_roll + t2 * s_roll;
+    let t10 = t3 * s_roll - s_jaw1 * c_roll;
+    let t11 = c_wrist_pitch * s_roll;
+    let t12 = t2 * c_roll - c_jaw1 * s_roll;
+    let t13 = s_jaw1 * s_roll + t3 * c_roll;
+    let t14 = c_wrist_pitch * c_roll;
+    let t15 = t6 * s_roll;
+    let t16 = t6 * c_roll;
+    let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
+    let t18 = t17 * c_pitch - t16 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(t13 * c_pitch + t5 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t14 * c_pitch),
+                t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
+                t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
+                t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                t12 * t17 - t4 * t16,
+                t13 * t17 - t5 * t16,
+                -(t14 * t17 + s_wrist_pitch * t16),
+            ],
+            [zero, zero, zero, t7, t8, t1],
+            [t7, t8, t1, c_jaw1 * t6, -(s_jaw1 * t6), zero],
+            [-c_jaw1, s_jaw1, zero, zero, zero, k_0_0091],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, k_m0_5, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -876,111 +846,109 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw,
-            ] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_wrist_yaw - q_jaw * k_0_5;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1] = cosines;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = t3 * q_insertion;
-            let t7 = s_pitch * q_insertion;
-            let t8 = t5 * q_insertion;
-            let t9 = c_yaw * c_roll - t2 * s_roll;
-            let t10 = c_yaw * s_roll + t2 * c_roll;
-            let t11 = c_pitch * s_roll;
-            let t12 = c_pitch * c_roll;
-            let t13 = s_yaw * c_roll + t4 * s_roll;
-            let t14 = s_yaw * s_roll - t4 * c_roll;
-            let t15 = s_wrist_pitch * k_0_0156;
-            let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
-            let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
-            let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
-            let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
-            let t23 = t6 - (t10 * t15 + t3 * t16);
-            let t24 = s_pitch * t16 - t12 * t15 - t7;
-            let t25 = t5 * t16 - t14 * t15 - t8;
-            let t26 = s_jaw1 * k_0_0065;
-            let t27 = k_0_0065 - c_jaw1 * k_0_0065;
-            let t28 = t18 * c_jaw1 - t9 * s_jaw1;
-            let t29 = t11 * s_jaw1 + t20 * c_jaw1;
-            let t30 = t22 * c_jaw1 - t13 * s_jaw1;
-            let t31 = -t17;
-            let t32 = -t19;
-            let t33 = -t21;
-            let t34 = s_yaw * k_0_516;
-            let t35 = c_yaw * k_0_516;
-            let t36 = -t5;
-            let t37 = k_0_516 - t7;
-            let t38 = t24 + k_0_516;
-            let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
-            let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
-            let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
-            (
-                ::nalgebra::Matrix4::new(
-                    t9 * c_jaw1 + t18 * s_jaw1,
-                    t28,
-                    t31,
-                    t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
-                    t20 * s_jaw1 - t11 * c_jaw1,
-                    t29,
-                    t32,
-                    t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
-                    t13 * c_jaw1 + t22 * s_jaw1,
-                    t30,
-                    t33,
-                    t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t34, zero, t35],
-                        [zero, zero, zero, t3, t1, t36],
-                        [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
-                        [
-                            -t9,
-                            t11,
-                            -t13,
-                            t8 * t11 - t13 * t37 - t10 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
-                            t6 * t11 + t9 * t37 - t14 * k_0_0156,
-                        ],
-                        [t31, t32, t33, t39, t40, t41],
-                        [
-                            t17 * k_0_5,
-                            t19 * k_0_5,
-                            t21 * k_0_5,
-                            -(k_0_5 * t39),
-                            -(k_0_5 * t40),
-                            -(k_0_5 * t41),
-                        ],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_wrist_yaw - q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_wrist_pitch * k_0_0156;
+    let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
+    let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
+    let t23 = t6 - (t10 * t15 + t3 * t16);
+    let t24 = s_pitch * t16 - t12 * t15 - t7;
+    let t25 = t5 * t16 - t14 * t15 - t8;
+    let t26 = s_jaw1 * k_0_0065;
+    let t27 = k_0_0065 - c_jaw1 * k_0_0065;
+    let t28 = t18 * c_jaw1 - t9 * s_jaw1;
+    let t29 = t11 * s_jaw1 + t20 * c_jaw1;
+    let t30 = t22 * c_jaw1 - t13 * s_jaw1;
+    let t31 = -t17;
+    let t32 = -t19;
+    let t33 = -t21;
+    let t34 = s_yaw * k_0_516;
+    let t35 = c_yaw * k_0_516;
+    let t36 = -t5;
+    let t37 = k_0_516 - t7;
+    let t38 = t24 + k_0_516;
+    let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
+    let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
+    let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
+    (
+        ::nalgebra::Matrix4::new(
+            t9 * c_jaw1 + t18 * s_jaw1,
+            t28,
+            t31,
+            t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
+            t20 * s_jaw1 - t11 * c_jaw1,
+            t29,
+            t32,
+            t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
+            t13 * c_jaw1 + t22 * s_jaw1,
+            t30,
+            t33,
+            t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t34, zero, t35],
+                [zero, zero, zero, t3, t1, t36],
+                [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
+                [
+                    -t9,
+                    t11,
+                    -t13,
+                    t8 * t11 - t13 * t37 - t10 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
+                    t6 * t11 + t9 * t37 - t14 * k_0_0156,
+                ],
+                [t31, t32, t33, t39, t40, t41],
+                [
+                    t17 * k_0_5,
+                    t19 * k_0_5,
+                    t21 * k_0_5,
+                    -(k_0_5 * t39),
+                    -(k_0_5 * t40),
+                    -(k_0_5 * t41),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -988,64 +956,62 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw,
-            ] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_wrist_yaw + q_jaw * k_0_5;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2] = cosines;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = c_yaw * c_roll - t1 * s_roll;
-            let t6 = c_yaw * s_roll + t1 * c_roll;
-            let t7 = c_pitch * s_roll;
-            let t8 = c_pitch * c_roll;
-            let t9 = s_yaw * c_roll + t3 * s_roll;
-            let t10 = s_yaw * s_roll - t3 * c_roll;
-            let t11 = s_wrist_pitch * k_0_0156;
-            let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t16 = s_jaw2 * k_0_0065;
-            let t17 = k_0_0065 - c_jaw2 * k_0_0065;
-            let t18 = t13 * c_jaw2 - t5 * s_jaw2;
-            let t19 = t7 * s_jaw2 + t14 * c_jaw2;
-            let t20 = t15 * c_jaw2 - t9 * s_jaw2;
-            ::nalgebra::Matrix4::new(
-                t5 * c_jaw2 + t13 * s_jaw2,
-                t18,
-                -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
-                t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
-                    + k_0_0065 * t18,
-                t14 * s_jaw2 - t7 * c_jaw2,
-                t19,
-                -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
-                    + k_0_0065 * t19 + k_0_516,
-                t9 * c_jaw2 + t15 * s_jaw2,
-                t20,
-                -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
-                t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
-                    + k_0_0065 * t20,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_wrist_yaw + q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_yaw * s_roll + t1 * c_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = c_pitch * c_roll;
+    let t9 = s_yaw * c_roll + t3 * s_roll;
+    let t10 = s_yaw * s_roll - t3 * c_roll;
+    let t11 = s_wrist_pitch * k_0_0156;
+    let t12 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t13 = t6 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t14 = t8 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t15 = t10 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t16 = s_jaw2 * k_0_0065;
+    let t17 = k_0_0065 - c_jaw2 * k_0_0065;
+    let t18 = t13 * c_jaw2 - t5 * s_jaw2;
+    let t19 = t7 * s_jaw2 + t14 * c_jaw2;
+    let t20 = t15 * c_jaw2 - t9 * s_jaw2;
+    ::nalgebra::Matrix4::new(
+        t5 * c_jaw2 + t13 * s_jaw2,
+        t18,
+        -(t6 * c_wrist_pitch + t2 * s_wrist_pitch),
+        t2 * q_insertion - (t6 * t11 + t2 * t12) + (t5 * t16 + t13 * t17)
+            + k_0_0065 * t18,
+        t14 * s_jaw2 - t7 * c_jaw2,
+        t19,
+        -(t8 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t12 - t8 * t11 - s_pitch * q_insertion + (t14 * t17 - t7 * t16)
+            + k_0_0065 * t19 + k_0_516,
+        t9 * c_jaw2 + t15 * s_jaw2,
+        t20,
+        -(t10 * c_wrist_pitch - t4 * s_wrist_pitch),
+        t4 * t12 - t10 * t11 - t4 * q_insertion + (t9 * t16 + t15 * t17)
+            + k_0_0065 * t20,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1053,77 +1019,74 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t19 = t5 - (t9 * t14 + t2 * t15);
-            let t20 = t4 * t15 - t13 * t14 - t7;
-            let t21 = s_yaw * k_0_516;
-            let t22 = c_yaw * k_0_516;
-            let t23 = -t4;
-            let t24 = k_0_516 - t6;
-            let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
-            let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
-            let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
-            let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t21, zero, t22],
-                    [zero, zero, zero, t2, t0, t23],
-                    [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
-                    [
-                        -t8,
-                        t10,
-                        -t12,
-                        t7 * t10 - t12 * t24 - t9 * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                        t5 * t10 + t8 * t24 - t13 * k_0_0156,
-                    ],
-                    [-t16, -t17, -t18, t26, t27, t28],
-                    [
-                        -(t16 * k_0_5),
-                        -(t17 * k_0_5),
-                        -(t18 * k_0_5),
-                        k_0_5 * t26,
-                        k_0_5 * t27,
-                        k_0_5 * t28,
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = t4 * t15 - t13 * t14 - t7;
+    let t21 = s_yaw * k_0_516;
+    let t22 = c_yaw * k_0_516;
+    let t23 = -t4;
+    let t24 = k_0_516 - t6;
+    let t25 = s_pitch * t15 - t11 * t14 - t6 + k_0_516;
+    let t26 = t8 * k_0_0065 + (t17 * t20 - t18 * t25);
+    let t27 = t18 * t19 - t16 * t20 - t10 * k_0_0065;
+    let t28 = t12 * k_0_0065 + (t16 * t25 - t17 * t19);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t21, zero, t22],
+            [zero, zero, zero, t2, t0, t23],
+            [t2, t0, t23, -(c_pitch * t22), zero, -(c_pitch * t21)],
+            [
+                -t8,
+                t10,
+                -t12,
+                t7 * t10 - t12 * t24 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 + t8 * t24 - t13 * k_0_0156,
+            ],
+            [-t16, -t17, -t18, t26, t27, t28],
+            [
+                -(t16 * k_0_5),
+                -(t17 * k_0_5),
+                -(t18 * k_0_5),
+                k_0_5 * t26,
+                k_0_5 * t27,
+                k_0_5 * t28,
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1131,68 +1094,65 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-            let t0 = q_wrist_yaw + k_0_5 * q_jaw;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [t0, q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_jaw2, s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_jaw2, c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t1 = -s_wrist_pitch;
-            let t2 = s_jaw2 * s_wrist_pitch;
-            let t3 = c_jaw2 * s_wrist_pitch;
-            let t4 = s_jaw2 * c_wrist_pitch;
-            let t5 = c_jaw2 * c_wrist_pitch;
-            let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-            let t7 = -t4;
-            let t8 = -t5;
-            let t9 = c_jaw2 * c_roll + t2 * s_roll;
-            let t10 = t3 * s_roll - s_jaw2 * c_roll;
-            let t11 = c_wrist_pitch * s_roll;
-            let t12 = t2 * c_roll - c_jaw2 * s_roll;
-            let t13 = s_jaw2 * s_roll + t3 * c_roll;
-            let t14 = c_wrist_pitch * c_roll;
-            let t15 = t6 * s_roll;
-            let t16 = t6 * c_roll;
-            let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
-                - q_insertion;
-            let t18 = t17 * c_pitch - t16 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(t12 * c_pitch + t4 * s_pitch),
-                        -(t13 * c_pitch + t5 * s_pitch),
-                        -(s_wrist_pitch * s_pitch - t14 * c_pitch),
-                        t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
-                        t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
-                        t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
-                    ],
-                    [
-                        -t9,
-                        -t10,
-                        t11,
-                        t12 * t17 - t4 * t16,
-                        t13 * t17 - t5 * t16,
-                        -(t14 * t17 + s_wrist_pitch * t16),
-                    ],
-                    [zero, zero, zero, t7, t8, t1],
-                    [t7, t8, t1, c_jaw2 * t6, -(s_jaw2 * t6), zero],
-                    [-c_jaw2, s_jaw2, zero, zero, zero, k_0_0091],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, k_0_5, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
+    let t0 = q_wrist_yaw + k_0_5 * q_jaw;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw2, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_jaw2, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t1 = -s_wrist_pitch;
+    let t2 = s_jaw2 * s_wrist_pitch;
+    let t3 = c_jaw2 * s_wrist_pitch;
+    let t4 = s_jaw2 * c_wrist_pitch;
+    let t5 = c_jaw2 * c_wrist_pitch;
+    let t6 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t7 = -t4;
+    let t8 = -t5;
+    let t9 = c_jaw2 * c_roll + t2 * s_roll;
+    let t10 = t3 * s_roll - s_jaw2 * c_roll;
+    let t11 = c_wrist_pitch * s_roll;
+    let t12 = t2 * c_roll - c_jaw2 * s_roll;
+    let t13 = s_jaw2 * s_roll + t3 * c_roll;
+    let t14 = c_wrist_pitch * c_roll;
+    let t15 = t6 * s_roll;
+    let t16 = t6 * c_roll;
+    let t17 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
+    let t18 = t17 * c_pitch - t16 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(t12 * c_pitch + t4 * s_pitch),
+                -(t13 * c_pitch + t5 * s_pitch),
+                -(s_wrist_pitch * s_pitch - t14 * c_pitch),
+                t15 * (t4 * c_pitch - t12 * s_pitch) - t9 * t18,
+                t15 * (t5 * c_pitch - t13 * s_pitch) - t10 * t18,
+                t11 * t18 + t15 * (t14 * s_pitch + s_wrist_pitch * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                t12 * t17 - t4 * t16,
+                t13 * t17 - t5 * t16,
+                -(t14 * t17 + s_wrist_pitch * t16),
+            ],
+            [zero, zero, zero, t7, t8, t1],
+            [t7, t8, t1, c_jaw2 * t6, -(s_jaw2 * t6), zero],
+            [-c_jaw2, s_jaw2, zero, zero, zero, k_0_0091],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, k_0_5, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1200,111 +1160,109 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw,
-            ] = *q;
-            let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_wrist_yaw + q_jaw * k_0_5;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2] = cosines;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = t3 * q_insertion;
-            let t7 = s_pitch * q_insertion;
-            let t8 = t5 * q_insertion;
-            let t9 = c_yaw * c_roll - t2 * s_roll;
-            let t10 = c_yaw * s_roll + t2 * c_roll;
-            let t11 = c_pitch * s_roll;
-            let t12 = c_pitch * c_roll;
-            let t13 = s_yaw * c_roll + t4 * s_roll;
-            let t14 = s_yaw * s_roll - t4 * c_roll;
-            let t15 = s_wrist_pitch * k_0_0156;
-            let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
-            let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
-            let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
-            let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
-            let t23 = t6 - (t10 * t15 + t3 * t16);
-            let t24 = s_pitch * t16 - t12 * t15 - t7;
-            let t25 = t5 * t16 - t14 * t15 - t8;
-            let t26 = s_jaw2 * k_0_0065;
-            let t27 = k_0_0065 - c_jaw2 * k_0_0065;
-            let t28 = t18 * c_jaw2 - t9 * s_jaw2;
-            let t29 = t11 * s_jaw2 + t20 * c_jaw2;
-            let t30 = t22 * c_jaw2 - t13 * s_jaw2;
-            let t31 = -t17;
-            let t32 = -t19;
-            let t33 = -t21;
-            let t34 = s_yaw * k_0_516;
-            let t35 = c_yaw * k_0_516;
-            let t36 = -t5;
-            let t37 = k_0_516 - t7;
-            let t38 = t24 + k_0_516;
-            let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
-            let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
-            let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
-            (
-                ::nalgebra::Matrix4::new(
-                    t9 * c_jaw2 + t18 * s_jaw2,
-                    t28,
-                    t31,
-                    t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
-                    t20 * s_jaw2 - t11 * c_jaw2,
-                    t29,
-                    t32,
-                    t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
-                    t13 * c_jaw2 + t22 * s_jaw2,
-                    t30,
-                    t33,
-                    t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t34, zero, t35],
-                        [zero, zero, zero, t3, t1, t36],
-                        [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
-                        [
-                            -t9,
-                            t11,
-                            -t13,
-                            t8 * t11 - t13 * t37 - t10 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
-                            t6 * t11 + t9 * t37 - t14 * k_0_0156,
-                        ],
-                        [t31, t32, t33, t39, t40, t41],
-                        [
-                            -(t17 * k_0_5),
-                            -(t19 * k_0_5),
-                            -(t21 * k_0_5),
-                            k_0_5 * t39,
-                            k_0_5 * t40,
-                            k_0_5 * t41,
-                        ],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw, q_jaw] = *q;
+    let k_0_5: T = ::nalgebra::convert::<f64, T>(0.5);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_wrist_yaw + q_jaw * k_0_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        t0,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_wrist_pitch * k_0_0156;
+    let t16 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t17 = t10 * c_wrist_pitch + t3 * s_wrist_pitch;
+    let t18 = t10 * s_wrist_pitch - t3 * c_wrist_pitch;
+    let t19 = t12 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t20 = t12 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t21 = t14 * c_wrist_pitch - t5 * s_wrist_pitch;
+    let t22 = t14 * s_wrist_pitch + t5 * c_wrist_pitch;
+    let t23 = t6 - (t10 * t15 + t3 * t16);
+    let t24 = s_pitch * t16 - t12 * t15 - t7;
+    let t25 = t5 * t16 - t14 * t15 - t8;
+    let t26 = s_jaw2 * k_0_0065;
+    let t27 = k_0_0065 - c_jaw2 * k_0_0065;
+    let t28 = t18 * c_jaw2 - t9 * s_jaw2;
+    let t29 = t11 * s_jaw2 + t20 * c_jaw2;
+    let t30 = t22 * c_jaw2 - t13 * s_jaw2;
+    let t31 = -t17;
+    let t32 = -t19;
+    let t33 = -t21;
+    let t34 = s_yaw * k_0_516;
+    let t35 = c_yaw * k_0_516;
+    let t36 = -t5;
+    let t37 = k_0_516 - t7;
+    let t38 = t24 + k_0_516;
+    let t39 = t9 * k_0_0065 + (t19 * t25 - t21 * t38);
+    let t40 = t21 * t23 - t17 * t25 - t11 * k_0_0065;
+    let t41 = t13 * k_0_0065 + (t17 * t38 - t19 * t23);
+    (
+        ::nalgebra::Matrix4::new(
+            t9 * c_jaw2 + t18 * s_jaw2,
+            t28,
+            t31,
+            t23 + (t9 * t26 + t18 * t27) + k_0_0065 * t28,
+            t20 * s_jaw2 - t11 * c_jaw2,
+            t29,
+            t32,
+            t24 + (t20 * t27 - t11 * t26) + k_0_0065 * t29 + k_0_516,
+            t13 * c_jaw2 + t22 * s_jaw2,
+            t30,
+            t33,
+            t25 + (t13 * t26 + t22 * t27) + k_0_0065 * t30,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t34, zero, t35],
+                [zero, zero, zero, t3, t1, t36],
+                [t3, t1, t36, -(c_pitch * t35), zero, -(c_pitch * t34)],
+                [
+                    -t9,
+                    t11,
+                    -t13,
+                    t8 * t11 - t13 * t37 - t10 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t12 * k_0_0156,
+                    t6 * t11 + t9 * t37 - t14 * k_0_0156,
+                ],
+                [t31, t32, t33, t39, t40, t41],
+                [
+                    -(t17 * k_0_5),
+                    -(t19 * k_0_5),
+                    -(t21 * k_0_5),
+                    k_0_5 * t39,
+                    k_0_5 * t40,
+                    k_0_5 * t41,
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1423,36 +1381,28 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * s_pitch),
-                -(s_yaw * c_pitch),
-                -c_yaw,
-                zero,
-                -c_pitch,
-                s_pitch,
-                zero,
-                zero,
-                c_yaw * s_pitch,
-                c_yaw * c_pitch,
-                -s_yaw,
-                zero,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * s_pitch),
+        -(s_yaw * c_pitch),
+        -c_yaw,
+        zero,
+        -c_pitch,
+        s_pitch,
+        zero,
+        zero,
+        c_yaw * s_pitch,
+        c_yaw * c_pitch,
+        -s_yaw,
+        zero,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1502,52 +1452,44 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * s_pitch),
-                    -(s_yaw * c_pitch),
-                    t1,
-                    zero,
-                    -c_pitch,
-                    s_pitch,
-                    zero,
-                    zero,
-                    c_yaw * s_pitch,
-                    c_yaw * c_pitch,
-                    t0,
-                    zero,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t1, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * s_pitch),
+            -(s_yaw * c_pitch),
+            t1,
+            zero,
+            -c_pitch,
+            s_pitch,
+            zero,
+            zero,
+            c_yaw * s_pitch,
+            c_yaw * c_pitch,
+            t0,
+            zero,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1555,39 +1497,31 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = c_yaw * s_pitch;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * c_pitch),
-                t0,
-                -c_yaw,
-                -(t0 * k_0_04009),
-                s_pitch,
-                c_pitch,
-                zero,
-                -(c_pitch * k_0_04009),
-                c_yaw * c_pitch,
-                -t1,
-                -s_yaw,
-                t1 * k_0_04009,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = c_yaw * s_pitch;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * c_pitch),
+        t0,
+        -c_yaw,
+        -(t0 * k_0_04009),
+        s_pitch,
+        c_pitch,
+        zero,
+        -(c_pitch * k_0_04009),
+        c_yaw * c_pitch,
+        -t1,
+        -s_yaw,
+        t1 * k_0_04009,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1638,55 +1572,47 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * c_pitch),
-                    t1,
-                    t3,
-                    -(t1 * k_0_04009),
-                    s_pitch,
-                    c_pitch,
-                    zero,
-                    -(c_pitch * k_0_04009),
-                    c_yaw * c_pitch,
-                    -t2,
-                    t0,
-                    t2 * k_0_04009,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t3, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * c_pitch),
+            t1,
+            t3,
+            -(t1 * k_0_04009),
+            s_pitch,
+            c_pitch,
+            zero,
+            -(c_pitch * k_0_04009),
+            c_yaw * c_pitch,
+            -t2,
+            t0,
+            t2 * k_0_04009,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t3, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1694,42 +1620,34 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-            let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
-            let t2 = -c_yaw;
-            ::nalgebra::Matrix4::new(
-                zero,
-                s_yaw,
-                t2,
-                s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
-                one,
-                zero,
-                zero,
-                c_pitch * t0 + s_pitch * t1 - k_0_04009,
-                zero,
-                t2,
-                -s_yaw,
-                c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
+    ::nalgebra::Matrix4::new(
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
+        one,
+        zero,
+        zero,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
+        -s_yaw,
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1737,39 +1655,31 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [
-                        zero,
-                        zero,
-                        zero,
-                        -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
-                        c_pitch * k_0_14454 + s_pitch * k_0_04009,
-                        -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
+                c_pitch * k_0_14454 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1801,69 +1711,61 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-            let t5 = c_pitch * k_0_14454;
-            let t6 = s_pitch * k_0_04009;
-            let t7 = k_0_14454 - t5 + t6;
-            let t8 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t5 = c_pitch * k_0_14454;
+    let t6 = s_pitch * k_0_04009;
+    let t7 = k_0_14454 - t5 + t6;
+    let t8 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
+            t8,
+            t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
+            one,
+            zero,
+            zero,
+            c_pitch * t4 + s_pitch * t7 - k_0_04009,
+            zero,
+            t8,
+            -s_yaw,
+            t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
                     zero,
-                    s_yaw,
-                    t8,
-                    t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
-                    one,
                     zero,
                     zero,
-                    c_pitch * t4 + s_pitch * t7 - k_0_04009,
-                    zero,
-                    t8,
-                    -s_yaw,
-                    t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            zero,
-                            zero,
-                            zero,
-                            -(t1 * k_0_04009 - t0 * k_0_14454),
-                            t5 + t6,
-                            -(t2 * k_0_14454 - t3 * k_0_04009),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    -(t1 * k_0_04009 - t0 * k_0_14454),
+                    t5 + t6,
+                    -(t2 * k_0_14454 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1871,42 +1773,34 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-            let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
-            let t2 = -c_yaw;
-            ::nalgebra::Matrix4::new(
-                zero,
-                s_yaw,
-                t2,
-                s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
-                one,
-                zero,
-                zero,
-                c_pitch * t0 + s_pitch * t1 - k_0_04009,
-                zero,
-                t2,
-                -s_yaw,
-                c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
+    ::nalgebra::Matrix4::new(
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
+        one,
+        zero,
+        zero,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
+        -s_yaw,
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1914,39 +1808,31 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [
-                        zero,
-                        zero,
-                        zero,
-                        -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
-                        c_pitch * k_0_18262 + s_pitch * k_0_04009,
-                        -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
+                c_pitch * k_0_18262 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -1978,69 +1864,61 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-            let t5 = c_pitch * k_0_18262;
-            let t6 = s_pitch * k_0_04009;
-            let t7 = k_0_18262 - t5 + t6;
-            let t8 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t5 = c_pitch * k_0_18262;
+    let t6 = s_pitch * k_0_04009;
+    let t7 = k_0_18262 - t5 + t6;
+    let t8 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
+            t8,
+            t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
+            one,
+            zero,
+            zero,
+            c_pitch * t4 + s_pitch * t7 - k_0_04009,
+            zero,
+            t8,
+            -s_yaw,
+            t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
                     zero,
-                    s_yaw,
-                    t8,
-                    t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
-                    one,
                     zero,
                     zero,
-                    c_pitch * t4 + s_pitch * t7 - k_0_04009,
-                    zero,
-                    t8,
-                    -s_yaw,
-                    t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            zero,
-                            zero,
-                            zero,
-                            -(t1 * k_0_04009 - t0 * k_0_18262),
-                            t5 + t6,
-                            -(t2 * k_0_18262 - t3 * k_0_04009),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    -(t1 * k_0_04009 - t0 * k_0_18262),
+                    t5 + t6,
+                    -(t2 * k_0_18262 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2048,46 +1926,35 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_040090000000000015: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.040090000000000015);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                t0,
-                t1,
-                -c_yaw,
-                -(t0 * k_0_040090000000000015 + t1 * k_0_14454),
-                c_pitch,
-                -s_pitch,
-                zero,
-                s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
-                -t2,
-                -t3,
-                -s_yaw,
-                t2 * k_0_040090000000000015 + t3 * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        t0,
+        t1,
+        -c_yaw,
+        -(t0 * k_0_040090000000000015 + t1 * k_0_14454),
+        c_pitch,
+        -s_pitch,
+        zero,
+        s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+        -t2,
+        -t3,
+        -s_yaw,
+        t2 * k_0_040090000000000015 + t3 * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2151,62 +2018,51 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_040090000000000015: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.040090000000000015);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    t1,
-                    t2,
-                    t5,
-                    -(t1 * k_0_040090000000000015 + t2 * k_0_14454),
-                    c_pitch,
-                    -s_pitch,
-                    zero,
-                    s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
-                    -t3,
-                    -t4,
-                    t0,
-                    t3 * k_0_040090000000000015 + t4 * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            t1,
+            t2,
+            t5,
+            -(t1 * k_0_040090000000000015 + t2 * k_0_14454),
+            c_pitch,
+            -s_pitch,
+            zero,
+            s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+            -t3,
+            -t4,
+            t0,
+            t3 * k_0_040090000000000015 + t4 * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2214,43 +2070,35 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -t0,
-                -t1,
-                -c_yaw,
-                -(t0 * k_0_04009 + t1 * k_0_14454),
-                -c_pitch,
-                s_pitch,
-                zero,
-                s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
-                t2,
-                t3,
-                -s_yaw,
-                t2 * k_0_04009 + t3 * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -t0,
+        -t1,
+        -c_yaw,
+        -(t0 * k_0_04009 + t1 * k_0_14454),
+        -c_pitch,
+        s_pitch,
+        zero,
+        s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+        t2,
+        t3,
+        -s_yaw,
+        t2 * k_0_04009 + t3 * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2311,59 +2159,51 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t1,
-                    -t2,
-                    t5,
-                    -(t1 * k_0_04009 + t2 * k_0_14454),
-                    -c_pitch,
-                    s_pitch,
-                    zero,
-                    s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
-                    t3,
-                    t4,
-                    t0,
-                    t3 * k_0_04009 + t4 * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -t1,
+            -t2,
+            t5,
+            -(t1 * k_0_04009 + t2 * k_0_14454),
+            -c_pitch,
+            s_pitch,
+            zero,
+            s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+            t3,
+            t4,
+            t0,
+            t3 * k_0_04009 + t4 * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2371,40 +2211,32 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * c_pitch;
-            let t1 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                s_yaw * s_pitch,
-                c_yaw,
-                t0,
-                t0 * q_insertion - t0 * k_0_4318,
-                c_pitch,
-                zero,
-                -s_pitch,
-                s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
-                -(c_yaw * s_pitch),
-                s_yaw,
-                -t1,
-                t1 * k_0_4318 - t1 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * c_pitch;
+    let t1 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        s_yaw * s_pitch,
+        c_yaw,
+        t0,
+        t0 * q_insertion - t0 * k_0_4318,
+        c_pitch,
+        zero,
+        -s_pitch,
+        s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+        -(c_yaw * s_pitch),
+        s_yaw,
+        -t1,
+        t1 * k_0_4318 - t1 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2412,31 +2244,23 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                    [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2468,63 +2292,48 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * c_pitch;
-            let t3 = -t2;
-            (
-                ::nalgebra::Matrix4::new(
-                    s_yaw * s_pitch,
-                    c_yaw,
-                    t1,
-                    t1 * q_insertion - t1 * k_0_4318,
-                    c_pitch,
-                    zero,
-                    t0,
-                    s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
-                    -(c_yaw * s_pitch),
-                    s_yaw,
-                    t3,
-                    t2 * k_0_4318 - t2 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            -c_yaw,
-                            zero,
-                            -s_yaw,
-                            -(s_yaw * k_0_516),
-                            zero,
-                            c_yaw * k_0_516,
-                        ],
-                        [zero, zero, zero, t1, t0, t3],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * c_pitch;
+    let t3 = -t2;
+    (
+        ::nalgebra::Matrix4::new(
+            s_yaw * s_pitch,
+            c_yaw,
+            t1,
+            t1 * q_insertion - t1 * k_0_4318,
+            c_pitch,
+            zero,
+            t0,
+            s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+            -(c_yaw * s_pitch),
+            s_yaw,
+            t3,
+            t2 * k_0_4318 - t2 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t1, t0, t3],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -2532,41 +2341,33 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -t0,
-                c_yaw,
-                -t1,
-                -(t1 * q_insertion + t0 * k_0_04009),
-                -c_pitch,
-                zero,
-                s_pitch,
-                s_pitch * q_insertion - c_pitch * k_0_04009,
-                t2,
-                s_yaw,
-                t3,
-                t3 * q_insertion + t2 * k_0_04009,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -t0,
+        c_yaw,
+        -t1,
+        -(t1 * q_insertion + t0 * k_0_04009),
+        -c_pitch,
+        zero,
+        s_pitch,
+        s_pitch * q_insertion - c_pitch * k_0_04009,
+        t2,
+        s_yaw,
+        t3,
+        t3 * q_insertion + t2 * k_0_04009,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -2574,30 +2375,22 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad).
@@ -2635,56 +2428,48 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = -t1;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t0,
-                    c_yaw,
-                    t2,
-                    -(t1 * q_insertion + t0 * k_0_04009),
-                    -c_pitch,
-                    zero,
-                    s_pitch,
-                    s_pitch * q_insertion - c_pitch * k_0_04009,
-                    t3,
-                    s_yaw,
-                    t4,
-                    t4 * q_insertion + t3 * k_0_04009,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, s_pitch, t4],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = -t1;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    (
+        ::nalgebra::Matrix4::new(
+            -t0,
+            c_yaw,
+            t2,
+            -(t1 * q_insertion + t0 * k_0_04009),
+            -c_pitch,
+            zero,
+            s_pitch,
+            s_pitch * q_insertion - c_pitch * k_0_04009,
+            t3,
+            s_yaw,
+            t4,
+            t4 * q_insertion + t3 * k_0_04009,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, s_pitch, t4],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2692,44 +2477,38 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                c_yaw * s_roll + t0 * c_roll,
-                c_yaw * c_roll - t0 * s_roll,
-                t1,
-                t1 * q_insertion - t1 * k_0_015600000000000003,
-                c_pitch * c_roll,
-                -(c_pitch * s_roll),
-                -s_pitch,
-                s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
-                s_yaw * s_roll - t2 * c_roll,
-                s_yaw * c_roll + t2 * s_roll,
-                -t3,
-                t3 * k_0_015600000000000003 - t3 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        c_yaw * s_roll + t0 * c_roll,
+        c_yaw * c_roll - t0 * s_roll,
+        t1,
+        t1 * q_insertion - t1 * k_0_015600000000000003,
+        c_pitch * c_roll,
+        -(c_pitch * s_roll),
+        -s_pitch,
+        s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
+        s_yaw * s_roll - t2 * c_roll,
+        s_yaw * c_roll + t2 * s_roll,
+        -t3,
+        t3 * k_0_015600000000000003 - t3 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2737,36 +2516,28 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = -(c_yaw * c_pitch);
-            let t3 = s_yaw * k_0_516;
-            let t4 = c_yaw * k_0_516;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t3, zero, t4],
-                    [zero, zero, zero, t1, t0, t2],
-                    [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = -(c_yaw * c_pitch);
+    let t3 = s_yaw * k_0_516;
+    let t4 = c_yaw * k_0_516;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t3, zero, t4],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2774,43 +2545,35 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_roll, q_pitch],
-            );
-            let [s_roll, s_pitch] = sines;
-            let [c_roll, c_pitch] = cosines;
-            let t0 = k_0_015600000000000003 - q_insertion;
-            let t1 = t0 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(c_roll * c_pitch),
-                        s_roll * c_pitch,
-                        s_pitch,
-                        -(s_roll * t1),
-                        -(c_roll * t1),
-                        zero,
-                    ],
-                    [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
-                    [zero, zero, zero, zero, zero, one],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
+    let t0 = k_0_015600000000000003 - q_insertion;
+    let t1 = t0 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(c_roll * c_pitch),
+                s_roll * c_pitch,
+                s_pitch,
+                -(s_roll * t1),
+                -(c_roll * t1),
+                zero,
+            ],
+            [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad), `jaw` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2818,63 +2581,57 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -t4;
-            let t6 = s_yaw * k_0_516;
-            let t7 = c_yaw * k_0_516;
-            (
-                ::nalgebra::Matrix4::new(
-                    c_yaw * s_roll + t1 * c_roll,
-                    c_yaw * c_roll - t1 * s_roll,
-                    t2,
-                    t2 * q_insertion - t2 * k_0_015600000000000003,
-                    c_pitch * c_roll,
-                    -(c_pitch * s_roll),
-                    t0,
-                    s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
-                    s_yaw * s_roll - t3 * c_roll,
-                    s_yaw * c_roll + t3 * s_roll,
-                    t5,
-                    t4 * k_0_015600000000000003 - t4 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t6, zero, t7],
-                        [zero, zero, zero, t2, t0, t5],
-                        [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -t4;
+    let t6 = s_yaw * k_0_516;
+    let t7 = c_yaw * k_0_516;
+    (
+        ::nalgebra::Matrix4::new(
+            c_yaw * s_roll + t1 * c_roll,
+            c_yaw * c_roll - t1 * s_roll,
+            t2,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
+            c_pitch * c_roll,
+            -(c_pitch * s_roll),
+            t0,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
+            s_yaw * s_roll - t3 * c_roll,
+            s_yaw * c_roll + t3 * s_roll,
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t6, zero, t7],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

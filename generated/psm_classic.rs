@@ -74,60 +74,58 @@ pub type Jacobian<T> = ::nalgebra::SMatrix<T, 6, N>;
 pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_yaw * c_roll - t0 * s_roll;
-            let t5 = c_yaw * s_roll + t0 * c_roll;
-            let t6 = c_pitch * s_roll;
-            let t7 = c_pitch * c_roll;
-            let t8 = s_yaw * c_roll + t2 * s_roll;
-            let t9 = s_yaw * s_roll - t2 * c_roll;
-            let t10 = s_wrist_pitch * k_0_0156;
-            let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
-            let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-            let t15 = s_wrist_yaw * k_0_0065;
-            let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
-            let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
-            let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
-            ::nalgebra::Matrix4::new(
-                t5 * c_wrist_pitch + t1 * s_wrist_pitch,
-                t4 * c_wrist_yaw + t12 * s_wrist_yaw,
-                -t17,
-                t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
-                    + k_0_0065 * t17,
-                t7 * c_wrist_pitch - s_pitch * s_wrist_pitch,
-                t13 * s_wrist_yaw - t6 * c_wrist_yaw,
-                -t18,
-                s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
-                    + k_0_0065 * t18,
-                t9 * c_wrist_pitch - t3 * s_wrist_pitch,
-                t8 * c_wrist_yaw + t14 * s_wrist_yaw,
-                -t19,
-                t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16)
-                    + k_0_0065 * t19,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t15 = s_wrist_yaw * k_0_0065;
+    let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
+    let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
+    let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
+    ::nalgebra::Matrix4::new(
+        t5 * c_wrist_pitch + t1 * s_wrist_pitch,
+        t4 * c_wrist_yaw + t12 * s_wrist_yaw,
+        -t17,
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
+            + k_0_0065 * t17,
+        t7 * c_wrist_pitch - s_pitch * s_wrist_pitch,
+        t13 * s_wrist_yaw - t6 * c_wrist_yaw,
+        -t18,
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
+            + k_0_0065 * t18,
+        t9 * c_wrist_pitch - t3 * s_wrist_pitch,
+        t8 * c_wrist_yaw + t14 * s_wrist_yaw,
+        -t19,
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16) + k_0_0065 * t19,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -135,68 +133,65 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t19 = t5 - (t9 * t14 + t2 * t15);
-            let t20 = s_pitch * t15 - t11 * t14 - t6;
-            let t21 = t4 * t15 - t13 * t14 - t7;
-            let t22 = -t4;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, t2, t0, t22],
-                    [t2, t0, t22, zero, zero, zero],
-                    [
-                        -t8,
-                        t10,
-                        -t12,
-                        t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                        t5 * t10 - t6 * t8 - t13 * k_0_0156,
-                    ],
-                    [
-                        -t16,
-                        -t17,
-                        -t18,
-                        t8 * k_0_0065 + (t17 * t21 - t18 * t20),
-                        t18 * t19 - t16 * t21 - t10 * k_0_0065,
-                        t12 * k_0_0065 + (t16 * t20 - t17 * t19),
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = s_pitch * t15 - t11 * t14 - t6;
+    let t21 = t4 * t15 - t13 * t14 - t7;
+    let t22 = -t4;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t22],
+            [t2, t0, t22, zero, zero, zero],
+            [
+                -t8,
+                t10,
+                -t12,
+                t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 - t6 * t8 - t13 * k_0_0156,
+            ],
+            [
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t21 - t18 * t20),
+                t18 * t19 - t16 * t21 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t20 - t17 * t19),
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `tool_tip`: maps qdot to the twist `[omega; v]` in frame `tool_tip` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -204,63 +199,60 @@ pub fn jacobian_space_tool_tip<
 pub fn jacobian_body_tool_tip<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_m0_0091: T = ::nalgebra::convert::<f64, T>(-0.0091);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_wrist_yaw, q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t0 = s_wrist_yaw * s_wrist_pitch;
-            let t1 = c_wrist_yaw * s_wrist_pitch;
-            let t2 = s_wrist_yaw * c_wrist_pitch;
-            let t3 = c_wrist_yaw * c_wrist_pitch;
-            let t4 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-            let t5 = -t2;
-            let t6 = c_wrist_pitch * s_roll;
-            let t7 = c_wrist_yaw * c_roll + t0 * s_roll;
-            let t8 = s_wrist_yaw * c_roll - t1 * s_roll;
-            let t9 = c_wrist_pitch * c_roll;
-            let t10 = t0 * c_roll - c_wrist_yaw * s_roll;
-            let t11 = s_wrist_yaw * s_roll + t1 * c_roll;
-            let t12 = t4 * s_roll;
-            let t13 = t4 * c_roll;
-            let t14 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
-                - q_insertion;
-            let t15 = t14 * c_pitch - t13 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(t9 * c_pitch - s_wrist_pitch * s_pitch),
-                        -(t10 * c_pitch + t2 * s_pitch),
-                        t11 * c_pitch + t3 * s_pitch,
-                        -(t6 * t15 + t12 * (t9 * s_pitch + s_wrist_pitch * c_pitch)),
-                        t12 * (t2 * c_pitch - t10 * s_pitch) - t7 * t15,
-                        t12 * (t11 * s_pitch - t3 * c_pitch) - t8 * t15,
-                    ],
-                    [
-                        -t6,
-                        -t7,
-                        -t8,
-                        t9 * t14 + s_wrist_pitch * t13,
-                        t10 * t14 - t2 * t13,
-                        t3 * t13 - t11 * t14,
-                    ],
-                    [zero, zero, zero, s_wrist_pitch, t5, t3],
-                    [s_wrist_pitch, t5, t3, zero, c_wrist_yaw * t4, s_wrist_yaw * t4],
-                    [zero, -c_wrist_yaw, -s_wrist_yaw, k_m0_0091, zero, zero],
-                    [minus_one, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_m0_0091: T = ::nalgebra::convert::<f64, T>(-0.0091);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t0 = s_wrist_yaw * s_wrist_pitch;
+    let t1 = c_wrist_yaw * s_wrist_pitch;
+    let t2 = s_wrist_yaw * c_wrist_pitch;
+    let t3 = c_wrist_yaw * c_wrist_pitch;
+    let t4 = k_0_0065 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t5 = -t2;
+    let t6 = c_wrist_pitch * s_roll;
+    let t7 = c_wrist_yaw * c_roll + t0 * s_roll;
+    let t8 = s_wrist_yaw * c_roll - t1 * s_roll;
+    let t9 = c_wrist_pitch * c_roll;
+    let t10 = t0 * c_roll - c_wrist_yaw * s_roll;
+    let t11 = s_wrist_yaw * s_roll + t1 * c_roll;
+    let t12 = t4 * s_roll;
+    let t13 = t4 * c_roll;
+    let t14 = k_0_0156 - k_0_0156 * c_wrist_pitch + k_0_0065 * c_wrist_pitch
+        - q_insertion;
+    let t15 = t14 * c_pitch - t13 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(t9 * c_pitch - s_wrist_pitch * s_pitch),
+                -(t10 * c_pitch + t2 * s_pitch),
+                t11 * c_pitch + t3 * s_pitch,
+                -(t6 * t15 + t12 * (t9 * s_pitch + s_wrist_pitch * c_pitch)),
+                t12 * (t2 * c_pitch - t10 * s_pitch) - t7 * t15,
+                t12 * (t11 * s_pitch - t3 * c_pitch) - t8 * t15,
+            ],
+            [
+                -t6,
+                -t7,
+                -t8,
+                t9 * t14 + s_wrist_pitch * t13,
+                t10 * t14 - t2 * t13,
+                t3 * t13 - t11 * t14,
+            ],
+            [zero, zero, zero, s_wrist_pitch, t5, t3],
+            [s_wrist_pitch, t5, t3, zero, c_wrist_yaw * t4, s_wrist_yaw * t4],
+            [zero, -c_wrist_yaw, -s_wrist_yaw, k_m0_0091, zero, zero],
+            [minus_one, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `tool_tip` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -268,96 +260,95 @@ pub fn jacobian_body_tool_tip<
 pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t22 = t5 - (t9 * t14 + t2 * t15);
-            let t23 = s_pitch * t15 - t11 * t14 - t6;
-            let t24 = t4 * t15 - t13 * t14 - t7;
-            let t25 = s_wrist_yaw * k_0_0065;
-            let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
-            let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
-            let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
-            let t30 = -t4;
-            (
-                ::nalgebra::Matrix4::new(
-                    t16,
-                    t8 * c_wrist_yaw + t17 * s_wrist_yaw,
-                    -t27,
-                    t22 + (t8 * t25 + t17 * t26) + k_0_0065 * t27,
-                    t18,
-                    t19 * s_wrist_yaw - t10 * c_wrist_yaw,
-                    -t28,
-                    t23 + (t19 * t26 - t10 * t25) + k_0_0065 * t28,
-                    t20,
-                    t12 * c_wrist_yaw + t21 * s_wrist_yaw,
-                    -t29,
-                    t24 + (t12 * t25 + t21 * t26) + k_0_0065 * t29,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, t0, t30],
-                        [t2, t0, t30, zero, zero, zero],
-                        [
-                            -t8,
-                            t10,
-                            -t12,
-                            t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                            t5 * t10 - t6 * t8 - t13 * k_0_0156,
-                        ],
-                        [
-                            -t16,
-                            -t18,
-                            -t20,
-                            t8 * k_0_0065 + (t18 * t24 - t20 * t23),
-                            t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                            t12 * k_0_0065 + (t16 * t23 - t18 * t22),
-                        ],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
+    let t25 = s_wrist_yaw * k_0_0065;
+    let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
+    let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
+    let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
+    let t30 = -t4;
+    (
+        ::nalgebra::Matrix4::new(
+            t16,
+            t8 * c_wrist_yaw + t17 * s_wrist_yaw,
+            -t27,
+            t22 + (t8 * t25 + t17 * t26) + k_0_0065 * t27,
+            t18,
+            t19 * s_wrist_yaw - t10 * c_wrist_yaw,
+            -t28,
+            t23 + (t19 * t26 - t10 * t25) + k_0_0065 * t28,
+            t20,
+            t12 * c_wrist_yaw + t21 * s_wrist_yaw,
+            -t29,
+            t24 + (t12 * t25 + t21 * t26) + k_0_0065 * t29,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t30],
+                [t2, t0, t30, zero, zero, zero],
+                [
+                    -t8,
+                    t10,
+                    -t12,
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [
+                    -t16,
+                    -t18,
+                    -t20,
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t23),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t23 - t18 * t22),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -473,36 +464,28 @@ pub fn fk_jacobian_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * s_pitch),
-                -(s_yaw * c_pitch),
-                -c_yaw,
-                zero,
-                -c_pitch,
-                s_pitch,
-                zero,
-                zero,
-                c_yaw * s_pitch,
-                c_yaw * c_pitch,
-                -s_yaw,
-                zero,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * s_pitch),
+        -(s_yaw * c_pitch),
+        -c_yaw,
+        zero,
+        -c_pitch,
+        s_pitch,
+        zero,
+        zero,
+        c_yaw * s_pitch,
+        c_yaw * c_pitch,
+        -s_yaw,
+        zero,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -550,51 +533,43 @@ pub fn jacobian_body_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * s_pitch),
-                    -(s_yaw * c_pitch),
-                    t1,
-                    zero,
-                    -c_pitch,
-                    s_pitch,
-                    zero,
-                    zero,
-                    c_yaw * s_pitch,
-                    c_yaw * c_pitch,
-                    t0,
-                    zero,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t1, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * s_pitch),
+            -(s_yaw * c_pitch),
+            t1,
+            zero,
+            -c_pitch,
+            s_pitch,
+            zero,
+            zero,
+            c_yaw * s_pitch,
+            c_yaw * c_pitch,
+            t0,
+            zero,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `insertion` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -602,39 +577,31 @@ pub fn fk_jacobian_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
 pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * c_pitch;
-            let t1 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * s_pitch),
-                -c_yaw,
-                t0,
-                t0 * q_insertion - t0 * k_0_4318,
-                -c_pitch,
-                zero,
-                -s_pitch,
-                s_pitch * k_0_4318 - s_pitch * q_insertion,
-                c_yaw * s_pitch,
-                -s_yaw,
-                -t1,
-                t1 * k_0_4318 - t1 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * c_pitch;
+    let t1 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * s_pitch),
+        -c_yaw,
+        t0,
+        t0 * q_insertion - t0 * k_0_4318,
+        -c_pitch,
+        zero,
+        -s_pitch,
+        s_pitch * k_0_4318 - s_pitch * q_insertion,
+        c_yaw * s_pitch,
+        -s_yaw,
+        -t1,
+        t1 * k_0_4318 - t1 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -642,29 +609,21 @@ pub fn fk_insertion<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
 pub fn jacobian_space_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `insertion`: maps qdot to the twist `[omega; v]` in frame `insertion` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -694,56 +653,48 @@ pub fn jacobian_body_insertion<
 pub fn fk_jacobian_insertion<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = -c_yaw;
-            let t5 = -t3;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * s_pitch),
-                    t4,
-                    t2,
-                    t2 * q_insertion - t2 * k_0_4318,
-                    -c_pitch,
-                    zero,
-                    t1,
-                    s_pitch * k_0_4318 - s_pitch * q_insertion,
-                    c_yaw * s_pitch,
-                    t0,
-                    t5,
-                    t3 * k_0_4318 - t3 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t4, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, t2, t1, t5],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = -c_yaw;
+    let t5 = -t3;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * s_pitch),
+            t4,
+            t2,
+            t2 * q_insertion - t2 * k_0_4318,
+            -c_pitch,
+            zero,
+            t1,
+            s_pitch * k_0_4318 - s_pitch * q_insertion,
+            c_yaw * s_pitch,
+            t0,
+            t5,
+            t3 * k_0_4318 - t3 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t4, zero, t0, zero, zero, zero],
+                [zero, zero, zero, t2, t1, t5],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `roll` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -751,43 +702,37 @@ pub fn fk_jacobian_insertion<
 pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -(c_yaw * s_roll + t0 * c_roll),
-                -(c_yaw * c_roll - t0 * s_roll),
-                t1,
-                t1 * q_insertion - t1 * k_0_015600000000000003,
-                -(c_pitch * c_roll),
-                c_pitch * s_roll,
-                -s_pitch,
-                s_pitch * k_0_015600000000000003 - s_pitch * q_insertion,
-                -(s_yaw * s_roll - t2 * c_roll),
-                -(s_yaw * c_roll + t2 * s_roll),
-                -t3,
-                t3 * k_0_015600000000000003 - t3 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -(c_yaw * s_roll + t0 * c_roll),
+        -(c_yaw * c_roll - t0 * s_roll),
+        t1,
+        t1 * q_insertion - t1 * k_0_015600000000000003,
+        -(c_pitch * c_roll),
+        c_pitch * s_roll,
+        -s_pitch,
+        s_pitch * k_0_015600000000000003 - s_pitch * q_insertion,
+        -(s_yaw * s_roll - t2 * c_roll),
+        -(s_yaw * c_roll + t2 * s_roll),
+        -t3,
+        t3 * k_0_015600000000000003 - t3 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -795,32 +740,24 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = -(c_yaw * c_pitch);
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, t1, t0, t2],
-                    [t1, t0, t2, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = -(c_yaw * c_pitch);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `roll`: maps qdot to the twist `[omega; v]` in frame `roll` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -828,42 +765,34 @@ pub fn jacobian_space_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_roll, q_pitch],
-            );
-            let [s_roll, s_pitch] = sines;
-            let [c_roll, c_pitch] = cosines;
-            let t0 = k_0_015600000000000003 - q_insertion;
-            let t1 = t0 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        c_roll * c_pitch,
-                        -(s_roll * c_pitch),
-                        s_pitch,
-                        s_roll * t1,
-                        c_roll * t1,
-                        zero,
-                    ],
-                    [s_roll, c_roll, zero, -(c_roll * t0), s_roll * t0, zero],
-                    [zero, zero, zero, zero, zero, one],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
+    let t0 = k_0_015600000000000003 - q_insertion;
+    let t1 = t0 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                c_roll * c_pitch,
+                -(s_roll * c_pitch),
+                s_pitch,
+                s_roll * t1,
+                c_roll * t1,
+                zero,
+            ],
+            [s_roll, c_roll, zero, -(c_roll * t0), s_roll * t0, zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `roll` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -871,59 +800,53 @@ pub fn jacobian_body_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -t4;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(c_yaw * s_roll + t1 * c_roll),
-                    -(c_yaw * c_roll - t1 * s_roll),
-                    t2,
-                    t2 * q_insertion - t2 * k_0_015600000000000003,
-                    -(c_pitch * c_roll),
-                    c_pitch * s_roll,
-                    t0,
-                    s_pitch * k_0_015600000000000003 - s_pitch * q_insertion,
-                    -(s_yaw * s_roll - t3 * c_roll),
-                    -(s_yaw * c_roll + t3 * s_roll),
-                    t5,
-                    t4 * k_0_015600000000000003 - t4 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, t0, t5],
-                        [t2, t0, t5, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -t4;
+    (
+        ::nalgebra::Matrix4::new(
+            -(c_yaw * s_roll + t1 * c_roll),
+            -(c_yaw * c_roll - t1 * s_roll),
+            t2,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
+            -(c_pitch * c_roll),
+            c_pitch * s_roll,
+            t0,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion,
+            -(s_yaw * s_roll - t3 * c_roll),
+            -(s_yaw * c_roll + t3 * s_roll),
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -931,53 +854,46 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_yaw * s_roll + t0 * c_roll;
-            let t5 = c_pitch * c_roll;
-            let t6 = s_yaw * s_roll - t2 * c_roll;
-            let t7 = s_wrist_pitch * k_0_0156;
-            let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
-            let t10 = t5 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t11 = t6 * s_wrist_pitch + t3 * c_wrist_pitch;
-            ::nalgebra::Matrix4::new(
-                -t9,
-                -(t4 * c_wrist_pitch + t1 * s_wrist_pitch),
-                -(c_yaw * c_roll - t0 * s_roll),
-                t1 * q_insertion - (t4 * t7 + t1 * t8) + t9 * k_0_015600000000000003,
-                -t10,
-                -(t5 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                c_pitch * s_roll,
-                s_pitch * t8 - t5 * t7 - s_pitch * q_insertion
-                    + t10 * k_0_015600000000000003,
-                -t11,
-                -(t6 * c_wrist_pitch - t3 * s_wrist_pitch),
-                -(s_yaw * c_roll + t2 * s_roll),
-                t3 * t8 - t6 * t7 - t3 * q_insertion + t11 * k_0_015600000000000003,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_yaw * s_roll + t0 * c_roll;
+    let t5 = c_pitch * c_roll;
+    let t6 = s_yaw * s_roll - t2 * c_roll;
+    let t7 = s_wrist_pitch * k_0_0156;
+    let t8 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t9 = t4 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t10 = t5 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t11 = t6 * s_wrist_pitch + t3 * c_wrist_pitch;
+    ::nalgebra::Matrix4::new(
+        -t9,
+        -(t4 * c_wrist_pitch + t1 * s_wrist_pitch),
+        -(c_yaw * c_roll - t0 * s_roll),
+        t1 * q_insertion - (t4 * t7 + t1 * t8) + t9 * k_0_015600000000000003,
+        -t10,
+        -(t5 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        c_pitch * s_roll,
+        s_pitch * t8 - t5 * t7 - s_pitch * q_insertion + t10 * k_0_015600000000000003,
+        -t11,
+        -(t6 * c_wrist_pitch - t3 * s_wrist_pitch),
+        -(s_yaw * c_roll + t2 * s_roll),
+        t3 * t8 - t6 * t7 - t3 * q_insertion + t11 * k_0_015600000000000003,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -985,49 +901,46 @@ pub fn fk_wrist_pitch<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
 pub fn jacobian_space_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = s_pitch * q_insertion;
-            let t6 = c_yaw * c_roll - t1 * s_roll;
-            let t7 = c_pitch * s_roll;
-            let t8 = s_yaw * c_roll + t3 * s_roll;
-            let t9 = -t4;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, t2, t0, t9],
-                    [t2, t0, t9, zero, zero, zero],
-                    [
-                        -t6,
-                        t7,
-                        -t8,
-                        t5 * t8 + t4 * q_insertion * t7
-                            - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
-                        t2 * q_insertion * t7 - t5 * t6
-                            - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = s_pitch * q_insertion;
+    let t6 = c_yaw * c_roll - t1 * s_roll;
+    let t7 = c_pitch * s_roll;
+    let t8 = s_yaw * c_roll + t3 * s_roll;
+    let t9 = -t4;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t9],
+            [t2, t0, t9, zero, zero, zero],
+            [
+                -t6,
+                t7,
+                -t8,
+                t5 * t8 + t4 * q_insertion * t7
+                    - (c_yaw * s_roll + t1 * c_roll) * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_0156,
+                t2 * q_insertion * t7 - t5 * t6
+                    - (s_yaw * s_roll - t3 * c_roll) * k_0_0156,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_pitch`: maps qdot to the twist `[omega; v]` in frame `wrist_pitch` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1035,62 +948,59 @@ pub fn jacobian_space_wrist_pitch<
 pub fn jacobian_body_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_3_469446951953614e_18: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.000000000000000003469446951953614);
-            let k_m3_469446951953614e_18: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(-0.000000000000000003469446951953614);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t0 = -s_wrist_pitch;
-            let t1 = k_3_469446951953614e_18 * s_wrist_pitch;
-            let t2 = s_wrist_pitch * s_roll;
-            let t3 = c_wrist_pitch * s_roll;
-            let t4 = s_wrist_pitch * c_roll;
-            let t5 = c_wrist_pitch * c_roll;
-            let t6 = t1 * s_roll;
-            let t7 = t1 * c_roll;
-            let t8 = k_0_0156 + k_3_469446951953614e_18 * c_wrist_pitch - q_insertion;
-            let t9 = t8 * c_pitch - t7 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t4 * c_pitch + c_wrist_pitch * s_pitch,
-                        -(s_wrist_pitch * s_pitch - t5 * c_pitch),
-                        -(s_roll * c_pitch),
-                        t2 * t9 + t6 * (t4 * s_pitch - c_wrist_pitch * c_pitch),
-                        t3 * t9 + t6 * (t5 * s_pitch + s_wrist_pitch * c_pitch),
-                        c_roll * t9 - t6 * (s_roll * s_pitch),
-                    ],
-                    [
-                        t2,
-                        t3,
-                        c_roll,
-                        c_wrist_pitch * t7 - t4 * t8,
-                        -(t5 * t8 + s_wrist_pitch * t7),
-                        s_roll * t8,
-                    ],
-                    [zero, zero, zero, c_wrist_pitch, t0, zero],
-                    [c_wrist_pitch, t0, zero, zero, zero, -t1],
-                    [zero, zero, one, zero, k_m3_469446951953614e_18, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_3_469446951953614e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000000000000000003469446951953614);
+    let k_m3_469446951953614e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.000000000000000003469446951953614);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
+    let t0 = -s_wrist_pitch;
+    let t1 = k_3_469446951953614e_18 * s_wrist_pitch;
+    let t2 = s_wrist_pitch * s_roll;
+    let t3 = c_wrist_pitch * s_roll;
+    let t4 = s_wrist_pitch * c_roll;
+    let t5 = c_wrist_pitch * c_roll;
+    let t6 = t1 * s_roll;
+    let t7 = t1 * c_roll;
+    let t8 = k_0_0156 + k_3_469446951953614e_18 * c_wrist_pitch - q_insertion;
+    let t9 = t8 * c_pitch - t7 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t4 * c_pitch + c_wrist_pitch * s_pitch,
+                -(s_wrist_pitch * s_pitch - t5 * c_pitch),
+                -(s_roll * c_pitch),
+                t2 * t9 + t6 * (t4 * s_pitch - c_wrist_pitch * c_pitch),
+                t3 * t9 + t6 * (t5 * s_pitch + s_wrist_pitch * c_pitch),
+                c_roll * t9 - t6 * (s_roll * s_pitch),
+            ],
+            [
+                t2,
+                t3,
+                c_roll,
+                c_wrist_pitch * t7 - t4 * t8,
+                -(t5 * t8 + s_wrist_pitch * t7),
+                s_roll * t8,
+            ],
+            [zero, zero, zero, c_wrist_pitch, t0, zero],
+            [c_wrist_pitch, t0, zero, zero, zero, -t1],
+            [zero, zero, one, zero, k_m3_469446951953614e_18, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `wrist_pitch` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1098,83 +1008,77 @@ pub fn jacobian_body_wrist_pitch<
 pub fn fk_jacobian_wrist_pitch<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t17 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t19 = -t8;
-            let t20 = -t12;
-            let t21 = -t4;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t16,
-                    -(t9 * c_wrist_pitch + t2 * s_wrist_pitch),
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t17 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t18 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t19 = -t8;
+    let t20 = -t12;
+    let t21 = -t4;
+    (
+        ::nalgebra::Matrix4::new(
+            -t16,
+            -(t9 * c_wrist_pitch + t2 * s_wrist_pitch),
+            t19,
+            t5 - (t9 * t14 + t2 * t15) + t16 * k_0_015600000000000003,
+            -t17,
+            -(t11 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+            t10,
+            s_pitch * t15 - t11 * t14 - t6 + t17 * k_0_015600000000000003,
+            -t18,
+            -(t13 * c_wrist_pitch - t4 * s_wrist_pitch),
+            t20,
+            t4 * t15 - t13 * t14 - t7 + t18 * k_0_015600000000000003,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t21],
+                [t2, t0, t21, zero, zero, zero],
+                [
                     t19,
-                    t5 - (t9 * t14 + t2 * t15) + t16 * k_0_015600000000000003,
-                    -t17,
-                    -(t11 * c_wrist_pitch - s_pitch * s_wrist_pitch),
                     t10,
-                    s_pitch * t15 - t11 * t14 - t6 + t17 * k_0_015600000000000003,
-                    -t18,
-                    -(t13 * c_wrist_pitch - t4 * s_wrist_pitch),
                     t20,
-                    t4 * t15 - t13 * t14 - t7 + t18 * k_0_015600000000000003,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, t0, t21],
-                        [t2, t0, t21, zero, zero, zero],
-                        [
-                            t19,
-                            t10,
-                            t20,
-                            t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                            t5 * t10 - t6 * t8 - t13 * k_0_0156,
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1182,64 +1086,60 @@ pub fn fk_jacobian_wrist_pitch<
 pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_yaw * c_roll - t0 * s_roll;
-            let t5 = c_yaw * s_roll + t0 * c_roll;
-            let t6 = c_pitch * s_roll;
-            let t7 = c_pitch * c_roll;
-            let t8 = s_yaw * c_roll + t2 * s_roll;
-            let t9 = s_yaw * s_roll - t2 * c_roll;
-            let t10 = s_wrist_pitch * k_0_0156;
-            let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
-            let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
-            let t15 = s_wrist_yaw * k_0_0065;
-            let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
-            let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
-            let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
-            ::nalgebra::Matrix4::new(
-                -(t4 * c_wrist_yaw + t12 * s_wrist_yaw),
-                -t17,
-                -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
-                t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
-                    + t17 * k_0_006500000000000002,
-                -(t13 * s_wrist_yaw - t6 * c_wrist_yaw),
-                -t18,
-                -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
-                s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
-                    + t18 * k_0_006500000000000002,
-                -(t8 * c_wrist_yaw + t14 * s_wrist_yaw),
-                -t19,
-                -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
-                t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16)
-                    + t19 * k_0_006500000000000002,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_yaw * c_roll - t0 * s_roll;
+    let t5 = c_yaw * s_roll + t0 * c_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = c_pitch * c_roll;
+    let t8 = s_yaw * c_roll + t2 * s_roll;
+    let t9 = s_yaw * s_roll - t2 * c_roll;
+    let t10 = s_wrist_pitch * k_0_0156;
+    let t11 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t12 = t5 * s_wrist_pitch - t1 * c_wrist_pitch;
+    let t13 = t7 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t14 = t9 * s_wrist_pitch + t3 * c_wrist_pitch;
+    let t15 = s_wrist_yaw * k_0_0065;
+    let t16 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t17 = t12 * c_wrist_yaw - t4 * s_wrist_yaw;
+    let t18 = t6 * s_wrist_yaw + t13 * c_wrist_yaw;
+    let t19 = t14 * c_wrist_yaw - t8 * s_wrist_yaw;
+    ::nalgebra::Matrix4::new(
+        -(t4 * c_wrist_yaw + t12 * s_wrist_yaw),
+        -t17,
+        -(t5 * c_wrist_pitch + t1 * s_wrist_pitch),
+        t1 * q_insertion - (t5 * t10 + t1 * t11) + (t4 * t15 + t12 * t16)
+            + t17 * k_0_006500000000000002,
+        -(t13 * s_wrist_yaw - t6 * c_wrist_yaw),
+        -t18,
+        -(t7 * c_wrist_pitch - s_pitch * s_wrist_pitch),
+        s_pitch * t11 - t7 * t10 - s_pitch * q_insertion + (t13 * t16 - t6 * t15)
+            + t18 * k_0_006500000000000002,
+        -(t8 * c_wrist_yaw + t14 * s_wrist_yaw),
+        -t19,
+        -(t9 * c_wrist_pitch - t3 * s_wrist_pitch),
+        t3 * t11 - t9 * t10 - t3 * q_insertion + (t8 * t15 + t14 * t16)
+            + t19 * k_0_006500000000000002,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1247,68 +1147,65 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
 pub fn jacobian_space_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t19 = t5 - (t9 * t14 + t2 * t15);
-            let t20 = s_pitch * t15 - t11 * t14 - t6;
-            let t21 = t4 * t15 - t13 * t14 - t7;
-            let t22 = -t4;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, t2, t0, t22],
-                    [t2, t0, t22, zero, zero, zero],
-                    [
-                        -t8,
-                        t10,
-                        -t12,
-                        t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                        c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                        t5 * t10 - t6 * t8 - t13 * k_0_0156,
-                    ],
-                    [
-                        -t16,
-                        -t17,
-                        -t18,
-                        t8 * k_0_0065 + (t17 * t21 - t18 * t20),
-                        t18 * t19 - t16 * t21 - t10 * k_0_0065,
-                        t12 * k_0_0065 + (t16 * t20 - t17 * t19),
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t18 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t19 = t5 - (t9 * t14 + t2 * t15);
+    let t20 = s_pitch * t15 - t11 * t14 - t6;
+    let t21 = t4 * t15 - t13 * t14 - t7;
+    let t22 = -t4;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, t2, t0, t22],
+            [t2, t0, t22, zero, zero, zero],
+            [
+                -t8,
+                t10,
+                -t12,
+                t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                t5 * t10 - t6 * t8 - t13 * k_0_0156,
+            ],
+            [
+                -t16,
+                -t17,
+                -t18,
+                t8 * k_0_0065 + (t17 * t21 - t18 * t20),
+                t18 * t19 - t16 * t21 - t10 * k_0_0065,
+                t12 * k_0_0065 + (t16 * t20 - t17 * t19),
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `wrist_yaw`: maps qdot to the twist `[omega; v]` in frame `wrist_yaw` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1316,75 +1213,71 @@ pub fn jacobian_space_wrist_yaw<
 pub fn jacobian_body_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_2_6020852139652106e_18: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.0000000000000000026020852139652106);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_wrist_yaw, q_wrist_pitch, q_roll, q_pitch],
-            );
-            let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
-            let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
-            let t0 = k_2_6020852139652106e_18 * s_wrist_yaw;
-            let t1 = k_0_0065 + k_2_6020852139652106e_18 * c_wrist_yaw;
-            let t2 = -s_wrist_pitch;
-            let t3 = s_wrist_yaw * s_wrist_pitch;
-            let t4 = c_wrist_yaw * s_wrist_pitch;
-            let t5 = s_wrist_yaw * c_wrist_pitch;
-            let t6 = c_wrist_yaw * c_wrist_pitch;
-            let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
-            let t8 = c_wrist_yaw * c_roll + t3 * s_roll;
-            let t9 = s_wrist_yaw * c_roll - t4 * s_roll;
-            let t10 = c_wrist_pitch * s_roll;
-            let t11 = c_wrist_yaw * s_roll - t3 * c_roll;
-            let t12 = s_wrist_yaw * s_roll + t4 * c_roll;
-            let t13 = c_wrist_pitch * c_roll;
-            let t14 = t7 * s_roll - t0 * c_roll;
-            let t15 = t0 * s_roll + t7 * c_roll;
-            let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch
-                - q_insertion;
-            let t17 = t16 * c_pitch - t15 * s_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(t11 * c_pitch - t5 * s_pitch),
-                        t12 * c_pitch + t6 * s_pitch,
-                        -(s_wrist_pitch * s_pitch - t13 * c_pitch),
-                        t8 * t17 - t14 * (t11 * s_pitch + t5 * c_pitch),
-                        t14 * (t12 * s_pitch - t6 * c_pitch) - t9 * t17,
-                        t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
-                    ],
-                    [
-                        t8,
-                        -t9,
-                        t10,
-                        t11 * t16 + t5 * t15,
-                        t6 * t15 - t12 * t16,
-                        -(t13 * t16 + s_wrist_pitch * t15),
-                    ],
-                    [zero, zero, zero, t5, t6, t2],
-                    [
-                        t5,
-                        t6,
-                        t2,
-                        -(c_wrist_yaw * t7 + t0 * t3),
-                        s_wrist_yaw * t7 - t0 * t4,
-                        -(t0 * c_wrist_pitch),
-                    ],
-                    [c_wrist_yaw, -s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
-                    [zero, zero, one, k_2_6020852139652106e_18, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_2_6020852139652106e_18: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0000000000000000026020852139652106);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_wrist_yaw,
+        q_wrist_pitch,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_wrist_yaw, s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_yaw, c_wrist_pitch, c_roll, c_pitch] = cosines;
+    let t0 = k_2_6020852139652106e_18 * s_wrist_yaw;
+    let t1 = k_0_0065 + k_2_6020852139652106e_18 * c_wrist_yaw;
+    let t2 = -s_wrist_pitch;
+    let t3 = s_wrist_yaw * s_wrist_pitch;
+    let t4 = c_wrist_yaw * s_wrist_pitch;
+    let t5 = s_wrist_yaw * c_wrist_pitch;
+    let t6 = c_wrist_yaw * c_wrist_pitch;
+    let t7 = t1 * s_wrist_pitch - k_0_0156 * s_wrist_pitch;
+    let t8 = c_wrist_yaw * c_roll + t3 * s_roll;
+    let t9 = s_wrist_yaw * c_roll - t4 * s_roll;
+    let t10 = c_wrist_pitch * s_roll;
+    let t11 = c_wrist_yaw * s_roll - t3 * c_roll;
+    let t12 = s_wrist_yaw * s_roll + t4 * c_roll;
+    let t13 = c_wrist_pitch * c_roll;
+    let t14 = t7 * s_roll - t0 * c_roll;
+    let t15 = t0 * s_roll + t7 * c_roll;
+    let t16 = k_0_0156 - k_0_0156 * c_wrist_pitch + t1 * c_wrist_pitch - q_insertion;
+    let t17 = t16 * c_pitch - t15 * s_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(t11 * c_pitch - t5 * s_pitch),
+                t12 * c_pitch + t6 * s_pitch,
+                -(s_wrist_pitch * s_pitch - t13 * c_pitch),
+                t8 * t17 - t14 * (t11 * s_pitch + t5 * c_pitch),
+                t14 * (t12 * s_pitch - t6 * c_pitch) - t9 * t17,
+                t10 * t17 + t14 * (t13 * s_pitch + s_wrist_pitch * c_pitch),
+            ],
+            [
+                t8,
+                -t9,
+                t10,
+                t11 * t16 + t5 * t15,
+                t6 * t15 - t12 * t16,
+                -(t13 * t16 + s_wrist_pitch * t15),
+            ],
+            [zero, zero, zero, t5, t6, t2],
+            [
+                t5,
+                t6,
+                t2,
+                -(c_wrist_yaw * t7 + t0 * t3),
+                s_wrist_yaw * t7 - t0 * t4,
+                -(t0 * c_wrist_pitch),
+            ],
+            [c_wrist_yaw, -s_wrist_yaw, zero, zero, zero, -(t1 - k_0_0156)],
+            [zero, zero, one, k_2_6020852139652106e_18, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `wrist_yaw` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `wrist_pitch` (rad), `wrist_yaw` (rad).
@@ -1392,103 +1285,99 @@ pub fn jacobian_body_wrist_yaw<
 pub fn fk_jacobian_wrist_yaw<
     T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
 >(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
-            let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, q_wrist_pitch, q_wrist_yaw],
-            );
-            let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
-            let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = t2 * q_insertion;
-            let t6 = s_pitch * q_insertion;
-            let t7 = t4 * q_insertion;
-            let t8 = c_yaw * c_roll - t1 * s_roll;
-            let t9 = c_yaw * s_roll + t1 * c_roll;
-            let t10 = c_pitch * s_roll;
-            let t11 = c_pitch * c_roll;
-            let t12 = s_yaw * c_roll + t3 * s_roll;
-            let t13 = s_yaw * s_roll - t3 * c_roll;
-            let t14 = s_wrist_pitch * k_0_0156;
-            let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
-            let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
-            let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
-            let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
-            let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
-            let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
-            let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
-            let t22 = t5 - (t9 * t14 + t2 * t15);
-            let t23 = s_pitch * t15 - t11 * t14 - t6;
-            let t24 = t4 * t15 - t13 * t14 - t7;
-            let t25 = s_wrist_yaw * k_0_0065;
-            let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
-            let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
-            let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
-            let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
-            let t30 = -t16;
-            let t31 = -t18;
-            let t32 = -t20;
-            let t33 = -t4;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(t8 * c_wrist_yaw + t17 * s_wrist_yaw),
-                    -t27,
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_wrist_pitch, q_wrist_yaw] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_0156: T = ::nalgebra::convert::<f64, T>(0.0156);
+    let k_0_0065: T = ::nalgebra::convert::<f64, T>(0.0065);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        q_wrist_pitch,
+        q_wrist_yaw,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = t2 * q_insertion;
+    let t6 = s_pitch * q_insertion;
+    let t7 = t4 * q_insertion;
+    let t8 = c_yaw * c_roll - t1 * s_roll;
+    let t9 = c_yaw * s_roll + t1 * c_roll;
+    let t10 = c_pitch * s_roll;
+    let t11 = c_pitch * c_roll;
+    let t12 = s_yaw * c_roll + t3 * s_roll;
+    let t13 = s_yaw * s_roll - t3 * c_roll;
+    let t14 = s_wrist_pitch * k_0_0156;
+    let t15 = k_0_0156 - c_wrist_pitch * k_0_0156;
+    let t16 = t9 * c_wrist_pitch + t2 * s_wrist_pitch;
+    let t17 = t9 * s_wrist_pitch - t2 * c_wrist_pitch;
+    let t18 = t11 * c_wrist_pitch - s_pitch * s_wrist_pitch;
+    let t19 = t11 * s_wrist_pitch + s_pitch * c_wrist_pitch;
+    let t20 = t13 * c_wrist_pitch - t4 * s_wrist_pitch;
+    let t21 = t13 * s_wrist_pitch + t4 * c_wrist_pitch;
+    let t22 = t5 - (t9 * t14 + t2 * t15);
+    let t23 = s_pitch * t15 - t11 * t14 - t6;
+    let t24 = t4 * t15 - t13 * t14 - t7;
+    let t25 = s_wrist_yaw * k_0_0065;
+    let t26 = k_0_0065 - c_wrist_yaw * k_0_0065;
+    let t27 = t17 * c_wrist_yaw - t8 * s_wrist_yaw;
+    let t28 = t10 * s_wrist_yaw + t19 * c_wrist_yaw;
+    let t29 = t21 * c_wrist_yaw - t12 * s_wrist_yaw;
+    let t30 = -t16;
+    let t31 = -t18;
+    let t32 = -t20;
+    let t33 = -t4;
+    (
+        ::nalgebra::Matrix4::new(
+            -(t8 * c_wrist_yaw + t17 * s_wrist_yaw),
+            -t27,
+            t30,
+            t22 + (t8 * t25 + t17 * t26) + t27 * k_0_006500000000000002,
+            -(t19 * s_wrist_yaw - t10 * c_wrist_yaw),
+            -t28,
+            t31,
+            t23 + (t19 * t26 - t10 * t25) + t28 * k_0_006500000000000002,
+            -(t12 * c_wrist_yaw + t21 * s_wrist_yaw),
+            -t29,
+            t32,
+            t24 + (t12 * t25 + t21 * t26) + t29 * k_0_006500000000000002,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, t0, t33],
+                [t2, t0, t33, zero, zero, zero],
+                [
+                    -t8,
+                    t10,
+                    -t12,
+                    t6 * t12 + t7 * t10 - t9 * k_0_0156,
+                    c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
+                    t5 * t10 - t6 * t8 - t13 * k_0_0156,
+                ],
+                [
                     t30,
-                    t22 + (t8 * t25 + t17 * t26) + t27 * k_0_006500000000000002,
-                    -(t19 * s_wrist_yaw - t10 * c_wrist_yaw),
-                    -t28,
                     t31,
-                    t23 + (t19 * t26 - t10 * t25) + t28 * k_0_006500000000000002,
-                    -(t12 * c_wrist_yaw + t21 * s_wrist_yaw),
-                    -t29,
                     t32,
-                    t24 + (t12 * t25 + t21 * t26) + t29 * k_0_006500000000000002,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, t0, t33],
-                        [t2, t0, t33, zero, zero, zero],
-                        [
-                            -t8,
-                            t10,
-                            -t12,
-                            t6 * t12 + t7 * t10 - t9 * k_0_0156,
-                            c_roll * (c_pitch * q_insertion) - t11 * k_0_0156,
-                            t5 * t10 - t6 * t8 - t13 * k_0_0156,
-                        ],
-                        [
-                            t30,
-                            t31,
-                            t32,
-                            t8 * k_0_0065 + (t18 * t24 - t20 * t23),
-                            t20 * t22 - t16 * t24 - t10 * k_0_0065,
-                            t12 * k_0_0065 + (t16 * t23 - t18 * t22),
-                        ],
-                    ]),
-                ),
-            )
-        },
+                    t8 * k_0_0065 + (t18 * t24 - t20 * t23),
+                    t20 * t22 - t16 * t24 - t10 * k_0_0065,
+                    t12 * k_0_0065 + (t16 * t23 - t18 * t22),
+                ],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.

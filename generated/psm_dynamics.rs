@@ -239,36 +239,28 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * s_pitch),
-                -(s_yaw * c_pitch),
-                -c_yaw,
-                zero,
-                -c_pitch,
-                s_pitch,
-                zero,
-                zero,
-                c_yaw * s_pitch,
-                c_yaw * c_pitch,
-                -s_yaw,
-                zero,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * s_pitch),
+        -(s_yaw * c_pitch),
+        -c_yaw,
+        zero,
+        -c_pitch,
+        s_pitch,
+        zero,
+        zero,
+        c_yaw * s_pitch,
+        c_yaw * c_pitch,
+        -s_yaw,
+        zero,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -318,52 +310,44 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * s_pitch),
-                    -(s_yaw * c_pitch),
-                    t1,
-                    zero,
-                    -c_pitch,
-                    s_pitch,
-                    zero,
-                    zero,
-                    c_yaw * s_pitch,
-                    c_yaw * c_pitch,
-                    t0,
-                    zero,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t1, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * s_pitch),
+            -(s_yaw * c_pitch),
+            t1,
+            zero,
+            -c_pitch,
+            s_pitch,
+            zero,
+            zero,
+            c_yaw * s_pitch,
+            c_yaw * c_pitch,
+            t0,
+            zero,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -371,39 +355,31 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = c_yaw * s_pitch;
-            ::nalgebra::Matrix4::new(
-                -(s_yaw * c_pitch),
-                t0,
-                -c_yaw,
-                -(t0 * k_0_04009),
-                s_pitch,
-                c_pitch,
-                zero,
-                -(c_pitch * k_0_04009),
-                c_yaw * c_pitch,
-                -t1,
-                -s_yaw,
-                t1 * k_0_04009,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = c_yaw * s_pitch;
+    ::nalgebra::Matrix4::new(
+        -(s_yaw * c_pitch),
+        t0,
+        -c_yaw,
+        -(t0 * k_0_04009),
+        s_pitch,
+        c_pitch,
+        zero,
+        -(c_pitch * k_0_04009),
+        c_yaw * c_pitch,
+        -t1,
+        -s_yaw,
+        t1 * k_0_04009,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -454,55 +430,47 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -(s_yaw * c_pitch),
-                    t1,
-                    t3,
-                    -(t1 * k_0_04009),
-                    s_pitch,
-                    c_pitch,
-                    zero,
-                    -(c_pitch * k_0_04009),
-                    c_yaw * c_pitch,
-                    -t2,
-                    t0,
-                    t2 * k_0_04009,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t3, zero, t0, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -(s_yaw * c_pitch),
+            t1,
+            t3,
+            -(t1 * k_0_04009),
+            s_pitch,
+            c_pitch,
+            zero,
+            -(c_pitch * k_0_04009),
+            c_yaw * c_pitch,
+            -t2,
+            t0,
+            t2 * k_0_04009,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t3, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -510,42 +478,34 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-            let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
-            let t2 = -c_yaw;
-            ::nalgebra::Matrix4::new(
-                zero,
-                s_yaw,
-                t2,
-                s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
-                one,
-                zero,
-                zero,
-                c_pitch * t0 + s_pitch * t1 - k_0_04009,
-                zero,
-                t2,
-                -s_yaw,
-                c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t1 = k_0_14454 - c_pitch * k_0_14454 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
+    ::nalgebra::Matrix4::new(
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_14454,
+        one,
+        zero,
+        zero,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
+        -s_yaw,
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -553,39 +513,31 @@ pub fn fk_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [
-                        zero,
-                        zero,
-                        zero,
-                        -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
-                        c_pitch * k_0_14454 + s_pitch * k_0_04009,
-                        -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
+                c_pitch * k_0_14454 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -617,69 +569,61 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
-            let t5 = c_pitch * k_0_14454;
-            let t6 = s_pitch * k_0_04009;
-            let t7 = k_0_14454 - t5 + t6;
-            let t8 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_14454;
+    let t5 = c_pitch * k_0_14454;
+    let t6 = s_pitch * k_0_04009;
+    let t7 = k_0_14454 - t5 + t6;
+    let t8 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
+            t8,
+            t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
+            one,
+            zero,
+            zero,
+            c_pitch * t4 + s_pitch * t7 - k_0_04009,
+            zero,
+            t8,
+            -s_yaw,
+            t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
                     zero,
-                    s_yaw,
-                    t8,
-                    t0 * t4 - t1 * t7 - s_yaw * k_0_14454,
-                    one,
                     zero,
                     zero,
-                    c_pitch * t4 + s_pitch * t7 - k_0_04009,
-                    zero,
-                    t8,
-                    -s_yaw,
-                    t3 * t7 - t2 * t4 + c_yaw * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            zero,
-                            zero,
-                            zero,
-                            -(t1 * k_0_04009 - t0 * k_0_14454),
-                            t5 + t6,
-                            -(t2 * k_0_14454 - t3 * k_0_04009),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    -(t1 * k_0_04009 - t0 * k_0_14454),
+                    t5 + t6,
+                    -(t2 * k_0_14454 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -687,42 +631,34 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-            let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
-            let t2 = -c_yaw;
-            ::nalgebra::Matrix4::new(
-                zero,
-                s_yaw,
-                t2,
-                s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
-                one,
-                zero,
-                zero,
-                c_pitch * t0 + s_pitch * t1 - k_0_04009,
-                zero,
-                t2,
-                -s_yaw,
-                c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t1 = k_0_18262 - c_pitch * k_0_18262 + s_pitch * k_0_04009;
+    let t2 = -c_yaw;
+    ::nalgebra::Matrix4::new(
+        zero,
+        s_yaw,
+        t2,
+        s_yaw * s_pitch * t0 - s_yaw * c_pitch * t1 - s_yaw * k_0_18262,
+        one,
+        zero,
+        zero,
+        c_pitch * t0 + s_pitch * t1 - k_0_04009,
+        zero,
+        t2,
+        -s_yaw,
+        c_yaw * c_pitch * t1 - c_yaw * s_pitch * t0 + c_yaw * k_0_18262,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -730,39 +666,31 @@ pub fn fk_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [
-                        zero,
-                        zero,
-                        zero,
-                        -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
-                        c_pitch * k_0_18262 + s_pitch * k_0_04009,
-                        -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
+                c_pitch * k_0_18262 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -794,69 +722,61 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
-            let t5 = c_pitch * k_0_18262;
-            let t6 = s_pitch * k_0_04009;
-            let t7 = k_0_18262 - t5 + t6;
-            let t8 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    let t4 = c_pitch * k_0_04009 - k_0_04009 + s_pitch * k_0_18262;
+    let t5 = c_pitch * k_0_18262;
+    let t6 = s_pitch * k_0_04009;
+    let t7 = k_0_18262 - t5 + t6;
+    let t8 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            zero,
+            s_yaw,
+            t8,
+            t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
+            one,
+            zero,
+            zero,
+            c_pitch * t4 + s_pitch * t7 - k_0_04009,
+            zero,
+            t8,
+            -s_yaw,
+            t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
                     zero,
-                    s_yaw,
-                    t8,
-                    t0 * t4 - t1 * t7 - s_yaw * k_0_18262,
-                    one,
                     zero,
                     zero,
-                    c_pitch * t4 + s_pitch * t7 - k_0_04009,
-                    zero,
-                    t8,
-                    -s_yaw,
-                    t3 * t7 - t2 * t4 + c_yaw * k_0_18262,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            zero,
-                            zero,
-                            zero,
-                            -(t1 * k_0_04009 - t0 * k_0_18262),
-                            t5 + t6,
-                            -(t2 * k_0_18262 - t3 * k_0_04009),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+                    -(t1 * k_0_04009 - t0 * k_0_18262),
+                    t5 + t6,
+                    -(t2 * k_0_18262 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -864,46 +784,35 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_040090000000000015: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.040090000000000015);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                t0,
-                t1,
-                -c_yaw,
-                -(t0 * k_0_040090000000000015 + t1 * k_0_14454),
-                c_pitch,
-                -s_pitch,
-                zero,
-                s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
-                -t2,
-                -t3,
-                -s_yaw,
-                t2 * k_0_040090000000000015 + t3 * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        t0,
+        t1,
+        -c_yaw,
+        -(t0 * k_0_040090000000000015 + t1 * k_0_14454),
+        c_pitch,
+        -s_pitch,
+        zero,
+        s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+        -t2,
+        -t3,
+        -s_yaw,
+        t2 * k_0_040090000000000015 + t3 * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -967,62 +876,51 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_040090000000000015: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.040090000000000015);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    t1,
-                    t2,
-                    t5,
-                    -(t1 * k_0_040090000000000015 + t2 * k_0_14454),
-                    c_pitch,
-                    -s_pitch,
-                    zero,
-                    s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
-                    -t3,
-                    -t4,
-                    t0,
-                    t3 * k_0_040090000000000015 + t4 * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            t1,
+            t2,
+            t5,
+            -(t1 * k_0_040090000000000015 + t2 * k_0_14454),
+            c_pitch,
+            -s_pitch,
+            zero,
+            s_pitch * k_0_14454 - c_pitch * k_0_040090000000000015 + k_0_516,
+            -t3,
+            -t4,
+            t0,
+            t3 * k_0_040090000000000015 + t4 * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1030,43 +928,35 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -t0,
-                -t1,
-                -c_yaw,
-                -(t0 * k_0_04009 + t1 * k_0_14454),
-                -c_pitch,
-                s_pitch,
-                zero,
-                s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
-                t2,
-                t3,
-                -s_yaw,
-                t2 * k_0_04009 + t3 * k_0_14454,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -t0,
+        -t1,
+        -c_yaw,
+        -(t0 * k_0_04009 + t1 * k_0_14454),
+        -c_pitch,
+        s_pitch,
+        zero,
+        s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+        t2,
+        t3,
+        -s_yaw,
+        t2 * k_0_04009 + t3 * k_0_14454,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1127,59 +1017,51 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
-            let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_yaw;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -c_yaw;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t1,
-                    -t2,
-                    t5,
-                    -(t1 * k_0_04009 + t2 * k_0_14454),
-                    -c_pitch,
-                    s_pitch,
-                    zero,
-                    s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
-                    t3,
-                    t4,
-                    t0,
-                    t3 * k_0_04009 + t4 * k_0_14454,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
+    let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_yaw;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -c_yaw;
+    (
+        ::nalgebra::Matrix4::new(
+            -t1,
+            -t2,
+            t5,
+            -(t1 * k_0_04009 + t2 * k_0_14454),
+            -c_pitch,
+            s_pitch,
+            zero,
+            s_pitch * k_0_14454 - c_pitch * k_0_04009 + k_0_096,
+            t3,
+            t4,
+            t0,
+            t3 * k_0_04009 + t4 * k_0_14454,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1187,40 +1069,32 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * c_pitch;
-            let t1 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                s_yaw * s_pitch,
-                c_yaw,
-                t0,
-                t0 * q_insertion - t0 * k_0_4318,
-                c_pitch,
-                zero,
-                -s_pitch,
-                s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
-                -(c_yaw * s_pitch),
-                s_yaw,
-                -t1,
-                t1 * k_0_4318 - t1 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * c_pitch;
+    let t1 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        s_yaw * s_pitch,
+        c_yaw,
+        t0,
+        t0 * q_insertion - t0 * k_0_4318,
+        c_pitch,
+        zero,
+        -s_pitch,
+        s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+        -(c_yaw * s_pitch),
+        s_yaw,
+        -t1,
+        t1 * k_0_4318 - t1 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1228,31 +1102,23 @@ pub fn fk_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-                    [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1284,63 +1150,48 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * c_pitch;
-            let t3 = -t2;
-            (
-                ::nalgebra::Matrix4::new(
-                    s_yaw * s_pitch,
-                    c_yaw,
-                    t1,
-                    t1 * q_insertion - t1 * k_0_4318,
-                    c_pitch,
-                    zero,
-                    t0,
-                    s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
-                    -(c_yaw * s_pitch),
-                    s_yaw,
-                    t3,
-                    t2 * k_0_4318 - t2 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [
-                            -c_yaw,
-                            zero,
-                            -s_yaw,
-                            -(s_yaw * k_0_516),
-                            zero,
-                            c_yaw * k_0_516,
-                        ],
-                        [zero, zero, zero, t1, t0, t3],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * c_pitch;
+    let t3 = -t2;
+    (
+        ::nalgebra::Matrix4::new(
+            s_yaw * s_pitch,
+            c_yaw,
+            t1,
+            t1 * q_insertion - t1 * k_0_4318,
+            c_pitch,
+            zero,
+            t0,
+            s_pitch * k_0_4318 - s_pitch * q_insertion + k_0_516,
+            -(c_yaw * s_pitch),
+            s_yaw,
+            t3,
+            t2 * k_0_4318 - t2 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t1, t0, t3],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -1348,41 +1199,33 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                -t0,
-                c_yaw,
-                -t1,
-                -(t1 * q_insertion + t0 * k_0_04009),
-                -c_pitch,
-                zero,
-                s_pitch,
-                s_pitch * q_insertion - c_pitch * k_0_04009,
-                t2,
-                s_yaw,
-                t3,
-                t3 * q_insertion + t2 * k_0_04009,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        -t0,
+        c_yaw,
+        -t1,
+        -(t1 * q_insertion + t0 * k_0_04009),
+        -c_pitch,
+        zero,
+        s_pitch,
+        s_pitch * q_insertion - c_pitch * k_0_04009,
+        t2,
+        s_yaw,
+        t3,
+        t3 * q_insertion + t2 * k_0_04009,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -1390,30 +1233,22 @@ pub fn fk_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                    [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -1451,56 +1286,48 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = -t1;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t0,
-                    c_yaw,
-                    t2,
-                    -(t1 * q_insertion + t0 * k_0_04009),
-                    -c_pitch,
-                    zero,
-                    s_pitch,
-                    s_pitch * q_insertion - c_pitch * k_0_04009,
-                    t3,
-                    s_yaw,
-                    t4,
-                    t4 * q_insertion + t3 * k_0_04009,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-                        [zero, zero, zero, t2, s_pitch, t4],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = -t1;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    (
+        ::nalgebra::Matrix4::new(
+            -t0,
+            c_yaw,
+            t2,
+            -(t1 * q_insertion + t0 * k_0_04009),
+            -c_pitch,
+            zero,
+            s_pitch,
+            s_pitch * q_insertion - c_pitch * k_0_04009,
+            t3,
+            s_yaw,
+            t4,
+            t4 * q_insertion + t3 * k_0_04009,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, s_pitch, t4],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1508,44 +1335,38 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = s_yaw * s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = c_yaw * s_pitch;
-            let t3 = c_yaw * c_pitch;
-            ::nalgebra::Matrix4::new(
-                c_yaw * s_roll + t0 * c_roll,
-                c_yaw * c_roll - t0 * s_roll,
-                t1,
-                t1 * q_insertion - t1 * k_0_015600000000000003,
-                c_pitch * c_roll,
-                -(c_pitch * s_roll),
-                -s_pitch,
-                s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
-                s_yaw * s_roll - t2 * c_roll,
-                s_yaw * c_roll + t2 * s_roll,
-                -t3,
-                t3 * k_0_015600000000000003 - t3 * q_insertion,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = s_yaw * s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = c_yaw * s_pitch;
+    let t3 = c_yaw * c_pitch;
+    ::nalgebra::Matrix4::new(
+        c_yaw * s_roll + t0 * c_roll,
+        c_yaw * c_roll - t0 * s_roll,
+        t1,
+        t1 * q_insertion - t1 * k_0_015600000000000003,
+        c_pitch * c_roll,
+        -(c_pitch * s_roll),
+        -s_pitch,
+        s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
+        s_yaw * s_roll - t2 * c_roll,
+        s_yaw * c_roll + t2 * s_roll,
+        -t3,
+        t3 * k_0_015600000000000003 - t3 * q_insertion,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1553,36 +1374,28 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, _, _, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch],
-            );
-            let [s_yaw, s_pitch] = sines;
-            let [c_yaw, c_pitch] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * c_pitch;
-            let t2 = -(c_yaw * c_pitch);
-            let t3 = s_yaw * k_0_516;
-            let t4 = c_yaw * k_0_516;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t3, zero, t4],
-                    [zero, zero, zero, t1, t0, t2],
-                    [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, _, _, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
+    let [s_yaw, s_pitch] = sines;
+    let [c_yaw, c_pitch] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * c_pitch;
+    let t2 = -(c_yaw * c_pitch);
+    let t3 = s_yaw * k_0_516;
+    let t4 = c_yaw * k_0_516;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t3, zero, t4],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1590,43 +1403,35 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let one: T = ::nalgebra::convert::<f64, T>(1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_roll, q_pitch],
-            );
-            let [s_roll, s_pitch] = sines;
-            let [c_roll, c_pitch] = cosines;
-            let t0 = k_0_015600000000000003 - q_insertion;
-            let t1 = t0 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        -(c_roll * c_pitch),
-                        s_roll * c_pitch,
-                        s_pitch,
-                        -(s_roll * t1),
-                        -(c_roll * t1),
-                        zero,
-                    ],
-                    [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
-                    [zero, zero, zero, zero, zero, one],
-                    [zero, zero, one, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let one: T = ::nalgebra::convert::<f64, T>(1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_roll, s_pitch] = sines;
+    let [c_roll, c_pitch] = cosines;
+    let t0 = k_0_015600000000000003 - q_insertion;
+    let t1 = t0 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(c_roll * c_pitch),
+                s_roll * c_pitch,
+                s_pitch,
+                -(s_roll * t1),
+                -(c_roll * t1),
+                zero,
+            ],
+            [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1634,63 +1439,57 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
 pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = -t4;
-            let t6 = s_yaw * k_0_516;
-            let t7 = c_yaw * k_0_516;
-            (
-                ::nalgebra::Matrix4::new(
-                    c_yaw * s_roll + t1 * c_roll,
-                    c_yaw * c_roll - t1 * s_roll,
-                    t2,
-                    t2 * q_insertion - t2 * k_0_015600000000000003,
-                    c_pitch * c_roll,
-                    -(c_pitch * s_roll),
-                    t0,
-                    s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
-                    s_yaw * s_roll - t3 * c_roll,
-                    s_yaw * c_roll + t3 * s_roll,
-                    t5,
-                    t4 * k_0_015600000000000003 - t4 * q_insertion,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t6, zero, t7],
-                        [zero, zero, zero, t2, t0, t5],
-                        [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = -t4;
+    let t6 = s_yaw * k_0_516;
+    let t7 = c_yaw * k_0_516;
+    (
+        ::nalgebra::Matrix4::new(
+            c_yaw * s_roll + t1 * c_roll,
+            c_yaw * c_roll - t1 * s_roll,
+            t2,
+            t2 * q_insertion - t2 * k_0_015600000000000003,
+            c_pitch * c_roll,
+            -(c_pitch * s_roll),
+            t0,
+            s_pitch * k_0_015600000000000003 - s_pitch * q_insertion + k_0_516,
+            s_yaw * s_roll - t3 * c_roll,
+            s_yaw * c_roll + t3 * s_roll,
+            t5,
+            t4 * k_0_015600000000000003 - t4 * q_insertion,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t6, zero, t7],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1698,55 +1497,49 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = c_yaw * s_roll + t1 * c_roll;
-            let t6 = c_pitch * c_roll;
-            let t7 = s_yaw * s_roll - t3 * c_roll;
-            let t8 = s_l_5 * k_0_015600000000000003;
-            let t9 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t10 = t5 * s_l_5 - t2 * c_l_5;
-            let t11 = t6 * s_l_5 + s_pitch * c_l_5;
-            let t12 = t7 * s_l_5 + t4 * c_l_5;
-            ::nalgebra::Matrix4::new(
-                -t10,
-                -(t5 * c_l_5 + t2 * s_l_5),
-                -(c_yaw * c_roll - t1 * s_roll),
-                t2 * q_insertion - (t5 * t8 + t2 * t9) + k_0_015600000000000003 * t10,
-                -t11,
-                -(t6 * c_l_5 - s_pitch * s_l_5),
-                c_pitch * s_roll,
-                s_pitch * t9 - t6 * t8 - s_pitch * q_insertion
-                    + k_0_015600000000000003 * t11 + k_0_516,
-                -t12,
-                -(t7 * c_l_5 - t4 * s_l_5),
-                -(s_yaw * c_roll + t3 * s_roll),
-                t4 * t9 - t7 * t8 - t4 * q_insertion + k_0_015600000000000003 * t12,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * s_roll + t1 * c_roll;
+    let t6 = c_pitch * c_roll;
+    let t7 = s_yaw * s_roll - t3 * c_roll;
+    let t8 = s_l_5 * k_0_015600000000000003;
+    let t9 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t10 = t5 * s_l_5 - t2 * c_l_5;
+    let t11 = t6 * s_l_5 + s_pitch * c_l_5;
+    let t12 = t7 * s_l_5 + t4 * c_l_5;
+    ::nalgebra::Matrix4::new(
+        -t10,
+        -(t5 * c_l_5 + t2 * s_l_5),
+        -(c_yaw * c_roll - t1 * s_roll),
+        t2 * q_insertion - (t5 * t8 + t2 * t9) + k_0_015600000000000003 * t10,
+        -t11,
+        -(t6 * c_l_5 - s_pitch * s_l_5),
+        c_pitch * s_roll,
+        s_pitch * t9 - t6 * t8 - s_pitch * q_insertion + k_0_015600000000000003 * t11
+            + k_0_516,
+        -t12,
+        -(t7 * c_l_5 - t4 * s_l_5),
+        -(s_yaw * c_roll + t3 * s_roll),
+        t4 * t9 - t7 * t8 - t4 * q_insertion + k_0_015600000000000003 * t12,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1754,61 +1547,55 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll],
-            );
-            let [s_yaw, s_pitch, s_roll] = sines;
-            let [c_yaw, c_pitch, c_roll] = cosines;
-            let t0 = -s_pitch;
-            let t1 = s_yaw * s_pitch;
-            let t2 = s_yaw * c_pitch;
-            let t3 = c_yaw * s_pitch;
-            let t4 = c_yaw * c_pitch;
-            let t5 = c_yaw * c_roll - t1 * s_roll;
-            let t6 = c_pitch * s_roll;
-            let t7 = s_yaw * c_roll + t3 * s_roll;
-            let t8 = s_yaw * k_0_516;
-            let t9 = c_yaw * k_0_516;
-            let t10 = -t4;
-            let t11 = k_0_516 - s_pitch * q_insertion;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t8, zero, t9],
-                    [zero, zero, zero, t2, t0, t10],
-                    [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
-                    [
-                        -(t5 * k_1_0186),
-                        t6 * k_1_0186,
-                        -(t7 * k_1_0186),
-                        k_1_0186
-                            * (t4 * q_insertion * t6 - t7 * t11
-                                - (c_yaw * s_roll + t1 * c_roll) * k_0_015600000000000003),
-                        k_1_0186
-                            * (c_roll * (c_pitch * q_insertion)
-                                - c_pitch * c_roll * k_0_015600000000000003),
-                        k_1_0186
-                            * (t2 * q_insertion * t6 + t5 * t11
-                                - (s_yaw * s_roll - t3 * c_roll) * k_0_015600000000000003),
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, _] = sines;
+    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let t0 = -s_pitch;
+    let t1 = s_yaw * s_pitch;
+    let t2 = s_yaw * c_pitch;
+    let t3 = c_yaw * s_pitch;
+    let t4 = c_yaw * c_pitch;
+    let t5 = c_yaw * c_roll - t1 * s_roll;
+    let t6 = c_pitch * s_roll;
+    let t7 = s_yaw * c_roll + t3 * s_roll;
+    let t8 = s_yaw * k_0_516;
+    let t9 = c_yaw * k_0_516;
+    let t10 = -t4;
+    let t11 = k_0_516 - s_pitch * q_insertion;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
+            [zero, zero, zero, t2, t0, t10],
+            [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
+            [
+                -(t5 * k_1_0186),
+                t6 * k_1_0186,
+                -(t7 * k_1_0186),
+                k_1_0186
+                    * (t4 * q_insertion * t6 - t7 * t11
+                        - (c_yaw * s_roll + t1 * c_roll) * k_0_015600000000000003),
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion)
+                        - c_pitch * c_roll * k_0_015600000000000003),
+                k_1_0186
+                    * (t2 * q_insertion * t6 + t5 * t11
+                        - (s_yaw * s_roll - t3 * c_roll) * k_0_015600000000000003),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1816,49 +1603,43 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let t0 = k_1_0186 * q_motor_5;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [t0, q_roll, q_pitch],
-            );
-            let [s_l_5, s_roll, s_pitch] = sines;
-            let [c_l_5, c_roll, c_pitch] = cosines;
-            let t1 = -s_l_5;
-            let t2 = s_l_5 * s_roll;
-            let t3 = c_l_5 * s_roll;
-            let t4 = s_l_5 * c_roll;
-            let t5 = c_l_5 * c_roll;
-            let t6 = k_0_015600000000000003 - q_insertion;
-            let t7 = t6 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t4 * c_pitch + c_l_5 * s_pitch,
-                        -(s_l_5 * s_pitch - t5 * c_pitch),
-                        -(s_roll * c_pitch),
-                        t2 * t7,
-                        t3 * t7,
-                        c_roll * t7,
-                    ],
-                    [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
-                    [zero, zero, zero, c_l_5, t1, zero],
-                    [c_l_5, t1, zero, zero, zero, zero],
-                    [zero, zero, k_1_0186, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let t0 = k_1_0186 * q_motor_5;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        q_roll,
+        q_pitch,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_l_5, s_roll, s_pitch, _] = sines;
+    let [c_l_5, c_roll, c_pitch, _] = cosines;
+    let t1 = -s_l_5;
+    let t2 = s_l_5 * s_roll;
+    let t3 = c_l_5 * s_roll;
+    let t4 = s_l_5 * c_roll;
+    let t5 = c_l_5 * c_roll;
+    let t6 = k_0_015600000000000003 - q_insertion;
+    let t7 = t6 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t4 * c_pitch + c_l_5 * s_pitch,
+                -(s_l_5 * s_pitch - t5 * c_pitch),
+                -(s_roll * c_pitch),
+                t2 * t7,
+                t3 * t7,
+                c_roll * t7,
+            ],
+            [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
+            [zero, zero, zero, c_l_5, t1, zero],
+            [c_l_5, t1, zero, zero, zero, zero],
+            [zero, zero, k_1_0186, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1866,92 +1647,83 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
 pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = t3 * q_insertion;
-            let t7 = s_pitch * q_insertion;
-            let t8 = t5 * q_insertion;
-            let t9 = c_yaw * c_roll - t2 * s_roll;
-            let t10 = c_yaw * s_roll + t2 * c_roll;
-            let t11 = c_pitch * s_roll;
-            let t12 = c_pitch * c_roll;
-            let t13 = s_yaw * c_roll + t4 * s_roll;
-            let t14 = s_yaw * s_roll - t4 * c_roll;
-            let t15 = s_l_5 * k_0_015600000000000003;
-            let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t17 = t10 * s_l_5 - t3 * c_l_5;
-            let t18 = t12 * s_l_5 + s_pitch * c_l_5;
-            let t19 = t14 * s_l_5 + t5 * c_l_5;
-            let t20 = s_yaw * k_0_516;
-            let t21 = c_yaw * k_0_516;
-            let t22 = -t5;
-            let t23 = k_0_516 - t7;
-            (
-                ::nalgebra::Matrix4::new(
-                    -t17,
-                    -(t10 * c_l_5 + t3 * s_l_5),
-                    -t9,
-                    t6 - (t10 * t15 + t3 * t16) + k_0_015600000000000003 * t17,
-                    -t18,
-                    -(t12 * c_l_5 - s_pitch * s_l_5),
-                    t11,
-                    s_pitch * t16 - t12 * t15 - t7 + k_0_015600000000000003 * t18
-                        + k_0_516,
-                    -t19,
-                    -(t14 * c_l_5 - t5 * s_l_5),
-                    -t13,
-                    t5 * t16 - t14 * t15 - t8 + k_0_015600000000000003 * t19,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t20, zero, t21],
-                        [zero, zero, zero, t3, t1, t22],
-                        [t3, t1, t22, -(c_pitch * t21), zero, -(c_pitch * t20)],
-                        [
-                            -(t9 * k_1_0186),
-                            t11 * k_1_0186,
-                            -(t13 * k_1_0186),
-                            k_1_0186
-                                * (t8 * t11 - t13 * t23 - t10 * k_0_015600000000000003),
-                            k_1_0186
-                                * (c_roll * (c_pitch * q_insertion)
-                                    - t12 * k_0_015600000000000003),
-                            k_1_0186
-                                * (t6 * t11 + t9 * t23 - t14 * k_0_015600000000000003),
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_l_5 * k_0_015600000000000003;
+    let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t17 = t10 * s_l_5 - t3 * c_l_5;
+    let t18 = t12 * s_l_5 + s_pitch * c_l_5;
+    let t19 = t14 * s_l_5 + t5 * c_l_5;
+    let t20 = s_yaw * k_0_516;
+    let t21 = c_yaw * k_0_516;
+    let t22 = -t5;
+    let t23 = k_0_516 - t7;
+    (
+        ::nalgebra::Matrix4::new(
+            -t17,
+            -(t10 * c_l_5 + t3 * s_l_5),
+            -t9,
+            t6 - (t10 * t15 + t3 * t16) + k_0_015600000000000003 * t17,
+            -t18,
+            -(t12 * c_l_5 - s_pitch * s_l_5),
+            t11,
+            s_pitch * t16 - t12 * t15 - t7 + k_0_015600000000000003 * t18 + k_0_516,
+            -t19,
+            -(t14 * c_l_5 - t5 * s_l_5),
+            -t13,
+            t5 * t16 - t14 * t15 - t8 + k_0_015600000000000003 * t19,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t20, zero, t21],
+                [zero, zero, zero, t3, t1, t22],
+                [t3, t1, t22, -(c_pitch * t21), zero, -(c_pitch * t20)],
+                [
+                    -(t9 * k_1_0186),
+                    t11 * k_1_0186,
+                    -(t13 * k_1_0186),
+                    k_1_0186 * (t8 * t11 - t13 * t23 - t10 * k_0_015600000000000003),
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t12 * k_0_015600000000000003),
+                    k_1_0186 * (t6 * t11 + t9 * t23 - t14 * k_0_015600000000000003),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1959,72 +1731,65 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0, t1],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = c_yaw * c_roll - t2 * s_roll;
-            let t7 = c_yaw * s_roll + t2 * c_roll;
-            let t8 = c_pitch * s_roll;
-            let t9 = c_pitch * c_roll;
-            let t10 = s_yaw * c_roll + t4 * s_roll;
-            let t11 = s_yaw * s_roll - t4 * c_roll;
-            let t12 = s_l_5 * k_0_015600000000000003;
-            let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t14 = t7 * s_l_5 - t3 * c_l_5;
-            let t15 = t9 * s_l_5 + s_pitch * c_l_5;
-            let t16 = t11 * s_l_5 + t5 * c_l_5;
-            let t17 = s_jaw1 * k_0_006500000000000002;
-            let t18 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
-            let t19 = t6 * s_jaw1 + t14 * c_jaw1;
-            let t20 = t15 * c_jaw1 - t8 * s_jaw1;
-            let t21 = t10 * s_jaw1 + t16 * c_jaw1;
-            ::nalgebra::Matrix4::new(
-                t6 * c_jaw1 - t14 * s_jaw1,
-                t19,
-                -(t7 * c_l_5 + t3 * s_l_5),
-                t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
-                    + k_0_006500000000000002 * t19,
-                -(t8 * c_jaw1 + t15 * s_jaw1),
-                t20,
-                -(t9 * c_l_5 - s_pitch * s_l_5),
-                s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
-                    + k_0_006500000000000002 * t20 + k_0_516,
-                t10 * c_jaw1 - t16 * s_jaw1,
-                t21,
-                -(t11 * c_l_5 - t5 * s_l_5),
-                t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
-                    + k_0_006500000000000002 * t21,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = c_yaw * c_roll - t2 * s_roll;
+    let t7 = c_yaw * s_roll + t2 * c_roll;
+    let t8 = c_pitch * s_roll;
+    let t9 = c_pitch * c_roll;
+    let t10 = s_yaw * c_roll + t4 * s_roll;
+    let t11 = s_yaw * s_roll - t4 * c_roll;
+    let t12 = s_l_5 * k_0_015600000000000003;
+    let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t14 = t7 * s_l_5 - t3 * c_l_5;
+    let t15 = t9 * s_l_5 + s_pitch * c_l_5;
+    let t16 = t11 * s_l_5 + t5 * c_l_5;
+    let t17 = s_jaw1 * k_0_006500000000000002;
+    let t18 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
+    let t19 = t6 * s_jaw1 + t14 * c_jaw1;
+    let t20 = t15 * c_jaw1 - t8 * s_jaw1;
+    let t21 = t10 * s_jaw1 + t16 * c_jaw1;
+    ::nalgebra::Matrix4::new(
+        t6 * c_jaw1 - t14 * s_jaw1,
+        t19,
+        -(t7 * c_l_5 + t3 * s_l_5),
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
+            + k_0_006500000000000002 * t19,
+        -(t8 * c_jaw1 + t15 * s_jaw1),
+        t20,
+        -(t9 * c_l_5 - s_pitch * s_l_5),
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
+            + k_0_006500000000000002 * t20 + k_0_516,
+        t10 * c_jaw1 - t16 * s_jaw1,
+        t21,
+        -(t11 * c_l_5 - t5 * s_l_5),
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
+            + k_0_006500000000000002 * t21,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2032,90 +1797,81 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = t3 * q_insertion;
-            let t7 = s_pitch * q_insertion;
-            let t8 = t5 * q_insertion;
-            let t9 = c_yaw * c_roll - t2 * s_roll;
-            let t10 = c_yaw * s_roll + t2 * c_roll;
-            let t11 = c_pitch * s_roll;
-            let t12 = c_pitch * c_roll;
-            let t13 = s_yaw * c_roll + t4 * s_roll;
-            let t14 = s_yaw * s_roll - t4 * c_roll;
-            let t15 = s_l_5 * k_0_015600000000000003;
-            let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t17 = t10 * c_l_5 + t3 * s_l_5;
-            let t18 = t12 * c_l_5 - s_pitch * s_l_5;
-            let t19 = t14 * c_l_5 - t5 * s_l_5;
-            let t20 = t6 - (t10 * t15 + t3 * t16);
-            let t21 = t5 * t16 - t14 * t15 - t8;
-            let t22 = s_yaw * k_0_516;
-            let t23 = c_yaw * k_0_516;
-            let t24 = -t5;
-            let t25 = k_0_516 - t7;
-            let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
-            let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
-            let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
-            let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t22, zero, t23],
-                    [zero, zero, zero, t3, t1, t24],
-                    [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
-                    [
-                        t17 * k_0_8306 - t9 * k_1_0186,
-                        t11 * k_1_0186 + t18 * k_0_8306,
-                        t19 * k_0_8306 - t13 * k_1_0186,
-                        k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
-                            - k_0_8306 * t27,
-                        k_1_0186
-                            * (c_roll * (c_pitch * q_insertion)
-                                - t12 * k_0_015600000000000003) - k_0_8306 * t28,
-                        k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
-                            - k_0_8306 * t29,
-                    ],
-                    [
-                        -(t17 * k_1_2178),
-                        -(t18 * k_1_2178),
-                        -(t19 * k_1_2178),
-                        k_1_2178 * t27,
-                        k_1_2178 * t28,
-                        k_1_2178 * t29,
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_l_5 * k_0_015600000000000003;
+    let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t17 = t10 * c_l_5 + t3 * s_l_5;
+    let t18 = t12 * c_l_5 - s_pitch * s_l_5;
+    let t19 = t14 * c_l_5 - t5 * s_l_5;
+    let t20 = t6 - (t10 * t15 + t3 * t16);
+    let t21 = t5 * t16 - t14 * t15 - t8;
+    let t22 = s_yaw * k_0_516;
+    let t23 = c_yaw * k_0_516;
+    let t24 = -t5;
+    let t25 = k_0_516 - t7;
+    let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
+    let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
+    let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
+    let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
+            [
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
+                    - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
+            ],
+            [
+                -(t17 * k_1_2178),
+                -(t18 * k_1_2178),
+                -(t19 * k_1_2178),
+                k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2123,79 +1879,73 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-            let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
-            let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
-            let t1 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [t0, t1, q_roll, q_pitch],
-            );
-            let [s_jaw1, s_l_5, s_roll, s_pitch] = sines;
-            let [c_jaw1, c_l_5, c_roll, c_pitch] = cosines;
-            let t2 = -s_l_5;
-            let t3 = s_jaw1 * s_l_5;
-            let t4 = c_jaw1 * s_l_5;
-            let t5 = s_jaw1 * c_l_5;
-            let t6 = c_jaw1 * c_l_5;
-            let t7 = k_0_0091 * s_l_5;
-            let t8 = -t6;
-            let t9 = c_jaw1 * c_roll - t3 * s_roll;
-            let t10 = s_jaw1 * c_roll + t4 * s_roll;
-            let t11 = c_l_5 * s_roll;
-            let t12 = c_jaw1 * s_roll + t3 * c_roll;
-            let t13 = t4 * c_roll - s_jaw1 * s_roll;
-            let t14 = c_l_5 * c_roll;
-            let t15 = t7 * s_roll;
-            let t16 = t7 * c_roll;
-            let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
-            let t18 = t16 * s_pitch + t17 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t12 * c_pitch + t5 * s_pitch,
-                        -(t13 * c_pitch + t6 * s_pitch),
-                        -(s_l_5 * s_pitch - t14 * c_pitch),
-                        -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
-                        -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
-                        t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
-                    ],
-                    [
-                        -t9,
-                        -t10,
-                        t11,
-                        -(t12 * t17 + t5 * t16),
-                        t13 * t17 + t6 * t16,
-                        s_l_5 * t16 - t14 * t17,
-                    ],
-                    [zero, zero, zero, t5, t8, t2],
-                    [t5, t8, t2, -(c_jaw1 * t7), -(s_jaw1 * t7), zero],
-                    [
-                        -(c_jaw1 * k_1_0186),
-                        -(s_jaw1 * k_1_0186),
-                        k_m0_8306,
-                        zero,
-                        zero,
-                        k_0_00926926,
-                    ],
-                    [zero, zero, k_1_2178, zero, zero, zero],
-                    [zero, zero, zero, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
+    let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
+    let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
+    let t1 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw1, s_l_5, s_roll, s_pitch] = sines;
+    let [c_jaw1, c_l_5, c_roll, c_pitch] = cosines;
+    let t2 = -s_l_5;
+    let t3 = s_jaw1 * s_l_5;
+    let t4 = c_jaw1 * s_l_5;
+    let t5 = s_jaw1 * c_l_5;
+    let t6 = c_jaw1 * c_l_5;
+    let t7 = k_0_0091 * s_l_5;
+    let t8 = -t6;
+    let t9 = c_jaw1 * c_roll - t3 * s_roll;
+    let t10 = s_jaw1 * c_roll + t4 * s_roll;
+    let t11 = c_l_5 * s_roll;
+    let t12 = c_jaw1 * s_roll + t3 * c_roll;
+    let t13 = t4 * c_roll - s_jaw1 * s_roll;
+    let t14 = c_l_5 * c_roll;
+    let t15 = t7 * s_roll;
+    let t16 = t7 * c_roll;
+    let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
+    let t18 = t16 * s_pitch + t17 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
+            ],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw1 * t7), -(s_jaw1 * t7), zero],
+            [
+                -(c_jaw1 * k_1_0186),
+                -(s_jaw1 * k_1_0186),
+                k_m0_8306,
+                zero,
+                zero,
+                k_0_00926926,
+            ],
+            [zero, zero, k_1_2178, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2203,123 +1953,113 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0, t1],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
-            let t2 = -s_pitch;
-            let t3 = s_yaw * s_pitch;
-            let t4 = s_yaw * c_pitch;
-            let t5 = c_yaw * s_pitch;
-            let t6 = c_yaw * c_pitch;
-            let t7 = t4 * q_insertion;
-            let t8 = s_pitch * q_insertion;
-            let t9 = t6 * q_insertion;
-            let t10 = c_yaw * c_roll - t3 * s_roll;
-            let t11 = c_yaw * s_roll + t3 * c_roll;
-            let t12 = c_pitch * s_roll;
-            let t13 = c_pitch * c_roll;
-            let t14 = s_yaw * c_roll + t5 * s_roll;
-            let t15 = s_yaw * s_roll - t5 * c_roll;
-            let t16 = s_l_5 * k_0_015600000000000003;
-            let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t18 = t11 * c_l_5 + t4 * s_l_5;
-            let t19 = t11 * s_l_5 - t4 * c_l_5;
-            let t20 = t13 * c_l_5 - s_pitch * s_l_5;
-            let t21 = t13 * s_l_5 + s_pitch * c_l_5;
-            let t22 = t15 * c_l_5 - t6 * s_l_5;
-            let t23 = t15 * s_l_5 + t6 * c_l_5;
-            let t24 = t7 - (t11 * t16 + t4 * t17);
-            let t25 = s_pitch * t17 - t13 * t16 - t8;
-            let t26 = t6 * t17 - t15 * t16 - t9;
-            let t27 = s_jaw1 * k_0_006500000000000002;
-            let t28 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
-            let t29 = t10 * s_jaw1 + t19 * c_jaw1;
-            let t30 = t21 * c_jaw1 - t12 * s_jaw1;
-            let t31 = t14 * s_jaw1 + t23 * c_jaw1;
-            let t32 = s_yaw * k_0_516;
-            let t33 = c_yaw * k_0_516;
-            let t34 = -t6;
-            let t35 = k_0_516 - t8;
-            let t36 = t25 + k_0_516;
-            let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
-            let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
-            let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
-            (
-                ::nalgebra::Matrix4::new(
-                    t10 * c_jaw1 - t19 * s_jaw1,
-                    t29,
-                    -t18,
-                    t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
-                    -(t12 * c_jaw1 + t21 * s_jaw1),
-                    t30,
-                    -t20,
-                    t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30
-                        + k_0_516,
-                    t14 * c_jaw1 - t23 * s_jaw1,
-                    t31,
-                    -t22,
-                    t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t32, zero, t33],
-                        [zero, zero, zero, t4, t2, t34],
-                        [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
-                        [
-                            t18 * k_0_8306 - t10 * k_1_0186,
-                            t12 * k_1_0186 + t20 * k_0_8306,
-                            t22 * k_0_8306 - t14 * k_1_0186,
-                            k_1_0186
-                                * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
-                                - k_0_8306 * t37,
-                            k_1_0186
-                                * (c_roll * (c_pitch * q_insertion)
-                                    - t13 * k_0_015600000000000003) - k_0_8306 * t38,
-                            k_1_0186
-                                * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
-                                - k_0_8306 * t39,
-                        ],
-                        [
-                            -(t18 * k_1_2178),
-                            -(t20 * k_1_2178),
-                            -(t22 * k_1_2178),
-                            k_1_2178 * t37,
-                            k_1_2178 * t38,
-                            k_1_2178 * t39,
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, q_motor_6, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let t2 = -s_pitch;
+    let t3 = s_yaw * s_pitch;
+    let t4 = s_yaw * c_pitch;
+    let t5 = c_yaw * s_pitch;
+    let t6 = c_yaw * c_pitch;
+    let t7 = t4 * q_insertion;
+    let t8 = s_pitch * q_insertion;
+    let t9 = t6 * q_insertion;
+    let t10 = c_yaw * c_roll - t3 * s_roll;
+    let t11 = c_yaw * s_roll + t3 * c_roll;
+    let t12 = c_pitch * s_roll;
+    let t13 = c_pitch * c_roll;
+    let t14 = s_yaw * c_roll + t5 * s_roll;
+    let t15 = s_yaw * s_roll - t5 * c_roll;
+    let t16 = s_l_5 * k_0_015600000000000003;
+    let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t18 = t11 * c_l_5 + t4 * s_l_5;
+    let t19 = t11 * s_l_5 - t4 * c_l_5;
+    let t20 = t13 * c_l_5 - s_pitch * s_l_5;
+    let t21 = t13 * s_l_5 + s_pitch * c_l_5;
+    let t22 = t15 * c_l_5 - t6 * s_l_5;
+    let t23 = t15 * s_l_5 + t6 * c_l_5;
+    let t24 = t7 - (t11 * t16 + t4 * t17);
+    let t25 = s_pitch * t17 - t13 * t16 - t8;
+    let t26 = t6 * t17 - t15 * t16 - t9;
+    let t27 = s_jaw1 * k_0_006500000000000002;
+    let t28 = k_0_006500000000000002 - c_jaw1 * k_0_006500000000000002;
+    let t29 = t10 * s_jaw1 + t19 * c_jaw1;
+    let t30 = t21 * c_jaw1 - t12 * s_jaw1;
+    let t31 = t14 * s_jaw1 + t23 * c_jaw1;
+    let t32 = s_yaw * k_0_516;
+    let t33 = c_yaw * k_0_516;
+    let t34 = -t6;
+    let t35 = k_0_516 - t8;
+    let t36 = t25 + k_0_516;
+    let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
+    let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
+    let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
+    (
+        ::nalgebra::Matrix4::new(
+            t10 * c_jaw1 - t19 * s_jaw1,
+            t29,
+            -t18,
+            t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
+            -(t12 * c_jaw1 + t21 * s_jaw1),
+            t30,
+            -t20,
+            t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30 + k_0_516,
+            t14 * c_jaw1 - t23 * s_jaw1,
+            t31,
+            -t22,
+            t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
+                [
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
+                        - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
+                ],
+                [
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
+                    k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2327,72 +2067,65 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
 pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> ::nalgebra::Matrix4<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0, t1],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = c_yaw * c_roll - t2 * s_roll;
-            let t7 = c_yaw * s_roll + t2 * c_roll;
-            let t8 = c_pitch * s_roll;
-            let t9 = c_pitch * c_roll;
-            let t10 = s_yaw * c_roll + t4 * s_roll;
-            let t11 = s_yaw * s_roll - t4 * c_roll;
-            let t12 = s_l_5 * k_0_015600000000000003;
-            let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t14 = t7 * s_l_5 - t3 * c_l_5;
-            let t15 = t9 * s_l_5 + s_pitch * c_l_5;
-            let t16 = t11 * s_l_5 + t5 * c_l_5;
-            let t17 = s_jaw2 * k_0_006500000000000002;
-            let t18 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
-            let t19 = t6 * s_jaw2 + t14 * c_jaw2;
-            let t20 = t15 * c_jaw2 - t8 * s_jaw2;
-            let t21 = t10 * s_jaw2 + t16 * c_jaw2;
-            ::nalgebra::Matrix4::new(
-                t6 * c_jaw2 - t14 * s_jaw2,
-                t19,
-                -(t7 * c_l_5 + t3 * s_l_5),
-                t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
-                    + k_0_006500000000000002 * t19,
-                -(t8 * c_jaw2 + t15 * s_jaw2),
-                t20,
-                -(t9 * c_l_5 - s_pitch * s_l_5),
-                s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
-                    + k_0_006500000000000002 * t20 + k_0_516,
-                t10 * c_jaw2 - t16 * s_jaw2,
-                t21,
-                -(t11 * c_l_5 - t5 * s_l_5),
-                t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
-                    + k_0_006500000000000002 * t21,
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::zero::<T>(),
-                ::nalgebra::one::<T>(),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = c_yaw * c_roll - t2 * s_roll;
+    let t7 = c_yaw * s_roll + t2 * c_roll;
+    let t8 = c_pitch * s_roll;
+    let t9 = c_pitch * c_roll;
+    let t10 = s_yaw * c_roll + t4 * s_roll;
+    let t11 = s_yaw * s_roll - t4 * c_roll;
+    let t12 = s_l_5 * k_0_015600000000000003;
+    let t13 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t14 = t7 * s_l_5 - t3 * c_l_5;
+    let t15 = t9 * s_l_5 + s_pitch * c_l_5;
+    let t16 = t11 * s_l_5 + t5 * c_l_5;
+    let t17 = s_jaw2 * k_0_006500000000000002;
+    let t18 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
+    let t19 = t6 * s_jaw2 + t14 * c_jaw2;
+    let t20 = t15 * c_jaw2 - t8 * s_jaw2;
+    let t21 = t10 * s_jaw2 + t16 * c_jaw2;
+    ::nalgebra::Matrix4::new(
+        t6 * c_jaw2 - t14 * s_jaw2,
+        t19,
+        -(t7 * c_l_5 + t3 * s_l_5),
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
+            + k_0_006500000000000002 * t19,
+        -(t8 * c_jaw2 + t15 * s_jaw2),
+        t20,
+        -(t9 * c_l_5 - s_pitch * s_l_5),
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
+            + k_0_006500000000000002 * t20 + k_0_516,
+        t10 * c_jaw2 - t16 * s_jaw2,
+        t21,
+        -(t11 * c_l_5 - t5 * s_l_5),
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
+            + k_0_006500000000000002 * t21,
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::zero::<T>(),
+        ::nalgebra::one::<T>(),
     )
 }
 /// Space Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2400,90 +2133,81 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
-            let t1 = -s_pitch;
-            let t2 = s_yaw * s_pitch;
-            let t3 = s_yaw * c_pitch;
-            let t4 = c_yaw * s_pitch;
-            let t5 = c_yaw * c_pitch;
-            let t6 = t3 * q_insertion;
-            let t7 = s_pitch * q_insertion;
-            let t8 = t5 * q_insertion;
-            let t9 = c_yaw * c_roll - t2 * s_roll;
-            let t10 = c_yaw * s_roll + t2 * c_roll;
-            let t11 = c_pitch * s_roll;
-            let t12 = c_pitch * c_roll;
-            let t13 = s_yaw * c_roll + t4 * s_roll;
-            let t14 = s_yaw * s_roll - t4 * c_roll;
-            let t15 = s_l_5 * k_0_015600000000000003;
-            let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t17 = t10 * c_l_5 + t3 * s_l_5;
-            let t18 = t12 * c_l_5 - s_pitch * s_l_5;
-            let t19 = t14 * c_l_5 - t5 * s_l_5;
-            let t20 = t6 - (t10 * t15 + t3 * t16);
-            let t21 = t5 * t16 - t14 * t15 - t8;
-            let t22 = s_yaw * k_0_516;
-            let t23 = c_yaw * k_0_516;
-            let t24 = -t5;
-            let t25 = k_0_516 - t7;
-            let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
-            let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
-            let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
-            let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [zero, minus_one, zero, zero, zero, zero],
-                    [-c_yaw, zero, -s_yaw, -t22, zero, t23],
-                    [zero, zero, zero, t3, t1, t24],
-                    [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
-                    [
-                        t17 * k_0_8306 - t9 * k_1_0186,
-                        t11 * k_1_0186 + t18 * k_0_8306,
-                        t19 * k_0_8306 - t13 * k_1_0186,
-                        k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
-                            - k_0_8306 * t27,
-                        k_1_0186
-                            * (c_roll * (c_pitch * q_insertion)
-                                - t12 * k_0_015600000000000003) - k_0_8306 * t28,
-                        k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
-                            - k_0_8306 * t29,
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [
-                        -(t17 * k_1_2178),
-                        -(t18 * k_1_2178),
-                        -(t19 * k_1_2178),
-                        k_1_2178 * t27,
-                        k_1_2178 * t28,
-                        k_1_2178 * t29,
-                    ],
-                ]),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, _] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
+    let t1 = -s_pitch;
+    let t2 = s_yaw * s_pitch;
+    let t3 = s_yaw * c_pitch;
+    let t4 = c_yaw * s_pitch;
+    let t5 = c_yaw * c_pitch;
+    let t6 = t3 * q_insertion;
+    let t7 = s_pitch * q_insertion;
+    let t8 = t5 * q_insertion;
+    let t9 = c_yaw * c_roll - t2 * s_roll;
+    let t10 = c_yaw * s_roll + t2 * c_roll;
+    let t11 = c_pitch * s_roll;
+    let t12 = c_pitch * c_roll;
+    let t13 = s_yaw * c_roll + t4 * s_roll;
+    let t14 = s_yaw * s_roll - t4 * c_roll;
+    let t15 = s_l_5 * k_0_015600000000000003;
+    let t16 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t17 = t10 * c_l_5 + t3 * s_l_5;
+    let t18 = t12 * c_l_5 - s_pitch * s_l_5;
+    let t19 = t14 * c_l_5 - t5 * s_l_5;
+    let t20 = t6 - (t10 * t15 + t3 * t16);
+    let t21 = t5 * t16 - t14 * t15 - t8;
+    let t22 = s_yaw * k_0_516;
+    let t23 = c_yaw * k_0_516;
+    let t24 = -t5;
+    let t25 = k_0_516 - t7;
+    let t26 = s_pitch * t16 - t12 * t15 - t7 + k_0_516;
+    let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
+    let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
+    let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
+            [
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
+                    - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [
+                -(t17 * k_1_2178),
+                -(t18 * k_1_2178),
+                -(t19 * k_1_2178),
+                k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
+            ],
+        ]),
     )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2491,79 +2215,73 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
 pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> Jacobian<T> {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
-            let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
-            let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
-            let t1 = q_motor_5 * k_1_0186;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [t0, t1, q_roll, q_pitch],
-            );
-            let [s_jaw2, s_l_5, s_roll, s_pitch] = sines;
-            let [c_jaw2, c_l_5, c_roll, c_pitch] = cosines;
-            let t2 = -s_l_5;
-            let t3 = s_jaw2 * s_l_5;
-            let t4 = c_jaw2 * s_l_5;
-            let t5 = s_jaw2 * c_l_5;
-            let t6 = c_jaw2 * c_l_5;
-            let t7 = k_0_0091 * s_l_5;
-            let t8 = -t6;
-            let t9 = c_jaw2 * c_roll - t3 * s_roll;
-            let t10 = s_jaw2 * c_roll + t4 * s_roll;
-            let t11 = c_l_5 * s_roll;
-            let t12 = c_jaw2 * s_roll + t3 * c_roll;
-            let t13 = t4 * c_roll - s_jaw2 * s_roll;
-            let t14 = c_l_5 * c_roll;
-            let t15 = t7 * s_roll;
-            let t16 = t7 * c_roll;
-            let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
-            let t18 = t16 * s_pitch + t17 * c_pitch;
-            Jacobian::from_data(
-                ::nalgebra::ArrayStorage([
-                    [
-                        t12 * c_pitch + t5 * s_pitch,
-                        -(t13 * c_pitch + t6 * s_pitch),
-                        -(s_l_5 * s_pitch - t14 * c_pitch),
-                        -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
-                        -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
-                        t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
-                    ],
-                    [
-                        -t9,
-                        -t10,
-                        t11,
-                        -(t12 * t17 + t5 * t16),
-                        t13 * t17 + t6 * t16,
-                        s_l_5 * t16 - t14 * t17,
-                    ],
-                    [zero, zero, zero, t5, t8, t2],
-                    [t5, t8, t2, -(c_jaw2 * t7), -(s_jaw2 * t7), zero],
-                    [
-                        -(c_jaw2 * k_1_0186),
-                        -(s_jaw2 * k_1_0186),
-                        k_m0_8306,
-                        zero,
-                        zero,
-                        k_0_00926926,
-                    ],
-                    [zero, zero, zero, zero, zero, zero],
-                    [zero, zero, k_1_2178, zero, zero, zero],
-                ]),
-            )
-        },
+    let [_, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let k_m0_8306: T = ::nalgebra::convert::<f64, T>(-0.8306);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_0091: T = ::nalgebra::convert::<f64, T>(0.0091);
+    let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
+    let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
+    let t1 = q_motor_5 * k_1_0186;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
+    let [s_jaw2, s_l_5, s_roll, s_pitch] = sines;
+    let [c_jaw2, c_l_5, c_roll, c_pitch] = cosines;
+    let t2 = -s_l_5;
+    let t3 = s_jaw2 * s_l_5;
+    let t4 = c_jaw2 * s_l_5;
+    let t5 = s_jaw2 * c_l_5;
+    let t6 = c_jaw2 * c_l_5;
+    let t7 = k_0_0091 * s_l_5;
+    let t8 = -t6;
+    let t9 = c_jaw2 * c_roll - t3 * s_roll;
+    let t10 = s_jaw2 * c_roll + t4 * s_roll;
+    let t11 = c_l_5 * s_roll;
+    let t12 = c_jaw2 * s_roll + t3 * c_roll;
+    let t13 = t4 * c_roll - s_jaw2 * s_roll;
+    let t14 = c_l_5 * c_roll;
+    let t15 = t7 * s_roll;
+    let t16 = t7 * c_roll;
+    let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
+    let t18 = t16 * s_pitch + t17 * c_pitch;
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
+            ],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw2 * t7), -(s_jaw2 * t7), zero],
+            [
+                -(c_jaw2 * k_1_0186),
+                -(s_jaw2 * k_1_0186),
+                k_m0_8306,
+                zero,
+                zero,
+                k_0_00926926,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, k_1_2178, zero, zero, zero],
+        ]),
     )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2571,123 +2289,113 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
 pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     q: &[T; N],
 ) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
-    <T as ::poekin_math::SinCos>::with_best_kernel(
-        #[inline(always)]
-        move |kernel| {
-            let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
-            let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
-            let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
-            let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
-            let zero: T = ::nalgebra::convert::<f64, T>(0.0);
-            let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-            let k_0_015600000000000003: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.015600000000000003);
-            let k_0_006500000000000002: T = ::nalgebra::convert::<
-                f64,
-                T,
-            >(0.006500000000000002);
-            let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-            let t0 = q_motor_5 * k_1_0186;
-            let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-            let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array_in(
-                kernel,
-                [q_yaw, q_pitch, q_roll, t0, t1],
-            );
-            let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
-            let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
-            let t2 = -s_pitch;
-            let t3 = s_yaw * s_pitch;
-            let t4 = s_yaw * c_pitch;
-            let t5 = c_yaw * s_pitch;
-            let t6 = c_yaw * c_pitch;
-            let t7 = t4 * q_insertion;
-            let t8 = s_pitch * q_insertion;
-            let t9 = t6 * q_insertion;
-            let t10 = c_yaw * c_roll - t3 * s_roll;
-            let t11 = c_yaw * s_roll + t3 * c_roll;
-            let t12 = c_pitch * s_roll;
-            let t13 = c_pitch * c_roll;
-            let t14 = s_yaw * c_roll + t5 * s_roll;
-            let t15 = s_yaw * s_roll - t5 * c_roll;
-            let t16 = s_l_5 * k_0_015600000000000003;
-            let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
-            let t18 = t11 * c_l_5 + t4 * s_l_5;
-            let t19 = t11 * s_l_5 - t4 * c_l_5;
-            let t20 = t13 * c_l_5 - s_pitch * s_l_5;
-            let t21 = t13 * s_l_5 + s_pitch * c_l_5;
-            let t22 = t15 * c_l_5 - t6 * s_l_5;
-            let t23 = t15 * s_l_5 + t6 * c_l_5;
-            let t24 = t7 - (t11 * t16 + t4 * t17);
-            let t25 = s_pitch * t17 - t13 * t16 - t8;
-            let t26 = t6 * t17 - t15 * t16 - t9;
-            let t27 = s_jaw2 * k_0_006500000000000002;
-            let t28 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
-            let t29 = t10 * s_jaw2 + t19 * c_jaw2;
-            let t30 = t21 * c_jaw2 - t12 * s_jaw2;
-            let t31 = t14 * s_jaw2 + t23 * c_jaw2;
-            let t32 = s_yaw * k_0_516;
-            let t33 = c_yaw * k_0_516;
-            let t34 = -t6;
-            let t35 = k_0_516 - t8;
-            let t36 = t25 + k_0_516;
-            let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
-            let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
-            let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
-            (
-                ::nalgebra::Matrix4::new(
-                    t10 * c_jaw2 - t19 * s_jaw2,
-                    t29,
-                    -t18,
-                    t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
-                    -(t12 * c_jaw2 + t21 * s_jaw2),
-                    t30,
-                    -t20,
-                    t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30
-                        + k_0_516,
-                    t14 * c_jaw2 - t23 * s_jaw2,
-                    t31,
-                    -t22,
-                    t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::zero::<T>(),
-                    ::nalgebra::one::<T>(),
-                ),
-                Jacobian::from_data(
-                    ::nalgebra::ArrayStorage([
-                        [zero, minus_one, zero, zero, zero, zero],
-                        [-c_yaw, zero, -s_yaw, -t32, zero, t33],
-                        [zero, zero, zero, t4, t2, t34],
-                        [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
-                        [
-                            t18 * k_0_8306 - t10 * k_1_0186,
-                            t12 * k_1_0186 + t20 * k_0_8306,
-                            t22 * k_0_8306 - t14 * k_1_0186,
-                            k_1_0186
-                                * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
-                                - k_0_8306 * t37,
-                            k_1_0186
-                                * (c_roll * (c_pitch * q_insertion)
-                                    - t13 * k_0_015600000000000003) - k_0_8306 * t38,
-                            k_1_0186
-                                * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
-                                - k_0_8306 * t39,
-                        ],
-                        [zero, zero, zero, zero, zero, zero],
-                        [
-                            -(t18 * k_1_2178),
-                            -(t20 * k_1_2178),
-                            -(t22 * k_1_2178),
-                            k_1_2178 * t37,
-                            k_1_2178 * t38,
-                            k_1_2178 * t39,
-                        ],
-                    ]),
-                ),
-            )
-        },
+    let [q_yaw, q_pitch, q_insertion, q_roll, q_motor_5, _, q_motor_7] = *q;
+    let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
+    let k_0_8306: T = ::nalgebra::convert::<f64, T>(0.8306);
+    let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
+    let zero: T = ::nalgebra::convert::<f64, T>(0.0);
+    let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
+    let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
+    let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
+    let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
+    let t0 = q_motor_5 * k_1_0186;
+    let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+        ::nalgebra::zero::<T>(),
+    ]);
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let t2 = -s_pitch;
+    let t3 = s_yaw * s_pitch;
+    let t4 = s_yaw * c_pitch;
+    let t5 = c_yaw * s_pitch;
+    let t6 = c_yaw * c_pitch;
+    let t7 = t4 * q_insertion;
+    let t8 = s_pitch * q_insertion;
+    let t9 = t6 * q_insertion;
+    let t10 = c_yaw * c_roll - t3 * s_roll;
+    let t11 = c_yaw * s_roll + t3 * c_roll;
+    let t12 = c_pitch * s_roll;
+    let t13 = c_pitch * c_roll;
+    let t14 = s_yaw * c_roll + t5 * s_roll;
+    let t15 = s_yaw * s_roll - t5 * c_roll;
+    let t16 = s_l_5 * k_0_015600000000000003;
+    let t17 = k_0_015600000000000003 - c_l_5 * k_0_015600000000000003;
+    let t18 = t11 * c_l_5 + t4 * s_l_5;
+    let t19 = t11 * s_l_5 - t4 * c_l_5;
+    let t20 = t13 * c_l_5 - s_pitch * s_l_5;
+    let t21 = t13 * s_l_5 + s_pitch * c_l_5;
+    let t22 = t15 * c_l_5 - t6 * s_l_5;
+    let t23 = t15 * s_l_5 + t6 * c_l_5;
+    let t24 = t7 - (t11 * t16 + t4 * t17);
+    let t25 = s_pitch * t17 - t13 * t16 - t8;
+    let t26 = t6 * t17 - t15 * t16 - t9;
+    let t27 = s_jaw2 * k_0_006500000000000002;
+    let t28 = k_0_006500000000000002 - c_jaw2 * k_0_006500000000000002;
+    let t29 = t10 * s_jaw2 + t19 * c_jaw2;
+    let t30 = t21 * c_jaw2 - t12 * s_jaw2;
+    let t31 = t14 * s_jaw2 + t23 * c_jaw2;
+    let t32 = s_yaw * k_0_516;
+    let t33 = c_yaw * k_0_516;
+    let t34 = -t6;
+    let t35 = k_0_516 - t8;
+    let t36 = t25 + k_0_516;
+    let t37 = t10 * k_0_006500000000000002 + (t20 * t26 - t22 * t36);
+    let t38 = t22 * t24 - t18 * t26 - t12 * k_0_006500000000000002;
+    let t39 = t14 * k_0_006500000000000002 + (t18 * t36 - t20 * t24);
+    (
+        ::nalgebra::Matrix4::new(
+            t10 * c_jaw2 - t19 * s_jaw2,
+            t29,
+            -t18,
+            t24 + (t19 * t28 - t10 * t27) + k_0_006500000000000002 * t29,
+            -(t12 * c_jaw2 + t21 * s_jaw2),
+            t30,
+            -t20,
+            t25 + (t12 * t27 + t21 * t28) + k_0_006500000000000002 * t30 + k_0_516,
+            t14 * c_jaw2 - t23 * s_jaw2,
+            t31,
+            -t22,
+            t26 + (t23 * t28 - t14 * t27) + k_0_006500000000000002 * t31,
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::zero::<T>(),
+            ::nalgebra::one::<T>(),
+        ),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
+                [
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
+                        - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
+                    k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `rotor_6` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -3573,9 +3281,10 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_yaw,
         q_pitch,
         t0,
+        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22] = sines;
-    let [c_l_1, c_l_20, c_l_22] = cosines;
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     let t3 = q_yaw_dot * c_l_20;
@@ -3920,9 +3629,10 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         q_yaw,
         q_pitch,
         t0,
+        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22] = sines;
-    let [c_l_1, c_l_20, c_l_22] = cosines;
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     y[0][1] = -t2;
@@ -4339,9 +4049,10 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
         q_yaw,
         q_pitch,
         t0,
+        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22] = sines;
-    let [c_l_1, c_l_20, c_l_22] = cosines;
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     y[0][0] = -t2;
@@ -4565,9 +4276,10 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         t0,
+        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22] = sines;
-    let [c_l_1, c_l_20, c_l_22] = cosines;
+    let [s_l_1, s_l_20, s_l_22, _] = sines;
+    let [c_l_1, c_l_20, c_l_22, _] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     let t3 = t1 * s_l_20;

@@ -494,10 +494,9 @@ fn one_sin_cos_per_distinct_angle() {
             }
             let fk = format!("fk_{}", frame.name.to_lowercase());
             let body = &bodies.iter().find(|(n, _)| *n == fk).unwrap().1;
-            // One `sin_cos_array_in(kernel, [..])` evaluates several angles (and a zero lane,
-            // were one padded in).
+            // One `sin_cos_array([..])` evaluates several angles (padded with a zero lane).
             let lanes: usize = body
-                .split("sin_cos_array_in(kernel, [")
+                .split("sin_cos_array([")
                 .skip(1)
                 .map(|rest| {
                     let args = &rest[..rest.find("])").unwrap()];

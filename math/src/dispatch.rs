@@ -14,16 +14,9 @@
 //! call pays too. `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs
 //! without that penalty.
 //!
-//! The intrinsics kernels cannot be inlined into code compiled without their target
-//! features, so from there they are calls; each writes its lanes through two pointers into
-//! the pair `sin_cos_array` returns, which is the one object on every path (see `run`).
-//! Generated functions with several angles avoid that call: their body runs in
-//! [`SinCos::with_best_kernel`](crate::SinCos::with_best_kernel), which on an AVX2 + FMA CPU
-//! calls it inside a `#[target_feature(enable = "avx2,fma")]` function (`in_avx2_fma`), so
-//! the whole body is compiled a second time as AVX2 code, the kernel inlined into it and
-//! chosen at compile time through the [`KernelToken`] it is handed (a constant there). The
-//! run-time choice is then one relaxed load and branch per generated function, not per
-//! `sin_cos_array`.
+//! The intrinsics kernels cannot be inlined into generated code (compiled without their
+//! target features), so they are calls; each writes its lanes through two pointers into the
+//! pair `sin_cos_array` returns, which is the one object on every path (see `run`).
 //!
 //! Why not the `multiversion` crate: it clones a function per target and relies on the
 //! compiler to vectorise each clone, and a generic function (here, over the array
@@ -102,75 +95,6 @@ impl Kernel {
         // SAFETY: the CPU can run self (checked just above).
         Some(unsafe { run(self, x) })
     }
-}
-
-/// Proof that the CPU can run a [`Kernel`], handed out by
-/// [`SinCos::with_best_kernel`](crate::SinCos::with_best_kernel) for
-/// [`SinCos::sin_cos_array_in`](crate::SinCos::sin_cos_array_in). Only this crate makes one,
-/// after checking the CPU, so holding one (even outside the closure it was given to) is safe.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct KernelToken(Kernel);
-
-impl KernelToken {
-    /// The portable kernel, which every CPU runs (the default `with_best_kernel`'s token).
-    pub const PORTABLE: KernelToken = KernelToken(Kernel::Portable);
-
-    /// The kernel this token stands for.
-    #[inline(always)]
-    pub fn kernel(self) -> Kernel {
-        self.0
-    }
-}
-
-/// The body of `<f64 as SinCos>::with_best_kernel` (and f32's).
-///
-/// One call through a function pointer, whose result goes straight into the caller's place:
-/// with a call on one path and the inlined body on the other (or both writing one
-/// `MaybeUninit`), the result (52 values for an FK + Jacobian) was copied once more on every
-/// call (a `memcpy` of 64–76 instructions, measured).
-#[inline(always)]
-pub(crate) fn with_best_kernel<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-    #[cfg(target_arch = "x86_64")]
-    let run: unsafe fn(F) -> R = if Kernel::selected() == Kernel::Avx2Fma {
-        in_avx2_fma::<R, F>
-    } else {
-        as_compiled::<R, F>
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let run: unsafe fn(F) -> R = as_compiled::<R, F>;
-    // SAFETY: in_avx2_fma only where selected() found AVX2 and FMA.
-    unsafe { run(f) }
-}
-
-/// `f` with the selected kernel's token, compiled for the build's target (not inlined: one
-/// call site for both paths, see `with_best_kernel`).
-#[inline(never)]
-fn as_compiled<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-    f(KernelToken(Kernel::selected()))
-}
-
-/// `f` with the AVX2 + FMA token, compiled with both: the `#[inline(always)]` closure of a
-/// generated function is inlined here, and the constant token selects the AVX2 kernel of its
-/// `sin_cos_array_in` call at compile time.
-///
-/// # Safety
-/// The CPU must have AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-unsafe fn in_avx2_fma<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-    f(KernelToken(Kernel::Avx2Fma))
-}
-
-/// The body of `<f64 as SinCos>::sin_cos_array_in`.
-#[inline(always)]
-pub(crate) fn sin_cos_array_in<const L: usize>(
-    kernel: KernelToken,
-    x: [f64; L],
-) -> ([f64; L], [f64; L]) {
-    // SAFETY: a token names a kernel the CPU can run (only this module makes them, and
-    // PORTABLE runs everywhere).
-    unsafe { run(kernel.0, x) }
 }
 
 /// AVX-512F: known at compile time, else std's cached run-time test (which also checks that

@@ -5,10 +5,9 @@
 //! and inlinable polynomial kernels, at most 1 ulp from the correctly rounded value for every
 //! argument (see [`sin_cos`] for the measured bound), where `f64::sin_cos` makes two separate
 //! library calls. simba's SIMD lane types keep their own vectorised `simd_sin_cos`.
-//! Functions with several angles call [`SinCos::sin_cos_array_in`] once with all of them,
-//! their whole body run by [`SinCos::with_best_kernel`]; for `f64` and `f32` that runs the
-//! fastest [`Kernel`] of the CPU (AVX2 + FMA where present, chosen at run time, then with the
-//! body compiled as AVX2 code and the kernel inlined into it), within the same bound.
+//! Functions with several angles call [`SinCos::sin_cos_array`] once with all of them; for
+//! `f64` and `f32` that runs the fastest [`Kernel`] of the CPU (AVX2 + FMA where present,
+//! chosen at run time), within the same bound.
 //!
 //! A crate that instantiates generated code at another scalar type (a dual number, say)
 //! implements the trait for it in one line through the generic path:
@@ -37,7 +36,7 @@ mod lanes;
 mod reduce_large;
 mod sincos;
 
-pub use dispatch::{Kernel, KernelToken};
+pub use dispatch::Kernel;
 pub use lanes::sin_cos_lanes;
 pub use sincos::{sin_cos, sin_cos_f32};
 
@@ -60,34 +59,6 @@ pub trait SinCos: Sized {
         let sc = x.map(Self::sin_cos_fast);
         (sc.map(|v| v.0), sc.map(|v| v.1))
     }
-
-    /// Runs `f` with the fastest sin/cos kernel of the CPU, handing it a [`KernelToken`] for
-    /// [`sin_cos_array_in`](SinCos::sin_cos_array_in); returns what `f` returns.
-    ///
-    /// Generated functions with several angles put their whole body in `f` (an
-    /// `#[inline(always)]` closure). For `f64` and `f32`, on a CPU with AVX2 and FMA (the
-    /// [`Kernel::selected`] one), `f` runs inside a function compiled with both enabled, so
-    /// the body, its arithmetic included, is AVX2 code and the FMA sin/cos kernel is inlined
-    /// into it instead of being called out of line through the run-time dispatch; elsewhere,
-    /// and for every other type (by default), `f` runs as it is. Rust never fuses `a * b + c`
-    /// into an FMA, so the arithmetic gives the same bits either way.
-    #[inline(always)]
-    fn with_best_kernel<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-        f(KernelToken::PORTABLE)
-    }
-
-    /// [`sin_cos_array`](SinCos::sin_cos_array) through `kernel`, the token
-    /// [`with_best_kernel`](SinCos::with_best_kernel) handed out: the same results (for
-    /// `f64` and `f32` the same bits as `sin_cos_array` on this CPU); other types ignore the
-    /// token by default.
-    #[inline(always)]
-    fn sin_cos_array_in<const L: usize>(kernel: KernelToken, x: [Self; L]) -> ([Self; L], [Self; L])
-    where
-        Self: Copy,
-    {
-        let _ = kernel;
-        Self::sin_cos_array(x)
-    }
 }
 
 impl SinCos for f64 {
@@ -99,16 +70,6 @@ impl SinCos for f64 {
     #[inline(always)]
     fn sin_cos_array<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         dispatch::sin_cos_array(x)
-    }
-
-    #[inline(always)]
-    fn with_best_kernel<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-        dispatch::with_best_kernel(f)
-    }
-
-    #[inline(always)]
-    fn sin_cos_array_in<const L: usize>(kernel: KernelToken, x: [f64; L]) -> ([f64; L], [f64; L]) {
-        dispatch::sin_cos_array_in(kernel, x)
     }
 }
 
@@ -128,26 +89,6 @@ impl SinCos for f32 {
             *w = f64::from(x);
         }
         let (s, c) = dispatch::sin_cos_array(w);
-        let (mut s32, mut c32) = ([0.0f32; L], [0.0f32; L]);
-        for l in 0..L {
-            (s32[l], c32[l]) = (s[l] as f32, c[l] as f32);
-        }
-        (s32, c32)
-    }
-
-    #[inline(always)]
-    fn with_best_kernel<R, F: FnOnce(KernelToken) -> R>(f: F) -> R {
-        dispatch::with_best_kernel(f)
-    }
-
-    /// As [`sin_cos_array`](SinCos::sin_cos_array), through `kernel`.
-    #[inline(always)]
-    fn sin_cos_array_in<const L: usize>(kernel: KernelToken, x: [f32; L]) -> ([f32; L], [f32; L]) {
-        let mut w = [0.0f64; L];
-        for (w, x) in w.iter_mut().zip(x) {
-            *w = f64::from(x);
-        }
-        let (s, c) = dispatch::sin_cos_array_in(kernel, w);
         let (mut s32, mut c32) = ([0.0f32; L], [0.0f32; L]);
         for l in 0..L {
             (s32[l], c32[l]) = (s[l] as f32, c[l] as f32);

@@ -309,16 +309,13 @@ pub fn emit_frame(
         base.links.iter().map(|l| l.screws.len()).sum::<usize>()
     );
 
-    // fk_<frame>. Not in `with_best_kernel` (`false`): these functions are not inlined and
-    // call their ancestor's, which runs its own; a second build of every composed body would
-    // double the code of the deep chains this module exists for.
+    // fk_<frame>
     let fk_body = lower(
         &kin.g,
         &pose_ids,
         &joint_names,
         &kin.angle_names,
         fast_sin_cos,
-        false,
     );
     let fk_name = format!("fk_{fname}");
     if fk_body.non_finite {
@@ -340,14 +337,7 @@ pub fn emit_frame(
     for (_, c) in &moved {
         flat.extend_from_slice(c);
     }
-    let fkj_body = lower(
-        &kin.g,
-        &flat,
-        &joint_names,
-        &kin.angle_names,
-        fast_sin_cos,
-        false,
-    );
+    let fkj_body = lower(&kin.g, &flat, &joint_names, &kin.angle_names, fast_sin_cos);
     let fkj_name = format!("fk_jacobian_{fname}");
     if fkj_body.non_finite {
         return Err(fkj_name);

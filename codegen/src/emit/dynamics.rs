@@ -198,9 +198,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
                         outs: &[Id],
                         assemble: &dyn Fn(TokenStream, Vec<TokenStream>) -> TokenStream|
      -> Result<TokenStream, EmitError> {
-        // Not in `with_best_kernel` (`false`): the dynamics bodies are long enough that their
-        // sin/cos call is a small share, and a second (AVX2) build of each would double them.
-        let body = lower(g, outs, &input_names, angle_names, fast_sin_cos, false);
+        let body = lower(g, outs, &input_names, angle_names, fast_sin_cos);
         if body.non_finite {
             return Err(EmitError::NotFinite {
                 function: name.to_string(),

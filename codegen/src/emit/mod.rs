@@ -265,14 +265,7 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
                 let mut kin = Kin::new(model);
                 let outs = build(&mut kin);
                 let flat: Vec<usize> = outs.iter().flat_map(|o| o.ids()).collect();
-                let body = lower(
-                    &kin.g,
-                    &flat,
-                    &joint_names,
-                    &kin.angle_names,
-                    fast_sin_cos,
-                    true,
-                );
+                let body = lower(&kin.g, &flat, &joint_names, &kin.angle_names, fast_sin_cos);
                 let pattern = (0..n).map(|j| {
                     if body.joints.contains(&j) {
                         let id = ident(&format!("q_{}", joint_names[j].to_lowercase()));
@@ -301,17 +294,11 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
                     name,
                     counts: body.counts,
                 });
-                let mut inner = quote! {
-                    let [#(#pattern),*] = *q;
-                    #stmts
-                    #result
-                };
-                if body.uses_kernel {
-                    inner = rust::in_best_kernel(inner);
-                }
                 let func = quote! {
                     pub fn #fn_ident #generic (q: &[T; N]) -> #ret {
-                        #inner
+                        let [#(#pattern),*] = *q;
+                        #stmts
+                        #result
                     }
                 };
                 let allows = lint_allows(body.approx_constant, has_non_snake_ident(&func));

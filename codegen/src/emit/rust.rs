@@ -40,23 +40,6 @@ pub struct Body {
     /// Whether a literal looks like a rounded `std` constant to clippy's `approx_constant`
     /// (then the item carries a narrowly scoped `#[allow]`).
     pub approx_constant: bool,
-    /// Whether the statements read the binding `kernel` (a `poekin_math::KernelToken`), so
-    /// the caller must run them in `SinCos::with_best_kernel` (see [`in_best_kernel`]).
-    pub uses_kernel: bool,
-}
-
-/// `body` (statements and the result expression, reading the joint values through `q`)
-/// run in `<T as SinCos>::with_best_kernel`, which binds `kernel`: for f64 and f32 on an
-/// AVX2 + FMA CPU the closure is compiled a second time as AVX2 code with the sin/cos kernel
-/// inlined (no call, no run-time dispatch inside); the same bits as without. `move`: the
-/// closure holds the reference `q`, one pointer, where the function is not inlined into it.
-pub fn in_best_kernel(body: TokenStream) -> TokenStream {
-    quote! {
-        <T as ::poekin_math::SinCos>::with_best_kernel(
-            #[inline(always)]
-            move |kernel| { #body },
-        )
-    }
 }
 
 fn ident(s: &str) -> Ident {
@@ -171,17 +154,14 @@ fn const_name(x: f64) -> String {
 
 /// Lowers the graph nodes needed for `outputs`. With `fast_sin_cos`, sines and cosines are
 /// `poekin_math::SinCos::sin_cos_fast` (one reduction for both, within 1 ulp), and a function
-/// with two or more angles evaluates them all in one `SinCos::sin_cos_array` call, or with
-/// `kernel`, in one `SinCos::sin_cos_array_in(kernel, ..)` call whose body the caller wraps
-/// with [`in_best_kernel`] (when [`Body::uses_kernel`]); without `fast_sin_cos`, nalgebra's
-/// `SimdComplexField` methods.
+/// with two or more angles evaluates them all in one `SinCos::sin_cos_array` call; without,
+/// nalgebra's `SimdComplexField` methods.
 pub fn lower(
     g: &Graph,
     outputs: &[Id],
     joint_names: &[String],
     angle_names: &BTreeMap<Id, String>,
     fast_sin_cos: bool,
-    kernel: bool,
 ) -> Body {
     let mut reach = vec![false; g.len()];
     let mut uses = vec![0usize; g.len()];
@@ -278,17 +258,16 @@ pub fn lower(
                 }
                 counts.sincos += 1;
             }
-            // No padding lane: a zero angle would cost a whole lane vector at lane types, and
-            // the f64 kernel handles any length (a masked last group).
-            // `sines`/`cosines`/`kernel` cannot clash: every other binding has a `q_`, `s_`,
-            // `c_`, `k_` or `t` prefix or is `zero`, `one`, `minus_one`.
-            let call = if kernel {
-                quote!(<T as ::poekin_math::SinCos>::sin_cos_array_in(kernel, [#(#args),*]))
-            } else {
-                quote!(<T as ::poekin_math::SinCos>::sin_cos_array([#(#args),*]))
-            };
+            if args.len() % 2 == 1 {
+                // An even number of lanes: pairs of SSE2 instructions in a default build.
+                args.push(quote!(::nalgebra::zero::<T>()));
+                sins.push(quote!(_));
+                coss.push(quote!(_));
+            }
+            // `sines`/`cosines` cannot clash: every other binding has a `q_`, `s_`, `c_`, `k_`
+            // or `t` prefix or is `zero`, `one`, `minus_one`.
             stmts.extend(quote!(
-                let (sines, cosines) = #call;
+                let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([#(#args),*]);
                 let [#(#sins),*] = sines;
                 let [#(#coss),*] = cosines;
             ));
@@ -377,7 +356,6 @@ pub fn lower(
         joints,
         non_finite,
         approx_constant,
-        uses_kernel: group && kernel,
     }
 }
 
