@@ -21,8 +21,7 @@
 
 use core::arch::x86_64::*;
 
-// fdlibm's coefficients are the scalar kernels' own.
-use crate::sincos::{C1, C2, C3, C4, C5, C6, INV_PIO2, S1, S2, S3, S4, S5, S6, TO_INT};
+use crate::fma_body::fma_sin_cos_body;
 
 /// pi/2 as three doubles (159 bits), from mpmath at 400 bits.
 pub(crate) const P1: f64 = f64::from_bits(0x3FF9_21FB_5444_2D18);
@@ -40,49 +39,24 @@ const TAIL_MASKS: [[i64; 4]; 4] = [[0, 0, 0, 0], [-1, 0, 0, 0], [-1, -1, 0, 0], 
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 fn four(x: __m256d) -> (__m256d, __m256d, __m256d) {
-    let k = _mm256_set1_pd;
-    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
-    let t = _mm256_fmadd_pd(x, k(INV_PIO2), k(TO_INT));
+    let (t, r1, d, ks, kc) = fma_sin_cos_body!(x;
+        set1 = _mm256_set1_pd, mul = _mm256_mul_pd, add = _mm256_add_pd, sub = _mm256_sub_pd,
+        fmadd = _mm256_fmadd_pd, fnmadd = _mm256_fnmadd_pd, fmsub = _mm256_fmsub_pd);
     // The low mantissa bits of t hold n (two's complement) since TO_INT = 1.5 * 2^52.
     let n = _mm256_castpd_si256(t);
-    let f = _mm256_sub_pd(t, k(TO_INT));
-    let r1 = _mm256_fnmadd_pd(f, k(P1), x); // exact (module docs)
-    let y0 = _mm256_fnmadd_pd(f, k(P2), r1);
-    let d = _mm256_sub_pd(r1, y0);
-    let y1 = _mm256_fnmadd_pd(f, k(P3), _mm256_fnmadd_pd(f, k(P2), d));
     // Rare: not (|d| < |r1|/2 or r1 == 0), or not |x| < LIMIT (also NaN).
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
     let ar1 = _mm256_and_pd(r1, abs_mask);
     let sterbenz = _mm256_or_pd(
-        _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(d, abs_mask), _mm256_mul_pd(ar1, k(0.5))),
+        _mm256_cmp_pd::<_CMP_LT_OQ>(
+            _mm256_and_pd(d, abs_mask),
+            _mm256_mul_pd(ar1, _mm256_set1_pd(0.5)),
+        ),
         _mm256_cmp_pd::<_CMP_EQ_OQ>(r1, _mm256_setzero_pd()),
     );
-    let in_range = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), k(LIMIT));
+    let in_range =
+        _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), _mm256_set1_pd(LIMIT));
     let ok = _mm256_and_pd(sterbenz, in_range);
-
-    let z = _mm256_mul_pd(y0, y0);
-    let w = _mm256_mul_pd(z, z);
-
-    // sin(y0 + y1), fdlibm's __kernel_sin.
-    let p1 = _mm256_fmadd_pd(z, _mm256_fmadd_pd(z, k(S4), k(S3)), k(S2));
-    let p2 = _mm256_fmadd_pd(z, k(S6), k(S5));
-    let r = _mm256_fmadd_pd(_mm256_mul_pd(z, w), p2, p1);
-    let v = _mm256_mul_pd(z, y0);
-    let a = _mm256_fnmadd_pd(v, r, _mm256_mul_pd(k(0.5), y1)); // y1/2 - v r
-    let b = _mm256_fmsub_pd(z, a, y1); // z (y1/2 - v r) - y1
-    let ks = _mm256_sub_pd(y0, _mm256_fnmadd_pd(v, k(S1), b));
-
-    // cos(y0 + y1), fdlibm's __kernel_cos.
-    let q1 = _mm256_fmadd_pd(z, _mm256_fmadd_pd(z, k(C3), k(C2)), k(C1));
-    let q2 = _mm256_fmadd_pd(z, _mm256_fmadd_pd(z, k(C6), k(C5)), k(C4));
-    let rc = _mm256_fmadd_pd(z, q1, _mm256_mul_pd(_mm256_mul_pd(w, w), q2));
-    let hz = _mm256_mul_pd(k(0.5), z);
-    let one = k(1.0);
-    let wc = _mm256_sub_pd(one, hz);
-    // (1 - wc) - hz: the rounding error of 1 - hz, exactly; zlo/2 that of y0^2/2.
-    let zlo = _mm256_fmsub_pd(y0, y0, z);
-    let e = _mm256_fnmadd_pd(k(0.5), zlo, _mm256_sub_pd(_mm256_sub_pd(one, wc), hz));
-    let tail = _mm256_fmsub_pd(z, rc, _mm256_mul_pd(y0, y1));
-    let kc = _mm256_add_pd(wc, _mm256_add_pd(e, tail));
 
     // Quadrant: swap for odd n (blendv reads the sign bit), then the signs.
     let odd = _mm256_castsi256_pd(_mm256_slli_epi64::<63>(n));
@@ -118,13 +92,50 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
     cp: *mut f64,
 ) -> bool {
     let mut ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    // SAFETY: the caller's contract.
+    unsafe { row_into(x, sp, cp, &mut ok) };
+    // All four sign bits of ok set: every lane is ordinary.
+    _mm256_movemask_pd(ok) == 0b1111
+}
+
+/// [`sin_cos_into`] of every row of `x` into the same row of `s` and `c`, with one test of
+/// the lanes at the end. This is the lane type's kernel (`SinCos for AutoSimd<[f64; L]>`,
+/// the rows being the angle vectors of one generated function): `#[inline]`, so that a
+/// caller compiled for AVX2 and FMA (`poekin::batch`'s AVX2 loop) runs it inline, on its
+/// registers, instead of through memory and a call.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn sin_cos_rows<const L: usize, const M: usize>(
+    x: &[[f64; L]; M],
+    s: &mut [[f64; L]; M],
+    c: &mut [[f64; L]; M],
+) -> bool {
+    let mut ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+        // SAFETY: the CPU has AVX2 and FMA (the caller's contract); s and c are L f64 each.
+        unsafe { row_into(x, s.as_mut_ptr(), c.as_mut_ptr(), &mut ok) };
+    }
+    _mm256_movemask_pd(ok) == 0b1111
+}
+
+/// The lanes of `x` through [`four`] into `sp` and `cp`; clears the sign bit of `ok` in each
+/// position where a lane was not ordinary.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; `sp` and `cp` must each be valid for writing `L` f64.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn row_into<const L: usize>(x: &[f64; L], sp: *mut f64, cp: *mut f64, ok: &mut __m256d) {
     // SAFETY (both blocks): the lanes accessed lie within x and the L lanes at sp and cp;
     // vmaskmovpd neither reads nor writes the lanes its mask clears; the unaligned forms
     // take any address.
     for g in 0..L / 4 {
         unsafe {
             let (vs, vc, vok) = four(_mm256_loadu_pd(x.as_ptr().add(4 * g)));
-            ok = _mm256_and_pd(ok, vok);
+            *ok = _mm256_and_pd(*ok, vok);
             _mm256_storeu_pd(sp.add(4 * g), vs);
             _mm256_storeu_pd(cp.add(4 * g), vc);
         }
@@ -136,11 +147,9 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
             let mask = _mm256_loadu_si256(TAIL_MASKS[L % 4].as_ptr().cast());
             // Masked-off lanes load as 0, an ordinary argument.
             let (vs, vc, vok) = four(_mm256_maskload_pd(x.as_ptr().add(i), mask));
-            ok = _mm256_and_pd(ok, vok);
+            *ok = _mm256_and_pd(*ok, vok);
             _mm256_maskstore_pd(sp.add(i), mask, vs);
             _mm256_maskstore_pd(cp.add(i), mask, vc);
         }
     }
-    // All four sign bits of ok set: every lane is ordinary.
-    _mm256_movemask_pd(ok) == 0b1111
 }

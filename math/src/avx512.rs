@@ -22,57 +22,28 @@
 
 use core::arch::x86_64::*;
 
-use crate::avx2_fma::{LIMIT, P1, P2, P3};
-use crate::sincos::{C1, C2, C3, C4, C5, C6, INV_PIO2, S1, S2, S3, S4, S5, S6, TO_INT};
+use crate::avx2_fma::LIMIT;
+use crate::fma_body::fma_sin_cos_body;
 
 /// `(sin, cos, ok)` of eight lanes; `ok` has the bit of each lane the fast path computed
 /// (the others the scalar code must redo).
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn eight(x: __m512d) -> (__m512d, __m512d, __mmask8) {
-    let k = _mm512_set1_pd;
-    let t = _mm512_fmadd_pd(x, k(INV_PIO2), k(TO_INT));
+    let (t, r1, d, ks, kc) = fma_sin_cos_body!(x;
+        set1 = _mm512_set1_pd, mul = _mm512_mul_pd, add = _mm512_add_pd, sub = _mm512_sub_pd,
+        fmadd = _mm512_fmadd_pd, fnmadd = _mm512_fnmadd_pd, fmsub = _mm512_fmsub_pd);
     // The low mantissa bits of t hold n (two's complement) since TO_INT = 1.5 * 2^52.
     let n = _mm512_castpd_si512(t);
-    let f = _mm512_sub_pd(t, k(TO_INT));
-    let r1 = _mm512_fnmadd_pd(f, k(P1), x); // exact (avx2_fma.rs)
-    let y0 = _mm512_fnmadd_pd(f, k(P2), r1);
-    let d = _mm512_sub_pd(r1, y0);
-    let y1 = _mm512_fnmadd_pd(f, k(P3), _mm512_fnmadd_pd(f, k(P2), d));
     // ok: |x| < LIMIT (false for NaN) and (|d| < |r1|/2 or r1 == 0).
-    let in_range = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), k(LIMIT));
+    let in_range = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_set1_pd(LIMIT));
     let sterbenz = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(
         in_range,
         _mm512_abs_pd(d),
-        _mm512_mul_pd(_mm512_abs_pd(r1), k(0.5)),
+        _mm512_mul_pd(_mm512_abs_pd(r1), _mm512_set1_pd(0.5)),
     );
     let on_multiple = _mm512_mask_cmp_pd_mask::<_CMP_EQ_OQ>(in_range, r1, _mm512_setzero_pd());
     let ok = sterbenz | on_multiple;
-
-    let z = _mm512_mul_pd(y0, y0);
-    let w = _mm512_mul_pd(z, z);
-
-    // sin(y0 + y1), fdlibm's __kernel_sin.
-    let p1 = _mm512_fmadd_pd(z, _mm512_fmadd_pd(z, k(S4), k(S3)), k(S2));
-    let p2 = _mm512_fmadd_pd(z, k(S6), k(S5));
-    let r = _mm512_fmadd_pd(_mm512_mul_pd(z, w), p2, p1);
-    let v = _mm512_mul_pd(z, y0);
-    let a = _mm512_fnmadd_pd(v, r, _mm512_mul_pd(k(0.5), y1)); // y1/2 - v r
-    let b = _mm512_fmsub_pd(z, a, y1); // z (y1/2 - v r) - y1
-    let ks = _mm512_sub_pd(y0, _mm512_fnmadd_pd(v, k(S1), b));
-
-    // cos(y0 + y1), fdlibm's __kernel_cos.
-    let q1 = _mm512_fmadd_pd(z, _mm512_fmadd_pd(z, k(C3), k(C2)), k(C1));
-    let q2 = _mm512_fmadd_pd(z, _mm512_fmadd_pd(z, k(C6), k(C5)), k(C4));
-    let rc = _mm512_fmadd_pd(z, q1, _mm512_mul_pd(_mm512_mul_pd(w, w), q2));
-    let hz = _mm512_mul_pd(k(0.5), z);
-    let one = k(1.0);
-    let wc = _mm512_sub_pd(one, hz);
-    // (1 - wc) - hz: the rounding error of 1 - hz, exactly; zlo/2 that of y0^2/2.
-    let zlo = _mm512_fmsub_pd(y0, y0, z);
-    let e = _mm512_fnmadd_pd(k(0.5), zlo, _mm512_sub_pd(_mm512_sub_pd(one, wc), hz));
-    let tail = _mm512_fmsub_pd(z, rc, _mm512_mul_pd(y0, y1));
-    let kc = _mm512_add_pd(wc, _mm512_add_pd(e, tail));
 
     // Quadrant: swap for odd n; sin flips for n = 2, 3 (bit 1), cos for n = 1, 2 (bit 0
     // xor bit 1). Mask registers, so no shifts or sign-bit constants per result.
@@ -103,7 +74,40 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
     sp: *mut f64,
     cp: *mut f64,
 ) -> bool {
-    // Lanes of a group that the fast path could not take.
+    // SAFETY: the caller's contract.
+    unsafe { row_into(x, sp, cp) == 0 }
+}
+
+/// [`sin_cos_into`] of every row of `x` into the same row of `s` and `c`, with one test of
+/// the lanes at the end: the lane type's kernel (`SinCos for AutoSimd<[f64; L]>`),
+/// `#[inline]` so that a caller compiled for AVX-512F (`poekin::batch`'s AVX-512 loop) runs
+/// it inline.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub(crate) unsafe fn sin_cos_rows<const L: usize, const M: usize>(
+    x: &[[f64; L]; M],
+    s: &mut [[f64; L]; M],
+    c: &mut [[f64; L]; M],
+) -> bool {
+    let mut rare: __mmask8 = 0;
+    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+        // SAFETY: the CPU has AVX-512F (the caller's contract); s and c are L f64 each.
+        rare |= unsafe { row_into(x, s.as_mut_ptr(), c.as_mut_ptr()) };
+    }
+    rare == 0
+}
+
+/// The lanes of `x` through [`eight`] into `sp` and `cp`; returns the lanes (of any group)
+/// that the fast path could not take.
+///
+/// # Safety
+/// The CPU must have AVX-512F; `sp` and `cp` must each be valid for writing `L` f64.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn row_into<const L: usize>(x: &[f64; L], sp: *mut f64, cp: *mut f64) -> __mmask8 {
     let mut rare: __mmask8 = 0;
     let mut i = 0;
     while i < L {
@@ -120,5 +124,5 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
         }
         i += 8;
     }
-    rare == 0
+    rare
 }

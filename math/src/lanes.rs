@@ -7,6 +7,8 @@
 //! multiple of pi/2 (fdlibm's third round), out of range, or NaN sends the whole array to the
 //! scalar code; among random arguments that happens with probability about 2^-40.
 
+#[cfg(target_arch = "x86_64")]
+use crate::Kernel;
 use crate::sincos::{INV_PIO2, PIO2_1, PIO2_2, PIO2_2T, TO_INT, k_cos, k_sin, sin_cos_outside};
 
 /// `2^20 * pi/2` rounded down to its upper word: the scalar code's range.
@@ -70,4 +72,78 @@ pub(crate) fn scalar<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
         }
     });
     (sc.map(|v| v.0), sc.map(|v| v.1))
+}
+
+/// `(sin, cos)` of every lane of every row (the angle vectors of simba's array lanes,
+/// `SinCos for AutoSimd<[f64; L]>`), each within 1 ulp, through the same kernel as the f64
+/// `sin_cos_array` ([`Kernel::selected`]): the lanes of a batch give the bits of the scalar
+/// generated code, configuration by configuration.
+///
+/// The FMA kernels are `#[inline]` `#[target_feature]` functions: in a caller compiled for
+/// their features (`poekin::batch`'s AVX2 or AVX-512 loop, into which the generated code is
+/// inlined) they run inline, elsewhere as a call. The AVX2 and AVX-512 kernels give the same
+/// bits, so either serves where the choice is not `Portable`; rows of a multiple of eight
+/// lanes take the AVX-512 one where the CPU has it (a whole row per instruction), other rows
+/// the AVX2 one.
+#[inline(always)]
+pub(crate) fn sin_cos_rows<const L: usize, const M: usize>(
+    x: [[f64; L]; M],
+) -> ([[f64; L]; M], [[f64; L]; M]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let k = Kernel::selected();
+        if k != Kernel::Portable {
+            let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+            let fast = if L.is_multiple_of(8) && (k == Kernel::Avx512 || has_avx512()) {
+                // SAFETY: the CPU has AVX-512F (selected, or just tested).
+                unsafe { crate::avx512::sin_cos_rows(&x, &mut s, &mut c) }
+            } else if k == Kernel::Avx2Fma || Kernel::Avx2Fma.is_available() {
+                // SAFETY: the CPU has AVX2 and FMA (selected, or just tested).
+                unsafe { crate::avx2_fma::sin_cos_rows(&x, &mut s, &mut c) }
+            } else {
+                // SAFETY: k is Avx512 (neither of the others), so the CPU has AVX-512F.
+                unsafe { crate::avx512::sin_cos_rows(&x, &mut s, &mut c) }
+            };
+            if !fast {
+                return scalar_rows(x);
+            }
+            return (s, c);
+        }
+    }
+    portable_rows(x)
+}
+
+/// Whether the CPU has AVX-512F (std caches the answer; tested only for rows of eight lanes).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn has_avx512() -> bool {
+    Kernel::Avx512.is_available()
+}
+
+/// [`sin_cos_lanes`] row by row: out of line, so that a caller compiled for AVX2 does not
+/// carry a second, unused copy of the lane code (it runs only where the CPU or
+/// `POEKIN_MATH_KERNEL` chose the portable kernel).
+#[inline(never)]
+fn portable_rows<const L: usize, const M: usize>(
+    x: [[f64; L]; M],
+) -> ([[f64; L]; M], [[f64; L]; M]) {
+    let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+    let mut fast = true;
+    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+        fast &= sin_cos_lanes_into(x, s, c);
+    }
+    if fast { (s, c) } else { scalar_rows(x) }
+}
+
+/// Every lane of every row through the scalar code (rows with a rare lane).
+#[cold]
+#[inline(never)]
+fn scalar_rows<const L: usize, const M: usize>(
+    x: [[f64; L]; M],
+) -> ([[f64; L]; M], [[f64; L]; M]) {
+    let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
+        (*s, *c) = scalar(*x);
+    }
+    (s, c)
 }

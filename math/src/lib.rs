@@ -32,6 +32,8 @@ mod avx2_fma;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 mod dispatch;
+#[cfg(target_arch = "x86_64")]
+mod fma_body;
 mod lanes;
 mod reduce_large;
 mod sincos;
@@ -115,22 +117,29 @@ wide_lanes!(
     simba::simd::WideF32x8
 );
 
-/// simba's array lanes: [`sin_cos_lanes`] (vectorisable) for f64, [`sin_cos_f32`] lane by
-/// lane for f32.
+/// simba's array lanes: for f64 the kernel of the f64 `sin_cos_array` ([`Kernel::selected`],
+/// so a lane gets the bits its angle gets alone), run inline where the caller is compiled
+/// for that kernel's instructions; [`sin_cos_f32`] lane by lane for f32.
 impl<const L: usize> SinCos for simba::simd::AutoSimd<[f64; L]> {
     #[inline(always)]
     fn sin_cos_fast(self) -> (Self, Self) {
-        let (s, c) = sin_cos_lanes(self.0);
+        let ([s], [c]) = lanes::sin_cos_rows([self.0]);
         (simba::simd::AutoSimd(s), simba::simd::AutoSimd(c))
     }
 
-    /// A loop, not the default's `array::map`: `map` is not inlined at these sizes, so a
-    /// caller compiled for AVX2 (`poekin::batch`) would run its sin/cos as baseline code.
+    /// All vectors in one kernel call. Loops, not `array::map`: `map` is not inlined at
+    /// these sizes, so a caller compiled for AVX2 (`poekin::batch`) would run it as baseline
+    /// code.
     #[inline(always)]
     fn sin_cos_array<const M: usize>(x: [Self; M]) -> ([Self; M], [Self; M]) {
+        let mut rows = [[0.0; L]; M];
+        for (r, v) in rows.iter_mut().zip(x) {
+            *r = v.0;
+        }
+        let (sr, cr) = lanes::sin_cos_rows(rows);
         let (mut s, mut c) = (x, x);
-        for ((sl, cl), xl) in s.iter_mut().zip(c.iter_mut()).zip(x) {
-            (*sl, *cl) = xl.sin_cos_fast();
+        for m in 0..M {
+            (s[m], c[m]) = (simba::simd::AutoSimd(sr[m]), simba::simd::AutoSimd(cr[m]));
         }
         (s, c)
     }
