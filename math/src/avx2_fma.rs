@@ -21,6 +21,8 @@
 
 use core::arch::x86_64::*;
 
+use crate::lanes::Row;
+
 use crate::fma_body::fma_sin_cos_body;
 
 /// pi/2 as three doubles (159 bits), from mpmath at 400 bits.
@@ -98,25 +100,32 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
     _mm256_movemask_pd(ok) == 0b1111
 }
 
-/// [`sin_cos_into`] of every row of `x` into the same row of `s` and `c`, with one test of
-/// the lanes at the end. This is the lane type's kernel (`SinCos for AutoSimd<[f64; L]>`,
-/// the rows being the angle vectors of one generated function): `#[inline]`, so that a
-/// caller compiled for AVX2 and FMA (`poekin::batch`'s AVX2 loop) runs it inline, on its
-/// registers, instead of through memory and a call.
+/// [`sin_cos_into`] of every vector of `x` into the same vector at `sp` and `cp`, with one
+/// test of the lanes at the end. This is the lane type's kernel (`SinCos for
+/// AutoSimd<[f64; L]>`, the vectors being the angles of one generated function):
+/// `#[inline]`, so that a caller compiled for AVX2 and FMA (`poekin::batch`'s AVX2 loop)
+/// runs it inline instead of through a call.
 ///
 /// # Safety
-/// The CPU must have AVX2 and FMA.
+/// The CPU must have AVX2 and FMA; `sp` and `cp` must each be valid for writing `M` vectors.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn sin_cos_rows<const L: usize, const M: usize>(
-    x: &[[f64; L]; M],
-    s: &mut [[f64; L]; M],
-    c: &mut [[f64; L]; M],
+    x: &[Row<L>; M],
+    sp: *mut Row<L>,
+    cp: *mut Row<L>,
 ) -> bool {
     let mut ok = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        // SAFETY: the CPU has AVX2 and FMA (the caller's contract); s and c are L f64 each.
-        unsafe { row_into(x, s.as_mut_ptr(), c.as_mut_ptr(), &mut ok) };
+    for (m, x) in x.iter().enumerate() {
+        // SAFETY: the CPU has AVX2 and FMA, and vector m lies within the M at sp and cp (the
+        // caller's contract); a vector's lanes are its only field.
+        unsafe {
+            let (s, c) = (
+                std::ptr::addr_of_mut!((*sp.add(m)).0).cast::<f64>(),
+                std::ptr::addr_of_mut!((*cp.add(m)).0).cast::<f64>(),
+            );
+            row_into(&x.0, s, c, &mut ok);
+        }
     }
     _mm256_movemask_pd(ok) == 0b1111
 }

@@ -22,6 +22,8 @@
 
 use core::arch::x86_64::*;
 
+use crate::lanes::Row;
+
 use crate::avx2_fma::LIMIT;
 use crate::fma_body::fma_sin_cos_body;
 
@@ -78,24 +80,31 @@ pub(crate) unsafe fn sin_cos_into<const L: usize>(
     unsafe { row_into(x, sp, cp) == 0 }
 }
 
-/// [`sin_cos_into`] of every row of `x` into the same row of `s` and `c`, with one test of
-/// the lanes at the end: the lane type's kernel (`SinCos for AutoSimd<[f64; L]>`),
+/// [`sin_cos_into`] of every vector of `x` into the same vector at `sp` and `cp`, with one
+/// test of the lanes at the end: the lane type's kernel (`SinCos for AutoSimd<[f64; L]>`),
 /// `#[inline]` so that a caller compiled for AVX-512F (`poekin::batch`'s AVX-512 loop) runs
 /// it inline.
 ///
 /// # Safety
-/// The CPU must have AVX-512F.
+/// The CPU must have AVX-512F; `sp` and `cp` must each be valid for writing `M` vectors.
 #[inline]
 #[target_feature(enable = "avx512f")]
 pub(crate) unsafe fn sin_cos_rows<const L: usize, const M: usize>(
-    x: &[[f64; L]; M],
-    s: &mut [[f64; L]; M],
-    c: &mut [[f64; L]; M],
+    x: &[Row<L>; M],
+    sp: *mut Row<L>,
+    cp: *mut Row<L>,
 ) -> bool {
     let mut rare: __mmask8 = 0;
-    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        // SAFETY: the CPU has AVX-512F (the caller's contract); s and c are L f64 each.
-        rare |= unsafe { row_into(x, s.as_mut_ptr(), c.as_mut_ptr()) };
+    for (m, x) in x.iter().enumerate() {
+        // SAFETY: the CPU has AVX-512F, and vector m lies within the M at sp and cp (the
+        // caller's contract); a vector's lanes are its only field.
+        unsafe {
+            let (s, c) = (
+                std::ptr::addr_of_mut!((*sp.add(m)).0).cast::<f64>(),
+                std::ptr::addr_of_mut!((*cp.add(m)).0).cast::<f64>(),
+            );
+            rare |= row_into(&x.0, s, c);
+        }
     }
     rare == 0
 }

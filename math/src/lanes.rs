@@ -74,40 +74,55 @@ pub(crate) fn scalar<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     (sc.map(|v| v.0), sc.map(|v| v.1))
 }
 
-/// `(sin, cos)` of every lane of every row (the angle vectors of simba's array lanes,
-/// `SinCos for AutoSimd<[f64; L]>`), each within 1 ulp, through the same kernel as the f64
+/// simba's array lanes, the vectors of `SinCos for AutoSimd<[f64; L]>`.
+pub(crate) type Row<const L: usize> = simba::simd::AutoSimd<[f64; L]>;
+
+/// `(sin, cos)` of every lane of every vector (the angle vectors of one generated function
+/// at simba's array lanes), each within 1 ulp, through the same kernel as the f64
 /// `sin_cos_array` ([`Kernel::selected`]): the lanes of a batch give the bits of the scalar
 /// generated code, configuration by configuration.
 ///
 /// The FMA kernels are `#[inline]` `#[target_feature]` functions: in a caller compiled for
 /// their features (`poekin::batch`'s AVX2 or AVX-512 loop, into which the generated code is
 /// inlined) they run inline, elsewhere as a call. The AVX2 and AVX-512 kernels give the same
-/// bits, so either serves where the choice is not `Portable`; rows of a multiple of eight
-/// lanes take the AVX-512 one where the CPU has it (a whole row per instruction), other rows
-/// the AVX2 one.
+/// bits, so either serves where the choice is not `Portable`; vectors of a multiple of eight
+/// lanes take the AVX-512 one where the CPU has it (a whole vector per instruction), others
+/// the AVX2 one. Like `dispatch::run`, every kernel writes into the one returned object
+/// (no arrays copied).
 #[inline(always)]
 pub(crate) fn sin_cos_rows<const L: usize, const M: usize>(
-    x: [[f64; L]; M],
-) -> ([[f64; L]; M], [[f64; L]; M]) {
+    x: &[Row<L>; M],
+) -> ([Row<L>; M], [Row<L>; M]) {
     #[cfg(target_arch = "x86_64")]
     {
         let k = Kernel::selected();
         if k != Kernel::Portable {
-            let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+            let mut out = std::mem::MaybeUninit::<([Row<L>; M], [Row<L>; M])>::uninit();
+            let p = out.as_mut_ptr();
+            // SAFETY: in bounds of `out`; each points to the M vectors of one of its arrays.
+            let (sp, cp) = unsafe {
+                (
+                    std::ptr::addr_of_mut!((*p).0).cast::<Row<L>>(),
+                    std::ptr::addr_of_mut!((*p).1).cast::<Row<L>>(),
+                )
+            };
             let fast = if L.is_multiple_of(8) && (k == Kernel::Avx512 || has_avx512()) {
-                // SAFETY: the CPU has AVX-512F (selected, or just tested).
-                unsafe { crate::avx512::sin_cos_rows(&x, &mut s, &mut c) }
+                // SAFETY: the CPU has AVX-512F (selected, or just tested); sp and cp are valid
+                // for M vectors each.
+                unsafe { crate::avx512::sin_cos_rows(x, sp, cp) }
             } else if k == Kernel::Avx2Fma || Kernel::Avx2Fma.is_available() {
-                // SAFETY: the CPU has AVX2 and FMA (selected, or just tested).
-                unsafe { crate::avx2_fma::sin_cos_rows(&x, &mut s, &mut c) }
+                // SAFETY: the CPU has AVX2 and FMA (selected, or just tested); as above.
+                unsafe { crate::avx2_fma::sin_cos_rows(x, sp, cp) }
             } else {
                 // SAFETY: k is Avx512 (neither of the others), so the CPU has AVX-512F.
-                unsafe { crate::avx512::sin_cos_rows(&x, &mut s, &mut c) }
+                unsafe { crate::avx512::sin_cos_rows(x, sp, cp) }
             };
             if !fast {
-                return scalar_rows(x);
+                out.write(scalar_rows(x));
             }
-            return (s, c);
+            // SAFETY: the kernel wrote every lane of every vector of both arrays (a vector's
+            // only field is its lanes), or the scalar code just did.
+            return unsafe { out.assume_init() };
         }
     }
     portable_rows(x)
@@ -124,13 +139,11 @@ fn has_avx512() -> bool {
 /// carry a second, unused copy of the lane code (it runs only where the CPU or
 /// `POEKIN_MATH_KERNEL` chose the portable kernel).
 #[inline(never)]
-fn portable_rows<const L: usize, const M: usize>(
-    x: [[f64; L]; M],
-) -> ([[f64; L]; M], [[f64; L]; M]) {
-    let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+fn portable_rows<const L: usize, const M: usize>(x: &[Row<L>; M]) -> ([Row<L>; M], [Row<L>; M]) {
+    let (mut s, mut c) = (*x, *x);
     let mut fast = true;
     for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        fast &= sin_cos_lanes_into(x, s, c);
+        fast &= sin_cos_lanes_into(&x.0, &mut s.0, &mut c.0);
     }
     if fast { (s, c) } else { scalar_rows(x) }
 }
@@ -138,12 +151,10 @@ fn portable_rows<const L: usize, const M: usize>(
 /// Every lane of every row through the scalar code (rows with a rare lane).
 #[cold]
 #[inline(never)]
-fn scalar_rows<const L: usize, const M: usize>(
-    x: [[f64; L]; M],
-) -> ([[f64; L]; M], [[f64; L]; M]) {
-    let (mut s, mut c) = ([[0.0; L]; M], [[0.0; L]; M]);
+fn scalar_rows<const L: usize, const M: usize>(x: &[Row<L>; M]) -> ([Row<L>; M], [Row<L>; M]) {
+    let (mut s, mut c) = (*x, *x);
     for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        (*s, *c) = scalar(*x);
+        (s.0, c.0) = scalar(x.0);
     }
     (s, c)
 }

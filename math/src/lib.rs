@@ -123,25 +123,15 @@ wide_lanes!(
 impl<const L: usize> SinCos for simba::simd::AutoSimd<[f64; L]> {
     #[inline(always)]
     fn sin_cos_fast(self) -> (Self, Self) {
-        let ([s], [c]) = lanes::sin_cos_rows([self.0]);
-        (simba::simd::AutoSimd(s), simba::simd::AutoSimd(c))
+        let ([s], [c]) = lanes::sin_cos_rows(&[self]);
+        (s, c)
     }
 
-    /// All vectors in one kernel call. Loops, not `array::map`: `map` is not inlined at
-    /// these sizes, so a caller compiled for AVX2 (`poekin::batch`) would run it as baseline
-    /// code.
+    /// All vectors in one kernel call, written in place (no `array::map`, which is not
+    /// inlined at these sizes, so a caller compiled for AVX2 would run it as baseline code).
     #[inline(always)]
     fn sin_cos_array<const M: usize>(x: [Self; M]) -> ([Self; M], [Self; M]) {
-        let mut rows = [[0.0; L]; M];
-        for (r, v) in rows.iter_mut().zip(x) {
-            *r = v.0;
-        }
-        let (sr, cr) = lanes::sin_cos_rows(rows);
-        let (mut s, mut c) = (x, x);
-        for m in 0..M {
-            (s[m], c[m]) = (simba::simd::AutoSimd(sr[m]), simba::simd::AutoSimd(cr[m]));
-        }
-        (s, c)
+        lanes::sin_cos_rows(&x)
     }
 }
 
