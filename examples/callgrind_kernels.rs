@@ -11,11 +11,13 @@
 //! Kernels: `libm_sin_cos` (the five `f64::sin_cos` calls of one FK), `fused_sin_cos` (the
 //! same through `poekin_math::sin_cos`), `fk`, `fk_jacobian` (generated, scalar), `batch_fk`,
 //! `batch_fk_jacobian` (four lanes, runtime CPU dispatch, the frame's functions in
-//! `#[inline(always)]` closures), `batch_fk_jacobian_by_index` (the same through the by-index
+//! `#[inline(always)]` closures), `batch_fk_frame`, `batch_fk_jacobian_frame` (the same through a `batch_frame!` and
+//! `Kernel::selected_for_frames`), `batch_fk_jacobian_by_index` (the same through the by-index
 //! dispatcher, as `poekin bench`'s `simd_x4` row), `sin_cos_array` (the generated FK's one
 //! six-angle `SinCos::sin_cos_array` call, f64), `lanes_sin_cos_x4` (the same six angles of
 //! four configurations as the batch evaluates them, six `sin_cos_lanes::<4>` in an AVX2
-//! build), `avx2_fma_sin_cos_x4` (those 24 values, and `..._x4_unpadded` the 20 without the
+//! build), `lane_type_sin_cos_x4` (the same through the lane type's `SinCos::sin_cos_array`,
+//! what the batch runs), `avx2_fma_sin_cos_x4` (those 24 values, and `..._x4_unpadded` the 20 without the
 //! emitter's zero angle, through `poekin_math::Kernel::Avx2Fma`), `ik_generated`,
 //! `ik_runtime` (closed-form IK over the generated or the runtime kinematics). Only
 //! `measured` is counted (setup, such as the batch outputs, is not); it prints a checksum so
@@ -48,6 +50,19 @@ fn lanes_sin_cos_avx2(x: &[[f64; 4]; 6]) -> f64 {
         sum += s[0] + c[3];
     }
     sum
+}
+
+/// The lane type's sin/cos of six angle vectors (`SinCos::sin_cos_array` of `F64x4`, what the
+/// generated code calls) compiled for AVX2, as in the batch.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn lane_type_sin_cos_avx2(x: &[[f64; 4]; 6]) -> f64 {
+    let v = black_box(x).map(simba::simd::AutoSimd);
+    let (s, c) = <F64x4 as poekin_math::SinCos>::sin_cos_array(v);
+    s[0].0[0] + c[5].0[3]
 }
 
 #[inline(never)]
@@ -96,7 +111,10 @@ fn measured(
                 sum += s[0] + c[4];
             }
         }
-        "lanes_sin_cos_x4" | "avx2_fma_sin_cos_x4" | "avx2_fma_sin_cos_x4_unpadded" => {
+        "lanes_sin_cos_x4"
+        | "lane_type_sin_cos_x4"
+        | "avx2_fma_sin_cos_x4"
+        | "avx2_fma_sin_cos_x4_unpadded" => {
             for a in d.angles.chunks_exact(4) {
                 let mut x = [[0.0; 4]; 6];
                 for (l, al) in a.iter().enumerate() {
@@ -108,6 +126,10 @@ fn measured(
                     // SAFETY: checked just before.
                     "lanes_sin_cos_x4" if poekin_math::Kernel::Avx2Fma.is_available() => unsafe {
                         lanes_sin_cos_avx2(&x)
+                    },
+                    // SAFETY: checked just before.
+                    "lane_type_sin_cos_x4" if poekin_math::Kernel::Avx2Fma.is_available() => unsafe {
+                        lane_type_sin_cos_avx2(&x)
                     },
                     "avx2_fma_sin_cos_x4" => {
                         let (s, c) = poekin_math::Kernel::Avx2Fma
@@ -145,6 +167,17 @@ fn measured(
             )
             .expect("valid batch");
             sum += jacobians.iter().map(|j| j[(0, 0)]).sum::<f64>();
+        }
+        "batch_fk_frame" | "batch_fk_jacobian_frame" => {
+            let frame = poekin::batch_frame!(g::N, g::fk_tool_tip, g::fk_jacobian_tool_tip);
+            if kernel == "batch_fk_frame" {
+                poekin::batch::fk_batch_frame(&frame, black_box(&d.qs), poses)
+                    .expect("valid batch");
+            } else {
+                poekin::batch::fk_jacobian_batch_frame(&frame, black_box(&d.qs), poses, jacobians)
+                    .expect("valid batch");
+            }
+            sum += poses.iter().map(|t| t[(0, 3)]).sum::<f64>();
         }
         "batch_fk_jacobian_by_index" => {
             fk_jacobian_batch(

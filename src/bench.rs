@@ -365,7 +365,7 @@ pub fn classic_tool_tip_batch_rows(
         );
         black_box(&jacobians);
     });
-    vec![
+    let mut rows = vec![
         Row {
             engine: "simd_x4_fn",
             function: "fk".into(),
@@ -376,5 +376,31 @@ pub fn classic_tool_tip_batch_rows(
             function: "fk_jacobian".into(),
             timing: fkj,
         },
-    ]
+    ];
+    // The eight-lane kernel, where the CPU has it (not the default; see `poekin::batch`).
+    let kernel = crate::batch::Kernel::Avx512;
+    if kernel.is_available() {
+        let frame = crate::batch_frame!(g::N, g::fk_tool_tip, g::fk_jacobian_tool_tip);
+        let fk = time_per_call(n, passes, || {
+            let _ = kernel.fk_batch_frame(&frame, black_box(&arrays), &mut poses);
+            black_box(&poses);
+        });
+        let fkj = time_per_call(n, passes, || {
+            let _ = kernel.fk_jacobian_batch_frame(
+                &frame,
+                black_box(&arrays),
+                &mut poses,
+                &mut jacobians,
+            );
+            black_box(&jacobians);
+        });
+        for (function, timing) in [("fk", fk), ("fk_jacobian", fkj)] {
+            rows.push(Row {
+                engine: "simd_x8_512",
+                function: function.into(),
+                timing,
+            });
+        }
+    }
+    rows
 }

@@ -11,10 +11,12 @@ use poekin::batch::{F64x4, Kernel, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
 
 /// The kernels this CPU can run (the portable one at least).
+/// The kernels of the closure (four-lane) entry points that this CPU has (`Kernel::Avx512`
+/// runs only `batch::Frame`s; `src/batch/mod.rs` tests it).
 fn kernels() -> Vec<Kernel> {
     Kernel::ALL
         .into_iter()
-        .filter(|k| k.is_available())
+        .filter(|k| k.is_available() && *k != Kernel::Avx512)
         .collect()
 }
 

@@ -56,8 +56,7 @@ fn four(x: __m256d) -> (__m256d, __m256d, __m256d) {
         ),
         _mm256_cmp_pd::<_CMP_EQ_OQ>(r1, _mm256_setzero_pd()),
     );
-    let in_range =
-        _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), _mm256_set1_pd(LIMIT));
+    let in_range = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs_mask), _mm256_set1_pd(LIMIT));
     let ok = _mm256_and_pd(sterbenz, in_range);
 
     // Quadrant: swap for odd n (blendv reads the sign bit), then the signs.

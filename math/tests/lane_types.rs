@@ -68,8 +68,14 @@ fn check<const L: usize, const M: usize>(rng: &mut Rng, rare: Option<f64>) {
                 assert!(same(s[m].0[l], es) && same(c[m].0[l], ec), "{what}");
             } else {
                 assert!(same(s[m].0[l], ks[l]) && same(c[m].0[l], kc[l]), "{what}");
-                assert!(same(fs.0[l], ks[l]) && same(fc.0[l], kc[l]), "{what} (one vector)");
-                assert!(ulps(es, s[m].0[l]) <= 2.0 && ulps(ec, c[m].0[l]) <= 2.0, "{what}");
+                assert!(
+                    same(fs.0[l], ks[l]) && same(fc.0[l], kc[l]),
+                    "{what} (one vector)"
+                );
+                assert!(
+                    ulps(es, s[m].0[l]) <= 2.0 && ulps(ec, c[m].0[l]) <= 2.0,
+                    "{what}"
+                );
             }
         }
     }
@@ -107,7 +113,11 @@ fn every_kernel() {
     let exe = std::env::current_exe().expect("test binary");
     for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
         let out = std::process::Command::new(&exe)
-            .args(["--exact", "lanes_match_the_selected_kernel", "--test-threads=1"])
+            .args([
+                "--exact",
+                "lanes_match_the_selected_kernel",
+                "--test-threads=1",
+            ])
             .env("POEKIN_MATH_KERNEL", k.name())
             .output()
             .expect("rerun the test binary");

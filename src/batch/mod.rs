@@ -2,9 +2,11 @@
 //! the same generated function, instantiated at [`F64x4`] instead of `f64`.
 //!
 //! The generated code is generic over `nalgebra::SimdRealField`, so the lanes run the very
-//! same straight-line code, with `poekin_math::sin_cos_lanes` as the trigonometry (the
-//! scalar fused sin/cos written without per-lane branches, same 1-ulp bound). Tests hold
-//! the results to the scalar evaluator at 1e-12.
+//! same straight-line code. Their trigonometry (`poekin_math::SinCos` for the lane type) is
+//! the kernel of the scalar f64 `sin_cos_array` (`poekin_math::Kernel::selected`: the AVX2 +
+//! FMA intrinsics where the CPU has them), lane by lane, and Rust never contracts `a * b + c`
+//! into an FMA; so every configuration gets the bits of the scalar generated code (tested,
+//! with the scalar evaluator at 1e-12 as well).
 //!
 //! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
 //! instructions it may use. The batch functions pick them when they run ([`Kernel`]): on an
@@ -54,18 +56,27 @@ use crate::EvalError;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+mod frame;
+
+pub use frame::{Frame, Lane, Pose, SpaceJacobian};
 
 /// Four f64 lanes (simba's array-backed SIMD value: plain `[f64; 4]` arithmetic that the
 /// compiler vectorises).
 pub type F64x4 = simba::simd::AutoF64x4;
 
+/// Eight f64 lanes, the lanes of [`Kernel::Avx512`].
+pub type F64x8 = simba::simd::AutoF64x8;
+
 /// Lanes per [`F64x4`].
 pub const LANES: usize = 4;
 
-/// An implementation of the batch loops. [`fk_batch`] and [`fk_jacobian_batch`] run
-/// [`Kernel::selected`]; tests and benchmarks run each one the CPU has through
-/// [`Kernel::fk_batch`] and [`Kernel::fk_jacobian_batch`]. All give the same bits (they
-/// differ in moves, not in arithmetic).
+/// An implementation of the batch loops. [`fk_batch`] and [`fk_jacobian_batch`] (a closure
+/// at four lanes) run [`Kernel::selected`], [`fk_batch_frame`] and
+/// [`fk_jacobian_batch_frame`] (a [`Frame`], any width) [`Kernel::selected_for_frames`];
+/// tests and benchmarks run each one the CPU has through the methods here. All give the
+/// same bits (they differ in moves and widths, not in arithmetic).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     /// The loop as the build compiled it (SSE2 on baseline x86-64), lanes split entry by
@@ -74,21 +85,26 @@ pub enum Kernel {
     /// The loop compiled for AVX2 and FMA, lanes moved by 4 x 4 transposes (x86-64 CPUs
     /// that have both, checked at run time).
     Avx2Fma,
+    /// The loop compiled for AVX-512F, eight configurations per vector ([`F64x8`]), lanes
+    /// moved by 8 x 8 transposes (x86-64 CPUs with AVX-512F, AVX2 and FMA, checked at run
+    /// time). Only [`Frame`]s run at eight lanes.
+    Avx512,
 }
 
 impl Kernel {
     /// Every kernel, available on this CPU or not.
-    pub const ALL: [Kernel; 2] = [Kernel::Portable, Kernel::Avx2Fma];
+    pub const ALL: [Kernel; 3] = [Kernel::Portable, Kernel::Avx2Fma, Kernel::Avx512];
 
     /// Whether this CPU can run the kernel.
     pub fn is_available(self) -> bool {
         match self {
             Kernel::Portable => true,
             Kernel::Avx2Fma => avx2_fma(),
+            Kernel::Avx512 => avx512(),
         }
     }
 
-    /// The fastest kernel this CPU has (std caches the CPUID answer).
+    /// The fastest four-lane kernel this CPU has (std caches the CPUID answer).
     pub fn selected() -> Kernel {
         if avx2_fma() {
             Kernel::Avx2Fma
@@ -97,19 +113,26 @@ impl Kernel {
         }
     }
 
+    /// The kernel of [`fk_batch_frame`] and [`fk_jacobian_batch_frame`]: [`Kernel::selected`]
+    /// (see the module docs for why not [`Kernel::Avx512`]).
+    pub fn selected_for_frames() -> Kernel {
+        Kernel::selected()
+    }
+
     /// [`fk_batch`] through this kernel; `None` (and nothing written) when the CPU cannot
-    /// run it.
+    /// run it, or for [`Kernel::Avx512`], which needs the frame at eight lanes
+    /// ([`Kernel::fk_batch_frame`]).
     pub fn fk_batch<const N: usize>(
         self,
         fk: impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
         qs: &[[f64; N]],
         poses: &mut [Matrix4<f64>],
     ) -> Option<Result<(), EvalError>> {
-        self.is_available().then(|| run_fk(self, fk, qs, poses))
+        (self != Kernel::Avx512 && self.is_available()).then(|| run_fk(self, fk, qs, poses))
     }
 
     /// [`fk_jacobian_batch`] through this kernel; `None` (and nothing written) when the CPU
-    /// cannot run it.
+    /// cannot run it, or for [`Kernel::Avx512`] ([`Kernel::fk_jacobian_batch_frame`]).
     pub fn fk_jacobian_batch<const N: usize>(
         self,
         fk_jacobian: impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
@@ -117,15 +140,54 @@ impl Kernel {
         poses: &mut [Matrix4<f64>],
         jacobians: &mut [SMatrix<f64, 6, N>],
     ) -> Option<Result<(), EvalError>> {
-        self.is_available()
+        (self != Kernel::Avx512 && self.is_available())
             .then(|| run_fk_jacobian(self, fk_jacobian, qs, poses, jacobians))
+    }
+
+    /// [`fk_batch_frame`] through this kernel; `None` (and nothing written) when the CPU
+    /// cannot run it.
+    pub fn fk_batch_frame<const N: usize>(
+        self,
+        frame: &impl Frame<N>,
+        qs: &[[f64; N]],
+        poses: &mut [Matrix4<f64>],
+    ) -> Option<Result<(), EvalError>> {
+        self.is_available()
+            .then(|| run_fk_frame(self, frame, qs, poses))
+    }
+
+    /// [`fk_jacobian_batch_frame`] through this kernel; `None` (and nothing written) when
+    /// the CPU cannot run it.
+    pub fn fk_jacobian_batch_frame<const N: usize>(
+        self,
+        frame: &impl Frame<N>,
+        qs: &[[f64; N]],
+        poses: &mut [Matrix4<f64>],
+        jacobians: &mut [SMatrix<f64, 6, N>],
+    ) -> Option<Result<(), EvalError>> {
+        self.is_available()
+            .then(|| run_fk_jacobian_frame(self, frame, qs, poses, jacobians))
+    }
+}
+
+/// Whether this CPU runs the AVX-512 build of the loops (compiled with AVX-512F, AVX2 and
+/// FMA: the lane sin/cos may take either FMA kernel, which give the same bits).
+fn avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        avx2_fma() && std::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
 /// Whether this CPU runs the AVX2 + FMA build of the loops (every AVX2 CPU so far also has
 /// FMA, but they are separate CPUID bits). Enabling FMA changes no result: the generated
-/// code and the lane sin/cos have no `mul_add`, and Rust never contracts `a * b + c`, so
-/// both builds execute the same IEEE operations and give bit-identical results.
+/// code has no `mul_add`, Rust never contracts `a * b + c`, and the lane sin/cos is the
+/// same kernel in both builds (`poekin_math`'s run-time choice; inlined into the AVX2 build,
+/// called from the portable one), so both give bit-identical results.
 fn avx2_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -253,6 +315,85 @@ fn fk_loop<const N: usize>(
     }
 }
 
+/// [`fk_batch`] of a [`Frame`] (see [`batch_frame!`](crate::batch_frame)), through
+/// [`Kernel::selected_for_frames`], which may run it at eight lanes.
+pub fn fk_batch_frame<const N: usize>(
+    frame: &impl Frame<N>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) -> Result<(), EvalError> {
+    run_fk_frame(Kernel::selected_for_frames(), frame, qs, poses)
+}
+
+/// [`fk_jacobian_batch`] of a [`Frame`], through [`Kernel::selected_for_frames`].
+pub fn fk_jacobian_batch_frame<const N: usize>(
+    frame: &impl Frame<N>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) -> Result<(), EvalError> {
+    run_fk_jacobian_frame(Kernel::selected_for_frames(), frame, qs, poses, jacobians)
+}
+
+/// [`fk_batch_frame`] through `kernel`, which the CPU must have.
+fn run_fk_frame<const N: usize>(
+    kernel: Kernel,
+    frame: &impl Frame<N>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+) -> Result<(), EvalError> {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the caller made sure that the CPU has AVX-512F, AVX2 and FMA.
+        return unsafe {
+            avx512::fk_batch(
+                #[inline(always)]
+                |q: &[F64x8; N]| frame.fk(q),
+                qs,
+                poses,
+            )
+        };
+    }
+    run_fk(
+        kernel,
+        #[inline(always)]
+        |q: &[F64x4; N]| frame.fk(q),
+        qs,
+        poses,
+    )
+}
+
+/// [`fk_jacobian_batch_frame`] through `kernel`, which the CPU must have.
+fn run_fk_jacobian_frame<const N: usize>(
+    kernel: Kernel,
+    frame: &impl Frame<N>,
+    qs: &[[f64; N]],
+    poses: &mut [Matrix4<f64>],
+    jacobians: &mut [SMatrix<f64, 6, N>],
+) -> Result<(), EvalError> {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the caller made sure that the CPU has AVX-512F, AVX2 and FMA.
+        return unsafe {
+            avx512::fk_jacobian_batch(
+                #[inline(always)]
+                |q: &[F64x8; N]| frame.fk_jacobian(q),
+                qs,
+                poses,
+                jacobians,
+            )
+        };
+    }
+    run_fk_jacobian(
+        kernel,
+        #[inline(always)]
+        |q: &[F64x4; N]| frame.fk_jacobian(q),
+        qs,
+        poses,
+        jacobians,
+    )
+}
+
 /// Poses and space Jacobians of many configurations with a generated
 /// `fk_jacobian_<frame>::<F64x4>`, through the fastest [`Kernel`] of the CPU. Errors,
 /// writing nothing, if the lengths differ or a joint value is not finite.
@@ -317,114 +458,198 @@ mod tests {
             .collect()
     }
 
-    /// Every kernel the CPU has gives the same bits as the portable one, and all equal the
-    /// scalar generated code to 1e-12, at every length of the last chunk (0 to 3 left over).
+    fn tool_tip() -> impl Frame<{ g::N }> {
+        crate::batch_frame!(g::N, g::fk_tool_tip, g::fk_jacobian_tool_tip)
+    }
+
+    /// `(poses, jacobians, poses of fk alone)` of `qs` through kernel `k`: the closure
+    /// entry points, or the [`Frame`] ones. Sentinels, so that an entry not written shows.
+    #[allow(clippy::type_complexity)]
+    fn run(
+        k: Kernel,
+        qs: &[[f64; g::N]],
+        frames: bool,
+    ) -> Option<(Vec<Matrix4<f64>>, Vec<g::Jacobian<f64>>, Vec<Matrix4<f64>>)> {
+        let n = qs.len();
+        let mut t = vec![Matrix4::repeat(f64::NAN); n];
+        let mut j = vec![g::Jacobian::<f64>::repeat(f64::NAN); n];
+        let mut f = vec![Matrix4::repeat(f64::NAN); n];
+        if frames {
+            k.fk_jacobian_batch_frame(&tool_tip(), qs, &mut t, &mut j)?
+                .expect("valid batch");
+            k.fk_batch_frame(&tool_tip(), qs, &mut f)?
+                .expect("valid batch");
+        } else {
+            k.fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, qs, &mut t, &mut j)?
+                .expect("valid batch");
+            k.fk_batch(
+                #[inline(always)]
+                |q: &[F64x4; g::N]| g::fk_tool_tip(q),
+                qs,
+                &mut f,
+            )?
+            .expect("valid batch");
+        }
+        Some((t, j, f))
+    }
+
+    fn available() -> Vec<Kernel> {
+        Kernel::ALL
+            .into_iter()
+            .filter(|k| k.is_available())
+            .collect()
+    }
+
+    /// Every kernel the CPU has, through both entry points, gives the same bits as the
+    /// portable one, and all equal the scalar generated code to 1e-12, at every length of
+    /// the last chunk (0 to 7 left over, for four and eight lanes).
     #[test]
     fn kernels_agree() {
         let all = qs();
-        let available: Vec<Kernel> = Kernel::ALL
-            .into_iter()
-            .filter(|k| k.is_available())
-            .collect();
+        let available = available();
         assert_eq!(available.contains(&Kernel::Avx2Fma), avx2_fma());
+        assert_eq!(available.contains(&Kernel::Avx512), avx512());
         assert!(available.contains(&Kernel::selected()));
-        for n in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 203] {
+        assert!(available.contains(&Kernel::selected_for_frames()));
+        assert_ne!(Kernel::selected(), Kernel::Avx512);
+        let flat =
+            |v: &[Matrix4<f64>]| v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>();
+        let flat_j =
+            |v: &[g::Jacobian<f64>]| v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>();
+        let bits = |a: Vec<f64>| a.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+        for n in (0..=17).chain([203]) {
             let qs = &all[..n];
             let mut runs = Vec::new();
             for &k in &available {
-                // Sentinels, so that an entry not written shows.
-                let mut t = vec![Matrix4::repeat(f64::NAN); n];
-                let mut j = vec![g::Jacobian::<f64>::repeat(f64::NAN); n];
-                let mut f = vec![Matrix4::repeat(f64::NAN); n];
-                k.fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, qs, &mut t, &mut j)
-                    .expect("available")
-                    .expect("valid batch");
-                k.fk_batch(
-                    #[inline(always)]
-                    |q: &[F64x4; g::N]| g::fk_tool_tip(q),
-                    qs,
-                    &mut f,
-                )
-                .expect("available")
-                .expect("valid batch");
-                for (i, q) in qs.iter().enumerate() {
-                    let (te, je) = g::fk_jacobian_tool_tip(q);
-                    let d = (t[i] - te)
-                        .abs()
-                        .max()
-                        .max((j[i] - je).abs().max())
-                        .max((f[i] - te).abs().max());
-                    assert!(d <= 1e-12, "{k:?} n {n} configuration {i}: {d:e}");
+                for frames in [false, true] {
+                    let Some((t, j, f)) = run(k, qs, frames) else {
+                        assert!(k == Kernel::Avx512 && !frames, "{k:?} refused");
+                        continue;
+                    };
+                    for (i, q) in qs.iter().enumerate() {
+                        let (te, je) = g::fk_jacobian_tool_tip(q);
+                        let d = (t[i] - te)
+                            .abs()
+                            .max()
+                            .max((j[i] - je).abs().max())
+                            .max((f[i] - te).abs().max());
+                        assert!(
+                            d <= 1e-12,
+                            "{k:?} frames {frames} n {n} configuration {i}: {d:e}"
+                        );
+                    }
+                    runs.push((
+                        (k, frames),
+                        bits(flat(&t)),
+                        bits(flat_j(&j)),
+                        bits(flat(&f)),
+                    ));
                 }
-                runs.push((k, t, j, f));
             }
             let (_, t0, j0, f0) = &runs[0];
             for (k, t, j, f) in &runs[1..] {
-                let same =
-                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-                let flat = |v: &[Matrix4<f64>]| {
-                    v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>()
-                };
-                let flat_j = |v: &[g::Jacobian<f64>]| {
-                    v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>()
-                };
                 assert!(
-                    same(&flat(t), &flat(t0))
-                        && same(&flat_j(j), &flat_j(j0))
-                        && same(&flat(f), &flat(f0)),
+                    t == t0 && j == j0 && f == f0,
                     "{k:?} differs from the portable kernel at n {n}"
                 );
             }
         }
     }
 
-    /// Bad input: an error from every kernel, and not one output written.
+    /// The lanes run the f64 `sin_cos_array`'s own kernel and the generated code's IEEE
+    /// operations in the same order (no contraction into FMA), so every kernel gives the
+    /// scalar generated code's bits, configuration by configuration, for every frame of the
+    /// classic PSM.
+    #[test]
+    fn kernels_give_the_scalar_bits() {
+        let qs = &qs()[..23];
+        let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+            for frame in 0..g::FRAMES.len() {
+                let mut t = vec![Matrix4::repeat(f64::NAN); qs.len()];
+                let mut j = vec![g::Jacobian::<f64>::repeat(f64::NAN); qs.len()];
+                if k == Kernel::Avx512 {
+                    // All frames at eight lanes (the closure form has four).
+                    struct ByIndex(usize);
+                    impl Frame<{ g::N }> for ByIndex {
+                        fn fk<T: Lane>(&self, q: &[T; g::N]) -> Pose<T> {
+                            g::fk(self.0, q).expect("frame")
+                        }
+                        fn fk_jacobian<T: Lane>(
+                            &self,
+                            q: &[T; g::N],
+                        ) -> (Pose<T>, SpaceJacobian<T, { g::N }>) {
+                            g::fk_jacobian(self.0, q).expect("frame")
+                        }
+                    }
+                    k.fk_jacobian_batch_frame(&ByIndex(frame), qs, &mut t, &mut j)
+                } else {
+                    k.fk_jacobian_batch(
+                        |q: &[F64x4; g::N]| g::fk_jacobian(frame, q).expect("frame"),
+                        qs,
+                        &mut t,
+                        &mut j,
+                    )
+                }
+                .expect("available")
+                .expect("valid batch");
+                for (i, q) in qs.iter().enumerate() {
+                    let (te, je) = g::fk_jacobian(frame, q).expect("frame");
+                    assert_eq!(
+                        bits(t[i].as_slice()),
+                        bits(te.as_slice()),
+                        "{k:?} {frame} {i}"
+                    );
+                    assert_eq!(
+                        bits(j[i].as_slice()),
+                        bits(je.as_slice()),
+                        "{k:?} {frame} {i}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Bad input: an error from every kernel through either entry point, and not one output
+    /// written.
     #[test]
     fn kernels_reject_bad_input_writing_nothing() {
         let mut qs = qs()[..9].to_vec();
         qs[8][5] = f64::INFINITY;
-        for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+        let not_finite = EvalError::BatchNotFinite {
+            configuration: 8,
+            index: 5,
+            value: f64::INFINITY,
+        };
+        let length = EvalError::BatchLength {
+            configurations: 8,
+            outputs: 9,
+        };
+        for k in available() {
             let mut t = vec![Matrix4::repeat(7.0); 9];
             let mut j = vec![g::Jacobian::<f64>::repeat(7.0); 9];
-            let err = k
-                .fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut t, &mut j)
-                .expect("available")
-                .unwrap_err();
-            assert_eq!(
-                err,
-                EvalError::BatchNotFinite {
-                    configuration: 8,
-                    index: 5,
-                    value: f64::INFINITY
-                }
-            );
-            let err = k
-                .fk_batch(g::fk_tool_tip::<F64x4>, &qs[..8], &mut t)
-                .expect("available")
-                .unwrap_err();
-            assert_eq!(
-                err,
-                EvalError::BatchLength {
-                    configurations: 8,
-                    outputs: 9
-                }
-            );
-            let err = k
-                .fk_jacobian_batch(
+            let f = tool_tip();
+            let errors = [
+                k.fk_jacobian_batch_frame(&f, &qs, &mut t, &mut j),
+                k.fk_batch_frame(&f, &qs[..8], &mut t),
+                k.fk_jacobian_batch_frame(&f, &qs[..8], &mut t[..8], &mut j),
+                k.fk_jacobian_batch(g::fk_jacobian_tool_tip::<F64x4>, &qs, &mut t, &mut j),
+                k.fk_batch(g::fk_tool_tip::<F64x4>, &qs[..8], &mut t),
+                k.fk_jacobian_batch(
                     g::fk_jacobian_tool_tip::<F64x4>,
                     &qs[..8],
                     &mut t[..8],
                     &mut j,
-                )
-                .expect("available")
-                .unwrap_err();
-            assert_eq!(
-                err,
-                EvalError::BatchLength {
-                    configurations: 8,
-                    outputs: 9
-                }
-            );
+                ),
+            ];
+            for (i, e) in errors.into_iter().enumerate() {
+                let Some(e) = e else {
+                    assert!(k == Kernel::Avx512 && i >= 3, "{k:?} refused call {i}");
+                    continue;
+                };
+                let want = if i % 3 == 0 { &not_finite } else { &length };
+                assert_eq!(e.as_ref().unwrap_err(), want, "{k:?} call {i}");
+            }
             assert!(
                 t.iter().all(|m| m.iter().all(|&x| x == 7.0)),
                 "{k:?} wrote on error"
