@@ -122,10 +122,30 @@ pub fn body_error(t: &Matrix4<f64>, target: &Matrix4<f64>) -> (Vector6<f64>, f64
 
 /// Position error (m) and orientation error (rad) between two poses: `|p_a - p_b|` and the
 /// angle of `R_a^T R_b`.
+///
+/// For rotations `|R_a - R_b|_F^2 = 2 (3 - tr(R_a^T R_b)) = 8 sin^2(theta / 2)`, so a small
+/// angle (every accepted solution's, checked once per closed-form solve) comes from the nine
+/// differences, with no matrix product: `theta = 2 asin(x)`, `x = |R_a - R_b|_F / sqrt(8)`,
+/// whose series `2x (1 + x^2/6)` is exact to below 2^-53 relative for `x < 1e-5` (the next
+/// term is `3x^4/40`). Larger angles go through [`rotation_angle`] of `R_a^T R_b`.
+#[inline]
 pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
+    let (dx, dy, dz) = (a[(0, 3)] - b[(0, 3)], a[(1, 3)] - b[(1, 3)], a[(2, 3)] - b[(2, 3)]);
+    let pe = (dx * dx + dy * dy + dz * dz).sqrt();
+    let mut f2 = 0.0;
+    for j in 0..3 {
+        for i in 0..3 {
+            let d = a[(i, j)] - b[(i, j)];
+            f2 += d * d;
+        }
+    }
+    // x < 1e-5, i.e. f2 / 8 < 1e-10.
+    if f2 < 8e-10 {
+        let x = (0.125 * f2).sqrt();
+        return (pe, 2.0 * x * (1.0 + x * x * (1.0 / 6.0)));
+    }
     let ra = a.fixed_view::<3, 3>(0, 0);
     let rb = b.fixed_view::<3, 3>(0, 0);
-    let pe = (a.fixed_view::<3, 1>(0, 3) - b.fixed_view::<3, 1>(0, 3)).norm();
     (pe, rotation_angle(&(ra.transpose() * rb)))
 }
 
@@ -412,6 +432,49 @@ mod tests {
             );
             assert!((got - theta).abs() <= 4e-15 * theta, "{theta}: {got:e}");
         }
+    }
+
+    /// The difference form of `pose_error` agrees with the angle of `R_a^T R_b` (and with
+    /// the angle the rotations were built with) on both sides of its threshold.
+    #[test]
+    fn pose_error_matches_the_relative_rotation_angle() {
+        let mut rng = crate::rng::SplitMix64(5);
+        let mut unit = || {
+            let v = Vector3::new(
+                2.0 * rng.next_f64() - 1.0,
+                2.0 * rng.next_f64() - 1.0,
+                2.0 * rng.next_f64() - 1.0,
+            );
+            (v.normalize(), rng.next_f64())
+        };
+        let mut small = 0;
+        for k in 0..20_000 {
+            let (w1, a) = unit();
+            let (w2, e) = unit();
+            // Relative angles from 1e-13 to 3 rad (the threshold is 2e-5).
+            let theta = 10f64.powf(-13.0 + 13.5 * e).min(3.0);
+            let ra = rot(&w1, 6.0 * a - 3.0);
+            let rb = ra * rot(&w2, theta);
+            let mut ta = Matrix4::identity();
+            let mut tb = Matrix4::identity();
+            ta.fixed_view_mut::<3, 3>(0, 0).copy_from(&ra);
+            tb.fixed_view_mut::<3, 3>(0, 0).copy_from(&rb);
+            let p = Vector3::new(0.1, -0.2, 0.3) * (k as f64 / 20_000.0);
+            tb.fixed_view_mut::<3, 1>(0, 3).copy_from(&p);
+            let (pe, oe) = pose_error(&ta, &tb);
+            assert_eq!(pe, p.norm());
+            let want = rotation_angle(&(ra.transpose() * rb));
+            // Both are rounding-limited at ~1e-16 absolute; relative agreement above that.
+            let tol = 2e-15 + 1e-12 * want;
+            assert!((oe - want).abs() <= tol, "{theta:e}: {oe:e} vs {want:e}");
+            assert!((oe - theta).abs() <= tol + 1e-15, "{theta:e}: {oe:e}");
+            small += usize::from(theta < 2e-5);
+        }
+        assert!(small > 5_000 && small < 18_000, "{small}");
+        // A NaN pose fails every tolerance.
+        let nan = Matrix4::from_element(f64::NAN);
+        let (pe, oe) = pose_error(&nan, &Matrix4::identity());
+        assert!(pe.is_nan() && oe.is_nan());
     }
 
     #[test]

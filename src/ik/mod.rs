@@ -222,10 +222,15 @@ pub const TARGET_ORTHO_TOL: f64 = 1e-6;
 /// orthonormal within [`TARGET_ORTHO_TOL`] with det +1. Returns it with the rotation projected
 /// onto SO(3).
 pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
-    for row in 0..4 {
-        for col in 0..4 {
-            if !t[(row, col)].is_finite() {
-                return Err(IkError::NotFinite { row, col });
+    // One branch-free pass (`x - x` is 0 for a finite x, NaN for NaN and infinities; every
+    // closed-form solve validates its target); the entry is located only on failure.
+    let nonfinite = t.iter().fold(0.0, |acc, x| acc + (x - x));
+    if nonfinite != 0.0 {
+        for row in 0..4 {
+            for col in 0..4 {
+                if !t[(row, col)].is_finite() {
+                    return Err(IkError::NotFinite { row, col });
+                }
             }
         }
     }

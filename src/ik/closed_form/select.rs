@@ -42,7 +42,8 @@ impl ClosedForm {
             kin,
             target,
             q0,
-            q0_axes: self.axes.map(|a| q0[a.joint]),
+            // (By index: `self.axes.map` copies the six axes, ~400 bytes, first.)
+            q0_axes: std::array::from_fn(|k| q0[self.axes[k].joint]),
             limits: true,
             degenerate: false,
             near: false,
@@ -274,7 +275,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     /// its pose errors (m, rad) then, and whether it was polished.
     fn check(&mut self, q: &mut [f64]) -> Option<(f64, f64, bool)> {
         let (mut pe, mut oe) = pose_error(&self.kin.fk(q), self.target);
-        let polished = pe > VERIFY_TOL || oe > VERIFY_TOL;
+        // (Written to fail on NaN: a NaN pose is never accepted.)
+        let polished = !(pe <= VERIFY_TOL && oe <= VERIFY_TOL);
         if polished {
             if self.limits && self.s.nearest.is_none_or(|n| pe + oe < n) {
                 self.s.nearest = Some(pe + oe);
@@ -290,7 +292,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                 return None;
             }
             (pe, oe) = pose_error(&self.kin.fk(q), self.target);
-            if pe > VERIFY_TOL || oe > VERIFY_TOL {
+            if !(pe <= VERIFY_TOL && oe <= VERIFY_TOL) {
                 return None;
             }
         }
