@@ -87,6 +87,8 @@ pub struct ClosedForm {
     s0: f64,
     n0: Vector3<f64>,
     a: f64,
+    /// `1 / a` (0 when `a` is 0, where it is unused).
+    inv_a: f64,
     /// The foot of the common normal on the wrist-yaw axis, the wrist-pitch and wrist-yaw
     /// directions at home, in the tool frame.
     y0_tool: Vector3<f64>,
@@ -115,6 +117,8 @@ pub struct ClosedForm {
     sp_wrist_yaw: kernels::Sp1,
     /// The six axes' directions, for the rotations applied to vectors.
     dirs: [kernels::Dir; 6],
+    /// `1 / gain` per axis (joint value from effective value by a multiplication).
+    inv_gain: [f64; 6],
 }
 
 /// All closed-form solutions of one target.

@@ -272,11 +272,14 @@ pub(crate) fn subproblem1_xy_projected(
     if h == 0.0 {
         return None;
     }
+    // One division instead of two (a solve runs about ten of these; a division's latency
+    // is several multiplications').
+    let inv = 1.0 / h;
     Some(SinCos {
         y,
         x,
-        sin: y / h,
-        cos: x / h,
+        sin: y * inv,
+        cos: x * inv,
     })
 }
 
@@ -361,11 +364,13 @@ pub fn subproblem2_z(
     if den.abs() < 1e-12 {
         return 0;
     }
-    let alpha = (c12 * w2.dot(p) - w1.dot(q)) / den;
-    let beta = (c12 * w1.dot(q) - w2.dot(p)) / den;
+    // (Reciprocals, as `closed_form::kernels::Sp2` precomputes them: the same roundings.)
+    let inv_den = 1.0 / den;
+    let alpha = (c12 * w2.dot(p) - w1.dot(q)) * inv_den;
+    let beta = (c12 * w1.dot(q) - w2.dot(p)) * inv_den;
     let x = w1.cross(w2);
-    let x2 = x.norm_squared();
-    let g2 = (p.norm_squared() - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) / x2;
+    let inv_x2 = 1.0 / x.norm_squared();
+    let g2 = (p.norm_squared() - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) * inv_x2;
     if g2 < -1e-12 {
         return 0;
     }

@@ -14,7 +14,8 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
     #[inline(always)]
     pub(super) fn copies(&self, k: usize, theta: f64) -> Copies {
         let ax = &self.cf.axes[k];
-        let q = (theta - ax.offset) / ax.gain;
+        // (Times the precomputed reciprocal: exact for the PSMs' gains of ±1.)
+        let q = (theta - ax.offset) * self.cf.inv_gain[k];
         if self.limits && k == 2 {
             let (lo, hi) = (self.cf.lower[ax.joint], self.cf.upper[ax.joint]);
             if q < lo - LIMIT_SLACK || q > hi + LIMIT_SLACK {
@@ -118,7 +119,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
         let l = cp.norm();
         let before = self.n_found();
         if l >= DEGENERATE_TOL {
-            let nh = cp / l;
+            let nh = cp * (1.0 / l);
             self.wrist_point(&(y + nh * cf.a), &y, &u6c, &u5r);
             self.wrist_point(&(y - nh * cf.a), &y, &u6c, &u5r);
         }
@@ -167,7 +168,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                     // The wrist pitch is fixed up to its sign by the angle between the shaft
                     // and the common normal: prune the branch if neither sign is in limits
                     // (not near W = C, where rounding blurs the shaft direction).
-                    let cos_phi = (y - w).dot(&s) / cf.a;
+                    let cos_phi = (y - w).dot(&s) * cf.inv_a;
                     if !cf
                         .pitch_cos
                         .iter()
@@ -204,7 +205,7 @@ impl<K: Kinematics + ?Sized> Search<'_, K> {
                         // Roll and wrist pitch at once: R4 R5 maps u6 to xu6 and n0 to the
                         // common normal n2 (link-2 coordinates), so R4 u5 is their cross
                         // product (with the home sign), then subproblem 1 twice.
-                        let n2 = r12t(&(y - w)) / cf.a;
+                        let n2 = r12t(&(y - w)) * cf.inv_a;
                         let u5c = n2.cross(&xu6) * cf.s0;
                         let Some(t4) = cf.sp_roll.solve(&u5c) else {
                             self.degenerate = true;

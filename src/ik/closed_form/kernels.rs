@@ -42,12 +42,14 @@ pub(crate) struct Sp2 {
     w2: Vector3<f64>,
     c12: f64,
     den: f64,
+    /// `1 / den`.
+    inv_den: f64,
     /// `w2 · p`, `|p|^2`.
     w2p: f64,
     pp: f64,
-    /// `w1 × w2` and its squared length.
+    /// `w1 × w2` and the reciprocal of its squared length.
     x: Vector3<f64>,
-    x2: f64,
+    inv_x2: f64,
 }
 
 impl Sp2 {
@@ -59,10 +61,11 @@ impl Sp2 {
             w2: *w2,
             c12,
             den: c12 * c12 - 1.0,
+            inv_den: 1.0 / (c12 * c12 - 1.0),
             w2p: w2.dot(p),
             pp: p.norm_squared(),
             x,
-            x2: x.norm_squared(),
+            inv_x2: 1.0 / x.norm_squared(),
         }
     }
 
@@ -75,9 +78,9 @@ impl Sp2 {
             return 0;
         }
         let w1q = self.w1.dot(q);
-        let alpha = (c12 * self.w2p - w1q) / self.den;
-        let beta = (c12 * w1q - self.w2p) / self.den;
-        let g2 = (self.pp - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) / self.x2;
+        let alpha = (c12 * self.w2p - w1q) * self.inv_den;
+        let beta = (c12 * w1q - self.w2p) * self.inv_den;
+        let g2 = (self.pp - alpha * alpha - beta * beta - 2.0 * alpha * beta * c12) * self.inv_x2;
         if g2 < -1e-12 {
             return 0;
         }

@@ -373,6 +373,7 @@ impl ClosedForm {
             s0,
             n0,
             a,
+            inv_a: if a > 0.0 { 1.0 / a } else { 0.0 },
             y0_tool: rm.transpose() * (y0 - pm),
             u5_tool: rm.transpose() * a5.u,
             u6_tool: rm.transpose() * a6.u,
@@ -396,6 +397,7 @@ impl ClosedForm {
             sp_wrist_pitch: Sp1::new(&a5.u, &a6.u),
             sp_wrist_yaw: Sp1::new(&a6.u, &a5.u),
             dirs: axes.map(|a| Dir::new(&a.u)),
+            inv_gain: axes.map(|a| 1.0 / a.gain),
         })
     }
 }
