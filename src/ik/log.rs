@@ -130,7 +130,11 @@ pub fn body_error(t: &Matrix4<f64>, target: &Matrix4<f64>) -> (Vector6<f64>, f64
 /// term is `3x^4/40`). Larger angles go through [`rotation_angle`] of `R_a^T R_b`.
 #[inline]
 pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
-    let (dx, dy, dz) = (a[(0, 3)] - b[(0, 3)], a[(1, 3)] - b[(1, 3)], a[(2, 3)] - b[(2, 3)]);
+    let (dx, dy, dz) = (
+        a[(0, 3)] - b[(0, 3)],
+        a[(1, 3)] - b[(1, 3)],
+        a[(2, 3)] - b[(2, 3)],
+    );
     let pe = (dx * dx + dy * dy + dz * dz).sqrt();
     let mut f2 = 0.0;
     for j in 0..3 {
