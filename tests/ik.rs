@@ -648,3 +648,79 @@ fn pose_errors(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
         .sum();
     (dp, (0.5 * (tr - 1.0)).clamp(-1.0, 1.0).acos())
 }
+
+/// A kinematics whose pose is the model's times a fixed offset `T * off` (or NaN): the
+/// closed form constructs its candidates from the model, so only its FK check can tell that
+/// they do not reproduce the target through this kinematics.
+struct Offset(RobotKinematics, Option<Matrix4<f64>>);
+
+impl Kinematics for Offset {
+    fn dof(&self) -> usize {
+        self.0.dof()
+    }
+    fn lower(&self) -> &[f64] {
+        self.0.lower()
+    }
+    fn upper(&self) -> &[f64] {
+        self.0.upper()
+    }
+    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        match self.1 {
+            Some(off) => self.0.fk(q) * off,
+            None => Matrix4::from_element(f64::NAN),
+        }
+    }
+    fn fk_jacobian(&self, q: &[f64], j: &mut [[f64; 6]]) -> Matrix4<f64> {
+        let t = self.0.fk_jacobian(q, j);
+        match self.1 {
+            Some(off) => t * off,
+            None => Matrix4::from_element(f64::NAN),
+        }
+    }
+}
+
+#[test]
+fn the_fk_check_rejects_candidates_the_kinematics_does_not_reproduce() {
+    for (spec, frame) in SPECS {
+        let robot = robot(spec);
+        let f = robot.frame(Some(frame)).unwrap();
+        let cf = ClosedForm::new(robot.model(), f).unwrap();
+        let q0 = vec![0.0; robot.dof()];
+        let kin = || RobotKinematics::new(&robot, f).unwrap();
+        // Rotation about the tool's z axis through its origin (position unchanged), and a
+        // translation alone: each is seen by one half of the pose error only.
+        let (s, c) = 1e-4f64.sin_cos();
+        let mut rot = Matrix4::identity();
+        rot[(0, 0)] = c;
+        rot[(0, 1)] = -s;
+        rot[(1, 0)] = s;
+        rot[(1, 1)] = c;
+        let mut shift = Matrix4::identity();
+        shift[(1, 3)] = 1e-4;
+        for q in [
+            [0.3, -0.2, 0.12, 0.7, 0.4, 0.5],
+            [-0.9, 0.5, 0.2, -2.0, -1.0, 1.2],
+        ] {
+            let q = pad(&robot, &q);
+            let t = robot.fk(f, &q).unwrap();
+            // The check itself passes the true kinematics.
+            let r = cf.solve(&kin(), &t, &q0);
+            assert!(r.converged, "{spec}: {r:?}");
+            for (what, off) in [
+                ("orientation", Some(rot)),
+                ("position", Some(shift)),
+                ("NaN", None),
+            ] {
+                let r = cf.solve(&Offset(kin(), off), &t, &q0);
+                assert!(!r.converged, "{spec} {what}: {r:?}");
+                assert!(r.reason.is_some(), "{spec} {what}: {r:?}");
+                assert!(
+                    cf.solve_all(&Offset(kin(), off), &t, &q0)
+                        .solutions
+                        .is_empty(),
+                    "{spec} {what}"
+                );
+            }
+        }
+    }
+}
