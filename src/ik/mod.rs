@@ -224,6 +224,7 @@ pub const TARGET_ORTHO_TOL: f64 = 1e-6;
 pub fn check_target(t: &Matrix4<f64>) -> Result<Matrix4<f64>, IkError> {
     // One branch-free pass (`x - x` is 0 for a finite x, NaN for NaN and infinities; every
     // closed-form solve validates its target); the entry is located only on failure.
+    #[allow(clippy::eq_op)] // `x - x` is the test, not a mistake (see above).
     let nonfinite = t.iter().fold(0.0, |acc, x| acc + (x - x));
     if nonfinite != 0.0 {
         for row in 0..4 {
