@@ -118,7 +118,8 @@ wide_lanes!(
 );
 
 /// simba's array lanes: for f64 the kernel of the f64 `sin_cos_array` ([`Kernel::selected`],
-/// so a lane gets the bits its angle gets alone), run inline where the caller is compiled
+/// so a lane gets the bits the f64 `sin_cos_array` gives its angle, though not always those of
+/// the scalar [`sin_cos`], which has no FMA), run inline where the caller is compiled
 /// for that kernel's instructions; [`sin_cos_f32`] lane by lane for f32.
 impl<const L: usize> SinCos for simba::simd::AutoSimd<[f64; L]> {
     #[inline(always)]

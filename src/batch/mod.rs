@@ -559,7 +559,7 @@ mod tests {
     /// The lanes run the f64 `sin_cos_array`'s own kernel and the generated code's IEEE
     /// operations in the same order (no contraction into FMA), so every kernel gives the
     /// scalar generated code's bits, configuration by configuration, for every frame of the
-    /// classic PSM.
+    /// classic PSM that has two or more angles.
     #[test]
     fn kernels_give_the_scalar_bits() {
         let qs = &qs()[..23];
@@ -593,8 +593,17 @@ mod tests {
                 }
                 .expect("available")
                 .expect("valid batch");
+                // `yaw`, the one frame with a single angle, takes `sin_cos_fast`: the scalar
+                // f64 `sin_cos` (no FMA) there, the array kernel in the lanes; both are within
+                // 1 ulp, so that frame agrees to a few ulps, not bit for bit.
+                let one_angle = g::FRAMES[frame] == "yaw";
                 for (i, q) in qs.iter().enumerate() {
                     let (te, je) = g::fk_jacobian(frame, q).expect("frame");
+                    if one_angle {
+                        let d = (t[i] - te).abs().max().max((j[i] - je).abs().max());
+                        assert!(d <= 4.0 * f64::EPSILON, "{k:?} {frame} {i}: {d:e}");
+                        continue;
+                    }
                     assert_eq!(
                         bits(t[i].as_slice()),
                         bits(te.as_slice()),
