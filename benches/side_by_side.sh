@@ -65,8 +65,10 @@ def crit(name):
 rows = [
     ("generated FK (scalar)", row[("generated", "fk")], pin.get("fk")),
     ("generated FK + space Jacobian (fused)", row[("generated", "fk_jacobian")], pin.get("fk + frame Jacobian")),
-    ("batch FK, per configuration", row[("simd_x4_fn", "fk")], None),
-    ("batch FK + Jacobian, per configuration", row[("simd_x4_fn", "fk_jacobian")], None),
+    ("batch FK, per configuration, 4 lanes (AVX2)", row[("simd_x4_fn", "fk")], None),
+    ("batch FK + Jacobian, per configuration, 4 lanes (AVX2)", row[("simd_x4_fn", "fk_jacobian")], None),
+    ("batch FK, per configuration, 8 lanes (AVX-512)", row.get(("simd_x8_512", "fk")), None),
+    ("batch FK + Jacobian, per configuration, 8 lanes (AVX-512)", row.get(("simd_x8_512", "fk_jacobian")), None),
     ("closed-form IK (generated)", row[("generated", "ik_closed_form")], None),
     ("poekin_math sin_cos x5", row[("poekin_math", "sin_cos x5")], None),
     ("libm f64::sin_cos x5", libm, None),
@@ -78,6 +80,8 @@ rows = [
 lines = ["| classic PSM | poekin ns | / libm sin_cos x5 | Pinocchio ns | Pinocchio / poekin |",
          "|---|---|---|---|---|"]
 for name, ns, p in rows:
+    if ns is None:  # no AVX-512 on this CPU
+        continue
     ps = f"{p:.1f}" if p else "-"
     ratio = f"{p / ns:.2f}x" if p else "-"
     lines.append(f"| {name} | {ns:.1f} | {ns / libm:.2f} | {ps} | {ratio} |")

@@ -5,8 +5,10 @@
 //! same straight-line code. Their trigonometry (`poekin_math::SinCos` for the lane type) is
 //! the kernel of the scalar f64 `sin_cos_array` (`poekin_math::Kernel::selected`: the AVX2 +
 //! FMA intrinsics where the CPU has them), lane by lane, and Rust never contracts `a * b + c`
-//! into an FMA; so every configuration gets the bits of the scalar generated code (tested,
-//! with the scalar evaluator at 1e-12 as well).
+//! into an FMA; so every configuration gets the bits of the scalar generated code wherever
+//! that calls `sin_cos_array` (every function with two or more angles; a single angle takes
+//! the scalar `sin_cos`, and agrees to a few ulps). Tested, with the scalar evaluator at
+//! 1e-12 as well.
 //!
 //! [`F64x4`] is an array of four `f64` whose operations the compiler vectorises for the
 //! instructions it may use. The batch functions pick them when they run ([`Kernel`]): on an
@@ -27,11 +29,21 @@
 //! ns per configuration), and the `callgrind_kernels` example counts their instructions.
 //!
 //! Where the instructions go (callgrind, classic PSM `tool_tip`, AVX2 kernel, per
-//! configuration): FK 262 (the scalar FK: 274), FK + space Jacobian 329 (scalar: 276); with
-//! lanes split entry by entry they were 308 and 511. About two thirds of the batch FK is the
-//! lane sin/cos of six angle vectors (the emitter pads the five angles to an even count for
-//! SSE2 pairs, which buys nothing in lanes), the rest the FK arithmetic, the transposes, and
-//! the input check (about 8).
+//! configuration): FK 228, FK + space Jacobian 294 (they were 262 and 329 with the portable
+//! lane sin/cos, and 308 and 511 with lanes split entry by entry). The lane sin/cos of six
+//! angle vectors is most of the FK: the emitter pads the five angles to an even count, which
+//! costs a sixth vector here.
+//!
+//! Eight lanes: a [`Frame`] (`batch_frame!`) is generic over the lane width, so
+//! [`fk_batch_frame`] and [`fk_jacobian_batch_frame`] can run it at [`F64x8`] in a loop
+//! compiled for AVX-512F ([`Kernel::Avx512`], 8 x 8 transposes), chosen at run time where the
+//! CPU has it. The scalar kinematics lost 25-40 % when their sin/cos ran as AVX-512 (the
+//! core's lower clock for 512-bit work slows the scalar code around it), but here all the
+//! work is 512-bit: in one side-by-side run on this project's Xeon, FK took 42.6 ns per
+//! configuration at eight lanes against 75.5 ns at four (AVX2), FK + Jacobian 105.8 against
+//! 127.6 ns (`poekin bench`: `simd_x8_512` and `simd_x4_fn` rows; five libm `sin_cos`: 203 ns).
+//! The closure entry points ([`fk_batch`], [`fk_jacobian_batch`]) stay at four lanes, since a
+//! closure has one argument type.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
@@ -113,10 +125,16 @@ impl Kernel {
         }
     }
 
-    /// The kernel of [`fk_batch_frame`] and [`fk_jacobian_batch_frame`]: [`Kernel::selected`]
-    /// (see the module docs for why not [`Kernel::Avx512`]).
+    /// The kernel of [`fk_batch_frame`] and [`fk_jacobian_batch_frame`]: [`Kernel::Avx512`]
+    /// where the CPU has it (a batch is 512-bit work from end to end, so the lower clock it
+    /// brings costs less than the halved instruction count gains; module docs), else
+    /// [`Kernel::selected`].
     pub fn selected_for_frames() -> Kernel {
-        Kernel::selected()
+        if Kernel::Avx512.is_available() {
+            Kernel::Avx512
+        } else {
+            Kernel::selected()
+        }
     }
 
     /// [`fk_batch`] through this kernel; `None` (and nothing written) when the CPU cannot
