@@ -9,21 +9,13 @@
 use poekin_math::{Kernel, SinCos, sin_cos};
 use simba::simd::AutoSimd;
 
-/// SplitMix64, so the arguments are the same on every run.
-struct Rng(u64);
+mod support;
+use support::Rng;
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
     /// Joint-like angles on [-4, 4], now and then an exact multiple of pi/2 or a tiny one.
     fn angle(&mut self) -> f64 {
-        let u = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
+        let u = self.unit();
         match self.next() % 16 {
             0 => ((self.next() % 9) as f64 - 4.0) * std::f64::consts::FRAC_PI_2,
             1 => (u - 0.5) * 1e-300,
