@@ -161,3 +161,55 @@ unsafe fn row_into<const L: usize>(x: &[f64; L], sp: *mut f64, cp: *mut f64, ok:
         }
     }
 }
+
+/// `(sin, cos)` of up to eight angles passed in registers (`x0`..`x7`; `L` of them count,
+/// the rest are zeros), into `*p` as whole vectors; `false` if a lane needs the scalar code.
+///
+/// Why not [`sin_cos_into`] for short arrays: the generated code builds its angle array with
+/// scalar and 128-bit stores, and a 256-bit load of those, or a masked one, cannot be
+/// forwarded from them, so it waits for the stores to reach the cache; the caller's loads of
+/// a masked store's lanes wait likewise. Generated kinematics is one chain of dependent work
+/// per call, so those waits are its latency. Here the angles arrive in `xmm0`..`xmm7` (f64
+/// arguments of a non-inlined call) and are joined by shuffles; the results leave in full
+/// aligned 256-bit stores, from which single-lane loads are forwarded.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; `p` must be valid for writing a `Short`.
+#[allow(clippy::too_many_arguments)] // one register per angle is the point
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn sin_cos_regs<const L: usize>(
+    x0: f64,
+    x1: f64,
+    x2: f64,
+    x3: f64,
+    x4: f64,
+    x5: f64,
+    x6: f64,
+    x7: f64,
+    p: *mut crate::dispatch::Short,
+) -> bool {
+    // SAFETY: in bounds of `*p`, 32-byte aligned (Short's alignment and field offsets).
+    let (sp, cp) = unsafe {
+        (
+            std::ptr::addr_of_mut!((*p).s).cast::<f64>(),
+            std::ptr::addr_of_mut!((*p).c).cast::<f64>(),
+        )
+    };
+    let (s, c, ok) = four(_mm256_set_pd(x3, x2, x1, x0));
+    // SAFETY: four lanes within each array of `*p`, aligned.
+    unsafe {
+        _mm256_store_pd(sp, s);
+        _mm256_store_pd(cp, c);
+    }
+    let mut all = _mm256_movemask_pd(ok) == 0b1111;
+    if L > 4 {
+        let (s, c, ok) = four(_mm256_set_pd(x7, x6, x5, x4));
+        // SAFETY: lanes 4..8 of each array of `*p`, aligned.
+        unsafe {
+            _mm256_store_pd(sp.add(4), s);
+            _mm256_store_pd(cp.add(4), c);
+        }
+        all &= _mm256_movemask_pd(ok) == 0b1111;
+    }
+    all
+}

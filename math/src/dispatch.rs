@@ -15,8 +15,12 @@
 //! without that penalty.
 //!
 //! The intrinsics kernels cannot be inlined into generated code (compiled without their
-//! target features), so they are calls; each writes its lanes through two pointers into the
-//! pair `sin_cos_array` returns, which is the one object on every path (see `run`).
+//! target features), so they are calls. For the short arrays of generated kinematics (at
+//! most eight angles) the AVX2 kernel takes the angles in registers and stores whole
+//! vectors into one aligned buffer that every kernel writes (see `run_short`): generated FK
+//! is one chain of dependent work, and a vector load of the caller's scalar stores, or a
+//! scalar load of a masked store, cannot be store-forwarded, so it waited for the cache on
+//! every call. Longer arrays go through two pointers into the returned pair (see `run`).
 //!
 //! Why not the `multiversion` crate: it clones a function per target and relies on the
 //! compiler to vectorise each clone, and a generic function (here, over the array
@@ -186,6 +190,10 @@ pub(crate) fn sin_cos_array<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L])
 /// The CPU must be able to run `k` ([`Kernel::is_available`]).
 #[inline(always)]
 unsafe fn run<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
+    if L <= 8 {
+        // SAFETY: the caller's contract.
+        return unsafe { run_short(k, x) };
+    }
     let mut out = MaybeUninit::<([f64; L], [f64; L])>::uninit();
     let p = out.as_mut_ptr();
     // SAFETY: in bounds of `out`; each points to the L lanes of one of its arrays.
@@ -217,4 +225,88 @@ unsafe fn run<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
     }
     // SAFETY: the kernel wrote every lane of both, or the scalar code just did.
     unsafe { out.assume_init() }
+}
+
+/// The sines and cosines of up to eight angles, in whole aligned vectors: the one object
+/// every kernel writes for a short array (see [`run_short`]).
+#[repr(C, align(32))]
+pub(crate) struct Short {
+    pub(crate) s: [f64; 8],
+    pub(crate) c: [f64; 8],
+}
+
+/// [`run`] for `L <= 8`, the arrays of generated kinematics.
+///
+/// The AVX2 kernel takes the angles in registers and stores whole vectors into a [`Short`]
+/// (see `avx2_fma::sin_cos_regs` for why), and the other kernels write their lanes into the
+/// same object, so that the lanes the caller reads come from that one place on every path
+/// and are not copied into another pair first.
+///
+/// # Safety
+/// The CPU must be able to run `k` ([`Kernel::is_available`]); `L <= 8`.
+#[inline(always)]
+unsafe fn run_short<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; L]) {
+    let mut out = MaybeUninit::<Short>::uninit();
+    let p = out.as_mut_ptr();
+    // SAFETY: in bounds of `out`; each points to the 8 lanes of one of its arrays.
+    let (sp, cp) = unsafe {
+        (
+            std::ptr::addr_of_mut!((*p).s).cast::<f64>(),
+            std::ptr::addr_of_mut!((*p).c).cast::<f64>(),
+        )
+    };
+    match k {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma => {
+            let a = |i: usize| if i < L { x[i] } else { 0.0 };
+            let (a0, a1, a2, a3, a4, a5, a6, a7) = (a(0), a(1), a(2), a(3), a(4), a(5), a(6), a(7));
+            // SAFETY: the caller vouches for the CPU; p is valid for writing a Short.
+            // SAFETY: the caller vouches for the CPU; p is valid for writing a Short.
+            let ok =
+                unsafe { crate::avx2_fma::sin_cos_regs::<L>(a0, a1, a2, a3, a4, a5, a6, a7, p) };
+            if !ok {
+                // From the registers again, so that the angles need not be stored for the
+                // rare path on every call.
+                scalar_short::<L, _>([a0, a1, a2, a3, a4, a5, a6, a7], sp, cp);
+            }
+        }
+        // SAFETY: the caller vouches for the CPU; L <= 8 lanes fit in each array.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => {
+            if !unsafe { crate::avx512::sin_cos_into(&x, sp, cp) } {
+                scalar_short::<L, _>(x, sp, cp);
+            }
+        }
+        _ => {
+            // SAFETY: sp and cp point to 8 f64 each within `out`, which nothing else borrows;
+            // f64 has no invalid bit patterns.
+            let (s, c) = unsafe {
+                sp.write_bytes(0, L);
+                cp.write_bytes(0, L);
+                (&mut *sp.cast::<[f64; L]>(), &mut *cp.cast::<[f64; L]>())
+            };
+            if !crate::lanes::sin_cos_lanes_into(&x, s, c) {
+                scalar_short::<L, _>(x, sp, cp);
+            }
+        }
+    }
+    // SAFETY: lanes 0..L of both arrays were written above (a kernel or the scalar code); the
+    // lanes beyond L are never read.
+    let (s, c) = unsafe { (&*sp.cast::<[f64; L]>(), &*cp.cast::<[f64; L]>()) };
+    (*s, *c)
+}
+
+/// The scalar code for the first `L` lanes of `x` into `sp` and `cp` (the rare lanes of
+/// [`run_short`]; `x` may have more lanes, which are ignored).
+///
+/// `sp` and `cp` must each be valid for writing `L` f64 (private: only `run_short` calls it).
+#[cold]
+#[inline(never)]
+fn scalar_short<const L: usize, const M: usize>(x: [f64; M], sp: *mut f64, cp: *mut f64) {
+    let (s, c) = crate::lanes::scalar(x);
+    // SAFETY: L <= M lanes, which the caller's pointers can take (run_short's Short).
+    unsafe {
+        sp.copy_from_nonoverlapping(s.as_ptr(), L);
+        cp.copy_from_nonoverlapping(c.as_ptr(), L);
+    }
 }
