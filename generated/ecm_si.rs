@@ -133,10 +133,9 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;
@@ -632,10 +631,9 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;

@@ -261,12 +261,11 @@ pub fn fk_wrist_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos
         q_wrist_pitch,
         q_wrist_yaw,
         q_wrist_roll,
-        ::nalgebra::zero::<T>(),
     ]);
     let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
-    s_wrist_yaw, s_wrist_roll, _] = sines;
+    s_wrist_yaw, s_wrist_roll] = sines;
     let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
-    c_wrist_yaw, c_wrist_roll, _] = cosines;
+    c_wrist_yaw, c_wrist_roll] = cosines;
     let t0 = k_0_9999999999865076 + c_shoulder_pitch * k_1_3492435731251315e_11;
     let t1 = c_shoulder_pitch * k_3_6732051033217936e_6 - k_3_6732051033217936e_6;
     let t2 = s_shoulder_pitch * k_3_673205103346574e_6;
@@ -1440,12 +1439,11 @@ pub fn fk_jacobian_wrist_roll<
         q_wrist_pitch,
         q_wrist_yaw,
         q_wrist_roll,
-        ::nalgebra::zero::<T>(),
     ]);
     let [s_outer_yaw, s_shoulder_pitch, s_elbow_pitch, s_wrist_platform, s_wrist_pitch,
-    s_wrist_yaw, s_wrist_roll, _] = sines;
+    s_wrist_yaw, s_wrist_roll] = sines;
     let [c_outer_yaw, c_shoulder_pitch, c_elbow_pitch, c_wrist_platform, c_wrist_pitch,
-    c_wrist_yaw, c_wrist_roll, _] = cosines;
+    c_wrist_yaw, c_wrist_roll] = cosines;
     let t0 = k_1_3388794903832828e_6 - c_outer_yaw * k_1_3388794903832828e_6
         + s_outer_yaw * k_0_36449897370403506;
     let t1 = k_0_36449897370403506 - c_outer_yaw * k_0_36449897370403506

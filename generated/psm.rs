@@ -174,10 +174,9 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -224,10 +223,9 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
         q_wrist_pitch,
         q_roll,
         q_pitch,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
-    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
+    let [s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t0 = -s_wrist_pitch;
     let t1 = s_wrist_pitch * s_roll;
     let t2 = c_wrist_pitch * s_roll;
@@ -351,10 +349,9 @@ pub fn fk_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -548,10 +545,9 @@ pub fn fk_jacobian_tool<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -653,10 +649,9 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         q_wrist_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1] = cosines;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -860,10 +855,9 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_roll,
         q_wrist_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw1] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw1] = cosines;
     let t1 = -s_pitch;
     let t2 = s_yaw * s_pitch;
     let t3 = s_yaw * c_pitch;
@@ -968,10 +962,9 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         q_wrist_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2] = cosines;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
     let t3 = c_yaw * s_pitch;
@@ -1174,10 +1167,9 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_roll,
         q_wrist_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_jaw2] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_jaw2] = cosines;
     let t1 = -s_pitch;
     let t2 = s_yaw * s_pitch;
     let t3 = s_yaw * c_pitch;
@@ -2484,10 +2476,9 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -2590,10 +2581,9 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;

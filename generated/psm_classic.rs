@@ -83,10 +83,9 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -271,10 +270,9 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -708,10 +706,9 @@ pub fn fk_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -808,10 +805,9 @@ pub fn fk_jacobian_roll<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -909,10 +905,9 @@ pub fn jacobian_space_wrist_pitch<
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -964,10 +959,9 @@ pub fn jacobian_body_wrist_pitch<
         q_wrist_pitch,
         q_roll,
         q_pitch,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_wrist_pitch, s_roll, s_pitch, _] = sines;
-    let [c_wrist_pitch, c_roll, c_pitch, _] = cosines;
+    let [s_wrist_pitch, s_roll, s_pitch] = sines;
+    let [c_wrist_pitch, c_roll, c_pitch] = cosines;
     let t0 = -s_wrist_pitch;
     let t1 = k_3_469446951953614e_18 * s_wrist_pitch;
     let t2 = s_wrist_pitch * s_roll;
@@ -1096,10 +1090,9 @@ pub fn fk_wrist_yaw<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1297,10 +1290,9 @@ pub fn fk_jacobian_wrist_yaw<
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;

@@ -1342,10 +1342,9 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = s_yaw * s_pitch;
     let t1 = s_yaw * c_pitch;
     let t2 = c_yaw * s_pitch;
@@ -1448,10 +1447,9 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1557,10 +1555,9 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
         q_yaw,
         q_pitch,
         q_roll,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, _] = sines;
-    let [c_yaw, c_pitch, c_roll, _] = cosines;
+    let [s_yaw, s_pitch, s_roll] = sines;
+    let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
     let t1 = s_yaw * s_pitch;
     let t2 = s_yaw * c_pitch;
@@ -1612,10 +1609,9 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
         t0,
         q_roll,
         q_pitch,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_5, s_roll, s_pitch, _] = sines;
-    let [c_l_5, c_roll, c_pitch, _] = cosines;
+    let [s_l_5, s_roll, s_pitch] = sines;
+    let [c_l_5, c_roll, c_pitch] = cosines;
     let t1 = -s_l_5;
     let t2 = s_l_5 * s_roll;
     let t3 = c_l_5 * s_roll;
@@ -1746,10 +1742,9 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         t0,
         t1,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
     let t2 = s_yaw * s_pitch;
     let t3 = s_yaw * c_pitch;
     let t4 = c_yaw * s_pitch;
@@ -1970,10 +1965,9 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_roll,
         t0,
         t1,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
     let t2 = -s_pitch;
     let t3 = s_yaw * s_pitch;
     let t4 = s_yaw * c_pitch;
@@ -2082,10 +2076,9 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         t0,
         t1,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
     let t2 = s_yaw * s_pitch;
     let t3 = s_yaw * c_pitch;
     let t4 = c_yaw * s_pitch;
@@ -2306,10 +2299,9 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_roll,
         t0,
         t1,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
+    let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
     let t2 = -s_pitch;
     let t3 = s_yaw * s_pitch;
     let t4 = s_yaw * c_pitch;
@@ -3281,10 +3273,9 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
         q_yaw,
         q_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22, _] = sines;
-    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let [s_l_1, s_l_20, s_l_22] = sines;
+    let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     let t3 = q_yaw_dot * c_l_20;
@@ -3629,10 +3620,9 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
         q_yaw,
         q_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22, _] = sines;
-    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let [s_l_1, s_l_20, s_l_22] = sines;
+    let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     y[0][1] = -t2;
@@ -4049,10 +4039,9 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
         q_yaw,
         q_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22, _] = sines;
-    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let [s_l_1, s_l_20, s_l_22] = sines;
+    let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     y[0][0] = -t2;
@@ -4276,10 +4265,9 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_yaw,
         q_pitch,
         t0,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_l_1, s_l_20, s_l_22, _] = sines;
-    let [c_l_1, c_l_20, c_l_22, _] = cosines;
+    let [s_l_1, s_l_20, s_l_22] = sines;
+    let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
     let t2 = k_9_81 * s_l_1;
     let t3 = t1 * s_l_20;

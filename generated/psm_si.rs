@@ -231,10 +231,9 @@ pub fn fk_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;
@@ -1309,10 +1308,9 @@ pub fn fk_jacobian_tool_tip<T: ::nalgebra::SimdRealField + Copy + ::poekin_math:
         q_roll,
         q_wrist_pitch,
         q_wrist_yaw,
-        ::nalgebra::zero::<T>(),
     ]);
-    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw, _] = sines;
-    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw, _] = cosines;
+    let [s_yaw, s_pitch, s_roll, s_wrist_pitch, s_wrist_yaw] = sines;
+    let [c_yaw, c_pitch, c_roll, c_wrist_pitch, c_wrist_yaw] = cosines;
     let t0 = k_0_9999999999865076 + c_pitch * k_1_3492435731251315e_11;
     let t1 = s_pitch * k_3_673205103346574e_6;
     let t2 = k_3_6732051033217936e_6 - c_pitch * k_3_6732051033217936e_6;

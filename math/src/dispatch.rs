@@ -278,14 +278,18 @@ unsafe fn run_short<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; 
             }
         }
         _ => {
+            // An even number of lanes: the compiler's SSE2 code (a default build) works in
+            // pairs, and an odd tail lane would run alone.
+            let mut x8 = [0.0; 8];
+            x8[..L].copy_from_slice(&x);
             // SAFETY: sp and cp point to 8 f64 each within `out`, which nothing else borrows;
             // f64 has no invalid bit patterns.
             let (s, c) = unsafe {
-                sp.write_bytes(0, L);
-                cp.write_bytes(0, L);
-                (&mut *sp.cast::<[f64; L]>(), &mut *cp.cast::<[f64; L]>())
+                sp.write_bytes(0, 8);
+                cp.write_bytes(0, 8);
+                (&mut *sp.cast::<[f64; 8]>(), &mut *cp.cast::<[f64; 8]>())
             };
-            if !crate::lanes::sin_cos_lanes_into(&x, s, c) {
+            if !even_lanes::<L>(&x8, s, c) {
                 scalar_short::<L, _>(x, sp, cp);
             }
         }
@@ -308,5 +312,31 @@ fn scalar_short<const L: usize, const M: usize>(x: [f64; M], sp: *mut f64, cp: *
     unsafe {
         sp.copy_from_nonoverlapping(s.as_ptr(), L);
         cp.copy_from_nonoverlapping(c.as_ptr(), L);
+    }
+}
+
+/// [`lanes::sin_cos_lanes_into`](crate::lanes::sin_cos_lanes_into) of the first `L` lanes of
+/// `x` rounded up to an even count (the padding lanes are zeros, always ordinary); whether
+/// every lane is ordinary.
+#[inline(always)]
+fn even_lanes<const L: usize>(x: &[f64; 8], s: &mut [f64; 8], c: &mut [f64; 8]) -> bool {
+    #[inline(always)]
+    fn first<const K: usize>(x: &[f64; 8], s: &mut [f64; 8], c: &mut [f64; 8]) -> bool {
+        let (x, s, c) = (
+            x.first_chunk::<K>(),
+            s.first_chunk_mut::<K>(),
+            c.first_chunk_mut::<K>(),
+        );
+        match (x, s, c) {
+            (Some(x), Some(s), Some(c)) => crate::lanes::sin_cos_lanes_into(x, s, c),
+            _ => unreachable!("K <= 8"),
+        }
+    }
+    match L {
+        0 => true,
+        1 | 2 => first::<2>(x, s, c),
+        3 | 4 => first::<4>(x, s, c),
+        5 | 6 => first::<6>(x, s, c),
+        _ => first::<8>(x, s, c),
     }
 }

@@ -258,12 +258,8 @@ pub fn lower(
                 }
                 counts.sincos += 1;
             }
-            if args.len() % 2 == 1 {
-                // An even number of lanes: pairs of SSE2 instructions in a default build.
-                args.push(quote!(::nalgebra::zero::<T>()));
-                sins.push(quote!(_));
-                coss.push(quote!(_));
-            }
+            // No padding lane: poekin-math pads the f64 array where its SSE2 code wants an
+            // even count, and a padding lane in SIMD lane types would be a whole vector.
             // `sines`/`cosines` cannot clash: every other binding has a `q_`, `s_`, `c_`, `k_`
             // or `t` prefix or is `zero`, `one`, `minus_one`.
             stmts.extend(quote!(
