@@ -2,20 +2,56 @@
 //! generated code's `[F64x4]` values by 4 x 4 transposes (four unpacks and four 128-bit
 //! permutes per 16 values) instead of one scalar move per value and lane.
 //!
-//! Every function here is `#[target_feature(enable = "avx2,fma")]`; the callers in
-//! `super` run them only where `super::avx2_fma()` holds. The closure of a frame function
-//! (and with it the generated code, the lane sin/cos and the lane arithmetic, all
-//! `#[inline(always)]`) is inlined into `fk_batch` / `fk_jacobian_batch`, so it is compiled
-//! for AVX2 too. Only moves change against the portable loop, not one arithmetic operation,
-//! so both give the same bits (checked in `super::tests`).
+//! Every function here is `#[target_feature(enable = "avx2,fma")]`; `super` runs them only
+//! where `super::avx2_fma()` holds, and the moves' trait methods only through an [`Avx2`],
+//! which only [`run`] makes. The loop (`super::lanes::run`) and the closure of a frame
+//! function (and with it the generated code, the lane sin/cos and the lane arithmetic, all
+//! `#[inline(always)]`) are inlined into [`run`], so they are compiled for AVX2 too. Only
+//! moves change against the portable loop, not one arithmetic operation, so both give the
+//! same bits (checked in `super::tests`).
 
 use core::arch::x86_64::*;
 
-use nalgebra::{Matrix4, SMatrix};
+use nalgebra::SMatrix;
 use simba::simd::AutoSimd;
 
+use super::lanes::{self, Moves, Sink};
 use super::{F64x4, LANES};
 use crate::EvalError;
+
+/// The batch loop compiled for AVX2 and FMA, at four lanes.
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn run<const N: usize, S: Sink>(
+    eval: impl Fn(&[F64x4; N]) -> S::Lanes<F64x4>,
+    qs: &[[f64; N]],
+    out: S,
+) -> Result<(), EvalError> {
+    lanes::run(Avx2(()), eval, qs, out)
+}
+
+/// The moves of [`run`]: made only there, so a value means that the CPU has AVX2 and FMA.
+#[derive(Clone, Copy)]
+pub(super) struct Avx2(());
+
+impl Moves<LANES> for Avx2 {
+    type V = F64x4;
+
+    #[inline(always)]
+    fn gather<const N: usize>(self, rows: [&[f64; N]; LANES]) -> [F64x4; N] {
+        // SAFETY: an `Avx2` exists only where the CPU has AVX2 and FMA (see the type).
+        unsafe { gather(rows) }
+    }
+
+    #[inline(always)]
+    fn scatter<const R: usize, const C: usize>(
+        self,
+        m: &SMatrix<F64x4, R, C>,
+        out: &mut [SMatrix<f64, R, C>; LANES],
+    ) {
+        // SAFETY: as in `gather`.
+        unsafe { scatter(m, out) }
+    }
+}
 
 /// Rows `a, b, c, d` to columns: `[a0 b0 c0 d0], [a1 b1 c1 d1], ...`.
 #[inline]
@@ -134,64 +170,4 @@ fn scatter<const R: usize, const C: usize>(
         (o0[e], o1[e], o2[e], o3[e]) = (a, b, c, d);
         e += 1;
     }
-}
-
-/// `super::fk_batch` in this build: the input check, then `poses[k]` for `qs[k]`.
-#[target_feature(enable = "avx2,fma")]
-pub(super) fn fk_batch<const N: usize>(
-    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-) -> Result<(), EvalError> {
-    super::check(qs, &[poses.len()])?;
-    let mut q4 = qs.chunks_exact(LANES);
-    let mut t4 = poses.chunks_exact_mut(LANES);
-    for (q, t) in (&mut q4).zip(&mut t4) {
-        let t: &mut [Matrix4<f64>; LANES] = t.try_into().expect("chunks of LANES");
-        scatter(&fk(&gather([&q[0], &q[1], &q[2], &q[3]])), t);
-    }
-    // The short last chunk, padded with copies of its last configuration (the padding
-    // lanes' outputs are dropped).
-    let (q, t) = (q4.remainder(), t4.into_remainder());
-    if let Some(last) = q.last() {
-        let row = |l: usize| q.get(l).unwrap_or(last);
-        let mut tt = [Matrix4::zeros(); LANES];
-        scatter(&fk(&gather([row(0), row(1), row(2), row(3)])), &mut tt);
-        t.copy_from_slice(&tt[..t.len()]);
-    }
-    Ok(())
-}
-
-/// `super::fk_jacobian_batch` in this build: the input check, then the poses and Jacobians.
-#[target_feature(enable = "avx2,fma")]
-pub(super) fn fk_jacobian_batch<const N: usize>(
-    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-    jacobians: &mut [SMatrix<f64, 6, N>],
-) -> Result<(), EvalError> {
-    super::check(qs, &[poses.len(), jacobians.len()])?;
-    let mut q4 = qs.chunks_exact(LANES);
-    let mut t4 = poses.chunks_exact_mut(LANES);
-    let mut j4 = jacobians.chunks_exact_mut(LANES);
-    for ((q, t), j) in (&mut q4).zip(&mut t4).zip(&mut j4) {
-        let t: &mut [Matrix4<f64>; LANES] = t.try_into().expect("chunks of LANES");
-        let j: &mut [SMatrix<f64, 6, N>; LANES] = j.try_into().expect("chunks of LANES");
-        let (tl, jl) = fk_jacobian(&gather([&q[0], &q[1], &q[2], &q[3]]));
-        scatter(&tl, t);
-        scatter(&jl, j);
-    }
-    // The short last chunk, as in `fk_batch`.
-    let (q, t, j) = (q4.remainder(), t4.into_remainder(), j4.into_remainder());
-    if let Some(last) = q.last() {
-        let row = |l: usize| q.get(l).unwrap_or(last);
-        let mut tt = [Matrix4::zeros(); LANES];
-        let mut jj = [SMatrix::zeros(); LANES];
-        let (tl, jl) = fk_jacobian(&gather([row(0), row(1), row(2), row(3)]));
-        scatter(&tl, &mut tt);
-        scatter(&jl, &mut jj);
-        t.copy_from_slice(&tt[..t.len()]);
-        j.copy_from_slice(&jj[..j.len()]);
-    }
-    Ok(())
 }

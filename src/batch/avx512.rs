@@ -3,22 +3,59 @@
 //! values) and masked loads and stores (a row of fewer than eight values, a last group of
 //! entries), never touching memory beyond the slices.
 //!
-//! Every function here is `#[target_feature(enable = "avx512f,avx2,fma")]`; the callers in
-//! `super` run them only where `super::avx512()` holds. As in `avx2.rs`, the frame's
-//! functions are inlined into the loops, and with them the lane sin/cos (the AVX-512 kernel
-//! of `poekin_math`, which gives the AVX2 kernel's bits), so the results are those of the
-//! other kernels bit for bit (checked in `super::tests`).
+//! Every function here is `#[target_feature(enable = "avx512f,avx2,fma")]`; `super` runs
+//! them only where `super::avx512()` holds, and the moves' trait methods only through an
+//! [`Avx512`], which only [`run`] makes. As in `avx2.rs`, the loop and the frame's functions
+//! are inlined into [`run`], and with them the lane sin/cos (the AVX-512 kernel of
+//! `poekin_math`, which gives the AVX2 kernel's bits), so the results are those of the other
+//! kernels bit for bit (checked in `super::tests`).
 
 use core::arch::x86_64::*;
 
-use nalgebra::{Matrix4, SMatrix};
+use nalgebra::SMatrix;
 use simba::simd::AutoSimd;
 
 use super::F64x8;
+use super::lanes::{self, Moves, Sink};
 use crate::EvalError;
 
 /// Lanes per [`F64x8`].
 const L8: usize = 8;
+
+/// The batch loop compiled for AVX-512F, at eight lanes.
+#[target_feature(enable = "avx512f,avx2,fma")]
+pub(super) fn run<const N: usize, S: Sink>(
+    eval: impl Fn(&[F64x8; N]) -> S::Lanes<F64x8>,
+    qs: &[[f64; N]],
+    out: S,
+) -> Result<(), EvalError> {
+    lanes::run(Avx512(()), eval, qs, out)
+}
+
+/// The moves of [`run`]: made only there, so a value means that the CPU has AVX-512F, AVX2
+/// and FMA.
+#[derive(Clone, Copy)]
+pub(super) struct Avx512(());
+
+impl Moves<L8> for Avx512 {
+    type V = F64x8;
+
+    #[inline(always)]
+    fn gather<const N: usize>(self, rows: [&[f64; N]; L8]) -> [F64x8; N] {
+        // SAFETY: an `Avx512` exists only where the CPU has AVX-512F, AVX2 and FMA.
+        unsafe { gather(rows) }
+    }
+
+    #[inline(always)]
+    fn scatter<const R: usize, const C: usize>(
+        self,
+        m: &SMatrix<F64x8, R, C>,
+        out: &mut [SMatrix<f64, R, C>; L8],
+    ) {
+        // SAFETY: as in `gather`.
+        unsafe { scatter(m, out) }
+    }
+}
 
 /// Rows `r[0..8]` to columns: `out[j]` holds `r[0][j], r[1][j], ..., r[7][j]`.
 #[inline]
@@ -131,67 +168,4 @@ fn scatter<const R: usize, const C: usize>(
         }
         e += L8;
     }
-}
-
-/// The eight rows of a chunk of `1..=8` configurations, the last repeated to fill it.
-#[inline(always)]
-fn rows<const N: usize>(q: &[[f64; N]]) -> [&[f64; N]; L8] {
-    let last = q.len() - 1;
-    std::array::from_fn(|l| &q[l.min(last)])
-}
-
-/// `super::fk_batch` at eight lanes: the input check, then `poses[k]` for `qs[k]`.
-#[target_feature(enable = "avx512f,avx2,fma")]
-pub(super) fn fk_batch<const N: usize>(
-    fk: impl Fn(&[F64x8; N]) -> Matrix4<F64x8>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-) -> Result<(), EvalError> {
-    super::check(qs, &[poses.len()])?;
-    let mut q8 = qs.chunks_exact(L8);
-    let mut t8 = poses.chunks_exact_mut(L8);
-    for (q, t) in (&mut q8).zip(&mut t8) {
-        let t: &mut [Matrix4<f64>; L8] = t.try_into().expect("chunks of 8");
-        scatter(&fk(&gather(rows(q))), t);
-    }
-    // The short last chunk, padded with copies of its last configuration.
-    let (q, t) = (q8.remainder(), t8.into_remainder());
-    if !q.is_empty() {
-        let mut tt = [Matrix4::zeros(); L8];
-        scatter(&fk(&gather(rows(q))), &mut tt);
-        t.copy_from_slice(&tt[..t.len()]);
-    }
-    Ok(())
-}
-
-/// `super::fk_jacobian_batch` at eight lanes: the input check, then poses and Jacobians.
-#[target_feature(enable = "avx512f,avx2,fma")]
-pub(super) fn fk_jacobian_batch<const N: usize>(
-    fk_jacobian: impl Fn(&[F64x8; N]) -> (Matrix4<F64x8>, SMatrix<F64x8, 6, N>),
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-    jacobians: &mut [SMatrix<f64, 6, N>],
-) -> Result<(), EvalError> {
-    super::check(qs, &[poses.len(), jacobians.len()])?;
-    let mut q8 = qs.chunks_exact(L8);
-    let mut t8 = poses.chunks_exact_mut(L8);
-    let mut j8 = jacobians.chunks_exact_mut(L8);
-    for ((q, t), j) in (&mut q8).zip(&mut t8).zip(&mut j8) {
-        let t: &mut [Matrix4<f64>; L8] = t.try_into().expect("chunks of 8");
-        let j: &mut [SMatrix<f64, 6, N>; L8] = j.try_into().expect("chunks of 8");
-        let (tl, jl) = fk_jacobian(&gather(rows(q)));
-        scatter(&tl, t);
-        scatter(&jl, j);
-    }
-    let (q, t, j) = (q8.remainder(), t8.into_remainder(), j8.into_remainder());
-    if !q.is_empty() {
-        let mut tt = [Matrix4::zeros(); L8];
-        let mut jj = [SMatrix::zeros(); L8];
-        let (tl, jl) = fk_jacobian(&gather(rows(q)));
-        scatter(&tl, &mut tt);
-        scatter(&jl, &mut jj);
-        t.copy_from_slice(&tt[..t.len()]);
-        j.copy_from_slice(&jj[..j.len()]);
-    }
-    Ok(())
 }

@@ -71,6 +71,7 @@ mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 mod frame;
+mod lanes;
 
 pub use frame::{Frame, Lane, Pose, SpaceJacobian};
 
@@ -146,7 +147,7 @@ impl Kernel {
         qs: &[[f64; N]],
         poses: &mut [Matrix4<f64>],
     ) -> Option<Result<(), EvalError>> {
-        (self != Kernel::Avx512 && self.is_available()).then(|| run_fk(self, fk, qs, poses))
+        dispatch(self, fk, four_only(), qs, poses)
     }
 
     /// [`fk_jacobian_batch`] through this kernel; `None` (and nothing written) when the CPU
@@ -158,8 +159,7 @@ impl Kernel {
         poses: &mut [Matrix4<f64>],
         jacobians: &mut [SMatrix<f64, 6, N>],
     ) -> Option<Result<(), EvalError>> {
-        (self != Kernel::Avx512 && self.is_available())
-            .then(|| run_fk_jacobian(self, fk_jacobian, qs, poses, jacobians))
+        dispatch(self, fk_jacobian, four_only(), qs, (poses, jacobians))
     }
 
     /// [`fk_batch_frame`] through this kernel; `None` (and nothing written) when the CPU
@@ -170,8 +170,17 @@ impl Kernel {
         qs: &[[f64; N]],
         poses: &mut [Matrix4<f64>],
     ) -> Option<Result<(), EvalError>> {
-        self.is_available()
-            .then(|| run_fk_frame(self, frame, qs, poses))
+        dispatch(
+            self,
+            #[inline(always)]
+            |q: &[F64x4; N]| frame.fk(q),
+            Some(
+                #[inline(always)]
+                |q: &[F64x8; N]| frame.fk(q),
+            ),
+            qs,
+            poses,
+        )
     }
 
     /// [`fk_jacobian_batch_frame`] through this kernel; `None` (and nothing written) when
@@ -183,8 +192,17 @@ impl Kernel {
         poses: &mut [Matrix4<f64>],
         jacobians: &mut [SMatrix<f64, 6, N>],
     ) -> Option<Result<(), EvalError>> {
-        self.is_available()
-            .then(|| run_fk_jacobian_frame(self, frame, qs, poses, jacobians))
+        dispatch(
+            self,
+            #[inline(always)]
+            |q: &[F64x4; N]| frame.fk_jacobian(q),
+            Some(
+                #[inline(always)]
+                |q: &[F64x8; N]| frame.fk_jacobian(q),
+            ),
+            qs,
+            (poses, jacobians),
+        )
     }
 }
 
@@ -217,78 +235,40 @@ fn avx2_fma() -> bool {
     }
 }
 
-/// The lengths, then whether every joint value is finite. Always inlined, so that the AVX2
-/// loops run it as AVX2 code.
-#[inline(always)]
-fn check<const N: usize>(qs: &[[f64; N]], outputs: &[usize]) -> Result<(), EvalError> {
-    for &len in outputs {
-        if len != qs.len() {
-            return Err(EvalError::BatchLength {
-                configurations: qs.len(),
-                outputs: len,
-            });
-        }
-    }
-    if all_finite(qs.as_flattened()) {
-        Ok(())
-    } else {
-        Err(not_finite(qs))
-    }
+/// The `eval8` of a batch that has a closure at four lanes only.
+fn four_only<const N: usize, O>() -> Option<fn(&[F64x8; N]) -> O> {
+    None
 }
 
-/// Whether every value is finite, without a branch per value, so that the compiler
-/// vectorises it (an early exit per value had cost 28 instructions per configuration of
-/// six joints; this is about four in the AVX2 build). `v - v` is +0 for a finite `v` and
-/// NaN for an infinity or NaN, and a NaN stays in its accumulator.
-#[inline(always)]
-#[allow(clippy::eq_op)] // `v - v` is the test, not a mistake (see above).
-fn all_finite(x: &[f64]) -> bool {
-    let mut acc = [0.0f64; 8];
-    let mut chunks = x.chunks_exact(8);
-    for c in &mut chunks {
-        for (a, v) in acc.iter_mut().zip(c) {
-            *a += v - v;
-        }
+/// The one kernel dispatch of every entry point: the batch of `qs` to `out`, evaluated by
+/// `eval4` at four lanes or `eval8` at eight, through `kernel`. `None` (and nothing written)
+/// when the CPU cannot run `kernel`, or when it is [`Kernel::Avx512`] and there is no `eval8`.
+fn dispatch<const N: usize, S: lanes::Sink>(
+    kernel: Kernel,
+    eval4: impl Fn(&[F64x4; N]) -> S::Lanes<F64x4>,
+    eval8: Option<impl Fn(&[F64x8; N]) -> S::Lanes<F64x8>>,
+    qs: &[[f64; N]],
+    out: S,
+) -> Option<Result<(), EvalError>> {
+    if !kernel.is_available() {
+        return None;
     }
-    for v in chunks.remainder() {
-        acc[0] += v - v;
-    }
-    acc.iter().all(|&a| a == 0.0)
+    Some(match kernel {
+        Kernel::Portable => lanes::run(lanes::Portable, eval4, qs, out),
+        // SAFETY: the CPU has AVX2 and FMA (`is_available`).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma => unsafe { avx2::run(eval4, qs, out) },
+        // SAFETY: the CPU has AVX-512F, AVX2 and FMA (`is_available`).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { avx512::run(eval8?, qs, out) },
+        #[cfg(not(target_arch = "x86_64"))]
+        Kernel::Avx2Fma | Kernel::Avx512 => return None,
+    })
 }
 
-/// The first joint value that is not finite.
-#[cold]
-fn not_finite<const N: usize>(qs: &[[f64; N]]) -> EvalError {
-    for (k, q) in qs.iter().enumerate() {
-        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-            return EvalError::BatchNotFinite {
-                configuration: k,
-                index: i,
-                value: q[i],
-            };
-        }
-    }
-    unreachable!("all_finite found a value that is not finite")
-}
-
-/// Configurations `4c .. 4c + 4` as lanes; a short last chunk repeats its last configuration.
-/// Always inlined, so that it is compiled for the caller's instruction set.
-#[inline(always)]
-fn gather<const N: usize>(chunk: &[[f64; N]]) -> [F64x4; N] {
-    let last = chunk.len() - 1;
-    let mut lanes = [simba::simd::AutoSimd([0.0; LANES]); N];
-    for (j, x) in lanes.iter_mut().enumerate() {
-        for (l, v) in x.0.iter_mut().enumerate() {
-            *v = chunk[l.min(last)][j];
-        }
-    }
-    lanes
-}
-
-/// Splits lanes once per entry (not once per entry and lane).
-#[inline(always)]
-fn split<const R: usize, const C: usize>(m: &SMatrix<F64x4, R, C>) -> SMatrix<[f64; LANES], R, C> {
-    m.map(|x| x.0)
+/// The result of a kernel that this CPU has and that runs the batch (the `selected` ones).
+fn ran(result: Option<Result<(), EvalError>>) -> Result<(), EvalError> {
+    result.expect("the selected kernel runs on this CPU")
 }
 
 /// Poses of many configurations (`poses[k]` for `qs[k]`, base frame, m) with a generated
@@ -299,38 +279,7 @@ pub fn fk_batch<const N: usize>(
     qs: &[[f64; N]],
     poses: &mut [Matrix4<f64>],
 ) -> Result<(), EvalError> {
-    run_fk(Kernel::selected(), fk, qs, poses)
-}
-
-/// [`fk_batch`] through `kernel`, which the CPU must have.
-fn run_fk<const N: usize>(
-    kernel: Kernel,
-    fk: impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-) -> Result<(), EvalError> {
-    #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Avx2Fma {
-        // SAFETY: the caller made sure that the CPU has AVX2 and FMA.
-        return unsafe { avx2::fk_batch(&fk, qs, poses) };
-    }
-    check(qs, &[poses.len()])?;
-    fk_loop(&fk, qs, poses);
-    Ok(())
-}
-
-/// The portable loop (the caller checked the lengths).
-fn fk_loop<const N: usize>(
-    fk: &impl Fn(&[F64x4; N]) -> Matrix4<F64x4>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-) {
-    for (chunk, out) in qs.chunks(LANES).zip(poses.chunks_mut(LANES)) {
-        let t = split(&fk(&gather(chunk)));
-        for (lane, o) in out.iter_mut().enumerate() {
-            *o = t.map(|x| x[lane]);
-        }
-    }
+    ran(Kernel::selected().fk_batch(fk, qs, poses))
 }
 
 /// [`fk_batch`] of a [`Frame`] (see [`batch_frame!`](crate::batch_frame)), through
@@ -340,7 +289,7 @@ pub fn fk_batch_frame<const N: usize>(
     qs: &[[f64; N]],
     poses: &mut [Matrix4<f64>],
 ) -> Result<(), EvalError> {
-    run_fk_frame(Kernel::selected_for_frames(), frame, qs, poses)
+    ran(Kernel::selected_for_frames().fk_batch_frame(frame, qs, poses))
 }
 
 /// [`fk_jacobian_batch`] of a [`Frame`], through [`Kernel::selected_for_frames`].
@@ -350,66 +299,7 @@ pub fn fk_jacobian_batch_frame<const N: usize>(
     poses: &mut [Matrix4<f64>],
     jacobians: &mut [SMatrix<f64, 6, N>],
 ) -> Result<(), EvalError> {
-    run_fk_jacobian_frame(Kernel::selected_for_frames(), frame, qs, poses, jacobians)
-}
-
-/// [`fk_batch_frame`] through `kernel`, which the CPU must have.
-fn run_fk_frame<const N: usize>(
-    kernel: Kernel,
-    frame: &impl Frame<N>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-) -> Result<(), EvalError> {
-    #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Avx512 {
-        // SAFETY: the caller made sure that the CPU has AVX-512F, AVX2 and FMA.
-        return unsafe {
-            avx512::fk_batch(
-                #[inline(always)]
-                |q: &[F64x8; N]| frame.fk(q),
-                qs,
-                poses,
-            )
-        };
-    }
-    run_fk(
-        kernel,
-        #[inline(always)]
-        |q: &[F64x4; N]| frame.fk(q),
-        qs,
-        poses,
-    )
-}
-
-/// [`fk_jacobian_batch_frame`] through `kernel`, which the CPU must have.
-fn run_fk_jacobian_frame<const N: usize>(
-    kernel: Kernel,
-    frame: &impl Frame<N>,
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-    jacobians: &mut [SMatrix<f64, 6, N>],
-) -> Result<(), EvalError> {
-    #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Avx512 {
-        // SAFETY: the caller made sure that the CPU has AVX-512F, AVX2 and FMA.
-        return unsafe {
-            avx512::fk_jacobian_batch(
-                #[inline(always)]
-                |q: &[F64x8; N]| frame.fk_jacobian(q),
-                qs,
-                poses,
-                jacobians,
-            )
-        };
-    }
-    run_fk_jacobian(
-        kernel,
-        #[inline(always)]
-        |q: &[F64x4; N]| frame.fk_jacobian(q),
-        qs,
-        poses,
-        jacobians,
-    )
+    ran(Kernel::selected_for_frames().fk_jacobian_batch_frame(frame, qs, poses, jacobians))
 }
 
 /// Poses and space Jacobians of many configurations with a generated
@@ -421,43 +311,7 @@ pub fn fk_jacobian_batch<const N: usize>(
     poses: &mut [Matrix4<f64>],
     jacobians: &mut [SMatrix<f64, 6, N>],
 ) -> Result<(), EvalError> {
-    run_fk_jacobian(Kernel::selected(), fk_jacobian, qs, poses, jacobians)
-}
-
-/// [`fk_jacobian_batch`] through `kernel`, which the CPU must have.
-fn run_fk_jacobian<const N: usize>(
-    kernel: Kernel,
-    fk_jacobian: impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-    jacobians: &mut [SMatrix<f64, 6, N>],
-) -> Result<(), EvalError> {
-    #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Avx2Fma {
-        // SAFETY: the caller made sure that the CPU has AVX2 and FMA.
-        return unsafe { avx2::fk_jacobian_batch(&fk_jacobian, qs, poses, jacobians) };
-    }
-    check(qs, &[poses.len(), jacobians.len()])?;
-    fk_jacobian_loop(&fk_jacobian, qs, poses, jacobians);
-    Ok(())
-}
-
-/// The portable loop (the caller checked the lengths).
-fn fk_jacobian_loop<const N: usize>(
-    fk_jacobian: &impl Fn(&[F64x4; N]) -> (Matrix4<F64x4>, SMatrix<F64x4, 6, N>),
-    qs: &[[f64; N]],
-    poses: &mut [Matrix4<f64>],
-    jacobians: &mut [SMatrix<f64, 6, N>],
-) {
-    let outputs = poses.chunks_mut(LANES).zip(jacobians.chunks_mut(LANES));
-    for (chunk, (tp, jp)) in qs.chunks(LANES).zip(outputs) {
-        let (t, j) = fk_jacobian(&gather(chunk));
-        let (t, j) = (split(&t), split(&j));
-        for (lane, (o, oj)) in tp.iter_mut().zip(jp.iter_mut()).enumerate() {
-            *o = t.map(|x| x[lane]);
-            *oj = j.map(|x| x[lane]);
-        }
-    }
+    ran(Kernel::selected().fk_jacobian_batch(fk_jacobian, qs, poses, jacobians))
 }
 
 #[cfg(test)]
