@@ -51,6 +51,13 @@ impl Moves<LANES> for Avx2 {
         // SAFETY: as in `gather`.
         unsafe { scatter(m, out) }
     }
+
+    #[inline(always)]
+    fn prefetch(self, line: *const u8) {
+        // SAFETY: SSE is part of x86-64; a prefetch reads nothing and never faults, whatever
+        // the address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(line.cast()) };
+    }
 }
 
 /// Rows `a, b, c, d` to columns: `[a0 b0 c0 d0], [a1 b1 c1 d1], ...`.
@@ -138,7 +145,10 @@ fn scatter<const R: usize, const C: usize>(
     // AVX2 from the stores of whole lanes. Without them (shuffles reading the lanes
     // straight from the generated code's values) it left most of the FK in scalar `mulsd`:
     // callgrind counted 337 instructions per configuration instead of 270. `black_box` on
-    // the reference makes the matrix be stored, four lanes per entry, and read back.
+    // the reference makes the matrix be stored, four lanes per entry, and read back. (An
+    // empty `asm!` on each entry's register, as in avx512.rs, costs more here: sixteen
+    // registers do not hold the entries, and the spills came to 10 more instructions per
+    // configuration of FK + Jacobian.)
     let m = std::hint::black_box(m);
     let src = m.as_slice();
     let [o0, o1, o2, o3] = out;

@@ -55,6 +55,13 @@ impl Moves<L8> for Avx512 {
         // SAFETY: as in `gather`.
         unsafe { scatter(m, out) }
     }
+
+    #[inline(always)]
+    fn prefetch(self, line: *const u8) {
+        // SAFETY: SSE is part of x86-64; a prefetch reads nothing and never faults, whatever
+        // the address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(line.cast()) };
+    }
 }
 
 /// Rows `r[0..8]` to columns: `out[j]` holds `r[0][j], r[1][j], ..., r[7][j]`.
@@ -112,6 +119,19 @@ fn hi(a: __m512d, b: __m512d) -> __m512d {
     _mm512_shuffle_f64x2::<0xDD>(a, b)
 }
 
+/// `x`'s lanes in a register, opaque to the optimiser (see `scatter`).
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn opaque(x: &F64x8) -> __m512d {
+    // SAFETY: x.0 is eight f64; loadu takes an unaligned pointer.
+    let mut v = unsafe { _mm512_loadu_pd(x.0.as_ptr()) };
+    // SAFETY: an empty template: the register is left as it is, no memory is touched.
+    unsafe {
+        core::arch::asm!("/* {0} */", inout(zmm_reg) v, options(pure, nomem, nostack, preserves_flags));
+    }
+    v
+}
+
 /// Mask of the first `n` (at most 8) lanes.
 #[inline(always)]
 fn first(n: usize) -> __mmask8 {
@@ -149,16 +169,14 @@ fn scatter<const R: usize, const C: usize>(
     m: &SMatrix<F64x8, R, C>,
     out: &mut [SMatrix<f64, R, C>; L8],
 ) {
-    // As in avx2.rs: the lanes stored whole, then read back (see the comment there).
-    let m = std::hint::black_box(m);
+    // As in avx2.rs: each entry's lanes used whole, through `opaque` (see the comment there).
     let src = m.as_slice();
     let mut e = 0;
     while e < R * C {
         let k = (R * C - e).min(L8);
         let mut rows = [_mm512_setzero_pd(); L8];
         for (i, r) in rows.iter_mut().enumerate().take(k) {
-            // SAFETY: src[e + i].0 is eight f64.
-            *r = unsafe { _mm512_loadu_pd(src[e + i].0.as_ptr()) };
+            *r = opaque(&src[e + i]);
         }
         let lanes = transpose(rows);
         let mask = first(k);

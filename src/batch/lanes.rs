@@ -28,6 +28,14 @@ pub(super) trait Moves<const L: usize>: Copy {
         m: &SMatrix<Self::V, R, C>,
         out: &mut [SMatrix<f64, R, C>; L],
     );
+
+    /// Asks for the cache line at `line` (which this does not read; any address will do), so
+    /// that the outputs' lines are in cache by the time the chunk's results are stored. Does
+    /// nothing by default.
+    #[inline(always)]
+    fn prefetch(self, line: *const u8) {
+        let _ = line;
+    }
 }
 
 /// What a batch writes: the slices, the lane values that one chunk's evaluation returns, and how
@@ -41,6 +49,9 @@ pub(super) trait Sink: Sized {
 
     /// The outputs in chunks of `L` configurations, and the short rest.
     fn chunks<const L: usize>(self) -> (impl Iterator<Item = Self>, Self);
+
+    /// [`Moves::prefetch`] of every cache line of these outputs.
+    fn prefetch<const L: usize, M: Moves<L>>(&self, moves: M);
 
     /// `lanes` to these `L` outputs (a chunk of [`Sink::chunks`]).
     fn put<const L: usize, M: Moves<L>>(self, moves: M, lanes: &Self::Lanes<M::V>);
@@ -61,6 +72,11 @@ impl Sink for &mut [Matrix4<f64>] {
     #[inline(always)]
     fn chunks<const L: usize>(self) -> (impl Iterator<Item = Self>, Self) {
         split::<L, _>(self)
+    }
+
+    #[inline(always)]
+    fn prefetch<const L: usize, M: Moves<L>>(&self, moves: M) {
+        prefetch(moves, self);
     }
 
     #[inline(always)]
@@ -87,6 +103,12 @@ impl<const N: usize> Sink for (&mut [Matrix4<f64>], &mut [SMatrix<f64, 6, N>]) {
     fn chunks<const L: usize>(self) -> (impl Iterator<Item = Self>, Self) {
         let (t, j) = (split::<L, _>(self.0), split::<L, _>(self.1));
         (t.0.zip(j.0), (t.1, j.1))
+    }
+
+    #[inline(always)]
+    fn prefetch<const L: usize, M: Moves<L>>(&self, moves: M) {
+        prefetch(moves, self.0);
+        prefetch(moves, self.1);
     }
 
     #[inline(always)]
@@ -117,6 +139,21 @@ fn split<const L: usize, T>(out: &mut [T]) -> (std::slice::ChunksExactMut<'_, T>
     (full.chunks_exact_mut(L), rest)
 }
 
+/// [`Moves::prefetch`] of each cache line (64 bytes) that `out` touches: one per 64 bytes from
+/// its start, and the line of its last byte (a chunk's length is a constant, so this is a
+/// fixed run of prefetches, no loop).
+#[inline(always)]
+fn prefetch<const L: usize, M: Moves<L>, T>(moves: M, out: &[T]) {
+    let start = out.as_ptr().cast::<u8>();
+    let bytes = std::mem::size_of_val(out);
+    for i in 0..bytes / 64 {
+        moves.prefetch(start.wrapping_add(64 * i));
+    }
+    if bytes > 0 {
+        moves.prefetch(start.wrapping_add(bytes - 1));
+    }
+}
+
 /// Lanes `0 .. out.len()` (fewer than `L`) of `m` to `out`, through a copy.
 #[inline(always)]
 fn write_rest<const L: usize, M: Moves<L>, const R: usize, const C: usize>(
@@ -143,6 +180,9 @@ pub(super) fn run<const L: usize, const N: usize, M: Moves<L>, S: Sink>(
     let (full, rest) = out.chunks::<L>();
     let mut chunks = qs.chunks_exact(L);
     for (q, o) in (&mut chunks).zip(full) {
+        // A chunk's outputs are stored at its end, in a burst that would wait for each line
+        // it misses: asked for now, the lines arrive while the chunk is evaluated.
+        o.prefetch(moves);
         let rows = std::array::from_fn(|l| &q[l]);
         o.put(moves, &eval(&moves.gather(rows)));
     }
