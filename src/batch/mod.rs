@@ -28,11 +28,19 @@
 //! every frame's code). `poekin bench` times both forms (`simd_x4_fn` and `simd_x4` rows,
 //! ns per configuration), and the `callgrind_kernels` example counts their instructions.
 //!
+//! Every kernel runs one loop (`lanes.rs`), generic over the width and the moves into and
+//! out of lanes; the SIMD ones are `#[target_feature]` wrappers that it is inlined into.
+//!
 //! Where the instructions go (callgrind, classic PSM `tool_tip`, AVX2 kernel, per
-//! configuration): FK 228, FK + space Jacobian 294 (they were 262 and 329 with the portable
-//! lane sin/cos, and 308 and 511 with lanes split entry by entry). The lane sin/cos of six
-//! angle vectors is most of the FK: the emitter pads the five angles to an even count, which
-//! costs a sixth vector here.
+//! configuration): FK 230, FK + space Jacobian 303, of which 2 and 7 are prefetches of the
+//! outputs' cache lines (they were 262 and 329 with the portable lane sin/cos, and 308 and
+//! 511 with lanes split entry by entry). The lane sin/cos of six angle vectors is most of
+//! the FK: the emitter pads the five angles to an even count, which costs a sixth vector
+//! here. The prefetches are for time, not instructions: a chunk's results are stored at its
+//! end, 52 values per configuration for FK + Jacobian, and without them each store that
+//! missed the cache held up the ones behind it (at 10 000 configurations, FK + Jacobian took
+//! 117 against 83 ns per configuration at four lanes, 77 against 60 at eight; fastest of
+//! three `poekin bench` runs).
 //!
 //! Eight lanes: a [`Frame`] (`batch_frame!`) is generic over the lane width, so
 //! [`fk_batch_frame`] and [`fk_jacobian_batch_frame`] can run it at [`F64x8`] in a loop
