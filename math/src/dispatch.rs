@@ -267,14 +267,16 @@ unsafe fn run_short<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; 
             if !ok {
                 // From the registers again, so that the angles need not be stored for the
                 // rare path on every call.
-                scalar_short::<L, _>([a0, a1, a2, a3, a4, a5, a6, a7], sp, cp);
+                // SAFETY: sp and cp point into `out`'s eight-lane arrays; L <= 8.
+                unsafe { scalar_short::<L, _>([a0, a1, a2, a3, a4, a5, a6, a7], sp, cp) };
             }
         }
         // SAFETY: the caller vouches for the CPU; L <= 8 lanes fit in each array.
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 => {
             if !unsafe { crate::avx512::sin_cos_into(&x, sp, cp) } {
-                scalar_short::<L, _>(x, sp, cp);
+                // SAFETY: sp and cp point into `out`'s eight-lane arrays; L <= 8.
+                unsafe { scalar_short::<L, _>(x, sp, cp) };
             }
         }
         _ => {
@@ -290,7 +292,8 @@ unsafe fn run_short<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; 
                 (&mut *sp.cast::<[f64; 8]>(), &mut *cp.cast::<[f64; 8]>())
             };
             if !even_lanes::<L>(&x8, s, c) {
-                scalar_short::<L, _>(x, sp, cp);
+                // SAFETY: sp and cp point into `out`'s eight-lane arrays; L <= 8.
+                unsafe { scalar_short::<L, _>(x, sp, cp) };
             }
         }
     }
@@ -303,12 +306,13 @@ unsafe fn run_short<const L: usize>(k: Kernel, x: [f64; L]) -> ([f64; L], [f64; 
 /// The scalar code for the first `L` lanes of `x` into `sp` and `cp` (the rare lanes of
 /// [`run_short`]; `x` may have more lanes, which are ignored).
 ///
-/// `sp` and `cp` must each be valid for writing `L` f64 (private: only `run_short` calls it).
+/// # Safety
+/// `sp` and `cp` must each be valid for writing `L` f64; `L <= M`.
 #[cold]
 #[inline(never)]
-fn scalar_short<const L: usize, const M: usize>(x: [f64; M], sp: *mut f64, cp: *mut f64) {
+unsafe fn scalar_short<const L: usize, const M: usize>(x: [f64; M], sp: *mut f64, cp: *mut f64) {
     let (s, c) = crate::lanes::scalar(x);
-    // SAFETY: L <= M lanes, which the caller's pointers can take (run_short's Short).
+    // SAFETY: the caller's contract.
     unsafe {
         sp.copy_from_nonoverlapping(s.as_ptr(), L);
         cp.copy_from_nonoverlapping(c.as_ptr(), L);

@@ -93,22 +93,22 @@ pub(crate) type Row<const L: usize> = simba::simd::AutoSimd<[f64; L]>;
 pub(crate) fn sin_cos_rows<const L: usize, const M: usize>(
     x: &[Row<L>; M],
 ) -> ([Row<L>; M], [Row<L>; M]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let k = Kernel::selected();
-        if k != Kernel::Portable {
-            let mut out = std::mem::MaybeUninit::<([Row<L>; M], [Row<L>; M])>::uninit();
-            let p = out.as_mut_ptr();
-            // SAFETY: in bounds of `out`; each points to the M vectors of one of its arrays.
-            let (sp, cp) = unsafe {
-                (
-                    std::ptr::addr_of_mut!((*p).0).cast::<Row<L>>(),
-                    std::ptr::addr_of_mut!((*p).1).cast::<Row<L>>(),
-                )
-            };
-            let fast = if L.is_multiple_of(8) && (k == Kernel::Avx512 || has_avx512()) {
-                // SAFETY: the CPU has AVX-512F (selected, or just tested); sp and cp are valid
-                // for M vectors each.
+    let mut out = std::mem::MaybeUninit::<([Row<L>; M], [Row<L>; M])>::uninit();
+    let p = out.as_mut_ptr();
+    // SAFETY: in bounds of `out`; each points to the M vectors of one of its arrays.
+    let (sp, cp) = unsafe {
+        (
+            std::ptr::addr_of_mut!((*p).0).cast::<Row<L>>(),
+            std::ptr::addr_of_mut!((*p).1).cast::<Row<L>>(),
+        )
+    };
+    let k = Kernel::selected();
+    let fast = match k {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma | Kernel::Avx512 => {
+            if L.is_multiple_of(8) && (k == Kernel::Avx512 || has_avx512()) {
+                // SAFETY: the CPU has AVX-512F (selected, or just tested); sp and cp are
+                // valid for M vectors each.
                 unsafe { crate::avx512::sin_cos_rows(x, sp, cp) }
             } else if k == Kernel::Avx2Fma || Kernel::Avx2Fma.is_available() {
                 // SAFETY: the CPU has AVX2 and FMA (selected, or just tested); as above.
@@ -116,16 +116,20 @@ pub(crate) fn sin_cos_rows<const L: usize, const M: usize>(
             } else {
                 // SAFETY: k is Avx512 (neither of the others), so the CPU has AVX-512F.
                 unsafe { crate::avx512::sin_cos_rows(x, sp, cp) }
-            };
-            if !fast {
-                out.write(scalar_rows(x));
             }
-            // SAFETY: the kernel wrote every lane of every vector of both arrays (a vector's
-            // only field is its lanes), or the scalar code just did.
-            return unsafe { out.assume_init() };
         }
+        // SAFETY: sp and cp are valid for M vectors each, which nothing else borrows.
+        _ => unsafe { portable_rows(x, sp, cp) },
+    };
+    if !fast {
+        // SAFETY: as above.
+        unsafe { scalar_rows(x, sp, cp) };
     }
-    portable_rows(x)
+    // Every path writes into the one `out`: with a pair returned per path, the compiler
+    // copied one into the other on every call (a 320-byte memcpy for five rows of four).
+    // SAFETY: the kernel wrote every lane of every vector of both arrays (a vector's only
+    // field is its lanes), or the scalar code just did.
+    unsafe { out.assume_init() }
 }
 
 /// Whether the CPU has AVX-512F (std caches the answer; tested only for rows of eight lanes).
@@ -135,26 +139,49 @@ fn has_avx512() -> bool {
     Kernel::Avx512.is_available()
 }
 
-/// [`sin_cos_lanes`] row by row: out of line, so that a caller compiled for AVX2 does not
-/// carry a second, unused copy of the lane code (it runs only where the CPU or
-/// `POEKIN_MATH_KERNEL` chose the portable kernel).
+/// [`sin_cos_lanes`] row by row into `sp` and `cp`; whether every lane is ordinary. Out of
+/// line, so that a caller compiled for AVX2 does not carry a second, unused copy of the lane
+/// code (it runs only where the CPU or `POEKIN_MATH_KERNEL` chose the portable kernel).
+///
+/// # Safety
+/// `sp` and `cp` must each be valid for writing `M` rows.
 #[inline(never)]
-fn portable_rows<const L: usize, const M: usize>(x: &[Row<L>; M]) -> ([Row<L>; M], [Row<L>; M]) {
-    let (mut s, mut c) = (*x, *x);
+unsafe fn portable_rows<const L: usize, const M: usize>(
+    x: &[Row<L>; M],
+    sp: *mut Row<L>,
+    cp: *mut Row<L>,
+) -> bool {
     let mut fast = true;
-    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        fast &= sin_cos_lanes_into(&x.0, &mut s.0, &mut c.0);
+    for (m, x) in x.iter().enumerate() {
+        let (mut s, mut c) = ([0.0; L], [0.0; L]);
+        fast &= sin_cos_lanes_into(&x.0, &mut s, &mut c);
+        // SAFETY: m < M, the caller's contract.
+        unsafe {
+            sp.add(m).write(simba::simd::AutoSimd(s));
+            cp.add(m).write(simba::simd::AutoSimd(c));
+        }
     }
-    if fast { (s, c) } else { scalar_rows(x) }
+    fast
 }
 
-/// Every lane of every row through the scalar code (rows with a rare lane).
+/// Every lane of every row through the scalar code into `sp` and `cp` (rows with a rare
+/// lane).
+///
+/// # Safety
+/// `sp` and `cp` must each be valid for writing `M` rows.
 #[cold]
 #[inline(never)]
-fn scalar_rows<const L: usize, const M: usize>(x: &[Row<L>; M]) -> ([Row<L>; M], [Row<L>; M]) {
-    let (mut s, mut c) = (*x, *x);
-    for ((x, s), c) in x.iter().zip(s.iter_mut()).zip(c.iter_mut()) {
-        (s.0, c.0) = scalar(x.0);
+unsafe fn scalar_rows<const L: usize, const M: usize>(
+    x: &[Row<L>; M],
+    sp: *mut Row<L>,
+    cp: *mut Row<L>,
+) {
+    for (m, x) in x.iter().enumerate() {
+        let (s, c) = scalar(x.0);
+        // SAFETY: m < M, the caller's contract.
+        unsafe {
+            sp.add(m).write(simba::simd::AutoSimd(s));
+            cp.add(m).write(simba::simd::AutoSimd(c));
+        }
     }
-    (s, c)
 }
