@@ -15,8 +15,8 @@
 //! `#[inline(always)]` closures), `batch_fk_frame`, `batch_fk_jacobian_frame` (the same through a `batch_frame!` and
 //! `Kernel::selected_for_frames`), `batch_fk_jacobian_by_index` (the same through the by-index
 //! dispatcher, as `poekin bench`'s `simd_x4` row), `sin_cos_array` (the generated FK's one
-//! six-angle `SinCos::sin_cos_array` call, f64), `lanes_sin_cos_x4` (the same six angles of
-//! four configurations as the batch evaluates them, six `sin_cos_lanes::<4>` in an AVX2
+//! five-angle `SinCos::sin_cos_array` call, f64), `lanes_sin_cos_x4` (six angles, as the
+//! emitter padded them until 2026-12-17, of four configurations as the batch evaluated them, six `sin_cos_lanes::<4>` in an AVX2
 //! build), `lane_type_sin_cos_x4` (the same through the lane type's `SinCos::sin_cos_array`,
 //! what the batch runs), `avx2_fma_sin_cos_x4` (those 24 values, and `..._x4_unpadded` the 20 without the
 //! emitter's zero angle, through `poekin_math::Kernel::Avx2Fma`), `ik_generated`,
@@ -119,8 +119,8 @@ fn measured(
         }
         "sin_cos_array" => {
             for a in &d.angles {
-                let mut x = [0.0; 6];
-                x[..5].copy_from_slice(&a[..5]);
+                let mut x = [0.0; 5];
+                x.copy_from_slice(&a[..5]);
                 let (s, c) = <f64 as poekin_math::SinCos>::sin_cos_array(black_box(x));
                 sum += s[0] + c[4];
             }

@@ -219,8 +219,7 @@ pub fn fast_sin_cos_row(robot: &Robot, frame: usize, qs: &[Vec<f64>], passes: us
 }
 
 /// The same angles as [`sin_cos_row`] in the one `poekin_math::SinCos::sin_cos_array` call
-/// the generated code makes (padded with zeros to an even count, as the emitter pads them),
-/// so the fastest array kernel of the CPU; `None` above 8 angles.
+/// the generated code makes, so the fastest array kernel of the CPU; `None` above 8 angles.
 pub fn sin_cos_array_row(
     robot: &Robot,
     frame: usize,
@@ -229,11 +228,14 @@ pub fn sin_cos_array_row(
 ) -> Option<Row> {
     let angles = trig_angles(robot, frame, qs);
     let k = angles.first().map_or(0, Vec::len);
-    let timing = match k.div_ceil(2) * 2 {
-        0 => return None,
+    let timing = match k {
+        1 => time_array::<1>(&angles, passes),
         2 => time_array::<2>(&angles, passes),
+        3 => time_array::<3>(&angles, passes),
         4 => time_array::<4>(&angles, passes),
+        5 => time_array::<5>(&angles, passes),
         6 => time_array::<6>(&angles, passes),
+        7 => time_array::<7>(&angles, passes),
         8 => time_array::<8>(&angles, passes),
         _ => return None,
     };
