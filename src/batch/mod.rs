@@ -32,11 +32,11 @@
 //! out of lanes; the SIMD ones are `#[target_feature]` wrappers that it is inlined into.
 //!
 //! Where the instructions go (callgrind, classic PSM `tool_tip`, AVX2 kernel, per
-//! configuration): FK 230, FK + space Jacobian 303, of which 2 and 7 are prefetches of the
+//! configuration): FK 191, FK + space Jacobian 270, of which 2 and 7 are prefetches of the
 //! outputs' cache lines (they were 262 and 329 with the portable lane sin/cos, and 308 and
-//! 511 with lanes split entry by entry). The lane sin/cos of six angle vectors is most of
-//! the FK: the emitter pads the five angles to an even count, which costs a sixth vector
-//! here. The prefetches are for time, not instructions: a chunk's results are stored at its
+//! 511 with lanes split entry by entry). The lane sin/cos of the five angle vectors is most
+//! of the FK (the emitter padded them to six until 2026-12-17, a sixth vector here, and
+//! poekin-math's lane rows copied their results once more). The prefetches are for time, not instructions: a chunk's results are stored at its
 //! end, 52 values per configuration for FK + Jacobian, and without them each store that
 //! missed the cache held up the ones behind it (at 10 000 configurations, FK + Jacobian took
 //! 117 against 83 ns per configuration at four lanes, 77 against 60 at eight; fastest of
