@@ -11,8 +11,7 @@ use std::hint::black_box;
 
 use nalgebra::{Matrix4, Matrix6xX};
 
-use crate::batch::{F64x4, fk_batch, fk_jacobian_batch};
-use crate::bench::{Timing, time_per_call};
+use crate::bench::Case;
 
 /// Declares a module holding the code `poekin_codegen` generated into `OUT_DIR` for the spec
 /// whose module is named `$module` (`$OUT_DIR/$module.rs`, see `Config::module`), with the
@@ -193,8 +192,8 @@ pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
 /// Pose, with the space Jacobian written column by column into a caller's buffer.
 type FkJacobianInto = fn(usize, &[f64], &mut [[f64; 6]]) -> Option<Matrix4<f64>>;
 
-/// Times `fk`, `jacobian_space`, `fk_jacobian` of a frame over configurations.
-type BenchFn = fn(usize, &[Vec<f64>], usize) -> Option<[Timing; 5]>;
+/// The benchmark cases of a frame over configurations (see [`Compiled::bench`]).
+type BenchFn = fn(usize, &[Vec<f64>]) -> Option<Vec<Case<'static>>>;
 
 /// A compiled-in robot, seen through f64 slices.
 ///
@@ -248,12 +247,16 @@ impl Compiled {
         (self.fk_jacobian)(self.local(frame)?, q)
     }
 
-    /// Median time per call (ns) of the generated `fk`, `jacobian_space` and `fk_jacobian` of
-    /// `frame` over `qs`, called with fixed-size arrays (no conversion in the timed loop), then
-    /// the time per configuration of batched `fk` and `fk_jacobian` in 4 SIMD lanes
-    /// ([`crate::batch`], gathering and scattering included).
-    pub fn bench(&self, frame: usize, qs: &[Vec<f64>], passes: usize) -> Option<[Timing; 5]> {
-        (self.bench)(self.local(frame)?, qs, passes)
+    /// The benchmark cases ([`crate::bench::run_interleaved`]) of the generated `fk`,
+    /// `jacobian_space` and `fk_jacobian` of `frame` over `qs` (engine `generated`, ns per
+    /// call), called with fixed-size arrays (no conversion in the timed loop), then batched
+    /// `fk` and `fk_jacobian` through the by-index dispatcher, per configuration (gathering
+    /// and scattering included): four lanes through the closure API (engine `simd_x4`,
+    /// [`crate::batch::fk_batch`]) and the frame API (engine `simd_frame`,
+    /// [`crate::batch::fk_batch_frame`], eight lanes on an AVX-512 CPU). `None` for a frame
+    /// not compiled in, a wrong q length or no configurations.
+    pub fn bench(&self, frame: usize, qs: &[Vec<f64>]) -> Option<Vec<Case<'static>>> {
+        (self.bench)(self.local(frame)?, qs)
     }
 
     /// Pose, and the space Jacobian written into `j_space` (one `[omega; v]` per joint) without
@@ -316,47 +319,52 @@ macro_rules! compiled {
                 }
                 Some(t)
             },
-            bench: |f, qs, passes| {
+            bench: |f, qs| {
+                use crate::batch::{Frame, Lane, Pose, SpaceJacobian};
+                use crate::bench::{batch_cases, scalar_case};
+                use nalgebra::SMatrix;
+                /// The frame `.0` through the by-index dispatcher, at any lane width.
+                struct ByIndex(usize);
+                impl Frame<{ $m::N }> for ByIndex {
+                    fn fk<T: Lane>(&self, q: &[T; $m::N]) -> Pose<T> {
+                        $m::fk(self.0, q).unwrap_or_else(Matrix4::zeros)
+                    }
+                    fn fk_jacobian<T: Lane>(
+                        &self,
+                        q: &[T; $m::N],
+                    ) -> (Pose<T>, SpaceJacobian<T, { $m::N }>) {
+                        $m::fk_jacobian(self.0, q)
+                            .unwrap_or_else(|| (Matrix4::zeros(), SMatrix::zeros()))
+                    }
+                }
                 let arrays: Vec<[f64; $m::N]> = qs
                     .iter()
                     .map(|q| <[f64; $m::N]>::try_from(q.as_slice()).ok())
                     .collect::<Option<_>>()?;
-                $m::fk(f, &arrays[0])?;
-                let n = arrays.len();
-                let mut poses = vec![Matrix4::zeros(); n];
-                let mut jacobians = vec![$m::Jacobian::<f64>::zeros(); n];
-                let zero = || (Matrix4::zeros(), $m::Jacobian::<F64x4>::zeros());
-                let scalar = |run: &dyn Fn(&[f64; $m::N])| {
-                    time_per_call(n, passes, || arrays.iter().for_each(|q| run(black_box(q))))
-                };
-                Some([
-                    scalar(&|q| {
+                $m::fk(f, arrays.first()?)?;
+                let arrays = std::rc::Rc::new(arrays);
+                let mut cases = vec![
+                    scalar_case("generated", "fk", arrays.clone(), move |q| {
                         black_box($m::fk(f, q));
                     }),
-                    scalar(&|q| {
+                    scalar_case("generated", "jacobian_space", arrays.clone(), move |q| {
                         black_box($m::jacobian_space(f, q));
                     }),
-                    scalar(&|q| {
+                    scalar_case("generated", "fk_jacobian", arrays.clone(), move |q| {
                         black_box($m::fk_jacobian(f, q));
                     }),
-                    time_per_call(n, passes, || {
-                        let _ = fk_batch(
-                            |q| $m::fk(f, q).unwrap_or_else(Matrix4::zeros),
-                            black_box(&arrays),
-                            &mut poses,
-                        );
-                        black_box(&poses);
-                    }),
-                    time_per_call(n, passes, || {
-                        let _ = fk_jacobian_batch(
-                            |q| $m::fk_jacobian(f, q).unwrap_or_else(zero),
-                            black_box(&arrays),
-                            &mut poses,
-                            &mut jacobians,
-                        );
-                        black_box(&jacobians);
-                    }),
-                ])
+                ];
+                cases.extend(batch_cases(
+                    ["simd_x4", "simd_frame"],
+                    arrays,
+                    move |q| $m::fk(f, q).unwrap_or_else(Matrix4::zeros),
+                    move |q| {
+                        $m::fk_jacobian(f, q)
+                            .unwrap_or_else(|| (Matrix4::zeros(), SMatrix::zeros()))
+                    },
+                    ByIndex(f),
+                ));
+                Some(cases)
             },
         }
     };

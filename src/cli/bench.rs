@@ -1,5 +1,7 @@
-//! `poekin bench`: median ns per call of FK, space Jacobian and fused FK + Jacobian for each
-//! engine, and the cost of the generated FK's sin/cos calls measured alone in the same run.
+//! `poekin bench`: ns per call of FK, space Jacobian and fused FK + Jacobian for each engine,
+//! batches, closed-form IK, and the cost of the generated FK's sin/cos calls measured alone,
+//! every row interleaved with the others (`poekin::bench::run_interleaved`), so that each
+//! row's ratio to the libm floor is taken within a round.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -9,7 +11,21 @@ use serde_json::json;
 
 use super::lines::compiled_code;
 use poekin::Robot;
+use poekin::batch::Kernel;
 use poekin::bench::{self, Row};
+
+/// The batch kernel of a row's engine (`simd_x4*`: the closure API, `simd_frame*`: the frame
+/// API) and its lanes; `None` for a scalar row.
+fn kernel(engine: &str) -> Option<(Kernel, usize)> {
+    let k = if engine.starts_with("simd_x4") {
+        Kernel::selected()
+    } else if engine.starts_with("simd_frame") {
+        Kernel::selected_for_frames()
+    } else {
+        return None;
+    };
+    Some((k, if k == Kernel::Avx512 { 8 } else { 4 }))
+}
 
 pub(crate) fn run(
     spec: &str,
@@ -24,28 +40,14 @@ pub(crate) fn run(
     let frame_name = robot.model().frames[f].name.clone();
     let qs = bench::configurations(&robot, configs.max(1), 1);
     bench::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
-    let mut rows = bench::model_rows(&robot, f, &qs, passes);
+    let angles = bench::trig_angles(&robot, f, &qs);
+    let mut cases = bench::model_cases(&robot, f, &qs);
     let generated = compiled_code(&robot, spec, f);
     match &generated {
-        Ok(c) => {
-            let [fk, js, fkj, bfk, bfkj] = c
-                .bench(f, &qs, passes)
-                .ok_or("internal error: generated bench refused")?;
-            for (function, timing) in [("fk", fk), ("jacobian_space", js), ("fk_jacobian", fkj)] {
-                rows.push(Row {
-                    engine: "generated",
-                    function: function.into(),
-                    timing,
-                });
-            }
-            for (function, timing) in [("fk", bfk), ("fk_jacobian", bfkj)] {
-                rows.push(Row {
-                    engine: "simd_x4",
-                    function: function.into(),
-                    timing,
-                });
-            }
-        }
+        Ok(c) => cases.extend(
+            c.bench(f, &qs)
+                .ok_or("internal error: generated bench refused")?,
+        ),
         Err(e) => {
             let _ = writeln!(
                 std::io::stderr(),
@@ -53,24 +55,23 @@ pub(crate) fn run(
             );
         }
     }
-    rows.extend(bench::classic_tool_tip_batch_rows(&robot, f, &qs, passes));
-    rows.extend(bench::closed_form_ik_row(&robot, f, &qs, passes));
+    cases.extend(bench::classic_tool_tip_batch_cases(&robot, f, &qs));
+    cases.extend(bench::closed_form_ik_case(&robot, f, &qs));
     if let Ok(c) = &generated {
-        rows.extend(bench::closed_form_ik_generated_row(
-            &robot, f, &qs, passes, c,
-        ));
+        cases.extend(bench::closed_form_ik_generated_case(&robot, f, &qs, c));
     }
-    rows.push(bench::fast_sin_cos_row(&robot, f, &qs, passes));
-    rows.extend(bench::sin_cos_array_row(&robot, f, &qs, passes));
-    let trig = bench::sin_cos_row(&robot, f, &qs, passes);
+    cases.push(bench::fast_sin_cos_case(&angles));
+    cases.extend(bench::sin_cos_array_case(&angles));
+    cases.push(bench::sin_cos_case(&angles));
+    let floor = cases.len() - 1;
+    let rows = bench::run_interleaved(cases, passes, Some(floor));
+    let over = |r: &Row| r.timing.over_floor.map(|s| s.median);
     let ratio = |name: &str| {
         rows.iter()
             .find(|r| r.engine == "generated" && r.function == name)
-            .map(|r| r.timing.median_ns / trig.timing.median_ns)
+            .and_then(over)
     };
     let (r_fk, r_fkj) = (ratio("fk"), ratio("fk_jacobian"));
-    let floor = trig.timing.median_ns;
-    rows.push(trig);
     if json_out {
         let json = json!({
             "spec": spec,
@@ -78,13 +79,20 @@ pub(crate) fn run(
             "frame": frame_name,
             "configurations": qs.len(),
             "passes": passes,
+            "interleaved": true,
             "optimized": !cfg!(debug_assertions),
-            "rows": rows.iter().map(|r| json!({
-                "engine": r.engine, "function": r.function,
-                "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
-                "over_libm_sin_cos": r.timing.median_ns / floor,
-                "per": if r.engine.starts_with("simd") { "configuration" } else { "call" },
-            })).collect::<Vec<_>>(),
+            "rows": rows.iter().map(|r| {
+                let k = kernel(r.engine);
+                json!({
+                    "engine": r.engine, "function": r.function,
+                    "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
+                    "over_libm_sin_cos": over(r),
+                    "ratio_spread": r.timing.over_floor.map(|s| json!({"q1": s.q1, "q3": s.q3})),
+                    "per": if k.is_some() { "configuration" } else { "call" },
+                    "kernel": k.map(|(k, _)| format!("{k:?}")),
+                    "lanes": k.map(|(_, l)| l),
+                })
+            }).collect::<Vec<_>>(),
             "generated_fk_over_sin_cos": r_fk,
             "generated_fk_jacobian_over_sin_cos": r_fkj,
         });
@@ -96,32 +104,47 @@ pub(crate) fn run(
                 "warning: this poekin is an unoptimised build; time a release build (cargo run --release)"
             );
         }
+        let floor_name = &rows[floor];
         let _ = writeln!(
             out,
-            "{} frame {frame_name}: {} configurations within limits (seed 1), median of {passes} passes",
+            "{} frame {frame_name}: {} configurations within limits (seed 1); rows interleaved, \
+             each of {passes} rounds timing one pass of every row; median over rounds, and the \
+             median (q1..q3) of each round's ratio to {} {}",
             robot.model().robot,
-            qs.len()
+            qs.len(),
+            floor_name.engine,
+            floor_name.function
         );
         let _ = writeln!(
             out,
-            "{:<12} {:<16} {:>12} {:>12} {:>10}",
-            "engine", "function", "median ns", "min ns", "/ libm sc"
+            "{:<14} {:<20} {:>11} {:>11} {:>10} {:>13}",
+            "engine", "function", "median ns", "min ns", "/ libm sc", "q1..q3"
         );
         for r in &rows {
+            let (m, spread) = match r.timing.over_floor {
+                Some(s) => (
+                    format!("{:.2}x", s.median),
+                    format!("{:.2}..{:.2}", s.q1, s.q3),
+                ),
+                None => ("-".into(), "-".into()),
+            };
             let _ = writeln!(
                 out,
-                "{:<12} {:<16} {:>12.1} {:>12.1} {:>9.2}x",
-                r.engine,
-                r.function,
-                r.timing.median_ns,
-                r.timing.min_ns,
-                r.timing.median_ns / floor
+                "{:<14} {:<20} {:>11.1} {:>11.1} {:>10} {:>13}",
+                r.engine, r.function, r.timing.median_ns, r.timing.min_ns, m, spread
             );
         }
+        let lanes = |engine: &str| {
+            kernel(engine).map_or(String::new(), |(k, l)| format!("{k:?}, {l} lanes"))
+        };
         let _ = writeln!(
             out,
-            "simd_* rows: ns per configuration of a batch of all {} (four lanes, the CPU's widest kernel)",
-            qs.len()
+            "simd_* rows: ns per configuration of a batch of all {}; simd_x4*: batch::fk_batch \
+             closures ({}); simd_frame*: batch::fk_batch_frame ({}); *_fn: the frame's own \
+             functions inlined, the others through the by-index dispatcher",
+            qs.len(),
+            lanes("simd_x4"),
+            lanes("simd_frame")
         );
         if let (Some(a), Some(b)) = (r_fk, r_fkj) {
             let _ = writeln!(
