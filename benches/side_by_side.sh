@@ -6,8 +6,10 @@
 #   bash benches/side_by_side.sh            # CORE=0 by default; PINOCCHIO_PREFIX to override
 #
 # Rows: scalar generated FK, fused FK + space Jacobian, the batch per configuration (default
-# build: the AVX2/FMA path is chosen at run time), closed-form IK (`poekin bench`, median of
-# 31 passes over 10 000 configurations), the five `f64::sin_cos` calls of one FK alone, and
+# build: the AVX2/FMA or AVX-512 path is chosen at run time; closure and frame API),
+# closed-form IK (`poekin bench`, its rows interleaved, 31 rounds over 10 000
+# configurations, with each row's median ratio over rounds to the five `f64::sin_cos` calls
+# of one FK timed in the same rounds), those libm calls alone, and
 # generated inverse dynamics and regressor, by value and `regressor_into` a reused matrix
 # (`cargo bench --bench dynamics`, criterion median)
 # against Pinocchio's `rnea` and `computeJointTorqueRegressor` on the same arm and states.
@@ -50,8 +52,12 @@ python3 - "$OUT" "$have_pin" <<'EOF'
 import json, re, sys, pathlib
 out, have_pin = pathlib.Path(sys.argv[1]), sys.argv[2] == "1"
 b = json.loads((out / "poekin.json").read_text())
-row = {(r["engine"], r["function"]): r["median_ns"] for r in b["rows"]}
-libm = row[("libm", "sin_cos x5")]
+# ns and the per-round ratio to the libm floor (poekin bench interleaves its rows and takes
+# each row's ratio within a round, so the ratio is not ns / libm ns of the medians).
+row = {(r["engine"], r["function"]): r for r in b["rows"]}
+def lanes(engine):
+    r = row.get((engine, "fk"))
+    return f"{r['lanes']} lanes ({r['kernel']})" if r else "?"
 pin = {}
 if have_pin:
     for f in ("pinocchio_kinematics.txt", "pinocchio_dynamics.txt"):
@@ -62,29 +68,34 @@ if have_pin:
 def crit(name):
     p = pathlib.Path("target/criterion/psm_classic_dynamics") / name / "new/estimates.json"
     return json.loads(p.read_text())["median"]["point_estimate"]
+def pk(engine, function):
+    r = row.get((engine, function))
+    return (r["median_ns"], r["over_libm_sin_cos"]) if r else (None, None)
 rows = [
-    ("generated FK (scalar)", row[("generated", "fk")], pin.get("fk")),
-    ("generated FK + space Jacobian (fused)", row[("generated", "fk_jacobian")], pin.get("fk + frame Jacobian")),
-    ("batch FK, per configuration, 4 lanes (AVX2)", row[("simd_x4_fn", "fk")], None),
-    ("batch FK + Jacobian, per configuration, 4 lanes (AVX2)", row[("simd_x4_fn", "fk_jacobian")], None),
-    ("batch FK, per configuration, 8 lanes (AVX-512)", row.get(("simd_x8_512", "fk")), None),
-    ("batch FK + Jacobian, per configuration, 8 lanes (AVX-512)", row.get(("simd_x8_512", "fk_jacobian")), None),
-    ("closed-form IK (generated)", row[("generated", "ik_closed_form")], None),
-    ("poekin_math sin_cos x5", row[("poekin_math", "sin_cos x5")], None),
-    ("libm f64::sin_cos x5", libm, None),
-    ("generated inverse dynamics", crit("generated_inverse_dynamics"), pin.get("rnea")),
-    ("generated regressor (by value)", crit("generated_regressor"), pin.get("computeJointTorqueRegressor")),
-    ("generated regressor_into (reused matrix)", crit("generated_regressor_into"), pin.get("computeJointTorqueRegressor")),
-    ("generated regressor_into_f64 (AVX2 build)", crit("generated_regressor_into_f64"), pin.get("computeJointTorqueRegressor")),
+    ("generated FK (scalar)", *pk("generated", "fk"), pin.get("fk")),
+    ("generated FK + space Jacobian (fused)", *pk("generated", "fk_jacobian"), pin.get("fk + frame Jacobian")),
+    (f"batch FK, per configuration, closure API, {lanes('simd_x4_fn')}", *pk("simd_x4_fn", "fk"), None),
+    (f"batch FK + Jacobian, per configuration, closure API, {lanes('simd_x4_fn')}", *pk("simd_x4_fn", "fk_jacobian"), None),
+    (f"batch FK, per configuration, frame API, {lanes('simd_frame_fn')}", *pk("simd_frame_fn", "fk"), None),
+    (f"batch FK + Jacobian, per configuration, frame API, {lanes('simd_frame_fn')}", *pk("simd_frame_fn", "fk_jacobian"), None),
+    ("closed-form IK (generated)", *pk("generated", "ik_closed_form"), None),
+    ("poekin_math sin_cos x5", *pk("poekin_math", "sin_cos x5"), None),
+    ("libm f64::sin_cos x5", *pk("libm", "sin_cos x5"), None),
+    # criterion, minutes after poekin bench: no ratio to a floor of the same rounds.
+    ("generated inverse dynamics", crit("generated_inverse_dynamics"), None, pin.get("rnea")),
+    ("generated regressor (by value)", crit("generated_regressor"), None, pin.get("computeJointTorqueRegressor")),
+    ("generated regressor_into (reused matrix)", crit("generated_regressor_into"), None, pin.get("computeJointTorqueRegressor")),
+    ("generated regressor_into_f64 (AVX2 build)", crit("generated_regressor_into_f64"), None, pin.get("computeJointTorqueRegressor")),
 ]
-lines = ["| classic PSM | poekin ns | / libm sin_cos x5 | Pinocchio ns | Pinocchio / poekin |",
+lines = ["| classic PSM | poekin ns | / libm sin_cos x5 (per round) | Pinocchio ns | Pinocchio / poekin |",
          "|---|---|---|---|---|"]
-for name, ns, p in rows:
-    if ns is None:  # no AVX-512 on this CPU
+for name, ns, over, p in rows:
+    if ns is None:  # no such row in this build
         continue
     ps = f"{p:.1f}" if p else "-"
     ratio = f"{p / ns:.2f}x" if p else "-"
-    lines.append(f"| {name} | {ns:.1f} | {ns / libm:.2f} | {ps} | {ratio} |")
+    ov = f"{over:.2f}" if over is not None else "-"
+    lines.append(f"| {name} | {ns:.1f} | {ov} | {ps} | {ratio} |")
 text = "\n".join(lines)
 print(text)
 (out / "table.md").write_text(text + "\n")

@@ -448,7 +448,7 @@ fn bench_json_has_every_engine() {
             "--configs",
             "16",
             "--passes",
-            "1",
+            "3",
             "--json",
         ],
         None,
@@ -461,8 +461,52 @@ fn bench_json_has_every_engine() {
         .iter()
         .map(|r| r["engine"].as_str().unwrap())
         .collect();
-    for e in ["runtime", "dh", "generated", "simd_x4", "libm"] {
+    for e in [
+        "runtime",
+        "dh",
+        "generated",
+        "simd_x4",
+        "simd_x4_fn",
+        "simd_frame",
+        "simd_frame_fn",
+        "libm",
+    ] {
         assert!(engines.contains(&e), "{engines:?}");
     }
+    assert_eq!(v["interleaved"], true);
+    // Every row's ratio is the median of per-round ratios, within its quartiles; the floor's
+    // is 1 in every round.
+    for r in v["rows"].as_array().unwrap() {
+        let over = r["over_libm_sin_cos"].as_f64().unwrap();
+        let (q1, q3) = (
+            r["ratio_spread"]["q1"].as_f64().unwrap(),
+            r["ratio_spread"]["q3"].as_f64().unwrap(),
+        );
+        assert!(q1 <= over && over <= q3, "{r}");
+        if r["engine"] == "libm" {
+            assert_eq!((q1, over, q3), (1.0, 1.0, 1.0), "{r}");
+        }
+        let simd = r["engine"].as_str().unwrap().starts_with("simd");
+        assert_eq!(r["per"], if simd { "configuration" } else { "call" }, "{r}");
+        assert_eq!(r["lanes"].is_u64(), simd, "{r}");
+    }
+    let generated_fk = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["engine"] == "generated" && r["function"] == "fk")
+        .unwrap();
+    assert_eq!(
+        v["generated_fk_over_sin_cos"],
+        generated_fk["over_libm_sin_cos"]
+    );
     assert!(v["generated_fk_over_sin_cos"].as_f64().unwrap() > 0.0);
+    // The text table says that its rows are interleaved.
+    let out = poekin(&["bench", CLASSIC, "--configs", "4", "--passes", "1"], None);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("rows interleaved"),
+        "{}",
+        text(&out.stdout)
+    );
 }
