@@ -1,5 +1,7 @@
 //! Timing of the evaluators for `poekin bench`: nanoseconds per call over a fixed seeded set
-//! of configurations within the joint limits, every row timed interleaved with the others.
+//! of configurations within the joint limits ([`configurations`], [`trig_angles`], which the
+//! criterion benches and the callgrind example use too), every row timed interleaved with
+//! the others.
 //!
 //! This machine's speed drifts (a VM, up to 1.6x over minutes), so rows timed one after the
 //! other, minutes apart, would divide by a libm floor measured at another speed. Instead each
@@ -384,7 +386,7 @@ fn ik_case<K: crate::ik::Kinematics + 'static>(
 
 /// A scalar generated function over every configuration of `arrays`: `call` is one call
 /// (it black-boxes its result), inlined into the pass.
-pub fn scalar_case<'a, const N: usize>(
+pub(crate) fn scalar_case<'a, const N: usize>(
     engine: &'static str,
     function: &'static str,
     arrays: std::rc::Rc<Vec<[f64; N]>>,
@@ -411,7 +413,7 @@ type BatchOut<const N: usize> = std::rc::Rc<
 /// [`crate::batch::Kernel::selected_for_frames`]: eight lanes on an AVX-512 CPU), engine
 /// `engines[1]`. The closures are `Copy` so that each pass takes them by value, as a caller
 /// of the batch API would (their `#[inline(always)]` then reaches the batch loop).
-pub fn batch_cases<'a, const N: usize>(
+pub(crate) fn batch_cases<'a, const N: usize>(
     engines: [&'static str; 2],
     arrays: std::rc::Rc<Vec<[f64; N]>>,
     fk: impl Fn(&[crate::batch::F64x4; N]) -> nalgebra::Matrix4<crate::batch::F64x4> + Copy + 'a,
@@ -462,7 +464,7 @@ pub fn batch_cases<'a, const N: usize>(
 /// The batch of the classic PSM's `tool_tip` through its own frame functions, in
 /// `#[inline(always)]` closures and `batch_frame!` (the forms that the SIMD builds of the
 /// batch loop inline; the by-index dispatcher of [`crate::generated::Compiled::bench`]'s
-/// batch rows is not inlined and runs the baseline build): [`batch_cases`] with engines
+/// batch rows is not inlined and runs the baseline build): `batch_cases` with engines
 /// `simd_x4_fn` and `simd_frame_fn`. Empty for any other robot or frame.
 pub fn classic_tool_tip_batch_cases(
     robot: &Robot,
