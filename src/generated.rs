@@ -343,15 +343,19 @@ macro_rules! compiled {
                     .collect::<Option<_>>()?;
                 $m::fk(f, arrays.first()?)?;
                 let arrays = std::rc::Rc::new(arrays);
+                // The results are black-boxed by reference: by value, the 424-byte
+                // `Option<(pose, Jacobian)>` is moved into `black_box`'s argument by a
+                // `memcpy` whose wide loads of the callee's 8-byte stores cannot be
+                // store-forwarded, which cost up to 50 ns per call in this binary.
                 let mut cases = vec![
                     scalar_case("generated", "fk", arrays.clone(), move |q| {
-                        black_box($m::fk(f, q));
+                        black_box(&$m::fk(f, q));
                     }),
                     scalar_case("generated", "jacobian_space", arrays.clone(), move |q| {
-                        black_box($m::jacobian_space(f, q));
+                        black_box(&$m::jacobian_space(f, q));
                     }),
                     scalar_case("generated", "fk_jacobian", arrays.clone(), move |q| {
-                        black_box($m::fk_jacobian(f, q));
+                        black_box(&$m::fk_jacobian(f, q));
                     }),
                 ];
                 cases.extend(batch_cases(

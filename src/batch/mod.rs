@@ -49,7 +49,8 @@
 //! core's lower clock for 512-bit work slows the scalar code around it), but here all the
 //! work is 512-bit: in one side-by-side run on this project's Xeon, FK took 42.6 ns per
 //! configuration at eight lanes against 75.5 ns at four (AVX2), FK + Jacobian 105.8 against
-//! 127.6 ns (`poekin bench`: `simd_x8_512` and `simd_x4_fn` rows; five libm `sin_cos`: 203 ns).
+//! 127.6 ns (`poekin bench`: rows now named `simd_frame_fn` and `simd_x4_fn`; five libm
+//! `sin_cos`: 203 ns).
 //! The closure entry points ([`fk_batch`], [`fk_jacobian_batch`]) stay at four lanes, since a
 //! closure has one argument type.
 //!
