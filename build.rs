@@ -46,7 +46,7 @@ fn main() -> Result<(), poekin_codegen::Error> {
     ] {
         config.spec(spec);
     }
-    // Frame selection on a deep chain (tests/codegen_config.rs): `r29` alone is written out in
+    // Frame selection on a deep chain (tests/suite/codegen_config.rs): `r29` alone is written out in
     // full; with `r20` it is composed from `r20`.
     config
         .spec("tests/fixtures/codegen/deep_chain.toml")

@@ -26,7 +26,7 @@
 //!
 //! Why cones and a margin: plane cuts `v^T J_b v >= 0` converge linearly (the next round's
 //! smallest eigenvector tilts off the plane; on the strong-noise test of
-//! `tests/identify.rs` the violation fell by about 0.6 a round and 100 rounds were not
+//! `tests/suite/identify.rs` the violation fell by about 0.6 a round and 100 rounds were not
 //! enough), and a cut with no margin is met by the interior-point solver only to its own
 //! tolerance, so the direction it cuts is violated again by ~1e-9 of the trace the next round.
 //! The cones follow the curvature of the PSD boundary in three planes through `v`, and the

@@ -12,7 +12,7 @@
 //! [`TIE`] go to the lowest parameter index: structurally equal columns (such as the `Izz` of
 //! two bodies turning about parallel axes) differ only by rounding, which differs between two
 //! evaluations of the same `Y` (the runtime's and the generated graph's), and must not decide.
-//! `tests/generated_dynamics.rs` checks that the generated and runtime selections are equal.
+//! `tests/suite/generated_dynamics.rs` checks that the generated and runtime selections are equal.
 
 use nalgebra::DMatrix;
 
@@ -25,7 +25,7 @@ pub const BASE_SEED: u64 = 1;
 /// Rank tolerance of the base-parameter search: after scaling every regressor column to unit
 /// norm, a pivot `|R_kk| <= BASE_TOL * |R_00|` of the column-pivoted QR ends the independent
 /// set. Structurally dependent columns give pivots at rounding level (~1e-15); independent ones
-/// of the shipped models stay above 1e-6 (`tests/dynamics_base.rs` checks the gap).
+/// of the shipped models stay above 1e-6 (`tests/suite/dynamics_base.rs` checks the gap).
 pub const BASE_TOL: f64 = 1e-9;
 /// A regressor column whose norm is at most this times the largest column norm is rounding
 /// noise of a structurally zero column (a parameter that cannot act on the joints).
