@@ -345,8 +345,9 @@ macro_rules! compiled {
                 let arrays = std::rc::Rc::new(arrays);
                 // The results are black-boxed by reference: by value, the 424-byte
                 // `Option<(pose, Jacobian)>` is moved into `black_box`'s argument by a
-                // `memcpy` whose wide loads of the callee's 8-byte stores cannot be
-                // store-forwarded, which cost up to 50 ns per call in this binary.
+                // `memcpy` (seen in this binary's disassembly) whose wide loads read the
+                // callee's fresh 8-byte stores; the same move timed 95.7 against 87.8 ns
+                // per FK + J in an A/B harness.
                 let mut cases = vec![
                     scalar_case("generated", "fk", arrays.clone(), move |q| {
                         black_box(&$m::fk(f, q));

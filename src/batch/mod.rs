@@ -126,6 +126,15 @@ impl Kernel {
         }
     }
 
+    /// Configurations per vector: eight ([`F64x8`]) for [`Kernel::Avx512`], [`LANES`]
+    /// ([`F64x4`]) for the others.
+    pub const fn lanes(self) -> usize {
+        match self {
+            Kernel::Avx512 => 8,
+            Kernel::Portable | Kernel::Avx2Fma => LANES,
+        }
+    }
+
     /// The fastest four-lane kernel this CPU has (std caches the CPUID answer).
     pub fn selected() -> Kernel {
         if avx2_fma() {
@@ -393,6 +402,10 @@ mod tests {
         assert!(available.contains(&Kernel::selected()));
         assert!(available.contains(&Kernel::selected_for_frames()));
         assert_ne!(Kernel::selected(), Kernel::Avx512);
+        let f64s = |bytes: usize| bytes / std::mem::size_of::<f64>();
+        assert_eq!(Kernel::Avx512.lanes(), f64s(std::mem::size_of::<F64x8>()));
+        assert_eq!(Kernel::Avx2Fma.lanes(), f64s(std::mem::size_of::<F64x4>()));
+        assert_eq!(Kernel::Portable.lanes(), f64s(std::mem::size_of::<F64x4>()));
         let flat =
             |v: &[Matrix4<f64>]| v.iter().flat_map(|m| m.iter().copied()).collect::<Vec<_>>();
         let flat_j =

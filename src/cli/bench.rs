@@ -24,7 +24,7 @@ fn kernel(engine: &str) -> Option<(Kernel, usize)> {
     } else {
         return None;
     };
-    Some((k, if k == Kernel::Avx512 { 8 } else { 4 }))
+    Some((k, k.lanes()))
 }
 
 pub(crate) fn run(

@@ -1,6 +1,6 @@
 //! The integration tests, as one test binary: one file (module) per subject, as they were
 //! when each was a test crate of its own. One binary links once and compiles the generic
-//! code they share (nalgebra, the evaluators) once, where 44 crates did both 44 times on a
+//! code they share (nalgebra, the evaluators) once, where 40 crates did both 40 times on a
 //! fresh clone's test build. `ik_alloc.rs` stays a crate of its own: it installs a counting
 //! global allocator.
 
