@@ -6,7 +6,9 @@
 #   bash benches/side_by_side.sh            # CORE=0 by default; PINOCCHIO_PREFIX to override
 #
 # Rows: scalar generated FK, fused FK + space Jacobian, the batch per configuration (default
-# build: the AVX2/FMA or AVX-512 path is chosen at run time; closure and frame API),
+# build: the AVX2/FMA or AVX-512 path is chosen at run time; closure and frame API; at
+# 10 000 configurations and again at 1000, whose outputs fit the core's 1 MB L2; with the
+# `memory` row, the batch FK + Jacobian's output stores alone),
 # closed-form IK (`poekin bench`, its rows interleaved, 31 rounds over 10 000
 # configurations, with each row's median ratio over rounds to the five `f64::sin_cos` calls
 # of one FK timed in the same rounds), those libm calls alone, and
@@ -40,6 +42,10 @@ fi
 
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$OUT/load.txt"
 taskset -c "$CORE" target/release/poekin bench psm-spec/psm-classic.toml --json >"$OUT/poekin.json"
+# The batch again with outputs small enough for the core's L2 cache (1000 configurations write
+# 0.4 MB; the default 10 000 write 4.2 MB, and the `memory` row times those stores alone).
+taskset -c "$CORE" target/release/poekin bench psm-spec/psm-classic.toml --configs 1000 --json \
+  >"$OUT/poekin_1000.json"
 if [ $have_pin = 1 ]; then
   taskset -c "$CORE" "$OUT/psm_classic" >"$OUT/pinocchio_kinematics.txt"
   taskset -c "$CORE" "$OUT/psm_dynamics" >"$OUT/pinocchio_dynamics.txt"
@@ -55,6 +61,8 @@ b = json.loads((out / "poekin.json").read_text())
 # ns and the per-round ratio to the libm floor (poekin bench interleaves its rows and takes
 # each row's ratio within a round, so the ratio is not ns / libm ns of the medians).
 row = {(r["engine"], r["function"]): r for r in b["rows"]}
+b1000 = json.loads((out / "poekin_1000.json").read_text())
+row1000 = {(r["engine"], r["function"]): r for r in b1000["rows"]}
 def lanes(engine):
     r = row.get((engine, "fk"))
     return f"{r['lanes']} lanes ({r['kernel']})" if r else "?"
@@ -68,9 +76,10 @@ if have_pin:
 def crit(name):
     p = pathlib.Path("target/criterion/psm_classic_dynamics") / name / "new/estimates.json"
     return json.loads(p.read_text())["median"]["point_estimate"]
-def pk(engine, function):
-    r = row.get((engine, function))
+def pk(engine, function, rows=row):
+    r = rows.get((engine, function))
     return (r["median_ns"], r["over_libm_sin_cos"]) if r else (None, None)
+n = b["configurations"]
 rows = [
     ("generated FK (scalar)", *pk("generated", "fk"), pin.get("fk")),
     ("generated FK + space Jacobian (fused)", *pk("generated", "fk_jacobian"), pin.get("fk + frame Jacobian")),
@@ -78,6 +87,12 @@ rows = [
     (f"batch FK + Jacobian, per configuration, closure API, {lanes('simd_x4_fn')}", *pk("simd_x4_fn", "fk_jacobian"), None),
     (f"batch FK, per configuration, frame API, {lanes('simd_frame_fn')}", *pk("simd_frame_fn", "fk"), None),
     (f"batch FK + Jacobian, per configuration, frame API, {lanes('simd_frame_fn')}", *pk("simd_frame_fn", "fk_jacobian"), None),
+    (f"the batch FK + Jacobian's output stores alone, per configuration ({n} configurations)", *pk("memory", "store fk_jacobian"), None),
+    (f"batch FK, closure API, {lanes('simd_x4_fn')}, 1000 configurations (0.4 MB of outputs)", *pk("simd_x4_fn", "fk", row1000), None),
+    (f"batch FK + Jacobian, closure API, {lanes('simd_x4_fn')}, 1000 configurations", *pk("simd_x4_fn", "fk_jacobian", row1000), None),
+    (f"batch FK, frame API, {lanes('simd_frame_fn')}, 1000 configurations", *pk("simd_frame_fn", "fk", row1000), None),
+    (f"batch FK + Jacobian, frame API, {lanes('simd_frame_fn')}, 1000 configurations", *pk("simd_frame_fn", "fk_jacobian", row1000), None),
+    ("the output stores alone, 1000 configurations", *pk("memory", "store fk_jacobian", row1000), None),
     ("closed-form IK (generated)", *pk("generated", "ik_closed_form"), None),
     ("poekin_math sin_cos x5", *pk("poekin_math", "sin_cos x5"), None),
     ("libm f64::sin_cos x5", *pk("libm", "sin_cos x5"), None),

@@ -397,14 +397,45 @@ pub(crate) fn scalar_case<'a, const N: usize>(
     })
 }
 
-/// The output buffers of one frame's batch cases, shared by them (they run one at a time),
-/// so that a bench holds one set per frame whatever the number of batch rows.
-type BatchOut<const N: usize> = std::rc::Rc<
-    std::cell::RefCell<(
-        Vec<nalgebra::Matrix4<f64>>,
-        Vec<nalgebra::SMatrix<f64, 6, N>>,
-    )>,
->;
+/// The output buffers of the batch cases (poses, space Jacobians), shared by them (they run
+/// one at a time).
+type BatchOut<const N: usize> = std::rc::Rc<std::cell::RefCell<BatchOutPair<N>>>;
+
+/// What a [`BatchOut`] holds.
+type BatchOutPair<const N: usize> = (
+    Vec<nalgebra::Matrix4<f64>>,
+    Vec<nalgebra::SMatrix<f64, 6, N>>,
+);
+
+thread_local! {
+    /// The [`BatchOut`] that the last [`batch_out`] call made.
+    static LAST_BATCH_OUT: std::cell::RefCell<Option<std::rc::Rc<dyn std::any::Any>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Output buffers for `n` configurations of `N` joints: the ones made last on this thread if
+/// they have that size, else new ones (kept on the thread until a bench of another size
+/// replaces them). Every batch row of one `poekin bench` (by-index and frame-function rows,
+/// the `memory` row) then writes the same buffers, as a caller who reuses them would. With a
+/// set per group of rows, a pass found its outputs evicted by the other sets' passes of the
+/// round and paid for fetching every line back.
+fn batch_out<const N: usize>(n: usize) -> BatchOut<N> {
+    LAST_BATCH_OUT.with_borrow_mut(|last| {
+        if let Some(out) = last
+            .clone()
+            .and_then(|a| a.downcast::<std::cell::RefCell<BatchOutPair<N>>>().ok())
+            && out.borrow().0.len() == n
+        {
+            return out;
+        }
+        let out: BatchOut<N> = std::rc::Rc::new(std::cell::RefCell::new((
+            vec![nalgebra::Matrix4::zeros(); n],
+            vec![nalgebra::SMatrix::zeros(); n],
+        )));
+        *last = Some(out.clone());
+        out
+    })
+}
 
 /// The batch rows of one frame, ns per configuration of a batch of all `arrays` per pass:
 /// `fk` and `fk_jacobian` through the closure API ([`crate::batch::fk_batch`],
@@ -429,10 +460,7 @@ pub(crate) fn batch_cases<'a, const N: usize>(
     use crate::batch;
     use std::rc::Rc;
     let n = arrays.len();
-    let out: BatchOut<N> = Rc::new(std::cell::RefCell::new((
-        vec![nalgebra::Matrix4::zeros(); n],
-        vec![nalgebra::SMatrix::zeros(); n],
-    )));
+    let out = batch_out::<N>(n);
     let frame = Rc::new(frame);
     let (a1, a2, a3, a4) = (arrays.clone(), arrays.clone(), arrays.clone(), arrays);
     let (o1, o2, o3, o4) = (out.clone(), out.clone(), out.clone(), out);
@@ -459,6 +487,27 @@ pub(crate) fn batch_cases<'a, const N: usize>(
             black_box(jacobians);
         }),
     ]
+}
+
+/// The memory floor of the batch rows' FK + Jacobian: a pass writes what
+/// [`crate::batch::fk_jacobian_batch`] writes (a pose and a 6 x N Jacobian per
+/// configuration, into buffers of their size) as zeros with libc's `memset`, and computes
+/// nothing else; ns per configuration, engine `memory`, function
+/// `store fk_jacobian`. Outputs larger than the core's L2 cache (10 000 configurations of
+/// the classic PSM write 4.2 MB) cost the batch rows these stores as well.
+pub(crate) fn batch_store_case<const N: usize>(n: usize) -> Case<'static> {
+    let out = batch_out::<N>(n);
+    Case::new("memory", "store fk_jacobian", n, move || {
+        let (poses, jacobians) = &mut *out.borrow_mut();
+        // SAFETY: both are plain f64 matrices, valid as all-zero bytes, and `n` long.
+        // `write_bytes` is a libc `memset` (vector stores chosen for the CPU); a `fill` loop
+        // had been compiled to 16-byte stores.
+        unsafe {
+            std::ptr::write_bytes(black_box(poses.as_mut_ptr()), 0, n);
+            std::ptr::write_bytes(black_box(jacobians.as_mut_ptr()), 0, n);
+        }
+        black_box((poses, jacobians));
+    })
 }
 
 /// The batch of the classic PSM's `tool_tip` through its own frame functions, in
@@ -500,6 +549,20 @@ mod tests {
     use super::*;
     use std::cell::{Cell, RefCell};
     use std::rc::Rc;
+
+    /// The batch rows of one bench share their output buffers; another size gets its own.
+    #[test]
+    fn batch_rows_share_their_outputs() {
+        let (a, b) = (batch_out::<6>(5), batch_out::<6>(5));
+        assert!(Rc::ptr_eq(&a, &b));
+        assert_eq!((a.borrow().0.len(), a.borrow().1.len()), (5, 5));
+        let c = batch_out::<6>(7);
+        assert!(!Rc::ptr_eq(&a, &c));
+        assert_eq!(c.borrow().1.len(), 7);
+        // Another joint count: other buffers, whatever the length.
+        assert_eq!(batch_out::<7>(7).borrow().1.len(), 7);
+        assert!(Rc::ptr_eq(&batch_out::<7>(7), &batch_out::<7>(7)));
+    }
 
     /// A case whose passes advance the fake clock `clock` by `ns_per_call[k] * calls` in its
     /// k-th pass (the warm-up first).

@@ -253,8 +253,10 @@ impl Compiled {
     /// `fk` and `fk_jacobian` through the by-index dispatcher, per configuration (gathering
     /// and scattering included): four lanes through the closure API (engine `simd_x4`,
     /// [`crate::batch::fk_batch`]) and the frame API (engine `simd_frame`,
-    /// [`crate::batch::fk_batch_frame`], eight lanes on an AVX-512 CPU). `None` for a frame
-    /// not compiled in, a wrong q length or no configurations.
+    /// [`crate::batch::fk_batch_frame`], eight lanes on an AVX-512 CPU), and the batch FK +
+    /// Jacobian's output stores alone (engine `memory`, a `memset` of buffers of their size).
+    /// The batch rows of one thread share their output buffers. `None` for a frame not
+    /// compiled in, a wrong q length or no configurations.
     pub fn bench(&self, frame: usize, qs: &[Vec<f64>]) -> Option<Vec<Case<'static>>> {
         (self.bench)(self.local(frame)?, qs)
     }
@@ -321,7 +323,7 @@ macro_rules! compiled {
             },
             bench: |f, qs| {
                 use crate::batch::{Frame, Lane, Pose, SpaceJacobian};
-                use crate::bench::{batch_cases, scalar_case};
+                use crate::bench::{batch_cases, batch_store_case, scalar_case};
                 use nalgebra::SMatrix;
                 /// The frame `.0` through the by-index dispatcher, at any lane width.
                 struct ByIndex(usize);
@@ -361,7 +363,7 @@ macro_rules! compiled {
                 ];
                 cases.extend(batch_cases(
                     ["simd_x4", "simd_frame"],
-                    arrays,
+                    arrays.clone(),
                     move |q| $m::fk(f, q).unwrap_or_else(Matrix4::zeros),
                     move |q| {
                         $m::fk_jacobian(f, q)
@@ -369,6 +371,7 @@ macro_rules! compiled {
                     },
                     ByIndex(f),
                 ));
+                cases.push(batch_store_case::<{ $m::N }>(arrays.len()));
                 Some(cases)
             },
         }

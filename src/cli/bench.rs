@@ -88,7 +88,7 @@ pub(crate) fn run(
                     "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
                     "over_libm_sin_cos": over(r),
                     "ratio_spread": r.timing.over_floor.map(|s| json!({"q1": s.q1, "q3": s.q3})),
-                    "per": if k.is_some() { "configuration" } else { "call" },
+                    "per": if k.is_some() || r.engine == "memory" { "configuration" } else { "call" },
                     "kernel": k.map(|(k, _)| format!("{k:?}")),
                     "lanes": k.map(|(_, l)| l),
                 })
@@ -141,7 +141,8 @@ pub(crate) fn run(
             out,
             "simd_* rows: ns per configuration of a batch of all {}; simd_x4*: batch::fk_batch \
              closures ({}); simd_frame*: batch::fk_batch_frame ({}); *_fn: the frame's own \
-             functions inlined, the others through the by-index dispatcher",
+             functions inlined, the others through the by-index dispatcher; memory: the batch \
+             FK + Jacobian's output stores alone, per configuration",
             qs.len(),
             lanes("simd_x4"),
             lanes("simd_frame")

@@ -467,6 +467,7 @@ fn bench_json_has_every_engine() {
         "simd_x4_fn",
         "simd_frame",
         "simd_frame_fn",
+        "memory",
         "libm",
     ] {
         assert!(engines.contains(&e), "{engines:?}");
@@ -485,7 +486,12 @@ fn bench_json_has_every_engine() {
             assert_eq!((q1, over, q3), (1.0, 1.0, 1.0), "{r}");
         }
         let simd = r["engine"].as_str().unwrap().starts_with("simd");
-        assert_eq!(r["per"], if simd { "configuration" } else { "call" }, "{r}");
+        let batch = simd || r["engine"] == "memory";
+        assert_eq!(
+            r["per"],
+            if batch { "configuration" } else { "call" },
+            "{r}"
+        );
         assert_eq!(r["lanes"].is_u64(), simd, "{r}");
     }
     let generated_fk = v["rows"]
