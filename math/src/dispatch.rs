@@ -11,8 +11,11 @@
 //! 25–40 % slower with it (`poekin bench`, three rounds against AVX2 in one sitting), while
 //! the kernel alone in a loop is 10–15 % faster. That is the signature of the core's lower
 //! clock while 512-bit floating-point instructions run, which the scalar code around the
-//! call pays too. `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs
-//! without that penalty.
+//! call pays too. Measured again on 2026-12-17, after the AVX2 kernel took its angles in
+//! registers: with AVX-512 the FK and FK + J were 5 % faster in four pairs of runs of five,
+//! and closed-form IK 6 % slower in all five (`math/README.md`), so AVX2 stays the default.
+//! `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs without that
+//! penalty.
 //!
 //! The intrinsics kernels cannot be inlined into generated code (compiled without their
 //! target features), so they are calls. For the short arrays of generated kinematics (at
