@@ -8,13 +8,24 @@ use std::path::Path;
 
 use serde_json::Value;
 
+/// `cargo metadata` of the whole lock file (every platform's dependencies: a Windows user's
+/// compiler counts too). Offline first; a fresh machine has not downloaded the other
+/// platforms' packages (a build fetches only the host's), so then once more with the
+/// registry, which `.ci/run` may reach.
 fn metadata() -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--locked", "--offline"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run cargo metadata");
+    let run = |extra: &[&str]| {
+        std::process::Command::new(&cargo)
+            .args(["metadata", "--format-version", "1", "--locked"])
+            .args(extra)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run cargo metadata")
+    };
+    let mut out = run(&["--offline"]);
+    if !out.status.success() {
+        out = run(&[]);
+    }
     assert!(
         out.status.success(),
         "cargo metadata failed: {}",
