@@ -23,9 +23,21 @@ pub struct Case<'a> {
     pub function: String,
     /// Calls (or configurations, for a batch) per pass.
     pub calls: usize,
+    /// What one of `calls` is.
+    pub per: Per,
     /// One pass; boxed so that cases of different types share a list (one indirect call per
     /// pass, not per call).
     pub pass: Box<dyn FnMut() + 'a>,
+}
+
+/// What a [`Case`]'s time is per: one call of its function, or one configuration of a batch
+/// (which a pass evaluates or stores all at once).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Per {
+    /// One call.
+    Call,
+    /// One configuration of a batch.
+    Configuration,
 }
 
 impl<'a> Case<'a> {
@@ -40,7 +52,16 @@ impl<'a> Case<'a> {
             engine,
             function: function.into(),
             calls,
+            per: Per::Call,
             pass: Box::new(pass),
+        }
+    }
+
+    /// The same case timed per configuration of a batch of `calls` configurations.
+    pub fn per_configuration(self) -> Case<'a> {
+        Case {
+            per: Per::Configuration,
+            ..self
         }
     }
 }
@@ -85,6 +106,8 @@ pub struct Row {
     pub engine: &'static str,
     /// The case's function.
     pub function: String,
+    /// What its time is per.
+    pub per: Per,
     /// Its timing.
     pub timing: Timing,
 }
@@ -147,6 +170,7 @@ fn run_with_clock(
             Row {
                 engine: case.engine,
                 function: case.function.clone(),
+                per: case.per,
                 timing: Timing {
                     median_ns: quantile(&t, 0.5),
                     min_ns: t[0],
@@ -315,6 +339,7 @@ pub fn sin_cos_array_case(angles: &[Vec<f64>]) -> Option<Case<'static>> {
         engine: "poekin_math",
         function: format!("sin_cos_array x{k}"),
         calls: angles.len(),
+        per: Per::Call,
         pass,
     })
 }
@@ -470,22 +495,26 @@ pub(crate) fn batch_cases<'a, const N: usize>(
             let (poses, _) = &mut *o1.borrow_mut();
             let _ = batch::fk_batch(fk, black_box(&a1[..]), poses);
             black_box(poses);
-        }),
+        })
+        .per_configuration(),
         Case::new(engines[0], "fk_jacobian", n, move || {
             let (poses, jacobians) = &mut *o2.borrow_mut();
             let _ = batch::fk_jacobian_batch(fk_jacobian, black_box(&a2[..]), poses, jacobians);
             black_box(jacobians);
-        }),
+        })
+        .per_configuration(),
         Case::new(engines[1], "fk", n, move || {
             let (poses, _) = &mut *o3.borrow_mut();
             let _ = batch::fk_batch_frame(&*f3, black_box(&a3[..]), poses);
             black_box(poses);
-        }),
+        })
+        .per_configuration(),
         Case::new(engines[1], "fk_jacobian", n, move || {
             let (poses, jacobians) = &mut *o4.borrow_mut();
             let _ = batch::fk_jacobian_batch_frame(&*frame, black_box(&a4[..]), poses, jacobians);
             black_box(jacobians);
-        }),
+        })
+        .per_configuration(),
     ]
 }
 
@@ -508,6 +537,7 @@ pub(crate) fn batch_store_case<const N: usize>(n: usize) -> Case<'static> {
         }
         black_box((poses, jacobians));
     })
+    .per_configuration()
 }
 
 /// The batch of the classic PSM's `tool_tip` through its own frame functions, in
@@ -549,6 +579,16 @@ mod tests {
     use super::*;
     use std::cell::{Cell, RefCell};
     use std::rc::Rc;
+
+    /// A case is per call unless made per configuration, and its row says which.
+    #[test]
+    fn rows_say_what_their_time_is_per() {
+        let cases = vec![Case::new("a", "f", 1, || ()), batch_store_case::<6>(3)];
+        assert_eq!(cases[1].per, Per::Configuration);
+        let rows = run_interleaved(cases, 1, None);
+        let per: Vec<Per> = rows.iter().map(|r| r.per).collect();
+        assert_eq!(per, [Per::Call, Per::Configuration]);
+    }
 
     /// The batch rows of one bench share their output buffers; another size gets its own.
     #[test]

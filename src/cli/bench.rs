@@ -12,7 +12,7 @@ use serde_json::json;
 use super::lines::compiled_code;
 use poekin::Robot;
 use poekin::batch::Kernel;
-use poekin::bench::{self, Row};
+use poekin::bench::{self, Per, Row};
 
 /// The batch kernel of a row's engine (`simd_x4*`: the closure API, `simd_frame*`: the frame
 /// API) and its lanes; `None` for a scalar row.
@@ -88,7 +88,7 @@ pub(crate) fn run(
                     "median_ns": r.timing.median_ns, "min_ns": r.timing.min_ns,
                     "over_libm_sin_cos": over(r),
                     "ratio_spread": r.timing.over_floor.map(|s| json!({"q1": s.q1, "q3": s.q3})),
-                    "per": if k.is_some() || r.engine == "memory" { "configuration" } else { "call" },
+                    "per": match r.per { Per::Call => "call", Per::Configuration => "configuration" },
                     "kernel": k.map(|(k, _)| format!("{k:?}")),
                     "lanes": k.map(|(_, l)| l),
                 })
