@@ -13,7 +13,8 @@
 //! clock while 512-bit floating-point instructions run, which the scalar code around the
 //! call pays too. Measured again on 2026-12-17, after the AVX2 kernel took its angles in
 //! registers: with AVX-512 the FK and FK + J were 5 % faster in four pairs of runs of five,
-//! and closed-form IK 6 % slower in all five (`math/README.md`), so AVX2 stays the default.
+//! and closed-form IK 6 % slower in all five, and on a newer Xeon (AVX-512 FP16, AMX) FK
+//! took 54 ns with it against 35 with AVX2 (`math/README.md`), so AVX2 stays the default.
 //! `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs without that
 //! penalty.
 //!
