@@ -1,6 +1,6 @@
 //! The AVX2 + FMA build of the batch loops, with the lanes moved in and out of the
-//! generated code's `[F64x4]` values by 4 x 4 transposes (four unpacks and four 128-bit
-//! permutes per 16 values) instead of one scalar move per value and lane.
+//! generated code's `[F64x4]` values by 4 x 4 transposes (128-bit halves joined as they are
+//! loaded, then four unpacks per 16 values) instead of one scalar move per value and lane.
 //!
 //! Every function here is `#[target_feature(enable = "avx2,fma")]`; `super` runs them only
 //! where `super::avx2_fma()` holds, and the moves' trait methods only through an [`Avx2`],
@@ -60,27 +60,41 @@ impl Moves<LANES> for Avx2 {
     }
 }
 
-/// Rows `a, b, c, d` to columns: `[a0 b0 c0 d0], [a1 b1 c1 d1], ...`.
+/// Rows `r[0..4]` (four f64 each, in memory) to columns: `[r0[0] r1[0] r2[0] r3[0]], ...`.
+/// The 128-bit halves are joined as they are loaded (`vinsertf128` from memory, which any
+/// vector port runs) rather than by the lane-crossing permute of two registers, which only
+/// one port runs; then four in-lane unpacks. (The same for the eight-lane transposes in
+/// avx512.rs took its FK + Jacobian from 18.3-18.9 to 15.3-16.9 ns per configuration with
+/// its outputs in L1, in a harness; README, Benchmarks.)
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [__m256d; 4] {
-    let ab_lo = _mm256_unpacklo_pd(a, b); // a0 b0 a2 b2
-    let ab_hi = _mm256_unpackhi_pd(a, b); // a1 b1 a3 b3
-    let cd_lo = _mm256_unpacklo_pd(c, d); // c0 d0 c2 d2
-    let cd_hi = _mm256_unpackhi_pd(c, d); // c1 d1 c3 d3
+fn transpose(r: [&[f64; 4]; 4]) -> [__m256d; 4] {
+    let a = join(half(r[0], 0), half(r[2], 0)); // r0[0] r0[1] r2[0] r2[1]
+    let b = join(half(r[1], 0), half(r[3], 0)); // r1[0] r1[1] r3[0] r3[1]
+    let c = join(half(r[0], 1), half(r[2], 1)); // r0[2] r0[3] r2[2] r2[3]
+    let d = join(half(r[1], 1), half(r[3], 1)); // r1[2] r1[3] r3[2] r3[3]
     [
-        _mm256_permute2f128_pd::<0x20>(ab_lo, cd_lo),
-        _mm256_permute2f128_pd::<0x20>(ab_hi, cd_hi),
-        _mm256_permute2f128_pd::<0x31>(ab_lo, cd_lo),
-        _mm256_permute2f128_pd::<0x31>(ab_hi, cd_hi),
+        _mm256_unpacklo_pd(a, b),
+        _mm256_unpackhi_pd(a, b),
+        _mm256_unpacklo_pd(c, d),
+        _mm256_unpackhi_pd(c, d),
     ]
 }
 
+/// Values `2 i` and `2 i + 1` of `row`.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-fn load(x: &F64x4) -> __m256d {
-    // SAFETY: x.0 is four f64; loadu takes an unaligned pointer.
-    unsafe { _mm256_loadu_pd(x.0.as_ptr()) }
+fn half(row: &[f64; 4], i: usize) -> __m128d {
+    debug_assert!(i < 2);
+    // SAFETY: 2 i + 1 < 4 for the i of `transpose`; loadu takes an unaligned pointer.
+    unsafe { _mm_loadu_pd(row.as_ptr().add(2 * i)) }
+}
+
+/// `lo` in the low 128 bits, `hi` in the high.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn join(lo: __m128d, hi: __m128d) -> __m256d {
+    _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
 }
 
 #[inline]
@@ -97,16 +111,9 @@ fn gather<const N: usize>(rows: [&[f64; N]; LANES]) -> [F64x4; N] {
     let mut q = [AutoSimd([0.0; LANES]); N];
     let mut j = 0;
     while j + 4 <= N {
-        // SAFETY: j + 4 <= N, so each load reads within its row.
-        let [a, b, c, d] = rows;
-        let t = unsafe {
-            transpose(
-                _mm256_loadu_pd(a.as_ptr().add(j)),
-                _mm256_loadu_pd(b.as_ptr().add(j)),
-                _mm256_loadu_pd(c.as_ptr().add(j)),
-                _mm256_loadu_pd(d.as_ptr().add(j)),
-            )
-        };
+        let t = transpose(
+            rows.map(|r| <&[f64; 4]>::try_from(&r[j..j + 4]).expect("j + 4 <= N: four values")),
+        );
         for i in 0..4 {
             store(&mut q[j + i], t[i]);
         }
@@ -160,12 +167,7 @@ fn scatter<const R: usize, const C: usize>(
     );
     let mut e = 0;
     while e + 4 <= R * C {
-        let t = transpose(
-            load(&src[e]),
-            load(&src[e + 1]),
-            load(&src[e + 2]),
-            load(&src[e + 3]),
-        );
+        let t = transpose([&src[e].0, &src[e + 1].0, &src[e + 2].0, &src[e + 3].0]);
         // SAFETY: e + 4 <= R * C, the length of each output's storage.
         unsafe {
             _mm256_storeu_pd(o0.as_mut_ptr().add(e), t[0]);

@@ -1,7 +1,8 @@
 //! The AVX-512F build of the batch loops: eight configurations per vector ([`F64x8`]), moved
 //! into and out of the generated code's lanes by 8 x 8 transposes (24 shuffles per 64
-//! values) and masked loads and stores (a row of fewer than eight values, a last group of
-//! entries), never touching memory beyond the slices.
+//! values in; out, 16 and eight inserts of halves as they are loaded) and masked loads and
+//! stores (a row of fewer than eight values, a last group of entries), never touching
+//! memory beyond the slices.
 //!
 //! Every function here is `#[target_feature(enable = "avx512f,avx2,fma")]`; `super` runs
 //! them only where `super::avx512()` holds, and the moves' trait methods only through an
@@ -119,17 +120,62 @@ fn hi(a: __m512d, b: __m512d) -> __m512d {
     _mm512_shuffle_f64x2::<0xDD>(a, b)
 }
 
-/// `x`'s lanes in a register, opaque to the optimiser (see `scatter`).
+/// Rows `r[0..k]` (eight f64 each, in memory; rows `k..8` zero) to columns: `out[j]` holds
+/// `r[0][j], ..., r[7][j]`. The first stage joins 256-bit halves as they are loaded
+/// (`vinsertf64x4` from memory, which either 512-bit vector port runs) instead of shuffling
+/// registers on the one port that runs 512-bit shuffles; then a 4 x 4 transpose within each
+/// 256-bit half (unpacks and two-source permutes). 16 shuffles per 64 values instead of 24:
+/// the FK + Jacobian with its outputs in L1 took 15.3-16.9 against 18.3-18.9 ns per
+/// configuration in a harness (README, Benchmarks).
 #[inline]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn opaque(x: &F64x8) -> __m512d {
-    // SAFETY: x.0 is eight f64; loadu takes an unaligned pointer.
-    let mut v = unsafe { _mm512_loadu_pd(x.0.as_ptr()) };
-    // SAFETY: an empty template: the register is left as it is, no memory is touched.
-    unsafe {
-        core::arch::asm!("/* {0} */", inout(zmm_reg) v, options(pure, nomem, nostack, preserves_flags));
+fn transpose_from(r: &[F64x8], k: usize) -> [__m512d; 8] {
+    // a[i] = (r[i][0..4] | r[i + 4][0..4]), b[i] = (r[i][4..8] | r[i + 4][4..8]).
+    let a: [__m512d; 4] =
+        std::array::from_fn(|i| join(quarter(r, i, k, 0), quarter(r, i + 4, k, 0)));
+    let b: [__m512d; 4] =
+        std::array::from_fn(|i| join(quarter(r, i, k, 1), quarter(r, i + 4, k, 1)));
+    let (a, b) = (transpose_halves(a), transpose_halves(b));
+    [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
+}
+
+/// Values `4 h .. 4 h + 4` of row `i` of `r`, zero for a row `i >= k`.
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn quarter(r: &[F64x8], i: usize, k: usize, h: usize) -> __m256d {
+    if i < k {
+        // SAFETY: row i < k exists (k <= r.len()), and 4 h + 4 <= 8 for h of 0 or 1.
+        unsafe { _mm256_loadu_pd(r[i].0.as_ptr().add(4 * h)) }
+    } else {
+        _mm256_setzero_pd()
     }
-    v
+}
+
+/// `lo` in the low 256 bits, `hi` in the high.
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn join(lo: __m256d, hi: __m256d) -> __m512d {
+    _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo), hi)
+}
+
+/// A 4 x 4 transpose within each 256-bit half of `x`: lane `l < 4` of output `j` is lane `j`
+/// of `x[l]`, and lane `4 + l` is lane `4 + j`.
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn transpose_halves(x: [__m512d; 4]) -> [__m512d; 4] {
+    let t0 = _mm512_unpacklo_pd(x[0], x[1]); // per 128 bits: (x0[2m], x1[2m])
+    let t1 = _mm512_unpackhi_pd(x[0], x[1]); // (x0[2m + 1], x1[2m + 1])
+    let t2 = _mm512_unpacklo_pd(x[2], x[3]);
+    let t3 = _mm512_unpackhi_pd(x[2], x[3]);
+    // 128-bit pieces 0 and 2 of each half (first half: t.0, u.0; second: t.2, u.2), or 1, 3.
+    let even = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+    let odd = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+    [
+        _mm512_permutex2var_pd(t0, even, t2),
+        _mm512_permutex2var_pd(t1, even, t3),
+        _mm512_permutex2var_pd(t0, odd, t2),
+        _mm512_permutex2var_pd(t1, odd, t3),
+    ]
 }
 
 /// Mask of the first `n` (at most 8) lanes.
@@ -169,16 +215,14 @@ fn scatter<const R: usize, const C: usize>(
     m: &SMatrix<F64x8, R, C>,
     out: &mut [SMatrix<f64, R, C>; L8],
 ) {
-    // As in avx2.rs: each entry's lanes used whole, through `opaque` (see the comment there).
+    // As in avx2.rs: the matrix is stored whole and its entries read back from memory
+    // (`black_box` on the reference), here so that the transposes load its halves.
+    let m = std::hint::black_box(m);
     let src = m.as_slice();
     let mut e = 0;
     while e < R * C {
         let k = (R * C - e).min(L8);
-        let mut rows = [_mm512_setzero_pd(); L8];
-        for (i, r) in rows.iter_mut().enumerate().take(k) {
-            *r = opaque(&src[e + i]);
-        }
-        let lanes = transpose(rows);
+        let lanes = transpose_from(&src[e..], k);
         let mask = first(k);
         for (o, v) in out.iter_mut().zip(lanes) {
             // SAFETY: the mask covers entries e .. e + k < R * C of the output's storage.
