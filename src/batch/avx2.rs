@@ -63,9 +63,9 @@ impl Moves<LANES> for Avx2 {
 /// Rows `r[0..4]` (four f64 each, in memory) to columns: `[r0[0] r1[0] r2[0] r3[0]], ...`.
 /// The 128-bit halves are joined as they are loaded (`vinsertf128` from memory, which any
 /// vector port runs) rather than by the lane-crossing permute of two registers, which only
-/// one port runs; then four in-lane unpacks. (The same for the eight-lane transposes in
-/// avx512.rs took its FK + Jacobian from 18.3-18.9 to 15.3-16.9 ns per configuration with
-/// its outputs in L1, in a harness; README, Benchmarks.)
+/// one port runs; then four in-lane unpacks. (Six alternating `poekin bench` runs put the
+/// four-lane FK + Jacobian at 0.40 of the libm floor with this against 0.51 with the
+/// permutes, 10 000 configurations; README, Benchmarks.)
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 fn transpose(r: [&[f64; 4]; 4]) -> [__m256d; 4] {

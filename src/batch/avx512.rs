@@ -143,8 +143,10 @@ fn transpose_from(r: &[F64x8], k: usize) -> [__m512d; 8] {
 #[inline]
 #[target_feature(enable = "avx512f,avx2,fma")]
 fn quarter(r: &[F64x8], i: usize, k: usize, h: usize) -> __m256d {
+    debug_assert!(h < 2);
     if i < k {
-        // SAFETY: row i < k exists (k <= r.len()), and 4 h + 4 <= 8 for h of 0 or 1.
+        // SAFETY: `r[i]` is bounds-checked, and 4 h + 4 <= 8 for the h of 0 or 1 that
+        // `transpose_from` passes.
         unsafe { _mm256_loadu_pd(r[i].0.as_ptr().add(4 * h)) }
     } else {
         _mm256_setzero_pd()
@@ -167,7 +169,8 @@ fn transpose_halves(x: [__m512d; 4]) -> [__m512d; 4] {
     let t1 = _mm512_unpackhi_pd(x[0], x[1]); // (x0[2m + 1], x1[2m + 1])
     let t2 = _mm512_unpacklo_pd(x[2], x[3]);
     let t3 = _mm512_unpackhi_pd(x[2], x[3]);
-    // 128-bit pieces 0 and 2 of each half (first half: t.0, u.0; second: t.2, u.2), or 1, 3.
+    // Output 0 takes 128-bit pieces (t0.0, t2.0 | t0.2, t2.2), output 2 pieces 1 and 3 of the
+    // same, outputs 1 and 3 the same of t1 and t3.
     let even = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
     let odd = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
     [
