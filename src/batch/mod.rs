@@ -50,10 +50,13 @@
 //! compiled for AVX-512F ([`Kernel::Avx512`], 8 x 8 transposes), chosen at run time where the
 //! CPU has it. The scalar kinematics lost 25-40 % when their sin/cos ran as AVX-512 (the
 //! core's lower clock for 512-bit work slows the scalar code around it), but here all the
-//! work is 512-bit: in one side-by-side run on this project's Xeon, FK took 42.6 ns per
-//! configuration at eight lanes against 75.5 ns at four (AVX2), FK + Jacobian 105.8 against
-//! 127.6 ns (`poekin bench`: rows now named `simd_frame_fn` and `simd_x4_fn`; five libm
-//! `sin_cos`: 203 ns).
+//! work is 512-bit: in one side-by-side run on this project's earlier Xeon, FK took 42.6 ns
+//! per configuration at eight lanes against 75.5 ns at four (AVX2), FK + Jacobian 105.8
+//! against 127.6 ns (`poekin bench`: rows now named `simd_frame_fn` and `simd_x4_fn`; five
+//! libm `sin_cos`: 203 ns). On a newer Xeon (2026-12-17, five libm `sin_cos` 67-72 ns), after
+//! the four-lane transposes stopped using lane-crossing permutes, FK took 12.6-15.2 against
+//! 20.6-23.8 ns, but FK + Jacobian, whose time is mostly its 52 outputs' transposes and
+//! stores, 24.7-29.4 against 23.4-29.7 (two side-by-side runs).
 //! The closure entry points ([`fk_batch`], [`fk_jacobian_batch`]) stay at four lanes, since a
 //! closure has one argument type.
 //!
