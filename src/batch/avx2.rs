@@ -61,9 +61,10 @@ impl Moves<LANES> for Avx2 {
 }
 
 /// Rows `r[0..4]` (four f64 each, in memory) to columns: `[r0[0] r1[0] r2[0] r3[0]], ...`.
-/// The 128-bit halves are joined as they are loaded (`vinsertf128` from memory, which any
-/// vector port runs) rather than by the lane-crossing permute of two registers, which only
-/// one port runs; then four in-lane unpacks. (Six alternating `poekin bench` runs put the
+/// The 128-bit halves are joined as they are loaded (`vinsertf128` from memory) rather than
+/// by a lane-crossing permute of two registers, which Intel's published port tables put on
+/// a single port (this VM has no counters to show it); then four in-lane unpacks. (Six
+/// alternating `poekin bench` runs put the
 /// four-lane FK + Jacobian at 0.40 of the libm floor with this against 0.51 with the
 /// permutes, 10 000 configurations; README, Benchmarks.)
 #[inline]

@@ -35,8 +35,8 @@
 //! configuration): FK 195, FK + space Jacobian 268, of which 2 and 7 are prefetches of the
 //! outputs' cache lines (191 and 270 when the transposes joined 128-bit halves by a
 //! lane-crossing permute of registers rather than as they were loaded: about as many
-//! instructions, but on the one port that runs such permutes, and FK + J took 0.51 of the
-//! libm floor against 0.40 now; 262 and 329 with the portable lane sin/cos, and 308 and 511
+//! instructions, but permutes that Intel's port tables put on one port, and FK + J took
+//! 0.51 of the libm floor against 0.40 now; 262 and 329 with the portable lane sin/cos, and 308 and 511
 //! with lanes split entry by entry). The lane sin/cos of the five angle vectors is most
 //! of the FK (the emitter padded them to six until 2026-12-17, a sixth vector here, and
 //! poekin-math's lane rows copied their results once more). The prefetches are for time, not instructions: a chunk's results are stored at its
