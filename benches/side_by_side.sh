@@ -7,7 +7,7 @@
 #
 # Rows: scalar generated FK, fused FK + space Jacobian, the batch per configuration (default
 # build: the AVX2/FMA or AVX-512 path is chosen at run time; closure and frame API; at
-# 10 000 configurations and again at 1000, whose outputs fit the core's 1 MB L2; with the
+# 10 000 configurations and again at 1000, whose 0.4 MB of outputs fit in L2; with the
 # `memory` row, the batch FK + Jacobian's output stores alone),
 # closed-form IK (`poekin bench`, its rows interleaved, 31 rounds over 10 000
 # configurations, with each row's median ratio over rounds to the five `f64::sin_cos` calls
