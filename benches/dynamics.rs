@@ -12,7 +12,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 #[rustfmt::skip]
 #[allow(dead_code)]

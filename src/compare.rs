@@ -13,7 +13,7 @@ use std::collections::BTreeSet;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
 
 use crate::Robot;
-use crate::rng::SplitMix64;
+use crate::sample::SplitMix64;
 
 /// What to compare and fit.
 #[derive(Debug, Clone)]

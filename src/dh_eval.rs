@@ -2,8 +2,8 @@
 //! independent of the screws (it is what the PoE model is checked against).
 
 use nalgebra::{Matrix4, Matrix6xX, Vector6};
-use poekin_codegen::dh;
-use poekin_codegen::model::{DhKind, Model};
+use poekin_model::dh;
+use poekin_model::model::{DhKind, Model};
 
 fn rows_world(model: &Model, row: usize, q: &[f64]) -> Vec<(usize, Matrix4<f64>, Matrix4<f64>)> {
     let Some(table) = model.dh.as_ref() else {

@@ -19,9 +19,9 @@ pub mod identify;
 pub mod ik;
 pub mod import;
 pub mod poe;
-pub mod rng;
+pub use poekin_model::sample;
 pub mod robot;
 
 pub use error::EvalError;
-pub use poekin_codegen::{Model, SpecError};
+pub use poekin_model::{Model, SpecError};
 pub use robot::{Engine, Jacobian, JacobianKind, Robot};

@@ -2,8 +2,8 @@
 //! any frame of any validated model. Inputs are assumed checked by [`crate::Robot`].
 
 use nalgebra::{Matrix3xX, Matrix4, Matrix6xX, Vector3, Vector6};
-use poekin_codegen::model::{Model, Screw};
-use poekin_codegen::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::{Model, Screw};
 
 /// `theta = sum gain * q[joint] + offset` (rad or m).
 pub fn screw_value(screw: &Screw, q: &[f64]) -> f64 {

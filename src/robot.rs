@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3xX, Matrix4, Matrix6xX, Rotation3, Translation3, UnitQuaternion};
-use poekin_codegen::{Model, SpecError};
+use poekin_model::{Model, SpecError};
 
 use crate::error::EvalError;
 use crate::{dh_eval, poe};

@@ -10,7 +10,7 @@
 //! planner only ever sees selected frames, so it cannot call a function that was not emitted.
 
 use crate::config::Error;
-use crate::model::Model;
+use poekin_model::model::Model;
 
 /// The model restricted to the frames named in `names`, and the selected frames' indices in
 /// `model.frames` (ascending: the generated `FRAMES` keep the spec's order whatever the order

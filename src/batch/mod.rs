@@ -344,7 +344,7 @@ mod tests {
     use crate::generated::psm_classic as g;
 
     fn qs() -> Vec<[f64; g::N]> {
-        let mut rng = crate::rng::SplitMix64(7);
+        let mut rng = crate::sample::SplitMix64(7);
         (0..203)
             .map(|_| {
                 let mut q = [0.0; g::N];

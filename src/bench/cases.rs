@@ -54,13 +54,13 @@ pub fn model_cases<'a>(robot: &'a Robot, frame: usize, qs: &'a [Vec<f64>]) -> Ve
 /// (theta and -theta count once), evaluated at each configuration.
 pub fn trig_angles(robot: &Robot, frame: usize, qs: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let m = robot.model();
-    let chain = poekin_codegen::fold::chain(m, frame);
-    let mut keys: Vec<&poekin_codegen::fold::Link> = Vec::new();
+    let chain = poekin_model::ir::fold::chain(m, frame);
+    let mut keys: Vec<&poekin_model::ir::fold::Link> = Vec::new();
     for l in chain
         .iter()
-        .filter(|l| l.kind == poekin_codegen::model::JointKind::Revolute)
+        .filter(|l| l.kind == poekin_model::model::JointKind::Revolute)
     {
-        let same = |a: &poekin_codegen::fold::Link| {
+        let same = |a: &poekin_model::ir::fold::Link| {
             let pos = a.drive == l.drive && a.offset == l.offset;
             let neg = a.drive.len() == l.drive.len()
                 && a.drive

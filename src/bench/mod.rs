@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 
-use crate::rng::SplitMix64;
+use crate::sample::SplitMix64;
 use crate::{Engine, JacobianKind, Robot};
 
 mod batch_rows;

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::process::ExitCode;
 
-use poekin_codegen::model::Origin;
+use poekin_model::model::Origin;
 
 use poekin::{Engine, JacobianKind, Robot};
 

@@ -14,7 +14,7 @@ use super::render::Format;
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
 use poekin::excitation::{Fourier, JointCheck, Limits, Options, check_limits, condition_number};
-use poekin_codegen::spec::JointKind;
+use poekin_model::spec::JointKind;
 
 /// Most CSV rows (`--rate` times `--duration`).
 const MAX_ROWS: usize = 1_000_000;
@@ -274,7 +274,7 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
 /// they replace.
 fn csv(
     model: &poekin::Model,
-    coupling: Option<&poekin_codegen::dynamics_spec::Coupling>,
+    coupling: Option<&poekin_model::dynamics_spec::Coupling>,
     f: &Fourier,
     times: &[f64],
 ) -> String {

@@ -241,7 +241,7 @@ pub(crate) fn target_of_line(v: &Value) -> Result<Matrix4<f64>, String> {
 
 /// Farthest target from the base (m): far beyond any arm, and small enough that every error
 /// the solvers compute stays finite (a target 1e308 m away overflows them to infinity).
-pub(crate) const MAX_TARGET_DISTANCE: f64 = poekin_codegen::validate::MAX_MAGNITUDE;
+pub(crate) const MAX_TARGET_DISTANCE: f64 = poekin_model::validate::MAX_MAGNITUDE;
 
 /// Refuses a target farther than [`MAX_TARGET_DISTANCE`] from the base.
 pub(crate) fn check_target_distance(t: &Matrix4<f64>) -> Result<(), String> {

@@ -37,7 +37,7 @@ pub(crate) fn compiled_code(
         .join(", ");
     let c = generated::by_robot(name)
         .ok_or_else(|| format!("no compiled-in code for robot {name:?} (compiled in: {known})"))?;
-    let sha = poekin_codegen::SpecSource::read(spec)
+    let sha = poekin_model::SpecSource::read(spec)
         .map_err(|e| e.to_string())?
         .sha256();
     if sha != c.sha256 {

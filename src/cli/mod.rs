@@ -201,8 +201,8 @@ fn run(command: Command) -> Result<ExitCode, String> {
         } => bench::run(&spec, frame.as_deref(), configs, passes, json),
         Command::Gen { spec } => {
             // Read with the spec reader's size limit (SpecSource::read has none).
-            let text = poekin_codegen::validate::read_spec(&spec).map_err(|e| e.to_string())?;
-            let source = poekin_codegen::SpecSource::new(&spec, text);
+            let text = poekin_model::validate::read_spec(&spec).map_err(|e| e.to_string())?;
+            let source = poekin_model::SpecSource::new(&spec, text);
             let code = poekin_codegen::generate_to_string(&source).map_err(|e| e.to_string())?;
             emit_stdout(&code)?;
             Ok(ExitCode::SUCCESS)

@@ -11,7 +11,7 @@ mod views;
 use nalgebra::Vector3;
 use plotters::style::RGBColor;
 
-use poekin_codegen::spec::JointKind;
+use poekin_model::spec::JointKind;
 
 pub(crate) use super::render::Format;
 use super::render::{self, panel};

@@ -1,16 +1,16 @@
 //! Base parameters: the independent columns of the regressor, found numerically, and the
 //! linear combinations of the full parameters they stand for. The selection itself is
-//! `poekin_codegen::emit::dynamics_base::select_base`, the one the code generator runs on the
+//! `poekin_model::ir::base::select_base`, the one the code generator runs on the
 //! generated regressor, so the runtime and the generated `BASE_PARAMETERS` keep the same
 //! columns under the same names (ties between structurally equal columns are broken by
 //! parameter index, not by rounding).
 
 use nalgebra::{DMatrix, DVector};
-use poekin_codegen::emit::dynamics_base::select_base;
+use poekin_model::ir::base::select_base;
 
 use super::DynamicModel;
 
-pub use poekin_codegen::emit::dynamics_base::{BASE_TOL, ZERO_COLUMN_TOL};
+pub use poekin_model::ir::base::{BASE_TOL, ZERO_COLUMN_TOL};
 
 /// The base parameters of a model: `Y pi = Y_b pi_b` for every `q, qd, qdd`, with `Y_b` the
 /// independent columns of `Y` and `pi_b = pi_independent + beta pi_dependent`.

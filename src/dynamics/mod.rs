@@ -41,10 +41,10 @@ mod spatial;
 pub use base::{BASE_TOL, BaseParameters, ZERO_COLUMN_TOL};
 
 use nalgebra::{DMatrix, DVector, Matrix4, Matrix6, Vector3, Vector6};
-use poekin_codegen::Model;
-use poekin_codegen::dynamics_spec::Coupling;
-use poekin_codegen::model::Gain;
-use poekin_codegen::se3;
+use poekin_model::Model;
+use poekin_model::dynamics_spec::Coupling;
+use poekin_model::geometry::se3;
+use poekin_model::model::Gain;
 
 use crate::EvalError;
 

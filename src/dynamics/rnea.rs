@@ -2,7 +2,7 @@
 //! derived from it (mass matrix, Coriolis/centrifugal and gravity vectors, energies).
 
 use nalgebra::{DMatrix, DVector, Matrix4, Matrix6, Matrix6xX, Vector3, Vector6};
-use poekin_codegen::se3;
+use poekin_model::geometry::se3;
 
 use super::{DynamicModel, DynamicsError, coord, spatial, zeros};
 

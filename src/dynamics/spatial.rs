@@ -1,7 +1,7 @@
 //! Spatial algebra with twists `[omega; v]` and wrenches `[moment; force]` in one frame.
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
-use poekin_codegen::se3::skew;
+use poekin_model::geometry::se3::skew;
 
 fn ang(x: &Vector6<f64>) -> Vector3<f64> {
     x.fixed_rows::<3>(0).into_owned()

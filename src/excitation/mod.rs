@@ -23,7 +23,7 @@ mod optimise;
 pub use fourier::{AmplitudeBounds, Fourier};
 pub use optimise::{Excitation, JointCheck, Options, check_limits, condition_number, optimise};
 
-use poekin_codegen::Model;
+use poekin_model::Model;
 
 use crate::dynamics::DynamicsError;
 

@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 
 use super::{ExcitationError, Fourier, Limits};
 use crate::dynamics::{BaseParameters, DynamicModel};
-use crate::rng::SplitMix64;
+use crate::sample::SplitMix64;
 
 /// Options of [`optimise`].
 #[derive(Debug, Clone, PartialEq)]

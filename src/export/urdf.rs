@@ -25,8 +25,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
-use poekin_codegen::model::{JointKind, Model};
-use poekin_codegen::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::{JointKind, Model};
 
 /// Roll, pitch, yaw (rad) of a rotation in URDF's convention `R = Rz(yaw) Ry(pitch) Rx(roll)`.
 pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {

@@ -65,7 +65,7 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
+    use crate::sample::SplitMix64;
 
     #[test]
     fn matches_libm() {

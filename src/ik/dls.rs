@@ -291,7 +291,7 @@ fn attempt<K: Kinematics>(
             let c = &ws.jb[i];
             let h = (0..6).map(|k| c[k] * y[k]).sum::<f64>();
             ws.g[i] = h;
-            let (l, u) = crate::rng::sampling_range(lo[i], hi[i]);
+            let (l, u) = crate::sample::sampling_range(lo[i], hi[i]);
             let lim = o.max_step * (u - l);
             if h.abs() * scale > lim {
                 scale = lim / h.abs();

@@ -391,7 +391,7 @@ pub fn subproblem2_z(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use poekin_codegen::se3;
+    use poekin_model::geometry::se3;
 
     #[test]
     fn log_inverts_exp() {
@@ -447,7 +447,7 @@ mod tests {
     /// the angle the rotations were built with) on both sides of its threshold.
     #[test]
     fn pose_error_matches_the_relative_rotation_angle() {
-        let mut rng = crate::rng::SplitMix64(5);
+        let mut rng = crate::sample::SplitMix64(5);
         let mut unit = || {
             let v = Vector3::new(
                 2.0 * rng.next_f64() - 1.0,

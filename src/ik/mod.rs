@@ -39,7 +39,7 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
-pub use crate::rng::SplitMix64;
+pub use crate::sample::SplitMix64;
 pub use closed_form::ClosedForm;
 pub use dls::{Damping, DlsOptions};
 pub use gd::GdOptions;
@@ -377,7 +377,7 @@ impl Reach {
         let corners = if n <= 10 { 1usize << n } else { 0 };
         for c in 0..corners {
             for (i, x) in q.iter_mut().enumerate() {
-                let (l, h) = crate::rng::sampling_range(lo[i], hi[i]);
+                let (l, h) = crate::sample::sampling_range(lo[i], hi[i]);
                 *x = if c >> i & 1 == 1 { h } else { l };
             }
             pts.push(translation(&kin.fk(&q)));
@@ -411,7 +411,7 @@ pub fn mid_limits(lower: &[f64], upper: &[f64]) -> Vec<f64> {
         .iter()
         .zip(upper)
         .map(|(l, u)| {
-            let (l, u) = crate::rng::sampling_range(*l, *u);
+            let (l, u) = crate::sample::sampling_range(*l, *u);
             0.5 * (l + u)
         })
         .collect()
@@ -443,7 +443,7 @@ impl Ik<RobotKinematics> {
 impl Ik<GeneratedKinematics> {
     /// The solver for `frame` of `robot` through its compiled-in generated code (the fast
     /// path), with the closed form attached when available. `spec_sha256` is the SHA-256 of
-    /// the spec file `robot` was loaded from (`poekin_codegen::SpecSource::sha256`): `None`
+    /// the spec file `robot` was loaded from (`poekin_model::SpecSource::sha256`): `None`
     /// unless poekin has code compiled in from exactly that file, so an edited spec never
     /// runs on stale generated kinematics.
     pub fn for_generated(

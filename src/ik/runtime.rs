@@ -2,8 +2,8 @@
 //! runtime product-of-exponentials evaluator. Allocation-free per call.
 
 use nalgebra::Matrix4;
-use poekin_codegen::fold;
-use poekin_codegen::model::{JointKind, Model};
+use poekin_model::ir::fold;
+use poekin_model::model::{JointKind, Model};
 
 use super::Kinematics;
 use crate::error::EvalError;

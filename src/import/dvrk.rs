@@ -29,7 +29,7 @@ mod read;
 
 use std::path::Path;
 
-use poekin_codegen::Location;
+use poekin_model::Location;
 
 pub use read::LinkMass;
 

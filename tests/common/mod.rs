@@ -56,12 +56,12 @@ pub fn dyn4(t: &Matrix4<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(4, 4, |i, j| t[(i, j)])
 }
 
-/// Seeded configurations for tests, on the library's one generator (`poekin::rng::SplitMix64`).
+/// Seeded configurations for tests, on the library's one generator (`poekin::sample::SplitMix64`).
 pub struct Rng(pub u64);
 
 impl Rng {
     pub fn next_u64(&mut self) -> u64 {
-        let mut g = poekin::rng::SplitMix64(self.0);
+        let mut g = poekin::sample::SplitMix64(self.0);
         let x = g.next_u64();
         self.0 = g.0;
         x

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 pub const F0: f64 = 0.18; // Hz
 pub const HARMONICS: usize = 6;

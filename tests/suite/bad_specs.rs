@@ -21,7 +21,7 @@ fn message(name: &str) -> String {
             assert!(
                 !e.field.is_empty()
                     || msg.contains("syntax")
-                    || matches!(e.kind, poekin_codegen::SpecErrorKind::Io(_)),
+                    || matches!(e.kind, poekin_model::SpecErrorKind::Io(_)),
                 "message names no field: {msg}"
             );
             assert!(
@@ -180,7 +180,7 @@ fn truncated_and_mutated_specs_never_panic() {
                     && spec.ends_with("classic.toml")
                     && let Ok(robot) = Robot::from_source(&text, "mutated.toml")
                 {
-                    let _ = poekin_codegen::generate_to_string(&poekin_codegen::SpecSource::new(
+                    let _ = poekin_codegen::generate_to_string(&poekin_model::SpecSource::new(
                         "mutated.toml",
                         text.clone(),
                     ));

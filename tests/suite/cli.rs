@@ -102,7 +102,7 @@ fn check_rejects_every_bad_fixture() {
         let err = text(&out.stderr);
         assert_eq!(err, format!("error: {expected}\n"), "{path}");
         // A file that is not UTF-8 is refused before it has fields.
-        let unreadable = matches!(expected.kind, poekin_codegen::SpecErrorKind::Io(_));
+        let unreadable = matches!(expected.kind, poekin_model::SpecErrorKind::Io(_));
         assert!(unreadable || (!expected.field.is_empty() && err.contains(&expected.field)));
         assert!(text(&out.stdout).is_empty(), "{path}: stdout not empty");
     }

@@ -5,7 +5,7 @@
 use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 const CLASSIC: &str = "psm-spec/psm-classic.toml";
 

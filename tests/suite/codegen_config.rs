@@ -445,9 +445,9 @@ fn shipped_specs_pass_the_cross_check() {
     }
     for rel in specs {
         let spec = source(&rel);
-        let m = poekin_codegen::Model::from_source(&spec.text, &rel).unwrap();
+        let m = poekin_model::Model::from_source(&spec.text, &rel).unwrap();
         let all: Vec<usize> = (0..m.frames.len()).collect();
-        let worst = poekin_codegen::check::compare(&m, &all)
+        let worst = poekin_model::check::compare(&m, &all)
             .into_iter()
             .map(|d| d.position.max(d.rotation))
             .fold(0.0, f64::max);

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use jsonc_parser::{JsonValue, ParseOptions};
 use nalgebra::Matrix4;
 use poekin::import::dvrk::{self, Options, Source};
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 use poekin::{Engine, Robot};
 
 fn fixture(name: &str) -> Source {

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3, Vector4};
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
 use poekin::import::dvrk::{self, Options, Source};
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 fn fixture(name: &str) -> Source {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use poekin::import::dvrk::{self, Options, Source};
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 use poekin::{Engine, JacobianKind, Robot};
 
 fn root() -> PathBuf {

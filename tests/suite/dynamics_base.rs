@@ -4,7 +4,7 @@
 use crate::common::*;
 use nalgebra::DVector;
 use poekin::dynamics::{BASE_TOL, DynamicModel};
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 fn model(spec: &str) -> DynamicModel {
     DynamicModel::new(robot(spec).model()).unwrap_or_else(|e| panic!("{e}"))
@@ -101,7 +101,7 @@ fn planar_arm_has_six_base_parameters() {
 #[test]
 fn ties_go_to_the_lowest_parameter_index() {
     use nalgebra::DMatrix;
-    use poekin_codegen::emit::dynamics_base::select_base;
+    use poekin_model::ir::base::select_base;
     let names: Vec<String> = (0..4).map(|k| format!("c{k}")).collect();
     // Two independent functions of the state (2 joints): a = (q0 qdd0, sin q1), b = (qd0, qd1^2).
     let ab = |q: &[f64], qd: &[f64], qdd: &[f64]| {

@@ -11,7 +11,7 @@
 use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use poekin::dynamics::{BaseParameters, DynamicModel};
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 const F0: f64 = 0.18; // Hz
 const HARMONICS: usize = 6;

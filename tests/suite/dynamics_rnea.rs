@@ -8,8 +8,8 @@ use crate::common::*;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
-use poekin::rng::SplitMix64;
-use poekin_codegen::se3;
+use poekin::sample::SplitMix64;
+use poekin_model::geometry::se3;
 
 const PSM: &str = "psm-spec/psm-dynamics.toml";
 const PLANAR: &str = "tests/fixtures/dynamics/planar_2r.toml";

@@ -6,7 +6,7 @@ use crate::common::*;
 use nalgebra::{DVector, Matrix3, Vector3};
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 const PSM: &str = "psm-spec/psm-dynamics.toml";
 

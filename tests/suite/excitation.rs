@@ -10,7 +10,7 @@ use poekin::dynamics::{BaseParameters, DynamicModel};
 use poekin::excitation::{
     ExcitationError, Fourier, Limits, Options, check_limits, condition_number, optimise,
 };
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 
 const PSM: &str = "psm-spec/psm-dynamics.toml";
 /// Speed limits per PSM joint (rad/s, m/s for the insertion).

@@ -10,7 +10,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 use poekin::{Engine, JacobianKind, Robot};
 use poekin_codegen::{SpecSource, generate_to_string};
 

@@ -478,7 +478,7 @@ fn one_sin_cos_per_distinct_angle() {
             let mut angles: Vec<Vec<(usize, i64)>> = Vec::new();
             for &s in &frame.path {
                 let sc = &m.screws[s];
-                if sc.kind != poekin_codegen::model::JointKind::Revolute {
+                if sc.kind != poekin_model::model::JointKind::Revolute {
                     continue;
                 }
                 assert_eq!(sc.offset, 0.0);
@@ -519,7 +519,8 @@ fn one_sin_cos_per_distinct_angle() {
 /// pose as the unfolded product on random configurations.
 #[test]
 fn parallelogram_fold_is_exact() {
-    use poekin_codegen::{fold, se3};
+    use poekin_model::geometry::se3;
+    use poekin_model::ir::fold;
     let robot = robot("psm-spec/psm.toml");
     let m = robot.model();
     let tool = robot.frame(Some("tool")).unwrap();

@@ -28,7 +28,7 @@ fn composed_frames_equal_runtime() {
     );
     assert_eq!(
         deep::SPEC_SHA256,
-        poekin_codegen::SpecSource::read(spec_path(spec))
+        poekin_model::SpecSource::read(spec_path(spec))
             .unwrap()
             .sha256()
     );

@@ -10,7 +10,7 @@
 use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use poekin::dynamics::DynamicModel;
-use poekin::rng::SplitMix64;
+use poekin::sample::SplitMix64;
 use poekin_codegen::{SpecSource, generate_to_string};
 
 // The kinematics of these modules are tested in tests/suite/generated.rs.

@@ -317,7 +317,7 @@ fn with_strong_noise_on_a_short_run_ols_is_unphysical_and_the_consistent_fit_is_
     let (_, d) = psm();
     // 3 s (less than a period of 5.6 s), torque noise 30 % of each joint's RMS.
     let run = simulate(&d, &Excitation::new(&d, 7, 0.4), 3.0);
-    let mut noise = Noise(poekin::rng::SplitMix64(99));
+    let mut noise = Noise(poekin::sample::SplitMix64(99));
     let r = rms(&run);
     let mut t = exact_trajectory(&run);
     for tau in &mut t.tau {

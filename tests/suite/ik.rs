@@ -566,7 +566,7 @@ fn generated_kinematics_is_the_fast_path() {
         let robot = robot(spec);
         let f = robot.frame(Some(frame)).unwrap();
         let runtime = RobotKinematics::new(&robot, f).unwrap();
-        let sha = poekin_codegen::SpecSource::read(spec_path(spec))
+        let sha = poekin_model::SpecSource::read(spec_path(spec))
             .unwrap()
             .sha256();
         assert!(

@@ -6,8 +6,8 @@
 use crate::common::*;
 use nalgebra::{Matrix3, Matrix4, Matrix6xX, Vector3};
 use poekin::{Engine, EvalError, JacobianKind, Robot};
-use poekin_codegen::model::Origin;
-use poekin_codegen::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::Origin;
 
 const WANG: &str = "psm-spec/psm.toml";
 const CLASSIC: &str = "psm-spec/psm-classic.toml";

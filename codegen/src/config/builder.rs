@@ -59,7 +59,7 @@ pub struct Config {
     plain_sin_cos: bool,
     /// Off by default, i.e. the cross-check is on.
     no_cross_check: bool,
-    /// `None`: [`crate::check::DEFAULT_TOLERANCE`].
+    /// `None`: [`poekin_model::check::DEFAULT_TOLERANCE`].
     tolerance: Option<f64>,
     /// A per-spec setting given before any spec.
     misuse: Option<&'static str>,
@@ -103,7 +103,7 @@ impl Config {
     }
 
     /// Tolerance of [`Config::cross_check`], in m for positions and rad for rotations
-    /// (default [`crate::check::DEFAULT_TOLERANCE`], 1e-9). A NaN or negative tolerance fails
+    /// (default [`poekin_model::check::DEFAULT_TOLERANCE`], 1e-9). A NaN or negative tolerance fails
     /// every comparison.
     pub fn cross_check_tolerance(&mut self, tolerance: f64) -> &mut Config {
         self.tolerance = Some(tolerance);
@@ -111,7 +111,10 @@ impl Config {
     }
 
     fn cross_check_setting(&self) -> Option<f64> {
-        (!self.no_cross_check).then(|| self.tolerance.unwrap_or(crate::check::DEFAULT_TOLERANCE))
+        (!self.no_cross_check).then(|| {
+            self.tolerance
+                .unwrap_or(poekin_model::check::DEFAULT_TOLERANCE)
+        })
     }
 
     /// The source [`Config::compile`] would write for `spec` (every frame, the module named

@@ -3,7 +3,7 @@
 use std::fmt;
 
 use crate::emit::EmitError;
-use crate::error::SpecError;
+use poekin_model::error::SpecError;
 
 // Named by the doc links of the variants.
 #[cfg(doc)]

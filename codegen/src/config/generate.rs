@@ -4,7 +4,7 @@
 use super::output::INDEX_STEM;
 use super::{Error, SpecOptions, SpecSource};
 use crate::emit;
-use crate::model::Model;
+use poekin_model::model::Model;
 
 /// One generated module.
 pub(super) struct Output {
@@ -14,10 +14,10 @@ pub(super) struct Output {
 
 /// Why `module` cannot name a generated module (and its `<module>.rs`), if it cannot.
 fn module_problem(module: &str) -> Option<String> {
-    if let Some(k) = crate::validate::name_problem(module) {
+    if let Some(k) = poekin_model::validate::name_problem(module) {
         return Some(k.to_string());
     }
-    if crate::validate::robot_name_problem(module).is_some() || module == "_" {
+    if poekin_model::validate::robot_name_problem(module).is_some() || module == "_" {
         return Some("a Rust keyword cannot name a module".into());
     }
     if module.chars().any(|c| c.is_ascii_uppercase()) {
@@ -65,7 +65,7 @@ pub(super) fn generate(
         let frames: Vec<usize> = selected
             .clone()
             .unwrap_or_else(|| (0..model.frames.len()).collect());
-        for d in crate::check::compare(&model, &frames) {
+        for d in poekin_model::check::compare(&model, &frames) {
             // `!(x <= tol)`: a NaN disagreement fails.
             if !(d.position <= tolerance && d.rotation <= tolerance) {
                 return Err(Error::ModelsDisagree {

@@ -18,9 +18,9 @@ use quote::quote;
 use super::kinematics::{Chain, Kin, SymPoseOrJ, SymTwist};
 use super::rust::{Counts, lower};
 use super::{FnCounts, ident};
-use crate::fold::{self, Link};
-use crate::model::Model;
-use crate::se3;
+use poekin_model::geometry::se3;
+use poekin_model::ir::fold::{self, Link};
+use poekin_model::model::Model;
 
 /// Longest path (in screws) emitted straight-line.
 pub const MAX_STRAIGHT: usize = 12;

@@ -21,7 +21,7 @@ use super::dynamics_sym::{Inputs, Tree, coord};
 use super::expr::{Graph, Id};
 use super::rust::{f64_tokens, looks_like_std_constant, lower};
 use super::{EmitError, FnCounts, ident, lint_allows};
-use crate::model::{Gain, Model};
+use poekin_model::model::{Gain, Model};
 
 /// Suffixes of a body's 10 standard parameters (the runtime's `BODY_PARAMETER_NAMES`).
 const BODY_PARAMETERS: [&str; 10] = [

@@ -5,8 +5,8 @@
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use super::expr::{Graph, Id};
-use crate::model::Gain;
-use crate::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::Gain;
 
 /// A symbolic 3-vector.
 pub type V3 = [Id; 3];

@@ -15,8 +15,8 @@ use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3};
 pub use super::dynamics_alg::{Alg, Joint, V3, coord};
 use super::dynamics_alg::{joint_in, joint_out};
 use super::expr::{Graph, Id};
-use crate::model::{Gain, JointKind, Model};
-use crate::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::{Gain, JointKind, Model};
 
 /// Entries this close to 0 or ±1 in the constant transforms are rounding of exact values
 /// (products of right-angle rotations) and are snapped to them so they fold.

@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use super::expr::{Graph, Id};
-use crate::fold::Link;
-use crate::model::{JointKind, Model};
-use crate::se3;
+use poekin_model::geometry::se3;
+use poekin_model::ir::fold::Link;
+use poekin_model::model::{JointKind, Model};
 
 /// A symbolic rigid transform: rotation entries and translation (bottom row implicit).
 #[derive(Debug, Clone, Copy)]

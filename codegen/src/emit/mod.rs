@@ -15,9 +15,9 @@ use std::collections::BTreeMap;
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 
-use crate::fold;
-use crate::model::{JointKind, Model};
 use kinematics::Kin;
+use poekin_model::ir::fold;
+use poekin_model::model::{JointKind, Model};
 use rust::{Counts, f64_tokens, looks_like_std_constant, lower};
 
 /// The generator's version, written into every generated header.
@@ -131,7 +131,7 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
     check_names("frame", model.frames.iter().map(|f| f.name.as_str()))?;
     // The dispatchers are generated too: a frame called `jacobian` would define a second
     // `fk_jacobian`.
-    let mut fns: BTreeMap<String, &str> = crate::validate::FRAME_FUNCTIONS
+    let mut fns: BTreeMap<String, &str> = poekin_model::validate::FRAME_FUNCTIONS
         .iter()
         .map(|d| (d.to_string(), "(the dispatcher)"))
         .collect();

@@ -9,7 +9,7 @@ fn robot() -> Robot {
 }
 
 fn configs(robot: &Robot) -> Vec<[f64; g::N]> {
-    let mut rng = poekin::rng::SplitMix64(7);
+    let mut rng = poekin::sample::SplitMix64(7);
     (0..200)
         .map(|_| {
             let mut q = [0.0; g::N];

@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use poekin_codegen::spec::JointKind;
+use poekin_model::spec::JointKind;
 
 use crate::cli::render::marks::{distinct_pixels, fixed, segments, ticks};
 use crate::cli::render::panel::{self, Axis};

@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use plotters::prelude::*;
 
-use poekin_codegen::spec::JointKind;
+use poekin_model::spec::JointKind;
 
 use super::{ACHIEVED, FAILED, JointTrace, PathPlot, TARGET, sci};
 use crate::cli::render::marks::{distinct_pixels, fixed, segments, ticks};

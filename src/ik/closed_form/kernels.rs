@@ -147,7 +147,7 @@ impl Dir {
 mod tests {
     use super::*;
     use crate::ik::log::{subproblem1_xy, subproblem2_z};
-    use crate::rng::SplitMix64;
+    use crate::sample::SplitMix64;
 
     fn unit(rng: &mut SplitMix64) -> Vector3<f64> {
         let v = Vector3::new(

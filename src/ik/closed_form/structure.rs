@@ -4,8 +4,8 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
-use poekin_codegen::model::{Gain, Joint, JointKind, Model};
-use poekin_codegen::se3;
+use poekin_model::geometry::se3;
+use poekin_model::model::{Gain, Joint, JointKind, Model};
 
 use super::kernels::{Dir, Sp1, Sp2};
 use super::{ClosedForm, LIMIT_SLACK, STRUCTURE_TOL};
@@ -362,7 +362,7 @@ impl ClosedForm {
         });
         let turns = axes.map(|ax| {
             let j = &model.joints[ax.joint];
-            let (lo, hi) = crate::rng::sampling_range(j.lower, j.upper);
+            let (lo, hi) = crate::sample::sampling_range(j.lower, j.upper);
             (lo, hi, 2.0 * PI / ax.gain.abs())
         });
         Ok(ClosedForm {

@@ -4,7 +4,7 @@
 use jsonc_parser::ast::{Array, Object, ObjectProp, Value};
 use jsonc_parser::common::{Range, Ranged};
 use jsonc_parser::{CollectOptions, ParseOptions};
-use poekin_codegen::Location;
+use poekin_model::Location;
 
 use super::DvrkError;
 

@@ -127,10 +127,7 @@ pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, DvrkError> {
     let dh_prop = get(top, "DH").ok_or_else(|| DvrkError {
         file: doc.file.to_string(),
         element: "DH".into(),
-        location: Some(poekin_codegen::Location::of_offset(
-            doc.text,
-            top.range.start,
-        )),
+        location: Some(poekin_model::Location::of_offset(doc.text, top.range.start)),
         message: "no \"DH\" object: a dVRK arm or tool file gives its kinematics in \"DH\"".into(),
     })?;
     let dh = doc.object(&dh_prop.value, "DH")?;

@@ -106,7 +106,7 @@ impl Importer<'_> {
             let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
             // Within the spec's AXIS_TOL the axis is kept as written; otherwise normalised, as
             // URDF readers do.
-            let axis = if (n - 1.0).abs() <= poekin_codegen::model::AXIS_TOL {
+            let axis = if (n - 1.0).abs() <= poekin_model::model::AXIS_TOL {
                 a
             } else {
                 [a[0] / n, a[1] / n, a[2] / n]

@@ -20,7 +20,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::angle::Angle;
-use crate::se3;
+use crate::geometry::se3;
 use crate::spec::{DhKind, RawAngle, RawDhRow, RawVec3};
 
 /// `origin = { xyz = [x, y, z], rpy = [roll, pitch, yaw] }` as written; both default to zeros.

@@ -3,7 +3,7 @@
 //! screws.
 //!
 //! For every checked frame that has a DH row of the same name, the pose
-//! `prod exp([S_i] theta_i) M` of the screw model ([`crate::se3::exp_screw`]) is compared with
+//! `prod exp([S_i] theta_i) M` of the screw model ([`crate::geometry::se3::exp_screw`]) is compared with
 //! the product of the DH rows' transforms ([`crate::dh::row_transform`]) at deterministic
 //! configurations within the joint limits (see [`configurations`]). The disagreement is split
 //! into a position error (m, norm of the translation difference) and a rotation error (rad,
@@ -13,8 +13,9 @@
 
 use nalgebra::{Matrix3, Matrix4};
 
+use crate::dh;
+use crate::geometry::se3;
 use crate::model::Model;
-use crate::{dh, se3};
 
 /// Default tolerance of [`crate::Config::cross_check`]: 1e-9 m and 1e-9 rad. The shipped specs
 /// agree to about 1e-15; a real modelling error (a wrong sign, a swapped axis, a millimetre in

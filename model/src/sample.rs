@@ -1,4 +1,5 @@
-//! The one seeded random generator of the crate.
+//! The one seeded random generator of poekin (the model crate, the generator and the runtime
+//! draw the same numbers from it).
 
 /// SplitMix64: a tiny seeded generator, identical on every platform, for every seeded sample
 /// in poekin (`check` configurations, benchmark sets, IK restarts and workspace sampling).

@@ -80,8 +80,8 @@ impl Builder<'_> {
 mod tests {
     use nalgebra::Vector3;
 
+    use crate::geometry::se3;
     use crate::model::Model;
-    use crate::se3;
 
     const SLIDER: &str = r#"
 format_version = 1

@@ -128,7 +128,7 @@ pub(crate) fn count(what: &str, n: usize, max: usize, constant: &str) -> Result<
 
 /// Why a name is unusable, checked before its characters (so a 10 000-character name is not
 /// echoed back in full): `None` when it is fine.
-pub(crate) fn name_problem(s: &str) -> Option<SpecErrorKind> {
+pub fn name_problem(s: &str) -> Option<SpecErrorKind> {
     if s.len() > MAX_NAME_LEN {
         let shown: String = s.chars().take(16).collect();
         return Some(SpecErrorKind::Limit(format!(
@@ -144,7 +144,7 @@ pub(crate) fn name_problem(s: &str) -> Option<SpecErrorKind> {
 
 /// Why a robot name is unusable beyond [`name_problem`]: a Rust keyword cannot name the
 /// generated module.
-pub(crate) fn robot_name_problem(s: &str) -> Option<SpecErrorKind> {
+pub fn robot_name_problem(s: &str) -> Option<SpecErrorKind> {
     KEYWORDS.contains(&s).then(|| {
         SpecErrorKind::Invalid(format!(
             "robot name {s:?} is a Rust keyword and cannot name the generated module"

@@ -7,7 +7,7 @@ use toml::Spanned;
 
 use super::{Gain, Joint, JointKind, Location, SE3_TOL, SpecError, SpecErrorKind};
 use crate::angle::Angle;
-use crate::se3;
+use crate::geometry::se3;
 use crate::spec::{self, RawAngle, RawDrive};
 use crate::validate;
 
