@@ -19,13 +19,7 @@ use poekin::sample::SplitMix64;
 #[path = "../generated/psm_dynamics.rs"]
 mod psm_dynamics;
 
-#[allow(dead_code)]
-mod psm_classic_dynamics {
-    include!(concat!(
-        env!("OUT_DIR"),
-        "/fixtures/psm_classic_dynamics.rs"
-    ));
-}
+use poekin_test_fixtures::psm_classic_dynamics;
 
 /// 10 000 states from SplitMix64 seed 1: per state q within the limits, then qd and qdd in
 /// [-1, 1] (the order psm_dynamics.cpp draws them in).

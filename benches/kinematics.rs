@@ -11,7 +11,7 @@ use nalgebra::Matrix4;
 use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
 use poekin::ik::{GeneratedKinematics, Ik, Method};
-use poekin::{Robot, bench, dh_eval, poe};
+use poekin::{Robot, dh_eval, poe};
 
 fn spec(robot: &str) -> Robot {
     Robot::from_file(format!("{}/psm-spec/{robot}", env!("CARGO_MANIFEST_DIR")))
@@ -24,12 +24,18 @@ macro_rules! engines {
         let f = robot.frame(Some($frame)).unwrap();
         let m = robot.model();
         let row = m.dh.as_ref().and_then(|d| d.row_index($frame)).unwrap();
-        let qs = bench::configurations(&robot, 1000, 1);
+        let (lower, upper): (Vec<f64>, Vec<f64>) = robot
+            .model()
+            .joints
+            .iter()
+            .map(|j| (j.lower, j.upper))
+            .unzip();
+        let qs = poekin::sample::configurations(&lower, &upper, 1000, 1);
         let arrays: Vec<[f64; $m::N]> = qs
             .iter()
             .map(|q| q.as_slice().try_into().unwrap())
             .collect();
-        let angles = bench::trig_angles(&robot, f, &qs);
+        let angles = poekin_model::ir::fold::trig_angles(robot.model(), f, &qs);
         let mut g = $c.benchmark_group($label);
         g.bench_function("runtime/fk", |b| {
             b.iter(|| {

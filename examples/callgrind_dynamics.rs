@@ -29,13 +29,7 @@ use poekin::sample::SplitMix64;
 #[path = "../generated/psm_dynamics.rs"]
 mod psm;
 
-#[allow(dead_code)]
-mod classic {
-    include!(concat!(
-        env!("OUT_DIR"),
-        "/fixtures/psm_classic_dynamics.rs"
-    ));
-}
+use poekin_test_fixtures::psm_classic_dynamics as classic;
 
 fn states<const N: usize>(spec: &str, count: usize) -> Vec<[[f64; N]; 3]> {
     let path = format!("{}/{spec}", env!("CARGO_MANIFEST_DIR"));

@@ -27,10 +27,10 @@
 use std::hint::black_box;
 
 use nalgebra::Matrix4;
+use poekin::Robot;
 use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::psm_classic as g;
 use poekin::ik::{GeneratedKinematics, Ik, Method, RobotKinematics};
-use poekin::{Robot, bench};
 
 struct Data {
     qs: Vec<[f64; g::N]>,
@@ -227,13 +227,19 @@ fn main() {
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/psm-spec/psm-classic.toml");
     let robot = Robot::from_file(spec).expect("shipped spec");
     let f = robot.frame(Some("tool_tip")).expect("frame");
-    let qs = bench::configurations(&robot, count, 1);
+    let (lower, upper): (Vec<f64>, Vec<f64>) = robot
+        .model()
+        .joints
+        .iter()
+        .map(|j| (j.lower, j.upper))
+        .unzip();
+    let qs = poekin::sample::configurations(&lower, &upper, count, 1);
     let data = Data {
         qs: qs
             .iter()
             .map(|q| q.as_slice().try_into().expect("dof"))
             .collect(),
-        angles: bench::trig_angles(&robot, f, &qs),
+        angles: poekin_model::ir::fold::trig_angles(robot.model(), f, &qs),
         targets: qs.iter().map(|q| robot.fk(f, q).expect("fk")).collect(),
     };
     let compiled = poekin::generated::by_robot(g::ROBOT).expect("compiled in");

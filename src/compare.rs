@@ -12,6 +12,8 @@ use std::collections::BTreeSet;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
 
+use poekin_model::geometry::se3;
+
 use crate::Robot;
 use crate::sample::SplitMix64;
 
@@ -211,22 +213,14 @@ fn list(v: &[&str]) -> String {
     }
 }
 
-fn rot(t: &Matrix4<f64>) -> Matrix3<f64> {
-    t.fixed_view::<3, 3>(0, 0).into_owned()
-}
-
-fn pos(t: &Matrix4<f64>) -> Vector3<f64> {
-    Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
-}
-
-fn pose(r: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix4<f64> {
-    let mut t = Matrix4::identity();
-    t.fixed_view_mut::<3, 3>(0, 0).copy_from(r);
-    t.fixed_view_mut::<3, 1>(0, 3).copy_from(p);
-    t
-}
-
 /// Rotation vector of `r` (axis times angle), accurate for small angles (atan2, not acos).
+///
+/// Not `poekin_model::geometry::so3::log`, which differs in rounding: below 1e-6 rad it keeps
+/// the `theta^2 / 6` term dropped here (1e-13 relative), and beyond about 2.7 rad it takes the
+/// axis from the symmetric part where this divides the skew part by `sin(theta)` (or, within
+/// 1e-6 of pi, asks nalgebra). The fitted residuals are in the first range and the relative
+/// motions of the initial guess reach the second, so the fit's iterations and the digits
+/// `poekin compare` prints depend on these roundings.
 fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
     let w = Vector3::new(
         r[(2, 1)] - r[(1, 2)],
@@ -247,6 +241,8 @@ fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
+/// `exp` of the rotation vector `w` (nalgebra's Rodrigues, the fit's steps as printed since
+/// `poekin compare` was written).
 fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
     Rotation3::new(*w).into_inner()
 }
@@ -275,8 +271,8 @@ fn errors(
     let mut sum = 0.0;
     for ((ta, tb), q) in poses.iter().zip(qs) {
         let p = x * tb * y;
-        let dp = (pos(&p) - pos(ta)).norm();
-        let dr = log_so3(&(rot(&p) * rot(ta).transpose())).norm();
+        let dp = (se3::translation(&p) - se3::translation(ta)).norm();
+        let dr = log_so3(&(se3::rotation(&p) * se3::rotation(ta).transpose())).norm();
         sum += dp * dp;
         if dp > e.max_position {
             e.max_position = dp;
@@ -303,35 +299,47 @@ fn initial(
     let n = poses.len() as f64;
     let id = Matrix4::identity();
     if fit_base && !fit_tool {
-        let r = project(&poses.iter().map(|(a, b)| rot(a) * rot(b).transpose()).sum());
+        let r = project(
+            &poses
+                .iter()
+                .map(|(a, b)| se3::rotation(a) * se3::rotation(b).transpose())
+                .sum(),
+        );
         let p = poses
             .iter()
-            .map(|(a, b)| pos(a) - r * pos(b))
+            .map(|(a, b)| se3::translation(a) - r * se3::translation(b))
             .sum::<Vector3<f64>>()
             / n;
-        return (pose(&r, &p), id);
+        return (se3::from_parts(&r, &p), id);
     }
     if fit_tool && !fit_base {
-        let r = project(&poses.iter().map(|(a, b)| rot(b).transpose() * rot(a)).sum());
+        let r = project(
+            &poses
+                .iter()
+                .map(|(a, b)| se3::rotation(b).transpose() * se3::rotation(a))
+                .sum(),
+        );
         let p = poses
             .iter()
-            .map(|(a, b)| rot(b).transpose() * (pos(a) - pos(b)))
+            .map(|(a, b)| {
+                se3::rotation(b).transpose() * (se3::translation(a) - se3::translation(b))
+            })
             .sum::<Vector3<f64>>()
             / n;
-        return (id, pose(&r, &p));
+        return (id, se3::from_parts(&r, &p));
     }
-    let (a0, b0) = (rot(&poses[0].0), rot(&poses[0].1));
+    let (a0, b0) = (se3::rotation(&poses[0].0), se3::rotation(&poses[0].1));
     let mut h = Matrix3::zeros();
     for (a, b) in poses.iter().skip(1) {
-        let va = log_so3(&(rot(a) * a0.transpose()));
-        let vb = log_so3(&(rot(b) * b0.transpose()));
+        let va = log_so3(&(se3::rotation(a) * a0.transpose()));
+        let vb = log_so3(&(se3::rotation(b) * b0.transpose()));
         h += va * vb.transpose();
     }
     let rx = project(&h);
     let ry = project(
         &poses
             .iter()
-            .map(|(a, b)| rot(b).transpose() * rx.transpose() * rot(a))
+            .map(|(a, b)| se3::rotation(b).transpose() * rx.transpose() * se3::rotation(a))
             .sum(),
     );
     // p_A = p_X + R_X R_B p_Y + R_X p_B.
@@ -340,8 +348,9 @@ fn initial(
     for (a, b) in poses {
         let mut m = DMatrix::<f64>::zeros(3, 6);
         m.view_mut((0, 0), (3, 3)).copy_from(&Matrix3::identity());
-        m.view_mut((0, 3), (3, 3)).copy_from(&(rx * rot(b)));
-        let rhs = pos(a) - rx * pos(b);
+        m.view_mut((0, 3), (3, 3))
+            .copy_from(&(rx * se3::rotation(b)));
+        let rhs = se3::translation(a) - rx * se3::translation(b);
         let rhs = DVector::from_column_slice(rhs.as_slice());
         ata += m.transpose() * &m;
         atb += m.transpose() * rhs;
@@ -352,7 +361,7 @@ fn initial(
         .unwrap_or_else(|_| DVector::zeros(6));
     let px = Vector3::new(sol[0], sol[1], sol[2]);
     let py = Vector3::new(sol[3], sol[4], sol[5]);
-    (pose(&rx, &px), pose(&ry, &py))
+    (se3::from_parts(&rx, &px), se3::from_parts(&ry, &py))
 }
 
 /// Levenberg–Marquardt on `X ← exp(ξ) X`, `Y ← Y exp(η)` minimising, over the samples,
@@ -372,8 +381,10 @@ fn refine(
             .iter()
             .map(|(a, b)| {
                 let p = x * b * y;
-                (pos(&p) - pos(a)).norm_squared()
-                    + w * w * log_so3(&(rot(&p) * rot(a).transpose())).norm_squared()
+                (se3::translation(&p) - se3::translation(a)).norm_squared()
+                    + w * w
+                        * log_so3(&(se3::rotation(&p) * se3::rotation(a).transpose()))
+                            .norm_squared()
             })
             .sum()
     };
@@ -387,10 +398,10 @@ fn refine(
         let mut jtr = DVector::<f64>::zeros(k);
         for (a, b) in poses {
             let p = x * b * y;
-            let (rp, pp) = (rot(&p), pos(&p));
+            let (rp, pp) = (se3::rotation(&p), se3::translation(&p));
             let mut r = [0.0; 6];
-            let dp = pp - pos(a);
-            let dr = log_so3(&(rp * rot(a).transpose())) * w;
+            let dp = pp - se3::translation(a);
+            let dr = log_so3(&(rp * se3::rotation(a).transpose())) * w;
             r[..3].copy_from_slice(dp.as_slice());
             r[3..].copy_from_slice(dr.as_slice());
             // Full 6x12 Jacobian: columns ξ_w, ξ_v, η_w, η_v.
@@ -432,8 +443,8 @@ fn refine(
             let xi_v = Vector3::new(full[3], full[4], full[5]);
             let eta_w = Vector3::new(full[6], full[7], full[8]);
             let eta_v = Vector3::new(full[9], full[10], full[11]);
-            let ex = pose(&exp_so3(&xi_w), &xi_v);
-            let ey = pose(&exp_so3(&eta_w), &eta_v);
+            let ex = se3::from_parts(&exp_so3(&xi_w), &xi_v);
+            let ey = se3::from_parts(&exp_so3(&eta_w), &eta_v);
             let (nx, ny) = (ex * x, y * ey);
             let new_cost = residuals(&nx, &ny);
             if new_cost <= cost {
@@ -458,5 +469,5 @@ fn refine(
 }
 
 fn reorthonormalize(t: &Matrix4<f64>) -> Matrix4<f64> {
-    pose(&project(&rot(t)), &pos(t))
+    se3::from_parts(&project(&se3::rotation(t)), &se3::translation(t))
 }

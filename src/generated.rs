@@ -1,17 +1,15 @@
-//! Kinematics generated at build time from the shipped specs by `build.rs` (byte-identical to
-//! the reviewed files in `generated/`, which a test keeps true), and a registry of them so the
-//! CLI can serve `--engine generated`.
+//! Kinematics generated from the shipped specs, compiled from the reviewed files in
+//! `generated/` (as prost-types compiles its committed code: a user of this crate builds no
+//! generator), and a registry of them so the CLI can serve `--engine generated`. A test
+//! (`tests/suite/generated.rs`) keeps every committed file byte-identical to what
+//! `poekin-codegen` writes for its spec today.
 //!
 //! The dVRK arms of `robots/dvrk/` are compiled in with their default frame only (the frame
 //! the dVRK reports as `measured_cp`), chosen with `poekin_codegen::Config::frames`: every
 //! frame of every arm would be several times the code for frames nobody asks the CLI for. The
 //! runtime evaluator serves the other frames.
 
-use std::hint::black_box;
-
 use nalgebra::{Matrix4, Matrix6xX};
-
-use crate::bench::Case;
 
 /// Declares a module holding the code `poekin_codegen` generated into `OUT_DIR` for the spec
 /// whose module is named `$module` (`$OUT_DIR/$module.rs`, see `Config::module`), with the
@@ -49,151 +47,148 @@ macro_rules! include_robot {
     };
 }
 
-include_robot!(
-    /// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
-    ///
-    /// ```
-    /// use poekin::generated::psm as g;
-    ///
-    /// // yaw, pitch (rad), insertion (m), roll, wrist pitch, wrist yaw, jaw (rad)
-    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
-    /// let t = g::fk_tool(&q); // pose of the jaw bisector `tool` in the base frame (m)
-    /// let (t2, j) = g::fk_jacobian_tool(&q); // and its 6x7 space Jacobian, rows [omega; v]
-    /// assert_eq!(t, t2);
-    /// assert_eq!((j.nrows(), j.ncols()), (6, g::N));
-    /// assert_eq!(g::FRAMES[g::DEFAULT_FRAME], "tool");
-    /// ```
-    pub mod psm
-);
+/// `psm-spec/psm.toml`: Wang et al.'s PSM tree (7 joints incl. jaw).
+///
+/// ```
+/// use poekin::generated::psm as g;
+///
+/// // yaw, pitch (rad), insertion (m), roll, wrist pitch, wrist yaw, jaw (rad)
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
+/// let t = g::fk_tool(&q); // pose of the jaw bisector `tool` in the base frame (m)
+/// let (t2, j) = g::fk_jacobian_tool(&q); // and its 6x7 space Jacobian, rows [omega; v]
+/// assert_eq!(t, t2);
+/// assert_eq!((j.nrows(), j.ncols()), (6, g::N));
+/// assert_eq!(g::FRAMES[g::DEFAULT_FRAME], "tool");
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/psm.rs"]
+pub mod psm;
 
-include_robot!(
-    /// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
-    ///
-    /// ```
-    /// use poekin::generated::psm_classic as g;
-    ///
-    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
-    /// let t = g::fk_tool_tip(&q); // measured_cp: tool_tip in the base frame (m)
-    /// let t32 = g::fk_tool_tip(&q.map(|x| x as f32)); // the same code in f32
-    /// assert!((t.cast::<f32>() - t32).abs().max() < 1e-5);
-    /// assert_eq!(g::JOINT_NAMES[2], "insertion");
-    /// ```
-    pub mod psm_classic
-);
+/// `psm-spec/psm-classic.toml`: the dVRK's serial PSM model (6 joints).
+///
+/// ```
+/// use poekin::generated::psm_classic as g;
+///
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+/// let t = g::fk_tool_tip(&q); // measured_cp: tool_tip in the base frame (m)
+/// let t32 = g::fk_tool_tip(&q.map(|x| x as f32)); // the same code in f32
+/// assert!((t.cast::<f32>() - t32).abs().max() < 1e-5);
+/// assert_eq!(g::JOINT_NAMES[2], "insertion");
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/psm_classic.rs"]
+pub mod psm_classic;
 
-include_robot!(
-    /// `robots/dvrk/ecm.toml`, imported from the dVRK configuration `ECM.json`: the classic ECM (4 joints), frame `roll`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::ecm as g;
-    ///
-    /// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
-    /// let t = g::fk_roll(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
-    /// ```
-    pub mod ecm
-);
+/// `robots/dvrk/ecm.toml`, imported from the dVRK configuration `ECM.json`: the classic ECM (4 joints), frame `roll`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::ecm as g;
+///
+/// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
+/// let t = g::fk_roll(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/ecm.rs"]
+pub mod ecm;
 
-include_robot!(
-    /// `robots/dvrk/ecm-si.toml`, imported from the dVRK configuration `ECM_Si.json`: the ECM Si (4 joints), frame `roll`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::ecm_si as g;
-    ///
-    /// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
-    /// let t = g::fk_roll(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
-    /// ```
-    pub mod ecm_si
-);
+/// `robots/dvrk/ecm-si.toml`, imported from the dVRK configuration `ECM_Si.json`: the ECM Si (4 joints), frame `roll`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::ecm_si as g;
+///
+/// let q = [0.3, -0.2, 0.1, 0.5]; // rad, rad, m, rad
+/// let t = g::fk_roll(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["roll"], 4));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/ecm_si.rs"]
+pub mod ecm_si;
 
-include_robot!(
-    /// `robots/dvrk/mtml.toml`, imported from the dVRK configuration `MTML.json`: the left MTM (7 joints, standard DH), frame `wrist_roll`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::mtml as g;
-    ///
-    /// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
-    /// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
-    /// ```
-    pub mod mtml
-);
+/// `robots/dvrk/mtml.toml`, imported from the dVRK configuration `MTML.json`: the left MTM (7 joints, standard DH), frame `wrist_roll`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::mtml as g;
+///
+/// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
+/// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/mtml.rs"]
+pub mod mtml;
 
-include_robot!(
-    /// `robots/dvrk/mtmr.toml`, imported from the dVRK configuration `MTMR.json`: the right MTM (7 joints, standard DH), frame `wrist_roll`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::mtmr as g;
-    ///
-    /// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
-    /// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
-    /// ```
-    pub mod mtmr
-);
+/// `robots/dvrk/mtmr.toml`, imported from the dVRK configuration `MTMR.json`: the right MTM (7 joints, standard DH), frame `wrist_roll`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::mtmr as g;
+///
+/// let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]; // rad
+/// let t = g::fk_wrist_roll(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["wrist_roll"], 7));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/mtmr.rs"]
+pub mod mtmr;
 
-include_robot!(
-    /// `robots/dvrk/psm-si.toml`, imported from the dVRK configuration `PSM_Si.json` + `LARGE_NEEDLE_DRIVER_420006.json`: the PSM Si with the Si large needle driver (6 joints), frame `tool_tip`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::psm_si as g;
-    ///
-    /// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
-    /// let t = g::fk_tool_tip(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["tool_tip"], 6));
-    /// ```
-    pub mod psm_si
-);
+/// `robots/dvrk/psm-si.toml`, imported from the dVRK configuration `PSM_Si.json` + `LARGE_NEEDLE_DRIVER_420006.json`: the PSM Si with the Si large needle driver (6 joints), frame `tool_tip`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::psm_si as g;
+///
+/// let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5]; // rad, rad, m, rad, rad, rad
+/// let t = g::fk_tool_tip(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["tool_tip"], 6));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/psm_si.rs"]
+pub mod psm_si;
 
-include_robot!(
-    /// `robots/dvrk/psm-si-physical.toml`, imported from the dVRK configuration `PSM_Si_physical.json`: the PSM Si's physical linkage (3 joints: yaw, pitch, insertion driving the parallelogram and the two-stage insertion), frame `insertion2`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::psm_si_physical as g;
-    ///
-    /// let q = [0.3, -0.2, 0.12]; // rad, rad, m
-    /// let t = g::fk_insertion2(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["insertion2"], 3));
-    /// ```
-    pub mod psm_si_physical
-);
+/// `robots/dvrk/psm-si-physical.toml`, imported from the dVRK configuration `PSM_Si_physical.json`: the PSM Si's physical linkage (3 joints: yaw, pitch, insertion driving the parallelogram and the two-stage insertion), frame `insertion2`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::psm_si_physical as g;
+///
+/// let q = [0.3, -0.2, 0.12]; // rad, rad, m
+/// let t = g::fk_insertion2(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["insertion2"], 3));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/psm_si_physical.rs"]
+pub mod psm_si_physical;
 
-include_robot!(
-    /// `robots/dvrk/ecm-si-physical.toml`, imported from the dVRK configuration `ECM_Si_physical.json`: the ECM Si's physical linkage (3 joints), frame `insertion`,
-    /// the only frame compiled in.
-    ///
-    /// ```
-    /// use poekin::generated::ecm_si_physical as g;
-    ///
-    /// let q = [0.3, -0.2, 0.1]; // rad, rad, m
-    /// let t = g::fk_insertion(&q); // pose in the base frame (m)
-    /// assert_eq!(g::fk(0, &q), Some(t));
-    /// assert_eq!((g::FRAMES, g::N), (["insertion"], 3));
-    /// ```
-    pub mod ecm_si_physical
-);
+/// `robots/dvrk/ecm-si-physical.toml`, imported from the dVRK configuration `ECM_Si_physical.json`: the ECM Si's physical linkage (3 joints), frame `insertion`,
+/// the only frame compiled in.
+///
+/// ```
+/// use poekin::generated::ecm_si_physical as g;
+///
+/// let q = [0.3, -0.2, 0.1]; // rad, rad, m
+/// let t = g::fk_insertion(&q); // pose in the base frame (m)
+/// assert_eq!(g::fk(0, &q), Some(t));
+/// assert_eq!((g::FRAMES, g::N), (["insertion"], 3));
+/// ```
+#[rustfmt::skip]
+#[path = "../generated/ecm_si_physical.rs"]
+pub mod ecm_si_physical;
 
 /// A pose (base frame, m) with its space Jacobian (6×n, `[omega; v]`).
 pub type PoseJacobian = (Matrix4<f64>, Matrix6xX<f64>);
 
 /// Pose, with the space Jacobian written column by column into a caller's buffer.
 type FkJacobianInto = fn(usize, &[f64], &mut [[f64; 6]]) -> Option<Matrix4<f64>>;
-
-/// The benchmark cases of a frame over configurations (see [`Compiled::bench`]).
-type BenchFn = fn(usize, &[Vec<f64>]) -> Option<Vec<Case<'static>>>;
 
 /// A compiled-in robot, seen through f64 slices.
 ///
@@ -221,7 +216,6 @@ pub struct Compiled {
     fk_jacobian: fn(usize, &[f64]) -> Option<PoseJacobian>,
     jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
     fk_jacobian_into: FkJacobianInto,
-    bench: BenchFn,
 }
 
 impl Compiled {
@@ -245,20 +239,6 @@ impl Compiled {
     /// Pose and space Jacobian; `None` for a frame not compiled in or a wrong q length.
     pub fn fk_jacobian(&self, frame: usize, q: &[f64]) -> Option<PoseJacobian> {
         (self.fk_jacobian)(self.local(frame)?, q)
-    }
-
-    /// The benchmark cases ([`crate::bench::run_interleaved`]) of the generated `fk`,
-    /// `jacobian_space` and `fk_jacobian` of `frame` over `qs` (engine `generated`, ns per
-    /// call), called with fixed-size arrays (no conversion in the timed loop), then batched
-    /// `fk` and `fk_jacobian` through the by-index dispatcher, per configuration (gathering
-    /// and scattering included): four lanes through the closure API (engine `simd_x4`,
-    /// [`crate::batch::fk_batch`]) and the frame API (engine `simd_frame`,
-    /// [`crate::batch::fk_batch_frame`], eight lanes on an AVX-512 CPU), and the batch FK +
-    /// Jacobian's output stores alone (engine `memory`, a `memset` of buffers of their size).
-    /// The batch rows of one thread share their output buffers. `None` for a frame not
-    /// compiled in, a wrong q length or no configurations.
-    pub fn bench(&self, frame: usize, qs: &[Vec<f64>]) -> Option<Vec<Case<'static>>> {
-        (self.bench)(self.local(frame)?, qs)
     }
 
     /// Pose, and the space Jacobian written into `j_space` (one `[omega; v]` per joint) without
@@ -320,59 +300,6 @@ macro_rules! compiled {
                     dst.copy_from_slice(src.as_slice());
                 }
                 Some(t)
-            },
-            bench: |f, qs| {
-                use crate::batch::{Frame, Lane, Pose, SpaceJacobian};
-                use crate::bench::{batch_cases, batch_store_case, scalar_case};
-                use nalgebra::SMatrix;
-                /// The frame `.0` through the by-index dispatcher, at any lane width.
-                struct ByIndex(usize);
-                impl Frame<{ $m::N }> for ByIndex {
-                    fn fk<T: Lane>(&self, q: &[T; $m::N]) -> Pose<T> {
-                        $m::fk(self.0, q).unwrap_or_else(Matrix4::zeros)
-                    }
-                    fn fk_jacobian<T: Lane>(
-                        &self,
-                        q: &[T; $m::N],
-                    ) -> (Pose<T>, SpaceJacobian<T, { $m::N }>) {
-                        $m::fk_jacobian(self.0, q)
-                            .unwrap_or_else(|| (Matrix4::zeros(), SMatrix::zeros()))
-                    }
-                }
-                let arrays: Vec<[f64; $m::N]> = qs
-                    .iter()
-                    .map(|q| <[f64; $m::N]>::try_from(q.as_slice()).ok())
-                    .collect::<Option<_>>()?;
-                $m::fk(f, arrays.first()?)?;
-                let arrays = std::rc::Rc::new(arrays);
-                // The results are black-boxed by reference: by value, the 424-byte
-                // `Option<(pose, Jacobian)>` is moved into `black_box`'s argument by a
-                // `memcpy` (seen in this binary's disassembly) whose wide loads read the
-                // callee's fresh 8-byte stores; the same move timed 95.7 against 87.8 ns
-                // per FK + J in an A/B harness.
-                let mut cases = vec![
-                    scalar_case("generated", "fk", arrays.clone(), move |q| {
-                        black_box(&$m::fk(f, q));
-                    }),
-                    scalar_case("generated", "jacobian_space", arrays.clone(), move |q| {
-                        black_box(&$m::jacobian_space(f, q));
-                    }),
-                    scalar_case("generated", "fk_jacobian", arrays.clone(), move |q| {
-                        black_box(&$m::fk_jacobian(f, q));
-                    }),
-                ];
-                cases.extend(batch_cases(
-                    ["simd_x4", "simd_frame"],
-                    arrays.clone(),
-                    move |q| $m::fk(f, q).unwrap_or_else(Matrix4::zeros),
-                    move |q| {
-                        $m::fk_jacobian(f, q)
-                            .unwrap_or_else(|| (Matrix4::zeros(), SMatrix::zeros()))
-                    },
-                    ByIndex(f),
-                ));
-                cases.push(batch_store_case::<{ $m::N }>(arrays.len()));
-                Some(cases)
             },
         }
     };

@@ -5,18 +5,18 @@
 #![allow(clippy::result_large_err)]
 
 pub mod batch;
-// Timing helpers shared by `poekin bench` and the criterion benches: not public API.
-#[doc(hidden)]
-pub mod bench;
 pub mod compare;
 pub mod dh_eval;
 pub mod dynamics;
 pub mod error;
+#[cfg(feature = "excitation")]
 pub mod excitation;
 pub mod export;
 pub mod generated;
+#[cfg(feature = "identify")]
 pub mod identify;
 pub mod ik;
+#[cfg(feature = "import")]
 pub mod import;
 pub mod poe;
 pub use poekin_model::sample;
@@ -25,3 +25,11 @@ pub mod robot;
 pub use error::EvalError;
 pub use poekin_model::{Model, SpecError};
 pub use robot::{Engine, Jacobian, JacobianKind, Robot};
+
+// The guide pages' Rust examples are doctests too (they name this crate's API).
+#[cfg(doctest)]
+#[doc = include_str!("../docs/generated-code.md")]
+struct GeneratedCodeGuide;
+#[cfg(doctest)]
+#[doc = include_str!("../docs/ik.md")]
+struct IkGuide;

@@ -11,8 +11,8 @@
 // size is irrelevant next to the clarity of a plain struct.
 #![allow(clippy::result_large_err)]
 
-pub mod config;
-pub mod emit;
+mod config;
+mod emit;
 mod select;
 
 pub use config::{Config, Error, SpecOptions, SpecSource, compile_specs, generate_to_string};

@@ -38,6 +38,14 @@ impl Angle {
         }
     }
 
+    /// `k` quarter turns: `k * pi/2` rad, with exact sine and cosine.
+    pub fn quarter(k: i64) -> Angle {
+        Angle {
+            rad: k as f64 * std::f64::consts::FRAC_PI_2,
+            quarters: Some(k),
+        }
+    }
+
     /// `(sin, cos)`, exact for multiples of pi/2.
     pub fn sin_cos(&self) -> (f64, f64) {
         match self.quarters.map(|k| k.rem_euclid(4)) {

@@ -11,20 +11,24 @@
 //! are derivatives of these poses, and the emitted Jacobians are the screws' (whose agreement
 //! with the runtime evaluator the tests check).
 
-use nalgebra::{Matrix3, Matrix4};
+use nalgebra::Matrix4;
 
 use crate::dh;
-use crate::geometry::se3;
+use crate::geometry::{se3, so3};
 use crate::model::Model;
+use crate::sample::{SplitMix64, sampling_range};
 
-/// Default tolerance of [`crate::Config::cross_check`]: 1e-9 m and 1e-9 rad. The shipped specs
-/// agree to about 1e-15; a real modelling error (a wrong sign, a swapped axis, a millimetre in
-/// a home pose) is many orders of magnitude above it, while 1e-9 leaves room for screws and
-/// home poses written with ten or more significant digits.
+/// Default tolerance of `poekin_codegen::Config::cross_check`: 1e-9 m and 1e-9 rad. The
+/// shipped specs agree to about 1e-15; a real modelling error (a wrong sign, a swapped axis, a
+/// millimetre in a home pose) is many orders of magnitude above it, while 1e-9 leaves room for
+/// screws and home poses written with ten or more significant digits.
 pub const DEFAULT_TOLERANCE: f64 = 1e-9;
 
 /// Number of pseudo-random configurations, on top of the limit corners of [`configurations`].
 pub const RANDOM_SAMPLES: usize = 64;
+
+/// Seed of the [`SplitMix64`] of [`configurations`].
+const SEED: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// The worst disagreement found on one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,36 +47,23 @@ pub struct Disagreement {
 /// upper limits, at the midpoint, then [`RANDOM_SAMPLES`] draws of a fixed-seed SplitMix64.
 /// A continuous joint (infinite limits) takes its values from [-pi, pi], as in `poekin check`.
 pub fn configurations(model: &Model) -> Vec<Vec<f64>> {
-    let range = |j: &crate::model::Joint| {
-        if j.lower.is_finite() && j.upper.is_finite() {
-            (j.lower, j.upper)
-        } else {
-            (-std::f64::consts::PI, std::f64::consts::PI)
-        }
-    };
-    let ranges: Vec<(f64, f64)> = model.joints.iter().map(range).collect();
+    let ranges: Vec<(f64, f64)> = model
+        .joints
+        .iter()
+        .map(|j| sampling_range(j.lower, j.upper))
+        .collect();
+    let lower: Vec<f64> = ranges.iter().map(|r| r.0).collect();
+    let upper: Vec<f64> = ranges.iter().map(|r| r.1).collect();
     let mut qs = vec![
-        ranges.iter().map(|r| r.0).collect(),
-        ranges.iter().map(|r| r.1).collect(),
+        lower.clone(),
+        upper.clone(),
         ranges.iter().map(|r| 0.5 * (r.0 + r.1)).collect(),
     ];
-    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut rng = SplitMix64(SEED);
     for _ in 0..RANDOM_SAMPLES {
-        qs.push(
-            ranges
-                .iter()
-                .map(|&(lo, hi)| {
-                    // SplitMix64; the top 53 bits give a uniform double in [0, 1).
-                    state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-                    let mut z = state;
-                    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-                    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-                    z ^= z >> 31;
-                    let u = (z >> 11) as f64 / (1u64 << 53) as f64;
-                    lo + u * (hi - lo)
-                })
-                .collect(),
-        );
+        let mut q = vec![0.0; ranges.len()];
+        rng.fill_within(&lower, &upper, &mut q);
+        qs.push(q);
     }
     qs
 }
@@ -98,19 +89,6 @@ fn dh_pose(table: &crate::model::Dh, row: usize, q: &[f64]) -> Matrix4<f64> {
         t *= dh::row_transform(table.convention, r, x);
     }
     t
-}
-
-/// Angle (rad) of the rotation `a^T b`, accurate for small angles too (from the norm of the
-/// skew part and the trace, via `atan2`).
-fn rotation_angle(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
-    let r = a.transpose() * b;
-    let s = 0.5
-        * ((r[(2, 1)] - r[(1, 2)]).powi(2)
-            + (r[(0, 2)] - r[(2, 0)]).powi(2)
-            + (r[(1, 0)] - r[(0, 1)]).powi(2))
-        .sqrt();
-    let c = 0.5 * (r.trace() - 1.0);
-    s.atan2(c)
 }
 
 /// Compares the frames `frames` (indices into `model.frames`) that have a DH row of the same
@@ -139,7 +117,7 @@ pub fn compare(model: &Model, frames: &[usize]) -> Vec<Disagreement> {
             let a = poe(model, f, q);
             let b = dh_pose(table, row, q);
             let dp = (se3::translation(&a) - se3::translation(&b)).norm();
-            let dr = rotation_angle(&se3::rotation(&a), &se3::rotation(&b));
+            let dr = so3::rotation_angle(&(se3::rotation(&a).transpose() * se3::rotation(&b)));
             let nan_inf = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
             let (dp, dr) = (nan_inf(dp), nan_inf(dr));
             worst.position = worst.position.max(dp);
@@ -157,19 +135,6 @@ pub fn compare(model: &Model, frames: &[usize]) -> Vec<Disagreement> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn rotation_angle_of_known_rotations() {
-        let z = nalgebra::Vector3::z();
-        for theta in [0.0, 1e-12, 1e-6, 0.3, 3.0] {
-            let r = se3::rot_axis(&z, theta);
-            let got = rotation_angle(&Matrix3::identity(), &r);
-            assert!(
-                (got - theta).abs() <= 1e-15 * theta.max(1.0),
-                "{theta}: {got}"
-            );
-        }
-    }
 
     #[test]
     fn configurations_are_deterministic_and_within_limits() {
@@ -209,6 +174,14 @@ drive = { b = 1 }
             assert!((-0.5..=0.25).contains(&q[0]), "{q:?}");
             assert!((-std::f64::consts::PI..=std::f64::consts::PI).contains(&q[1]));
         }
+        // The draws of the SplitMix64 that `configurations` wrote out by hand until it used
+        // `crate::sample` (computed independently of this crate): the same configurations.
+        assert_eq!(qs[3], [-0.17635400221361752, -2.9755043683058418]);
+        assert_eq!(qs[4], [0.22816148361537136, -2.4733966836675245]);
+        assert_eq!(
+            qs[3 + RANDOM_SAMPLES - 1],
+            [-0.4448811299623874, 0.6037293680146831]
+        );
         // Frames derived from the DH table agree with it.
         let all: Vec<usize> = (0..m.frames.len()).collect();
         let d = compare(&m, &all);

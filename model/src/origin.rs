@@ -10,7 +10,8 @@
 //!
 //! Exactness: `rpy` entries are angles (numbers or expressions such as `"pi/2"`), so whole
 //! quarter turns give rotation matrices of exact 0 and ±1; a rotation about a coordinate axis
-//! (`[0, 0, 1]`, `[0, -1, 0]`, …) is built from the elementary rotation, so at `x = 0` every
+//! (`[0, 0, 1]`, `[0, -1, 0]`, …) is built from the elementary rotation
+//! ([`crate::geometry::rpy`]), so at `x = 0` every
 //! derived home pose and screw keeps those exact values.
 
 use std::ops::Range;
@@ -20,7 +21,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::angle::Angle;
-use crate::geometry::se3;
+use crate::geometry::{rpy, se3};
 use crate::spec::{DhKind, RawAngle, RawDhRow, RawVec3};
 
 /// `origin = { xyz = [x, y, z], rpy = [roll, pitch, yaw] }` as written; both default to zeros.
@@ -130,7 +131,7 @@ pub fn urdf_row(r: &RawDhRow, kind: DhKind, axis_tol: f64) -> Result<Option<Urdf
                     rpy[k] = angle(&format!("origin.rpy[{k}]"), a)?;
                 }
             }
-            se3::from_parts(&rpy_rotation(&rpy), &xyz)
+            se3::from_parts(&rpy::rpy_rotation(&rpy), &xyz)
         }
     };
     let axis = match (kind, &r.axis) {
@@ -183,7 +184,10 @@ pub fn urdf_row(r: &RawDhRow, kind: DhKind, axis_tol: f64) -> Result<Option<Urdf
                     let x = angle("offset", o)?.rad;
                     se3::from_parts(&Matrix3::identity(), &(a * x))
                 }
-                _ => se3::from_parts(&exact_rotation(a, &angle("offset", o)?), &Vector3::zeros()),
+                _ => se3::from_parts(
+                    &rpy::angle_rotation(a, &angle("offset", o)?),
+                    &Vector3::zeros(),
+                ),
             };
             origin * m
         }
@@ -191,115 +195,11 @@ pub fn urdf_row(r: &RawDhRow, kind: DhKind, axis_tol: f64) -> Result<Option<Urdf
     Ok(Some(UrdfRow { origin, axis }))
 }
 
-/// Rotation by a constant angle about the unit `axis`, exact for quarter turns about a
-/// coordinate axis.
-fn exact_rotation(axis: &Vector3<f64>, a: &Angle) -> Matrix3<f64> {
-    match coordinate_axis(axis) {
-        Some(k) => {
-            let (s, c) = a.sin_cos();
-            elementary(k, axis[k] * s, c)
-        }
-        None => se3::rot_axis(axis, a.rad),
-    }
-}
-
-/// `Some(k)` when `axis` is exactly plus or minus the k-th coordinate axis.
-fn coordinate_axis(axis: &Vector3<f64>) -> Option<usize> {
-    (0..3).find(|&k| axis[k].abs() == 1.0 && (0..3).all(|i| i == k || axis[i] == 0.0))
-}
-
-/// The rotation about coordinate axis `k` with sine `s` and cosine `c`.
-fn elementary(k: usize, s: f64, c: f64) -> Matrix3<f64> {
-    match k {
-        0 => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
-        1 => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
-        _ => Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
-    }
-}
-
-/// URDF's fixed-axis rotation `Rz(yaw) * Ry(pitch) * Rx(roll)` for `[roll, pitch, yaw]`, with
-/// exact entries where the angles are whole quarter turns.
-pub fn rpy_rotation(rpy: &[Angle; 3]) -> Matrix3<f64> {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
-}
-
-/// Rotation by `x` rad about the unit `axis`: the elementary rotation when the axis is a
-/// coordinate axis (so `x = 0` is the identity and no rounding enters), else Rodrigues.
-pub fn axis_rotation(axis: &Vector3<f64>, x: f64) -> Matrix3<f64> {
-    if x == 0.0 {
-        return Matrix3::identity();
-    }
-    match coordinate_axis(axis) {
-        Some(k) => {
-            let (s, c) = (axis[k] * x).sin_cos();
-            elementary(k, s, c)
-        }
-        None => se3::rot_axis(axis, x),
-    }
-}
-
 /// The joint motion `M(x)` of a row of kind `kind` about or along `axis` (rad or m).
 pub fn motion(kind: DhKind, axis: &Vector3<f64>, x: f64) -> Matrix4<f64> {
     match kind {
-        DhKind::Revolute => se3::from_parts(&axis_rotation(axis, x), &Vector3::zeros()),
+        DhKind::Revolute => se3::from_parts(&rpy::axis_rotation(axis, x), &Vector3::zeros()),
         DhKind::Prismatic => se3::from_parts(&Matrix3::identity(), &(axis * x)),
         DhKind::Fixed => Matrix4::identity(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quarter_turns_are_exact() {
-        let q = |k| Angle {
-            rad: k as f64 * std::f64::consts::FRAC_PI_2,
-            quarters: Some(k),
-        };
-        // rpy = [pi/2, 0, pi/2]: x -> z, y -> x, z -> y (a cyclic permutation).
-        let r = rpy_rotation(&[q(1), q(0), q(1)]);
-        assert_eq!(r, Matrix3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0));
-        // Against the generic product of elementary rotations.
-        let (rr, p, y) = (0.3, -0.7, 1.1);
-        let r = rpy_rotation(&[Angle::from_rad(rr), Angle::from_rad(p), Angle::from_rad(y)]);
-        let z = Vector3::z();
-        let yv = Vector3::y();
-        let xv = Vector3::x();
-        let expect = se3::rot_axis(&z, y) * se3::rot_axis(&yv, p) * se3::rot_axis(&xv, rr);
-        assert!((r - expect).abs().max() < 1e-15);
-    }
-
-    #[test]
-    fn axis_rotation_matches_rodrigues() {
-        for axis in [
-            Vector3::x(),
-            -Vector3::y(),
-            Vector3::z(),
-            Vector3::new(0.6, 0.0, -0.8),
-        ] {
-            for x in [0.0, 0.4, -2.5] {
-                let a = axis_rotation(&axis, x);
-                let b = se3::rot_axis(&axis, x);
-                assert!((a - b).abs().max() < 1e-15, "{axis:?} {x}");
-            }
-        }
-        assert_eq!(
-            axis_rotation(&Vector3::new(0.6, 0.0, -0.8), 0.0),
-            Matrix3::identity()
-        );
     }
 }

@@ -40,3 +40,17 @@ pub fn sampling_range(lower: f64, upper: f64) -> (f64, f64) {
         (-std::f64::consts::PI, std::f64::consts::PI)
     }
 }
+
+/// `count` configurations of seed `seed`, each drawn by [`SplitMix64::fill_within`] within
+/// `[lower, upper]` (rad or m per joint), in order: the fixed seeded set of `poekin check` and
+/// `poekin bench`.
+pub fn configurations(lower: &[f64], upper: &[f64], count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = SplitMix64(seed);
+    (0..count)
+        .map(|_| {
+            let mut q = vec![0.0; lower.len()];
+            rng.fill_within(lower, upper, &mut q);
+            q
+        })
+        .collect()
+}

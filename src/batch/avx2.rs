@@ -3,7 +3,7 @@
 //! loaded, then four unpacks per 16 values) instead of one scalar move per value and lane.
 //!
 //! Every function here is `#[target_feature(enable = "avx2,fma")]`; `super` runs them only
-//! where `super::avx2_fma()` holds, and the moves' trait methods only through an [`Avx2`],
+//! where `Kernel::Avx2Fma.is_available()` holds, and the moves' trait methods only through an [`Avx2`],
 //! which only [`run`] makes. The loop (`super::lanes::run`) and the closure of a frame
 //! function (and with it the generated code, the lane sin/cos and the lane arithmetic, all
 //! `#[inline(always)]`) are inlined into [`run`], so they are compiled for AVX2 too. Only

@@ -5,7 +5,7 @@
 //! memory beyond the slices.
 //!
 //! Every function here is `#[target_feature(enable = "avx512f,avx2,fma")]`; `super` runs
-//! them only where `super::avx512()` holds, and the moves' trait methods only through an
+//! them only where `Kernel::Avx512.is_available()` holds, and the moves' trait methods only through an
 //! [`Avx512`], which only [`run`] makes. As in `avx2.rs`, the loop and the frame's functions
 //! are inlined into [`run`], and with them the lane sin/cos (the AVX-512 kernel of
 //! `poekin_math`, which gives the AVX2 kernel's bits), so the results are those of the other

@@ -105,6 +105,11 @@ pub const LANES: usize = 4;
 /// [`fk_jacobian_batch_frame`] (a [`Frame`], any width) [`Kernel::selected_for_frames`];
 /// tests and benchmarks run each one the CPU has through the methods here. All give the
 /// same bits (they differ in moves and widths, not in arithmetic).
+///
+/// The CPU detection is `poekin_math::Kernel`'s, but the type is not: that one names the
+/// sin/cos kernels, and its `selected` follows `POEKIN_MATH_KERNEL`, which may ask for
+/// AVX-512 (no closure runs at eight lanes) or for the portable sin/cos (which the AVX2 loop
+/// runs as well as any); the batch kernels are chosen by the CPU alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     /// The loop as the build compiled it (SSE2 on baseline x86-64), lanes split entry by
@@ -123,12 +128,21 @@ impl Kernel {
     /// Every kernel, available on this CPU or not.
     pub const ALL: [Kernel; 3] = [Kernel::Portable, Kernel::Avx2Fma, Kernel::Avx512];
 
-    /// Whether this CPU can run the kernel.
+    /// Whether this CPU can run the kernel: `poekin_math`'s detection of the instruction sets
+    /// its loop is compiled for.
+    ///
+    /// Enabling FMA for the AVX2 loop changes no result (every AVX2 CPU so far also has FMA,
+    /// but they are separate CPUID bits): the generated code has no `mul_add`, Rust never
+    /// contracts `a * b + c`, and the lane sin/cos is the same kernel in both builds
+    /// (`poekin_math`'s run-time choice; inlined into the AVX2 build, called from the
+    /// portable one). The AVX-512 loop is compiled with AVX-512F, AVX2 and FMA (its lane
+    /// sin/cos may take either FMA kernel, which give the same bits).
     pub fn is_available(self) -> bool {
+        use poekin_math::Kernel as SinCos;
         match self {
             Kernel::Portable => true,
-            Kernel::Avx2Fma => avx2_fma(),
-            Kernel::Avx512 => avx512(),
+            Kernel::Avx2Fma => SinCos::Avx2Fma.is_available(),
+            Kernel::Avx512 => SinCos::Avx512.is_available() && SinCos::Avx2Fma.is_available(),
         }
     }
 
@@ -143,7 +157,7 @@ impl Kernel {
 
     /// The fastest four-lane kernel this CPU has (std caches the CPUID answer).
     pub fn selected() -> Kernel {
-        if avx2_fma() {
+        if Kernel::Avx2Fma.is_available() {
             Kernel::Avx2Fma
         } else {
             Kernel::Portable
@@ -227,35 +241,6 @@ impl Kernel {
             qs,
             (poses, jacobians),
         )
-    }
-}
-
-/// Whether this CPU runs the AVX-512 build of the loops (compiled with AVX-512F, AVX2 and
-/// FMA: the lane sin/cos may take either FMA kernel, which give the same bits).
-fn avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        avx2_fma() && std::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-/// Whether this CPU runs the AVX2 + FMA build of the loops (every AVX2 CPU so far also has
-/// FMA, but they are separate CPUID bits). Enabling FMA changes no result: the generated
-/// code has no `mul_add`, Rust never contracts `a * b + c`, and the lane sin/cos is the
-/// same kernel in both builds (`poekin_math`'s run-time choice; inlined into the AVX2 build,
-/// called from the portable one), so both give bit-identical results.
-fn avx2_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }
 
@@ -403,8 +388,15 @@ mod tests {
     fn kernels_agree() {
         let all = qs();
         let available = available();
-        assert_eq!(available.contains(&Kernel::Avx2Fma), avx2_fma());
-        assert_eq!(available.contains(&Kernel::Avx512), avx512());
+        let math = |k: poekin_math::Kernel| k.is_available();
+        assert_eq!(
+            available.contains(&Kernel::Avx2Fma),
+            math(poekin_math::Kernel::Avx2Fma)
+        );
+        assert_eq!(
+            available.contains(&Kernel::Avx512),
+            math(poekin_math::Kernel::Avx512) && math(poekin_math::Kernel::Avx2Fma)
+        );
         assert!(available.contains(&Kernel::selected()));
         assert!(available.contains(&Kernel::selected_for_frames()));
         assert_ne!(Kernel::selected(), Kernel::Avx512);

@@ -25,24 +25,26 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
+use poekin_model::geometry::rpy::rpy_of;
 use poekin_model::geometry::se3;
 use poekin_model::model::{JointKind, Model};
 
-/// Roll, pitch, yaw (rad) of a rotation in URDF's convention `R = Rz(yaw) Ry(pitch) Rx(roll)`.
-pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
-    let cp = r[(0, 0)].hypot(r[(1, 0)]);
-    let pitch = (-r[(2, 0)]).atan2(cp);
-    if cp > 1e-10 {
-        [
-            r[(2, 1)].atan2(r[(2, 2)]),
-            pitch,
-            r[(1, 0)].atan2(r[(0, 0)]),
-        ]
-    } else {
-        // Gimbal lock (pitch = ±pi/2): only roll ∓ yaw is determined; take yaw = 0, so that
-        // R = Ry(pitch) Rx(roll) with R[1][1] = cos roll, R[1][2] = -sin roll.
-        [(-r[(1, 2)]).atan2(r[(1, 1)]), pitch, 0.0]
-    }
+/// Why a model cannot be written as URDF.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExportError {
+    /// Two generated URDF links would have this name.
+    #[error("two URDF links would be named {0:?}")]
+    DuplicateLink(String),
+    /// Two generated URDF joints would have this name.
+    #[error("two URDF joints would be named {0:?}")]
+    DuplicateJoint(String),
+    /// The frames' parents form a cycle (a validated model has none).
+    #[error("the frames' parents form a cycle")]
+    FrameCycle,
+    /// A frame's screw path does not start with its parent's (a validated model's does).
+    #[error("frame {0:?}: its path does not continue its parent's")]
+    PathNotContinued(String),
 }
 
 fn num(x: f64) -> String {
@@ -78,17 +80,17 @@ struct UrdfJoint<'a> {
 }
 
 impl Writer {
-    fn link(&mut self, name: &str) -> Result<(), String> {
+    fn link(&mut self, name: &str) -> Result<(), ExportError> {
         if !self.links.insert(name.to_string()) {
-            return Err(format!("two URDF links would be named {name:?}"));
+            return Err(ExportError::DuplicateLink(name.to_string()));
         }
         let _ = writeln!(self.text, "  <link name=\"{name}\"/>");
         Ok(())
     }
 
-    fn joint(&mut self, j: UrdfJoint<'_>) -> Result<(), String> {
+    fn joint(&mut self, j: UrdfJoint<'_>) -> Result<(), ExportError> {
         if !self.joints.insert(j.name.clone()) {
-            return Err(format!("two URDF joints would be named {:?}", j.name));
+            return Err(ExportError::DuplicateJoint(j.name));
         }
         let t = se3::translation(&j.origin);
         let rpy = rpy_of(&se3::rotation(&j.origin));
@@ -134,7 +136,7 @@ impl Writer {
 }
 
 /// The URDF text of `model`; errors only when generated names would collide.
-pub fn export(model: &Model) -> Result<String, String> {
+pub fn export(model: &Model) -> Result<String, ExportError> {
     let mut w = Writer {
         links: BTreeSet::new(),
         joints: BTreeSet::new(),
@@ -160,7 +162,7 @@ pub fn export(model: &Model) -> Result<String, String> {
             }
         }
         if order.len() == before {
-            return Err("the frames' parents form a cycle".into());
+            return Err(ExportError::FrameCycle);
         }
     }
     for &i in &order {
@@ -180,10 +182,7 @@ pub fn export(model: &Model) -> Result<String, String> {
         if f.parent
             .is_some_and(|p| !f.path.starts_with(&model.frames[p].path))
         {
-            return Err(format!(
-                "frame {:?}: its path does not continue its parent's",
-                f.name
-            ));
+            return Err(ExportError::PathNotContinued(f.name.clone()));
         }
         let own = &f.path[inherited..];
         let rf = se3::rotation(&f.home);
@@ -318,29 +317,4 @@ pub fn export(model: &Model) -> Result<String, String> {
     }
     let _ = writeln!(w.text, "</robot>");
     Ok(w.text)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rpy_round_trip() {
-        let rot = |r: f64, p: f64, y: f64| {
-            se3::rot_axis(&Vector3::z(), y)
-                * se3::rot_axis(&Vector3::y(), p)
-                * se3::rot_axis(&Vector3::x(), r)
-        };
-        for (r, p, y) in [
-            (0.3, -0.7, 1.1),
-            (0.0, 0.0, 0.0),
-            (3.0, 1.2, -2.9),
-            (0.4, std::f64::consts::FRAC_PI_2, 0.0),
-            (-1.0, -std::f64::consts::FRAC_PI_2, 0.5),
-        ] {
-            let m = rot(r, p, y);
-            let [r2, p2, y2] = rpy_of(&m);
-            assert!((rot(r2, p2, y2) - m).abs().max() < 1e-14, "{r} {p} {y}");
-        }
-    }
 }

@@ -1,112 +1,13 @@
-//! SE(3)/SO(3) logarithms, pose errors and the Paden–Kahan subproblems used by the solvers.
+//! Pose errors and the Paden–Kahan subproblems used by the solvers, and the SE(3)/SO(3)
+//! logarithms and Rodrigues' formula they are built on (`poekin_model::geometry`'s, under the
+//! names the solvers have always used).
 //!
 //! Twists are `[omega; v]`; rotations about axes through the origin (directions only).
 
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector6};
 
-/// `vee((R - R^T) / 2) = sin(theta) * axis`.
-fn skew_part(r: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        0.5 * (r[(2, 1)] - r[(1, 2)]),
-        0.5 * (r[(0, 2)] - r[(2, 0)]),
-        0.5 * (r[(1, 0)] - r[(0, 1)]),
-    )
-}
-
-/// Rotation angle of `r` in `[0, pi]` (rad), accurate near 0 and near pi.
-pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
-    let s = skew_part(r).norm();
-    let c = 0.5 * (r.trace() - 1.0);
-    // The angles of verified solutions are ~1e-15: atan(t) = t - t^3/3 + t^5/5 - ..., whose
-    // t^5 term is below 2^-53 relative for t < 1e-5 (no libm call on that hot path).
-    if c > 0.0 && s < 1e-5 * c {
-        let t = s / c;
-        return t - t * t * t * (1.0 / 3.0);
-    }
-    s.atan2(c)
-}
-
-/// `log(R)` as the rotation vector `axis * theta` (rad), `theta` in `[0, pi]`.
-pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let a = skew_part(r);
-    let s = a.norm();
-    let c = 0.5 * (r.trace() - 1.0);
-    let theta = s.atan2(c);
-    if c > -0.9 {
-        // Away from pi: the skew part carries the axis accurately.
-        if s < 1e-300 {
-            return Vector3::zeros();
-        }
-        let k = if theta < 1e-6 {
-            1.0 + theta * theta / 6.0
-        } else {
-            theta / s
-        };
-        return a * k;
-    }
-    // Near pi: the symmetric part B = (1 - c) w w^T carries the axis.
-    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-    let k = (0..3)
-        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-        .unwrap_or(0);
-    let denom = ((1.0 - c) * b[(k, k)].max(0.0)).sqrt();
-    if denom == 0.0 {
-        return Vector3::zeros();
-    }
-    let mut w = b.column(k).into_owned() / denom;
-    if w.dot(&a) < 0.0 {
-        w = -w;
-    }
-    w.normalize() * theta
-}
-
-/// `log(T)` as the twist `[omega * theta; v * theta]` with `exp([S]) = T`.
-pub fn se3_log(t: &Matrix4<f64>) -> Vector6<f64> {
-    let r = t.fixed_view::<3, 3>(0, 0).into_owned();
-    let p = Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
-    se3_log_parts(&r, &p).0
-}
-
-/// `log` of the rigid transform `(r, p)`, with `theta` (the rotation angle, rad) and `|p|`.
-/// No trigonometric call besides one `atan2`.
-#[inline]
-pub fn se3_log_parts(r: &Matrix3<f64>, p: &Vector3<f64>) -> (Vector6<f64>, f64, f64) {
-    let a = skew_part(r);
-    let s = a.norm();
-    let c = 0.5 * (r.trace() - 1.0);
-    let theta = s.atan2(c);
-    let phi = if c > -0.9 {
-        if s < 1e-300 {
-            Vector3::zeros()
-        } else if theta < 1e-6 {
-            a * (1.0 + theta * theta / 6.0)
-        } else {
-            a * (theta / s)
-        }
-    } else {
-        rotation_log(r)
-    };
-    // V^-1 = I - [phi]/2 + k [phi]^2, k = (1 - (theta/2) cot(theta/2)) / theta^2, with
-    // cot(theta/2) = (1 + c) / s = s / (1 - c).
-    let k = if theta < 1e-3 {
-        let t2 = theta * theta;
-        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
-    } else {
-        let cot = if c > 0.0 {
-            (1.0 + c) / s
-        } else {
-            s / (1.0 - c)
-        };
-        (1.0 - 0.5 * theta * cot) / (theta * theta)
-    };
-    let pxp = phi.cross(p);
-    let v = p - pxp * 0.5 + phi.cross(&pxp) * k;
-    (
-        Vector6::new(phi.x, phi.y, phi.z, v.x, v.y, v.z),
-        theta,
-        p.norm(),
-    )
-}
+pub use poekin_model::geometry::se3::{log as se3_log, log_parts as se3_log_parts};
+pub use poekin_model::geometry::so3::{log as rotation_log, rot_sc, rotation_angle};
 
 /// The body error of `t` (pose `(r, p)`) with respect to `target`: `log(T^-1 T_target)`,
 /// the position error `|p_target - p|` (m) and the orientation error (rad).
@@ -153,29 +54,12 @@ pub fn pose_error(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
     (pe, rotation_angle(&(ra.transpose() * rb)))
 }
 
-/// Rotation about the unit axis `w` by `theta` (Rodrigues).
+/// Rotation about the unit axis `w` by `theta` (Rodrigues, [`rot_sc`]), with the fused sin/cos
+/// of the generated code that the solvers use throughout.
 #[inline]
 pub fn rot(w: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
     let (s, c) = poekin_math::sin_cos(theta);
     rot_sc(w, s, c)
-}
-
-/// Rotation about the unit axis `w` by the angle whose sine and cosine are `s`, `c`.
-#[inline]
-pub fn rot_sc(w: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
-    let k = 1.0 - c;
-    let (x, y, z) = (w.x, w.y, w.z);
-    Matrix3::new(
-        c + k * x * x,
-        k * x * y - s * z,
-        k * x * z + s * y,
-        k * x * y + s * z,
-        c + k * y * y,
-        k * y * z - s * x,
-        k * x * z - s * y,
-        k * y * z + s * x,
-        c + k * z * z,
-    )
 }
 
 /// An angle with its sine and cosine.
@@ -391,57 +275,6 @@ pub fn subproblem2_z(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use poekin_model::geometry::se3;
-
-    #[test]
-    fn log_inverts_exp() {
-        let cases = [
-            (Vector3::new(0.3, -0.5, 0.81), 1e-9),
-            (Vector3::new(0.3, -0.5, 0.81), 0.4),
-            (Vector3::new(0.0, 0.0, 1.0), 3.0),
-            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI - 1e-9),
-            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI),
-        ];
-        for (axis, theta) in cases {
-            let w = axis.normalize();
-            let v = Vector3::new(0.1, -0.2, 0.05);
-            let v = v - w * w.dot(&v) + w * 0.03;
-            let t = se3::exp_screw(&w, &v, theta);
-            let s = se3_log(&t);
-            let back = se3::exp_screw(
-                &(s.fixed_rows::<3>(0) / theta),
-                &(s.fixed_rows::<3>(3) / theta),
-                theta,
-            );
-            assert!(
-                (back - t).abs().max() < 1e-12,
-                "theta {theta}: {back} vs {t}"
-            );
-            assert!((rotation_angle(&rot(&w, theta)) - theta).abs() < 1e-12);
-        }
-        assert_eq!(se3_log(&Matrix4::identity()), Vector6::zeros());
-    }
-
-    #[test]
-    fn small_rotation_angles_match_atan2() {
-        let w = Vector3::new(0.3, -0.5, 0.81).normalize();
-        // Not below ~1e-154: the skew part's norm squares its entries, which underflow there
-        // (the old atan2 form returned 0 as well).
-        for theta in [
-            0.0, 1e-150, 1e-15, 3e-12, 1e-9, 2e-7, 1e-6, 9e-6, 1.1e-5, 1e-3,
-        ] {
-            let r = rot(&w, theta);
-            let s = skew_part(&r).norm();
-            let c = 0.5 * (r.trace() - 1.0);
-            let got = rotation_angle(&r);
-            assert!(
-                (got - s.atan2(c)).abs() <= 2.0 * f64::EPSILON * got,
-                "{theta}: {got:e} vs {:e}",
-                s.atan2(c)
-            );
-            assert!((got - theta).abs() <= 4e-15 * theta, "{theta}: {got:e}");
-        }
-    }
 
     /// The difference form of `pose_error` agrees with the angle of `R_a^T R_b` (and with
     /// the angle the rotations were built with) on both sides of its threshold.

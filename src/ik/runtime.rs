@@ -1,7 +1,8 @@
 //! [`RobotKinematics`]: the [`Kinematics`] of one frame of any validated model, through the
 //! runtime product-of-exponentials evaluator. Allocation-free per call.
 
-use nalgebra::Matrix4;
+use nalgebra::{Matrix4, Vector3};
+use poekin_model::geometry::so3;
 use poekin_model::ir::fold;
 use poekin_model::model::{JointKind, Model};
 
@@ -158,7 +159,8 @@ impl RobotKinematics {
                 }
             }
             if let Some((k, sign)) = t.basis {
-                // Rotation about ±e_k: only the two other columns of R change.
+                // Rotation about ±e_k, cheaper than the general one below: only the two other
+                // columns of R change.
                 let (s, c) = theta.sin_cos();
                 let s = s * sign;
                 let (i, j) = ((k + 1) % 3, (k + 2) % 3);
@@ -177,19 +179,9 @@ impl RobotKinematics {
                 }
             } else if t.revolute {
                 let (s, c) = theta.sin_cos();
-                let k = 1.0 - c;
-                let [x, y, z] = t.w;
-                let re = [
-                    c + k * x * x,
-                    k * x * y - s * z,
-                    k * x * z + s * y,
-                    k * x * y + s * z,
-                    c + k * y * y,
-                    k * y * z - s * x,
-                    k * x * z - s * y,
-                    k * y * z + s * x,
-                    c + k * z * z,
-                ];
+                let m = so3::rot_sc(&Vector3::from(t.w), s, c);
+                // Row-major, as the products here take it.
+                let re: [f64; 9] = std::array::from_fn(|i| m[(i / 3, i % 3)]);
                 if t.a != [0.0; 3] {
                     // Translation of a rotation about an axis through a: a - Re a.
                     let ra = mul3(&re, &t.a);

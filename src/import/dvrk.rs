@@ -29,24 +29,9 @@ mod read;
 
 use std::path::Path;
 
-use poekin_model::Location;
-
 pub use read::LinkMass;
 
-/// Why a dVRK file could not be imported: the file, the element (`DH.joints[2].alpha`), its
-/// line:column where it has one, and the problem.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}{}: {element}: {message}", location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default())]
-pub struct DvrkError {
-    /// The file (as given), or the option (`--coupling`) the problem is in.
-    pub file: String,
-    /// Path of the element, e.g. `DH.joints[1].type`.
-    pub element: String,
-    /// Line and column (1-based) of the element, where it is written in a file.
-    pub location: Option<Location>,
-    /// What is wrong.
-    pub message: String,
-}
+use super::ImportError;
 
 /// One input file: a name for messages and the spec header, and its text.
 #[derive(Debug, Clone)]
@@ -58,15 +43,15 @@ pub struct Source {
 }
 
 impl Source {
-    /// Reads a file; an unreadable file is a [`DvrkError`] naming it.
-    pub fn read(path: impl AsRef<Path>) -> Result<Source, DvrkError> {
+    /// Reads a file; an unreadable file is an [`ImportError`] naming it.
+    pub fn read(path: impl AsRef<Path>) -> Result<Source, ImportError> {
         let file = path.as_ref().display().to_string();
         std::fs::read_to_string(path.as_ref())
             .map(|text| Source {
                 file: file.clone(),
                 text,
             })
-            .map_err(|e| DvrkError {
+            .map_err(|e| ImportError {
                 file,
                 element: "(file)".into(),
                 location: None,
@@ -95,8 +80,8 @@ pub struct CouplingRow {
 /// Parses the `--coupling` form: rows separated by `,` or `;`, each `ROW=TERM[+TERM…]` with
 /// `TERM = [-][GAIN*]JOINT`, e.g.
 /// `yaw=yaw, pitch1=pitch, pitch2=-pitch, pitch3=pitch, insertion1=0.5*insertion`.
-pub fn parse_coupling(text: &str) -> Result<Vec<CouplingRow>, DvrkError> {
-    let bad = |element: &str, message: String| DvrkError {
+pub fn parse_coupling(text: &str) -> Result<Vec<CouplingRow>, ImportError> {
+    let bad = |element: &str, message: String| ImportError {
         file: "--coupling".into(),
         element: element.to_string(),
         location: None,
@@ -200,7 +185,11 @@ pub struct Import {
 }
 
 /// Imports a dVRK arm file, optionally followed by a tool file.
-pub fn import(arm: &Source, tool: Option<&Source>, options: &Options) -> Result<Import, DvrkError> {
+pub fn import(
+    arm: &Source,
+    tool: Option<&Source>,
+    options: &Options,
+) -> Result<Import, ImportError> {
     emit::import(arm, tool, options)
 }
 

@@ -7,42 +7,25 @@ pub mod dvrk;
 mod text;
 pub mod urdf;
 
-use std::fmt;
+pub use poekin_model::Location;
 
-/// An import failure: the file, where in it (1-based line and column, when known), the element
-/// (e.g. `<joint name="elbow"> <origin rpy>`, or a command-line option such as `--tip`) and
-/// what is wrong.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// An import failure: the file (or the command-line option, such as `--tip` or `--coupling`,
+/// that the problem is in), where in the file (1-based line and column, when known), the
+/// element (e.g. `<joint name="elbow"> <origin rpy>`, `DH.joints[2].alpha`) and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{file}{}: {element}: {message}",
+    location.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default()
+)]
 pub struct ImportError {
-    /// The file as named by the caller.
+    /// The file as named by the caller, or the option at fault.
     pub file: String,
     /// 1-based line and column of the element, when known.
-    pub location: Option<(u64, u64)>,
+    pub location: Option<Location>,
     /// The element or option at fault.
     pub element: String,
     /// The problem.
     pub message: String,
-}
-
-impl fmt::Display for ImportError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some((line, col)) = self.location {
-            write!(f, ":{line}:{col}")?;
-        }
-        write!(f, ": {}: {}", self.element, self.message)
-    }
-}
-
-impl std::error::Error for ImportError {}
-
-/// Lower-case hex SHA-256 of `bytes` (named in the header of an imported spec).
-pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
 }
 
 /// A number as TOML: the shortest decimal that reads back as the same `f64` (so a number
@@ -97,10 +80,5 @@ mod tests {
         assert_eq!(toml_f64(1.2345678901), "1.2345678901");
         assert_eq!(toml_f64(0.0), "0.0");
         assert_eq!(toml_f64(1e-20).parse::<f64>().unwrap(), 1e-20);
-        // Known answer (FIPS 180-2 example "abc").
-        assert_eq!(
-            sha256_hex(b"abc"),
-            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
-        );
     }
 }

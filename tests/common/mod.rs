@@ -7,9 +7,28 @@ use nalgebra::{DMatrix, Matrix4};
 use poekin::Robot;
 use serde_json::Value;
 
+/// The repository root: the manifest directory of the library's suite, the parent of the
+/// CLI's (`cli/tests/suite` shares this module).
+pub fn root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if manifest.join("psm-spec").is_dir() {
+        manifest
+    } else {
+        manifest.join("..")
+    }
+}
+
+/// Moves this test process into the repository root (once; every test of the CLI's suite
+/// calls it first): the CLI's tests run with `cli/` as their working directory, and they name
+/// specs and fixtures relative to the root, in process and in the binary's arguments alike.
+pub fn at_root() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| std::env::set_current_dir(root()).expect("the repository root"));
+}
+
 /// `tests/reference/` in this repository: the independent vectors (see its README).
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/reference")
+    root().join("tests/reference")
 }
 
 /// Loads a reference JSON file; a missing or unreadable file fails the test with its path.
@@ -27,7 +46,7 @@ pub fn load_reference(name: &str) -> Vec<Value> {
 }
 
 pub fn spec_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(name)
+    root().join(name)
 }
 
 pub fn robot(name: &str) -> Robot {

@@ -7,22 +7,10 @@ use nalgebra::{DMatrix, SMatrix};
 use poekin::{Engine, JacobianKind};
 use poekin_codegen::{Config, Error, SpecOptions, SpecSource};
 
-// The compiled-in fixtures: the deep chain in full and with two frame selections (build.rs).
-// Only some of their items are called here.
-#[allow(dead_code)]
-mod deep {
-    include!(concat!(env!("OUT_DIR"), "/fixtures/deep_chain.rs"));
-}
-#[allow(dead_code)]
-mod fixtures {
-    include!(concat!(env!("OUT_DIR"), "/fixtures/poekin_robots.rs"));
-}
-// The macro, from the crate that uses it: the same file as `poekin::generated::psm`.
-poekin::include_robot!(
-    /// `psm-spec/psm.toml`, included by the macro.
-    #[allow(dead_code)]
-    mod psm_by_macro = "psm"
-);
+// The compiled-in fixtures (tests/fixtures-gen): the deep chain in full and with two frame
+// selections.
+use poekin_test_fixtures as fixtures;
+use poekin_test_fixtures::deep_chain as deep;
 
 fn source(rel: &str) -> SpecSource {
     SpecSource::new(rel, std::fs::read_to_string(spec_path(rel)).unwrap())
@@ -112,10 +100,9 @@ fn selected_deep_frames_equal_the_full_module_and_the_runtime() {
             assert_eq!(m.frames[f].name, *name);
         }
     }
-    let code = std::fs::read_to_string(
-        std::path::Path::new(env!("OUT_DIR")).join("fixtures/deep_chain_sparse.rs"),
-    )
-    .unwrap();
+    let code =
+        std::fs::read_to_string(std::path::Path::new(fixtures::DIR).join("deep_chain_sparse.rs"))
+            .unwrap();
     let r29_fk = &functions(&code)
         .into_iter()
         .find(|(n, _)| n == "fk_r29")
@@ -125,10 +112,9 @@ fn selected_deep_frames_equal_the_full_module_and_the_runtime() {
         r29_fk.contains("compose(") && r29_fk.contains("fk_r20(q)"),
         "r29 is composed from r20: {r29_fk}"
     );
-    let tip_code = std::fs::read_to_string(
-        std::path::Path::new(env!("OUT_DIR")).join("fixtures/deep_chain_tip.rs"),
-    )
-    .unwrap();
+    let tip_code =
+        std::fs::read_to_string(std::path::Path::new(fixtures::DIR).join("deep_chain_tip.rs"))
+            .unwrap();
     assert!(!tip_code.contains("compose("), "r29 alone is straight-line");
     let r29 = robot.frame(Some("r29")).unwrap();
     let r20 = robot.frame(Some("r20")).unwrap();
@@ -457,10 +443,12 @@ fn shipped_specs_pass_the_cross_check() {
 
 #[test]
 fn include_robot_macro_includes_the_generated_module() {
-    use poekin::generated::psm;
-    assert_eq!(psm_by_macro::FRAMES, psm::FRAMES);
-    let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5, 0.2];
-    for f in 0..psm::FRAMES.len() {
-        assert_eq!(psm_by_macro::fk(f, &q), psm::fk(f, &q));
+    // The macro, from the crate that uses it (the fixtures crate): the same file as the
+    // index's module.
+    use fixtures::{deep_chain, deep_chain_by_macro};
+    assert_eq!(deep_chain_by_macro::FRAMES, deep_chain::FRAMES);
+    let q = [0.1; deep_chain::N];
+    for f in 0..deep_chain::FRAMES.len() {
+        assert_eq!(deep_chain_by_macro::fk(f, &q), deep_chain::fk(f, &q));
     }
 }

@@ -3,8 +3,6 @@
 //! compiled here with warnings denied.
 #![deny(warnings)]
 
-use crate::common;
-
 use crate::common::*;
 use nalgebra::{DMatrix, Matrix4, SMatrix};
 use poekin::{JacobianKind, Robot};
@@ -60,22 +58,8 @@ mod golden_psm_si_physical;
 #[path = "../../generated/ecm_si_physical.rs"]
 mod golden_ecm_si_physical;
 
-mod fixtures {
-    macro_rules! fixture {
-        ($name:ident, $file:literal) => {
-            pub mod $name {
-                include!(concat!(env!("OUT_DIR"), "/fixtures/", $file));
-            }
-        };
-    }
-    fixture!(planar2, "planar2.rs");
-    fixture!(gantry, "gantry.rs");
-    fixture!(parallelogram, "parallelogram.rs");
-    fixture!(gripper_tree, "gripper_tree.rs");
-    fixture!(rrp_dh, "rrp_dh.rs");
-    fixture!(seed_poe, "seed_poe.rs");
-    fixture!(psm_classic_literal, "psm_classic_literal.rs");
-}
+// The fixture specs' generated code (tests/fixtures-gen).
+use poekin_test_fixtures as fixtures;
 
 const TOL: f64 = 1e-12;
 
@@ -326,6 +310,7 @@ fn committed_generated_files_are_fresh() {
     specs.sort();
     assert!(specs.len() >= 2);
     let mut stale = Vec::new();
+    let mut checked: Vec<String> = Vec::new();
     let mut all: Vec<(String, Option<&str>)> = specs
         .into_iter()
         .map(|name| (format!("psm-spec/{name}"), None))
@@ -359,6 +344,7 @@ fn committed_generated_files_are_fresh() {
             .robot
             .clone();
         let out = spec_path(&format!("generated/{robot}.rs"));
+        checked.push(robot.clone());
         if std::fs::read_to_string(&out).ok().as_deref() != Some(code.as_str()) {
             if bless {
                 std::fs::write(&out, &code).unwrap();
@@ -369,22 +355,26 @@ fn committed_generated_files_are_fresh() {
             }
         }
     }
-    // What build.rs compiled into poekin is what is committed: every module of the index
-    // build.rs wrote has its golden copy, byte for byte (the settings above and build.rs's
-    // cannot drift apart).
-    let out_dir = std::path::Path::new(env!("OUT_DIR"));
-    let index = std::fs::read_to_string(out_dir.join("poekin_robots.rs")).unwrap();
-    let modules: Vec<&str> = index
+    // What poekin compiles is what this test keeps fresh: every `#[path]` module of
+    // src/generated.rs is a committed file checked above, and its registry lists each of them
+    // (the settings above and the library's file list cannot drift apart).
+    let lib = std::fs::read_to_string(spec_path("src/generated.rs")).unwrap();
+    let compiled: Vec<&str> = lib
         .lines()
-        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(" {"))
+        .filter_map(|l| {
+            l.strip_prefix("#[path = \"../generated/")?
+                .strip_suffix(".rs\"]")
+        })
         .collect();
-    assert_eq!(modules.len(), 9, "{index}");
-    for m in modules {
-        let built = std::fs::read_to_string(out_dir.join(format!("{m}.rs"))).unwrap();
-        let golden = std::fs::read_to_string(spec_path(&format!("generated/{m}.rs")));
+    assert_eq!(compiled.len(), 9, "{compiled:?}");
+    for m in &compiled {
         assert!(
-            bless || golden.as_deref().ok() == Some(built.as_str()),
-            "generated/{m}.rs differs from what build.rs compiles into poekin"
+            checked.iter().any(|c| c == m),
+            "generated/{m}.rs is compiled into poekin but not checked fresh"
+        );
+        assert!(
+            poekin::generated::by_robot(m).is_some(),
+            "generated/{m}.rs is not in poekin::generated::ALL"
         );
     }
     assert!(
@@ -539,18 +529,8 @@ fn parallelogram_fold_is_exact() {
         (foot - nalgebra::Vector3::new(0.0, 0.516, 0.0)).norm() < 1e-15,
         "{foot:?}"
     );
-    // The emitter writes that chain about the RCM, where yaw, the folded pitch and roll meet;
-    // the classic model's base is already there.
-    let about = poekin_codegen::emit::kinematics::Chain::new(chain.clone(), &m.frames[tool].home);
-    assert_eq!(about.center, nalgebra::Vector3::new(0.0, 0.516, 0.0));
-    let classic = common::robot("psm-spec/psm-classic.toml");
-    let tip = classic.frame(Some("tool_tip")).unwrap();
-    let classic_chain = fold::chain(classic.model(), tip);
-    let home = classic.model().frames[tip].home;
-    assert_eq!(
-        poekin_codegen::emit::kinematics::Chain::new(classic_chain, &home).center,
-        nalgebra::Vector3::zeros()
-    );
+    // The emitter writes that chain about the RCM (codegen's unit test
+    // `chains_are_written_about_the_rcm`).
     let mut rng = Rng(7);
     for _ in 0..1000 {
         let q = rng.q_within_limits(&robot);

@@ -8,9 +8,7 @@ use crate::common::*;
 use nalgebra::{DMatrix, SMatrix};
 use poekin::{Engine, JacobianKind};
 
-mod deep {
-    include!(concat!(env!("OUT_DIR"), "/fixtures/deep_chain.rs"));
-}
+use poekin_test_fixtures::deep_chain as deep;
 
 fn dyn_j<const N: usize>(j: &SMatrix<f64, 6, N>) -> DMatrix<f64> {
     DMatrix::from_column_slice(6, N, j.as_slice())
@@ -38,22 +36,8 @@ fn composed_frames_equal_runtime() {
             (joint.name.as_str(), joint.lower, joint.upper)
         );
     }
-    let plan = poekin_codegen::emit::compose::plan(robot.model());
-    let composed = plan.iter().filter(|p| p.is_some()).count();
-    let deepest = |mut f: usize| {
-        let mut levels = 0;
-        while let Some(b) = &plan[f] {
-            f = b.ancestor;
-            levels += 1;
-        }
-        levels
-    };
-    let levels = (0..plan.len()).map(deepest).max().unwrap_or(0);
-    // The fixture exercises what it is for: many composed frames, nested several levels.
-    assert!(
-        composed >= 15 && levels >= 3,
-        "{composed} composed, {levels} levels"
-    );
+    // That the fixture composes many frames several levels deep is codegen's unit test
+    // `deep_chain_composes_many_frames_several_levels_deep`.
     let mut rng = Rng(0xdee9);
     let mut worst = 0.0f64;
     for _ in 0..2000 {
@@ -83,5 +67,5 @@ fn composed_frames_equal_runtime() {
             worst = worst.max(m);
         }
     }
-    eprintln!("deep_chain: {composed} composed frames, {levels} levels: max {worst:.2e}");
+    eprintln!("deep_chain: max {worst:.2e}");
 }

@@ -16,18 +16,7 @@ use poekin_codegen::{SpecSource, generate_to_string};
 // The kinematics of these modules are tested in tests/suite/generated.rs.
 use crate::golden_psm_dynamics;
 
-#[allow(dead_code)]
-mod arm_dynamics {
-    include!(concat!(env!("OUT_DIR"), "/fixtures/arm_dynamics.rs"));
-}
-
-#[allow(dead_code)]
-mod psm_classic_dynamics {
-    include!(concat!(
-        env!("OUT_DIR"),
-        "/fixtures/psm_classic_dynamics.rs"
-    ));
-}
+use poekin_test_fixtures::{arm_dynamics, psm_classic_dynamics};
 
 /// Agreement required: `1e-10` relative to the larger of 1 and the largest reference entry.
 const TOL: f64 = 1e-10;

@@ -40,7 +40,13 @@ fn version(v: &str) -> Vec<u64> {
         .collect()
 }
 
-const PUBLISHED: [&str; 3] = ["poekin", "poekin-codegen", "poekin-math"];
+const PUBLISHED: [&str; 5] = [
+    "poekin",
+    "poekin-model",
+    "poekin-codegen",
+    "poekin-math",
+    "poekin-cli",
+];
 
 /// Packages reachable from the published crates through normal and build dependencies
 /// (dev-dependencies do not constrain a user's compiler).

@@ -33,13 +33,7 @@ use nalgebra::{DMatrix, DVector};
 use poekin::dynamics::DynamicModel;
 use serde_json::Value;
 
-#[allow(dead_code)]
-mod psm_classic_dynamics {
-    include!(concat!(
-        env!("OUT_DIR"),
-        "/fixtures/psm_classic_dynamics.rs"
-    ));
-}
+use poekin_test_fixtures::psm_classic_dynamics;
 use psm_classic_dynamics as g;
 
 const SPEC: &str = "tests/fixtures/psm_classic_dynamics.toml";

@@ -427,3 +427,34 @@ pub fn emit_frame(
     ];
     Ok((tokens, counts))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The deep-chain fixture exercises what it is for: many composed frames, nested several
+    /// levels (its generated code is checked against the runtime in tests/suite/generated_deep.rs).
+    #[test]
+    fn deep_chain_composes_many_frames_several_levels_deep() {
+        let m = Model::from_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/fixtures/codegen/deep_chain.toml"
+        ))
+        .unwrap();
+        let plan = plan(&m);
+        let composed = plan.iter().filter(|p| p.is_some()).count();
+        let deepest = |mut f: usize| {
+            let mut levels = 0;
+            while let Some(b) = &plan[f] {
+                f = b.ancestor;
+                levels += 1;
+            }
+            levels
+        };
+        let levels = (0..plan.len()).map(deepest).max().unwrap_or(0);
+        assert!(
+            composed >= 15 && levels >= 3,
+            "{composed} composed, {levels} levels"
+        );
+    }
+}

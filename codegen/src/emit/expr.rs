@@ -78,15 +78,6 @@ impl Graph {
         }
     }
 
-    /// Whether the node is identically zero as a polynomial (a canonical graph folds such
-    /// nodes to the constant 0, so this is `value(id) == Some(0.0)` there).
-    pub fn is_zero(&self, id: Id) -> bool {
-        match &self.canon {
-            Some(c) => c.polys[id].is_zero(),
-            None => self.value(id) == Some(0.0),
-        }
-    }
-
     /// The node behind an id.
     pub fn node(&self, id: Id) -> Node {
         self.nodes[id]
@@ -95,11 +86,6 @@ impl Graph {
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
-    }
-
-    /// Whether the graph is empty.
-    pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
     }
 
     fn intern(&mut self, n: Node) -> Id {

@@ -368,3 +368,34 @@ impl SymPoseOrJ {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use poekin_model::ir::fold;
+
+    fn model(rel: &str) -> Model {
+        Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../").to_string() + rel).unwrap()
+    }
+
+    /// The PSM's tool chain is written about the remote centre of motion, where yaw, the
+    /// folded pitch and roll meet; the classic model's base is already there.
+    #[test]
+    fn chains_are_written_about_the_rcm() {
+        let m = model("psm-spec/psm.toml");
+        let tool = m.frames.iter().position(|f| f.name == "tool").unwrap();
+        let about = Chain::new(fold::chain(&m, tool), &m.frames[tool].home);
+        assert_eq!(about.center, Vector3::new(0.0, 0.516, 0.0));
+        let classic = model("psm-spec/psm-classic.toml");
+        let tip = classic
+            .frames
+            .iter()
+            .position(|f| f.name == "tool_tip")
+            .unwrap();
+        let home = classic.frames[tip].home;
+        assert_eq!(
+            Chain::new(fold::chain(&classic, tip), &home).center,
+            Vector3::zeros()
+        );
+    }
+}

@@ -174,11 +174,6 @@ impl Poly {
         self.terms.len()
     }
 
-    /// Whether this is the zero polynomial.
-    pub fn is_zero(&self) -> bool {
-        self.terms.is_empty()
-    }
-
     /// The value, if this is a constant.
     pub fn as_constant(&self) -> Option<Dyadic> {
         match self.terms.as_slice() {
@@ -370,7 +365,7 @@ mod tests {
         let sq = s.mul(&q, &cos_of).unwrap();
         let sc2q = sq.mul(&cc, &cos_of).unwrap();
         let z = s3q.add(&sq, true).unwrap().add(&sc2q, false).unwrap();
-        assert!(z.is_zero(), "{z:?}");
+        assert!(z.terms.is_empty(), "{z:?}");
         // Sign normalisation pairs p and -p.
         let p = sq.add(&c, true).unwrap();
         assert_eq!(p.normalized().0, p.neg().normalized().0);

@@ -4,4 +4,6 @@
 //! Conventions: twists are `[omega; v]` (angular first, Lynch & Park); poses are homogeneous
 //! 4x4 matrices in metres; angles are radians.
 
+pub mod rpy;
 pub mod se3;
+pub mod so3;

@@ -1,9 +1,12 @@
-//! SE(3) helpers shared by the model builder, the runtime evaluator and the emitter's tests.
+//! SE(3) helpers shared by the model builder, the runtime evaluator, the IK and the emitter's
+//! tests: the exponential of a screw, the logarithm, inverses and adjoints.
 //!
 //! Conventions: twists are `[omega; v]` (angular first, Lynch & Park); poses are homogeneous
 //! 4x4 matrices in metres; angles are radians.
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
+
+use super::so3;
 
 /// Skew-symmetric matrix `[w]` with `[w] x = w × x`.
 pub fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
@@ -55,16 +58,58 @@ pub fn exp_screw(omega: &Vector3<f64>, v: &Vector3<f64>, theta: f64) -> Matrix4<
     let (s, c) = theta.sin_cos();
     let w = skew(omega);
     let w2 = w * w;
-    let r = Matrix3::identity() + w * s + w2 * (1.0 - c);
+    let r = rodrigues(&w, &w2, s, c);
     let g = Matrix3::identity() * theta + w * (1.0 - c) + w2 * (theta - s);
     from_parts(&r, &(g * v))
 }
 
-/// Rotation about the unit axis `axis` by `theta` rad (Rodrigues).
+/// Rotation about the unit axis `axis` by `theta` rad: the rotation block of [`exp_screw`]
+/// (Rodrigues as a matrix polynomial; see [`so3`] for why [`so3::rot`] is evaluated apart).
 pub fn rot_axis(axis: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
     let (s, c) = theta.sin_cos();
     let w = skew(axis);
-    Matrix3::identity() + w * s + w * w * (1.0 - c)
+    rodrigues(&w, &(w * w), s, c)
+}
+
+/// `I + [w] s + [w]^2 (1 - c)` from `[w]` and `[w]^2`.
+fn rodrigues(w: &Matrix3<f64>, w2: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    Matrix3::identity() + w * s + w2 * (1.0 - c)
+}
+
+/// `log(T)` as the twist `[omega * theta; v * theta]` with `exp([S]) = T`.
+pub fn log(t: &Matrix4<f64>) -> Vector6<f64> {
+    log_parts(&rotation(t), &translation(t)).0
+}
+
+/// `log` of the rigid transform `(r, p)`, with `theta` (the rotation angle, rad) and `|p|`.
+/// No trigonometric call besides one `atan2`.
+#[inline]
+pub fn log_parts(r: &Matrix3<f64>, p: &Vector3<f64>) -> (Vector6<f64>, f64, f64) {
+    let a = so3::skew_part(r);
+    let s = a.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let theta = s.atan2(c);
+    let phi = so3::log_from(r, &a, s, c, theta);
+    // V^-1 = I - [phi]/2 + k [phi]^2, k = (1 - (theta/2) cot(theta/2)) / theta^2, with
+    // cot(theta/2) = (1 + c) / s = s / (1 - c).
+    let k = if theta < 1e-3 {
+        let t2 = theta * theta;
+        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    } else {
+        let cot = if c > 0.0 {
+            (1.0 + c) / s
+        } else {
+            s / (1.0 - c)
+        };
+        (1.0 - 0.5 * theta * cot) / (theta * theta)
+    };
+    let pxp = phi.cross(p);
+    let v = p - pxp * 0.5 + phi.cross(&pxp) * k;
+    (
+        Vector6::new(phi.x, phi.y, phi.z, v.x, v.y, v.z),
+        theta,
+        p.norm(),
+    )
 }
 
 /// Maps a twist through `Ad(T)`.
@@ -97,4 +142,38 @@ pub fn check_se3(t: &Matrix4<f64>, tol: f64) -> Result<(), String> {
         return Err(format!("rotation block has det {det:.6} (must be +1)"));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_inverts_exp() {
+        let cases = [
+            (Vector3::new(0.3, -0.5, 0.81), 1e-9),
+            (Vector3::new(0.3, -0.5, 0.81), 0.4),
+            (Vector3::new(0.0, 0.0, 1.0), 3.0),
+            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI - 1e-9),
+            (Vector3::new(1.0, 2.0, -2.0), std::f64::consts::PI),
+        ];
+        for (axis, theta) in cases {
+            let w = axis.normalize();
+            let v = Vector3::new(0.1, -0.2, 0.05);
+            let v = v - w * w.dot(&v) + w * 0.03;
+            let t = exp_screw(&w, &v, theta);
+            let s = log(&t);
+            let back = exp_screw(
+                &(s.fixed_rows::<3>(0) / theta),
+                &(s.fixed_rows::<3>(3) / theta),
+                theta,
+            );
+            assert!(
+                (back - t).abs().max() < 1e-12,
+                "theta {theta}: {back} vs {t}"
+            );
+            assert_eq!(log_parts(&rotation(&t), &translation(&t)).0, s);
+        }
+        assert_eq!(log(&Matrix4::identity()), Vector6::zeros());
+    }
 }

@@ -131,3 +131,37 @@ fn fold_at(links: &[Link]) -> Option<(usize, Link)> {
     }
     None
 }
+
+/// The distinct revolute angles the generated FK of `frame` takes the sine and cosine of
+/// (theta and -theta count once: one `sin_cos` serves both), evaluated at each configuration
+/// (rad). `poekin bench` times libm on them as the floor of its ratios.
+pub fn trig_angles(model: &Model, frame: usize, qs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let chain = chain(model, frame);
+    let mut keys: Vec<&Link> = Vec::new();
+    for l in chain.iter().filter(|l| l.kind == JointKind::Revolute) {
+        let same = |a: &Link| {
+            let pos = a.drive == l.drive && a.offset == l.offset;
+            let neg = a.drive.len() == l.drive.len()
+                && a.drive
+                    .iter()
+                    .zip(&l.drive)
+                    .all(|(x, y)| x.joint == y.joint && x.gain == -y.gain)
+                && a.offset == -l.offset;
+            pos || neg
+        };
+        if !keys.iter().any(|k| same(k)) {
+            keys.push(l);
+        }
+    }
+    qs.iter()
+        .map(|q| {
+            keys.iter()
+                .map(|l| {
+                    l.drive
+                        .iter()
+                        .fold(l.offset, |acc, g| acc + g.gain * q[g.joint])
+                })
+                .collect()
+        })
+        .collect()
+}

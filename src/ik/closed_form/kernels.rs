@@ -96,8 +96,9 @@ impl Sp2 {
 }
 
 /// A fixed unit axis, recognised once when it is a coordinate axis (as every axis of the
-/// shipped PSM specs is): `SinCos::rot_t` about it then touches two components instead of
-/// nine products.
+/// shipped PSM specs is): a fast path of Rodrigues' formula (`SinCos::rot_t`, the vector
+/// form of `poekin_model::geometry::so3::rot_sc`), which about a coordinate axis touches two
+/// components instead of nine products.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Dir {
     /// `sign * e_i`.

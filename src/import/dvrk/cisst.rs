@@ -5,48 +5,7 @@
 //! The importer uses these, not poekin's DH evaluator, to write a spec's screws and home pose,
 //! so that `poekin check` compares two computations rather than one with itself.
 
-/// An angle with exact sine and cosine when it is a whole number of quarter turns.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Ang {
-    pub rad: f64,
-    pub quarters: Option<i64>,
-}
-
-impl Ang {
-    pub fn literal(rad: f64) -> Ang {
-        Ang {
-            rad,
-            quarters: (rad == 0.0).then_some(0),
-        }
-    }
-
-    pub fn quarter(k: i64) -> Ang {
-        Ang {
-            rad: k as f64 * std::f64::consts::FRAC_PI_2,
-            quarters: Some(k),
-        }
-    }
-
-    pub fn add(self, o: Ang) -> Ang {
-        Ang {
-            rad: self.rad + o.rad,
-            quarters: match (self.quarters, o.quarters) {
-                (Some(a), Some(b)) => Some(a + b),
-                _ => None,
-            },
-        }
-    }
-
-    pub fn sin_cos(self) -> (f64, f64) {
-        match self.quarters.map(|k| k.rem_euclid(4)) {
-            Some(0) => (0.0, 1.0),
-            Some(1) => (1.0, 0.0),
-            Some(2) => (0.0, -1.0),
-            Some(3) => (-1.0, 0.0),
-            _ => self.rad.sin_cos(),
-        }
-    }
-}
+use poekin_model::angle::Angle;
 
 pub(crate) type M4 = [[f64; 4]; 4];
 
@@ -68,7 +27,7 @@ pub(crate) fn mul(a: &M4, b: &M4) -> M4 {
 }
 
 /// cisst's link transform at joint angle `theta` (already `theta + offset + q`) and length `d`.
-pub(crate) fn link(modified: bool, alpha: Ang, a: f64, theta: Ang, d: f64) -> M4 {
+pub(crate) fn link(modified: bool, alpha: Angle, a: f64, theta: Angle, d: f64) -> M4 {
     let (sa, ca) = alpha.sin_cos();
     let (st, ct) = theta.sin_cos();
     if modified {

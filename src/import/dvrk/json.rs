@@ -6,7 +6,7 @@ use jsonc_parser::common::{Range, Ranged};
 use jsonc_parser::{CollectOptions, ParseOptions};
 use poekin_model::Location;
 
-use super::DvrkError;
+use crate::import::ImportError;
 
 /// One dVRK file being read: its name (for messages) and its text (for line:column).
 #[derive(Clone, Copy)]
@@ -17,8 +17,8 @@ pub(crate) struct Doc<'a> {
 
 impl<'a> Doc<'a> {
     /// An error at `range` of this file.
-    pub fn err(&self, range: Range, element: &str, message: impl Into<String>) -> DvrkError {
-        DvrkError {
+    pub fn err(&self, range: Range, element: &str, message: impl Into<String>) -> ImportError {
+        ImportError {
             file: self.file.to_string(),
             element: element.to_string(),
             location: Some(Location::of_offset(self.text, range.start)),
@@ -28,7 +28,7 @@ impl<'a> Doc<'a> {
 
     /// Parses the text: JSON plus `//` and `/* */` comments and trailing commas (what the
     /// dVRK's jsoncpp reader accepts); nothing looser.
-    pub fn parse(&self) -> Result<Value<'a>, DvrkError> {
+    pub fn parse(&self) -> Result<Value<'a>, ImportError> {
         let options = ParseOptions {
             allow_comments: true,
             allow_trailing_commas: true,
@@ -42,7 +42,7 @@ impl<'a> Doc<'a> {
             allow_extended_string_escapes: false,
         };
         let parsed = jsonc_parser::parse_to_ast(self.text, &CollectOptions::default(), &options)
-            .map_err(|e| DvrkError {
+            .map_err(|e| ImportError {
                 file: self.file.to_string(),
                 element: "JSON syntax".into(),
                 location: Some(Location {
@@ -51,7 +51,7 @@ impl<'a> Doc<'a> {
                 }),
                 message: e.kind().to_string(),
             })?;
-        parsed.value.ok_or_else(|| DvrkError {
+        parsed.value.ok_or_else(|| ImportError {
             file: self.file.to_string(),
             element: "JSON syntax".into(),
             location: None,
@@ -59,7 +59,11 @@ impl<'a> Doc<'a> {
         })
     }
 
-    pub fn object<'b>(&self, v: &'b Value<'a>, element: &str) -> Result<&'b Object<'a>, DvrkError> {
+    pub fn object<'b>(
+        &self,
+        v: &'b Value<'a>,
+        element: &str,
+    ) -> Result<&'b Object<'a>, ImportError> {
         v.as_object().ok_or_else(|| {
             self.err(
                 v.range(),
@@ -69,7 +73,7 @@ impl<'a> Doc<'a> {
         })
     }
 
-    pub fn array<'b>(&self, v: &'b Value<'a>, element: &str) -> Result<&'b Array<'a>, DvrkError> {
+    pub fn array<'b>(&self, v: &'b Value<'a>, element: &str) -> Result<&'b Array<'a>, ImportError> {
         v.as_array().ok_or_else(|| {
             self.err(
                 v.range(),
@@ -79,7 +83,7 @@ impl<'a> Doc<'a> {
         })
     }
 
-    pub fn string(&self, v: &Value<'a>, element: &str) -> Result<String, DvrkError> {
+    pub fn string(&self, v: &Value<'a>, element: &str) -> Result<String, ImportError> {
         v.as_string_lit()
             .map(|s| s.value.to_string())
             .ok_or_else(|| {
@@ -91,7 +95,7 @@ impl<'a> Doc<'a> {
             })
     }
 
-    pub fn boolean(&self, v: &Value<'a>, element: &str) -> Result<bool, DvrkError> {
+    pub fn boolean(&self, v: &Value<'a>, element: &str) -> Result<bool, ImportError> {
         v.as_boolean_lit().map(|b| b.value).ok_or_else(|| {
             self.err(
                 v.range(),
@@ -102,7 +106,7 @@ impl<'a> Doc<'a> {
     }
 
     /// A finite number, read exactly as written (correctly rounded, as `strtod` does).
-    pub fn number(&self, v: &Value<'a>, element: &str) -> Result<f64, DvrkError> {
+    pub fn number(&self, v: &Value<'a>, element: &str) -> Result<f64, ImportError> {
         let lit = v.as_number_lit().ok_or_else(|| {
             self.err(
                 v.range(),
@@ -127,7 +131,7 @@ impl<'a> Doc<'a> {
         element: &str,
         rows: usize,
         cols: usize,
-    ) -> Result<Vec<Vec<f64>>, DvrkError> {
+    ) -> Result<Vec<Vec<f64>>, ImportError> {
         let a = self.array(v, element)?;
         if a.elements.len() != rows {
             return Err(self.err(
@@ -149,7 +153,7 @@ impl<'a> Doc<'a> {
         v: &Value<'a>,
         element: &str,
         len: Option<usize>,
-    ) -> Result<Vec<f64>, DvrkError> {
+    ) -> Result<Vec<f64>, ImportError> {
         let a = self.array(v, element)?;
         if let Some(n) = len.filter(|n| *n != a.elements.len()) {
             return Err(self.err(
@@ -172,7 +176,7 @@ impl<'a> Doc<'a> {
         obj: &Object<'a>,
         element: &str,
         known: &[&str],
-    ) -> Result<(), DvrkError> {
+    ) -> Result<(), ImportError> {
         for (i, p) in obj.properties.iter().enumerate() {
             let name = p.name.as_str();
             if !known.contains(&name) {

@@ -11,8 +11,8 @@
 use jsonc_parser::ast::{Object, Value};
 use jsonc_parser::common::{Range, Ranged};
 
-use super::DvrkError;
 use super::json::{Doc, get, join};
+use crate::import::ImportError;
 
 /// DH convention of a chain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,11 +120,11 @@ const TOP_KEYS: &[&str] = &[
     "base-offset",
 ];
 
-pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, DvrkError> {
+pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, ImportError> {
     let root = doc.parse()?;
     let top = doc.object(&root, "(top level)")?;
     doc.check_keys(top, "", TOP_KEYS)?;
-    let dh_prop = get(top, "DH").ok_or_else(|| DvrkError {
+    let dh_prop = get(top, "DH").ok_or_else(|| ImportError {
         file: doc.file.to_string(),
         element: "DH".into(),
         location: Some(poekin_model::Location::of_offset(doc.text, top.range.start)),
@@ -253,7 +253,7 @@ pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, DvrkError> {
     })
 }
 
-fn convention(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<Convention, DvrkError> {
+fn convention(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<Convention, ImportError> {
     let s = doc.string(v, element)?;
     match s.to_ascii_uppercase().as_str() {
         "MODIFIED" => Ok(Convention::Modified),
@@ -267,9 +267,9 @@ fn convention(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<Convention,
     }
 }
 
-fn link(doc: &Doc<'_>, obj: &Object<'_>, el: &str) -> Result<Link, DvrkError> {
+fn link(doc: &Doc<'_>, obj: &Object<'_>, el: &str) -> Result<Link, ImportError> {
     doc.check_keys(obj, el, LINK_KEYS)?;
-    let num = |key: &str| -> Result<Option<f64>, DvrkError> {
+    let num = |key: &str| -> Result<Option<f64>, ImportError> {
         get(obj, key)
             .map(|p| doc.number(&p.value, &join(el, key)))
             .transpose()
@@ -381,7 +381,7 @@ fn link(doc: &Doc<'_>, obj: &Object<'_>, el: &str) -> Result<Link, DvrkError> {
 /// A 4x4 homogeneous transform as the dVRK reads it (cmnDataJSON<vctFrm4x4>): the rotation
 /// is re-normalised through a unit quaternion, exactly as cisst does, so a `0.7071` of a tool
 /// file becomes the rotation the dVRK uses. The bottom row must be `[0, 0, 0, 1]`.
-fn frame(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<[[f64; 4]; 4], DvrkError> {
+fn frame(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<[[f64; 4]; 4], ImportError> {
     let m = doc.matrix(v, element, 4, 4)?;
     if m[3] != [0.0, 0.0, 0.0, 1.0] {
         return Err(doc.err(

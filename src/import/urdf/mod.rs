@@ -16,7 +16,7 @@ mod tree;
 
 use std::path::Path;
 
-use super::{ImportError, sha256_hex};
+use super::{ImportError, Location};
 use locate::{Located, locate};
 
 /// Which part of the URDF tree to import.
@@ -29,6 +29,7 @@ pub struct UrdfOptions {
     pub tips: Vec<String>,
 }
 
+/// 1-based line and column (`xml-rs` counts from 0).
 type Pos = Option<(u64, u64)>;
 
 fn error(
@@ -37,9 +38,13 @@ fn error(
     element: impl Into<String>,
     message: impl Into<String>,
 ) -> ImportError {
+    let index = |x: u64| usize::try_from(x).unwrap_or(usize::MAX);
     ImportError {
         file: file.to_string(),
-        location,
+        location: location.map(|(line, column)| Location {
+            line: index(line),
+            column: index(column),
+        }),
         element: element.into(),
         message: message.into(),
     }
@@ -68,7 +73,7 @@ pub fn import_str(source: &str, file: &str, opts: &UrdfOptions) -> Result<String
         located: &located,
         robot: &robot,
     }
-    .spec(opts, &sha256_hex(source.as_bytes()))
+    .spec(opts, &poekin_model::sha256::hex(source.as_bytes()))
 }
 
 struct Importer<'a> {

@@ -3,7 +3,7 @@
 
 use super::super::json::Doc;
 use super::super::read::{DvrkFile, Link};
-use super::super::{DvrkError, Source};
+use super::super::{ImportError, Source};
 
 /// A link of the chain: where it was read and its spec name.
 pub(super) struct Placed<'a> {
@@ -32,7 +32,7 @@ pub(super) fn place<'a>(
     arm_file: &'a DvrkFile,
     tool_doc: Option<Doc<'a>>,
     tool_file: Option<&'a DvrkFile>,
-) -> Result<Vec<Placed<'a>>, DvrkError> {
+) -> Result<Vec<Placed<'a>>, ImportError> {
     // The chain: the arm's links, or its first three followed by the tool's.
     let mut placed: Vec<Placed<'_>> = Vec::new();
     let arm_links: &[Link] = match &tool_file {

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::super::json::Doc;
 use super::super::read::DvrkFile;
-use super::super::{DvrkError, Options};
+use super::super::{ImportError, Options};
 use super::chain::{Placed, sanitize};
 
 /// A `[[joints]]` entry of the spec.
@@ -18,8 +18,8 @@ pub(super) struct JointOut {
 }
 
 /// An error in the `--coupling` option.
-fn coupling_err(element: &str, message: String) -> DvrkError {
-    DvrkError {
+fn coupling_err(element: &str, message: String) -> ImportError {
+    ImportError {
         file: "--coupling".into(),
         element: element.to_string(),
         location: None,
@@ -31,7 +31,7 @@ fn coupling_err(element: &str, message: String) -> DvrkError {
 pub(super) fn drives(
     placed: &[Placed<'_>],
     opts: &Options,
-) -> Result<Vec<Vec<(String, f64)>>, DvrkError> {
+) -> Result<Vec<Vec<(String, f64)>>, ImportError> {
     let mut drives: Vec<Vec<(String, f64)>> = Vec::new();
     for p in placed {
         let drive = match &opts.coupling {
@@ -96,7 +96,7 @@ pub(super) fn joints(
     drives: &[Vec<(String, f64)>],
     limits_file: Option<&DvrkFile>,
     limits_doc: Option<Doc<'_>>,
-) -> Result<Vec<JointOut>, DvrkError> {
+) -> Result<Vec<JointOut>, ImportError> {
     let mut joints: Vec<JointOut> = Vec::new();
     for (p, drive) in placed.iter().zip(drives) {
         for (j, _) in drive {
@@ -140,7 +140,7 @@ fn limits(
     placed: &[Placed<'_>],
     limits_file: Option<&DvrkFile>,
     limits_doc: Option<Doc<'_>>,
-) -> Result<(f64, f64, String), DvrkError> {
+) -> Result<(f64, f64, String), ImportError> {
     let candidates = limits_file
         .zip(limits_doc)
         .and_then(|(f, d)| {
@@ -168,7 +168,7 @@ fn limits(
             _ => tried.push(format!("{} of {}", l.element, d.file)),
         }
     }
-    Err(DvrkError {
+    Err(ImportError {
         file: placed
             .first()
             .map_or_else(String::new, |p| p.doc.file.to_string()),

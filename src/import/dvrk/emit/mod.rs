@@ -7,7 +7,7 @@ mod write;
 
 use super::json::Doc;
 use super::read;
-use super::{DvrkError, Import, Options, Source};
+use super::{Import, ImportError, Options, Source};
 
 /// A source as a file being read.
 fn doc(s: &Source) -> Doc<'_> {
@@ -21,7 +21,7 @@ pub(super) fn import(
     arm: &Source,
     tool: Option<&Source>,
     opts: &Options,
-) -> Result<Import, DvrkError> {
+) -> Result<Import, ImportError> {
     let arm_doc = doc(arm);
     let arm_file = read::read(&arm_doc)?;
     let tool_doc = tool.map(doc);

@@ -1,8 +1,10 @@
 //! The DH rows: one per placed link (passive links fixed), between the optional `base_offset`
 //! and `tool_tip` transforms, and the links' mass data.
 
+use poekin_model::angle::Angle;
+
 use super::super::Options;
-use super::super::cisst::{Ang, M4};
+use super::super::cisst::M4;
 use super::super::read::{self, LinkMass};
 use super::chain::Placed;
 
@@ -23,11 +25,11 @@ pub(super) struct Row {
     pub(super) name: String,
     pub(super) kind: RowKind,
     pub(super) a: f64,
-    pub(super) alpha: Ang,
+    pub(super) alpha: Angle,
     pub(super) d: f64,
-    pub(super) theta: Ang,
-    /// Revolute: an angle; prismatic: a length (as `Ang::literal`).
-    pub(super) offset: Ang,
+    pub(super) theta: Angle,
+    /// Revolute: an angle; prismatic: a length (as `Angle::from_rad`).
+    pub(super) offset: Angle,
     pub(super) drive: Vec<(String, f64)>,
     pub(super) transform: Option<M4>,
     pub(super) comments: Vec<String>,
@@ -35,13 +37,13 @@ pub(super) struct Row {
 
 /// cisst's reading of an angle: `±1.5708` is `±pi/2` when `exact` (alpha always; theta and
 /// offset with --ideal-angles), every other number as written.
-fn angle(x: f64, exact: bool) -> Ang {
+fn angle(x: f64, exact: bool) -> Angle {
     if exact && x == DVRK_RIGHT_ANGLE {
-        Ang::quarter(1)
+        Angle::quarter(1)
     } else if exact && x == -DVRK_RIGHT_ANGLE {
-        Ang::quarter(-1)
+        Angle::quarter(-1)
     } else {
-        Ang::literal(x)
+        Angle::from_rad(x)
     }
 }
 
@@ -101,7 +103,7 @@ pub(super) fn rows(
                 alpha,
                 d: l.d + l.offset,
                 theta,
-                offset: Ang::literal(0.0),
+                offset: Angle::from_rad(0.0),
                 drive,
                 transform: None,
                 comments,
@@ -122,7 +124,7 @@ pub(super) fn rows(
                 d: l.d,
                 theta,
                 offset: if l.prismatic {
-                    Ang::literal(l.offset)
+                    Angle::from_rad(l.offset)
                 } else {
                     angle(l.offset, opts.ideal_angles)
                 },
@@ -148,10 +150,10 @@ fn fixed_transform(name: &str, m: M4, what: &str) -> Row {
         name: name.into(),
         kind: RowKind::Fixed,
         a: 0.0,
-        alpha: Ang::literal(0.0),
+        alpha: Angle::from_rad(0.0),
         d: 0.0,
-        theta: Ang::literal(0.0),
-        offset: Ang::literal(0.0),
+        theta: Angle::from_rad(0.0),
+        offset: Angle::from_rad(0.0),
         drive: Vec::new(),
         transform: Some(m),
         comments: vec![format!("{what} (rotation re-normalised as cisst does)")],

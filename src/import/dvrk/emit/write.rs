@@ -2,9 +2,11 @@
 
 use std::fmt::Write as _;
 
-use super::super::cisst::{self, Ang};
+use poekin_model::angle::Angle;
+
+use super::super::cisst;
 use super::super::read::{self, Convention, DvrkFile};
-use super::super::{DvrkError, Options, Source, is_name};
+use super::super::{ImportError, Options, Source, is_name};
 use super::chain::stem;
 use super::joints::JointOut;
 use super::rows::{Row, RowKind};
@@ -19,7 +21,7 @@ pub(super) fn spec(
     tool_file: Option<&DvrkFile>,
     joints: &[JointOut],
     rows: &[Row],
-) -> Result<String, DvrkError> {
+) -> Result<String, ImportError> {
     let default_frame = rows.last().map(|r| r.name.clone()).unwrap_or_default();
 
     // Header and notes.
@@ -34,7 +36,7 @@ pub(super) fn spec(
     let robot = match &opts.robot {
         Some(r) if is_name(r) => r.clone(),
         Some(r) => {
-            return Err(DvrkError {
+            return Err(ImportError {
                 file: "--robot".into(),
                 element: r.clone(),
                 location: None,
@@ -162,7 +164,7 @@ fn emit_screws(out: &mut String, modified: bool, rows: &[Row], default_frame: &s
             None => {
                 let (theta, d) = match r.kind {
                     RowKind::Prismatic => (r.theta, r.d + r.offset.rad),
-                    _ => (r.theta.add(r.offset), r.d),
+                    _ => (r.theta.add(&r.offset), r.d),
                 };
                 cisst::link(modified, r.alpha, r.a, theta, d)
             }
@@ -220,7 +222,7 @@ fn drive_toml(drive: &[(String, f64)]) -> String {
     format!("{{ {} }}", terms.join(", "))
 }
 
-fn angle_toml(a: Ang) -> String {
+fn angle_toml(a: Angle) -> String {
     match a.quarters {
         Some(1) => "\"pi/2\"".into(),
         Some(-1) => "\"-pi/2\"".into(),

@@ -1,0 +1,250 @@
+//! The crate-graph invariants of ARCHITECTURE.md, read from `cargo tree` (the features a user
+//! of each crate gets: `cargo tree -p X` resolves X alone, as a user's build would, not the
+//! workspace's union) and `cargo metadata`. Each test is one invariant; its message names the
+//! path that broke it.
+
+use std::collections::BTreeSet;
+
+/// Runs cargo with `args` in the repository root, offline first, then once more with the
+/// registry (a fresh machine may lack the other platforms' packages; see metadata.rs).
+fn cargo(args: &[&str]) -> String {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let run = |extra: &[&str]| {
+        std::process::Command::new(&cargo)
+            .args(args)
+            .args(["--locked"])
+            .args(extra)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run cargo")
+    };
+    let mut out = run(&["--offline"]);
+    if !out.status.success() {
+        out = run(&[]);
+    }
+    assert!(
+        out.status.success(),
+        "cargo {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}
+
+/// The packages (`name version`) that `package` reaches through normal and build
+/// dependencies (what a user compiles), with `features` (`None`: the defaults).
+fn reachable(package: &str, features: Option<&str>) -> BTreeSet<(String, String)> {
+    let mut args = vec![
+        "tree",
+        "-p",
+        package,
+        "-e",
+        "normal,build",
+        "--prefix",
+        "none",
+        "--format",
+        "{p}",
+    ];
+    if let Some(f) = features {
+        args.extend(["--features", f]);
+    }
+    cargo(&args)
+        .lines()
+        .filter_map(|l| {
+            let mut w = l.split_whitespace();
+            Some((
+                w.next()?.to_string(),
+                w.next()?.trim_start_matches('v').to_string(),
+            ))
+        })
+        .collect()
+}
+
+/// The packages `package` depends on directly (normal and build edges).
+fn direct(package: &str) -> BTreeSet<String> {
+    cargo(&[
+        "tree",
+        "-p",
+        package,
+        "-e",
+        "normal,build",
+        "--prefix",
+        "depth",
+        "--format",
+        "{p}",
+        "--depth",
+        "1",
+    ])
+    .lines()
+    .filter_map(|l| {
+        l.strip_prefix('1')?
+            .split_whitespace()
+            .next()
+            .map(String::from)
+    })
+    .collect()
+}
+
+fn names(set: &BTreeSet<(String, String)>) -> BTreeSet<&str> {
+    set.iter().map(|(n, _)| n.as_str()).collect()
+}
+
+/// The packages through which `package` (default features) reaches `dependency`: the parents
+/// of every `dependency` node in `cargo tree`'s normal and build edges.
+fn dependents_of(package: &str, features: Option<&str>, dependency: &str) -> BTreeSet<String> {
+    let mut args = vec![
+        "tree",
+        "-p",
+        package,
+        "-e",
+        "normal,build",
+        "--prefix",
+        "depth",
+        "--format",
+        "{p}",
+    ];
+    if let Some(f) = features {
+        args.extend(["--features", f]);
+    }
+    let mut stack: Vec<String> = Vec::new();
+    let mut out = BTreeSet::new();
+    for line in cargo(&args).lines() {
+        let depth_len = line.chars().take_while(char::is_ascii_digit).count();
+        let Ok(depth) = line[..depth_len].parse::<usize>() else {
+            continue;
+        };
+        let Some(name) = line[depth_len..].split_whitespace().next() else {
+            continue;
+        };
+        stack.truncate(depth);
+        if name == dependency && depth > 0 {
+            out.insert(stack[depth - 1].clone());
+        }
+        stack.push(name.to_string());
+    }
+    out
+}
+
+/// `syn` may be there only as the derives' (serde's and thiserror's) parser, whatever major
+/// version those pick: no generator, no parser of our own.
+fn syn_only_for_derives(package: &str, features: Option<&str>) {
+    let through = dependents_of(package, features, "syn");
+    let allowed: BTreeSet<String> = ["serde_derive", "thiserror-impl"].map(String::from).into();
+    assert!(
+        through.is_subset(&allowed),
+        "{package} ({features:?}) reaches syn through {through:?}, not only serde's and thiserror's derives"
+    );
+}
+
+#[test]
+fn model_knows_no_code_generation_and_no_runtime() {
+    let d = direct("poekin-model");
+    for banned in ["syn", "quote", "proc-macro2", "prettyplease"] {
+        assert!(
+            !d.contains(banned),
+            "poekin-model depends on {banned}: {d:?}"
+        );
+    }
+    let all = reachable("poekin-model", None);
+    let n = names(&all);
+    for banned in ["poekin", "poekin-codegen", "poekin-math", "prettyplease"] {
+        assert!(!n.contains(banned), "poekin-model reaches {banned}");
+    }
+    syn_only_for_derives("poekin-model", None);
+}
+
+#[test]
+fn library_knows_no_generator_and_no_cli() {
+    // With every feature on, the optional solvers and parsers bring their own dependencies
+    // (clarabel's serde_json and derive_builder's syn 1); the library itself still names no
+    // generator, argument parser, JSON or plotting crate, and reaches none of the first.
+    let d = direct("poekin");
+    for banned in [
+        "poekin-codegen",
+        "syn",
+        "quote",
+        "proc-macro2",
+        "prettyplease",
+        "clap",
+        "plotters",
+        "png",
+        "serde_json",
+    ] {
+        assert!(!d.contains(banned), "poekin depends on {banned}: {d:?}");
+    }
+    for features in [None, Some("full")] {
+        let n = reachable("poekin", features);
+        let n = names(&n);
+        for banned in ["poekin-codegen", "prettyplease", "clap", "plotters", "png"] {
+            assert!(
+                !n.contains(banned),
+                "poekin ({features:?}) reaches {banned}"
+            );
+        }
+    }
+    // The default build: syn only as serde's and thiserror's derive parser, no JSON.
+    syn_only_for_derives("poekin", None);
+    assert!(!names(&reachable("poekin", None)).contains("serde_json"));
+}
+
+#[test]
+fn default_features_are_the_lean_core() {
+    let all = reachable("poekin", None);
+    let n = names(&all);
+    for banned in [
+        "clarabel",
+        "urdf-rs",
+        "xml-rs",
+        "jsonc-parser",
+        "cobyla",
+        "csv",
+    ] {
+        assert!(
+            !n.contains(banned),
+            "poekin's default features reach {banned}"
+        );
+    }
+    assert!(
+        all.len() <= 50,
+        "poekin's default features reach {} packages (at most 50): {n:?}",
+        all.len()
+    );
+    // And the features do turn them on (a feature that enables nothing would pass the above).
+    let full = names(&reachable("poekin", Some("full")))
+        .into_iter()
+        .map(String::from)
+        .collect::<BTreeSet<_>>();
+    for needed in [
+        "clarabel",
+        "urdf-rs",
+        "xml-rs",
+        "jsonc-parser",
+        "cobyla",
+        "csv",
+    ] {
+        assert!(
+            full.contains(needed),
+            "poekin's `full` feature does not reach {needed}"
+        );
+    }
+}
+
+#[test]
+fn codegen_knows_no_runtime() {
+    let n = reachable("poekin-codegen", None);
+    let n = names(&n);
+    for banned in ["poekin", "poekin-math", "clap"] {
+        assert!(!n.contains(banned), "poekin-codegen reaches {banned}");
+    }
+}
+
+#[test]
+fn only_the_cli_parses_arguments_and_draws() {
+    for package in ["poekin-model", "poekin-math", "poekin-codegen", "poekin"] {
+        let d = direct(package);
+        for banned in ["clap", "plotters", "plotters-backend", "png"] {
+            assert!(!d.contains(banned), "{package} depends on {banned}");
+        }
+    }
+    let cli = direct("poekin-cli");
+    assert!(cli.contains("clap") && cli.contains("plotters"), "{cli:?}");
+}
