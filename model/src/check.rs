@@ -16,7 +16,7 @@ use nalgebra::Matrix4;
 use crate::dh;
 use crate::geometry::{se3, so3};
 use crate::model::Model;
-use crate::sample::{SplitMix64, sampling_range};
+use crate::sample::{self, sampling_range};
 
 /// Default tolerance of `poekin_codegen::Config::cross_check`: 1e-9 m and 1e-9 rad. The
 /// shipped specs agree to about 1e-15; a real modelling error (a wrong sign, a swapped axis, a
@@ -27,7 +27,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-9;
 /// Number of pseudo-random configurations, on top of the limit corners of [`configurations`].
 pub const RANDOM_SAMPLES: usize = 64;
 
-/// Seed of the [`SplitMix64`] of [`configurations`].
+/// Seed of the [`sample::SplitMix64`] of [`configurations`].
 const SEED: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// The worst disagreement found on one frame.
@@ -59,12 +59,7 @@ pub fn configurations(model: &Model) -> Vec<Vec<f64>> {
         upper.clone(),
         ranges.iter().map(|r| 0.5 * (r.0 + r.1)).collect(),
     ];
-    let mut rng = SplitMix64(SEED);
-    for _ in 0..RANDOM_SAMPLES {
-        let mut q = vec![0.0; ranges.len()];
-        rng.fill_within(&lower, &upper, &mut q);
-        qs.push(q);
-    }
+    qs.extend(sample::configurations(&lower, &upper, RANDOM_SAMPLES, SEED));
     qs
 }
 
