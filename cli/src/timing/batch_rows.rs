@@ -126,7 +126,7 @@ pub(crate) fn batch_store_case<const N: usize>(n: usize) -> Case<'static> {
 
 /// The batch of the classic PSM's `tool_tip` through its own frame functions, in
 /// `#[inline(always)]` closures and `batch_frame!` (the forms that the SIMD builds of the
-/// batch loop inline; the by-index dispatcher of [`poekin::generated::Compiled::bench`]'s
+/// batch loop inline; the by-index dispatcher of [`super::generated_cases`]'s
 /// batch rows is not inlined and runs the baseline build): `batch_cases` with engines
 /// `simd_x4_fn` and `simd_frame_fn`. Empty for any other robot or frame.
 pub fn classic_tool_tip_batch_cases(
