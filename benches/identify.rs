@@ -11,6 +11,8 @@ use poekin::identify::{
     ColumnMap, Method, Options, Preprocess, default_bounds, identify, parse_csv,
 };
 
+#[path = "../tests/common/mod.rs"]
+mod common;
 #[path = "../tests/identify_support/mod.rs"]
 mod identify_support;
 

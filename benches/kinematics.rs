@@ -24,13 +24,7 @@ macro_rules! engines {
         let f = robot.frame(Some($frame)).unwrap();
         let m = robot.model();
         let row = m.dh.as_ref().and_then(|d| d.row_index($frame)).unwrap();
-        let (lower, upper): (Vec<f64>, Vec<f64>) = robot
-            .model()
-            .joints
-            .iter()
-            .map(|j| (j.lower, j.upper))
-            .unzip();
-        let qs = poekin::sample::configurations(&lower, &upper, 1000, 1);
+        let qs = poekin::sample::within_limits(robot.model(), 1000, 1);
         let arrays: Vec<[f64; $m::N]> = qs
             .iter()
             .map(|q| q.as_slice().try_into().unwrap())

@@ -227,13 +227,7 @@ fn main() {
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/psm-spec/psm-classic.toml");
     let robot = Robot::from_file(spec).expect("shipped spec");
     let f = robot.frame(Some("tool_tip")).expect("frame");
-    let (lower, upper): (Vec<f64>, Vec<f64>) = robot
-        .model()
-        .joints
-        .iter()
-        .map(|j| (j.lower, j.upper))
-        .unzip();
-    let qs = poekin::sample::configurations(&lower, &upper, count, 1);
+    let qs = poekin::sample::within_limits(robot.model(), count, 1);
     let data = Data {
         qs: qs
             .iter()

@@ -19,10 +19,11 @@ pub mod ik;
 #[cfg(feature = "import")]
 pub mod import;
 pub mod poe;
-pub use poekin_model::sample;
 pub mod robot;
 
 pub use error::EvalError;
+/// The one seeded sampler (SplitMix64) of poekin, from the model crate.
+pub use poekin_model::sample;
 pub use poekin_model::{Model, SpecError};
 pub use robot::{Engine, Jacobian, JacobianKind, Robot};
 

@@ -38,7 +38,7 @@ pub(crate) fn run(
     let robot = Robot::from_file(spec).map_err(|e| e.to_string())?;
     let f = robot.frame(frame).map_err(|e| e.to_string())?;
     let frame_name = robot.model().frames[f].name.clone();
-    let qs = timing::configurations(&robot, configs.max(1), 1);
+    let qs = poekin::sample::within_limits(robot.model(), configs.max(1), 1);
     timing::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
     let angles = timing::trig_angles(&robot, f, &qs);
     let mut cases = timing::model_cases(&robot, f, &qs);

@@ -59,7 +59,7 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         say!("no [dh] table: nothing to cross-check");
         return Ok(ExitCode::SUCCESS);
     };
-    let qs = crate::timing::configurations(&robot, samples, seed);
+    let qs = poekin::sample::within_limits(m, samples, seed);
     let mut worst = (0.0f64, 0.0f64);
     let mut failed = false;
     for (f, frame) in m.frames.iter().enumerate() {

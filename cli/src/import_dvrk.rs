@@ -1,5 +1,5 @@
 //! `poekin import dvrk ARM.json [TOOL.json]`: print the spec of a dVRK arm (and tool); a
-//! variant of `poekin import` (`src/cli/import.rs`).
+//! variant of `poekin import` (`import.rs`).
 
 use std::process::ExitCode;
 

@@ -54,3 +54,10 @@ pub fn configurations(lower: &[f64], upper: &[f64], count: usize, seed: u64) -> 
         })
         .collect()
 }
+
+/// [`configurations`] within the joint limits of `model`, in its joint order.
+pub fn within_limits(model: &crate::Model, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let (lower, upper): (Vec<f64>, Vec<f64>) =
+        model.joints.iter().map(|j| (j.lower, j.upper)).unzip();
+    configurations(&lower, &upper, count, seed)
+}

@@ -25,17 +25,7 @@ pub fn tool_matrix() -> Matrix3<f64> {
 }
 
 pub fn psm() -> (Robot, DynamicModel) {
-    let path = {
-        // The repository root: this crate's manifest directory, or its parent for the CLI's
-        // tests (cli/), which share this module.
-        let manifest = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-        let root = if manifest.join("psm-spec").is_dir() {
-            manifest
-        } else {
-            manifest.join("..")
-        };
-        root.join("psm-spec/psm-dynamics.toml")
-    };
+    let path = crate::common::spec_path("psm-spec/psm-dynamics.toml");
     let robot = Robot::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
     let d = DynamicModel::new(robot.model()).unwrap();
     (robot, d)

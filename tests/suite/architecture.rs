@@ -30,9 +30,16 @@ fn cargo(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("UTF-8")
 }
 
-/// The packages (`name version`) that `package` reaches through normal and build
-/// dependencies (what a user compiles), with `features` (`None`: the defaults).
-fn reachable(package: &str, features: Option<&str>) -> BTreeSet<(String, String)> {
+/// One line of `cargo tree`: a package at its depth below the root (0).
+struct Node {
+    depth: usize,
+    name: String,
+    version: String,
+}
+
+/// `cargo tree -p package` over normal and build edges (what a user compiles), with
+/// `features` (`None`: the defaults), in its printed order.
+fn tree(package: &str, features: Option<&str>) -> Vec<Node> {
     let mut args = vec![
         "tree",
         "-p",
@@ -40,7 +47,7 @@ fn reachable(package: &str, features: Option<&str>) -> BTreeSet<(String, String)
         "-e",
         "normal,build",
         "--prefix",
-        "none",
+        "depth",
         "--format",
         "{p}",
     ];
@@ -49,77 +56,53 @@ fn reachable(package: &str, features: Option<&str>) -> BTreeSet<(String, String)
     }
     cargo(&args)
         .lines()
-        .filter_map(|l| {
-            let mut w = l.split_whitespace();
-            Some((
-                w.next()?.to_string(),
-                w.next()?.trim_start_matches('v').to_string(),
-            ))
+        .filter_map(|line| {
+            let digits = line.chars().take_while(char::is_ascii_digit).count();
+            let depth = line[..digits].parse().ok()?;
+            let mut w = line[digits..].split_whitespace();
+            let name = w.next()?.to_string();
+            let version = w.next()?.trim_start_matches('v').to_string();
+            Some(Node {
+                depth,
+                name,
+                version,
+            })
         })
         .collect()
 }
 
-/// The packages `package` depends on directly (normal and build edges).
+/// The packages (`name`, `version`) that `package` reaches, itself included.
+fn reachable(package: &str, features: Option<&str>) -> BTreeSet<(String, String)> {
+    tree(package, features)
+        .into_iter()
+        .map(|n| (n.name, n.version))
+        .collect()
+}
+
+/// The packages `package` depends on directly (default features).
 fn direct(package: &str) -> BTreeSet<String> {
-    cargo(&[
-        "tree",
-        "-p",
-        package,
-        "-e",
-        "normal,build",
-        "--prefix",
-        "depth",
-        "--format",
-        "{p}",
-        "--depth",
-        "1",
-    ])
-    .lines()
-    .filter_map(|l| {
-        l.strip_prefix('1')?
-            .split_whitespace()
-            .next()
-            .map(String::from)
-    })
-    .collect()
+    tree(package, None)
+        .into_iter()
+        .filter(|n| n.depth == 1)
+        .map(|n| n.name)
+        .collect()
 }
 
 fn names(set: &BTreeSet<(String, String)>) -> BTreeSet<&str> {
     set.iter().map(|(n, _)| n.as_str()).collect()
 }
 
-/// The packages through which `package` (default features) reaches `dependency`: the parents
-/// of every `dependency` node in `cargo tree`'s normal and build edges.
+/// The packages through which `package` reaches `dependency`: the parent of every
+/// `dependency` line of its tree.
 fn dependents_of(package: &str, features: Option<&str>, dependency: &str) -> BTreeSet<String> {
-    let mut args = vec![
-        "tree",
-        "-p",
-        package,
-        "-e",
-        "normal,build",
-        "--prefix",
-        "depth",
-        "--format",
-        "{p}",
-    ];
-    if let Some(f) = features {
-        args.extend(["--features", f]);
-    }
-    let mut stack: Vec<String> = Vec::new();
+    let mut path: Vec<String> = Vec::new();
     let mut out = BTreeSet::new();
-    for line in cargo(&args).lines() {
-        let depth_len = line.chars().take_while(char::is_ascii_digit).count();
-        let Ok(depth) = line[..depth_len].parse::<usize>() else {
-            continue;
-        };
-        let Some(name) = line[depth_len..].split_whitespace().next() else {
-            continue;
-        };
-        stack.truncate(depth);
-        if name == dependency && depth > 0 {
-            out.insert(stack[depth - 1].clone());
+    for n in tree(package, features) {
+        path.truncate(n.depth);
+        if n.name == dependency && n.depth > 0 {
+            out.insert(path[n.depth - 1].clone());
         }
-        stack.push(name.to_string());
+        path.push(n.name);
     }
     out
 }

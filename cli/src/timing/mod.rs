@@ -1,6 +1,6 @@
 //! Timing of the evaluators for `poekin bench`: nanoseconds per call over a fixed seeded set
-//! of configurations within the joint limits ([`configurations`], [`trig_angles`], which the
-//! criterion benches and the callgrind example use too), every row timed interleaved with
+//! of configurations within the joint limits (`poekin::sample::within_limits`, as the
+//! criterion benches and the callgrind example draw them), every row timed interleaved with
 //! the others.
 //!
 //! This machine's speed drifts (a VM, up to 1.6x over minutes), so rows timed one after the
@@ -10,7 +10,8 @@
 //! to the floor is taken within a round before the median over rounds.
 //!
 //! This module holds the cases' type and the runner; the cases of one call at a time are
-//! built in `cases.rs`, the batch cases (per configuration) in `batch_rows.rs`.
+//! built in `cases.rs`, the batch cases (per configuration) in `batch_rows.rs`, the generated
+//! modules' cases in `generated.rs`.
 
 use std::time::Instant;
 
@@ -193,18 +194,6 @@ fn run_with_clock(
             }
         })
         .collect()
-}
-
-/// SplitMix64 configurations within the limits: the fixed benchmark set for a seed
-/// ([`poekin::sample::configurations`] on the robot's joint limits).
-pub fn configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    let (lower, upper): (Vec<f64>, Vec<f64>) = robot
-        .model()
-        .joints
-        .iter()
-        .map(|j| (j.lower, j.upper))
-        .unzip();
-    poekin::sample::configurations(&lower, &upper, count, seed)
 }
 
 /// Checks a frame and q set once, so that benchmarks time valid work only.
