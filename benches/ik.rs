@@ -5,10 +5,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use poekin::Kinematics;
 use poekin::Robot;
-use poekin::ik::{DlsOptions, Ik, Kinematics, Method, SplitMix64};
+use poekin::ik::{DlsOptions, Ik, Method, SplitMix64};
 
-fn targets(ik: &Ik<poekin::ik::RobotKinematics>, n: usize) -> Vec<nalgebra::Matrix4<f64>> {
+fn targets(ik: &Ik<poekin::kinematics::PoeKinematics>, n: usize) -> Vec<nalgebra::Matrix4<f64>> {
     let k = ik.kinematics();
     let mut rng = SplitMix64(42);
     let mut q = vec![0.0; k.dof()];

@@ -10,8 +10,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Matrix4;
 use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::{psm, psm_classic};
-use poekin::ik::{GeneratedKinematics, Ik, Method};
-use poekin::{Robot, dh_eval, poe};
+use poekin::ik::{Ik, Method};
+use poekin::kinematics::GeneratedKinematics;
+use poekin::{Engine, Kinematics, Robot};
 
 fn spec(robot: &str) -> Robot {
     Robot::from_file(format!("{}/psm-spec/{robot}", env!("CARGO_MANIFEST_DIR")))
@@ -22,8 +23,9 @@ macro_rules! engines {
     ($c:expr, $label:literal, $file:literal, $frame:literal, $m:ident, $fk:ident, $fkj:ident) => {{
         let robot = spec($file);
         let f = robot.frame(Some($frame)).unwrap();
-        let m = robot.model();
-        let row = m.dh.as_ref().and_then(|d| d.row_index($frame)).unwrap();
+        let poe = robot.kinematics(Engine::Poe, f).unwrap();
+        let dh = robot.kinematics(Engine::Dh, f).unwrap();
+        let mut cols = vec![[0.0; 6]; robot.dof()];
         let qs = poekin::sample::within_limits(robot.model(), 1000, 1);
         let arrays: Vec<[f64; $m::N]> = qs
             .iter()
@@ -34,28 +36,28 @@ macro_rules! engines {
         g.bench_function("runtime/fk", |b| {
             b.iter(|| {
                 qs.iter().for_each(|q| {
-                    black_box(poe::fk_space(m, f, black_box(q)));
+                    black_box(poe.fk(black_box(q)));
                 })
             })
         });
         g.bench_function("runtime/fk_jacobian", |b| {
             b.iter(|| {
                 qs.iter().for_each(|q| {
-                    black_box(poe::fk_jacobian_space(m, f, black_box(q)));
+                    black_box(poe.fk_jacobian(black_box(q), &mut cols));
                 })
             })
         });
         g.bench_function("dh/fk", |b| {
             b.iter(|| {
                 qs.iter().for_each(|q| {
-                    black_box(dh_eval::fk(m, row, black_box(q)));
+                    black_box(dh.fk(black_box(q)));
                 })
             })
         });
         g.bench_function("dh/fk_jacobian", |b| {
             b.iter(|| {
                 qs.iter().for_each(|q| {
-                    black_box(dh_eval::fk_jacobian_space(m, row, black_box(q)));
+                    black_box(dh.fk_jacobian(black_box(q), &mut cols));
                 })
             })
         });

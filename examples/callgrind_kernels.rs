@@ -30,7 +30,8 @@ use nalgebra::Matrix4;
 use poekin::Robot;
 use poekin::batch::{F64x4, fk_batch, fk_jacobian_batch};
 use poekin::generated::psm_classic as g;
-use poekin::ik::{GeneratedKinematics, Ik, Method, RobotKinematics};
+use poekin::ik::{Ik, Method};
+use poekin::kinematics::{GeneratedKinematics, PoeKinematics};
 
 struct Data {
     qs: Vec<[f64; g::N]>,
@@ -71,7 +72,7 @@ fn measured(
     kernel: &str,
     d: &Data,
     ik_gen: &mut Ik<GeneratedKinematics>,
-    ik_rt: &mut Ik<RobotKinematics>,
+    ik_rt: &mut Ik<PoeKinematics>,
     poses: &mut [Matrix4<f64>],
     jacobians: &mut [g::Jacobian<f64>],
 ) -> f64 {

@@ -1,4 +1,4 @@
-//! Errors of the evaluation stage (bad joint vectors, unknown frames).
+//! Errors of the evaluation stage (bad joint vectors, unknown frames, unavailable engines).
 
 /// Why an evaluation was refused. Evaluators never panic on bad input: they return this.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -59,4 +59,51 @@ pub enum EvalError {
     /// The spec has no DH table, or no DH row for this frame.
     #[error("{0}")]
     NoDh(String),
+    /// `Engine::Generated`: poekin has no code compiled in for a robot of this name.
+    #[error("no compiled-in code for robot {robot:?} (compiled in: {compiled})")]
+    NotCompiled {
+        /// Robot name.
+        robot: String,
+        /// The robots compiled in.
+        compiled: String,
+    },
+    /// `Engine::Generated`: the code compiled in for this robot name was generated from other
+    /// spec text.
+    #[error(
+        "{file} (sha256 {sha256}) is not the spec the compiled-in code for {robot:?} was generated from (sha256 {compiled}); rebuild poekin with this spec"
+    )]
+    OtherSpec {
+        /// The spec file the robot was loaded from.
+        file: String,
+        /// SHA-256 of its text.
+        sha256: String,
+        /// Robot name.
+        robot: String,
+        /// SHA-256 of the spec text the compiled-in code was generated from.
+        compiled: String,
+    },
+    /// `Engine::Generated`: the robot was built from a model, so its spec text (and whether
+    /// compiled-in code matches it) is unknown.
+    #[error(
+        "robot {robot:?} was built from a model, not loaded from spec text, so no compiled-in code can be matched to it; load it with Robot::from_file or Robot::from_source"
+    )]
+    NoSpecText {
+        /// Robot name.
+        robot: String,
+    },
+    /// `Engine::Generated`: the code of this frame is not compiled in.
+    #[error(
+        "frame {frame:?} of robot {robot:?} is not compiled in (compiled-in frames: {compiled})"
+    )]
+    FrameNotCompiled {
+        /// Robot name.
+        robot: String,
+        /// Frame name.
+        frame: String,
+        /// The frames compiled in.
+        compiled: String,
+    },
+    /// A bug in poekin (an engine refused a query its checks had passed); please report it.
+    #[error("internal error: {0}")]
+    Internal(&'static str),
 }

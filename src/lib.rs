@@ -6,7 +6,6 @@
 
 pub mod batch;
 pub mod compare;
-pub mod dh_eval;
 pub mod dynamics;
 pub mod error;
 #[cfg(feature = "excitation")]
@@ -18,14 +17,13 @@ pub mod identify;
 pub mod ik;
 #[cfg(feature = "import")]
 pub mod import;
-pub mod poe;
-pub mod robot;
+pub mod kinematics;
 
 pub use error::EvalError;
+pub use kinematics::{Engine, Jacobian, JacobianKind, Kinematics, Robot};
 /// The one seeded sampler (SplitMix64) of poekin, from the model crate.
 pub use poekin_model::sample;
 pub use poekin_model::{Model, SpecError};
-pub use robot::{Engine, Jacobian, JacobianKind, Robot};
 
 // The guide pages' Rust examples are doctests too (they name this crate's API).
 #[cfg(doctest)]

@@ -9,7 +9,6 @@ use std::process::ExitCode;
 
 use serde_json::json;
 
-use super::lines::compiled_code;
 use crate::timing::{self, Per, Row};
 use poekin::Robot;
 use poekin::batch::Kernel;
@@ -42,7 +41,7 @@ pub(crate) fn run(
     timing::validate(&robot, f, &qs).map_err(|e| e.to_string())?;
     let angles = timing::trig_angles(&robot, f, &qs);
     let mut cases = timing::model_cases(&robot, f, &qs);
-    let generated = compiled_code(&robot, spec, f);
+    let generated = robot.generated(f).map_err(|e| e.to_string());
     match &generated {
         Ok(c) => cases.extend(
             timing::generated_cases(c, f, &qs).ok_or("internal error: generated bench refused")?,

@@ -8,8 +8,9 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::ik::{IkEngineArg, solver_for};
+use poekin::Kinematics;
 use poekin::Robot;
-use poekin::ik::{DlsOptions, GdOptions, Ik, Kinematics, Method, SplitMix64};
+use poekin::ik::{DlsOptions, GdOptions, Ik, Method, SplitMix64};
 
 /// `poekin bench-ik SPEC …`
 #[derive(clap::Args, Debug)]
@@ -167,7 +168,7 @@ pub(crate) fn run(args: BenchIkArgs) -> Result<ExitCode, String> {
     if args.targets == 0 {
         return Err("--targets must be at least 1".into());
     }
-    let mut ik = solver_for(&robot, &args.spec, frame, args.engine)?;
+    let mut ik = solver_for(&robot, frame, args.engine)?;
     let engine = if ik.kinematics().is_generated() {
         "generated"
     } else {

@@ -5,21 +5,8 @@ use std::process::ExitCode;
 
 use poekin_model::model::Origin;
 
-use poekin::{Engine, JacobianKind, Robot};
-
-/// Largest absolute entry; NaN if any entry is NaN.
-fn max_abs<'a>(m: impl IntoIterator<Item = &'a f64>) -> f64 {
-    m.into_iter().fold(0.0, |acc, x| worse(acc, x.abs()))
-}
-
-/// The larger of two disagreements; NaN (which `f64::max` would drop) wins.
-fn worse(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
-    }
-}
+use poekin::Robot;
+use poekin_model::check::worse;
 
 pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<ExitCode, String> {
     if samples == 0 {
@@ -55,33 +42,22 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         m.frames.len() - from_spec,
         m.frames[m.default_frame].name,
     );
-    let Some(dh) = &m.dh else {
+    if m.dh.is_none() {
         say!("no [dh] table: nothing to cross-check");
         return Ok(ExitCode::SUCCESS);
-    };
+    }
     let qs = poekin::sample::within_limits(m, samples, seed);
+    let all: Vec<usize> = (0..m.frames.len()).collect();
+    let compared = poekin_model::check::compare_at(m, &all, &qs);
+    let mut compared = compared.iter().peekable();
     let mut worst = (0.0f64, 0.0f64);
     let mut failed = false;
     for (f, frame) in m.frames.iter().enumerate() {
-        if dh.row_index(&frame.name).is_none() {
+        let Some(d) = compared.next_if(|d| d.index == f) else {
             say!("frame {}: no DH row of that name, not compared", frame.name);
             continue;
-        }
-        let (mut dt, mut dj) = (0.0f64, 0.0f64);
-        for q in &qs {
-            let a = robot
-                .fk_with(Engine::Runtime, f, q)
-                .map_err(|e| e.to_string())?;
-            let b = robot.fk_with(Engine::Dh, f, q).map_err(|e| e.to_string())?;
-            dt = worse(dt, max_abs(&(a - b)));
-            let ja = robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, q)
-                .map_err(|e| e.to_string())?;
-            let jb = robot
-                .jacobian_with(Engine::Dh, JacobianKind::Space, f, q)
-                .map_err(|e| e.to_string())?;
-            dj = worse(dj, max_abs(&(ja - jb)));
-        }
+        };
+        let (dt, dj) = (d.pose_entry, d.jacobian_entry);
         let bad = !(dt <= tol && dj <= tol);
         failed |= bad;
         say!(
@@ -104,20 +80,4 @@ pub(crate) fn run(spec: &str, samples: usize, tol: f64, seed: u64) -> Result<Exi
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nan_disagreement_is_not_dropped() {
-        // f64::max(0.0, NaN) is 0.0: a NaN pose would have passed the tolerance test.
-        assert_eq!(0.0f64.max(f64::NAN), 0.0);
-        assert!(worse(0.0, f64::NAN).is_nan());
-        assert!(worse(f64::NAN, 1.0).is_nan());
-        assert_eq!(worse(1e-3, 2e-3), 2e-3);
-        assert!(max_abs(&[0.0, -f64::NAN, 1.0]).is_nan());
-        assert_eq!(max_abs(&[0.5, -2.0]), 2.0);
-    }
 }

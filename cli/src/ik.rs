@@ -8,10 +8,8 @@ use nalgebra::Matrix4;
 use serde_json::{Value, json};
 
 use super::lines::{compiled_for, each_line, parse_q, q_of_line};
-use poekin::Robot;
-use poekin::ik::{
-    DlsOptions, GdOptions, GeneratedKinematics, Ik, IkResult, Kinematics, Method, RobotKinematics,
-};
+use poekin::ik::{DlsOptions, GdOptions, Ik, IkResult, Method};
+use poekin::{Engine, Kinematics, Robot};
 
 /// IK methods selectable on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -65,27 +63,23 @@ pub(crate) enum IkEngineArg {
 /// The solver over the engine `engine` asks for (see [`SolverArgs::engine`]).
 pub(crate) fn solver_for(
     robot: &Robot,
-    spec: &str,
     frame: usize,
     engine: Option<IkEngineArg>,
-) -> Result<Ik<Box<dyn Kinematics>>, String> {
-    let runtime = || -> Result<Box<dyn Kinematics>, String> {
-        Ok(Box::new(
-            RobotKinematics::new(robot, frame).map_err(|e| e.to_string())?,
-        ))
+) -> Result<Ik<DynKinematics>, String> {
+    let engine = match engine {
+        Some(IkEngineArg::Runtime) => Engine::Poe,
+        Some(IkEngineArg::Generated) => {
+            compiled_for(robot, frame)?;
+            Engine::Generated
+        }
+        None if robot.generated(frame).is_ok() => Engine::Generated,
+        None => Engine::Poe,
     };
-    let generated = || -> Result<Box<dyn Kinematics>, String> {
-        let compiled = compiled_for(robot, spec, frame)?;
-        let kin = GeneratedKinematics::new(compiled, frame).ok_or("frame index out of range")?;
-        Ok(Box::new(kin))
-    };
-    let kin = match engine {
-        Some(IkEngineArg::Runtime) => runtime()?,
-        Some(IkEngineArg::Generated) => generated()?,
-        None => generated().or_else(|_| runtime())?,
-    };
-    Ok(Ik::for_model(robot, frame, kin))
+    Ik::for_engine(robot, engine, frame).map_err(|e| e.to_string())
 }
+
+/// The kinematics behind a CLI solver, whichever engine it is.
+pub(crate) type DynKinematics = Box<dyn Kinematics + Send + Sync>;
 
 /// `poekin ik SPEC …`
 #[derive(clap::Args, Debug)]
@@ -105,7 +99,7 @@ pub(crate) struct IkArgs {
 
 /// A loaded solver with the method resolved.
 pub(crate) struct Solver {
-    pub ik: Ik<Box<dyn Kinematics>>,
+    pub ik: Ik<DynKinematics>,
     /// Frame index in the model.
     pub frame: usize,
     pub method: Method,
@@ -113,12 +107,12 @@ pub(crate) struct Solver {
 }
 
 impl Solver {
-    pub(crate) fn new(robot: &Robot, spec: &str, args: &SolverArgs) -> Result<Solver, String> {
+    pub(crate) fn new(robot: &Robot, args: &SolverArgs) -> Result<Solver, String> {
         let frame = robot
             .frame(args.frame.as_deref())
             .map_err(|e| e.to_string())?;
         let frame_name = &robot.model().frames[frame].name;
-        let ik = solver_for(robot, spec, frame, args.engine)?;
+        let ik = solver_for(robot, frame, args.engine)?;
         let method = match args.method {
             Some(MethodArg::ClosedForm) => {
                 if args.max_iterations.is_some() || args.restarts.is_some() || args.seed_closed_form
@@ -278,7 +272,7 @@ pub(crate) fn result_json(r: &IkResult) -> Result<Value, String> {
 
 pub(crate) fn run(args: IkArgs) -> Result<ExitCode, String> {
     let robot = Robot::from_file(&args.spec).map_err(|e| e.to_string())?;
-    let mut solver = Solver::new(&robot, &args.spec, &args.solver)?;
+    let mut solver = Solver::new(&robot, &args.solver)?;
     let all = args.all;
     if all && solver.method != Method::ClosedForm {
         return Err("--all needs the closed form (--method closed-form)".into());

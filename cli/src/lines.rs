@@ -6,54 +6,18 @@ use std::process::ExitCode;
 use serde_json::{Value, json};
 
 use super::EngineArg;
-use poekin::generated::{self, Compiled};
-use poekin::{Engine, JacobianKind, Robot, poe};
+use poekin::generated::Compiled;
+use poekin::{Engine, JacobianKind, Robot};
 
-/// The compiled-in code for this spec, refusing a spec file whose bytes differ from the one
-/// the code was generated from (the generated engine would silently answer for another robot).
-/// The message suggests `--engine runtime`, so only commands that take `--engine` call this;
-/// `bench` calls [`compiled_code`] and words its own note.
-pub(crate) fn compiled_for(
-    robot: &Robot,
-    spec: &str,
-    frame: usize,
-) -> Result<&'static Compiled, String> {
-    compiled_code(robot, spec, frame)
+/// The compiled-in code for `robot`'s frame `frame` (see `Robot::generated`: a spec file
+/// whose bytes differ from the one the code was generated from is refused, or the generated
+/// engine would silently answer for another robot). The message suggests `--engine runtime`,
+/// so only commands that take `--engine` call this; `bench` asks `Robot::generated` itself and
+/// words its own note.
+pub(crate) fn compiled_for(robot: &Robot, frame: usize) -> Result<&'static Compiled, String> {
+    robot
+        .generated(frame)
         .map_err(|e| format!("--engine generated: {e}; use --engine runtime"))
-}
-
-/// [`compiled_for`] without the option hint: why there is no compiled-in code for `spec` and
-/// its frame number `frame` (the dVRK arms are compiled in with one frame).
-pub(crate) fn compiled_code(
-    robot: &Robot,
-    spec: &str,
-    frame: usize,
-) -> Result<&'static Compiled, String> {
-    let name = &robot.model().robot;
-    let known = generated::ALL
-        .iter()
-        .map(|c| c.robot)
-        .collect::<Vec<_>>()
-        .join(", ");
-    let c = generated::by_robot(name)
-        .ok_or_else(|| format!("no compiled-in code for robot {name:?} (compiled in: {known})"))?;
-    let sha = poekin_model::SpecSource::read(spec)
-        .map_err(|e| e.to_string())?
-        .sha256();
-    if sha != c.sha256 {
-        return Err(format!(
-            "{spec} (sha256 {sha}) is not the spec the compiled-in code for {name:?} was generated from (sha256 {}); rebuild poekin with this spec",
-            c.sha256
-        ));
-    }
-    if !c.has_frame(frame) {
-        return Err(format!(
-            "frame {:?} of robot {name:?} is not compiled in (compiled-in frames: {})",
-            robot.model().frames[frame].name,
-            c.frames.join(", ")
-        ));
-    }
-    Ok(c)
 }
 
 /// Rows of a matrix as JSON arrays (row-major), floats in shortest round-trip form. JSON has no
@@ -187,80 +151,47 @@ pub(crate) fn q_of_line(v: &Value, key: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-enum Backend {
-    Model(Engine),
-    Generated(&'static Compiled),
-}
-
 /// A robot, a frame and an engine, resolved once for all queries.
 pub(crate) struct Evaluator<'a> {
     robot: &'a Robot,
     frame: usize,
-    backend: Backend,
+    engine: Engine,
 }
 
 impl<'a> Evaluator<'a> {
     pub(crate) fn new(
         robot: &'a Robot,
-        spec: &str,
         frame: Option<&str>,
         engine: EngineArg,
     ) -> Result<Self, String> {
         let frame = robot.frame(frame).map_err(|e| e.to_string())?;
-        let backend = match engine {
-            EngineArg::Runtime => Backend::Model(Engine::Runtime),
-            EngineArg::Dh => Backend::Model(Engine::Dh),
-            EngineArg::Generated => Backend::Generated(compiled_for(robot, spec, frame)?),
-        };
+        let engine = Engine::from(engine);
+        if engine == Engine::Generated {
+            compiled_for(robot, frame)?;
+        }
         Ok(Evaluator {
             robot,
             frame,
-            backend,
+            engine,
         })
     }
 
     pub(crate) fn fk(&self, q: &[f64]) -> Result<Value, String> {
-        let t = match self.backend {
-            Backend::Model(engine) => self
-                .robot
-                .fk_with(engine, self.frame, q)
-                .map_err(|e| e.to_string())?,
-            Backend::Generated(c) => {
-                self.robot.check_q(q).map_err(|e| e.to_string())?;
-                c.fk(self.frame, q).ok_or(REFUSED)?
-            }
-        };
+        let t = self
+            .robot
+            .fk_with(self.engine, self.frame, q)
+            .map_err(|e| e.to_string())?;
         rows_json(4, 4, |i, j| t[(i, j)])
     }
 
     pub(crate) fn jacobian(&self, kind: JacobianKind, q: &[f64]) -> Result<Value, String> {
-        let c = match self.backend {
-            Backend::Generated(c) => c,
-            Backend::Model(engine) => {
-                let j = self
-                    .robot
-                    .jacobian_with(engine, kind, self.frame, q)
-                    .map_err(|e| e.to_string())?;
-                return rows_json(j.nrows(), j.ncols(), |r, k| j[(r, k)]);
-            }
-        };
-        self.robot.check_q(q).map_err(|e| e.to_string())?;
-        let j = match kind {
-            JacobianKind::Space => c.fk_jacobian(self.frame, q).ok_or(REFUSED)?.1,
-            JacobianKind::Body => c.jacobian_body(self.frame, q).ok_or(REFUSED)?,
-            JacobianKind::Analytic => {
-                let (t, js) = c.fk_jacobian(self.frame, q).ok_or(REFUSED)?;
-                let ja = poe::space_to_analytic(&t, &js);
-                return rows_json(3, ja.ncols(), |r, k| ja[(r, k)]);
-            }
-        };
-        rows_json(6, j.ncols(), |r, k| j[(r, k)])
+        let j = self
+            .robot
+            .jacobian_with(self.engine, kind, self.frame, q)
+            .map_err(|e| e.to_string())?;
+        rows_json(j.nrows(), j.ncols(), |r, k| j[(r, k)])
     }
 }
-
-/// The generated functions return `None` only for a frame index or q length they do not
-/// have, which the checks before every call rule out.
-const REFUSED: &str = "internal error: generated code refused a checked query";
 
 /// Answers `--q` once, or every stdin line; a bad line gets `{"error": …}` and exit code 1,
 /// the other lines are still answered.

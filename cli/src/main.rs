@@ -50,6 +50,16 @@ pub(crate) enum EngineArg {
     Generated,
 }
 
+impl From<EngineArg> for poekin::Engine {
+    fn from(e: EngineArg) -> poekin::Engine {
+        match e {
+            EngineArg::Runtime => poekin::Engine::Poe,
+            EngineArg::Dh => poekin::Engine::Dh,
+            EngineArg::Generated => poekin::Engine::Generated,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum KindArg {
     Space,
@@ -217,7 +227,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
             q,
         } => {
             let robot = load(&spec)?;
-            let eval = lines::Evaluator::new(&robot, &spec, frame.as_deref(), engine)?;
+            let eval = lines::Evaluator::new(&robot, frame.as_deref(), engine)?;
             Ok(lines::serve(q.as_deref(), "T", |q| eval.fk(q)))
         }
         Command::Jacobian {
@@ -228,7 +238,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
             q,
         } => {
             let robot = load(&spec)?;
-            let eval = lines::Evaluator::new(&robot, &spec, frame.as_deref(), engine)?;
+            let eval = lines::Evaluator::new(&robot, frame.as_deref(), engine)?;
             let kind = match kind {
                 KindArg::Space => JacobianKind::Space,
                 KindArg::Body => JacobianKind::Body,

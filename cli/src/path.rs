@@ -12,8 +12,9 @@ use super::ik::{Solver, SolverArgs};
 use super::lines::parse_q;
 use super::plot::{self, Figure, Format, JointTrace, PathPlot};
 use super::poses;
+use poekin::Kinematics;
 use poekin::Robot;
-use poekin::ik::{IkResult, Kinematics, Method};
+use poekin::ik::{IkResult, Method};
 
 /// Most path points `poekin path` follows (arc points or poses): a million solves take seconds
 /// to minutes and the CSV about 300 MB; more is an error, not an allocation failure.
@@ -153,7 +154,7 @@ pub(crate) fn arm_points(robot: &Robot, frame: usize, q: &[f64]) -> Vec<Vector3<
 
 pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
     let robot = Robot::from_file(&args.spec).map_err(|e| e.to_string())?;
-    let mut solver = Solver::new(&robot, &args.spec, &args.solver)?;
+    let mut solver = Solver::new(&robot, &args.solver)?;
     let frame = solver.frame;
     let model = robot.model();
     // Each target with where it came from, for error messages.

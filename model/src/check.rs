@@ -1,19 +1,16 @@
-//! The build-time PoE-vs-DH cross-check: a spec that states both a screw model and a DH table
-//! states the robot twice, and the two must be the same robot before code is generated from the
-//! screws.
+//! The PoE-vs-DH cross-check: a spec that states both a screw model and a DH table states the
+//! robot twice, and the two must be the same robot. `poekin_codegen` runs it before code is
+//! generated from the screws (on [`configurations`]), `poekin check` on its own sampled
+//! configurations ([`compare_at`]).
 //!
-//! For every checked frame that has a DH row of the same name, the pose
-//! `prod exp([S_i] theta_i) M` of the screw model ([`crate::geometry::se3::exp_screw`]) is compared with
-//! the product of the DH rows' transforms ([`crate::dh::row_transform`]) at deterministic
-//! configurations within the joint limits (see [`configurations`]). The disagreement is split
-//! into a position error (m, norm of the translation difference) and a rotation error (rad,
-//! the angle of `R_poe^T R_dh`). Jacobians are not compared separately: both models' Jacobians
-//! are derivatives of these poses, and the emitted Jacobians are the screws' (whose agreement
-//! with the runtime evaluator the tests check).
+//! For every checked frame that has a DH row of the same name, the pose and space Jacobian of
+//! the screw model ([`crate::eval::poe`]) are compared with those of the DH rows
+//! ([`crate::eval::dh`]). The pose disagreement is reported twice: as a position error (m, norm
+//! of the translation difference) with a rotation error (rad, the angle of `R_poe^T R_dh`),
+//! and as the largest entry of the difference of the 4×4 matrices; the Jacobian disagreement
+//! as the largest entry of the difference of the 6×n space Jacobians.
 
-use nalgebra::Matrix4;
-
-use crate::dh;
+use crate::eval::{dh, poe};
 use crate::geometry::{se3, so3};
 use crate::model::Model;
 use crate::sample::{self, sampling_range};
@@ -35,11 +32,18 @@ const SEED: u64 = 0x9e37_79b9_7f4a_7c15;
 pub struct Disagreement {
     /// Frame name.
     pub frame: String,
+    /// Frame index in `model.frames`.
+    pub index: usize,
     /// Largest position error (m), base frame.
     pub position: f64,
     /// Largest rotation error (rad).
     pub rotation: f64,
-    /// The configuration of the worse of the two (rad or m per joint).
+    /// Largest absolute entry of `T_poe - T_dh` (m in the last column); NaN if any is NaN.
+    pub pose_entry: f64,
+    /// Largest absolute entry of `J_poe - J_dh`, space Jacobians `[omega; v]`; NaN if any is
+    /// NaN.
+    pub jacobian_entry: f64,
+    /// The configuration of the worse of position and rotation error (rad or m per joint).
     pub q: Vec<f64>,
 }
 
@@ -63,38 +67,19 @@ pub fn configurations(model: &Model) -> Vec<Vec<f64>> {
     qs
 }
 
-/// Pose of frame `frame` by the screw model.
-fn poe(model: &Model, frame: usize, q: &[f64]) -> Matrix4<f64> {
-    let f = &model.frames[frame];
-    let mut t = Matrix4::<f64>::identity();
-    for &i in &f.path {
-        let s = &model.screws[i];
-        let theta = s.drive.iter().map(|g| g.gain * q[g.joint]).sum::<f64>() + s.offset;
-        t *= se3::exp_screw(&s.omega, &s.v, theta);
-    }
-    t * f.home
-}
-
-/// Pose of DH row `row` (the product of the transforms from the base).
-fn dh_pose(table: &crate::model::Dh, row: usize, q: &[f64]) -> Matrix4<f64> {
-    let mut t = Matrix4::<f64>::identity();
-    for k in table.chain(row) {
-        let r = &table.rows[k];
-        let x: f64 = r.drive.iter().map(|g| g.gain * q[g.joint]).sum();
-        t *= dh::row_transform(table.convention, r, x);
-    }
-    t
-}
-
 /// Compares the frames `frames` (indices into `model.frames`) that have a DH row of the same
-/// name. Returns the worst disagreement per compared frame, in the order of `frames`; frames
-/// without such a row, and every frame of a spec without `[dh]`, are not compared. A NaN error
-/// counts as infinitely large.
+/// name, at [`configurations`]. Returns the worst disagreement per compared frame, in the
+/// order of `frames`; frames without such a row, and every frame of a spec without `[dh]`, are
+/// not compared. A NaN position or rotation error counts as infinitely large.
 pub fn compare(model: &Model, frames: &[usize]) -> Vec<Disagreement> {
+    compare_at(model, frames, &configurations(model))
+}
+
+/// [`compare`] at the configurations `qs` (each of length `model.dof()`, at least one).
+pub fn compare_at(model: &Model, frames: &[usize], qs: &[Vec<f64>]) -> Vec<Disagreement> {
     let Some(table) = &model.dh else {
         return Vec::new();
     };
-    let qs = configurations(model);
     let mut out = Vec::new();
     for &f in frames {
         let name = &model.frames[f].name;
@@ -103,20 +88,25 @@ pub fn compare(model: &Model, frames: &[usize]) -> Vec<Disagreement> {
         };
         let mut worst = Disagreement {
             frame: name.clone(),
+            index: f,
             position: 0.0,
             rotation: 0.0,
-            q: qs[0].clone(),
+            pose_entry: 0.0,
+            jacobian_entry: 0.0,
+            q: qs.first().cloned().unwrap_or_default(),
         };
         let mut worst_score = -1.0;
-        for q in &qs {
-            let a = poe(model, f, q);
-            let b = dh_pose(table, row, q);
+        for q in qs {
+            let (a, ja) = poe::fk_jacobian_space(model, f, q);
+            let (b, jb) = dh::fk_jacobian_space(model, row, q);
             let dp = (se3::translation(&a) - se3::translation(&b)).norm();
             let dr = so3::rotation_angle(&(se3::rotation(&a).transpose() * se3::rotation(&b)));
             let nan_inf = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
             let (dp, dr) = (nan_inf(dp), nan_inf(dr));
             worst.position = worst.position.max(dp);
             worst.rotation = worst.rotation.max(dr);
+            worst.pose_entry = worse(worst.pose_entry, max_abs((a - b).iter()));
+            worst.jacobian_entry = worse(worst.jacobian_entry, max_abs((ja - jb).iter()));
             if dp.max(dr) > worst_score {
                 worst_score = dp.max(dr);
                 worst.q = q.clone();
@@ -125,6 +115,20 @@ pub fn compare(model: &Model, frames: &[usize]) -> Vec<Disagreement> {
         out.push(worst);
     }
     out
+}
+
+/// Largest absolute entry; NaN if any entry is NaN.
+fn max_abs<'a>(m: impl IntoIterator<Item = &'a f64>) -> f64 {
+    m.into_iter().fold(0.0, |acc, x| worse(acc, x.abs()))
+}
+
+/// The larger of two disagreements; NaN (which `f64::max` would drop) wins.
+pub fn worse(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
 
 #[cfg(test)]
@@ -183,6 +187,18 @@ drive = { b = 1 }
         assert_eq!(d.len(), 2);
         for x in d {
             assert!(x.position < 1e-15 && x.rotation < 1e-15, "{x:?}");
+            assert!(x.pose_entry < 1e-15 && x.jacobian_entry < 1e-15, "{x:?}");
         }
+    }
+
+    #[test]
+    fn nan_disagreement_is_not_dropped() {
+        // f64::max(0.0, NaN) is 0.0: a NaN pose would have passed the tolerance test.
+        assert_eq!(0.0f64.max(f64::NAN), 0.0);
+        assert!(worse(0.0, f64::NAN).is_nan());
+        assert!(worse(f64::NAN, 1.0).is_nan());
+        assert_eq!(worse(1e-3, 2e-3), 2e-3);
+        assert!(max_abs(&[0.0, -f64::NAN, 1.0]).is_nan());
+        assert_eq!(max_abs(&[0.5, -2.0]), 2.0);
     }
 }

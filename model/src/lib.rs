@@ -12,6 +12,7 @@ pub mod check;
 pub mod dh;
 pub mod dynamics_spec;
 pub mod error;
+pub mod eval;
 pub mod geometry;
 pub mod ir;
 pub mod model;

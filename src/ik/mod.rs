@@ -1,9 +1,10 @@
 //! Inverse kinematics: the original work's gradient descent, a damped-least-squares /
 //! Levenberg–Marquardt solver on the full pose, and the closed-form solution of the PSM.
 //!
-//! Everything runs over the [`Kinematics`] trait (FK and space Jacobian of one frame plus the
-//! joint limits), implemented here for any spec through the runtime evaluator
-//! ([`RobotKinematics`]) and implementable for generated code. [`Ik`] owns a kinematics, the
+//! Everything runs over the [`Kinematics`] trait of the kinematics core (FK and space Jacobian
+//! of one frame plus the joint limits), whichever engine implements it: the runtime PoE
+//! ([`PoeKinematics`], any spec), the generated code ([`GeneratedKinematics`]), or a user's
+//! own. [`Ik`] owns a kinematics, the
 //! preallocated workspaces and (where the structure allows it) a [`ClosedForm`] solver;
 //! [`Ik::solve`] takes a [`Method`] and a target pose.
 //!
@@ -31,9 +32,7 @@ mod atan;
 pub mod closed_form;
 pub mod dls;
 pub mod gd;
-mod generated;
 pub mod log;
-mod runtime;
 
 use std::fmt;
 
@@ -43,77 +42,9 @@ pub use crate::sample::SplitMix64;
 pub use closed_form::ClosedForm;
 pub use dls::{Damping, DlsOptions};
 pub use gd::GdOptions;
-pub use generated::GeneratedKinematics;
-pub use runtime::RobotKinematics;
 
 use crate::error::EvalError;
-use crate::robot::Robot;
-
-/// FK and space Jacobian of one output frame, with joint limits: what every solver needs.
-///
-/// Implementations must not allocate in [`Kinematics::fk`] / [`Kinematics::fk_jacobian`]
-/// (the solvers call them every iteration) and must accept any finite q of length `dof()`.
-pub trait Kinematics {
-    /// Number of joints (length of q).
-    fn dof(&self) -> usize;
-    /// Lower joint limits (rad or m), length `dof()`.
-    fn lower(&self) -> &[f64];
-    /// Upper joint limits (rad or m), length `dof()`.
-    fn upper(&self) -> &[f64];
-    /// Pose of the frame in the base frame (4x4 homogeneous, translation in m) at joint values
-    /// `q` (rad or m, length `dof()`).
-    fn fk(&self, q: &[f64]) -> Matrix4<f64>;
-    /// Pose of the frame (base frame, m), and the space Jacobian written column by column into
-    /// `j_space`: `dof()` columns, each the twist `[omega; v]` in the base frame per unit of
-    /// that joint's velocity (rad/s or m/s), overwritten.
-    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64>;
-    /// Whether this is build-time generated code (for reports).
-    fn is_generated(&self) -> bool {
-        false
-    }
-}
-
-impl<K: Kinematics + ?Sized> Kinematics for &K {
-    fn dof(&self) -> usize {
-        (**self).dof()
-    }
-    fn lower(&self) -> &[f64] {
-        (**self).lower()
-    }
-    fn upper(&self) -> &[f64] {
-        (**self).upper()
-    }
-    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
-        (**self).fk(q)
-    }
-    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
-        (**self).fk_jacobian(q, j_space)
-    }
-    fn is_generated(&self) -> bool {
-        (**self).is_generated()
-    }
-}
-
-impl<K: Kinematics + ?Sized> Kinematics for Box<K> {
-    fn dof(&self) -> usize {
-        (**self).dof()
-    }
-    fn lower(&self) -> &[f64] {
-        (**self).lower()
-    }
-    fn upper(&self) -> &[f64] {
-        (**self).upper()
-    }
-    fn fk(&self, q: &[f64]) -> Matrix4<f64> {
-        (**self).fk(q)
-    }
-    fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
-        (**self).fk_jacobian(q, j_space)
-    }
-    fn is_generated(&self) -> bool {
-        (**self).is_generated()
-    }
-}
+use crate::kinematics::{Engine, GeneratedKinematics, Kinematics, PoeKinematics, Robot};
 
 /// Why a solve did not converge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -428,37 +359,41 @@ pub struct Ik<K: Kinematics> {
     mid: Vec<f64>,
 }
 
-impl Ik<RobotKinematics> {
-    /// The solver for `frame` of `robot` through the runtime evaluator, with the closed form
+impl Ik<PoeKinematics> {
+    /// The solver for `frame` of `robot` through the runtime PoE engine, with the closed form
     /// attached when the spec has the PSM structure (see [`ClosedForm::new`]).
-    pub fn for_robot(robot: &Robot, frame: usize) -> Result<Ik<RobotKinematics>, IkError> {
-        Ok(Ik::for_model(
-            robot,
-            frame,
-            RobotKinematics::new(robot, frame)?,
-        ))
+    pub fn for_robot(robot: &Robot, frame: usize) -> Result<Ik<PoeKinematics>, IkError> {
+        Ok(Ik::for_model(robot, frame, robot.poe(frame)?.clone()))
     }
 }
 
 impl Ik<GeneratedKinematics> {
     /// The solver for `frame` of `robot` through its compiled-in generated code (the fast
-    /// path), with the closed form attached when available. `spec_sha256` is the SHA-256 of
-    /// the spec file `robot` was loaded from (`poekin_model::SpecSource::sha256`): `None`
-    /// unless poekin has code compiled in from exactly that file, so an edited spec never
-    /// runs on stale generated kinematics.
-    pub fn for_generated(
-        robot: &Robot,
-        frame: usize,
-        spec_sha256: &str,
-    ) -> Option<Ik<GeneratedKinematics>> {
-        let compiled = crate::generated::by_robot(&robot.model().robot)?;
-        if compiled.sha256 != spec_sha256 {
-            return None;
-        }
-        Some(Ik::for_model(
+    /// path), with the closed form attached when available. An error unless poekin has code
+    /// compiled in from exactly the spec text `robot` was loaded from (see
+    /// [`Robot::generated`]), so an edited spec never runs on stale generated kinematics.
+    pub fn for_generated(robot: &Robot, frame: usize) -> Result<Ik<GeneratedKinematics>, IkError> {
+        let compiled = robot.generated(frame)?;
+        Ok(Ik::for_model(
             robot,
             frame,
-            GeneratedKinematics::new(compiled, frame)?,
+            GeneratedKinematics::of_checked(compiled, frame),
+        ))
+    }
+}
+
+impl Ik<Box<dyn Kinematics + Send + Sync>> {
+    /// The solver for `frame` of `robot` through the engine `engine` (see
+    /// [`Robot::kinematics`]), with the closed form attached when available.
+    pub fn for_engine(
+        robot: &Robot,
+        engine: Engine,
+        frame: usize,
+    ) -> Result<Ik<Box<dyn Kinematics + Send + Sync>>, IkError> {
+        Ok(Ik::for_model(
+            robot,
+            frame,
+            robot.kinematics(engine, frame)?,
         ))
     }
 }

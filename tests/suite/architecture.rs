@@ -231,3 +231,47 @@ fn only_the_cli_parses_arguments_and_draws() {
     let cli = direct("poekin-cli");
     assert!(cli.contains("clap") && cli.contains("plotters"), "{cli:?}");
 }
+
+/// The `.rs` files under `dir` (relative to the repository root), recursively, with their
+/// text.
+fn sources(dir: &str) -> Vec<(std::path::PathBuf, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir)];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read source directory") {
+            let p = e.expect("directory entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let text = std::fs::read_to_string(&p).expect("read source");
+                out.push((p, text));
+            }
+        }
+    }
+    assert!(!out.is_empty(), "no sources under {dir}");
+    out
+}
+
+#[test]
+fn the_runtime_evaluates_through_the_kinematics_core() {
+    let core = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/kinematics");
+    for (path, text) in sources("src") {
+        if path.starts_with(&core) {
+            continue;
+        }
+        for needle in ["poekin_model::eval", "eval::poe", "eval::dh"] {
+            assert!(
+                !text.contains(needle),
+                "{} names {needle}: the library evaluates kinematics through src/kinematics",
+                path.display()
+            );
+        }
+    }
+    for (path, text) in sources("cli/src") {
+        assert!(
+            !text.contains("by_robot("),
+            "{} picks compiled-in code itself: use Robot::generated / Engine::Generated",
+            path.display()
+        );
+    }
+}

@@ -130,7 +130,7 @@ fn selected_deep_frames_equal_the_full_module_and_the_runtime() {
         ] {
             let t = robot.fk(f, &qv).unwrap();
             let js = robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, &qv)
+                .jacobian_with(Engine::Poe, JacobianKind::Space, f, &qv)
                 .unwrap();
             let (ft, fj) = deep::fk_jacobian(f, &q).unwrap();
             let d = [
@@ -144,7 +144,7 @@ fn selected_deep_frames_equal_the_full_module_and_the_runtime() {
             worst = worst.max(w);
         }
         let jb = robot
-            .jacobian_with(Engine::Runtime, JacobianKind::Body, r29, &qv)
+            .jacobian_with(Engine::Poe, JacobianKind::Body, r29, &qv)
             .unwrap();
         assert!(max_diff(&dyn_j(&tip::jacobian_body(0, &q).unwrap()), &jb) <= 1e-12);
         assert!(max_diff(&dyn_j(&sparse::jacobian_body(1, &q).unwrap()), &jb) <= 1e-12);

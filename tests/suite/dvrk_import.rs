@@ -188,7 +188,7 @@ fn check(
         rng.fill_within(&lower, &upper, &mut q);
         for (name, want) in reference(modified, &chain, tip, &link_q(&q), opts.ideal_angles) {
             let f = robot.frame(Some(&name)).unwrap();
-            for engine in [Engine::Runtime, Engine::Dh] {
+            for engine in [Engine::Poe, Engine::Dh] {
                 let got = robot.fk_with(engine, f, &q).unwrap();
                 let e = (got - want).abs().max();
                 worst = worst.max(e);

@@ -159,7 +159,7 @@ fn exercise(bytes: &[u8], file: Option<&Path>, generate: bool) -> Result<(), Str
     let q: Vec<f64> = m.joints.iter().map(|j| 0.5 * (j.lower + j.upper)).collect();
     for f in 0..m.frames.len() {
         let _ = robot.fk(f, &q);
-        let _ = robot.jacobian_with(Engine::Runtime, JacobianKind::Body, f, &q);
+        let _ = robot.jacobian_with(Engine::Poe, JacobianKind::Body, f, &q);
         if m.dh.is_some() {
             let _ = robot.fk_with(Engine::Dh, f, &q);
         }

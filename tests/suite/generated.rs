@@ -105,10 +105,10 @@ macro_rules! agree {
                 assert_eq!(robot.model().frames[sf].name, *name);
                 let t = robot.fk(sf, &qv).unwrap();
                 let js = robot
-                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Space, sf, &qv)
+                    .jacobian_with(poekin::Engine::Poe, JacobianKind::Space, sf, &qv)
                     .unwrap();
                 let jb = robot
-                    .jacobian_with(poekin::Engine::Runtime, JacobianKind::Body, sf, &qv)
+                    .jacobian_with(poekin::Engine::Poe, JacobianKind::Body, sf, &qv)
                     .unwrap();
                 let (gt, gj) = g::fk_jacobian(f, &q).unwrap();
                 let d = [
@@ -189,7 +189,7 @@ fn golden_dvrk_equal_runtime() {
                 "{module}"
             );
             let js = robot
-                .jacobian_with(poekin::Engine::Runtime, JacobianKind::Space, f, &q)
+                .jacobian_with(poekin::Engine::Poe, JacobianKind::Space, f, &q)
                 .unwrap();
             assert!(max_diff(&DMatrix::from_column_slice(6, j.ncols(), j.as_slice()), &js) <= TOL);
         }

@@ -46,10 +46,10 @@ fn composed_frames_equal_runtime() {
         for (f, name) in deep::FRAMES.iter().enumerate() {
             let t = robot.fk(f, &qv).unwrap();
             let js = robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, &qv)
+                .jacobian_with(Engine::Poe, JacobianKind::Space, f, &qv)
                 .unwrap();
             let jb = robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Body, f, &qv)
+                .jacobian_with(Engine::Poe, JacobianKind::Body, f, &qv)
                 .unwrap();
             // The DH table is an independent model of the same chain.
             let t_dh = robot.fk_with(Engine::Dh, f, &qv).unwrap();

@@ -6,18 +6,18 @@ use std::time::{Duration, Instant};
 
 use crate::common::*;
 use nalgebra::Matrix4;
-use poekin::Robot;
 use poekin::ik::{
-    ClosedForm, DlsOptions, Failure, GdOptions, Ik, IkError, IkResult, Kinematics, Method,
-    RobotKinematics, within_limits,
+    ClosedForm, DlsOptions, Failure, GdOptions, Ik, IkError, IkResult, Method, within_limits,
 };
+use poekin::kinematics::PoeKinematics;
+use poekin::{Kinematics, Robot};
 
 const SPECS: [(&str, &str); 2] = [
     ("psm-spec/psm-classic.toml", "tool_tip"),
     ("psm-spec/psm.toml", "tool"),
 ];
 
-fn solver(spec: &str, frame: &str) -> (Robot, usize, Ik<RobotKinematics>) {
+fn solver(spec: &str, frame: &str) -> (Robot, usize, Ik<PoeKinematics>) {
     let robot = robot(spec);
     let f = robot.frame(Some(frame)).unwrap();
     let ik = Ik::for_robot(&robot, f).unwrap();
@@ -31,7 +31,7 @@ fn pad(robot: &Robot, q: &[f64]) -> Vec<f64> {
     v
 }
 
-fn assert_within(ik: &Ik<RobotKinematics>, r: &IkResult, what: &str) {
+fn assert_within(ik: &Ik<PoeKinematics>, r: &IkResult, what: &str) {
     let k = ik.kinematics();
     assert!(
         within_limits(&r.q, k.lower(), k.upper()),
@@ -40,7 +40,7 @@ fn assert_within(ik: &Ik<RobotKinematics>, r: &IkResult, what: &str) {
     );
 }
 
-fn success(ik: &Ik<RobotKinematics>, r: &IkResult) -> bool {
+fn success(ik: &Ik<PoeKinematics>, r: &IkResult) -> bool {
     r.position_error <= 1e-6
         && r.orientation_error <= 1e-6
         && r.within(ik.kinematics().lower(), ik.kinematics().upper())
@@ -56,7 +56,7 @@ fn runtime_kinematics_matches_the_evaluator() {
     ] {
         let robot = robot(spec);
         let f = robot.frame(Some(frame)).unwrap();
-        let kin = RobotKinematics::new(&robot, f).unwrap();
+        let kin = robot.poe(f).unwrap().clone();
         let mut rng = Rng(3);
         let mut j = vec![[0.0; 6]; robot.dof()];
         for _ in 0..50 {
@@ -486,7 +486,7 @@ fn dvrk_configuration_is_expressible_and_ignores_limits() {
 }
 
 /// A stand-in for generated code: any type implementing the trait gets every solver.
-struct Wrapped(RobotKinematics);
+struct Wrapped(PoeKinematics);
 
 impl Kinematics for Wrapped {
     fn dof(&self) -> usize {
@@ -511,7 +511,7 @@ fn any_kinematics_implementation_gets_every_solver() {
     let robot = robot(SPECS[0].0);
     let f = robot.frame(None).unwrap();
     let cf = ClosedForm::new(robot.model(), f).unwrap();
-    let mut ik = Ik::new(Wrapped(RobotKinematics::new(&robot, f).unwrap())).with_closed_form(cf);
+    let mut ik = Ik::new(Wrapped(robot.poe(f).unwrap().clone())).with_closed_form(cf);
     let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5];
     let t = robot.fk(f, &q).unwrap();
     for m in [Method::ClosedForm, Method::dls()] {
@@ -519,7 +519,7 @@ fn any_kinematics_implementation_gets_every_solver() {
         assert!(r.converged, "{m:?}");
     }
     // A borrowed kinematics works too, without a closed form.
-    let kin = RobotKinematics::new(&robot, f).unwrap();
+    let kin = robot.poe(f).unwrap().clone();
     let mut by_ref = Ik::new(&kin);
     assert!(by_ref.closed_form().is_err());
     assert!(by_ref.solve(&Method::dls(), &t, None).unwrap().converged);
@@ -561,19 +561,26 @@ fn warm_started_arc_is_continuous() {
 /// solve random reachable targets within the limits.
 #[test]
 fn generated_kinematics_is_the_fast_path() {
-    use poekin::ik::GeneratedKinematics;
+    use poekin::kinematics::GeneratedKinematics;
     for (spec, frame) in SPECS {
         let robot = robot(spec);
         let f = robot.frame(Some(frame)).unwrap();
-        let runtime = RobotKinematics::new(&robot, f).unwrap();
-        let sha = poekin_model::SpecSource::read(spec_path(spec))
-            .unwrap()
-            .sha256();
-        assert!(
-            Ik::for_generated(&robot, f, "0000").is_none(),
-            "another spec's code must be refused"
-        );
-        let mut ik = Ik::for_generated(&robot, f, &sha).expect("compiled in");
+        let runtime = robot.poe(f).unwrap().clone();
+        // The same robot from edited text (one more comment line): another spec's code must be
+        // refused.
+        let text = std::fs::read_to_string(spec_path(spec)).unwrap();
+        let edited = Robot::from_source(&format!("{text}\n# edited\n"), spec).unwrap();
+        match Ik::for_generated(&edited, f) {
+            Err(IkError::Eval(poekin::EvalError::OtherSpec { .. })) => {}
+            other => panic!("edited spec: {:?}", other.map(|_| ())),
+        }
+        // A robot built from a model has no spec text to match.
+        let bare = Robot::new(robot.model().clone());
+        assert!(matches!(
+            Ik::for_generated(&bare, f),
+            Err(IkError::Eval(poekin::EvalError::NoSpecText { .. }))
+        ));
+        let mut ik = Ik::for_generated(&robot, f).expect("compiled in");
         assert!(ik.kinematics().is_generated());
         let gen_kin: &GeneratedKinematics = ik.kinematics();
         let (lo, hi) = (runtime.lower().to_vec(), runtime.upper().to_vec());
@@ -650,7 +657,7 @@ fn pose_errors(a: &Matrix4<f64>, b: &Matrix4<f64>) -> (f64, f64) {
 /// A kinematics whose pose is the model's times a fixed offset `T * off` (or NaN): the
 /// closed form constructs its candidates from the model, so only its FK check can tell that
 /// they do not reproduce the target through this kinematics.
-struct Offset(RobotKinematics, Option<Matrix4<f64>>);
+struct Offset(PoeKinematics, Option<Matrix4<f64>>);
 
 impl Kinematics for Offset {
     fn dof(&self) -> usize {
@@ -684,7 +691,7 @@ fn the_fk_check_rejects_candidates_the_kinematics_does_not_reproduce() {
         let f = robot.frame(Some(frame)).unwrap();
         let cf = ClosedForm::new(robot.model(), f).unwrap();
         let q0 = vec![0.0; robot.dof()];
-        let kin = || RobotKinematics::new(&robot, f).unwrap();
+        let kin = || robot.poe(f).unwrap().clone();
         // Rotation about the tool's z axis through its origin (position unchanged), and a
         // translation alone: each is seen by one half of the pose error only.
         let (s, c) = 1e-4f64.sin_cos();

@@ -7,8 +7,9 @@
 
 use crate::common::*;
 use nalgebra::{Matrix4, Rotation3, Vector3};
+use poekin::Kinematics;
 use poekin::Robot;
-use poekin::ik::{Ik, Kinematics, Method};
+use poekin::ik::{Ik, Method};
 
 /// The numbers in `[a, b, c]` after `key = ` on `line`.
 fn triple(line: &str, key: &str) -> Option<Vector3<f64>> {

@@ -38,6 +38,7 @@ mod identify;
 mod ik;
 mod ik_accuracy;
 mod ik_general_axes;
+mod kinematics;
 mod metadata;
 mod pinocchio_dynamics;
 mod properties;

@@ -124,14 +124,14 @@ fn poe_equals_dh(spec: &str, seed: u64) {
         );
         for q in &qs {
             let at = || format!("frame {name}, q {q:?}");
-            let t = robot.fk_with(Engine::Runtime, *f, q).unwrap();
+            let t = robot.fk_with(Engine::Poe, *f, q).unwrap();
             let t_dh = robot.fk_with(Engine::Dh, *f, q).unwrap();
             worst[0].see(diff(t, t_dh), at);
             for (k, kind) in [JacobianKind::Space, JacobianKind::Body]
                 .into_iter()
                 .enumerate()
             {
-                let j = robot.jacobian_with(Engine::Runtime, kind, *f, q).unwrap();
+                let j = robot.jacobian_with(Engine::Poe, kind, *f, q).unwrap();
                 let j_dh = robot.jacobian_with(Engine::Dh, kind, *f, q).unwrap();
                 worst[k + 1].see(diff(j, j_dh), at);
             }
@@ -263,7 +263,7 @@ fn wang_tool_is_classic_wrist_yaw_moved_to_the_rcm() {
         let q = rng.q_within_limits(&classic);
         let mut q7 = q.clone();
         q7.push(rng.uniform(jaw.lower, jaw.upper));
-        for engine in [Engine::Runtime, Engine::Dh] {
+        for engine in [Engine::Poe, Engine::Dh] {
             let lhs = wang.fk_with(engine, tool, &q7).unwrap();
             let rhs = rcm * classic.fk_with(engine, wrist, &q).unwrap() * rz_pi;
             worst.see(diff(lhs, rhs), || format!("{engine:?}, q {q7:?}"));
@@ -291,7 +291,7 @@ fn jaws_are_the_tool_frame_rotated_by_half_the_jaw_angle() {
         let jaw = q[6];
         let mut q_closed = q.clone();
         q_closed[6] = 0.0;
-        for engine in [Engine::Runtime, Engine::Dh] {
+        for engine in [Engine::Poe, Engine::Dh] {
             let at = || format!("{engine:?}, q {q:?}");
             let t = wang.fk_with(engine, tool, &q).unwrap();
             let t1 = wang.fk_with(engine, jaw1, &q).unwrap();
@@ -405,7 +405,7 @@ fn bad_joint_vectors_are_eval_errors() {
                 expect(assert_eval_err(robot.jacobian_space(f, q), &ctx));
                 expect(assert_eval_err(robot.jacobian_body(f, q), &ctx));
                 expect(assert_eval_err(robot.jacobian_analytic(f, q), &ctx));
-                for engine in [Engine::Runtime, Engine::Dh] {
+                for engine in [Engine::Poe, Engine::Dh] {
                     expect(assert_eval_err(robot.fk_with(engine, f, q), &ctx));
                     for kind in [
                         JacobianKind::Space,
@@ -447,7 +447,7 @@ fn unknown_frames_are_eval_errors() {
         is_unknown(robot.jacobian_space(f, &q).unwrap_err());
         is_unknown(robot.jacobian_body(f, &q).unwrap_err());
         is_unknown(robot.jacobian_analytic(f, &q).unwrap_err());
-        for engine in [Engine::Runtime, Engine::Dh] {
+        for engine in [Engine::Poe, Engine::Dh] {
             is_unknown(robot.fk_with(engine, f, &q).unwrap_err());
             is_unknown(
                 robot
@@ -464,7 +464,7 @@ fn dh_engine_without_dh_is_an_eval_error() {
     assert!(seed.model().dh.is_none());
     let f = seed.frame(None).unwrap();
     let q = [0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0];
-    seed.fk_with(Engine::Runtime, f, &q).unwrap();
+    seed.fk_with(Engine::Poe, f, &q).unwrap();
     let e = seed.fk_with(Engine::Dh, f, &q).unwrap_err();
     assert!(
         matches!(&e, EvalError::NoDh(m) if m.contains("no [dh] table")),

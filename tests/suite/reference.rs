@@ -4,7 +4,9 @@ use crate::common::*;
 use poekin::{Engine, JacobianKind, Robot};
 
 const TOL: f64 = 1e-12;
-const BOTH: [Engine; 2] = [Engine::Runtime, Engine::Dh];
+const BOTH: [Engine; 2] = [Engine::Poe, Engine::Dh];
+/// For the shipped specs, whose code is compiled into poekin.
+const ALL: [Engine; 3] = Engine::ALL;
 
 /// Compares `frame` of `robot` with every entry of `file` (pose, space and body Jacobian),
 /// padding q with `pad` zeros (joints the reference model does not have, whose Jacobian
@@ -46,6 +48,33 @@ fn check_file(robot: &Robot, frame: &str, file: &str, pad: usize, engines: &[Eng
             "{file} {frame} {engine:?}: {worst:?} > {TOL}"
         );
     }
+    // The model crate's reference evaluator over the raw screws (what `poekin check` and the
+    // build-time check compare with DH), space and body form.
+    let m = robot.model();
+    let mut worst = [0.0f64; 3];
+    for e in &entries {
+        let mut q = vec_f64(&e["q"]);
+        let n = q.len();
+        q.extend(std::iter::repeat_n(0.0, pad));
+        let (t, js) = poekin_model::eval::poe::fk_jacobian_space(m, f, &q);
+        let tb = poekin_model::eval::poe::fk_body(m, f, &q);
+        let t_ref = matrix(&e["T"]);
+        worst[0] = worst[0].max(max_diff(&dyn4(&t), &t_ref));
+        worst[1] = worst[1].max(max_diff(&dyn4(&tb), &t_ref));
+        let js = nalgebra::DMatrix::from_iterator(6, js.ncols(), js.iter().copied());
+        worst[2] = worst[2].max(max_diff(
+            &js.columns(0, n).into_owned(),
+            &matrix(&e["J_space"]),
+        ));
+    }
+    eprintln!(
+        "{file} {frame} reference: max |dT| {:.2e}, |dT_body| {:.2e}, |dJs| {:.2e}",
+        worst[0], worst[1], worst[2]
+    );
+    assert!(
+        worst.iter().all(|w| *w <= TOL),
+        "{file} {frame} reference evaluator: {worst:?} > {TOL}"
+    );
 }
 
 #[test]
@@ -55,7 +84,7 @@ fn classic_tool_tip_matches_reference() {
         "tool_tip",
         "dvrk_classic_public.json",
         0,
-        &BOTH,
+        &ALL,
     );
 }
 
@@ -66,7 +95,7 @@ fn wang_tool_matches_reference() {
         "tool",
         "wang_tree_public.json",
         1,
-        &BOTH,
+        &ALL,
     );
 }
 
@@ -77,7 +106,7 @@ fn seed_poe_fixture_matches_reference() {
         "tool",
         "seed_poe_public.json",
         0,
-        &[Engine::Runtime],
+        &[Engine::Poe],
     );
 }
 
@@ -102,7 +131,7 @@ fn wang_every_frame_matches_reference() {
         for (name, t_ref) in e["frames"].as_object().unwrap() {
             let ours = wang_frame_in_psm_toml(name);
             let f = robot.frame(Some(ours)).unwrap();
-            for engine in [Engine::Runtime, Engine::Dh] {
+            for engine in [Engine::Poe, Engine::Dh] {
                 let d = max_diff(
                     &dyn4(&robot.fk_with(engine, f, &q).unwrap()),
                     &matrix(t_ref),

@@ -47,12 +47,12 @@ fn walkthrough_specs_load_and_agree() {
         let q = rng.q_within_limits(&robot);
         for (f, frame) in robot.model().frames.iter().enumerate() {
             let d = max_diff(
-                &dyn4(&robot.fk_with(Engine::Runtime, f, &q).unwrap()),
+                &dyn4(&robot.fk_with(Engine::Poe, f, &q).unwrap()),
                 &dyn4(&robot.fk_with(Engine::Dh, f, &q).unwrap()),
             );
             let j = max_diff(
                 &robot
-                    .jacobian_with(Engine::Runtime, JacobianKind::Space, f, &q)
+                    .jacobian_with(Engine::Poe, JacobianKind::Space, f, &q)
                     .unwrap(),
                 &robot
                     .jacobian_with(Engine::Dh, JacobianKind::Space, f, &q)

@@ -92,13 +92,13 @@ fn runtime(robot: &Robot, f: usize, qs: &[Vec<f64>]) -> [Vec<Vec<f64>>; 3] {
         fill(
             &mut js,
             robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, q)
+                .jacobian_with(Engine::Poe, JacobianKind::Space, f, q)
                 .unwrap(),
         );
         fill(
             &mut jb,
             robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Body, f, q)
+                .jacobian_with(Engine::Poe, JacobianKind::Body, f, q)
                 .unwrap(),
         );
     }

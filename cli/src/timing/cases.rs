@@ -4,46 +4,37 @@
 use std::hint::black_box;
 
 use super::{Case, Per};
-use poekin::{Robot, dh_eval, poe};
+use poekin::{Engine, Kinematics, Robot};
 
-/// FK, space Jacobian and fused FK + Jacobian of `frame` by the runtime and DH evaluators.
+/// FK, space Jacobian and fused FK + Jacobian of `frame` by the runtime PoE engine (engine
+/// `runtime`, as `--engine runtime` names it) and the DH engine (`dh`, frames with a DH row),
+/// each through its allocation-free [`Kinematics`].
 pub fn model_cases<'a>(robot: &'a Robot, frame: usize, qs: &'a [Vec<f64>]) -> Vec<Case<'a>> {
-    let m = robot.model();
-    let n = qs.len();
-    let mut cases = vec![
-        Case::new("runtime", "fk", n, move || {
+    let mut cases = Vec::new();
+    for (name, engine) in [("runtime", Engine::Poe), ("dh", Engine::Dh)] {
+        let kin = || robot.kinematics(engine, frame);
+        let (Ok(k1), Ok(k2), Ok(k3)) = (kin(), kin(), kin()) else {
+            continue;
+        };
+        let n = qs.len();
+        let mut j2 = vec![[0.0; 6]; k2.dof()];
+        let mut j3 = j2.clone();
+        cases.push(Case::new(name, "fk", n, move || {
             qs.iter().for_each(|q| {
-                black_box(poe::fk_space(m, frame, black_box(q)));
-            })
-        }),
-        Case::new("runtime", "jacobian_space", n, move || {
-            qs.iter().for_each(|q| {
-                black_box(poe::fk_jacobian_space(m, frame, black_box(q)).1);
-            })
-        }),
-        Case::new("runtime", "fk_jacobian", n, move || {
-            qs.iter().for_each(|q| {
-                black_box(poe::fk_jacobian_space(m, frame, black_box(q)));
-            })
-        }),
-    ];
-    if let Some(row) =
-        m.dh.as_ref()
-            .and_then(|d| d.row_index(&m.frames[frame].name))
-    {
-        cases.push(Case::new("dh", "fk", n, move || {
-            qs.iter().for_each(|q| {
-                black_box(dh_eval::fk(m, row, black_box(q)));
+                black_box(k1.fk(black_box(q)));
             })
         }));
-        cases.push(Case::new("dh", "jacobian_space", n, move || {
+        // The fused call with the pose dropped: no engine computes the Jacobian alone.
+        cases.push(Case::new(name, "jacobian_space", n, move || {
             qs.iter().for_each(|q| {
-                black_box(dh_eval::fk_jacobian_space(m, row, black_box(q)).1);
+                k2.fk_jacobian(black_box(q), &mut j2);
+                black_box(&j2);
             })
         }));
-        cases.push(Case::new("dh", "fk_jacobian", n, move || {
+        cases.push(Case::new(name, "fk_jacobian", n, move || {
             qs.iter().for_each(|q| {
-                black_box(dh_eval::fk_jacobian_space(m, row, black_box(q)));
+                black_box(k3.fk_jacobian(black_box(q), &mut j3));
+                black_box(&j3);
             })
         }));
     }
@@ -145,14 +136,14 @@ pub fn closed_form_ik_generated_case(
     qs: &[Vec<f64>],
     compiled: &'static poekin::generated::Compiled,
 ) -> Option<Case<'static>> {
-    let kin = poekin::ik::GeneratedKinematics::new(compiled, frame)?;
+    let kin = poekin::kinematics::GeneratedKinematics::new(compiled, frame)?;
     let ik = poekin::ik::Ik::for_model(robot, frame, kin);
     ik.closed_form().ok()?;
     ik_case("generated", ik, robot, frame, qs)
 }
 
 /// The case solving, by `ik`'s closed form, for the FK pose of each of `qs`.
-fn ik_case<K: poekin::ik::Kinematics + 'static>(
+fn ik_case<K: Kinematics + 'static>(
     engine: &'static str,
     mut ik: poekin::ik::Ik<K>,
     robot: &Robot,

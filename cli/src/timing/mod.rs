@@ -199,7 +199,7 @@ fn run_with_clock(
 /// Checks a frame and q set once, so that benchmarks time valid work only.
 pub fn validate(robot: &Robot, frame: usize, qs: &[Vec<f64>]) -> Result<(), poekin::EvalError> {
     for q in qs.iter().take(1) {
-        robot.jacobian_with(Engine::Runtime, JacobianKind::Space, frame, q)?;
+        robot.jacobian_with(Engine::Poe, JacobianKind::Space, frame, q)?;
     }
     Ok(())
 }

@@ -173,7 +173,7 @@ fn fk_and_jacobian_with_q_print_one_exact_object() {
     ];
     for (spec, robot, q, frame) in cases {
         let f = robot.frame(frame).unwrap();
-        for (engine, name) in [(Engine::Runtime, "runtime"), (Engine::Dh, "dh")] {
+        for (engine, name) in [(Engine::Poe, "runtime"), (Engine::Dh, "dh")] {
             let qv = q.to_vec();
             let q = q_arg(q);
             let mut args = vec!["fk", spec, "--engine", name, &q];
@@ -276,7 +276,7 @@ fn stdin_lines_are_answered_in_order_and_bad_lines_get_errors() {
             if cmd == "fk" {
                 assert_exact(lines[k], "T", &dyn4(&classic.fk(f, q).unwrap()));
             } else {
-                let j = classic.jacobian_with(Engine::Runtime, JacobianKind::Space, f, q);
+                let j = classic.jacobian_with(Engine::Poe, JacobianKind::Space, f, q);
                 assert_exact(lines[k], "J", &j.unwrap());
             }
         }

@@ -92,12 +92,12 @@ fn shipped_specs_are_fresh_and_cross_checked() {
         for _ in 0..300 {
             rng.fill_within(&lower, &upper, &mut q);
             for f in 0..m.frames.len() {
-                let dt = (r.fk_with(Engine::Runtime, f, &q).unwrap()
+                let dt = (r.fk_with(Engine::Poe, f, &q).unwrap()
                     - r.fk_with(Engine::Dh, f, &q).unwrap())
                 .abs()
                 .max();
                 let dj = (r
-                    .jacobian_with(Engine::Runtime, JacobianKind::Space, f, &q)
+                    .jacobian_with(Engine::Poe, JacobianKind::Space, f, &q)
                     .unwrap()
                     - r.jacobian_with(Engine::Dh, JacobianKind::Space, f, &q)
                         .unwrap())

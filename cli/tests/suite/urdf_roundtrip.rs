@@ -127,7 +127,7 @@ fn compare(
                 continue;
             }
             let expect = reference.fk(base, link, &names);
-            for engine in [Engine::Runtime, Engine::Dh] {
+            for engine in [Engine::Poe, Engine::Dh] {
                 let t = robot.fk_with(engine, f, &q).unwrap();
                 worst = worst.max((t - expect).abs().max());
             }

@@ -35,7 +35,7 @@ fn every_frame_matches_runtime_and_dh_in_f64() {
             let t_rt = robot.fk(f, &q).unwrap();
             let t_dh = robot.fk_with(Engine::Dh, f, &q).unwrap();
             let j_rt = robot
-                .jacobian_with(Engine::Runtime, JacobianKind::Space, f, &q)
+                .jacobian_with(Engine::Poe, JacobianKind::Space, f, &q)
                 .unwrap();
             for r in 0..4 {
                 for c in 0..4 {

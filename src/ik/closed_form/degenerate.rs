@@ -26,8 +26,8 @@ use std::f64::consts::TAU;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{Copies, NO_COPIES, Search};
-use crate::ik::Kinematics;
 use crate::ik::log::{rot, subproblem1_xy, subproblem2_z};
+use crate::kinematics::Kinematics;
 
 /// Grid points over the circle of directions.
 const GRID: usize = 64;

@@ -1,14 +1,15 @@
-//! [`RobotKinematics`]: the [`Kinematics`] of one frame of any validated model, through the
-//! runtime product-of-exponentials evaluator. Allocation-free per call.
+//! [`PoeKinematics`]: the runtime product-of-exponentials engine. One frame of any validated
+//! model, evaluated over the frame's folded chain (a planar group that composes to one screw
+//! is that screw, as in the generated code) in plain arrays; allocation-free per call.
 
 use nalgebra::{Matrix4, Vector3};
 use poekin_model::geometry::so3;
 use poekin_model::ir::fold;
 use poekin_model::model::{JointKind, Model};
 
-use super::Kinematics;
+use super::{Kinematics, nan_pose};
 use crate::error::EvalError;
-use crate::robot::Robot;
+use poekin_model::model::Frame;
 
 #[derive(Debug, Clone)]
 struct Term {
@@ -32,9 +33,11 @@ fn basis_axis(w: &[f64; 3]) -> Option<(usize, f64)> {
 }
 
 /// One frame of a model as a [`Kinematics`]: FK and space Jacobian by the screws of the
-/// frame's path, with the model's joint limits.
+/// frame's path, with the model's joint limits. A q or Jacobian buffer of the wrong length
+/// evaluates to an all-NaN pose. [`crate::Robot`] holds one per frame
+/// ([`crate::Robot::poe`]).
 #[derive(Debug, Clone)]
-pub struct RobotKinematics {
+pub struct PoeKinematics {
     terms: Vec<Term>,
     home_r: [f64; 9],
     home_p: [f64; 3],
@@ -45,14 +48,9 @@ pub struct RobotKinematics {
     frame_name: String,
 }
 
-impl RobotKinematics {
-    /// The kinematics of `frame` (an index from [`Robot::frame`]).
-    pub fn new(robot: &Robot, frame: usize) -> Result<RobotKinematics, EvalError> {
-        Self::from_model(robot.model(), frame)
-    }
-
-    /// The kinematics of `frame` of a validated model.
-    pub fn from_model(model: &Model, frame: usize) -> Result<RobotKinematics, EvalError> {
+impl PoeKinematics {
+    /// The kinematics of `frame` of a validated model (an index of `model.frames`).
+    pub fn from_model(model: &Model, frame: usize) -> Result<PoeKinematics, EvalError> {
         let f = model
             .frames
             .get(frame)
@@ -61,6 +59,11 @@ impl RobotKinematics {
                 name: format!("#{frame}"),
                 known: model.frame_names(),
             })?;
+        Ok(Self::of_frame(model, frame, f))
+    }
+
+    /// The kinematics of `f`, the frame `frame` of `model`.
+    pub(crate) fn of_frame(model: &Model, frame: usize, f: &Frame) -> PoeKinematics {
         // The same effective chain the code generator emits: a planar joint group whose
         // screws compose exactly to one screw (the parallelogram) is evaluated as that screw.
         let terms = fold::chain(model, frame)
@@ -83,7 +86,7 @@ impl RobotKinematics {
                 }
             })
             .collect();
-        Ok(RobotKinematics {
+        PoeKinematics {
             terms,
             home_r: [
                 f.home[(0, 0)],
@@ -102,7 +105,7 @@ impl RobotKinematics {
             names: model.joints.iter().map(|j| j.name.clone()).collect(),
             frame,
             frame_name: f.name.clone(),
-        })
+        }
     }
 
     /// The frame's index in the model.
@@ -238,7 +241,7 @@ fn mat3(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
     o
 }
 
-impl Kinematics for RobotKinematics {
+impl Kinematics for PoeKinematics {
     fn dof(&self) -> usize {
         self.lower.len()
     }
@@ -252,10 +255,16 @@ impl Kinematics for RobotKinematics {
     }
 
     fn fk(&self, q: &[f64]) -> Matrix4<f64> {
+        if q.len() != self.dof() {
+            return nan_pose();
+        }
         self.run::<false>(q, None)
     }
 
     fn fk_jacobian(&self, q: &[f64], j_space: &mut [[f64; 6]]) -> Matrix4<f64> {
+        if q.len() != self.dof() || j_space.len() != self.dof() {
+            return nan_pose();
+        }
         self.run::<true>(q, Some(j_space))
     }
 }

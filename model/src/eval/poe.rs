@@ -1,11 +1,13 @@
-//! The generic product-of-exponentials evaluator: FK (space and body form) and Jacobians of
-//! any frame of any validated model. Inputs are assumed checked by [`crate::Robot`].
+//! Product of exponentials over the model's raw screws (every screw of a planar group on its
+//! own, unlike the folded chains of [`crate::ir::fold`] that the runtime engine and the
+//! generated code evaluate).
 
-use nalgebra::{Matrix3xX, Matrix4, Matrix6xX, Vector3, Vector6};
-use poekin_model::geometry::se3;
-use poekin_model::model::{Model, Screw};
+use nalgebra::{Matrix4, Matrix6xX, Vector3, Vector6};
 
-/// `theta = sum gain * q[joint] + offset` (rad or m).
+use crate::geometry::se3;
+use crate::model::{Model, Screw};
+
+/// `theta = offset + sum gain * q[joint]` (rad or m).
 pub fn screw_value(screw: &Screw, q: &[f64]) -> f64 {
     screw
         .drive
@@ -17,7 +19,7 @@ fn screw_twist(s: &Screw) -> Vector6<f64> {
     Vector6::new(s.omega.x, s.omega.y, s.omega.z, s.v.x, s.v.y, s.v.z)
 }
 
-/// Space-form FK of `frame`: base-frame pose.
+/// Space-form FK of `frame`: `exp([S_1] theta_1) … exp([S_m] theta_m) M`, base frame.
 pub fn fk_space(model: &Model, frame: usize, q: &[f64]) -> Matrix4<f64> {
     let f = &model.frames[frame];
     let mut t = Matrix4::<f64>::identity();
@@ -28,8 +30,8 @@ pub fn fk_space(model: &Model, frame: usize, q: &[f64]) -> Matrix4<f64> {
     t * f.home
 }
 
-/// Body-form FK of `frame`: `M prod exp([B_i] theta_i)`, `B_i = Ad(M^-1) S_i`; the same pose as
-/// [`fk_space`], computed independently.
+/// Body-form FK of `frame`: `M exp([B_1] theta_1) … exp([B_m] theta_m)` with
+/// `B_i = Ad(M^-1) S_i`; the same pose as [`fk_space`], computed independently.
 pub fn fk_body(model: &Model, frame: usize, q: &[f64]) -> Matrix4<f64> {
     let f = &model.frames[frame];
     let minv = se3::inverse(&f.home);
@@ -44,8 +46,9 @@ pub fn fk_body(model: &Model, frame: usize, q: &[f64]) -> Matrix4<f64> {
     t
 }
 
-/// FK and the joint-space space Jacobian of `frame`. Each screw's column is `Ad(T_prefix) S_i`;
-/// a joint's column is the sum of its screws' columns times their gains (the planar group rule).
+/// FK and the joint-space space Jacobian (6×dof) of `frame`. Each screw's column is
+/// `Ad(T_prefix) S_i`; a joint's column is the sum of its screws' columns times their gains
+/// (the planar group rule).
 pub fn fk_jacobian_space(model: &Model, frame: usize, q: &[f64]) -> (Matrix4<f64>, Matrix6xX<f64>) {
     let f = &model.frames[frame];
     let mut j = Matrix6xX::zeros(model.dof());
@@ -60,22 +63,4 @@ pub fn fk_jacobian_space(model: &Model, frame: usize, q: &[f64]) -> (Matrix4<f64
         t *= se3::exp_screw(&s.omega, &s.v, screw_value(s, q));
     }
     (t * f.home, j)
-}
-
-/// Body Jacobian from the space one: `J_b = Ad(T^-1) J_s`.
-pub fn space_to_body(t: &Matrix4<f64>, js: &Matrix6xX<f64>) -> Matrix6xX<f64> {
-    let ad = se3::adjoint(&se3::inverse(t));
-    ad * js
-}
-
-/// Origin-velocity Jacobian from the space one: `pdot = v_s + omega_s × p`.
-pub fn space_to_analytic(t: &Matrix4<f64>, js: &Matrix6xX<f64>) -> Matrix3xX<f64> {
-    let p = se3::translation(t);
-    let mut ja = Matrix3xX::zeros(js.ncols());
-    for c in 0..js.ncols() {
-        let w = Vector3::new(js[(0, c)], js[(1, c)], js[(2, c)]);
-        let v = Vector3::new(js[(3, c)], js[(4, c)], js[(5, c)]);
-        ja.set_column(c, &(v + w.cross(&p)));
-    }
-    ja
 }

@@ -3,11 +3,12 @@
 
 use nalgebra::Matrix4;
 
-use super::Kinematics;
+use super::{Kinematics, nan_pose};
 use crate::generated::Compiled;
 
 /// One frame of a compiled-in robot. Evaluation is the straight-line generated
-/// `fk_<frame>` / `fk_jacobian_<frame>`; no allocation per call.
+/// `fk_<frame>` / `fk_jacobian_<frame>`; no allocation per call. A q or Jacobian buffer of
+/// the wrong length evaluates to an all-NaN pose.
 #[derive(Debug, Clone, Copy)]
 pub struct GeneratedKinematics {
     compiled: &'static Compiled,
@@ -16,23 +17,29 @@ pub struct GeneratedKinematics {
 
 impl GeneratedKinematics {
     /// Frame `frame` (an index of the model's frame order), or `None` if its code is not
-    /// compiled in.
+    /// compiled in. [`crate::Robot::kinematics`] also checks that the spec is the one the code
+    /// was generated from.
     pub fn new(compiled: &'static Compiled, frame: usize) -> Option<GeneratedKinematics> {
         compiled
             .has_frame(frame)
             .then_some(GeneratedKinematics { compiled, frame })
     }
 
+    /// A frame that [`crate::Robot::generated`] found compiled in.
+    pub(crate) fn of_checked(compiled: &'static Compiled, frame: usize) -> GeneratedKinematics {
+        debug_assert!(compiled.has_frame(frame));
+        GeneratedKinematics { compiled, frame }
+    }
+
     /// The compiled-in robot.
     pub fn compiled(&self) -> &'static Compiled {
         self.compiled
     }
-}
 
-/// A NaN pose: what a wrong-length q (a caller bug the solvers never commit) evaluates to,
-/// so that it fails every tolerance instead of panicking.
-fn nan_pose() -> Matrix4<f64> {
-    Matrix4::from_element(f64::NAN)
+    /// The frame's index in the model.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
 }
 
 impl Kinematics for GeneratedKinematics {

@@ -1,0 +1,153 @@
+//! The kinematics core: every engine behind `Robot::kinematics` agrees with the model crate's
+//! reference evaluators (raw screws, and the DH table), `Robot`'s own answers are the
+//! engines', and the engines refuse what they cannot answer with errors, never panics.
+
+use crate::common::*;
+use nalgebra::Matrix6xX;
+use poekin::ik::{Ik, Method};
+use poekin::kinematics::{DhKinematics, PoeKinematics};
+use poekin::{Engine, EvalError, Kinematics, Robot};
+use poekin_model::eval;
+
+const TOL: f64 = 1e-12;
+
+fn cols_to_matrix(cols: &[[f64; 6]]) -> Matrix6xX<f64> {
+    Matrix6xX::from_fn(cols.len(), |i, c| cols[c][i])
+}
+
+/// Every frame of every shipped spec with a DH table: the three engines (where available)
+/// against the raw-screw reference, at configurations within the limits.
+#[test]
+fn every_engine_agrees_with_the_reference_evaluators() {
+    let specs = [
+        "psm-spec/psm-classic.toml",
+        "psm-spec/psm.toml",
+        "robots/dvrk/ecm.toml",
+        "robots/dvrk/mtml.toml",
+        "robots/dvrk/psm-si.toml",
+        "robots/ur5/ur5.toml",
+    ];
+    let mut generated_frames = 0;
+    for spec in specs {
+        let robot = robot(spec);
+        let m = robot.model();
+        let qs = poekin::sample::within_limits(m, 40, 7);
+        for f in 0..m.frames.len() {
+            for engine in Engine::ALL {
+                let Ok(kin) = robot.kinematics(engine, f) else {
+                    continue;
+                };
+                generated_frames += usize::from(engine == Engine::Generated);
+                assert_eq!(kin.dof(), m.dof());
+                assert_eq!(kin.is_generated(), engine == Engine::Generated);
+                let mut cols = vec![[0.0; 6]; m.dof()];
+                for q in &qs {
+                    let (t_ref, j_ref) = eval::poe::fk_jacobian_space(m, f, q);
+                    let t = kin.fk_jacobian(q, &mut cols);
+                    let what = format!("{spec} frame {} {engine}", m.frames[f].name);
+                    assert!((t - t_ref).abs().max() <= TOL, "{what}: pose");
+                    assert!(
+                        (kin.fk(q) - t).abs().max() <= TOL,
+                        "{what}: fk vs fk_jacobian"
+                    );
+                    let j = cols_to_matrix(&cols);
+                    assert!((&j - &j_ref).abs().max() <= TOL, "{what}: space Jacobian");
+                    // Robot answers through the same engine.
+                    assert_eq!(robot.fk_with(engine, f, q).unwrap(), kin.fk(q), "{what}");
+                    assert_eq!(robot.fk_jacobian_with(engine, f, q).unwrap(), (t, j));
+                }
+            }
+        }
+    }
+    // The two PSM specs with every frame, and the dVRK arms' one frame each.
+    assert!(generated_frames >= 10, "{generated_frames}");
+}
+
+#[test]
+fn engines_refuse_what_they_cannot_answer() {
+    let ur5 = robot("robots/ur5/ur5.toml");
+    let tip = ur5.frame(None).unwrap();
+    match ur5.kinematics(Engine::Generated, tip) {
+        Err(EvalError::NotCompiled { robot, compiled }) => {
+            assert_eq!(robot, "ur5");
+            assert!(compiled.contains("psm_classic"), "{compiled}");
+        }
+        other => panic!("ur5 generated: {:?}", other.map(|_| ())),
+    }
+    let ecm = robot("robots/dvrk/ecm.toml");
+    let pitch = ecm.frame(Some("pitch")).unwrap();
+    let e = ecm.fk_with(Engine::Generated, pitch, &[0.0, 0.0, 0.1, 0.0]);
+    assert!(
+        matches!(&e, Err(EvalError::FrameNotCompiled { frame, .. }) if frame == "pitch"),
+        "{e:?}"
+    );
+    // An out-of-range frame index is an error for every engine.
+    for engine in Engine::ALL {
+        assert!(matches!(
+            ecm.kinematics(engine, 99),
+            Err(EvalError::UnknownFrame { .. })
+        ));
+    }
+    // A spec without [dh]: the DH engine is refused, the runtime one answers.
+    let seed = robot("tests/fixtures/seed_poe.toml");
+    let f = seed.frame(None).unwrap();
+    assert!(seed.model().dh.is_none());
+    assert!(matches!(
+        seed.kinematics(Engine::Dh, f),
+        Err(EvalError::NoDh(_))
+    ));
+    assert!(seed.kinematics(Engine::Poe, f).is_ok());
+    assert!(DhKinematics::new(seed.model(), 0).is_none());
+    assert!(DhKinematics::new(ecm.model(), 1000).is_none());
+    // Wrong lengths are NaN poses, not panics, for each engine's Kinematics.
+    let psm = robot("psm-spec/psm-classic.toml");
+    let f = psm.frame(None).unwrap();
+    for engine in Engine::ALL {
+        let kin = psm.kinematics(engine, f).unwrap();
+        assert!(kin.fk(&[0.0; 5]).iter().all(|x| x.is_nan()), "{engine}");
+        let mut short = vec![[0.0; 6]; 5];
+        assert!(
+            kin.fk_jacobian(&[0.0; 6], &mut short)
+                .iter()
+                .all(|x| x.is_nan()),
+            "{engine}"
+        );
+    }
+    assert!(PoeKinematics::from_model(psm.model(), 1000).is_err());
+}
+
+/// IK stands on any engine: the closed form and DLS solve the same target through each.
+#[test]
+fn ik_runs_on_every_engine() {
+    let psm = robot("psm-spec/psm-classic.toml");
+    let f = psm.frame(None).unwrap();
+    let q = [0.3, -0.2, 0.12, 0.7, 0.4, 0.5];
+    let target = psm.fk(f, &q).unwrap();
+    for engine in Engine::ALL {
+        let mut ik = Ik::for_engine(&psm, engine, f).unwrap();
+        assert_eq!(ik.kinematics().is_generated(), engine == Engine::Generated);
+        for method in [Method::ClosedForm, Method::dls()] {
+            let r = ik.solve(&method, &target, None).unwrap();
+            assert!(
+                r.converged && r.position_error < 1e-9 && r.orientation_error < 1e-9,
+                "{engine} {method:?}: {r:?}"
+            );
+        }
+    }
+}
+
+/// A robot built from a model has every engine but the generated one.
+#[test]
+fn a_robot_from_a_model_has_no_spec_text() {
+    let loaded = robot("psm-spec/psm-classic.toml");
+    assert_eq!(loaded.spec_sha256().map(str::len), Some(64));
+    let bare = Robot::new(loaded.model().clone());
+    assert_eq!(bare.spec_sha256(), None);
+    let f = bare.frame(None).unwrap();
+    assert!(matches!(
+        bare.generated(f),
+        Err(EvalError::NoSpecText { .. })
+    ));
+    let q = [0.1, 0.2, 0.1, 0.3, 0.2, 0.1];
+    assert_eq!(bare.fk(f, &q).unwrap(), loaded.fk(f, &q).unwrap());
+}
