@@ -4,7 +4,7 @@
 //! text or an [`ImportError`] that names the file, the element and the problem.
 
 pub mod dvrk;
-mod text;
+mod spec_writer;
 pub mod urdf;
 
 pub use poekin_model::Location;
@@ -26,14 +26,6 @@ pub struct ImportError {
     pub element: String,
     /// The problem.
     pub message: String,
-}
-
-/// A number as TOML: the shortest decimal that reads back as the same `f64` (so a number
-/// written `1.57079632679` in the source stays `1.57079632679`), always a float literal.
-pub(crate) fn toml_f64(x: f64) -> String {
-    // `{:?}` is the shortest round-trip form and keeps a `.0` or an exponent, so TOML never
-    // reads it as an integer.
-    format!("{x:?}")
 }
 
 /// `name` with every character outside `[A-Za-z0-9_]` replaced by `_` and a `_` before a
@@ -73,12 +65,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_and_numbers() {
+    fn names() {
         assert_eq!(spec_name("base"), "base_");
         assert_eq!(spec_name("arm/link-1"), "arm_link_1");
         assert_eq!(spec_name("1st"), "_1st");
-        assert_eq!(toml_f64(1.2345678901), "1.2345678901");
-        assert_eq!(toml_f64(0.0), "0.0");
-        assert_eq!(toml_f64(1e-20).parse::<f64>().unwrap(), 1e-20);
     }
 }

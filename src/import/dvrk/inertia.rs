@@ -12,9 +12,8 @@
 //! along its z axis, i.e. gravity `[0, 0, -9.81]` in the base frame. A mounted arm's base is
 //! rarely level, so the section says to set it.
 
-use std::fmt::Write as _;
-
-use super::read::{self, LinkMass};
+use super::read::LinkMass;
+use crate::import::spec_writer::{SpecWriter, Value, floats};
 
 /// Largest admitted `|VᵀV - I|` entry of the normalised principal axes: cisst builds a
 /// rotation matrix from them, which must be orthonormal.
@@ -75,60 +74,64 @@ pub(crate) fn dynamics_section(masses: &[LinkMass]) -> String {
     if masses.is_empty() {
         return String::new();
     }
-    let mut out = String::new();
+    let mut out = SpecWriter::new();
+    let no_body = |out: &mut SpecWriter, m: &LinkMass| {
+        out.blank().comment(&format!(
+            "{}: mass 0 kg in the dVRK file (com = {} m, moments = {} kg m^2): no body",
+            m.row,
+            floats(&m.com),
+            floats(&m.moments)
+        ));
+    };
     if masses.iter().all(|m| m.mass == 0.0) {
         // No body: no `[dynamics]` table (a spec with one is a dynamics spec), only the record.
         for m in masses {
-            let _ = writeln!(
-                out,
-                "\n# {}: mass 0 kg in the dVRK file (com = {} m, moments = {} kg m^2): no body",
-                m.row,
-                read::fmt_row(&m.com),
-                read::fmt_row(&m.moments)
-            );
+            no_body(&mut out, m);
         }
-        return out;
+        return out.finish();
     }
-    out.push_str(
-        "\n# Mass data of the dVRK file (cisst robMass: centre of mass in the link's DH frame,\n\
-         # inertia about it = V^T diag(Ixx, Iyy, Izz) V). Gravity is cisst's convention, -9.81 m/s^2\n\
-         # along the base z axis: set it to your arm's mounting.\n\
-         [dynamics]\n\
-         gravity = [0.0, 0.0, -9.81]\n",
-    );
+    out.blank()
+        .comment("Mass data of the dVRK file (cisst robMass: centre of mass in the link's DH frame,")
+        .comment("inertia about it = V^T diag(Ixx, Iyy, Izz) V). Gravity is cisst's convention, -9.81 m/s^2")
+        .comment("along the base z axis: set it to your arm's mounting.")
+        .table("dynamics")
+        .key("gravity", &[0.0, 0.0, -9.81]);
     for m in masses {
         if m.mass == 0.0 {
-            let _ = writeln!(
-                out,
-                "\n# {}: mass 0 kg in the dVRK file (com = {} m, moments = {} kg m^2): no body",
-                m.row,
-                read::fmt_row(&m.com),
-                read::fmt_row(&m.moments)
-            );
+            no_body(&mut out, m);
             continue;
         }
         // The reader refuses axes that are not a rotation, so this is Some.
         let Some(i) = inertia_at_com(m) else { continue };
-        let _ = writeln!(out, "\n[[dynamics.bodies]]");
-        let _ = writeln!(out, "frame = \"{}\"", m.row);
-        let _ = writeln!(out, "mass = {:?}", m.mass);
-        let _ = writeln!(out, "com = {}", read::fmt_row(&m.com));
-        let _ = writeln!(
-            out,
-            "inertia = {{ xx = {:?}, yy = {:?}, zz = {:?}, xy = {:?}, xz = {:?}, yz = {:?} }}",
-            i[0][0], i[1][1], i[2][2], i[0][1], i[0][2], i[1][2]
-        );
-        let _ = writeln!(out, "inertia_about = \"com\"");
-        let _ = writeln!(
-            out,
-            "description = \"dVRK mass data: principal moments {} kg m^2, axes {}, {}, {}\"",
-            read::fmt_row(&m.moments),
-            read::fmt_row(&m.axes[0]),
-            read::fmt_row(&m.axes[1]),
-            read::fmt_row(&m.axes[2]),
-        );
+        out.blank()
+            .array_table("dynamics.bodies")
+            .key("frame", &m.row)
+            .key("mass", m.mass)
+            .key("com", &m.com)
+            .key(
+                "inertia",
+                Value::inline([
+                    ("xx", i[0][0]),
+                    ("yy", i[1][1]),
+                    ("zz", i[2][2]),
+                    ("xy", i[0][1]),
+                    ("xz", i[0][2]),
+                    ("yz", i[1][2]),
+                ]),
+            )
+            .key("inertia_about", "com")
+            .key(
+                "description",
+                format!(
+                    "dVRK mass data: principal moments {} kg m^2, axes {}, {}, {}",
+                    floats(&m.moments),
+                    floats(&m.axes[0]),
+                    floats(&m.axes[1]),
+                    floats(&m.axes[2]),
+                ),
+            );
     }
-    out
+    out.finish()
 }
 
 #[cfg(test)]

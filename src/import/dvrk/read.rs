@@ -13,6 +13,7 @@ use jsonc_parser::common::{Range, Ranged};
 
 use super::json::{Doc, get, join};
 use crate::import::ImportError;
+use crate::import::spec_writer::floats;
 
 /// DH convention of a chain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -223,7 +224,7 @@ pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, ImportError> {
                 m.name.as_str()
             ));
             for r in rows {
-                notes.push(format!("  {}", fmt_row(&r)));
+                notes.push(format!("  {}", floats(&r)));
             }
         }
     }
@@ -233,7 +234,7 @@ pub(crate) fn read(doc: &Doc<'_>) -> Result<DvrkFile, ImportError> {
         for k in ["lower", "upper"] {
             if let Some(p) = get(e, k) {
                 let v = doc.vector(&p.value, &join("tool_engage_position", k), None)?;
-                notes.push(format!("tool_engage_position.{k}: {}", fmt_row(&v)));
+                notes.push(format!("tool_engage_position.{k}: {}", floats(&v)));
             }
         }
     }
@@ -343,9 +344,9 @@ fn link(doc: &Doc<'_>, obj: &Object<'_>, el: &str) -> Result<Link, ImportError> 
                 &join(el, "x1"),
                 format!(
                     "the principal axes (x1 x2 x3), (y1 y2 y3), (z1 z2 z3) = {}, {}, {} are not a right-handed orthonormal frame (to {:e} after normalising)",
-                    fmt_row(&axes[0]),
-                    fmt_row(&axes[1]),
-                    fmt_row(&axes[2]),
+                    floats(&axes[0]),
+                    floats(&axes[1]),
+                    floats(&axes[2]),
                     super::inertia::AXES_TOL
                 ),
             ));
@@ -410,14 +411,4 @@ fn frame(doc: &Doc<'_>, v: &Value<'_>, element: &str) -> Result<[[f64; 4]; 4], I
         t[i][..3].copy_from_slice(&n[i]);
     }
     Ok(t)
-}
-
-pub(crate) fn fmt_row(r: &[f64]) -> String {
-    format!(
-        "[{}]",
-        r.iter()
-            .map(|x| format!("{x:?}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
 }

@@ -1,30 +1,13 @@
 //! The spec text: rows, joints and the header.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 
 use urdf_rs::JointType;
 
 use super::tree::Tree;
 use super::{Importer, UrdfOptions, error};
-use crate::import::text::toml_str;
-use crate::import::{ImportError, spec_name, toml_f64};
-
-/// Text for a `#` comment: one line, no control characters.
-fn comment_text(s: &str) -> String {
-    s.chars()
-        .map(|c| if c.is_control() { '?' } else { c })
-        .collect()
-}
-
-fn vec3(v: &[f64; 3]) -> String {
-    format!(
-        "[{}, {}, {}]",
-        toml_f64(v[0]),
-        toml_f64(v[1]),
-        toml_f64(v[2])
-    )
-}
+use crate::import::spec_writer::{SpecWriter, Value};
+use crate::import::{ImportError, spec_name};
 
 impl Importer<'_> {
     pub(super) fn spec(&self, opts: &UrdfOptions, sha256: &str) -> Result<String, ImportError> {
@@ -54,12 +37,18 @@ impl Importer<'_> {
 
         // Rows (one per used link below the base) and the joints that drive them.
         let mut actuated: Vec<usize> = Vec::new();
-        let mut row_text = String::new();
-        let _ = writeln!(
-            row_text,
-            "\n# The base link {:?}: the identity.\n[[dh.rows]]\nname = \"{}\"\nparent = \"base\"\nkind = \"fixed\"\norigin = {{}}",
-            r.links[base].name, link_name[base]
-        );
+        let mut row_text = SpecWriter::new();
+        row_text
+            .blank()
+            .comment(&format!(
+                "The base link {:?}: the identity.",
+                r.links[base].name
+            ))
+            .array_table("dh.rows")
+            .key("name", &link_name[base])
+            .key("parent", "base")
+            .key("kind", "fixed")
+            .key("origin", Value::Inline(Vec::new()));
         for &l in &rows {
             let k = parent_joint[l].expect("below the base");
             let j = &r.joints[k];
@@ -82,16 +71,17 @@ impl Importer<'_> {
             };
             let parent = &link_name[link_index[j.parent.link.as_str()]];
             let type_name = format!("{:?}", j.joint_type).to_lowercase();
-            let _ = writeln!(
-                row_text,
-                "\n# <joint name={:?} type={:?}>\n[[dh.rows]]\nname = \"{}\"\nparent = \"{}\"\nkind = \"{kind}\"\norigin = {{ xyz = {}, rpy = {} }}",
-                j.name,
-                type_name,
-                link_name[l],
-                parent,
-                vec3(&j.origin.xyz),
-                vec3(&j.origin.rpy),
-            );
+            row_text
+                .blank()
+                .comment(&format!("<joint name={:?} type={type_name:?}>", j.name))
+                .array_table("dh.rows")
+                .key("name", &link_name[l])
+                .key("parent", parent)
+                .key("kind", kind)
+                .key(
+                    "origin",
+                    Value::inline([("xyz", &j.origin.xyz.0), ("rpy", &j.origin.rpy.0)]),
+                );
             if kind == "fixed" {
                 if j.mimic.is_some() {
                     return Err(self.joint_err(
@@ -111,23 +101,18 @@ impl Importer<'_> {
             } else {
                 [a[0] / n, a[1] / n, a[2] / n]
             };
-            let _ = writeln!(row_text, "axis = {}", vec3(&axis));
+            row_text.key("axis", &axis);
             let (driver, gain, offset) = self.driver(k, &joint_index)?;
             if !actuated.contains(&driver) {
                 actuated.push(driver);
             }
-            let _ = writeln!(
-                row_text,
-                "drive = {{ {} = {} }}",
-                joint_name[driver],
-                toml_f64(gain)
-            );
+            row_text.key("drive", Value::inline([(&joint_name[driver], gain)]));
             if offset != 0.0 {
-                let _ = writeln!(row_text, "offset = {}", toml_f64(offset));
+                row_text.key("offset", offset);
             }
         }
 
-        let mut joints_text = String::new();
+        let mut joints_text = SpecWriter::new();
         for &k in &actuated {
             let j = &r.joints[k];
             let lim = &j.limit;
@@ -143,11 +128,11 @@ impl Importer<'_> {
                 JointType::Revolute => "revolute",
                 _ => "prismatic",
             };
-            let _ = writeln!(
-                joints_text,
-                "\n[[joints]]\nname = \"{}\"\nkind = \"{kind}\"",
-                joint_name[k]
-            );
+            joints_text
+                .blank()
+                .array_table("joints")
+                .key("name", &joint_name[k])
+                .key("kind", kind);
             if kind != "continuous" {
                 if !(bounded && lim.lower < lim.upper) {
                     return Err(self.joint_err(
@@ -159,15 +144,10 @@ impl Importer<'_> {
                         ),
                     ));
                 }
-                let _ = writeln!(
-                    joints_text,
-                    "lower = {}\nupper = {}",
-                    toml_f64(lim.lower),
-                    toml_f64(lim.upper)
-                );
+                joints_text.key("lower", lim.lower).key("upper", lim.upper);
             }
             if lim.velocity.is_finite() && lim.velocity > 0.0 {
-                let _ = writeln!(joints_text, "velocity = {}", toml_f64(lim.velocity));
+                joints_text.key("velocity", lim.velocity);
             }
         }
         if actuated.is_empty() {
@@ -180,42 +160,28 @@ impl Importer<'_> {
         }
 
         let tip_names: Vec<&str> = tips.iter().map(|&t| r.links[t].name.as_str()).collect();
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "# Imported by `poekin import urdf` from {}",
-            comment_text(file)
-        );
-        let _ = writeln!(out, "# sha256 of the source: {sha256}");
-        let _ = writeln!(
-            out,
-            "# base link: {}; tips: {}",
-            comment_text(&r.links[base].name),
-            comment_text(&tip_names.join(", "))
-        );
+        let mut out = SpecWriter::new();
+        out.comment(&format!("Imported by `poekin import urdf` from {file}"))
+            .comment(&format!("sha256 of the source: {sha256}"))
+            .comment(&format!(
+                "base link: {}; tips: {}",
+                r.links[base].name,
+                tip_names.join(", ")
+            ));
         for (what, from, to) in &renamed {
-            let _ = writeln!(
-                out,
-                "# {what} {} is named {to} here",
-                comment_text(&format!("{from:?}"))
-            );
+            out.comment(&format!("{what} {from:?} is named {to} here"));
         }
-        let _ = writeln!(out, "format_version = 1");
-        let _ = writeln!(out, "robot = \"{}\"", spec_name(&r.name));
-        let _ = writeln!(
-            out,
-            "description = {}",
-            toml_str(&format!("URDF robot {:?}", r.name))
-        );
         let default = tips.first().copied().unwrap_or(base);
-        let _ = writeln!(out, "default_frame = \"{}\"", link_name[default]);
-        out.push_str(&joints_text);
-        let _ = writeln!(
-            out,
-            "\n# URDF-shaped rows: one per link, named after it; no DH convention needed.\n[dh]"
-        );
-        out.push_str(&row_text);
-        Ok(out)
+        out.key("format_version", Value::Int(1))
+            .key("robot", spec_name(&r.name))
+            .key("description", format!("URDF robot {:?}", r.name))
+            .key("default_frame", &link_name[default])
+            .append(joints_text)
+            .blank()
+            .comment("URDF-shaped rows: one per link, named after it; no DH convention needed.")
+            .table("dh")
+            .append(row_text);
+        Ok(out.finish())
     }
 
     /// Spec names for URDF names, each distinct; renamings are recorded for the header.

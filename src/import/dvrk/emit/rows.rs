@@ -5,8 +5,9 @@ use poekin_model::angle::Angle;
 
 use super::super::Options;
 use super::super::cisst::M4;
-use super::super::read::{self, LinkMass};
+use super::super::read::LinkMass;
 use super::chain::Placed;
+use crate::import::spec_writer::floats;
 
 /// The right angle as the dVRK files write it (deliberately not `FRAC_PI_2`: it is the
 /// literal that cisst compares with).
@@ -79,11 +80,11 @@ pub(super) fn rows(
             comments.push(format!(
                 "mass data (dVRK, at the end of this file): mass = {:?} kg, com = {} m, moments = {} kg m^2, axes = [{}, {}, {}]",
                 m.mass,
-                read::fmt_row(&m.com),
-                read::fmt_row(&m.moments),
-                read::fmt_row(&m.axes[0]),
-                read::fmt_row(&m.axes[1]),
-                read::fmt_row(&m.axes[2]),
+                floats(&m.com),
+                floats(&m.moments),
+                floats(&m.axes[0]),
+                floats(&m.axes[1]),
+                floats(&m.axes[2]),
             ));
             masses.push(m);
         }

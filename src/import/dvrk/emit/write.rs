@@ -5,12 +5,12 @@ use std::fmt::Write as _;
 use poekin_model::angle::Angle;
 
 use super::super::cisst;
-use super::super::read::{self, Convention, DvrkFile};
+use super::super::read::{Convention, DvrkFile};
 use super::super::{ImportError, Options, Source, is_name};
 use super::chain::stem;
 use super::joints::JointOut;
 use super::rows::{Row, RowKind};
-use crate::import::text::toml_str;
+use crate::import::spec_writer::{SpecWriter, Value};
 
 /// The spec text (without its `[dynamics]` section).
 pub(super) fn spec(
@@ -52,59 +52,51 @@ pub(super) fn spec(
         Some(t) => format!("{} + {}", arm.file_name(), t.file_name()),
         None => arm.file_name(),
     };
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "# Imported from the dVRK configuration {files} (sawIntuitiveResearchKit share/)."
-    );
-    let _ = writeln!(out, "# Regenerate: {}", command_line(arm, tool, opts));
-    let _ = writeln!(
-        out,
-        "# Angle reading: {}.",
+    let mut out = SpecWriter::new();
+    out.comment(&format!(
+        "Imported from the dVRK configuration {files} (sawIntuitiveResearchKit share/)."
+    ))
+    .comment(&format!("Regenerate: {}", command_line(arm, tool, opts)))
+    .comment(&format!(
+        "Angle reading: {}.",
         if opts.ideal_angles {
             "ideal: every alpha, theta and revolute offset of exactly +-1.5708 is +-pi/2"
         } else {
             "the dVRK's (cisst): an alpha of exactly +-1.5708 is +-pi/2, every other number as written"
         }
-    );
-    let _ = writeln!(
-        out,
-        "# {} DH (cisst {}): revolute rows turn theta + offset + q, prismatic rows slide D + offset + q.",
+    ))
+    .comment(&format!(
+        "{} DH (cisst {}): revolute rows turn theta + offset + q, prismatic rows slide D + offset + q.",
         arm_file.convention.as_str(),
         if arm_file.convention == Convention::Modified {
             "robModifiedDH"
         } else {
             "robDH"
         },
-    );
+    ));
     if tool.is_some() {
-        let _ = writeln!(
-            out,
-            "# The tool's links follow the arm's first three (as the dVRK console attaches a tool)."
+        out.comment(
+            "The tool's links follow the arm's first three (as the dVRK console attaches a tool).",
         );
     }
     for n in &notes {
-        let _ = writeln!(out, "# {n}");
+        out.comment(n);
     }
-    let _ = writeln!(out, "format_version = 1");
-    let _ = writeln!(out, "robot = {}", toml_str(&robot));
-    let _ = writeln!(
-        out,
-        "description = {}",
-        toml_str(&format!("dVRK {files}, imported by poekin import dvrk"))
-    );
-    let _ = writeln!(out, "default_frame = {}", toml_str(&default_frame));
+    out.key("format_version", Value::Int(1))
+        .key("robot", &robot)
+        .key(
+            "description",
+            format!("dVRK {files}, imported by poekin import dvrk"),
+        )
+        .key("default_frame", &default_frame);
     for j in joints {
-        let _ = writeln!(out, "\n[[joints]]");
-        let _ = writeln!(out, "name = {}", toml_str(&j.name));
-        let _ = writeln!(
-            out,
-            "kind = \"{}\"",
-            if j.prismatic { "prismatic" } else { "revolute" }
-        );
-        let _ = writeln!(out, "lower = {:?}", j.lower);
-        let _ = writeln!(out, "upper = {:?}", j.upper);
-        let _ = writeln!(out, "description = {}", toml_str(&j.description));
+        out.blank()
+            .array_table("joints")
+            .key("name", &j.name)
+            .key("kind", if j.prismatic { "prismatic" } else { "revolute" })
+            .key("lower", j.lower)
+            .key("upper", j.upper)
+            .key("description", &j.description);
     }
     if opts.screws {
         emit_screws(
@@ -114,47 +106,47 @@ pub(super) fn spec(
             &default_frame,
         );
     }
-    let _ = writeln!(out, "\n[dh]");
-    let _ = writeln!(out, "convention = \"{}\"", arm_file.convention.as_str());
+    out.blank()
+        .table("dh")
+        .key("convention", arm_file.convention.as_str());
     let mut parent = "base".to_string();
     for r in rows {
-        let _ = writeln!(out);
+        out.blank();
         for c in &r.comments {
-            let _ = writeln!(out, "# {c}");
+            out.comment(c);
         }
-        let _ = writeln!(out, "[[dh.rows]]");
-        let _ = writeln!(out, "name = {}", toml_str(&r.name));
-        let _ = writeln!(out, "parent = {}", toml_str(&parent));
-        match r.kind {
-            RowKind::Revolute => out.push_str("kind = \"revolute\"\n"),
-            RowKind::Prismatic => out.push_str("kind = \"prismatic\"\n"),
-            RowKind::Fixed => out.push_str("kind = \"fixed\"\n"),
-        }
+        out.array_table("dh.rows")
+            .key("name", &r.name)
+            .key("parent", &parent)
+            .key(
+                "kind",
+                match r.kind {
+                    RowKind::Revolute => "revolute",
+                    RowKind::Prismatic => "prismatic",
+                    RowKind::Fixed => "fixed",
+                },
+            );
         if let Some(t) = &r.transform {
-            out.push_str("transform = [\n");
-            for row in t {
-                let _ = writeln!(out, "  {},", read::fmt_row(row));
-            }
-            out.push_str("]\n");
+            out.matrix("transform", t);
         } else {
-            let _ = writeln!(out, "a = {:?}", r.a);
-            let _ = writeln!(out, "alpha = {}", angle_toml(r.alpha));
-            let _ = writeln!(out, "d = {:?}", r.d);
-            let _ = writeln!(out, "theta = {}", angle_toml(r.theta));
+            out.key("a", r.a)
+                .key("alpha", angle(r.alpha))
+                .key("d", r.d)
+                .key("theta", angle(r.theta));
             if r.offset.rad != 0.0 {
-                let _ = writeln!(out, "offset = {}", angle_toml(r.offset));
+                out.key("offset", angle(r.offset));
             }
         }
         if !r.drive.is_empty() {
-            let _ = writeln!(out, "drive = {}", drive_toml(&r.drive));
+            out.key("drive", drive(&r.drive));
         }
         parent = r.name.clone();
     }
-    Ok(out)
+    Ok(out.finish())
 }
 
 /// Screws and the default frame's home from cisst's link formulas at q = 0.
-fn emit_screws(out: &mut String, modified: bool, rows: &[Row], default_frame: &str) {
+fn emit_screws(out: &mut SpecWriter, modified: bool, rows: &[Row], default_frame: &str) {
     let mut t = cisst::IDENTITY;
     let mut path = Vec::new();
     for r in rows {
@@ -189,44 +181,37 @@ fn emit_screws(out: &mut String, modified: bool, rows: &[Row], default_frame: &s
                 ],
             )
         };
-        let _ = writeln!(
-            out,
-            "\n# Screw of row {} at q = 0 (cisst link formulas).",
-            r.name
-        );
-        let _ = writeln!(out, "[[screws]]");
-        let _ = writeln!(out, "name = {}", toml_str(&r.name));
-        let _ = writeln!(
-            out,
-            "kind = \"{}\"",
-            if prismatic { "prismatic" } else { "revolute" }
-        );
-        let _ = writeln!(out, "omega = {}", read::fmt_row(&omega));
-        let _ = writeln!(out, "v = {}", read::fmt_row(&v));
-        let _ = writeln!(out, "drive = {}", drive_toml(&r.drive));
-        path.push(toml_str(&r.name));
+        out.blank()
+            .comment(&format!(
+                "Screw of row {} at q = 0 (cisst link formulas).",
+                r.name
+            ))
+            .array_table("screws")
+            .key("name", &r.name)
+            .key("kind", if prismatic { "prismatic" } else { "revolute" })
+            .key("omega", &omega)
+            .key("v", &v)
+            .key("drive", drive(&r.drive));
+        path.push(r.name.clone());
     }
-    let _ = writeln!(out, "\n[[frames]]");
-    let _ = writeln!(out, "name = {}", toml_str(default_frame));
-    let _ = writeln!(out, "screws = [{}]", path.join(", "));
-    out.push_str("home = [\n");
-    for row in &t {
-        let _ = writeln!(out, "  {},", read::fmt_row(row));
-    }
-    out.push_str("]\n");
+    out.blank()
+        .array_table("frames")
+        .key("name", default_frame)
+        .key("screws", Value::StrArray(path))
+        .matrix("home", &t);
 }
 
 /// A drive as a TOML inline table: `{ yaw = 1.0, pitch = -1.0 }`.
-fn drive_toml(drive: &[(String, f64)]) -> String {
-    let terms: Vec<String> = drive.iter().map(|(j, g)| format!("{j} = {g:?}")).collect();
-    format!("{{ {} }}", terms.join(", "))
+fn drive(drive: &[(String, f64)]) -> Value {
+    Value::inline(drive.iter().map(|(j, g)| (j.clone(), *g)))
 }
 
-fn angle_toml(a: Angle) -> String {
+/// An angle: `"pi/2"` or `"-pi/2"` for an exact quarter turn, else its value in rad.
+fn angle(a: Angle) -> Value {
     match a.quarters {
-        Some(1) => "\"pi/2\"".into(),
-        Some(-1) => "\"-pi/2\"".into(),
-        _ => format!("{:?}", a.rad),
+        Some(1) => "pi/2".into(),
+        Some(-1) => "-pi/2".into(),
+        _ => a.rad.into(),
     }
 }
 
