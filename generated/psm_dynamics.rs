@@ -3918,7 +3918,7 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     y[5][113] = -t162;
     y[6][113] = t162;
 }
-/// [`regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`regressor_into`].
+/// [`regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked by `poekin_math::has_avx2_fma`, at compile time or once at run time), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`regressor_into`].
 #[inline]
 pub fn regressor_into_f64(
     q: &[f64; N],
@@ -3937,9 +3937,7 @@ pub fn regressor_into_f64(
         ) {
             regressor_into(q, qd, qdd, y)
         }
-        if ::std::is_x86_feature_detected!("avx2")
-            && ::std::is_x86_feature_detected!("fma")
-        {
+        if ::poekin_math::has_avx2_fma() {
             unsafe { avx2_fma(q, qd, qdd, y) };
             return;
         }
@@ -4188,7 +4186,7 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     y[5][48] = -t89;
     y[6][48] = t89;
 }
-/// [`base_regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`base_regressor_into`].
+/// [`base_regressor_into`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked by `poekin_math::has_avx2_fma`, at compile time or once at run time), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`base_regressor_into`].
 #[inline]
 pub fn base_regressor_into_f64(
     q: &[f64; N],
@@ -4207,9 +4205,7 @@ pub fn base_regressor_into_f64(
         ) {
             base_regressor_into(q, qd, qdd, y)
         }
-        if ::std::is_x86_feature_detected!("avx2")
-            && ::std::is_x86_feature_detected!("fma")
-        {
+        if ::poekin_math::has_avx2_fma() {
             unsafe { avx2_fma(q, qd, qdd, y) };
             return;
         }

@@ -119,9 +119,11 @@ fn has_avx512() -> bool {
     }
 }
 
-/// AVX2 and FMA: known at compile time, else std's cached run-time test.
+/// Whether this CPU has AVX2 and FMA: known at compile time (a build for a target with both),
+/// else std's cached run-time test. The one detection of poekin: the SIMD kernels here, the
+/// batch lanes of `poekin` and the generated dynamics' AVX2 builds all ask it.
 #[inline(always)]
-fn has_avx2_fma() -> bool {
+pub fn has_avx2_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         (cfg!(target_feature = "avx2") && cfg!(target_feature = "fma"))

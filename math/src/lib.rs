@@ -38,7 +38,7 @@ mod lanes;
 mod reduce_large;
 mod sincos;
 
-pub use dispatch::Kernel;
+pub use dispatch::{Kernel, has_avx2_fma};
 pub use lanes::sin_cos_lanes;
 pub use sincos::{sin_cos, sin_cos_f32};
 

@@ -364,7 +364,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
     let dispatch = |name: &str, width: TokenStream| {
         let (f, inner) = (ident(&format!("{name}_f64")), ident(name));
         let doc = format!(
-            " [`{name}`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked at run time; std caches the answer), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`{name}`]."
+            " [`{name}`] for `f64`, run as a build for AVX2 and FMA when the CPU has them (checked by `poekin_math::has_avx2_fma`, at compile time or once at run time), else as the portable build. Both execute the same IEEE operations (no `mul_add`, and Rust never contracts `a * b + c`), so the results are bit-identical; the AVX2 build needs fewer register moves. Same contract on `y` as [`{name}`]."
         );
         quote! {
             #[doc = #doc]
@@ -376,7 +376,7 @@ pub fn emit(model: &Model, fast_sin_cos: bool) -> Result<(TokenStream, Vec<FnCou
                     fn avx2_fma(q: &[f64; N], qd: &[f64; N], qdd: &[f64; N], y: &mut [[f64; #width]; N]) {
                         #inner(q, qd, qdd, y)
                     }
-                    if ::std::is_x86_feature_detected!("avx2") && ::std::is_x86_feature_detected!("fma") {
+                    if ::poekin_math::has_avx2_fma() {
                         unsafe { avx2_fma(q, qd, qdd, y) };
                         return;
                     }
