@@ -384,7 +384,7 @@ fn sweep_argument(i: usize, rng: &mut Rng) -> f64 {
 /// Lines: scalar f64, f32 (in f32 ulps), then each array kernel over all arguments and over
 /// those of its vector path alone.
 fn sweep(count: usize, seed: u64) -> Vec<Line> {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let mut scalar = Line::new("scalar sin_cos".into());
     let mut single = Line::new("sin_cos_f32 (f32 ulps)".into());
     let mut kernels: Vec<(Kernel, Line, Line)> = available_kernels()
@@ -514,7 +514,7 @@ fn every_length_and_lane() {
             }
         }
     }
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for k in available_kernels() {
         for _ in 0..200 {
             check::<1>(k, &mut rng);
@@ -547,7 +547,7 @@ fn avx512_equals_avx2_bit_for_bit() {
         eprintln!("skipped: this CPU lacks AVX-512F or AVX2 + FMA");
         return;
     }
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let mut xs: Vec<f64> = table().into_iter().map(|e| e.0).collect();
     xs.extend((0..400_000).map(|i| sweep_argument(i, &mut rng)));
     for chunk in xs.chunks_exact(8) {
@@ -566,7 +566,7 @@ fn avx512_equals_avx2_bit_for_bit() {
 /// on the sweep's arguments, and the selected f64 kernel's result rounded, bit for bit.
 #[test]
 fn f32_arrays_within_one_ulp() {
-    let mut rng = Rng(13);
+    let mut rng = Rng::new(13);
     let mut w = Worst::default();
     for i in 0..200_000 {
         let x: [f32; 5] = std::array::from_fn(|l| sweep_argument(5 * i + l, &mut rng) as f32);

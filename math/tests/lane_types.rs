@@ -77,7 +77,7 @@ fn check<const L: usize, const M: usize>(rng: &mut Rng, rare: Option<f64>) {
 /// seven vectors, with and without a rare lane.
 #[test]
 fn lanes_match_the_selected_kernel() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for rare in [None, Some(1e7), Some(f64::NAN), Some(f64::NEG_INFINITY)] {
         for _ in 0..50 {
             check::<1, 1>(&mut rng, rare);
