@@ -10,9 +10,9 @@
 
 use std::collections::BTreeSet;
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Vector3};
 
-use poekin_model::geometry::se3;
+use poekin_model::geometry::{se3, so3};
 
 use crate::Robot;
 use crate::sample::SplitMix64;
@@ -213,40 +213,6 @@ fn list(v: &[&str]) -> String {
     }
 }
 
-/// Rotation vector of `r` (axis times angle), accurate for small angles (atan2, not acos).
-///
-/// Not `poekin_model::geometry::so3::log`, which differs in rounding: below 1e-6 rad it keeps
-/// the `theta^2 / 6` term dropped here (1e-13 relative), and beyond about 2.7 rad it takes the
-/// axis from the symmetric part where this divides the skew part by `sin(theta)` (or, within
-/// 1e-6 of pi, asks nalgebra). The fitted residuals are in the first range and the relative
-/// motions of the initial guess reach the second, so the fit's iterations and the digits
-/// `poekin compare` prints depend on these roundings.
-fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let w = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    let s = 0.5 * w.norm();
-    let c = 0.5 * (r.trace() - 1.0);
-    let angle = s.atan2(c);
-    if s > 1e-6 {
-        w * (angle / (2.0 * s))
-    } else if c > 0.0 {
-        // Small angle: w / 2 is the rotation vector to third order.
-        w * 0.5
-    } else {
-        // Near pi: nalgebra's axis extraction.
-        Rotation3::from_matrix_unchecked(*r).scaled_axis()
-    }
-}
-
-/// `exp` of the rotation vector `w` (nalgebra's Rodrigues, the fit's steps as printed since
-/// `poekin compare` was written).
-fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
-    Rotation3::new(*w).into_inner()
-}
-
 /// Nearest rotation to `m` (Frobenius), by SVD.
 fn project(m: &Matrix3<f64>) -> Matrix3<f64> {
     let svd = m.svd(true, true);
@@ -272,7 +238,7 @@ fn errors(
     for ((ta, tb), q) in poses.iter().zip(qs) {
         let p = x * tb * y;
         let dp = (se3::translation(&p) - se3::translation(ta)).norm();
-        let dr = log_so3(&(se3::rotation(&p) * se3::rotation(ta).transpose())).norm();
+        let dr = so3::log(&(se3::rotation(&p) * se3::rotation(ta).transpose())).norm();
         sum += dp * dp;
         if dp > e.max_position {
             e.max_position = dp;
@@ -331,8 +297,8 @@ fn initial(
     let (a0, b0) = (se3::rotation(&poses[0].0), se3::rotation(&poses[0].1));
     let mut h = Matrix3::zeros();
     for (a, b) in poses.iter().skip(1) {
-        let va = log_so3(&(se3::rotation(a) * a0.transpose()));
-        let vb = log_so3(&(se3::rotation(b) * b0.transpose()));
+        let va = so3::log(&(se3::rotation(a) * a0.transpose()));
+        let vb = so3::log(&(se3::rotation(b) * b0.transpose()));
         h += va * vb.transpose();
     }
     let rx = project(&h);
@@ -383,7 +349,7 @@ fn refine(
                 let p = x * b * y;
                 (se3::translation(&p) - se3::translation(a)).norm_squared()
                     + w * w
-                        * log_so3(&(se3::rotation(&p) * se3::rotation(a).transpose()))
+                        * so3::log(&(se3::rotation(&p) * se3::rotation(a).transpose()))
                             .norm_squared()
             })
             .sum()
@@ -401,7 +367,7 @@ fn refine(
             let (rp, pp) = (se3::rotation(&p), se3::translation(&p));
             let mut r = [0.0; 6];
             let dp = pp - se3::translation(a);
-            let dr = log_so3(&(rp * se3::rotation(a).transpose())) * w;
+            let dr = so3::log(&(rp * se3::rotation(a).transpose())) * w;
             r[..3].copy_from_slice(dp.as_slice());
             r[3..].copy_from_slice(dr.as_slice());
             // Full 6x12 Jacobian: columns ξ_w, ξ_v, η_w, η_v.
@@ -443,8 +409,8 @@ fn refine(
             let xi_v = Vector3::new(full[3], full[4], full[5]);
             let eta_w = Vector3::new(full[6], full[7], full[8]);
             let eta_v = Vector3::new(full[9], full[10], full[11]);
-            let ex = se3::from_parts(&exp_so3(&xi_w), &xi_v);
-            let ey = se3::from_parts(&exp_so3(&eta_w), &eta_v);
+            let ex = se3::from_parts(&so3::exp(&xi_w), &xi_v);
+            let ey = se3::from_parts(&so3::exp(&eta_w), &eta_v);
             let (nx, ny) = (ex * x, y * ey);
             let new_cost = residuals(&nx, &ny);
             if new_cost <= cost {

@@ -87,6 +87,16 @@ fn log_near_pi(r: &Matrix3<f64>, a: &Vector3<f64>, c: f64, theta: f64) -> Vector
     w.normalize() * theta
 }
 
+/// `exp` of the rotation vector `w` (rad): the rotation about `w / |w|` by `|w|` ([`rot`]),
+/// the identity for `w = 0`. The inverse of [`log`].
+pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
+    let theta = w.norm();
+    if theta == 0.0 {
+        return Matrix3::identity();
+    }
+    rot(&(w / theta), theta)
+}
+
 /// Rotation about the unit axis `w` by `theta` rad (Rodrigues, [`rot_sc`]).
 #[inline]
 pub fn rot(w: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
@@ -134,6 +144,22 @@ mod tests {
             assert!((rotation_angle(&r) - theta).abs() < 1e-12);
         }
         assert_eq!(log(&Matrix3::identity()), Vector3::zeros());
+    }
+
+    #[test]
+    fn exp_inverts_log_and_agrees_with_nalgebra() {
+        assert_eq!(exp(&Vector3::zeros()), Matrix3::identity());
+        for w in [
+            Vector3::new(0.3, -0.5, 0.81),
+            Vector3::new(1e-9, 0.0, -2e-9),
+            Vector3::new(0.0, 3.0, 0.1),
+        ] {
+            let r = exp(&w);
+            // nalgebra's Rodrigues, an independent implementation.
+            let n = nalgebra::Rotation3::new(w).into_inner();
+            assert!((r - n).abs().max() < 1e-15, "{w:?}");
+            assert!((log(&r) - w).norm() < 1e-15 * (1.0 + w.norm()), "{w:?}");
+        }
     }
 
     #[test]
