@@ -1,11 +1,12 @@
 //! One query per `--q` or per JSON line on stdin, one JSON line out per query.
 
-use std::io::{BufRead, Read, Write};
+use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
 use serde_json::{Value, json};
 
 use super::EngineArg;
+use super::input::{self, LineError, OverLong};
 use poekin::generated::Compiled;
 use poekin::{Engine, JacobianKind, Robot};
 
@@ -49,77 +50,29 @@ pub(crate) fn rows_json(
 pub(crate) const MAX_LINE_BYTES: usize = 1 << 20;
 
 /// Calls `f(n, line)` for every line of `input` (1-based `n`) until it returns `false` or the
-/// input ends. Lines lose their `\n` or `\r\n`, the first a UTF-8 byte-order mark. A line that
-/// is not UTF-8 or longer than [`MAX_LINE_BYTES`] is an `Err` for that line (and reading goes
-/// on); a read error (stdin is a directory, a broken device) is one `Err`, then reading stops,
-/// since the same error would repeat forever.
+/// input ends: [`input::each_line`] with the stdin queries' limit and messages. Lines lose their
+/// `\n` or `\r\n`, the first a UTF-8 byte-order mark. A line that is not UTF-8 or longer than
+/// [`MAX_LINE_BYTES`] is an `Err` for that line (and reading goes on); a read error (stdin is a
+/// directory, a broken device) is one `Err`, then reading stops, since the same error would
+/// repeat forever.
 pub(crate) fn each_line(
     input: &mut impl BufRead,
     mut f: impl FnMut(usize, Result<&str, String>) -> bool,
 ) {
-    let mut buf = Vec::new();
-    for n in 1.. {
-        buf.clear();
-        let read = input
-            .by_ref()
-            .take(MAX_LINE_BYTES as u64 + 1)
-            .read_until(b'\n', &mut buf);
-        match read {
-            Ok(0) => return,
-            Ok(_) => {}
-            Err(e) => {
-                f(n, Err(format!("cannot read input: {e}; stopped reading")));
-                return;
-            }
-        }
-        let line = if buf.len() > MAX_LINE_BYTES && buf.last() != Some(&b'\n') {
-            if let Err(e) = skip_line(input) {
-                f(n, Err(format!("cannot read input: {e}; stopped reading")));
-                return;
-            }
-            Err(format!("line longer than {MAX_LINE_BYTES} bytes; skipped"))
-        } else {
-            let mut bytes = buf.strip_suffix(b"\n").unwrap_or(&buf);
-            bytes = bytes.strip_suffix(b"\r").unwrap_or(bytes);
-            if n == 1 {
-                bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-            }
-            std::str::from_utf8(bytes).map_err(|e| {
-                format!(
-                    "not UTF-8 text: invalid byte 0x{:02x} at byte {}",
-                    bytes[e.valid_up_to()],
-                    e.valid_up_to() + 1
-                )
-            })
-        };
-        if !f(n, line) {
-            return;
-        }
-    }
-}
-
-/// Discards input up to and including the next `\n`, in bounded memory.
-fn skip_line(input: &mut impl BufRead) -> std::io::Result<()> {
-    loop {
-        let chunk = match input.fill_buf() {
-            Ok(c) => c,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        };
-        if chunk.is_empty() {
-            return Ok(());
-        }
-        match chunk.iter().position(|&b| b == b'\n') {
-            Some(i) => {
-                input.consume(i + 1);
-                return Ok(());
-            }
-            None => {
-                let k = chunk.len();
-                input.consume(k);
-            }
-        }
-    }
+    input::each_line(input, MAX_LINE_BYTES, OverLong::Skip, |n, line| {
+        f(
+            n,
+            line.map_err(|e| match e {
+                LineError::TooLong => format!("line longer than {MAX_LINE_BYTES} bytes; skipped"),
+                // The byte is counted after a byte-order mark.
+                LineError::NotUtf8 { offset, byte, .. } => format!(
+                    "not UTF-8 text: invalid byte 0x{byte:02x} at byte {}",
+                    offset + 1
+                ),
+                LineError::Read(e) => format!("cannot read input: {e}; stopped reading"),
+            }),
+        )
+    });
 }
 
 /// Parses `--q 0.1,-0.2,…`.
@@ -279,14 +232,25 @@ mod tests {
         let got = lines_of(b"\xEF\xBB\xBFa\r\nb\n\xff\nlast");
         assert_eq!(got[0], (1, Ok("a".into())));
         assert_eq!(got[1], (2, Ok("b".into())));
-        assert!(got[2].1.as_ref().unwrap_err().contains("not UTF-8"));
+        assert_eq!(
+            got[2].1,
+            Err("not UTF-8 text: invalid byte 0xff at byte 1".into())
+        );
         assert_eq!(got[3], (4, Ok("last".into())));
         let mut long = vec![b'x'; MAX_LINE_BYTES + 10];
         long.extend(b"\nok\n");
         let got = lines_of(&long);
         assert_eq!(got.len(), 2);
-        assert!(got[0].1.as_ref().unwrap_err().contains("longer than"));
+        assert_eq!(
+            got[0].1,
+            Err(format!("line longer than {MAX_LINE_BYTES} bytes; skipped"))
+        );
         assert_eq!(got[1], (2, Ok("ok".into())));
+        // A bad byte is counted after a first line's byte-order mark.
+        assert_eq!(
+            lines_of(b"\xEF\xBB\xBFa\xff")[0].1,
+            Err("not UTF-8 text: invalid byte 0xff at byte 2".into())
+        );
         // Exactly at the limit is a line.
         let mut edge = vec![b'y'; MAX_LINE_BYTES];
         edge.push(b'\n');
@@ -299,6 +263,7 @@ mod tests {
     /// A reader that fails every time, as a directory on stdin does: one error, then stop.
     #[test]
     fn a_read_error_stops_reading() {
+        use std::io::Read;
         struct Broken;
         impl Read for Broken {
             fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
@@ -309,7 +274,7 @@ mod tests {
         each_line(&mut std::io::BufReader::new(Broken), |n, l| {
             calls += 1;
             assert_eq!(n, 1);
-            assert!(l.unwrap_err().contains("broken"));
+            assert_eq!(l.unwrap_err(), "cannot read input: broken; stopped reading");
             true
         });
         assert_eq!(calls, 1);

@@ -14,6 +14,7 @@ mod identify;
 mod ik;
 mod import;
 mod import_dvrk;
+mod input;
 mod lines;
 mod path;
 mod plot;
