@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use serde_json::{Value, json};
 
+use super::csv_out::Table;
 use super::render::Format;
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
@@ -216,7 +217,7 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
             CsvSpace::Measured => dynamics.coupling(),
             CsvSpace::Model => None,
         };
-        let text = csv(model, coupling, &trajectory, &times);
+        let text = csv(model, coupling, &trajectory, &times)?;
         std::fs::write(file, text).map_err(|e| format!("cannot write {file}: {e}"))?;
     }
     if let Some(file) = &args.coefficients {
@@ -271,14 +272,17 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
 /// number in shortest round-trip form. With a `coupling`, the coupled joints' columns are the
 /// measured coordinates `matrix x[joints]` (positions, velocities and accelerations alike:
 /// the map is linear and constant), named by `coupling.measured`, in the unit of the joint
-/// they replace.
+/// they replace. Joint names are identifiers, so nothing is quoted, unless a measured name
+/// holds a comma, a double quote or a line break (the spec does not restrict them): that
+/// header field is quoted, where it used to break the CSV.
 fn csv(
     model: &poekin::Model,
     coupling: Option<&poekin_model::dynamics_spec::Coupling>,
     f: &Fourier,
     times: &[f64],
-) -> String {
-    let mut out = String::from("t [s]");
+) -> Result<String, String> {
+    let mut out = Table::new();
+    out.field("t [s]");
     let unit = |k: JointKind| match k {
         JointKind::Revolute => "rad",
         JointKind::Prismatic => "m",
@@ -291,10 +295,10 @@ fn csv(
     }
     for (prefix, suffix) in [("q", ""), ("qd", "/s"), ("qdd", "/s^2")] {
         for (j, name) in model.joints.iter().zip(&names) {
-            let _ = write!(out, ",{prefix}.{name} [{}{suffix}]", unit(j.kind));
+            out.field(format_args!("{prefix}.{name} [{}{suffix}]", unit(j.kind)));
         }
     }
-    out.push('\n');
+    out.end_row();
     let n = f.dof();
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let to_measured = |x: &mut [f64]| {
@@ -310,13 +314,13 @@ fn csv(
         to_measured(&mut q);
         to_measured(&mut qd);
         to_measured(&mut qdd);
-        let _ = write!(out, "{t:?}");
-        for x in q.iter().chain(&qd).chain(&qdd) {
-            let _ = write!(out, ",{x:?}");
+        out.number(t);
+        for &x in q.iter().chain(&qd).chain(&qdd) {
+            out.number(x);
         }
-        out.push('\n');
+        out.end_row();
     }
-    out
+    out.finish()
 }
 
 fn figure(
@@ -485,5 +489,131 @@ impl Summary<'_> {
             self.check_steps + 1
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use poekin_model::dynamics_spec::Coupling;
+
+    /// The CSV as written by hand before it went through the `csv` crate: the oracle of
+    /// byte-identical output.
+    fn csv_by_hand(
+        model: &poekin::Model,
+        coupling: Option<&poekin_model::dynamics_spec::Coupling>,
+        f: &Fourier,
+        times: &[f64],
+    ) -> String {
+        let mut out = String::from("t [s]");
+        let unit = |k: JointKind| match k {
+            JointKind::Revolute => "rad",
+            JointKind::Prismatic => "m",
+        };
+        let mut names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        if let Some(c) = coupling {
+            for (&j, name) in c.joints.iter().zip(&c.measured) {
+                names[j] = name.as_str();
+            }
+        }
+        for (prefix, suffix) in [("q", ""), ("qd", "/s"), ("qdd", "/s^2")] {
+            for (j, name) in model.joints.iter().zip(&names) {
+                let _ = write!(out, ",{prefix}.{name} [{}{suffix}]", unit(j.kind));
+            }
+        }
+        out.push('\n');
+        let n = f.dof();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let to_measured = |x: &mut [f64]| {
+            if let Some(c) = coupling {
+                let sub: Vec<f64> = c.joints.iter().map(|&j| x[j]).collect();
+                for (r, &j) in c.joints.iter().enumerate() {
+                    x[j] = (0..sub.len()).map(|k| c.matrix[(r, k)] * sub[k]).sum();
+                }
+            }
+        };
+        for &t in times {
+            f.state_into(t, &mut q, &mut qd, &mut qdd);
+            to_measured(&mut q);
+            to_measured(&mut qd);
+            to_measured(&mut qdd);
+            let _ = write!(out, "{t:?}");
+            for x in q.iter().chain(&qd).chain(&qdd) {
+                let _ = write!(out, ",{x:?}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    fn psm() -> Robot {
+        Robot::from_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../psm-spec/psm-dynamics.toml"
+        ))
+        .unwrap()
+    }
+
+    /// A trajectory of every joint of `model` with a few harmonics of uneven amplitudes.
+    fn trajectory(n: usize) -> Fourier {
+        let row = |i: usize, s: f64| {
+            (0..3)
+                .map(|k| s * (i + 1) as f64 / (k + 2) as f64)
+                .collect()
+        };
+        Fourier::new(
+            0.17,
+            (0..n).map(|i| 0.01 * i as f64 - 0.02).collect(),
+            (0..n).map(|i| row(i, 0.013)).collect(),
+            (0..n).map(|i| row(i, -0.007)).collect(),
+        )
+        .unwrap()
+    }
+
+    /// The CSV through the `csv` crate is byte for byte the one written by hand, in the model's
+    /// joint space and in the measured one (the spec's coupling), revolute and prismatic units,
+    /// for no sample, one and many.
+    #[test]
+    fn csv_is_byte_identical_to_the_hand_written_one() {
+        let robot = psm();
+        let model = robot.model();
+        let dynamics = DynamicModel::new(model).unwrap();
+        let coupling = dynamics.coupling();
+        assert!(coupling.is_some(), "psm-dynamics.toml has a coupling");
+        let f = trajectory(model.joints.len());
+        let times: Vec<f64> = (0..500).map(|k| k as f64 / 200.0).collect();
+        for c in [None, coupling] {
+            for m in [0, 1, times.len()] {
+                assert_eq!(
+                    csv(model, c, &f, &times[..m]).unwrap(),
+                    csv_by_hand(model, c, &f, &times[..m]),
+                    "coupling {}, {m} samples",
+                    c.is_some()
+                );
+            }
+        }
+    }
+
+    /// Measured names are free text in the spec: one with a comma or a quote, which broke the
+    /// hand-written CSV, is quoted, and a CSV reader gets the name back.
+    #[test]
+    fn measured_names_that_need_quotes_get_them() {
+        let robot = psm();
+        let model = robot.model();
+        let dynamics = DynamicModel::new(model).unwrap();
+        let mut c: Coupling = dynamics.coupling().unwrap().clone();
+        c.measured[0] = "pitch,1".into();
+        c.measured[1] = "yaw \"2\"".into();
+        let f = trajectory(model.joints.len());
+        let text = csv(model, Some(&c), &f, &[0.0, 0.1]).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(header.contains(",\"q.pitch,1 [rad]\","), "{header}");
+        assert!(header.contains(",\"q.yaw \"\"2\"\" [rad]\","), "{header}");
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let names = reader.headers().unwrap().clone();
+        assert_eq!(names.len(), 1 + 3 * model.joints.len());
+        assert!(names.iter().any(|h| h == "qd.pitch,1 [rad/s]"));
+        assert!(names.iter().any(|h| h == "qdd.yaw \"2\" [rad/s^2]"));
+        assert_eq!(reader.records().count(), 2);
     }
 }

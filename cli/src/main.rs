@@ -8,6 +8,7 @@ mod bench;
 mod bench_ik;
 mod check;
 mod compare;
+mod csv_out;
 mod excite;
 mod export;
 mod identify;

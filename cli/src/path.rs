@@ -2,12 +2,12 @@
 //! file), warm-starting every point from the previous solution; writes a CSV, and on request
 //! the path figure and the joints figure (see `plot`) as SVG or PNG.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::process::ExitCode;
 
 use nalgebra::{Matrix4, Vector3};
 
+use super::csv_out::Table;
 use super::ik::{Solver, SolverArgs};
 use super::lines::parse_q;
 use super::plot::{self, Figure, Format, JointTrace, PathPlot};
@@ -218,7 +218,7 @@ pub(crate) fn run(args: PathArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|r| translation(&solver.ik.kinematics().fk(&r.q)))
         .collect();
-    let csv = csv(&robot, &targets, &results, &achieved);
+    let csv = csv(&robot, &targets, &results, &achieved)?;
     match &args.csv {
         Some(file) => {
             std::fs::write(file, &csv).map_err(|e| format!("cannot write {file}: {e}"))?
@@ -296,41 +296,161 @@ fn translation(t: &Matrix4<f64>) -> Vector3<f64> {
     Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
 }
 
-/// The CSV: one row per path point.
+/// The CSV: one row per path point. Nothing in it is ever quoted: joint names are
+/// identifiers, the rest numbers, `true`/`false` and snake_case failure names.
 fn csv(
     robot: &Robot,
     targets: &[(String, Matrix4<f64>)],
     results: &[IkResult],
     achieved: &[Vector3<f64>],
-) -> String {
-    let mut csv = String::from("point,x,y,z,x_achieved,y_achieved,z_achieved");
+) -> Result<String, String> {
+    let mut csv = Table::new();
+    for h in [
+        "point",
+        "x",
+        "y",
+        "z",
+        "x_achieved",
+        "y_achieved",
+        "z_achieved",
+    ] {
+        csv.field(h);
+    }
     for j in &robot.model().joints {
-        let _ = write!(csv, ",{}", j.name);
+        csv.field(&j.name);
     }
-    csv.push_str(",converged,iterations,position_error,orientation_error,reason\n");
+    for h in [
+        "converged",
+        "iterations",
+        "position_error",
+        "orientation_error",
+        "reason",
+    ] {
+        csv.field(h);
+    }
+    csv.end_row();
     for (k, (((_, t), r), a)) in targets.iter().zip(results).zip(achieved).enumerate() {
-        let _ = write!(
-            csv,
-            "{k},{:?},{:?},{:?},{:?},{:?},{:?}",
-            t[(0, 3)],
-            t[(1, 3)],
-            t[(2, 3)],
-            a.x,
-            a.y,
-            a.z
-        );
-        for x in &r.q {
-            let _ = write!(csv, ",{x:?}");
+        csv.field(k);
+        for x in [t[(0, 3)], t[(1, 3)], t[(2, 3)], a.x, a.y, a.z] {
+            csv.number(x);
         }
-        let _ = writeln!(
-            csv,
-            ",{},{},{:?},{:?},{}",
-            r.converged,
-            r.iterations,
-            r.position_error,
-            r.orientation_error,
-            r.reason.map_or("", |f| f.as_str())
-        );
+        for &x in &r.q {
+            csv.number(x);
+        }
+        csv.field(r.converged);
+        csv.field(r.iterations);
+        csv.number(r.position_error);
+        csv.number(r.orientation_error);
+        csv.field(r.reason.map_or("", |f| f.as_str()));
+        csv.end_row();
     }
-    csv
+    csv.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use poekin::ik::Failure;
+    use std::fmt::Write as _;
+
+    /// The CSV as written by hand before it went through the `csv` crate: the oracle of
+    /// byte-identical output.
+    fn csv_by_hand(
+        robot: &Robot,
+        targets: &[(String, Matrix4<f64>)],
+        results: &[IkResult],
+        achieved: &[Vector3<f64>],
+    ) -> String {
+        let mut csv = String::from("point,x,y,z,x_achieved,y_achieved,z_achieved");
+        for j in &robot.model().joints {
+            let _ = write!(csv, ",{}", j.name);
+        }
+        csv.push_str(",converged,iterations,position_error,orientation_error,reason\n");
+        for (k, (((_, t), r), a)) in targets.iter().zip(results).zip(achieved).enumerate() {
+            let _ = write!(
+                csv,
+                "{k},{:?},{:?},{:?},{:?},{:?},{:?}",
+                t[(0, 3)],
+                t[(1, 3)],
+                t[(2, 3)],
+                a.x,
+                a.y,
+                a.z
+            );
+            for x in &r.q {
+                let _ = write!(csv, ",{x:?}");
+            }
+            let _ = writeln!(
+                csv,
+                ",{},{},{:?},{:?},{}",
+                r.converged,
+                r.iterations,
+                r.position_error,
+                r.orientation_error,
+                r.reason.map_or("", |f| f.as_str())
+            );
+        }
+        csv
+    }
+
+    /// The CSV through the `csv` crate is byte for byte the one written by hand: every kind
+    /// of float (shortest round-trip, exponents, signed zero, non-finite), both outcomes, every
+    /// failure name, one point and many.
+    #[test]
+    fn csv_is_byte_identical_to_the_hand_written_one() {
+        let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/../psm-spec/psm-classic.toml");
+        let robot = Robot::from_file(spec).unwrap();
+        let n = robot.dof();
+        let floats = [
+            0.0,
+            -0.0,
+            0.1,
+            -0.25,
+            1.0 / 3.0,
+            1e-7,
+            -2.5e-12,
+            123456.789,
+            1e16,
+            1e300,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let reasons = [
+            None,
+            Some(Failure::Unreachable),
+            Some(Failure::JointLimits),
+            Some(Failure::Singular),
+            Some(Failure::IterationCap),
+            Some(Failure::TimeLimit),
+            Some(Failure::LocalMinimum),
+        ];
+        let at = |k: usize| floats[k % floats.len()];
+        let points = 40;
+        let targets: Vec<(String, Matrix4<f64>)> = (0..points)
+            .map(|k| (format!("p{k}"), Matrix4::from_fn(|i, j| at(k + 4 * i + j))))
+            .collect();
+        let results: Vec<IkResult> = (0..points)
+            .map(|k| IkResult {
+                q: (0..n).map(|j| at(3 * k + j)).collect(),
+                converged: k % 3 == 0,
+                iterations: k * 37,
+                position_error: at(k + 5),
+                orientation_error: at(k + 9),
+                reason: reasons[k % reasons.len()],
+            })
+            .collect();
+        let achieved: Vec<Vector3<f64>> = (0..points)
+            .map(|k| Vector3::new(at(k + 1), at(k + 2), at(k + 7)))
+            .collect();
+        for m in [0, 1, points] {
+            let (t, r, a) = (&targets[..m], &results[..m], &achieved[..m]);
+            assert_eq!(
+                csv(&robot, t, r, a).unwrap(),
+                csv_by_hand(&robot, t, r, a),
+                "{m} points"
+            );
+        }
+    }
 }
