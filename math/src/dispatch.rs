@@ -6,17 +6,13 @@
 //! in a build for a CPU with both) and keeps the choice in a static byte, so a call costs a
 //! relaxed load and a predictable branch, no `cpuid`.
 //!
-//! The AVX-512 kernel is not the default although it runs 79 instructions where the AVX2
-//! one runs 184 (six angles): on this project's Xeon the generated FK and FK + J run
-//! 25–40 % slower with it (`poekin bench`, three rounds against AVX2 in one sitting), while
-//! the kernel alone in a loop is 10–15 % faster. That is the signature of the core's lower
-//! clock while 512-bit floating-point instructions run, which the scalar code around the
-//! call pays too. Measured again on 2026-12-17, after the AVX2 kernel took its angles in
-//! registers: with AVX-512 the FK and FK + J were 5 % faster in four pairs of runs of five,
-//! and closed-form IK 6 % slower in all five, and on a newer Xeon (AVX-512 FP16, AMX) FK
-//! took 54 ns with it against 35 with AVX2 (`math/README.md`), so AVX2 stays the default.
-//! `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for CPUs without that
-//! penalty.
+//! The AVX-512 kernel is not the default although it runs fewer than half the AVX2 one's
+//! instructions: in the generated kinematics it was slower on the Xeons measured, the
+//! signature of the core's lower clock while 512-bit floating-point instructions run, which
+//! the scalar code around the call pays too (the kernel alone in a loop is faster). The
+//! measurements are in the repository's `docs/benchmarks.md` ("The AVX-512 sin/cos kernel")
+//! and this crate's README. `POEKIN_MATH_KERNEL=avx512` selects it, for comparisons and for
+//! CPUs without that penalty.
 //!
 //! The intrinsics kernels cannot be inlined into generated code (compiled without their
 //! target features), so they are calls. For the short arrays of generated kinematics (at

@@ -124,9 +124,8 @@ fn hi(a: __m512d, b: __m512d) -> __m512d {
 /// `r[0][j], ..., r[7][j]`. The first stage joins 256-bit halves as they are loaded
 /// (`vinsertf64x4` from memory) instead of shuffling registers, which Intel's published port
 /// tables put on a single port for 512-bit shuffles; then a 4 x 4 transpose within each
-/// 256-bit half (unpacks and two-source permutes). 16 shuffles per 64 values instead of 24:
-/// the FK + Jacobian with its outputs in L1 took 15.3-16.9 against 18.3-18.9 ns per
-/// configuration in a harness (README, Benchmarks).
+/// 256-bit half (unpacks and two-source permutes). 16 shuffles per 64 values instead of 24
+/// (timed in `docs/benchmarks.md`, "Where the eight-lane FK + Jacobian's time went").
 #[inline]
 #[target_feature(enable = "avx512f,avx2,fma")]
 fn transpose_from(r: &[F64x8], k: usize) -> [__m512d; 8] {

@@ -182,9 +182,8 @@ pub(super) fn run<const L: usize, const N: usize, M: Moves<L>, S: Sink>(
     for (q, o) in (&mut chunks).zip(full) {
         // A chunk's outputs are stored at its end, in a burst that would wait for each line
         // it misses: asked for now, the lines arrive while the chunk is evaluated. (Asking
-        // one to four chunks ahead, into L2 only, or with `prefetchw` measured no better at
-        // eight lanes; without prefetches FK + J took 40-44 against 25-29 ns per
-        // configuration of 10 240. README, Benchmarks.)
+        // one to four chunks ahead, into L2 only, or with `prefetchw` measured no better;
+        // docs/benchmarks.md, "Output stores".)
         o.prefetch(moves);
         let rows = std::array::from_fn(|l| &q[l]);
         o.put(moves, &eval(&moves.gather(rows)));

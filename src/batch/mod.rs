@@ -31,34 +31,22 @@
 //! Every kernel runs one loop (`lanes.rs`), generic over the width and the moves into and
 //! out of lanes; the SIMD ones are `#[target_feature]` wrappers that it is inlined into.
 //!
-//! Where the instructions go (callgrind, classic PSM `tool_tip`, AVX2 kernel, per
-//! configuration): FK 195, FK + space Jacobian 268, of which 2 and 7 are prefetches of the
-//! outputs' cache lines (191 and 270 when the transposes joined 128-bit halves by a
-//! lane-crossing permute of registers rather than as they were loaded: about as many
-//! instructions, but permutes that Intel's port tables put on one port, and FK + J took
-//! 0.51 of the libm floor against 0.40 now; 262 and 329 with the portable lane sin/cos, and 308 and 511
-//! with lanes split entry by entry). The lane sin/cos of the five angle vectors is most
-//! of the FK (the emitter padded them to six until 2026-12-17, a sixth vector here, and
-//! poekin-math's lane rows copied their results once more). The prefetches are for time, not instructions: a chunk's results are stored at its
-//! end, 52 values per configuration for FK + Jacobian, and without them each store that
-//! missed the cache held up the ones behind it (at 10 000 configurations, FK + Jacobian took
-//! 117 against 83 ns per configuration at four lanes, 77 against 60 at eight; fastest of
-//! three `poekin bench` runs).
+//! Most of a configuration's FK is the lane sin/cos of its angle vectors; most of its FK +
+//! Jacobian is moving the 52 outputs out of lanes and storing them. So the loop prefetches a
+//! chunk's output lines before evaluating it (a burst of stores that miss the cache holds up
+//! the ones behind it), and the transposes join register halves as they are loaded rather
+//! than by lane-crossing permutes (which Intel's port tables put on one port). The
+//! instruction counts and timings behind each of these choices are in `docs/benchmarks.md`
+//! ("The batch transposes", "Batched evaluation: eight lanes against four").
 //!
 //! Eight lanes: a [`Frame`] (`batch_frame!`) is generic over the lane width, so
 //! [`fk_batch_frame`] and [`fk_jacobian_batch_frame`] can run it at [`F64x8`] in a loop
 //! compiled for AVX-512F ([`Kernel::Avx512`], 8 x 8 transposes), chosen at run time where the
-//! CPU has it. The scalar kinematics lost 25-40 % when their sin/cos ran as AVX-512 (the
-//! core's lower clock for 512-bit work slows the scalar code around it), but here all the
-//! work is 512-bit: in one side-by-side run on this project's earlier Xeon, FK took 42.6 ns
-//! per configuration at eight lanes against 75.5 ns at four (AVX2), FK + Jacobian 105.8
-//! against 127.6 ns (`poekin bench`: rows now named `simd_frame_fn` and `simd_x4_fn`; five
-//! libm `sin_cos`: 203 ns). On a newer Xeon (2026-12-17, five libm `sin_cos` 67-72 ns), after
-//! the four-lane transposes stopped using lane-crossing permutes, FK took 12.6-15.2 against
-//! 20.6-23.8 ns, but FK + Jacobian, whose time is mostly its 52 outputs' transposes and
-//! stores, 24.7-29.4 against 23.4-29.7 (two side-by-side runs).
-//! The closure entry points ([`fk_batch`], [`fk_jacobian_batch`]) stay at four lanes, since a
-//! closure has one argument type.
+//! CPU has it. Unlike the scalar kinematics, whose AVX-512 sin/cos slows the scalar code
+//! around it (the core's lower clock for 512-bit work), all of this loop's work is 512-bit,
+//! and its FK is faster at eight lanes than at four; its FK + Jacobian, bound by the output
+//! stores, is about the same. The closure entry points ([`fk_batch`], [`fk_jacobian_batch`])
+//! stay at four lanes, since a closure has one argument type.
 //!
 //! ```
 //! use poekin::batch::{F64x4, fk_jacobian_batch};
