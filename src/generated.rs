@@ -199,6 +199,11 @@ type FkJacobianInto = fn(usize, &[f64], &mut [[f64; 6]]) -> Option<Matrix4<f64>>
 pub struct Compiled {
     /// Robot name of the spec.
     pub robot: &'static str,
+    /// Path of the spec in the poekin repository (`psm-spec/psm.toml`).
+    pub spec_path: &'static str,
+    /// The spec's text, the exact bytes the code was generated from (`sha256` is their hash):
+    /// [`crate::Robot::shipped`] loads it.
+    pub spec_text: &'static str,
     /// SHA-256 of the spec file the code was generated from.
     pub sha256: &'static str,
     /// Names of the frames compiled in; `frames[i]` is the spec's frame `spec_frames[i]`.
@@ -270,12 +275,14 @@ const fn identity<const N: usize>() -> [usize; N] {
 }
 
 macro_rules! compiled {
-    ($m:ident) => {
-        compiled!($m, &const { identity::<{ $m::FRAMES.len() }>() })
+    ($m:ident, $spec:literal) => {
+        compiled!($m, $spec, &const { identity::<{ $m::FRAMES.len() }>() })
     };
-    ($m:ident, $spec_frames:expr) => {
+    ($m:ident, $spec:literal, $spec_frames:expr) => {
         Compiled {
             robot: $m::ROBOT,
+            spec_path: $spec,
+            spec_text: include_str!(concat!("../", $spec)),
             sha256: $m::SPEC_SHA256,
             frames: &$m::FRAMES,
             spec_frames: $spec_frames,
@@ -307,15 +314,23 @@ macro_rules! compiled {
 
 /// Every compiled-in robot.
 pub const ALL: [Compiled; 9] = [
-    compiled!(psm),
-    compiled!(psm_classic),
-    compiled!(ecm, &ecm::SPEC_FRAMES),
-    compiled!(ecm_si, &ecm_si::SPEC_FRAMES),
-    compiled!(mtml, &mtml::SPEC_FRAMES),
-    compiled!(mtmr, &mtmr::SPEC_FRAMES),
-    compiled!(psm_si, &psm_si::SPEC_FRAMES),
-    compiled!(psm_si_physical, &psm_si_physical::SPEC_FRAMES),
-    compiled!(ecm_si_physical, &ecm_si_physical::SPEC_FRAMES),
+    compiled!(psm, "psm-spec/psm.toml"),
+    compiled!(psm_classic, "psm-spec/psm-classic.toml"),
+    compiled!(ecm, "robots/dvrk/ecm.toml", &ecm::SPEC_FRAMES),
+    compiled!(ecm_si, "robots/dvrk/ecm-si.toml", &ecm_si::SPEC_FRAMES),
+    compiled!(mtml, "robots/dvrk/mtml.toml", &mtml::SPEC_FRAMES),
+    compiled!(mtmr, "robots/dvrk/mtmr.toml", &mtmr::SPEC_FRAMES),
+    compiled!(psm_si, "robots/dvrk/psm-si.toml", &psm_si::SPEC_FRAMES),
+    compiled!(
+        psm_si_physical,
+        "robots/dvrk/psm-si-physical.toml",
+        &psm_si_physical::SPEC_FRAMES
+    ),
+    compiled!(
+        ecm_si_physical,
+        "robots/dvrk/ecm-si-physical.toml",
+        &ecm_si_physical::SPEC_FRAMES
+    ),
 ];
 
 /// The compiled-in robot of this name.

@@ -77,6 +77,24 @@ impl Robot {
         Ok(robot)
     }
 
+    /// A robot whose code is compiled into poekin, by its robot name (`psm`, `psm_classic`,
+    /// `ecm`, `psm_si`, ...: [`generated::ALL`]), loaded from the spec text the code was
+    /// generated from, so that [`Engine::Generated`] answers for it. Its file name in messages
+    /// is the spec's path in the poekin repository.
+    pub fn shipped(name: &str) -> Result<Robot, EvalError> {
+        let c = generated::by_robot(name).ok_or_else(|| EvalError::NotCompiled {
+            robot: name.to_string(),
+            compiled: generated::ALL
+                .iter()
+                .map(|c| c.robot)
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
+        // The shipped specs are validated by the tests that keep their generated code fresh.
+        Robot::from_source(c.spec_text, c.spec_path)
+            .map_err(|_| EvalError::Internal("a shipped spec does not load"))
+    }
+
     /// Wraps a validated model. Without its spec text, [`Engine::Generated`] is unavailable.
     pub fn new(model: Model) -> Robot {
         let poe = model

@@ -151,3 +151,29 @@ fn a_robot_from_a_model_has_no_spec_text() {
     let q = [0.1, 0.2, 0.1, 0.3, 0.2, 0.1];
     assert_eq!(bare.fk(f, &q).unwrap(), loaded.fk(f, &q).unwrap());
 }
+
+/// Every compiled-in robot loads by name, from the text its code was generated from, and the
+/// generated engine answers for it as for the file in the repository.
+#[test]
+fn shipped_robots_load_by_name_and_run_on_their_generated_code() {
+    for c in poekin::generated::ALL.iter() {
+        let by_name = Robot::shipped(c.robot).unwrap();
+        let from_file = robot(c.spec_path);
+        assert_eq!(by_name.model(), &{
+            let mut m = from_file.model().clone();
+            m.file = c.spec_path.to_string();
+            m
+        });
+        assert_eq!(by_name.spec_sha256(), Some(c.sha256));
+        let f = c.spec_frames[0];
+        let q = poekin::sample::within_limits(by_name.model(), 1, 3).remove(0);
+        assert_eq!(
+            by_name.fk_with(Engine::Generated, f, &q).unwrap(),
+            from_file.fk_with(Engine::Generated, f, &q).unwrap()
+        );
+    }
+    assert!(matches!(
+        Robot::shipped("ur5"),
+        Err(EvalError::NotCompiled { .. })
+    ));
+}
