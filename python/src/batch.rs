@@ -1,0 +1,53 @@
+//! Batches over threads: the output of a batch is split into contiguous runs of items, one per
+//! thread (scoped threads, no pool to start or to leak), each thread with its own scratch.
+//! Called with the GIL released.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Batches at least this long use every core by default (`threads=None`); shorter ones run on
+/// the calling thread, where starting threads would cost more than it saves.
+const PARALLEL_FROM: usize = 8192;
+
+/// The number of threads for `items` items: `threads` as given (at least 1), or the default.
+pub(crate) fn thread_count(threads: Option<usize>, items: usize) -> PyResult<usize> {
+    match threads {
+        Some(0) => Err(PyValueError::new_err(
+            "threads: must be at least 1 (threads=1 runs on the calling thread)",
+        )),
+        Some(t) => Ok(t.min(items.max(1))),
+        None if items >= PARALLEL_FROM => Ok(std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(items)),
+        None => Ok(1),
+    }
+}
+
+/// Fills `out`, `stride` values per item, by `f(scratch, item, values)`; each of `threads`
+/// threads takes one contiguous run of items and makes its scratch with `init`.
+pub(crate) fn fill<S>(
+    out: &mut [f64],
+    stride: usize,
+    threads: usize,
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, usize, &mut [f64]) + Sync,
+) {
+    let items = out.len().checked_div(stride).unwrap_or(0);
+    let run = |first: usize, chunk: &mut [f64]| {
+        let mut scratch = init();
+        for (k, values) in chunk.chunks_exact_mut(stride).enumerate() {
+            f(&mut scratch, first + k, values);
+        }
+    };
+    if threads <= 1 || items < 2 {
+        run(0, out);
+        return;
+    }
+    let per = items.div_ceil(threads);
+    std::thread::scope(|s| {
+        for (t, chunk) in out.chunks_mut(per * stride).enumerate() {
+            let run = &run;
+            s.spawn(move || run(t * per, chunk));
+        }
+    });
+}
