@@ -8,18 +8,59 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// `obj` as a readonly C-contiguous float64 array (see the module docs).
-pub(crate) fn float_array<'py>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+/// Arguments up to this many values (one configuration, one pose) are copied while the GIL is
+/// held; longer ones (batches, read with the GIL released) are borrowed through rust-numpy's
+/// borrow checking, which refuses, say, an `out=` array that is also the input.
+const COPY_UP_TO: usize = 64;
+
+/// A checked float64 argument, C-contiguous (see [`COPY_UP_TO`]).
+pub(crate) enum Floats<'py> {
+    Copied(Vec<f64>, Vec<usize>),
+    Borrowed(PyReadonlyArrayDyn<'py, f64>),
+}
+
+impl Floats<'_> {
+    pub(crate) fn as_slice(&self) -> &[f64] {
+        match self {
+            Floats::Copied(v, _) => v,
+            // A C-contiguous array (checked by `float_array`) is a slice.
+            Floats::Borrowed(a) => a.as_slice().unwrap_or(&[]),
+        }
+    }
+
+    pub(crate) fn shape(&self) -> &[usize] {
+        match self {
+            Floats::Copied(_, s) => s,
+            Floats::Borrowed(a) => a.shape(),
+        }
+    }
+}
+
+/// `obj` as a C-contiguous float64 argument (see the module docs).
+pub(crate) fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>()
         && a.is_c_contiguous()
     {
-        return a
-            .try_readonly()
-            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")));
+        return floats(a, name);
     }
+    float_array_converted(obj, name)
+}
+
+fn floats<'py>(a: &Bound<'py, PyArrayDyn<f64>>, name: &str) -> PyResult<Floats<'py>> {
+    if a.len() <= COPY_UP_TO {
+        // SAFETY: a C-contiguous float64 array, copied at once while this thread holds the
+        // GIL and runs no Python code (NumPy's own functions read their arguments so).
+        let v = unsafe { a.as_slice() }
+            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?
+            .to_vec();
+        return Ok(Floats::Copied(v, a.shape().to_vec()));
+    }
+    a.try_readonly()
+        .map(Floats::Borrowed)
+        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+}
+
+fn float_array_converted<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
     let py = obj.py();
     let np = py.import("numpy")?;
     let type_name = obj
@@ -48,32 +89,29 @@ pub(crate) fn float_array<'py>(
     let arr = arr
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|_| PyTypeError::new_err(format!("{name}: not convertible to float64")))?;
-    arr.try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+    floats(&arr, name)
 }
 
 /// A batch of `width`-vectors: `(width,)` is one (`None`), `(N, width)` is `Some(N)`.
 pub(crate) fn batch_of_vectors(
-    a: &PyReadonlyArrayDyn<'_, f64>,
+    a: &Floats<'_>,
     width: usize,
     name: &str,
-    what: &str,
+    what: impl FnOnce() -> String,
 ) -> PyResult<Option<usize>> {
     match a.shape() {
         [w] if *w == width => Ok(None),
         [n, w] if *w == width => Ok(Some(*n)),
         shape => Err(PyValueError::new_err(format!(
-            "{name}: expected shape ({width},) or (N, {width}) ({what}), got {}",
+            "{name}: expected shape ({width},) or (N, {width}) ({}), got {}",
+            what(),
             shape_text(shape)
         ))),
     }
 }
 
 /// A batch of 4×4 matrices: `(4, 4)` is one (`None`), `(N, 4, 4)` is `Some(N)`.
-pub(crate) fn batch_of_poses(
-    a: &PyReadonlyArrayDyn<'_, f64>,
-    name: &str,
-) -> PyResult<Option<usize>> {
+pub(crate) fn batch_of_poses(a: &Floats<'_>, name: &str) -> PyResult<Option<usize>> {
     match a.shape() {
         [4, 4] => Ok(None),
         [n, 4, 4] => Ok(Some(*n)),
@@ -121,9 +159,10 @@ pub(crate) fn to_array<'py>(
     data: Vec<f64>,
     shape: &[usize],
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    numpy::PyArray1::from_vec(py, data)
-        .reshape(shape)
-        .map(|a| a.to_dyn().clone())
+    // One NumPy array over the vector itself: no copy, no reshaped view.
+    let a = numpy::ndarray::ArrayD::from_shape_vec(shape, data)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}")))?;
+    Ok(PyArrayDyn::from_owned_array(py, a))
 }
 
 /// The caller's `out=` array: float64, C-contiguous, writeable, of exactly `shape`.

@@ -51,3 +51,41 @@ pub(crate) fn fill<S>(
         }
     });
 }
+
+/// [`fill`] over two outputs at once (`a_stride` and `b_stride` values per item).
+pub(crate) fn fill_pair<S>(
+    a: &mut [f64],
+    a_stride: usize,
+    b: &mut [f64],
+    b_stride: usize,
+    threads: usize,
+    init: impl Fn() -> S + Sync,
+    f: impl Fn(&mut S, usize, &mut [f64], &mut [f64]) + Sync,
+) {
+    let items = a.len().checked_div(a_stride).unwrap_or(0);
+    let run = |first: usize, a: &mut [f64], b: &mut [f64]| {
+        let mut scratch = init();
+        for (k, (x, y)) in a
+            .chunks_exact_mut(a_stride)
+            .zip(b.chunks_exact_mut(b_stride))
+            .enumerate()
+        {
+            f(&mut scratch, first + k, x, y);
+        }
+    };
+    if threads <= 1 || items < 2 {
+        run(0, a, b);
+        return;
+    }
+    let per = items.div_ceil(threads);
+    std::thread::scope(|s| {
+        for (t, (x, y)) in a
+            .chunks_mut(per * a_stride)
+            .zip(b.chunks_mut(per * b_stride))
+            .enumerate()
+        {
+            let run = &run;
+            s.spawn(move || run(t * per, x, y));
+        }
+    });
+}

@@ -59,10 +59,7 @@ pub(crate) fn evaluate<'py>(
         batch = b;
         arrays.push(a);
     }
-    let slices: Vec<&[f64]> = arrays
-        .iter()
-        .map(|a| a.as_slice())
-        .collect::<Result<_, _>>()?;
+    let slices: Vec<&[f64]> = arrays.iter().map(|a| a.as_slice()).collect();
     let p = d.parameters().len();
     let (per, item_shape): (usize, Vec<usize>) = match what {
         What::Tau | What::Gravity => (n, vec![n]),

@@ -150,7 +150,7 @@ pub(crate) fn solve(
     let ta = float_array(target, "target")?;
     let batch = arrays::batch_of_poses(&ta, "target")?;
     let items = batch.unwrap_or(1);
-    let data = ta.as_slice()?;
+    let data = ta.as_slice();
     arrays::check_finite(data, 16, false, "target")?;
     let targets: Vec<Matrix4<f64>> = data.chunks_exact(16).map(Matrix4::from_row_slice).collect();
     for (i, t) in targets.iter().enumerate() {
@@ -179,7 +179,7 @@ pub(crate) fn solve(
                     "q0: a batch of seeds for one target (give shape (n,))",
                 ));
             }
-            let v = qa.as_slice()?.to_vec();
+            let v = qa.as_slice().to_vec();
             let m = robot.robot().model();
             for (k, q) in v.chunks_exact(n).enumerate() {
                 for (j, (x, jt)) in q.iter().zip(&m.joints).enumerate() {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use poekin::{Engine, Kinematics};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -117,12 +117,13 @@ impl Robot {
         &self,
         q: &Bound<'py, PyAny>,
         name: &str,
-    ) -> PyResult<(numpy::PyReadonlyArrayDyn<'py, f64>, Option<usize>)> {
+    ) -> PyResult<(arrays::Floats<'py>, Option<usize>)> {
         let a = float_array(q, name)?;
         let n = self.n();
-        let what = format!("joint values in the order {}", self.joint_list());
-        let batch = arrays::batch_of_vectors(&a, n, name, &what)?;
-        arrays::check_finite(a.as_slice()?, n, batch.is_some(), name)?;
+        let batch = arrays::batch_of_vectors(&a, n, name, || {
+            format!("joint values in the order {}", self.joint_list())
+        })?;
+        arrays::check_finite(a.as_slice(), n, batch.is_some(), name)?;
         Ok((a, batch))
     }
 
@@ -449,7 +450,7 @@ impl Robot {
     ) -> PyResult<Bound<'py, PyAny>> {
         let f = self.frame_index(frame)?;
         let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice()?;
+        let qs = qa.as_slice();
         let n = self.n();
         let kin = &self.kin(f)?.1;
         let shape: Vec<usize> = match batch {
@@ -489,7 +490,7 @@ impl Robot {
         let (kind, v_first) = parse_kind(kind, order)?;
         let f = self.frame_index(frame)?;
         let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice()?;
+        let qs = qa.as_slice();
         let n = self.n();
         let rows = if kind == Kind::Analytic { 3 } else { 6 };
         let kin = &self.kin(f)?.1;
@@ -529,47 +530,49 @@ impl Robot {
         let (kind, v_first) = parse_kind(kind, order)?;
         let f = self.frame_index(frame)?;
         let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice()?;
+        let qs = qa.as_slice();
         let n = self.n();
         let rows = if kind == Kind::Analytic { 3 } else { 6 };
         let kin = &self.kin(f)?.1;
         let items = batch.unwrap_or(1);
         let threads = batch::thread_count(threads, items)?;
-        // One buffer holds both per configuration (16 pose values, then the Jacobian), so
-        // that the threads split one array; it is then cut in two.
-        let stride = 16 + rows * n;
-        let mut both = vec![0.0; items * stride];
-        let work = |data: &mut [f64]| {
-            batch::fill(
-                data,
-                stride,
+        let (ts, js): (Vec<usize>, Vec<usize>) = match batch {
+            Some(b) => (vec![b, 4, 4], vec![b, rows, n]),
+            None => (vec![4, 4], vec![rows, n]),
+        };
+        let t = numpy::PyArrayDyn::<f64>::zeros(py, ts.as_slice(), false);
+        let j = numpy::PyArrayDyn::<f64>::zeros(py, js.as_slice(), false);
+        let internal = |e: numpy::AsSliceError| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}"))
+        };
+        // SAFETY: both arrays were created just above and no Python code has seen them, so
+        // nothing else reads or writes their (C-contiguous) data while they are filled.
+        let (tv, jv) = unsafe {
+            (
+                t.as_slice_mut().map_err(internal)?,
+                j.as_slice_mut().map_err(internal)?,
+            )
+        };
+        let work = |tv: &mut [f64], jv: &mut [f64]| {
+            batch::fill_pair(
+                tv,
+                16,
+                jv,
+                rows * n,
                 threads,
                 || vec![[0.0; 6]; n],
-                |cols, i, v| {
+                |cols, i, tv, jv| {
                     let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
-                    let (tv, jv) = v.split_at_mut(16);
                     write_pose(&t, tv);
                     write_jacobian(&t, cols, kind, v_first, jv);
                 },
             )
         };
         if items > 1 {
-            py.detach(|| work(&mut both));
+            py.detach(|| work(tv, jv));
         } else {
-            work(&mut both);
+            work(tv, jv);
         }
-        let mut poses = Vec::with_capacity(items * 16);
-        let mut jacs = Vec::with_capacity(items * rows * n);
-        for v in both.chunks_exact(stride) {
-            poses.extend_from_slice(&v[..16]);
-            jacs.extend_from_slice(&v[16..]);
-        }
-        let (ts, js): (Vec<usize>, Vec<usize>) = match batch {
-            Some(b) => (vec![b, 4, 4], vec![b, rows, n]),
-            None => (vec![4, 4], vec![rows, n]),
-        };
-        let t = arrays::to_array(py, poses, &ts)?;
-        let j = arrays::to_array(py, jacs, &js)?;
         PyTuple::new(py, [t.into_any(), j.into_any()])
     }
 
@@ -683,26 +686,27 @@ fn run_into<'py>(
     items: usize,
     work: impl FnOnce(&mut [f64]) + Send,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let len: usize = shape.iter().product();
+    let run = |data: &mut [f64]| {
+        if items > 1 {
+            py.detach(|| work(data));
+        } else {
+            work(data);
+        }
+    };
     match out {
         Some(o) => {
             let (arr, mut rw) = arrays::out_array(o, shape)?;
-            let data = rw.as_slice_mut()?;
-            if items > 1 {
-                py.detach(|| work(data));
-            } else {
-                work(data);
-            }
+            run(rw.as_slice_mut()?);
             Ok(arr.into_any())
         }
         None => {
-            let mut data = vec![0.0; len];
-            if items > 1 {
-                py.detach(|| work(&mut data));
-            } else {
-                work(&mut data);
-            }
-            Ok(arrays::to_array(py, data, shape)?.into_any())
+            let arr = numpy::PyArrayDyn::<f64>::zeros(py, shape, false);
+            // SAFETY: the array was created just above and no Python code has seen it, so
+            // nothing else reads or writes its (C-contiguous) data while `work` fills it.
+            let data = unsafe { arr.as_slice_mut() }
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}")))?;
+            run(data);
+            Ok(arr.into_any())
         }
     }
 }
