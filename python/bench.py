@@ -2,14 +2,11 @@
 arm when they are importable (pip install pin). A benchmark, not a test: run it on a quiet
 machine, `python python/bench.py`, and read the ratios of one run.
 
-Pinocchio's arm is built from the classic PSM's URDF as poekin exports it (`poekin export
-urdf psm-spec/psm-classic.toml`), so both evaluate the same kinematics; the script checks that
-the two poses agree before timing.
+Pinocchio's arm is built from the DH table of psm-spec/psm-classic.toml, so both evaluate the
+same kinematics; the script checks that the two poses agree before timing.
 """
 
-import subprocess
 import sys
-import tempfile
 import timeit
 from pathlib import Path
 
@@ -29,24 +26,49 @@ def batch(f, repeat=5):
     return float(np.median(timeit.repeat(f, number=1, repeat=repeat)))
 
 
-def pinocchio_arm(q):
-    """Pinocchio's model of the classic PSM and the tool tip's frame id, or None."""
+def pinocchio_arm():
+    """Pinocchio's model of the classic PSM, built from the DH table of
+    psm-spec/psm-classic.toml (modified DH: Rx(alpha) Tx(a) Rz(theta) Tz(d) per row, the joint
+    about or along z; the fixed tool_tip row a frame), and the tool tip's frame id; or None
+    when Pinocchio is not importable."""
     try:
         import pinocchio as pin
+        import tomllib
     except ImportError:
         return None
-    exe = ROOT / "target" / "release" / "poekin"
-    if not exe.exists():
-        print("(no target/release/poekin to export the URDF: cargo build --release)")
-        return None
-    urdf = subprocess.run(
-        [str(exe), "export", "urdf", str(ROOT / "psm-spec" / "psm-classic.toml")],
-        capture_output=True, text=True, check=True,
-    ).stdout
-    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
-        f.write(urdf)
-    model = pin.buildModelFromUrdf(f.name)
-    return pin, model, model.createData(), model.getFrameId("tool_tip")
+    spec = tomllib.loads((ROOT / "psm-spec" / "psm-classic.toml").read_text())
+
+    def num(x):
+        if isinstance(x, str):
+            sign = -1.0 if x.startswith("-") else 1.0
+            assert x.lstrip("-") == "pi/2", x
+            return sign * np.pi / 2
+        return float(x)
+
+    def se3(rot, p=(0.0, 0.0, 0.0)):
+        return pin.SE3(rot, np.array(p, dtype=float))
+
+    model = pin.Model()
+    ids = {"base": 0}
+    frame = None
+    for row in spec["dh"]["rows"]:
+        parent = ids[row["parent"]]
+        if row["kind"] == "fixed":
+            t = np.array(row["transform"], dtype=float)
+            frame = model.addFrame(
+                pin.Frame(row["name"], parent, parent, pin.SE3(t[:3, :3], t[:3, 3]), pin.FrameType.OP_FRAME)
+            )
+            continue
+        alpha, a, d = num(row.get("alpha", 0)), num(row.get("a", 0)), num(row.get("d", 0))
+        offset = num(row.get("offset", 0))
+        theta0, d0 = (offset, d) if row["kind"] == "revolute" else (0.0, d + offset)
+        rx = pin.utils.rotate("x", alpha)
+        rz = pin.utils.rotate("z", theta0)
+        placement = se3(rx) * se3(np.eye(3), (a, 0, 0)) * se3(rz) * se3(np.eye(3), (0, 0, d0))
+        jm = pin.JointModelRZ() if row["kind"] == "revolute" else pin.JointModelPZ()
+        ids[row["name"]] = model.addJoint(parent, jm, placement, row["name"])
+        model.appendBodyToJoint(ids[row["name"]], pin.Inertia.Random(), pin.SE3.Identity())
+    return pin, model, model.createData(), frame
 
 
 def main():
@@ -64,21 +86,18 @@ def main():
     targets = psm.fk(qs[:100_000])
     rows.append(("ik closed form, 10^5 targets, 1 thread", batch(lambda: psm.ik(targets, threads=1), 3)))
     pin_rows = []
-    arm = pinocchio_arm(q)
+    arm = pinocchio_arm()
     if arm is not None:
         pin, model, data, fid = arm
         qp = np.array(q)
-        if model.nq != 6:
-            print(f"(Pinocchio sees nq = {model.nq}: the export repeats joints as mimic joints; skipped)")
-        else:
+        pin.framesForwardKinematics(model, data, qp)
+        assert np.abs(data.oMf[fid].homogeneous - t).max() < 1e-9, "not the same arm"
+
+        def both():
             pin.framesForwardKinematics(model, data, qp)
-            assert np.abs(data.oMf[fid].homogeneous - t).max() < 1e-9
+            pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
 
-            def both():
-                pin.framesForwardKinematics(model, data, qp)
-                pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
-
-            pin_rows.append(("Pinocchio fk + frame Jacobian, one call", per_call(both)))
+        pin_rows.append(("Pinocchio fk + frame Jacobian, one call", per_call(both)))
     print(f"poekin {poekin.__version__}, Python {sys.version.split()[0]}, NumPy {np.__version__}")
     for name, s in rows + pin_rows:
         unit = ("µs", 1e6) if s < 1e-3 else ("ms", 1e3)
