@@ -20,6 +20,7 @@ from ._poekin import (
     RobotFileError,
     SpecError,
     __version__,
+    identify,
     shipped_robots,
 )
 from . import dvrk_sim, kdl
@@ -31,6 +32,7 @@ __all__ = [
     "SpecError",
     "__version__",
     "dvrk_sim",
+    "identify",
     "kdl",
     "shipped_robots",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of the compiled module poekin._poekin (re-exported by poekin)."""
 
 from os import PathLike
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -156,6 +156,22 @@ class Robot:
         """Gravity torques (n,) or (N, n)."""
     def mass_matrix(self, q: ArrayLike, *, threads: Optional[int] = None) -> np.ndarray:
         """Mass matrix (n, n) or (N, n, n)."""
+
+def identify(
+    robot: Robot,
+    data: Union[str, PathLike],
+    validate: Optional[Union[str, PathLike]] = None,
+    *,
+    method: str = "all",
+    cutoff: float = 5.0,
+    torque_filter: str = "parallel",
+    csv_space: str = "model",
+    rate: float = 200.0,
+    trim: int = 200,
+    bounds: Optional[Dict[str, Tuple[Optional[float], Optional[float]]]] = None,
+    tolerance: float = 1e-9,
+) -> Dict[str, Any]:
+    """Dynamic parameters from dVRK-format CSV data: the report of ``poekin identify --json``."""
 
 def shipped_robots() -> List[str]:
     """Names of the robots shipped with poekin."""

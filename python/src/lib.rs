@@ -8,6 +8,7 @@ mod arrays;
 mod batch;
 mod dynamics;
 mod errors;
+mod identify;
 mod ik;
 mod robot;
 
@@ -22,5 +23,6 @@ fn _poekin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SpecError", py.get_type::<errors::SpecError>())?;
     m.add("RobotFileError", py.get_type::<errors::RobotFileError>())?;
     m.add_function(wrap_pyfunction!(robot::shipped_robots, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     Ok(())
 }

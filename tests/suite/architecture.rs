@@ -172,10 +172,20 @@ fn library_knows_no_generator_and_no_cli() {
 #[test]
 fn the_python_package_sits_on_the_library() {
     let d = direct("poekin-python");
-    assert!(d.contains("poekin"), "poekin-python does not use the library: {d:?}");
+    assert!(
+        d.contains("poekin"),
+        "poekin-python does not use the library: {d:?}"
+    );
     let n = reachable("poekin-python", None);
     let n = names(&n);
-    for banned in ["poekin-cli", "poekin-codegen", "clap", "plotters", "png", "prettyplease"] {
+    for banned in [
+        "poekin-cli",
+        "poekin-codegen",
+        "clap",
+        "plotters",
+        "png",
+        "prettyplease",
+    ] {
         assert!(!n.contains(banned), "poekin-python reaches {banned}");
     }
 }
