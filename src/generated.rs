@@ -221,7 +221,15 @@ pub struct Compiled {
     fk_jacobian: fn(usize, &[f64]) -> Option<PoseJacobian>,
     jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
     fk_jacobian_into: FkJacobianInto,
+    fk_rows: FkRows,
 }
+
+/// Poses of many configurations, row-major, through the SIMD lanes.
+type FkRows = fn(usize, &[f64], &mut [f64]) -> Option<()>;
+
+/// Configurations per call of the lane kernel in [`Compiled::fk_rows`]: its column-major poses
+/// stay in L1 while they are transposed into the caller's rows.
+const ROWS_CHUNK: usize = 256;
 
 impl Compiled {
     /// The index in [`Compiled::frames`] (and in the module's `FRAMES`) of the spec's frame
@@ -255,6 +263,16 @@ impl Compiled {
         j_space: &mut [[f64; 6]],
     ) -> Option<Matrix4<f64>> {
         (self.fk_jacobian_into)(self.local(frame)?, q, j_space)
+    }
+
+    /// Poses of many configurations at once: `qs` holds `dof` joint values per configuration,
+    /// `out` receives 16 values per configuration, each pose row-major (base frame, m), as
+    /// NumPy and C callers hold them. Runs the generated FK in SIMD lanes
+    /// ([`crate::batch::fk_batch`] over the by-index function, the CPU's kernel chosen at run
+    /// time); the same poses as [`Compiled::fk`] to a few ulps. `None`, writing nothing, for a
+    /// frame not compiled in, lengths that do not match, or a joint value that is not finite.
+    pub fn fk_rows(&self, frame: usize, qs: &[f64], out: &mut [f64]) -> Option<()> {
+        (self.fk_rows)(self.local(frame)?, qs, out)
     }
 
     /// Body Jacobian; `None` for a frame not compiled in or a wrong q length.
@@ -297,6 +315,41 @@ macro_rules! compiled {
             jacobian_body: |f, q| {
                 let j = $m::jacobian_body(f, <&[f64; $m::N]>::try_from(q).ok()?)?;
                 Some(Matrix6xX::from_column_slice(j.as_slice()))
+            },
+            fk_rows: |f, qs, out| {
+                use crate::batch::F64x4;
+                let (qs, rest) = qs.as_chunks::<{ $m::N }>();
+                if f >= $m::FRAMES.len()
+                    || !rest.is_empty()
+                    || out.len() != qs.len() * 16
+                    || !qs.as_flattened().iter().all(|x| x.is_finite())
+                {
+                    return None;
+                }
+                let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
+                for (q, o) in qs.chunks(ROWS_CHUNK).zip(out.chunks_mut(ROWS_CHUNK * 16)) {
+                    let poses = &mut poses[..q.len()];
+                    // `f` is a frame of the module (checked above), so `fk` answers.
+                    crate::batch::fk_batch(
+                        #[inline(always)]
+                        |q: &[F64x4; $m::N]| {
+                            $m::fk(f, q).unwrap_or_else(|| {
+                                Matrix4::from_element(F64x4::from([f64::NAN; 4]))
+                            })
+                        },
+                        q,
+                        poses,
+                    )
+                    .ok()?;
+                    for (t, row) in poses.iter().zip(o.chunks_exact_mut(16)) {
+                        for i in 0..4 {
+                            for j in 0..4 {
+                                row[4 * i + j] = t[(i, j)];
+                            }
+                        }
+                    }
+                }
+                Some(())
             },
             fk_jacobian_into: |f, q, out| {
                 if out.len() != $m::N {

@@ -32,22 +32,32 @@ pub(crate) fn fill<S>(
     init: impl Fn() -> S + Sync,
     f: impl Fn(&mut S, usize, &mut [f64]) + Sync,
 ) {
-    let items = out.len().checked_div(stride).unwrap_or(0);
-    let run = |first: usize, chunk: &mut [f64]| {
+    runs(out, stride, threads, |first, chunk| {
         let mut scratch = init();
         for (k, values) in chunk.chunks_exact_mut(stride).enumerate() {
             f(&mut scratch, first + k, values);
         }
-    };
+    });
+}
+
+/// Splits `out` (`stride` values per item) into one contiguous run of items per thread and
+/// calls `f(first item, run)` for each, on `threads` threads.
+pub(crate) fn runs(
+    out: &mut [f64],
+    stride: usize,
+    threads: usize,
+    f: impl Fn(usize, &mut [f64]) + Sync,
+) {
+    let items = out.len().checked_div(stride).unwrap_or(0);
     if threads <= 1 || items < 2 {
-        run(0, out);
+        f(0, out);
         return;
     }
     let per = items.div_ceil(threads);
     std::thread::scope(|s| {
         for (t, chunk) in out.chunks_mut(per * stride).enumerate() {
-            let run = &run;
-            s.spawn(move || run(t * per, chunk));
+            let f = &f;
+            s.spawn(move || f(t * per, chunk));
         }
     });
 }

@@ -17,6 +17,17 @@ use crate::errors;
 /// else the runtime PoE engine.
 pub(crate) type DynKin = Box<dyn Kinematics + Send + Sync>;
 
+/// What evaluates one frame.
+pub(crate) struct FrameKin {
+    pub(crate) engine: Engine,
+    pub(crate) kin: DynKin,
+    /// The compiled-in code, when its SIMD lanes give the bits of its scalar code (frames
+    /// whose FK takes two or more angles: both then run the same array sin/cos kernel; a
+    /// single angle takes the scalar `sin_cos`, a few ulps from the lanes'), so that a batch
+    /// can run in lanes and still equal the single calls bit for bit.
+    pub(crate) lanes: Option<&'static poekin::generated::Compiled>,
+}
+
 pub(crate) struct Inner {
     pub(crate) robot: poekin::Robot,
     /// The spec text (what pickling ships) and the name it is reported under.
@@ -24,7 +35,7 @@ pub(crate) struct Inner {
     pub(crate) file: String,
     /// Whether the spec came from a string (a `SpecError` then has `path = None`).
     pub(crate) from_text: bool,
-    kin: Vec<OnceLock<(Engine, DynKin)>>,
+    kin: Vec<OnceLock<FrameKin>>,
     pub(crate) ik: crate::ik::Pools,
     pub(crate) dynamics: OnceLock<Result<poekin::dynamics::DynamicModel, String>>,
 }
@@ -96,19 +107,22 @@ impl Robot {
     }
 
     /// The engine and kinematics serving frame `f` (made once per frame).
-    pub(crate) fn kin(&self, f: usize) -> PyResult<&(Engine, DynKin)> {
+    pub(crate) fn kin(&self, f: usize) -> PyResult<&FrameKin> {
         let cell = &self.inner.kin[f];
         if let Some(k) = cell.get() {
             return Ok(k);
         }
         let robot = self.robot();
-        let engine = if robot.generated(f).is_ok() {
+        let compiled = robot.generated(f).ok();
+        let engine = if compiled.is_some() {
             Engine::Generated
         } else {
             Engine::Poe
         };
         let kin = robot.kinematics(engine, f).map_err(errors::eval_error)?;
-        let _ = cell.set((engine, kin));
+        let angles = poekin_model::ir::fold::trig_angles(robot.model(), f, &[vec![0.0; self.n()]]);
+        let lanes = compiled.filter(|_| angles.first().is_some_and(|a| a.len() >= 2));
+        let _ = cell.set(FrameKin { engine, kin, lanes });
         Ok(cell.get().expect("set just above"))
     }
 
@@ -430,7 +444,7 @@ impl Robot {
     #[pyo3(signature = (frame=None))]
     fn engine(&self, frame: Option<&Bound<'_, PyAny>>) -> PyResult<&'static str> {
         let f = self.frame_index(frame)?;
-        Ok(self.kin(f)?.0.as_str())
+        Ok(self.kin(f)?.engine.as_str())
     }
 
     /// Pose of `frame` (default: the spec's default frame) in the base frame: `q` of shape
@@ -452,21 +466,29 @@ impl Robot {
         let (qa, batch) = self.joint_vectors(q, "q")?;
         let qs = qa.as_slice();
         let n = self.n();
-        let kin = &self.kin(f)?.1;
+        let kin = &self.kin(f)?.kin;
         let shape: Vec<usize> = match batch {
             Some(b) => vec![b, 4, 4],
             None => vec![4, 4],
         };
         let items = batch.unwrap_or(1);
         let threads = batch::thread_count(threads, items)?;
-        let work = |data: &mut [f64]| {
-            batch::fill(
+        // A batch on generated code runs in SIMD lanes (`Compiled::fk_rows`), four
+        // configurations per evaluation of the generated function.
+        let lanes = batch.and(self.kin(f)?.lanes);
+        let work = |data: &mut [f64]| match lanes {
+            Some(c) => batch::runs(data, 16, threads, |first, run| {
+                let count = run.len() / 16;
+                // The lengths match and q was checked finite: the lanes answer.
+                let _ = c.fk_rows(f, &qs[first * n..(first + count) * n], run);
+            }),
+            None => batch::fill(
                 data,
                 16,
                 threads,
                 || (),
                 |_, i, v| write_pose(&kin.fk(&qs[i * n..(i + 1) * n]), v),
-            )
+            ),
         };
         run_into(py, out, &shape, items, work)
     }
@@ -493,7 +515,7 @@ impl Robot {
         let qs = qa.as_slice();
         let n = self.n();
         let rows = if kind == Kind::Analytic { 3 } else { 6 };
-        let kin = &self.kin(f)?.1;
+        let kin = &self.kin(f)?.kin;
         let shape: Vec<usize> = match batch {
             Some(b) => vec![b, rows, n],
             None => vec![rows, n],
@@ -533,7 +555,7 @@ impl Robot {
         let qs = qa.as_slice();
         let n = self.n();
         let rows = if kind == Kind::Analytic { 3 } else { 6 };
-        let kin = &self.kin(f)?.1;
+        let kin = &self.kin(f)?.kin;
         let items = batch.unwrap_or(1);
         let threads = batch::thread_count(threads, items)?;
         let (ts, js): (Vec<usize>, Vec<usize>) = match batch {

@@ -60,7 +60,10 @@ def test_every_shipped_robot_agrees_with_its_runtime_twin(name):
     assert twin.engine() == "poe"
     qs = within_limits(shipped, 50, 1)
     frame = shipped.default_frame
-    np.testing.assert_allclose(shipped.fk(qs, frame), twin.fk(qs, frame), rtol=0, atol=TOL)
+    batch = shipped.fk(qs, frame)
+    np.testing.assert_allclose(batch, twin.fk(qs, frame), rtol=0, atol=TOL)
+    for k in (0, 13, 49):  # batches (in SIMD lanes where that keeps the bits) = single calls
+        assert np.array_equal(batch[k], shipped.fk(qs[k], frame))
     for kind in ("space", "body", "analytic"):
         np.testing.assert_allclose(
             shipped.jacobian(qs, frame, kind=kind),

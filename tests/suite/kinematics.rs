@@ -177,3 +177,39 @@ fn shipped_robots_load_by_name_and_run_on_their_generated_code() {
         Err(EvalError::NotCompiled { .. })
     ));
 }
+
+/// The SIMD batch of the registry (`Compiled::fk_rows`) gives every compiled frame's poses,
+/// row-major, as the scalar generated code does: batches that are not a multiple of the lanes
+/// or of its chunk, and refusals that write nothing.
+#[test]
+fn compiled_fk_rows_equal_the_scalar_generated_code() {
+    for c in poekin::generated::ALL.iter() {
+        let robot = Robot::shipped(c.robot).unwrap();
+        let n = c.dof;
+        let qs = poekin::sample::within_limits(robot.model(), 601, 9);
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        for &f in c.spec_frames {
+            let mut out = vec![0.0; 601 * 16];
+            c.fk_rows(f, &flat, &mut out).expect("a compiled frame");
+            for (k, q) in qs.iter().enumerate() {
+                let t = c.fk(f, q).unwrap();
+                for i in 0..4 {
+                    for j in 0..4 {
+                        let d = (out[16 * k + 4 * i + j] - t[(i, j)]).abs();
+                        assert!(d <= 1e-12, "{} frame {f} config {k}: {d:e}", c.robot);
+                    }
+                }
+            }
+            let mut short = vec![7.0; 16];
+            assert!(c.fk_rows(f, &flat[..n], &mut short[..15]).is_none());
+            assert!(c.fk_rows(f, &flat[..n + 1], &mut short).is_none());
+            let mut bad = flat[..n].to_vec();
+            bad[0] = f64::NAN;
+            assert!(c.fk_rows(f, &bad, &mut short).is_none());
+        }
+        assert!(
+            c.fk_rows(usize::MAX, &flat, &mut vec![0.0; 601 * 16])
+                .is_none()
+        );
+    }
+}
