@@ -190,7 +190,7 @@ pub(crate) fn solve(
                             format!("[{j}]")
                         };
                         return Err(PyValueError::new_err(format!(
-                            "q0{at} ({}) = {x} is outside the joint limits [{}, {}]",
+                            "q0{at} ({}) = {x:?} is outside the joint limits [{:?}, {:?}]",
                             jt.name, jt.lower, jt.upper
                         )));
                     }
