@@ -165,3 +165,15 @@ def test_properties(classic):
     assert classic.lower.shape == (6,) and np.all(classic.lower < classic.upper)
     assert not classic.has_dynamics
     assert "psm_classic" in repr(classic)
+
+
+def test_help_is_readable():
+    """Docstrings with units and frames reach help(); signatures are introspectable."""
+    import inspect
+
+    assert "base frame" in poekin.Robot.fk.__doc__ and "(N, 4, 4)" in poekin.Robot.fk.__doc__
+    assert "[omega; v]" in poekin.Robot.jacobian.__doc__
+    assert "SpecError" in poekin.Robot.from_spec.__doc__
+    params = inspect.signature(poekin.Robot.jacobian).parameters
+    assert list(params)[:5] == ["self", "q", "frame", "kind", "order"]
+    assert "IkResult" in poekin.Robot.ik.__doc__ and poekin.IkResult.__doc__
