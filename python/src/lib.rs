@@ -10,6 +10,7 @@ mod dynamics;
 mod errors;
 mod identify;
 mod ik;
+mod kinematics;
 mod robot;
 
 use pyo3::prelude::*;

@@ -3,14 +3,13 @@
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::PyArray1;
 use poekin::{Engine, Kinematics};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyString, PyTuple};
 
 use crate::arrays::{self, float_array};
-use crate::batch;
 use crate::errors;
 
 /// The kinematics behind one frame: the generated code where poekin has it for this spec,
@@ -149,99 +148,6 @@ impl Robot {
             .map(|j| j.name.as_str())
             .collect::<Vec<_>>()
             .join(", ")
-    }
-}
-
-/// Row-major 4×4 of a pose.
-pub(crate) fn write_pose(t: &nalgebra::Matrix4<f64>, out: &mut [f64]) {
-    for i in 0..4 {
-        for j in 0..4 {
-            out[4 * i + j] = t[(i, j)];
-        }
-    }
-}
-
-/// Which Jacobian, and the order of its twist rows.
-#[derive(Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Kind {
-    Space,
-    Body,
-    Analytic,
-}
-
-pub(crate) fn parse_kind(kind: &str, order: &str) -> PyResult<(Kind, bool)> {
-    let k = match kind {
-        "space" => Kind::Space,
-        "body" => Kind::Body,
-        "analytic" => Kind::Analytic,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "kind: expected \"space\", \"body\" or \"analytic\", got {other:?}"
-            )));
-        }
-    };
-    let v_first = match order {
-        "omega_v" => false,
-        "v_omega" => true,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "order: expected \"omega_v\" or \"v_omega\", got {other:?}"
-            )));
-        }
-    };
-    Ok((k, v_first))
-}
-
-/// Rows of the Jacobian of kind `kind` from the pose `t` and the space Jacobian's columns
-/// `cols` (`[omega; v]` each), written row-major into `out` (rows × n).
-///
-/// - space: `[omega_s; v_s]` in the base frame;
-/// - body: `J_b = Ad(T^-1) J_s`: `omega_b = R^T omega_s`, `v_b = R^T (v_s - p × omega_s)`;
-/// - analytic: the origin's velocity in base axes, `v_s + omega_s × p` (3 rows).
-pub(crate) fn write_jacobian(
-    t: &nalgebra::Matrix4<f64>,
-    cols: &[[f64; 6]],
-    kind: Kind,
-    v_first: bool,
-    out: &mut [f64],
-) {
-    let n = cols.len();
-    let p = [t[(0, 3)], t[(1, 3)], t[(2, 3)]];
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    for (c, col) in cols.iter().enumerate() {
-        let w = [col[0], col[1], col[2]];
-        let v = [col[3], col[4], col[5]];
-        let (w, v) = match kind {
-            Kind::Space => (w, v),
-            Kind::Body => {
-                let pw = cross(p, w);
-                let d = [v[0] - pw[0], v[1] - pw[1], v[2] - pw[2]];
-                let rt = |x: [f64; 3]| {
-                    std::array::from_fn::<f64, 3, _>(|i| {
-                        t[(0, i)] * x[0] + t[(1, i)] * x[1] + t[(2, i)] * x[2]
-                    })
-                };
-                (rt(w), rt(d))
-            }
-            Kind::Analytic => {
-                let wp = cross(w, p);
-                for r in 0..3 {
-                    out[r * n + c] = v[r] + wp[r];
-                }
-                continue;
-            }
-        };
-        let (first, second) = if v_first { (v, w) } else { (w, v) };
-        for r in 0..3 {
-            out[r * n + c] = first[r];
-            out[(r + 3) * n + c] = second[r];
-        }
     }
 }
 
@@ -462,35 +368,7 @@ impl Robot {
         out: Option<&Bound<'py, PyAny>>,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let f = self.frame_index(frame)?;
-        let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice();
-        let n = self.n();
-        let kin = &self.kin(f)?.kin;
-        let shape: Vec<usize> = match batch {
-            Some(b) => vec![b, 4, 4],
-            None => vec![4, 4],
-        };
-        let items = batch.unwrap_or(1);
-        let threads = batch::thread_count(threads, items)?;
-        // A batch on generated code runs in SIMD lanes (`Compiled::fk_rows`), four
-        // configurations per evaluation of the generated function.
-        let lanes = batch.and(self.kin(f)?.lanes);
-        let work = |data: &mut [f64]| match lanes {
-            Some(c) => batch::runs(data, 16, threads, |first, run| {
-                let count = run.len() / 16;
-                // The lengths match and q was checked finite: the lanes answer.
-                let _ = c.fk_rows(f, &qs[first * n..(first + count) * n], run);
-            }),
-            None => batch::fill(
-                data,
-                16,
-                threads,
-                || (),
-                |_, i, v| write_pose(&kin.fk(&qs[i * n..(i + 1) * n]), v),
-            ),
-        };
-        run_into(py, out, &shape, items, work)
+        crate::kinematics::fk(self, py, q, frame, out, threads)
     }
 
     /// Jacobian of `frame`: `kind="space"` (6×n, twist `[omega; v]` in the base frame),
@@ -509,32 +387,7 @@ impl Robot {
         out: Option<&Bound<'py, PyAny>>,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (kind, v_first) = parse_kind(kind, order)?;
-        let f = self.frame_index(frame)?;
-        let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice();
-        let n = self.n();
-        let rows = if kind == Kind::Analytic { 3 } else { 6 };
-        let kin = &self.kin(f)?.kin;
-        let shape: Vec<usize> = match batch {
-            Some(b) => vec![b, rows, n],
-            None => vec![rows, n],
-        };
-        let items = batch.unwrap_or(1);
-        let threads = batch::thread_count(threads, items)?;
-        let work = |data: &mut [f64]| {
-            batch::fill(
-                data,
-                rows * n,
-                threads,
-                || vec![[0.0; 6]; n],
-                |cols, i, v| {
-                    let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
-                    write_jacobian(&t, cols, kind, v_first, v);
-                },
-            )
-        };
-        run_into(py, out, &shape, items, work)
+        crate::kinematics::jacobian(self, py, q, frame, kind, order, out, threads)
     }
 
     /// Pose and Jacobian in one call (cheaper than both): a tuple `(T, J)` with the shapes
@@ -549,53 +402,7 @@ impl Robot {
         order: &str,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let (kind, v_first) = parse_kind(kind, order)?;
-        let f = self.frame_index(frame)?;
-        let (qa, batch) = self.joint_vectors(q, "q")?;
-        let qs = qa.as_slice();
-        let n = self.n();
-        let rows = if kind == Kind::Analytic { 3 } else { 6 };
-        let kin = &self.kin(f)?.kin;
-        let items = batch.unwrap_or(1);
-        let threads = batch::thread_count(threads, items)?;
-        let (ts, js): (Vec<usize>, Vec<usize>) = match batch {
-            Some(b) => (vec![b, 4, 4], vec![b, rows, n]),
-            None => (vec![4, 4], vec![rows, n]),
-        };
-        let t = numpy::PyArrayDyn::<f64>::zeros(py, ts.as_slice(), false);
-        let j = numpy::PyArrayDyn::<f64>::zeros(py, js.as_slice(), false);
-        let internal = |e: numpy::AsSliceError| {
-            pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}"))
-        };
-        // SAFETY: both arrays were created just above and no Python code has seen them, so
-        // nothing else reads or writes their (C-contiguous) data while they are filled.
-        let (tv, jv) = unsafe {
-            (
-                t.as_slice_mut().map_err(internal)?,
-                j.as_slice_mut().map_err(internal)?,
-            )
-        };
-        let work = |tv: &mut [f64], jv: &mut [f64]| {
-            batch::fill_pair(
-                tv,
-                16,
-                jv,
-                rows * n,
-                threads,
-                || vec![[0.0; 6]; n],
-                |cols, i, tv, jv| {
-                    let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
-                    write_pose(&t, tv);
-                    write_jacobian(&t, cols, kind, v_first, jv);
-                },
-            )
-        };
-        if items > 1 {
-            py.detach(|| work(tv, jv));
-        } else {
-            work(tv, jv);
-        }
-        PyTuple::new(py, [t.into_any(), j.into_any()])
+        crate::kinematics::fk_jacobian(self, py, q, frame, kind, order, threads)
     }
 
     /// Inverse kinematics of `frame` for `target` (a (4, 4) pose in the base frame, m, or a
@@ -696,40 +503,6 @@ impl Robot {
     #[getter]
     fn dynamics_parameter_names(&self) -> PyResult<Vec<String>> {
         Ok(crate::dynamics::model(self)?.parameter_names().to_vec())
-    }
-}
-
-/// Runs `work` over the result's data: into `out` when given (returned), else into a new
-/// array; with the GIL released for a batch.
-fn run_into<'py>(
-    py: Python<'py>,
-    out: Option<&Bound<'py, PyAny>>,
-    shape: &[usize],
-    items: usize,
-    work: impl FnOnce(&mut [f64]) + Send,
-) -> PyResult<Bound<'py, PyAny>> {
-    let run = |data: &mut [f64]| {
-        if items > 1 {
-            py.detach(|| work(data));
-        } else {
-            work(data);
-        }
-    };
-    match out {
-        Some(o) => {
-            let (arr, mut rw) = arrays::out_array(o, shape)?;
-            run(rw.as_slice_mut()?);
-            Ok(arr.into_any())
-        }
-        None => {
-            let arr = numpy::PyArrayDyn::<f64>::zeros(py, shape, false);
-            // SAFETY: the array was created just above and no Python code has seen it, so
-            // nothing else reads or writes its (C-contiguous) data while `work` fills it.
-            let data = unsafe { arr.as_slice_mut() }
-                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}")))?;
-            run(data);
-            Ok(arr.into_any())
-        }
     }
 }
 
