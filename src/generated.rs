@@ -222,7 +222,11 @@ pub struct Compiled {
     jacobian_body: fn(usize, &[f64]) -> Option<Matrix6xX<f64>>,
     fk_jacobian_into: FkJacobianInto,
     fk_rows: FkRows,
+    fk_jacobian_rows: FkJacobianRows,
 }
+
+/// Poses (row-major) and space Jacobians (columns) of many configurations, in SIMD lanes.
+type FkJacobianRows = fn(usize, &[f64], &mut [f64], &mut [[f64; 6]]) -> Option<()>;
 
 /// Poses of many configurations, row-major, through the SIMD lanes.
 type FkRows = fn(usize, &[f64], &mut [f64]) -> Option<()>;
@@ -273,6 +277,20 @@ impl Compiled {
     /// frame not compiled in, lengths that do not match, or a joint value that is not finite.
     pub fn fk_rows(&self, frame: usize, qs: &[f64], out: &mut [f64]) -> Option<()> {
         (self.fk_rows)(self.local(frame)?, qs, out)
+    }
+
+    /// [`Compiled::fk_rows`] with the space Jacobians: `poses` receives 16 values per
+    /// configuration (row-major), `columns` `dof` twists `[omega; v]` per configuration (base
+    /// frame, per unit joint velocity), as [`Compiled::fk_jacobian_into`] writes them for one.
+    /// `None`, writing nothing, as for [`Compiled::fk_rows`].
+    pub fn fk_jacobian_rows(
+        &self,
+        frame: usize,
+        qs: &[f64],
+        poses: &mut [f64],
+        columns: &mut [[f64; 6]],
+    ) -> Option<()> {
+        (self.fk_jacobian_rows)(self.local(frame)?, qs, poses, columns)
     }
 
     /// Body Jacobian; `None` for a frame not compiled in or a wrong q length.
@@ -346,6 +364,55 @@ macro_rules! compiled {
                             for j in 0..4 {
                                 row[4 * i + j] = t[(i, j)];
                             }
+                        }
+                    }
+                }
+                Some(())
+            },
+            fk_jacobian_rows: |f, qs, poses_out, cols_out| {
+                use crate::batch::F64x4;
+                let (qs, rest) = qs.as_chunks::<{ $m::N }>();
+                if f >= $m::FRAMES.len()
+                    || !rest.is_empty()
+                    || poses_out.len() != qs.len() * 16
+                    || cols_out.len() != qs.len() * $m::N
+                    || !qs.as_flattened().iter().all(|x| x.is_finite())
+                {
+                    return None;
+                }
+                let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
+                let mut jacobians = [$m::Jacobian::<f64>::zeros(); ROWS_CHUNK];
+                for ((q, po), jo) in qs
+                    .chunks(ROWS_CHUNK)
+                    .zip(poses_out.chunks_mut(ROWS_CHUNK * 16))
+                    .zip(cols_out.chunks_mut(ROWS_CHUNK * $m::N))
+                {
+                    let poses = &mut poses[..q.len()];
+                    let jacobians = &mut jacobians[..q.len()];
+                    // `f` is a frame of the module (checked above), so `fk_jacobian` answers.
+                    crate::batch::fk_jacobian_batch(
+                        #[inline(always)]
+                        |q: &[F64x4; $m::N]| {
+                            $m::fk_jacobian(f, q).unwrap_or_else(|| {
+                                let nan = F64x4::from([f64::NAN; 4]);
+                                (Matrix4::from_element(nan), $m::Jacobian::from_element(nan))
+                            })
+                        },
+                        q,
+                        poses,
+                        jacobians,
+                    )
+                    .ok()?;
+                    for (t, row) in poses.iter().zip(po.chunks_exact_mut(16)) {
+                        for i in 0..4 {
+                            for j in 0..4 {
+                                row[4 * i + j] = t[(i, j)];
+                            }
+                        }
+                    }
+                    for (j, cols) in jacobians.iter().zip(jo.chunks_exact_mut($m::N)) {
+                        for (dst, src) in cols.iter_mut().zip(j.column_iter()) {
+                            dst.copy_from_slice(src.as_slice());
                         }
                     }
                 }

@@ -99,3 +99,30 @@ pub(crate) fn fill_pair<S>(
         }
     });
 }
+
+/// [`runs`] over two outputs at once: `f(first item, run of a, run of b)`.
+pub(crate) fn runs_pair(
+    a: &mut [f64],
+    a_stride: usize,
+    b: &mut [f64],
+    b_stride: usize,
+    threads: usize,
+    f: impl Fn(usize, &mut [f64], &mut [f64]) + Sync,
+) {
+    let items = a.len().checked_div(a_stride).unwrap_or(0);
+    if threads <= 1 || items < 2 {
+        f(0, a, b);
+        return;
+    }
+    let per = items.div_ceil(threads);
+    std::thread::scope(|s| {
+        for (t, (x, y)) in a
+            .chunks_mut(per * a_stride)
+            .zip(b.chunks_mut(per * b_stride))
+            .enumerate()
+        {
+            let f = &f;
+            s.spawn(move || f(t * per, x, y));
+        }
+    });
+}

@@ -170,8 +170,27 @@ pub(crate) fn jacobian<'py>(
     };
     let items = batch.unwrap_or(1);
     let threads = batch::thread_count(threads, items)?;
-    let work = |data: &mut [f64]| {
-        batch::fill(
+    let lanes = batch.and(robot.kin(f)?.lanes);
+    let work = |data: &mut [f64]| match lanes {
+        Some(c) => batch::runs(data, rows * n, threads, |first, run| {
+            in_lanes(
+                c,
+                f,
+                n,
+                &qs[first * n..],
+                run.len() / (rows * n),
+                |k, t, cols| {
+                    write_jacobian(
+                        t,
+                        cols,
+                        kind,
+                        v_first,
+                        &mut run[k * rows * n..(k + 1) * rows * n],
+                    );
+                },
+            )
+        }),
+        None => batch::fill(
             data,
             rows * n,
             threads,
@@ -180,9 +199,40 @@ pub(crate) fn jacobian<'py>(
                 let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
                 write_jacobian(&t, cols, kind, v_first, v);
             },
-        )
+        ),
     };
     run_into(py, out, &shape, items, work)
+}
+
+/// Configurations per call of the lanes in [`in_lanes`].
+const LANE_CHUNK: usize = 256;
+
+/// Poses and space Jacobians of the first `count` configurations of `qs` through the
+/// compiled-in code's SIMD lanes, handed to `each(k, pose, columns)` in order.
+fn in_lanes(
+    c: &'static poekin::generated::Compiled,
+    frame: usize,
+    n: usize,
+    qs: &[f64],
+    count: usize,
+    mut each: impl FnMut(usize, &nalgebra::Matrix4<f64>, &[[f64; 6]]),
+) {
+    let mut poses = vec![0.0; LANE_CHUNK * 16];
+    let mut cols = vec![[0.0; 6]; LANE_CHUNK * n];
+    for k0 in (0..count).step_by(LANE_CHUNK) {
+        let m = LANE_CHUNK.min(count - k0);
+        // The lengths match and q was checked finite: the lanes answer.
+        let _ = c.fk_jacobian_rows(
+            frame,
+            &qs[k0 * n..(k0 + m) * n],
+            &mut poses[..m * 16],
+            &mut cols[..m * n],
+        );
+        for k in 0..m {
+            let t = nalgebra::Matrix4::from_row_slice(&poses[k * 16..(k + 1) * 16]);
+            each(k0 + k, &t, &cols[k * n..(k + 1) * n]);
+        }
+    }
 }
 
 /// [`Robot::fk_jacobian`].
@@ -221,8 +271,21 @@ pub(crate) fn fk_jacobian<'py>(
             j.as_slice_mut().map_err(internal)?,
         )
     };
-    let work = |tv: &mut [f64], jv: &mut [f64]| {
-        batch::fill_pair(
+    let lanes = batch.and(robot.kin(f)?.lanes);
+    let work = |tv: &mut [f64], jv: &mut [f64]| match lanes {
+        Some(c) => batch::runs_pair(tv, 16, jv, rows * n, threads, |first, tr, jr| {
+            in_lanes(c, f, n, &qs[first * n..], tr.len() / 16, |k, t, cols| {
+                write_pose(t, &mut tr[k * 16..(k + 1) * 16]);
+                write_jacobian(
+                    t,
+                    cols,
+                    kind,
+                    v_first,
+                    &mut jr[k * rows * n..(k + 1) * rows * n],
+                );
+            })
+        }),
+        None => batch::fill_pair(
             tv,
             16,
             jv,
@@ -234,7 +297,7 @@ pub(crate) fn fk_jacobian<'py>(
                 write_pose(&t, tv);
                 write_jacobian(&t, cols, kind, v_first, jv);
             },
-        )
+        ),
     };
     if items > 1 {
         py.detach(|| work(tv, jv));

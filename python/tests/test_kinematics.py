@@ -65,12 +65,12 @@ def test_every_shipped_robot_agrees_with_its_runtime_twin(name):
     for k in (0, 13, 49):  # batches (in SIMD lanes where that keeps the bits) = single calls
         assert np.array_equal(batch[k], shipped.fk(qs[k], frame))
     for kind in ("space", "body", "analytic"):
-        np.testing.assert_allclose(
-            shipped.jacobian(qs, frame, kind=kind),
-            twin.jacobian(qs, frame, kind=kind),
-            rtol=0,
-            atol=TOL,
-        )
+        jb = shipped.jacobian(qs, frame, kind=kind)
+        np.testing.assert_allclose(jb, twin.jacobian(qs, frame, kind=kind), rtol=0, atol=TOL)
+        tb, jb2 = shipped.fk_jacobian(qs, frame, kind=kind)
+        assert np.array_equal(jb2, jb) and np.array_equal(tb, batch)
+        for k in (0, 13, 49):
+            assert np.array_equal(jb[k], shipped.jacobian(qs[k], frame, kind=kind))
 
 
 def test_jacobians_are_derivatives_of_fk(classic_runtime):

@@ -200,6 +200,26 @@ fn compiled_fk_rows_equal_the_scalar_generated_code() {
                     }
                 }
             }
+            let mut poses = vec![0.0; 601 * 16];
+            let mut cols = vec![[0.0; 6]; 601 * n];
+            c.fk_jacobian_rows(f, &flat, &mut poses, &mut cols)
+                .expect("a compiled frame");
+            assert_eq!(poses, out, "{}: the poses of fk_rows", c.robot);
+            let mut one = vec![[0.0; 6]; n];
+            for (k, q) in qs.iter().enumerate() {
+                c.fk_jacobian_into(f, q, &mut one).unwrap();
+                for (a, b) in one
+                    .iter()
+                    .flatten()
+                    .zip(cols[k * n..(k + 1) * n].iter().flatten())
+                {
+                    assert!((a - b).abs() <= 1e-12, "{} frame {f} config {k}", c.robot);
+                }
+            }
+            assert!(
+                c.fk_jacobian_rows(f, &flat, &mut poses, &mut cols[1..])
+                    .is_none()
+            );
             let mut short = vec![7.0; 16];
             assert!(c.fk_rows(f, &flat[..n], &mut short[..15]).is_none());
             assert!(c.fk_rows(f, &flat[..n + 1], &mut short).is_none());
