@@ -9,7 +9,9 @@
 //! frame of every arm would be several times the code for frames nobody asks the CLI for. The
 //! runtime evaluator serves the other frames.
 
-use nalgebra::{Matrix4, Matrix6xX};
+use nalgebra::{Matrix4, Matrix6xX, SMatrix};
+
+use crate::batch::F64x4;
 
 /// Declares a module holding the code `poekin_codegen` generated into `OUT_DIR` for the spec
 /// whose module is named `$module` (`$OUT_DIR/$module.rs`, see `Config::module`), with the
@@ -299,6 +301,96 @@ impl Compiled {
     }
 }
 
+/// The configurations of `qs` (`N` joint values each) for the lanes: `None` unless `qs` holds
+/// whole configurations, `outputs` values for each, and no value that is not finite.
+fn lane_configurations<'a, const N: usize>(
+    qs: &'a [f64],
+    outputs: &[(usize, usize)],
+) -> Option<&'a [[f64; N]]> {
+    let (qs, rest) = qs.as_chunks::<N>();
+    let fits = outputs.iter().all(|&(len, per)| len == qs.len() * per);
+    (rest.is_empty() && fits && qs.as_flattened().iter().all(|x| x.is_finite())).then_some(qs)
+}
+
+/// Poses (column-major, as nalgebra holds them) to rows of 16 values, each pose row-major.
+fn write_rows(poses: &[Matrix4<f64>], out: &mut [f64]) {
+    for (t, row) in poses.iter().zip(out.chunks_exact_mut(16)) {
+        for i in 0..4 {
+            for j in 0..4 {
+                row[4 * i + j] = t[(i, j)];
+            }
+        }
+    }
+}
+
+/// NaN in every lane: what a frame the by-index function does not have would give (the
+/// registry checks the frame first, so it never does).
+fn nan4() -> F64x4 {
+    F64x4::from([f64::NAN; 4])
+}
+
+/// [`Compiled::fk_rows`] of a module's by-index `fk` at `N` joints.
+fn fk_rows_of<const N: usize>(
+    fk: impl Fn(&[F64x4; N]) -> Option<Matrix4<F64x4>>,
+    qs: &[f64],
+    out: &mut [f64],
+) -> Option<()> {
+    let qs = lane_configurations::<N>(qs, &[(out.len(), 16)])?;
+    let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
+    for (q, o) in qs.chunks(ROWS_CHUNK).zip(out.chunks_mut(ROWS_CHUNK * 16)) {
+        let poses = &mut poses[..q.len()];
+        crate::batch::fk_batch(
+            #[inline(always)]
+            |q: &[F64x4; N]| fk(q).unwrap_or_else(|| Matrix4::from_element(nan4())),
+            q,
+            poses,
+        )
+        .ok()?;
+        write_rows(poses, o);
+    }
+    Some(())
+}
+
+/// [`Compiled::fk_jacobian_rows`] of a module's by-index `fk_jacobian` at `N` joints.
+#[allow(clippy::type_complexity)]
+fn fk_jacobian_rows_of<const N: usize>(
+    fk_jacobian: impl Fn(&[F64x4; N]) -> Option<(Matrix4<F64x4>, SMatrix<F64x4, 6, N>)>,
+    qs: &[f64],
+    poses_out: &mut [f64],
+    columns: &mut [[f64; 6]],
+) -> Option<()> {
+    let qs = lane_configurations::<N>(qs, &[(poses_out.len(), 16), (columns.len(), N)])?;
+    let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
+    let mut jacobians = [SMatrix::<f64, 6, N>::zeros(); ROWS_CHUNK];
+    for ((q, po), jo) in qs
+        .chunks(ROWS_CHUNK)
+        .zip(poses_out.chunks_mut(ROWS_CHUNK * 16))
+        .zip(columns.chunks_mut(ROWS_CHUNK * N))
+    {
+        let poses = &mut poses[..q.len()];
+        let jacobians = &mut jacobians[..q.len()];
+        crate::batch::fk_jacobian_batch(
+            #[inline(always)]
+            |q: &[F64x4; N]| {
+                fk_jacobian(q).unwrap_or_else(|| {
+                    (Matrix4::from_element(nan4()), SMatrix::from_element(nan4()))
+                })
+            },
+            q,
+            poses,
+            jacobians,
+        )
+        .ok()?;
+        write_rows(poses, po);
+        for (j, cols) in jacobians.iter().zip(jo.chunks_exact_mut(N)) {
+            for (dst, src) in cols.iter_mut().zip(j.column_iter()) {
+                dst.copy_from_slice(src.as_slice());
+            }
+        }
+    }
+    Some(())
+}
+
 /// `0, 1, …, N - 1`: the spec frames of a module with every frame.
 const fn identity<const N: usize>() -> [usize; N] {
     let mut a = [0; N];
@@ -335,88 +427,23 @@ macro_rules! compiled {
                 Some(Matrix6xX::from_column_slice(j.as_slice()))
             },
             fk_rows: |f, qs, out| {
-                use crate::batch::F64x4;
-                let (qs, rest) = qs.as_chunks::<{ $m::N }>();
-                if f >= $m::FRAMES.len()
-                    || !rest.is_empty()
-                    || out.len() != qs.len() * 16
-                    || !qs.as_flattened().iter().all(|x| x.is_finite())
-                {
-                    return None;
-                }
-                let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
-                for (q, o) in qs.chunks(ROWS_CHUNK).zip(out.chunks_mut(ROWS_CHUNK * 16)) {
-                    let poses = &mut poses[..q.len()];
-                    // `f` is a frame of the module (checked above), so `fk` answers.
-                    crate::batch::fk_batch(
-                        #[inline(always)]
-                        |q: &[F64x4; $m::N]| {
-                            $m::fk(f, q).unwrap_or_else(|| {
-                                Matrix4::from_element(F64x4::from([f64::NAN; 4]))
-                            })
-                        },
-                        q,
-                        poses,
-                    )
-                    .ok()?;
-                    for (t, row) in poses.iter().zip(o.chunks_exact_mut(16)) {
-                        for i in 0..4 {
-                            for j in 0..4 {
-                                row[4 * i + j] = t[(i, j)];
-                            }
-                        }
-                    }
-                }
-                Some(())
+                (f < $m::FRAMES.len()).then_some(())?;
+                fk_rows_of::<{ $m::N }>(
+                    #[inline(always)]
+                    |q| $m::fk(f, q),
+                    qs,
+                    out,
+                )
             },
-            fk_jacobian_rows: |f, qs, poses_out, cols_out| {
-                use crate::batch::F64x4;
-                let (qs, rest) = qs.as_chunks::<{ $m::N }>();
-                if f >= $m::FRAMES.len()
-                    || !rest.is_empty()
-                    || poses_out.len() != qs.len() * 16
-                    || cols_out.len() != qs.len() * $m::N
-                    || !qs.as_flattened().iter().all(|x| x.is_finite())
-                {
-                    return None;
-                }
-                let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
-                let mut jacobians = [$m::Jacobian::<f64>::zeros(); ROWS_CHUNK];
-                for ((q, po), jo) in qs
-                    .chunks(ROWS_CHUNK)
-                    .zip(poses_out.chunks_mut(ROWS_CHUNK * 16))
-                    .zip(cols_out.chunks_mut(ROWS_CHUNK * $m::N))
-                {
-                    let poses = &mut poses[..q.len()];
-                    let jacobians = &mut jacobians[..q.len()];
-                    // `f` is a frame of the module (checked above), so `fk_jacobian` answers.
-                    crate::batch::fk_jacobian_batch(
-                        #[inline(always)]
-                        |q: &[F64x4; $m::N]| {
-                            $m::fk_jacobian(f, q).unwrap_or_else(|| {
-                                let nan = F64x4::from([f64::NAN; 4]);
-                                (Matrix4::from_element(nan), $m::Jacobian::from_element(nan))
-                            })
-                        },
-                        q,
-                        poses,
-                        jacobians,
-                    )
-                    .ok()?;
-                    for (t, row) in poses.iter().zip(po.chunks_exact_mut(16)) {
-                        for i in 0..4 {
-                            for j in 0..4 {
-                                row[4 * i + j] = t[(i, j)];
-                            }
-                        }
-                    }
-                    for (j, cols) in jacobians.iter().zip(jo.chunks_exact_mut($m::N)) {
-                        for (dst, src) in cols.iter_mut().zip(j.column_iter()) {
-                            dst.copy_from_slice(src.as_slice());
-                        }
-                    }
-                }
-                Some(())
+            fk_jacobian_rows: |f, qs, poses, columns| {
+                (f < $m::FRAMES.len()).then_some(())?;
+                fk_jacobian_rows_of::<{ $m::N }>(
+                    #[inline(always)]
+                    |q| $m::fk_jacobian(f, q),
+                    qs,
+                    poses,
+                    columns,
+                )
             },
             fk_jacobian_into: |f, q, out| {
                 if out.len() != $m::N {
