@@ -72,8 +72,7 @@ pub(crate) fn fill_pair<S>(
     init: impl Fn() -> S + Sync,
     f: impl Fn(&mut S, usize, &mut [f64], &mut [f64]) + Sync,
 ) {
-    let items = a.len().checked_div(a_stride).unwrap_or(0);
-    let run = |first: usize, a: &mut [f64], b: &mut [f64]| {
+    runs_pair(a, a_stride, b, b_stride, threads, |first, a, b| {
         let mut scratch = init();
         for (k, (x, y)) in a
             .chunks_exact_mut(a_stride)
@@ -81,21 +80,6 @@ pub(crate) fn fill_pair<S>(
             .enumerate()
         {
             f(&mut scratch, first + k, x, y);
-        }
-    };
-    if threads <= 1 || items < 2 {
-        run(0, a, b);
-        return;
-    }
-    let per = items.div_ceil(threads);
-    std::thread::scope(|s| {
-        for (t, (x, y)) in a
-            .chunks_mut(per * a_stride)
-            .zip(b.chunks_mut(per * b_stride))
-            .enumerate()
-        {
-            let run = &run;
-            s.spawn(move || run(t * per, x, y));
         }
     });
 }

@@ -5,7 +5,6 @@ use std::sync::Mutex;
 
 use nalgebra::Matrix4;
 use numpy::PyArray1;
-use poekin::Engine;
 use poekin::ik::{Ik, IkError, Method};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -32,11 +31,8 @@ fn take(robot: &Robot, f: usize) -> PyResult<Ik<DynKin>> {
     {
         return Ok(ik);
     }
-    let engine = if robot.robot().generated(f).is_ok() {
-        Engine::Generated
-    } else {
-        Engine::Poe
-    };
+    // The engine that answers FK for this frame, so that IK agrees with it.
+    let engine = robot.kin(f)?.engine;
     Ik::for_engine(robot.robot(), engine, f).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 

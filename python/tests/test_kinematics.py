@@ -134,6 +134,10 @@ def test_out_arrays_are_filled_in_place(classic):
         classic.fk(qs, out=np.empty((10, 4, 4), dtype=np.float32))
     with pytest.raises(ValueError, match="C-contiguous"):
         classic.fk(qs, out=np.empty((10, 4, 8))[:, :, ::2])
+    # An out= that shares memory with a batch's q is refused (rust-numpy's borrow checking).
+    shared = np.zeros(16 * 200)
+    with pytest.raises(ValueError, match="out: .*borrowed"):
+        classic.fk(shared[: 6 * 200].reshape(200, 6), out=shared.reshape(200, 4, 4))
 
 
 def test_inputs_are_read_whatever_their_layout(classic):
