@@ -129,9 +129,10 @@ class Robot:
         kind: str = "space",
         order: str = "omega_v",
         *,
+        out: Optional[Tuple[np.ndarray, np.ndarray]] = None,
         threads: Optional[int] = None,
     ) -> Tuple[np.ndarray, np.ndarray]:
-        """``(fk(q), jacobian(q))`` in one evaluation."""
+        """``(fk(q), jacobian(q))`` in one evaluation; ``out=(T_out, J_out)`` to write into."""
     def ik(
         self,
         target: ArrayLike,

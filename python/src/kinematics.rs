@@ -119,10 +119,8 @@ pub(crate) fn fk<'py>(
     let qs = qa.as_slice();
     let n = robot.n();
     let kin = &robot.kin(f)?.kin;
-    let shape: Vec<usize> = match batch {
-        Some(b) => vec![b, 4, 4],
-        None => vec![4, 4],
-    };
+    let shape = Shape::poses(batch);
+    let shape = shape.dims();
     let items = batch.unwrap_or(1);
     let threads = batch::thread_count(threads, items)?;
     // A batch on generated code runs in SIMD lanes (`Compiled::fk_rows`), four
@@ -142,7 +140,7 @@ pub(crate) fn fk<'py>(
             |_, i, v| write_pose(&kin.fk(&qs[i * n..(i + 1) * n]), v),
         ),
     };
-    run_into(py, out, &shape, items, work)
+    run_into(py, out, shape, items, qa.is_copy(), work)
 }
 
 /// [`Robot::jacobian`].
@@ -164,10 +162,8 @@ pub(crate) fn jacobian<'py>(
     let n = robot.n();
     let rows = if kind == Kind::Analytic { 3 } else { 6 };
     let kin = &robot.kin(f)?.kin;
-    let shape: Vec<usize> = match batch {
-        Some(b) => vec![b, rows, n],
-        None => vec![rows, n],
-    };
+    let shape = Shape::matrices(batch, rows, n);
+    let shape = shape.dims();
     let items = batch.unwrap_or(1);
     let threads = batch::thread_count(threads, items)?;
     let lanes = batch.and(robot.kin(f)?.lanes);
@@ -194,14 +190,79 @@ pub(crate) fn jacobian<'py>(
             data,
             rows * n,
             threads,
-            || vec![[0.0; 6]; n],
+            || Columns::new(n),
             |cols, i, v| {
                 let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
                 write_jacobian(&t, cols, kind, v_first, v);
             },
         ),
     };
-    run_into(py, out, &shape, items, work)
+    run_into(py, out, shape, items, qa.is_copy(), work)
+}
+
+/// The shape of a result, one item or a batch, without allocating.
+pub(crate) struct Shape([usize; 3], usize);
+
+impl Shape {
+    /// `(4, 4)` or `(N, 4, 4)`.
+    pub(crate) fn poses(batch: Option<usize>) -> Shape {
+        Shape::matrices(batch, 4, 4)
+    }
+
+    /// `(rows, cols)` or `(N, rows, cols)`.
+    pub(crate) fn matrices(batch: Option<usize>, rows: usize, cols: usize) -> Shape {
+        match batch {
+            Some(b) => Shape([b, rows, cols], 3),
+            None => Shape([rows, cols, 0], 2),
+        }
+    }
+
+    pub(crate) fn dims(&self) -> &[usize] {
+        &self.0[..self.1]
+    }
+}
+
+/// Most joints whose Jacobian columns [`Columns`] holds on the stack.
+const STACK_COLUMNS: usize = 8;
+
+/// Scratch for one configuration's space-Jacobian columns (`[omega; v]` each): on the stack
+/// up to [`STACK_COLUMNS`] joints, so that a single call allocates nothing for it.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "stack storage is the point: a single call allocates nothing"
+)]
+pub(crate) enum Columns {
+    Stack([[f64; 6]; STACK_COLUMNS], usize),
+    Heap(Vec<[f64; 6]>),
+}
+
+impl Columns {
+    pub(crate) fn new(n: usize) -> Columns {
+        if n <= STACK_COLUMNS {
+            Columns::Stack([[0.0; 6]; STACK_COLUMNS], n)
+        } else {
+            Columns::Heap(vec![[0.0; 6]; n])
+        }
+    }
+}
+
+impl std::ops::Deref for Columns {
+    type Target = [[f64; 6]];
+    fn deref(&self) -> &[[f64; 6]] {
+        match self {
+            Columns::Stack(c, n) => &c[..*n],
+            Columns::Heap(v) => v,
+        }
+    }
+}
+
+impl std::ops::DerefMut for Columns {
+    fn deref_mut(&mut self) -> &mut [[f64; 6]] {
+        match self {
+            Columns::Stack(c, n) => &mut c[..*n],
+            Columns::Heap(v) => v,
+        }
+    }
 }
 
 /// Configurations per call of the lanes in [`in_lanes`].
@@ -236,6 +297,7 @@ fn in_lanes(
 }
 
 /// [`Robot::fk_jacobian`].
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fk_jacobian<'py>(
     robot: &Robot,
     py: Python<'py>,
@@ -243,6 +305,7 @@ pub(crate) fn fk_jacobian<'py>(
     frame: Option<&Bound<'py, PyAny>>,
     kind: &str,
     order: &str,
+    out: Option<&Bound<'py, PyAny>>,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let (kind, v_first) = parse_kind(kind, order)?;
@@ -254,23 +317,8 @@ pub(crate) fn fk_jacobian<'py>(
     let kin = &robot.kin(f)?.kin;
     let items = batch.unwrap_or(1);
     let threads = batch::thread_count(threads, items)?;
-    let (ts, js): (Vec<usize>, Vec<usize>) = match batch {
-        Some(b) => (vec![b, 4, 4], vec![b, rows, n]),
-        None => (vec![4, 4], vec![rows, n]),
-    };
-    let t = numpy::PyArrayDyn::<f64>::zeros(py, ts.as_slice(), false);
-    let j = numpy::PyArrayDyn::<f64>::zeros(py, js.as_slice(), false);
-    let internal = |e: numpy::AsSliceError| {
-        pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}"))
-    };
-    // SAFETY: both arrays were created just above and no Python code has seen them, so
-    // nothing else reads or writes their (C-contiguous) data while they are filled.
-    let (tv, jv) = unsafe {
-        (
-            t.as_slice_mut().map_err(internal)?,
-            j.as_slice_mut().map_err(internal)?,
-        )
-    };
+    let (ts, js) = (Shape::poses(batch), Shape::matrices(batch, rows, n));
+    let (ts, js) = (ts.dims(), js.dims());
     let lanes = batch.and(robot.kin(f)?.lanes);
     let work = |tv: &mut [f64], jv: &mut [f64]| match lanes {
         Some(c) => batch::runs_pair(tv, 16, jv, rows * n, threads, |first, tr, jr| {
@@ -291,7 +339,7 @@ pub(crate) fn fk_jacobian<'py>(
             jv,
             rows * n,
             threads,
-            || vec![[0.0; 6]; n],
+            || Columns::new(n),
             |cols, i, tv, jv| {
                 let t = kin.fk_jacobian(&qs[i * n..(i + 1) * n], cols);
                 write_pose(&t, tv);
@@ -299,12 +347,47 @@ pub(crate) fn fk_jacobian<'py>(
             },
         ),
     };
-    if items > 1 {
-        py.detach(|| work(tv, jv));
-    } else {
-        work(tv, jv);
-    }
-    PyTuple::new(py, [t.into_any(), j.into_any()])
+    let run = |tv: &mut [f64], jv: &mut [f64]| {
+        if items > 1 {
+            py.detach(|| work(tv, jv));
+        } else {
+            work(tv, jv);
+        }
+    };
+    let (t, j) = match out {
+        Some(o) => {
+            let (t, j) = arrays::out_pair(o)?;
+            if items == 1 && qa.is_copy() {
+                // One item from copied inputs (the outputs alias none of them), under the GIL.
+                arrays::fill_out_pair_single(&t, ts, &j, js, run)?;
+            } else {
+                let (t, mut tw) = arrays::out_array(&t, ts)?;
+                let (j, mut jw) = arrays::out_array(&j, js)?;
+                run(tw.as_slice_mut()?, jw.as_slice_mut()?);
+                drop((tw, jw));
+                return PyTuple::new(py, [t.into_any(), j.into_any()]);
+            }
+            (t, j)
+        }
+        None => {
+            let t = numpy::PyArrayDyn::<f64>::zeros(py, ts, false);
+            let j = numpy::PyArrayDyn::<f64>::zeros(py, js, false);
+            let internal = |e: numpy::AsSliceError| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!("internal: {e}"))
+            };
+            // SAFETY: both arrays were created just above and no Python code has seen them,
+            // so nothing else reads or writes their (C-contiguous) data while they are filled.
+            let (tv, jv) = unsafe {
+                (
+                    t.as_slice_mut().map_err(internal)?,
+                    j.as_slice_mut().map_err(internal)?,
+                )
+            };
+            run(tv, jv);
+            (t.into_any(), j.into_any())
+        }
+    };
+    PyTuple::new(py, [t, j])
 }
 
 /// Runs `work` over the result's data: into `out` when given (returned), else into a new
@@ -314,6 +397,7 @@ fn run_into<'py>(
     out: Option<&Bound<'py, PyAny>>,
     shape: &[usize],
     items: usize,
+    copied: bool,
     work: impl FnOnce(&mut [f64]) + Send,
 ) -> PyResult<Bound<'py, PyAny>> {
     let run = |data: &mut [f64]| {
@@ -324,6 +408,8 @@ fn run_into<'py>(
         }
     };
     match out {
+        // One item from copied inputs (`out` aliases none of them), written under the GIL.
+        Some(o) if items == 1 && copied => Ok(arrays::fill_out_single(o, shape, run)?.into_any()),
         Some(o) => {
             let (arr, mut rw) = arrays::out_array(o, shape)?;
             run(rw.as_slice_mut()?);

@@ -391,8 +391,10 @@ impl Robot {
     }
 
     /// Pose and Jacobian in one call (cheaper than both): a tuple `(T, J)` with the shapes
-    /// of `fk` and `jacobian`.
-    #[pyo3(signature = (q, frame=None, kind="space", order="omega_v", *, threads=None))]
+    /// of `fk` and `jacobian`. `out`: a tuple `(T_out, J_out)` of two C-contiguous float64
+    /// arrays of those shapes to write into (then returned), as `fk`'s `out`.
+    #[pyo3(signature = (q, frame=None, kind="space", order="omega_v", *, out=None, threads=None))]
+    #[allow(clippy::too_many_arguments)]
     fn fk_jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -400,9 +402,10 @@ impl Robot {
         frame: Option<&Bound<'py, PyAny>>,
         kind: &str,
         order: &str,
+        out: Option<&Bound<'py, PyAny>>,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        crate::kinematics::fk_jacobian(self, py, q, frame, kind, order, threads)
+        crate::kinematics::fk_jacobian(self, py, q, frame, kind, order, out, threads)
     }
 
     /// Inverse kinematics of `frame` for `target` (a (4, 4) pose in the base frame, m, or a

@@ -140,6 +140,64 @@ def test_out_arrays_are_filled_in_place(classic):
         classic.fk(shared[: 6 * 200].reshape(200, 6), out=shared.reshape(200, 4, 4))
 
 
+def test_single_call_out_arrays(classic, classic_runtime):
+    """One configuration into out= (written under the GIL without borrow tracking): the same
+    values as a new array, every check of the batch path, and fk_jacobian's (T, J) pair."""
+    for robot in (classic, classic_runtime):
+        q = within_limits(robot, 1, 9)[0]
+        t, j = np.empty((4, 4)), np.empty((6, robot.dof))
+        assert robot.fk(q, out=t) is t and np.array_equal(t, robot.fk(q))
+        assert robot.jacobian(q, kind="body", out=j) is j
+        assert np.array_equal(j, robot.jacobian(q, kind="body"))
+        pair = (np.full((4, 4), np.nan), np.full((6, robot.dof), np.nan))
+        rt, rj = robot.fk_jacobian(q, kind="body", order="v_omega", out=pair)
+        assert rt is pair[0] and rj is pair[1]
+        et, ej = robot.fk_jacobian(q, kind="body", order="v_omega")
+        assert np.array_equal(rt, et) and np.array_equal(rj, ej)
+        qs = within_limits(robot, 5, 10)
+        bt, bj = np.empty((5, 4, 4)), np.empty((5, 6, robot.dof))
+        robot.fk_jacobian(qs, out=(bt, bj))
+        et, ej = robot.fk_jacobian(qs)
+        assert np.array_equal(bt, et) and np.array_equal(bj, ej)
+    q = within_limits(classic, 1, 11)[0]
+    readonly = np.empty((4, 4))
+    readonly.flags.writeable = False
+    with pytest.raises(ValueError, match="out: the array is not writeable"):
+        classic.fk(q, out=readonly)
+    with pytest.raises(ValueError, match=r"out: expected shape \(4, 4\)"):
+        classic.fk(q, out=np.empty((1, 4, 4)))
+    with pytest.raises(TypeError, match="out: expected a float64"):
+        classic.fk(q, out=[[0.0] * 4] * 4)
+    with pytest.raises(ValueError, match="C-contiguous"):
+        classic.fk(q, out=np.empty((4, 8))[:, ::2])
+    with pytest.raises(TypeError, match=r"out: expected a tuple \(T_out, J_out\)"):
+        classic.fk_jacobian(q, out=np.empty((4, 4)))
+    # Two views of one buffer are refused before anything is written, one item or a batch.
+    buf = np.zeros(16 + 36)
+    with pytest.raises(ValueError, match="overlap"):
+        classic.fk_jacobian(q, out=(buf[:16].reshape(4, 4), buf[:36].reshape(6, 6)))
+    assert not buf.any()
+    big = np.zeros(2 * (16 + 36))
+    with pytest.raises(ValueError, match="out: "):
+        classic.fk_jacobian(
+            within_limits(classic, 2, 12), out=(big[:32].reshape(2, 4, 4), big[:72].reshape(2, 6, 6))
+        )
+
+
+def test_unaligned_and_byte_swapped_inputs_are_converted(classic):
+    qs = within_limits(classic, 3, 13)
+    ref = classic.fk(qs)
+    raw = np.zeros(qs.size * 8 + 1, dtype=np.uint8)
+    unaligned = raw[1:].view(np.float64).reshape(qs.shape)
+    unaligned[...] = qs
+    assert not unaligned.flags.aligned
+    assert np.array_equal(classic.fk(unaligned), ref)
+    assert np.array_equal(classic.fk(unaligned[0]), ref[0])
+    swapped = qs.astype(qs.dtype.newbyteorder())
+    assert np.array_equal(classic.fk(swapped), ref)
+    assert np.array_equal(classic.fk(swapped[1]), ref[1])
+
+
 def test_inputs_are_read_whatever_their_layout(classic):
     qs = within_limits(classic, 8, 7)
     ref = classic.fk(qs)
