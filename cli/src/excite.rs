@@ -6,24 +6,16 @@ mod figure;
 
 use std::fmt::Write as _;
 use std::process::ExitCode;
-use std::time::Instant;
-
-use serde_json::{Value, json};
 
 use super::csv_out::Table;
 use super::render::Format;
 use poekin::Robot;
 use poekin::dynamics::DynamicModel;
-use poekin::excitation::{Fourier, JointCheck, Limits, Options, check_limits, condition_number};
+use poekin::excitation::{Design, ExcitationError, Fourier, Options, Report, Request};
 use poekin_model::spec::JointKind;
 
 /// Most CSV rows (`--rate` times `--duration`).
 const MAX_ROWS: usize = 1_000_000;
-/// Instants per period of the highest harmonic at which the limits are checked by sampling.
-const CHECK_PER_HARMONIC: usize = 200;
-/// Default speed limits for joints whose spec gives none (rad/s, m/s).
-const DEFAULT_REVOLUTE_SPEED: f64 = 1.5;
-const DEFAULT_PRISMATIC_SPEED: f64 = 0.2;
 
 /// Joint space of the excitation CSV.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,7 +108,6 @@ fn per_joint(what: &str, text: &str, n: usize) -> Result<Vec<f64>, String> {
 }
 
 pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
-    let clock = Instant::now();
     let spec = &args.spec;
     if !(args.rate.is_finite() && args.rate > 0.0) {
         return Err(format!(
@@ -128,72 +119,42 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
     let model = robot.model();
     let dynamics = DynamicModel::new(model).map_err(|e| format!("{spec}: {e}"))?;
     let n = model.joints.len();
-    let velocity = match &args.velocity {
-        Some(t) => per_joint("velocity", t, n)?,
-        None => model
-            .joints
-            .iter()
-            .map(|j| match j.kind {
-                JointKind::Revolute => DEFAULT_REVOLUTE_SPEED,
-                JointKind::Prismatic => DEFAULT_PRISMATIC_SPEED,
-            })
-            .collect(),
-    };
-    let acceleration = match &args.acceleration {
-        Some(t) => Some(per_joint("acceleration", t, n)?),
-        None => None,
-    };
-    let limits = Limits::from_model(model, &velocity, acceleration.as_deref())
-        .map_err(|e| format!("{spec}: {e}"))?;
-    let base = dynamics.base_parameters(300, 1);
-    let options = Options {
-        harmonics: args.harmonics,
-        base_frequency: args.f0,
-        samples: args.samples,
-        seed: args.seed,
-        random_starts: args.starts,
-        evaluations: args.iterations,
-    };
-    let (trajectory, start, status, evaluations, samples) = match &args.from {
+    let coefficients = match &args.from {
         Some(file) => {
             let text =
                 std::fs::read_to_string(file).map_err(|e| format!("cannot read {file}: {e}"))?;
             let f: Fourier = serde_json::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
-            if f.dof() != n {
-                return Err(format!(
-                    "{file}: the coefficients are for {} joints, {} has {n}",
-                    f.dof(),
-                    model.robot
-                ));
-            }
-            let samples = args.samples.unwrap_or(12 * f.harmonics());
-            let c = condition_number(&dynamics, &base, &f, samples).map_err(|e| e.to_string())?;
-            (f, None, format!("read from {file}"), 0, (samples, c))
+            Some((f, format!("read from {file}")))
         }
-        None => {
-            let best = poekin::excitation::optimise(&dynamics, &base, &limits, &options)
-                .map_err(|e| format!("{spec}: {e}"))?;
-            (
-                best.trajectory,
-                Some((best.start, best.condition_start)),
-                best.status,
-                best.evaluations,
-                (best.samples, best.condition),
-            )
-        }
+        None => None,
     };
-    let (samples, condition) = samples;
-    let check_steps = CHECK_PER_HARMONIC * trajectory.harmonics();
-    let checks = check_limits(&trajectory, &limits, check_steps);
-    let within = checks
-        .iter()
-        .all(|c| c.position_margin >= 0.0 && c.velocity_margin >= 0.0)
-        && acceleration.as_ref().is_none_or(|a| {
-            checks
-                .iter()
-                .zip(a)
-                .all(|(c, lim)| c.max_acceleration <= *lim)
-        });
+    let request = Request {
+        options: Options {
+            harmonics: args.harmonics,
+            base_frequency: args.f0,
+            samples: args.samples,
+            seed: args.seed,
+            random_starts: args.starts,
+            evaluations: args.iterations,
+        },
+        velocity: args
+            .velocity
+            .as_deref()
+            .map(|t| per_joint("velocity", t, n))
+            .transpose()?,
+        acceleration: args
+            .acceleration
+            .as_deref()
+            .map(|t| per_joint("acceleration", t, n))
+            .transpose()?,
+        coefficients,
+    };
+    let design =
+        poekin::excitation::design(model, &request).map_err(|e| match (e, &args.from) {
+            (ExcitationError::Coefficients(m), Some(file)) => format!("{file}: {m}"),
+            (e, _) => format!("{spec}: {e}"),
+        })?;
+    let trajectory = &design.trajectory;
     let duration = args.duration.unwrap_or(trajectory.period());
     if !(duration.is_finite() && duration > 0.0) {
         return Err(format!(
@@ -210,58 +171,37 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
     let times: Vec<f64> = (0..(rows as usize).max(1))
         .map(|k| k as f64 / args.rate)
         .collect();
-    let coefficients =
-        serde_json::to_value(&trajectory).map_err(|e| format!("cannot encode: {e}"))?;
+    let report = design.report(model, &request);
     if let Some(file) = &args.csv {
         let coupling = match args.csv_space {
             CsvSpace::Measured => dynamics.coupling(),
             CsvSpace::Model => None,
         };
-        let text = csv(model, coupling, &trajectory, &times)?;
+        let text = csv(model, coupling, trajectory, &times)?;
         std::fs::write(file, text).map_err(|e| format!("cannot write {file}: {e}"))?;
     }
     if let Some(file) = &args.coefficients {
-        let text = serde_json::to_string_pretty(&coefficients).expect("a JSON value encodes");
+        let text = serde_json::to_string_pretty(&report.coefficients).expect("coefficients encode");
         std::fs::write(file, text + "\n").map_err(|e| format!("cannot write {file}: {e}"))?;
     }
     let figure_files = [(Format::Svg, &args.svg), (Format::Png, &args.png)];
     if figure_files.iter().any(|(_, f)| f.is_some()) {
-        let fig = figure(model, &trajectory, &times, &checks, &limits, condition);
+        let fig = figure(model, &design, &times);
         for (format, file) in figure_files {
             if let Some(file) = file {
                 figure::write(&fig, format, file)?;
             }
         }
     }
-    let seconds = clock.elapsed().as_secs_f64();
-    let summary = Summary {
-        robot: &model.robot,
-        trajectory: &trajectory,
-        samples,
-        base: base.len(),
-        start: start.as_ref().map(|s| s.1),
-        condition,
-        status: &status,
-        evaluations,
-        seed: args.seed,
-        starts: args.starts,
-        checks: &checks,
-        limits: &limits,
-        check_steps,
-        within,
-        seconds,
-    };
     let text = if args.json {
-        let mut v = summary.json();
-        v["coefficients"] = coefficients;
+        // Through a `Value`, whose keys print sorted, as the command always printed them.
+        let v = serde_json::to_value(&report).map_err(|e| format!("cannot encode: {e}"))?;
         format!("{v}\n")
     } else {
-        let mut s = summary.text();
-        let _ = writeln!(s, "coefficients: {coefficients}");
-        s
+        summary(&design, &report)
     };
     super::emit_stdout(&text)?;
-    Ok(if within {
+    Ok(if design.within_limits {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -270,11 +210,10 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
 
 /// The CSV: a header naming every column with its unit, then one row per time sample, every
 /// number in shortest round-trip form. With a `coupling`, the coupled joints' columns are the
-/// measured coordinates `matrix x[joints]` (positions, velocities and accelerations alike:
-/// the map is linear and constant), named by `coupling.measured`, in the unit of the joint
-/// they replace. Joint names are identifiers, so nothing is quoted, unless a measured name
-/// holds a comma, a double quote or a line break (the spec does not restrict them): that
-/// header field is quoted, where it used to break the CSV.
+/// measured coordinates (see [`poekin::excitation::sample`]), named by `coupling.measured`, in
+/// the unit of the joint they replace. Joint names are identifiers, so nothing is quoted,
+/// unless a measured name holds a comma, a double quote or a line break (the spec does not
+/// restrict them): that header field is quoted, where it used to break the CSV.
 fn csv(
     model: &poekin::Model,
     coupling: Option<&poekin_model::dynamics_spec::Coupling>,
@@ -300,22 +239,15 @@ fn csv(
     }
     out.end_row();
     let n = f.dof();
-    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let to_measured = |x: &mut [f64]| {
-        if let Some(c) = coupling {
-            let sub: Vec<f64> = c.joints.iter().map(|&j| x[j]).collect();
-            for (r, &j) in c.joints.iter().enumerate() {
-                x[j] = (0..sub.len()).map(|k| c.matrix[(r, k)] * sub[k]).sum();
-            }
-        }
-    };
-    for &t in times {
-        f.state_into(t, &mut q, &mut qd, &mut qdd);
-        to_measured(&mut q);
-        to_measured(&mut qd);
-        to_measured(&mut qdd);
+    let [q, qd, qdd] = poekin::excitation::sample(f, coupling, times);
+    for (k, &t) in times.iter().enumerate() {
+        let rows = k * n..(k + 1) * n;
         out.number(t);
-        for &x in q.iter().chain(&qd).chain(&qdd) {
+        for &x in q[rows.clone()]
+            .iter()
+            .chain(&qd[rows.clone()])
+            .chain(&qdd[rows])
+        {
             out.number(x);
         }
         out.end_row();
@@ -323,14 +255,13 @@ fn csv(
     out.finish()
 }
 
-fn figure(
-    model: &poekin::Model,
-    f: &Fourier,
-    times: &[f64],
-    checks: &[JointCheck],
-    limits: &Limits,
-    condition: f64,
-) -> figure::Figure {
+fn figure(model: &poekin::Model, design: &Design, times: &[f64]) -> figure::Figure {
+    let (f, checks, limits, condition) = (
+        &design.trajectory,
+        &design.checks,
+        &design.limits,
+        design.condition,
+    );
     let states: Vec<Vec<f64>> = times.iter().map(|&t| f.state(t).0).collect();
     figure::Figure {
         title: vec![
@@ -364,132 +295,72 @@ fn figure(
     }
 }
 
-struct Summary<'a> {
-    robot: &'a str,
-    trajectory: &'a Fourier,
-    samples: usize,
-    base: usize,
-    start: Option<f64>,
-    condition: f64,
-    status: &'a str,
-    evaluations: usize,
-    seed: u64,
-    starts: usize,
-    checks: &'a [JointCheck],
-    limits: &'a Limits,
-    check_steps: usize,
-    within: bool,
-    seconds: f64,
-}
-
-impl Summary<'_> {
-    fn json(&self) -> Value {
-        let f = self.trajectory;
-        json!({
-            "robot": self.robot,
-            "harmonics": f.harmonics(),
-            "f0": f.base_frequency(),
-            "period": f.period(),
-            "samples_per_period": self.samples,
-            "base_parameters": self.base,
-            "condition_start": self.start,
-            "condition": self.condition,
-            "optimiser": self.status,
-            "evaluations": self.evaluations,
-            "seed": self.seed,
-            "random_starts": self.starts,
-            "limits_checked_at": self.check_steps + 1,
-            "within_limits": self.within,
-            "seconds": self.seconds,
-            "joints": self.checks.iter().enumerate().map(|(i, c)| json!({
-                "name": c.name,
-                "lower": self.limits.lower[i],
-                "upper": self.limits.upper[i],
-                "min": c.min,
-                "max": c.max,
-                "position_margin": c.position_margin,
-                "max_speed": c.max_speed,
-                "velocity_limit": self.limits.velocity[i],
-                "max_acceleration": c.max_acceleration,
-            })).collect::<Vec<_>>(),
-        })
-    }
-
-    fn text(&self) -> String {
-        let f = self.trajectory;
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "{}: Fourier excitation, {} harmonics, f0 = {} Hz (period {:.4} s); base regressor \
-             ({} base parameters) stacked at {} instants per period",
-            self.robot,
-            f.harmonics(),
-            f.base_frequency(),
-            f.period(),
-            self.base,
-            self.samples
-        );
-        match self.start {
-            Some(c0) => {
-                let _ = writeln!(
-                    s,
-                    "condition number: {c0:.2} (best of {} random starts, seed {}) -> {:.2} \
-                     after {} evaluations (COBYLA: {}), {:.2} s",
-                    self.starts,
-                    self.seed,
-                    self.condition,
-                    self.evaluations,
-                    self.status,
-                    self.seconds
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    s,
-                    "condition number: {:.2} ({})",
-                    self.condition, self.status
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            "{:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
-            "joint", "lower", "upper", "min", "max", "margin", "max|qd|", "limit", "max|qdd|"
-        );
-        for (i, c) in self.checks.iter().enumerate() {
+/// The text summary: the report's numbers as a table.
+fn summary(design: &Design, r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: Fourier excitation, {} harmonics, f0 = {} Hz (period {:.4} s); base regressor \
+         ({} base parameters) stacked at {} instants per period",
+        r.robot, r.harmonics, r.f0, r.period, r.base_parameters, r.samples_per_period
+    );
+    match r.condition_start {
+        Some(c0) => {
             let _ = writeln!(
                 s,
-                "{:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.4}",
-                c.name,
-                self.limits.lower[i],
-                self.limits.upper[i],
-                c.min,
-                c.max,
-                c.position_margin,
-                c.max_speed,
-                self.limits.velocity[i],
-                c.max_acceleration
+                "condition number: {c0:.2} (best of {} random starts, seed {}) -> {:.2} \
+                 after {} evaluations (COBYLA: {}), {:.2} s",
+                r.random_starts, r.seed, r.condition, r.evaluations, r.optimiser, r.seconds
             );
         }
-        let pos = self
-            .checks
-            .iter()
-            .map(|c| c.position_margin)
-            .fold(f64::INFINITY, f64::min);
-        let vel = self
-            .checks
-            .iter()
-            .map(|c| c.velocity_margin)
-            .fold(f64::INFINITY, f64::min);
+        None => {
+            let _ = writeln!(s, "condition number: {:.2} ({})", r.condition, r.optimiser);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "{:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+        "joint", "lower", "upper", "min", "max", "margin", "max|qd|", "limit", "max|qdd|"
+    );
+    for j in &r.joints {
         let _ = writeln!(
             s,
-            "limits {} at {} instants of one period: smallest position margin {pos:.4}, \
-             smallest speed margin {vel:.4} (rad or m, per s)",
-            if self.within { "respected" } else { "VIOLATED" },
-            self.check_steps + 1
+            "{:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.4}",
+            j.name,
+            j.lower,
+            j.upper,
+            j.min,
+            j.max,
+            j.position_margin,
+            j.max_speed,
+            j.velocity_limit,
+            j.max_acceleration
         );
-        s
     }
+    let pos = design
+        .checks
+        .iter()
+        .map(|c| c.position_margin)
+        .fold(f64::INFINITY, f64::min);
+    let vel = design
+        .checks
+        .iter()
+        .map(|c| c.velocity_margin)
+        .fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        s,
+        "limits {} at {} instants of one period: smallest position margin {pos:.4}, \
+         smallest speed margin {vel:.4} (rad or m, per s)",
+        if r.within_limits {
+            "respected"
+        } else {
+            "VIOLATED"
+        },
+        r.limits_checked_at
+    );
+    let coefficients = serde_json::to_value(&r.coefficients).expect("coefficients encode");
+    let _ = writeln!(s, "coefficients: {coefficients}");
+    s
 }
 
 #[cfg(test)]

@@ -20,6 +20,8 @@ from ._poekin import (
     RobotFileError,
     SpecError,
     __version__,
+    excitation_samples,
+    excite,
     identify,
     shipped_robots,
 )
@@ -32,6 +34,8 @@ __all__ = [
     "SpecError",
     "__version__",
     "dvrk_sim",
+    "excitation_samples",
+    "excite",
     "identify",
     "kdl",
     "shipped_robots",

@@ -174,5 +174,29 @@ def identify(
 ) -> Dict[str, Any]:
     """Dynamic parameters from dVRK-format CSV data: the report of ``poekin identify --json``."""
 
+def excite(
+    robot: Robot,
+    *,
+    harmonics: int = 6,
+    f0: float = 0.18,
+    seed: int = 1,
+    iterations: int = 300,
+    starts: int = 16,
+    samples: Optional[int] = None,
+    velocity: Optional[Union[float, ArrayLike]] = None,
+    acceleration: Optional[Union[float, ArrayLike]] = None,
+    coefficients: Optional[Dict[str, Any]] = None,
+) -> Dict[str, Any]:
+    """An optimised Fourier excitation trajectory: the report of ``poekin excite --json``."""
+
+def excitation_samples(
+    robot: Robot,
+    coefficients: Dict[str, Any],
+    t: ArrayLike,
+    *,
+    space: str = "measured",
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(q, qd, qdd)``, each (N, n), of the excitation at the instants ``t`` (s)."""
+
 def shipped_robots() -> List[str]:
     """Names of the robots shipped with poekin."""

@@ -8,6 +8,7 @@ mod arrays;
 mod batch;
 mod dynamics;
 mod errors;
+mod excite;
 mod identify;
 mod ik;
 mod kinematics;
@@ -25,5 +26,7 @@ fn _poekin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RobotFileError", py.get_type::<errors::RobotFileError>())?;
     m.add_function(wrap_pyfunction!(robot::shipped_robots, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(excite::excite, m)?)?;
+    m.add_function(wrap_pyfunction!(excite::excitation_samples, m)?)?;
     Ok(())
 }

@@ -17,6 +17,15 @@ def reference(name):
     return json.loads((REFERENCE / name).read_text())
 
 
+def cli_binary():
+    """The newest `poekin` binary under target/ (CI builds it in `cargo test`), to compare
+    the Python API's reports with the CLI's; the calling test is skipped without one."""
+    found = [p for p in (ROOT / "target" / b / "poekin" for b in ("release", "debug")) if p.exists()]
+    if not found:
+        pytest.skip("no poekin binary under target/ to compare with (cargo build)")
+    return max(found, key=lambda p: p.stat().st_mtime)
+
+
 def within_limits(robot, count, seed):
     """`count` configurations uniformly within the limits (continuous joints in [-pi, pi])."""
     rng = np.random.default_rng(seed)

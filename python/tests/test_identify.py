@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import poekin
-from conftest import ROOT
+from conftest import ROOT, cli_binary
 
 
 @pytest.fixture(scope="module")
@@ -54,14 +54,7 @@ def test_identify_explains_the_data_and_equals_the_cli(wang, tmp_path):
         # qdd comes from differentiating qd numerically: the only error in the data.
         assert max(m["train_rms"]) < 1e-2, m["train_rms"]
         assert max(m["validation_rms"]) < 1e-2, m["validation_rms"]
-    cli = None
-    for build in ("release", "debug"):
-        exe = ROOT / "target" / build / "poekin"
-        if exe.exists():
-            cli = exe
-            break
-    if cli is None:
-        pytest.skip("no poekin binary under target/ to compare with (cargo build)")
+    cli = cli_binary()
     out = subprocess.run(
         [str(cli), "identify", str(ROOT / "psm-spec" / "psm-dynamics.toml"), str(train),
          "--validate", str(valid), "--json", "--cutoff", "0", "--torque-filter", "off", "--trim", "10"],

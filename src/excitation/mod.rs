@@ -17,11 +17,19 @@
 //! # }
 //! ```
 
+mod design;
 mod fourier;
 mod optimise;
 
+pub use design::{
+    CHECK_PER_HARMONIC, DEFAULT_PRISMATIC_SPEED, DEFAULT_REVOLUTE_SPEED, Design, JointReport,
+    Report, Request, design, sample,
+};
 pub use fourier::{AmplitudeBounds, Fourier};
-pub use optimise::{Excitation, JointCheck, Options, check_limits, condition_number, optimise};
+pub use optimise::{
+    Excitation, JointCheck, MAX_EVALUATIONS, MAX_HARMONICS, MAX_SAMPLES, MAX_STARTS, Options,
+    check_limits, condition_number, optimise,
+};
 
 use poekin_model::Model;
 

@@ -41,7 +41,44 @@ impl Default for Options {
     }
 }
 
+/// Most harmonics per joint an optimisation takes.
+pub const MAX_HARMONICS: usize = 100;
+/// Most regressor instants per period (the stacked regressor has `samples * n` rows).
+pub const MAX_SAMPLES: usize = 100_000;
+/// Most random starts.
+pub const MAX_STARTS: usize = 100_000;
+/// Most COBYLA evaluations.
+pub const MAX_EVALUATIONS: usize = 1_000_000;
+
 impl Options {
+    /// Checks every option against its range (the work and memory of an optimisation grow
+    /// with them): harmonics in 1..=[`MAX_HARMONICS`], `f0` finite and > 0, samples in
+    /// 1..=[`MAX_SAMPLES`], random starts in 1..=[`MAX_STARTS`], evaluations at most
+    /// [`MAX_EVALUATIONS`].
+    pub fn validate(&self) -> Result<(), ExcitationError> {
+        if self.harmonics == 0 {
+            return Err(ExcitationError::Harmonics);
+        }
+        let f0 = self.base_frequency;
+        if !(f0.is_finite() && f0 > 0.0) {
+            return Err(ExcitationError::BaseFrequency(f0));
+        }
+        let range = |option: &'static str, value: usize, lo: usize, hi: usize| {
+            if (lo..=hi).contains(&value) {
+                Ok(())
+            } else {
+                Err(ExcitationError::Option {
+                    option,
+                    problem: format!("{value} is outside {lo}..={hi}"),
+                })
+            }
+        };
+        range("harmonics", self.harmonics, 1, MAX_HARMONICS)?;
+        range("samples", self.samples_per_period(), 1, MAX_SAMPLES)?;
+        range("random_starts", self.random_starts, 1, MAX_STARTS)?;
+        range("evaluations", self.evaluations, 0, MAX_EVALUATIONS)
+    }
+
     /// Stacked instants per period.
     pub fn samples_per_period(&self) -> usize {
         self.samples.unwrap_or(12 * self.harmonics)
@@ -329,19 +366,8 @@ pub fn optimise(
     limits: &Limits,
     options: &Options,
 ) -> Result<Excitation, ExcitationError> {
-    if options.harmonics == 0 {
-        return Err(ExcitationError::Harmonics);
-    }
+    options.validate()?;
     let f0 = options.base_frequency;
-    if !(f0.is_finite() && f0 > 0.0) {
-        return Err(ExcitationError::BaseFrequency(f0));
-    }
-    if options.random_starts == 0 {
-        return Err(ExcitationError::Option {
-            option: "random_starts",
-            problem: "at least 1 random candidate is needed".into(),
-        });
-    }
     limits.validate()?;
     if limits.dof() != model.dof() {
         return Err(ExcitationError::LimitShape(format!(

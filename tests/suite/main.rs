@@ -29,6 +29,7 @@ mod dynamics_identification;
 mod dynamics_rnea;
 mod dynamics_spec;
 mod excitation;
+mod excitation_design;
 mod fast_sin_cos_flag;
 mod fuzz_specs;
 mod generated;
