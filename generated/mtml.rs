@@ -1710,6 +1710,7 @@ pub fn fk_jacobian_wrist_roll<
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+#[inline(always)]
 pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
@@ -1720,6 +1721,7 @@ pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     }
 }
 /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+#[inline(always)]
 pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],

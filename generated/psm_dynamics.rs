@@ -2725,6 +2725,7 @@ pub fn fk_jacobian_jaw_coupling<
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+#[inline(always)]
 pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],
@@ -2750,6 +2751,7 @@ pub fn fk<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     }
 }
 /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+#[inline(always)]
 pub fn fk_jacobian<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     frame: usize,
     q: &[T; N],

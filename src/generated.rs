@@ -309,18 +309,31 @@ fn lane_configurations<'a, const N: usize>(
 ) -> Option<&'a [[f64; N]]> {
     let (qs, rest) = qs.as_chunks::<N>();
     let fits = outputs.iter().all(|&(len, per)| len == qs.len() * per);
-    (rest.is_empty() && fits && qs.as_flattened().iter().all(|x| x.is_finite())).then_some(qs)
+    (rest.is_empty() && fits && all_finite(qs.as_flattened())).then_some(qs)
 }
 
-/// Poses (column-major, as nalgebra holds them) to rows of 16 values, each pose row-major.
-fn write_rows(poses: &[Matrix4<f64>], out: &mut [f64]) {
-    for (t, row) in poses.iter().zip(out.chunks_exact_mut(16)) {
-        for i in 0..4 {
-            for j in 0..4 {
-                row[4 * i + j] = t[(i, j)];
-            }
-        }
+/// Whether every value is finite, in blocks whose test the compiler vectorises (a search
+/// that stops at the first non-finite value is a scalar loop, a tenth of a batch FK).
+fn all_finite(values: &[f64]) -> bool {
+    values
+        .chunks(64)
+        .all(|c| c.iter().fold(true, |ok, x| ok & x.is_finite()))
+}
+
+/// Transposed poses (column-major, as nalgebra holds them, so each one's storage is the pose
+/// row-major) to rows of 16 values: one copy.
+fn write_rows(transposed: &[Matrix4<f64>], out: &mut [f64]) {
+    // Fixed-size copies, which compile to four vector moves; a slice copy calls memmove.
+    for (t, row) in transposed.iter().zip(out.as_chunks_mut::<16>().0) {
+        *row = bytes_of(t);
     }
+}
+
+/// The 16 values of a matrix in its storage order (column-major).
+#[inline(always)]
+fn bytes_of(t: &Matrix4<f64>) -> [f64; 16] {
+    let c = &t.data.0;
+    std::array::from_fn(|k| c[k / 4][k % 4])
 }
 
 /// NaN in every lane: what a frame the by-index function does not have would give (the
@@ -339,9 +352,14 @@ fn fk_rows_of<const N: usize>(
     let mut poses = [Matrix4::<f64>::zeros(); ROWS_CHUNK];
     for (q, o) in qs.chunks(ROWS_CHUNK).zip(out.chunks_mut(ROWS_CHUNK * 16)) {
         let poses = &mut poses[..q.len()];
+        // Transposed in the lanes (a renaming of registers), so that the rows are one copy.
         crate::batch::fk_batch(
             #[inline(always)]
-            |q: &[F64x4; N]| fk(q).unwrap_or_else(|| Matrix4::from_element(nan4())),
+            |q: &[F64x4; N]| {
+                fk(q)
+                    .unwrap_or_else(|| Matrix4::from_element(nan4()))
+                    .transpose()
+            },
             q,
             poses,
         )
@@ -372,9 +390,10 @@ fn fk_jacobian_rows_of<const N: usize>(
         crate::batch::fk_jacobian_batch(
             #[inline(always)]
             |q: &[F64x4; N]| {
-                fk_jacobian(q).unwrap_or_else(|| {
+                let (t, j) = fk_jacobian(q).unwrap_or_else(|| {
                     (Matrix4::from_element(nan4()), SMatrix::from_element(nan4()))
-                })
+                });
+                (t.transpose(), j)
             },
             q,
             poses,
@@ -382,9 +401,10 @@ fn fk_jacobian_rows_of<const N: usize>(
         )
         .ok()?;
         write_rows(poses, po);
+        // Column-major storage is the columns one after another: one copy per Jacobian.
         for (j, cols) in jacobians.iter().zip(jo.chunks_exact_mut(N)) {
-            for (dst, src) in cols.iter_mut().zip(j.column_iter()) {
-                dst.copy_from_slice(src.as_slice());
+            for (dst, src) in cols.iter_mut().zip(&j.data.0) {
+                *dst = *src;
             }
         }
     }
@@ -400,6 +420,29 @@ const fn identity<const N: usize>() -> [usize; N] {
         i += 1;
     }
     a
+}
+
+/// `rows::<N>(|q| module::function(k, q), args…)` for the frame `k == frame`, one arm per frame
+/// number up to 15 (the most frames a compiled-in module has is 16): each
+/// arm's batch loop has its frame number a constant, so that the by-index dispatcher folds to
+/// that frame's inlined function, a third faster than dispatching per four configurations.
+macro_rules! per_frame {
+    ($m:ident, $frame:expr, $function:ident, $rows:ident, $args:tt, $($k:literal)*) => {
+        match $frame {
+            $($k if $k < $m::FRAMES.len() => per_frame!(@call $m, $function, $rows, $k, $args),)*
+            // Beyond the arms (no module has such a frame today): the same, dispatched per
+            // four configurations.
+            f if f < $m::FRAMES.len() => per_frame!(@call $m, $function, $rows, f, $args),
+            _ => None,
+        }
+    };
+    (@call $m:ident, $function:ident, $rows:ident, $k:expr, ($($arg:expr),*)) => {
+        $rows::<{ $m::N }>(
+            #[inline(always)]
+            |q| $m::$function($k, q),
+            $($arg),*
+        )
+    };
 }
 
 macro_rules! compiled {
@@ -427,22 +470,15 @@ macro_rules! compiled {
                 Some(Matrix6xX::from_column_slice(j.as_slice()))
             },
             fk_rows: |f, qs, out| {
-                (f < $m::FRAMES.len()).then_some(())?;
-                fk_rows_of::<{ $m::N }>(
-                    #[inline(always)]
-                    |q| $m::fk(f, q),
-                    qs,
-                    out,
+                per_frame!(
+                    $m, f, fk, fk_rows_of, (qs, out),
+                    0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
                 )
             },
             fk_jacobian_rows: |f, qs, poses, columns| {
-                (f < $m::FRAMES.len()).then_some(())?;
-                fk_jacobian_rows_of::<{ $m::N }>(
-                    #[inline(always)]
-                    |q| $m::fk_jacobian(f, q),
-                    qs,
-                    poses,
-                    columns,
+                per_frame!(
+                    $m, f, fk_jacobian, fk_jacobian_rows_of, (qs, poses, columns),
+                    0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
                 )
             },
             fk_jacobian_into: |f, q, out| {

@@ -194,6 +194,15 @@ pub(crate) fn shape_text(shape: &[usize]) -> String {
 
 /// Every entry finite, else a `ValueError` naming the first bad one (`q[2, 3]`).
 pub(crate) fn check_finite(data: &[f64], width: usize, batched: bool, name: &str) -> PyResult<()> {
+    // Blocks first, whose test the compiler vectorises (a search that stops at the first
+    // non-finite value is a scalar loop that costs a twentieth of a batch FK); the search
+    // only to name the culprit.
+    let finite = data
+        .chunks(64)
+        .all(|c| c.iter().fold(true, |ok, x| ok & x.is_finite()));
+    if finite {
+        return Ok(());
+    }
     if let Some(k) = data.iter().position(|x| !x.is_finite()) {
         let at = if batched {
             format!("[{}, {}]", k / width, k % width)

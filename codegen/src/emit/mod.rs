@@ -388,10 +388,13 @@ pub fn generate(model: &Model, sha256: &str, fast_sin_cos: bool) -> Result<Gener
     }
     items.extend(quote! {
         /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        // Inlined where `frame` is a constant (a batch loop per frame), the match folds away.
+        #[inline(always)]
         pub fn fk #generic (frame: usize, q: &[T; N]) -> Option<::nalgebra::Matrix4<T>> {
             match frame { #(#dispatch_fk)* _ => None }
         }
         /// Pose (base frame, m) and space Jacobian of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
+        #[inline(always)]
         pub fn fk_jacobian #generic (frame: usize, q: &[T; N]) -> Option<(::nalgebra::Matrix4<T>, #jac_ty)> {
             match frame { #(#dispatch_fkj)* _ => None }
         }
