@@ -80,8 +80,12 @@ def main():
     rows = []
     rows.append(("fk, one call", per_call(lambda: psm.fk(q))))
     rows.append(("fk_jacobian (space), one call", per_call(lambda: psm.fk_jacobian(q))))
+    pair = (np.empty((4, 4)), np.empty((6, 6)))
+    rows.append(("fk_jacobian (space), one call, out=", per_call(lambda: psm.fk_jacobian(q, out=pair))))
     rows.append(("ik closed form, one call", per_call(lambda: psm.ik(t), number=5000)))
     rows.append(("fk, 10^6 configurations, 1 thread", batch(lambda: psm.fk(qs, threads=1))))
+    out = np.empty((len(qs), 4, 4))
+    rows.append(("fk, 10^6 configurations, 1 thread, out=", batch(lambda: psm.fk(qs, out=out, threads=1))))
     rows.append(("fk, 10^6 configurations, all cores", batch(lambda: psm.fk(qs))))
     targets = psm.fk(qs[:100_000])
     rows.append(("ik closed form, 10^5 targets, 1 thread", batch(lambda: psm.ik(targets, threads=1), 3)))
@@ -103,7 +107,9 @@ def main():
         unit = ("µs", 1e6) if s < 1e-3 else ("ms", 1e3)
         print(f"{name:45s} {s * unit[1]:10.2f} {unit[0]}")
     if pin_rows:
-        print(f"Pinocchio / poekin (fk + Jacobian, one call): {pin_rows[0][1] / rows[1][1]:.2f}x")
+        ratio = pin_rows[0][1] / rows[1][1]
+        ratio_out = pin_rows[0][1] / rows[2][1]
+        print(f"Pinocchio / poekin (fk + Jacobian, one call): {ratio:.2f}x, {ratio_out:.2f}x with out=")
 
 
 if __name__ == "__main__":

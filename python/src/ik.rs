@@ -8,6 +8,7 @@ use numpy::PyArray1;
 use poekin::ik::{Ik, IkError, Method};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyString};
 
 use crate::arrays::{self, float_array};
 use crate::batch;
@@ -317,20 +318,29 @@ impl IkResult {
                 }
             }
             Some(b) => {
-                let q: Vec<f64> = rows
-                    .chunks_exact(stride)
-                    .flat_map(|r| r[..n].to_vec())
-                    .collect();
+                let mut q = Vec::with_capacity(b * n);
+                for r in rows.chunks_exact(stride) {
+                    q.extend_from_slice(&r[..n]);
+                }
                 let converged: Vec<bool> = col(n).iter().map(|x| *x == 1.0).collect();
                 let iterations: Vec<u64> = col(n + 1).iter().map(|x| *x as u64).collect();
-                let messages: Vec<&str> = col(n + 4).iter().map(|x| message(*x)).collect();
+                // One Python string per distinct message, shared by the list's entries.
+                let texts: Vec<Bound<'_, PyString>> = std::iter::once("converged")
+                    .chain(REASONS.iter().map(|r| r.as_str()))
+                    .map(|t| PyString::intern(py, t))
+                    .collect();
+                let messages = PyList::new(
+                    py,
+                    rows.chunks_exact(stride)
+                        .map(|r| &texts[(r[n + 4] + 1.0) as usize]),
+                )?;
                 IkResult {
                     q: arrays::to_array(py, q, &[b, n])?.into_any().unbind(),
                     converged: PyArray1::from_vec(py, converged).into_any().unbind(),
                     iterations: PyArray1::from_vec(py, iterations).into_any().unbind(),
                     position_error: PyArray1::from_vec(py, col(n + 2)).into_any().unbind(),
                     orientation_error: PyArray1::from_vec(py, col(n + 3)).into_any().unbind(),
-                    message: messages.into_pyobject(py)?.into_any().unbind(),
+                    message: messages.into_any().unbind(),
                 }
             }
         };
