@@ -1,5 +1,6 @@
 """The installed extension is one abi3 module that links nothing beyond the C runtime (no
-libpython, no BLAS, no libstdc++), so one wheel serves every CPython >= 3.9 on the platform."""
+libpython, no BLAS, no libstdc++), so one wheel serves every CPython from the version that
+built it on (a wheel built by 3.9, cp39-abi3, serves every CPython >= 3.9 on the platform)."""
 
 import re
 import shutil
