@@ -9,6 +9,7 @@ mod bench_ik;
 mod check;
 mod compare;
 mod csv_out;
+mod dynamics;
 mod excite;
 mod export;
 mod identify;
@@ -151,6 +152,8 @@ enum Command {
     /// Write a spec in another robot description format (URDF) on stdout.
     #[command(subcommand)]
     Export(export::ExportFormat),
+    /// Inverse dynamics, regressors, gravity, mass matrix or Coriolis forces (JSON lines).
+    Dynamics(dynamics::DynamicsArgs),
     /// Optimised Fourier excitation trajectory for dynamic identification (CSV, JSON, figure).
     Excite(excite::ExciteArgs),
     /// Identify dynamic parameters (OLS, WLS, physically consistent) from measured data (CSV).
@@ -254,6 +257,7 @@ fn run(command: Command) -> Result<ExitCode, String> {
         Command::Import(format) => import::run(format),
         Command::Export(format) => export::run(format),
         Command::Compare(args) => compare::run(args),
+        Command::Dynamics(args) => dynamics::run(args),
         Command::Excite(args) => excite::run(args),
         Command::Identify(args) => identify::run(args),
     }

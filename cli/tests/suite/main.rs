@@ -9,11 +9,18 @@ mod common;
 mod identify_json;
 #[path = "../../../tests/identify_support/mod.rs"]
 mod identify_support;
+// The committed generated dynamics of the reference paper's PSM, a second implementation to
+// check `poekin dynamics` against.
+#[deny(warnings)]
+#[allow(dead_code)]
+#[path = "../../../generated/psm_dynamics.rs"]
+mod golden_psm_dynamics;
 
 mod cli;
 mod cli_hostile;
 mod compare;
 mod dvrk_specs;
+mod dynamics_cli;
 mod excite_cli;
 mod identify_cli;
 mod ik_cli;
