@@ -1,7 +1,10 @@
 //! `poekin dynamics SPEC`: the library's dynamics of a spec with `[dynamics]` (see
 //! `poekin::dynamics`), one query per `--q/--qd/--qdd` or per JSON line on stdin, one JSON
 //! line out per query, like `fk`; `--describe` prints the joint order, units, the coupling of
-//! the measured joints and the parameter names once.
+//! the measured joints and the parameter names once; `--csv` a whole trajectory
+//! (`trajectory`).
+
+mod trajectory;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -73,8 +76,17 @@ pub(crate) struct DynamicsArgs {
     pub qdd: Option<String>,
     /// Print the joints (order, units), the measured coordinates of [dynamics.coupling] and
     /// the standard and base parameter names as one JSON object, and stop.
-    #[arg(long, conflicts_with_all = ["q", "qd", "qdd"])]
+    #[arg(long, conflicts_with_all = ["q", "qd", "qdd", "csv"])]
     pub describe: bool,
+    /// A whole trajectory: a CSV whose header names the columns t (optional), q.<joint>,
+    /// qd.<joint>, qdd.<joint> (a unit in brackets after a name is allowed; a coupled joint
+    /// may be given by its measured coordinate, as `poekin excite --csv` writes it). Writes a
+    /// CSV of the result per row (--what tau, gravity or coriolis), per model joint.
+    #[arg(long, conflicts_with_all = ["q", "qd", "qdd"])]
+    pub csv: Option<String>,
+    /// With --csv: write the result here instead of stdout.
+    #[arg(short, long, requires = "csv")]
+    pub output: Option<String>,
 }
 
 /// Instants and seed of the base-parameter selection (as `poekin identify` and `excite`).
@@ -92,6 +104,21 @@ pub(crate) fn run(args: DynamicsArgs) -> Result<ExitCode, String> {
         return Ok(ExitCode::SUCCESS);
     }
     let what = args.what;
+    if let Some(file) = &args.csv {
+        let input = std::fs::File::open(file).map_err(|e| format!("cannot read {file}: {e}"))?;
+        let out = trajectory::run(
+            robot.model(),
+            &d,
+            what,
+            file,
+            std::io::BufReader::new(input),
+        )?;
+        match &args.output {
+            Some(o) => std::fs::write(o, out).map_err(|e| format!("cannot write {o}: {e}"))?,
+            None => super::emit_stdout(&out)?,
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     let eval = |inputs: &[Vec<f64>]| evaluate(&d, base.as_ref(), what, inputs);
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

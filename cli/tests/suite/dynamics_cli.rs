@@ -329,3 +329,184 @@ fn describe_names_joints_units_coupling_and_parameters() {
         g::NUM_BASE_PARAMETERS
     );
 }
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dynamics_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Rows of a CSV the command wrote: the header and the numbers.
+fn read_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header = r.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_trajectory_from_excite_in_either_joint_space() {
+    let spec = spec_path(SPEC).display().to_string();
+    let d = model();
+    let mut outputs = Vec::new();
+    for space in ["model", "measured"] {
+        let file = tmp(&format!("excite-{space}.csv"));
+        let file = file.display().to_string();
+        let ex = poekin(
+            &[
+                "excite",
+                &spec,
+                "--harmonics",
+                "2",
+                "--iterations",
+                "10",
+                "--starts",
+                "2",
+                "--rate",
+                "40",
+                "--csv",
+                &file,
+                "--csv-space",
+                space,
+            ],
+            "",
+        );
+        assert!(
+            ex.status.code().is_some_and(|c| c <= 1),
+            "{}",
+            String::from_utf8_lossy(&ex.stderr)
+        );
+        let out = poekin(&["dynamics", &spec, "--csv", &file], "");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let (header, rows) = read_csv(&String::from_utf8(out.stdout).unwrap());
+        assert_eq!(header[0], "t [s]");
+        assert_eq!(header[3], "tau.insertion [N]");
+        assert_eq!(header[5], "tau.motor_5 [N m]");
+        // Model space: the library's inverse dynamics of each row, bit for bit.
+        if space == "model" {
+            let (_, input) = read_csv(&std::fs::read_to_string(&file).unwrap());
+            for (row, got) in input.iter().zip(&rows) {
+                let (q, qd, qdd) = (&row[1..8], &row[8..15], &row[15..22]);
+                let tau = d.rnea(q, qd, qdd).unwrap();
+                assert_eq!(&got[1..], tau.as_slice());
+                assert_eq!(got[0], row[0]);
+            }
+        }
+        outputs.push(rows);
+    }
+    // The measured coordinates are converted back through the coupling: the same torques.
+    assert_eq!(outputs[0].len(), outputs[1].len());
+    assert!(outputs[0].len() > 100);
+    for (a, b) in outputs[0].iter().zip(&outputs[1]) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn bad_trajectory_files_name_the_line_and_column() {
+    let spec = spec_path(SPEC).display().to_string();
+    let joints = [
+        "yaw",
+        "pitch",
+        "insertion",
+        "roll",
+        "motor_5",
+        "motor_6",
+        "motor_7",
+    ];
+    let header = |prefix: &str| {
+        joints
+            .iter()
+            .map(|j| format!("{prefix}.{j}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let good_row = "0.1,0.2,0.1,0.3,0.1,0.2,0.3";
+    let cases = [
+        (
+            format!("{}\n{good_row}\n0.1,0.2,abc,0.3,0.1,0.2,0.3\n", header("q")),
+            vec!["gravity"],
+            "line 3: column 3 (q.insertion): \"abc\" is not a finite number",
+        ),
+        (
+            format!("{}\n{good_row}\n0.1,0.2,inf,0.3,0.1,0.2,0.3\n", header("q")),
+            vec!["gravity"],
+            "line 3: column 3 (q.insertion): \"inf\" is not a finite number",
+        ),
+        (
+            format!("{}\n{good_row}\n0.1,0.2\n", header("q")),
+            vec!["gravity"],
+            "line 3: 2 fields, the header has 7",
+        ),
+        (
+            format!("{}\n{good_row}\n", header("q")),
+            vec!["tau"],
+            "line 1: no column qd.yaw (--what tau takes q, qd, qdd)",
+        ),
+        (
+            format!("{},q.yaw\n{good_row},0\n", header("q")),
+            vec!["gravity"],
+            "joint yaw has two q columns",
+        ),
+        (
+            "q.yaw,q.pitch,q.insertion,q.roll,q.wrist_pitch,q.motor_6,q.motor_7\n0,0,0.1,0,0,0,0\n"
+                .to_string(),
+            vec!["gravity"],
+            "mix measured and model coordinates",
+        ),
+        (
+            format!("{},speed\n{good_row},1\n", header("q")),
+            vec!["gravity"],
+            "unknown columns [\"speed\"]",
+        ),
+        (
+            format!("{}\n{good_row}\n", header("q")),
+            vec!["mass"],
+            "--csv writes one vector per row",
+        ),
+    ];
+    for (k, (text, what, want)) in cases.iter().enumerate() {
+        let file = tmp(&format!("bad-{k}.csv"));
+        std::fs::write(&file, text).unwrap();
+        let file = file.display().to_string();
+        let out = poekin(&["dynamics", &spec, "--csv", &file, "--what", what[0]], "");
+        assert_eq!(out.status.code(), Some(1), "case {k}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(want), "case {k}: {err}");
+        assert!(
+            want.starts_with("--csv") || err.contains(&file),
+            "case {k} names the file: {err}"
+        );
+    }
+    // Not UTF-8: the line, not a panic.
+    let file = tmp("bad-bytes.csv");
+    let mut bytes = format!("{}\n{good_row}\n", header("q")).into_bytes();
+    bytes.extend_from_slice(b"\xff,0,0.1,0,0,0,0\n");
+    std::fs::write(&file, bytes).unwrap();
+    let out = poekin(
+        &[
+            "dynamics",
+            &spec,
+            "--csv",
+            &file.display().to_string(),
+            "--what",
+            "gravity",
+        ],
+        "",
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("line 3: ") && err.contains("invalid utf-8"),
+        "{err}"
+    );
+}
