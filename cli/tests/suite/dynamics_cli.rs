@@ -4,11 +4,11 @@
 //! Coriolis from inverse dynamics at zero acceleration), JSON lines with their line numbers,
 //! `--describe`, and the errors.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 use crate::common::spec_path;
 use crate::golden_psm_dynamics as g;
+use crate::process::poekin_with_stdin;
 use poekin::dynamics::DynamicModel;
 use poekin::sample::SplitMix64;
 use serde_json::Value;
@@ -16,20 +16,7 @@ use serde_json::Value;
 const SPEC: &str = "psm-spec/psm-dynamics.toml";
 
 fn poekin(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_poekin"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run poekin");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
+    poekin_with_stdin(args, stdin)
 }
 
 fn model() -> DynamicModel {

@@ -1,25 +1,13 @@
 //! The `ik`, `path` and `bench-ik` subcommands, run as a user would.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 use crate::common::spec_path;
+use crate::process::poekin_with_stdin;
 use serde_json::Value;
 
 fn poekin(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_poekin"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run poekin");
-    let mut input = child.stdin.take().unwrap();
-    if let Some(text) = stdin {
-        input.write_all(text.as_bytes()).unwrap();
-    }
-    drop(input);
-    child.wait_with_output().unwrap()
+    poekin_with_stdin(args, stdin.unwrap_or(""))
 }
 
 fn spec(name: &str) -> String {

@@ -13,10 +13,8 @@
 //! * wrist aligned (wrist pitch = wrist yaw = 0, or within 1e-12 .. 1e-4 of it) at small
 //!   insertions (0 .. 0.03 m).
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
 use crate::common::*;
+use crate::process::poekin_with_stdin;
 use nalgebra::Matrix4;
 use poekin::Robot;
 use poekin::ik::{Ik, IkResult, Method, within_limits};
@@ -380,19 +378,7 @@ fn on_a_continuum_the_member_nearest_q0_is_returned() {
 
 /// Runs poekin with `input` on stdin: whether it exited 0, and its output lines (JSON).
 fn poekin_stdin(args: &[&str], input: &str) -> (bool, Vec<Value>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_poekin"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run poekin");
-    let mut stdin = child.stdin.take().unwrap();
-    let text = input.to_string();
-    // Written from a thread: the output pipe fills while the input is still being written.
-    let writer = std::thread::spawn(move || stdin.write_all(text.as_bytes()));
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap().unwrap();
+    let out = poekin_with_stdin(args, input);
     let lines = String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{args:?}: {l}: {e}")))

@@ -26,5 +26,6 @@ mod identify_cli;
 mod ik_cli;
 mod ik_degenerate;
 mod path_plot;
+mod process;
 mod urdf_roundtrip;
 mod wang_real_data;
