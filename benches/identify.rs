@@ -48,6 +48,7 @@ fn bench(c: &mut Criterion) {
         regularization: 1e-6,
         base_samples: 300,
         base_seed: 1,
+        validation_window: None,
     };
     let map = ColumnMap::dvrk(7);
     let mut g = c.benchmark_group("identify");

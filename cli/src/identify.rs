@@ -50,6 +50,11 @@ pub(crate) struct IdentifyArgs {
     /// Validation data in the same format (not used for fitting).
     #[arg(long)]
     validate: Option<PathBuf>,
+    /// Score the validation errors over the rows START:END of the validation file only
+    /// (0-based, END excluded, counted before trimming), as the literature scores one period
+    /// of a longer recording: sample numbers (200:1312) or seconds at --rate (1s:6.56s).
+    #[arg(long, requires = "validate", allow_hyphen_values = true)]
+    validate_window: Option<String>,
     #[arg(long, value_enum, default_value_t = MethodArg::All)]
     method: MethodArg,
     /// One JSON object instead of the table.
@@ -125,6 +130,11 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
     if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
         return Err(format!("--tolerance {}: must be in (0, 1)", args.tolerance));
     }
+    let validation_window = args
+        .validate_window
+        .as_deref()
+        .map(|w| parse_window(w, args.rate))
+        .transpose()?;
     let mut bounds = default_bounds(&model);
     for b in &args.bound {
         bounds.push(parse_bound(&model, b)?);
@@ -147,6 +157,7 @@ pub(crate) fn run(args: IdentifyArgs) -> Result<ExitCode, String> {
         regularization: 1e-6,
         base_samples: 300,
         base_seed: 1,
+        validation_window,
     };
     let id = identify(&model, &joints, &train, validate.as_ref(), &options)
         .map_err(|e| e.to_string())?;
@@ -214,4 +225,36 @@ fn parse_bound(model: &DynamicModel, s: &str) -> Result<Bound, String> {
         lower,
         upper,
     })
+}
+
+/// `--validate-window START:END`: sample numbers, or seconds (a trailing `s`) at `rate` Hz.
+fn parse_window(text: &str, rate: f64) -> Result<(usize, usize), String> {
+    let bad = |why: &str| {
+        format!("--validate-window {text:?}: {why} (START:END, e.g. 200:1312 or 1s:6.56s)")
+    };
+    let (a, b) = text.split_once(':').ok_or_else(|| bad("no colon"))?;
+    let one = |s: &str| -> Result<usize, String> {
+        let s = s.trim();
+        match s.strip_suffix('s') {
+            Some(secs) => {
+                let t: f64 = secs
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(&format!("{s:?} is not a time")))?;
+                let k = t * rate;
+                if !(t.is_finite() && t >= 0.0 && k <= usize::MAX as f64 / 2.0) {
+                    return Err(bad(&format!("{s:?} is not a time >= 0")));
+                }
+                Ok(k.round() as usize)
+            }
+            None => s
+                .parse()
+                .map_err(|_| bad(&format!("{s:?} is not a sample number"))),
+        }
+    };
+    let (start, end) = (one(a)?, one(b)?);
+    if start >= end {
+        return Err(bad("START must be before END"));
+    }
+    Ok((start, end))
 }

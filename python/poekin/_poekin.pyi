@@ -171,6 +171,7 @@ def identify(
     trim: int = 200,
     bounds: Optional[Dict[str, Tuple[Optional[float], Optional[float]]]] = None,
     tolerance: float = 1e-9,
+    validate_window: Optional[Tuple[int, int]] = None,
 ) -> Dict[str, Any]:
     """Dynamic parameters from dVRK-format CSV data: the report of ``poekin identify --json``."""
 

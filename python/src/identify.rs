@@ -21,10 +21,12 @@ use crate::robot::Robot;
 /// `cutoff` (Hz) of the zero-phase Butterworth filter, 0 for none; `torque_filter`
 /// "parallel", "torque_only" or "off"; `csv_space` "model" or "measured"; `trim` samples
 /// dropped at each end; `bounds` of the consistent fit, `{parameter name: (lower, upper)}`
-/// (either may be None); `tolerance` of the pseudo-inertia check. Returns the dict that
+/// (either may be None); `tolerance` of the pseudo-inertia check; `validate_window` a pair
+/// `(start, end)` of rows of the validation file (0-based, end excluded, before trimming) to
+/// score the validation errors over, as `--validate-window` does. Returns the dict that
 /// `poekin identify --json` prints.
 #[pyfunction]
-#[pyo3(signature = (robot, data, validate=None, *, method="all", cutoff=5.0, torque_filter="parallel", csv_space="model", rate=200.0, trim=200, bounds=None, tolerance=1e-9))]
+#[pyo3(signature = (robot, data, validate=None, *, method="all", cutoff=5.0, torque_filter="parallel", csv_space="model", rate=200.0, trim=200, bounds=None, tolerance=1e-9, validate_window=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify<'py>(
     py: Python<'py>,
@@ -39,6 +41,7 @@ pub(crate) fn identify<'py>(
     trim: usize,
     bounds: Option<&Bound<'py, PyDict>>,
     tolerance: f64,
+    validate_window: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let model = crate::dynamics::model(robot)?.clone();
     let joints: Vec<String> = robot
@@ -141,6 +144,7 @@ pub(crate) fn identify<'py>(
         regularization: 1e-6,
         base_samples: 300,
         base_seed: 1,
+        validation_window: validate_window,
     };
     let json = py
         .detach(|| -> Result<String, String> {

@@ -78,3 +78,26 @@ def test_bad_identify_arguments(wang, tmp_path):
         poekin.identify(wang, bad)
     with pytest.raises(ValueError, match=r"has no \[dynamics\]"):
         poekin.identify(poekin.Robot.shipped("psm_classic"), data)
+
+
+def test_validate_window_is_the_clis(wang, tmp_path):
+    train = write(tmp_path / "train.csv", trajectory(wang, 12, 200, 1))
+    valid = write(tmp_path / "valid.csv", trajectory(wang, 12, 200, 2))
+    kw = dict(method="ols", cutoff=0.0, torque_filter="off", trim=10)
+    report = poekin.identify(wang, train, valid, validate_window=(100, 1100), **kw)
+    assert report["validation"]["window"] == [100, 1100]
+    whole = poekin.identify(wang, train, valid, **kw)
+    assert "window" not in whole["validation"]
+    assert report["methods"][0]["validation_rms"] != whole["methods"][0]["validation_rms"]
+    out = subprocess.run(
+        [str(cli_binary()), "identify", str(ROOT / "psm-spec" / "psm-dynamics.toml"), str(train),
+         "--validate", str(valid), "--json", "--method", "ols", "--cutoff", "0", "--torque-filter", "off",
+         "--trim", "10", "--validate-window", "100:1100"],
+        capture_output=True, text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == report
+    with pytest.raises(ValueError, match="reaches beyond rows 10:2390"):
+        poekin.identify(wang, train, valid, validate_window=(0, 100), **kw)
+    with pytest.raises(ValueError, match="needs validation data"):
+        poekin.identify(wang, train, validate_window=(100, 200), **kw)

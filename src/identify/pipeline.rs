@@ -51,6 +51,10 @@ pub struct Options {
     pub base_samples: usize,
     /// Seed of the base-parameter search.
     pub base_seed: u64,
+    /// Rows `[start, end)` of the validation recording (0-based, before trimming) over which
+    /// the validation errors are scored, as the literature scores one period of a longer
+    /// file; `None`: all of it. Must lie within the rows left after trimming.
+    pub validation_window: Option<(usize, usize)>,
 }
 
 /// What [`identify`] found, with the stacked data and predictions (for plots).
@@ -82,6 +86,33 @@ pub fn identify(
     };
     let tr = stacked(train)?;
     let va = validate.map(stacked).transpose()?;
+    // The stacked rows of the validation window.
+    let window = match (options.validation_window, validate) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(IdentifyError::Options(
+                "a validation window needs validation data".into(),
+            ));
+        }
+        (Some((start, end)), Some(v)) => {
+            let trim = options.preprocess.trim;
+            // Per joint: the samples of joint 0 are the rows.
+            let rows = v.q.first().map_or(0, Vec::len);
+            if start >= end {
+                return Err(IdentifyError::Options(format!(
+                    "validation window {start}:{end} is empty"
+                )));
+            }
+            if start < trim || end > rows.saturating_sub(trim) {
+                return Err(IdentifyError::Options(format!(
+                    "validation window {start}:{end} reaches beyond rows {trim}:{} of {} ({rows} rows, {trim} trimmed at each end)",
+                    rows.saturating_sub(trim),
+                    v.source
+                )));
+            }
+            Some((start - trim, end - trim))
+        }
+    };
     let base = model.base_parameters(options.base_samples, options.base_seed);
     let n = tr.n;
     let mut methods = Vec::new();
@@ -150,7 +181,14 @@ pub fn identify(
         let mut report = report;
         report.train_rms = relative_rms(&tr.tau, &pt, n);
         report.validation_rms = match (&va, &pv) {
-            (Some(v), Some(p)) => Some(relative_rms(&v.tau, p, n)),
+            (Some(v), Some(p)) => Some(match window {
+                Some((a, b)) => relative_rms(
+                    &v.tau.rows(a * n, (b - a) * n).into_owned(),
+                    &p.rows(a * n, (b - a) * n).into_owned(),
+                    n,
+                ),
+                None => relative_rms(&v.tau, p, n),
+            }),
             _ => None,
         };
         methods.push(report);
@@ -162,10 +200,12 @@ pub fn identify(
         train: DataSummary {
             source: tr.source.clone(),
             samples: tr.samples(),
+            window: None,
         },
         validation: va.as_ref().map(|v| DataSummary {
             source: v.source.clone(),
             samples: v.samples(),
+            window: options.validation_window.map(|(a, b)| [a, b]),
         }),
         cutoff: options.preprocess.cutoff,
         torque_filter: options

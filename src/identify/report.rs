@@ -37,6 +37,10 @@ pub struct DataSummary {
     pub source: String,
     /// Samples used (after trimming).
     pub samples: usize,
+    /// Rows `[start, end)` of the file (before trimming) the errors were scored over, when
+    /// not all of it (validation only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window: Option<[usize; 2]>,
 }
 
 /// One method's result.
@@ -115,8 +119,13 @@ impl Report {
         ));
         if let Some(v) = &self.validation {
             s.push_str(&format!(
-                "validation: {} samples ({})\n",
-                v.samples, v.source
+                "validation: {} samples ({}){}\n",
+                v.samples,
+                v.source,
+                v.window.map_or(String::new(), |[a, b]| format!(
+                    ", errors over rows {a}:{b} of the file ({} samples)",
+                    b - a
+                ))
             ));
         }
         s.push_str("\nrelative RMS torque error per joint (||tau - tau_pred|| / ||tau||)\n");

@@ -249,3 +249,81 @@ fn identify_reads_model_space_files_by_default() {
     assert!(measured[..4].iter().all(|&e| e < 1e-3), "{measured:?}");
     assert!(measured[4..].iter().all(|&e| e > 1e-2), "{measured:?}");
 }
+
+/// `--validate-window` scores the validation rows it names and no others: a validation file
+/// whose first half is the robot and whose second half is not (torques doubled) is predicted
+/// well over the first half only; seconds and sample numbers name the same rows.
+#[test]
+fn validate_window_scores_only_its_rows() {
+    crate::common::at_root();
+    let dir = workdir("window");
+    let (_, d) = psm();
+    let train = simulate(&d, &Excitation::new(&d, 2019, 0.4), 12.0);
+    std::fs::write(dir.join("train.csv"), dvrk_csv(&train, 0.0, 0.0, 0)).unwrap();
+    let good = simulate(&d, &Excitation::new(&d, 5, 0.4), 10.0);
+    let mut bad = simulate(&d, &Excitation::new(&d, 6, 0.4), 10.0);
+    for t in &mut bad.tau {
+        for x in t.iter_mut() {
+            *x *= 2.0;
+        }
+    }
+    let text = dvrk_csv(&good, 0.0, 0.0, 0) + &dvrk_csv(&bad, 0.0, 0.0, 0);
+    std::fs::write(dir.join("validate.csv"), text).unwrap();
+    let run = |window: Option<&str>| {
+        let mut args = vec![
+            "identify",
+            &spec(),
+            "train.csv",
+            "--validate",
+            "validate.csv",
+            "--json",
+            "--method",
+            "ols",
+            "--csv-space",
+            "measured",
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
+        if let Some(w) = window {
+            args.extend(["--validate-window".to_string(), w.to_string()]);
+        }
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        poekin(&dir, &refs)
+    };
+    let worst = |out: &str| -> (f64, serde_json::Value) {
+        let v: serde_json::Value = serde_json::from_str(out).unwrap();
+        let e = validation_errors(&v)[0].iter().copied().fold(0.0, f64::max);
+        (e, v["validation"].clone())
+    };
+    let (code, out, err) = run(None);
+    assert_eq!(code, 0, "{err}");
+    let (all, summary) = worst(&out);
+    assert!(all > 0.1, "the doubled half spoils the whole file: {all}");
+    assert!(summary.get("window").is_none());
+    let (code, out, err) = run(Some("200:1800"));
+    assert_eq!(code, 0, "{err}");
+    let (first, summary) = worst(&out);
+    assert!(first < 1e-3, "the robot's half: {first}");
+    assert_eq!(summary["window"], serde_json::json!([200, 1800]));
+    let (_, out, _) = run(Some("1s:9s"));
+    assert_eq!(
+        worst(&out).0,
+        first,
+        "seconds at --rate 200 are the same rows"
+    );
+    let (_, out, _) = run(Some("2200:3800"));
+    assert!(worst(&out).0 > 0.1, "the doubled half");
+    for (w, want) in [
+        ("100:1800", "reaches beyond rows 200:3800"),
+        ("200:3900", "reaches beyond rows 200:3800"),
+        ("900:800", "START must be before END"),
+        ("1:x", "\"x\" is not a sample number"),
+        ("1800", "no colon"),
+        ("-1s:2s", "is not a time >= 0"),
+    ] {
+        let (code, _, err) = run(Some(w));
+        assert_eq!(code, 1, "{w}");
+        assert!(err.contains(want), "{w}: {err}");
+    }
+}
