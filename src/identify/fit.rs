@@ -94,6 +94,22 @@ pub struct LinearFit {
     pub params: DVector<f64>,
     /// Condition number of the column-equilibrated weighted base regressor.
     pub condition: f64,
+    /// Standard deviation of each base parameter (its unit), from the covariance
+    /// `sigma^2 (A^T D^2 A)^-1` with `sigma^2` the weighted residual's variance
+    /// (`|D (A x - b)|^2 / (rows - cols)`), as Swevers et al. and Gautier report it.
+    pub std: DVector<f64>,
+}
+
+impl LinearFit {
+    /// `std / |params|` per base parameter (the literature's relative standard deviation,
+    /// as a fraction); infinite for a parameter identified as exactly 0.
+    pub fn relative_std(&self) -> Vec<f64> {
+        self.std
+            .iter()
+            .zip(self.params.iter())
+            .map(|(s, p)| s / p.abs())
+            .collect()
+    }
 }
 
 /// `argmin || D (W_b pi_b - tau) ||`, `D` the per-joint `weights` (all 1: OLS; [`wls_weights`]:
@@ -106,16 +122,18 @@ pub fn least_squares(
     weights: &[f64],
 ) -> Result<LinearFit, IdentifyError> {
     let wb = base.base_regressor(&data.w);
-    let (x, condition) =
+    let (x, condition, std) =
         solve_weighted(&wb, &data.tau, data.n, weights, &base.names, &data.source)?;
     Ok(LinearFit {
         params: x,
         condition,
+        std,
     })
 }
 
-/// Weighted, column-equilibrated least squares shared by the fits: returns the solution and the
-/// condition number; `names` name the columns in the rank error.
+/// Weighted, column-equilibrated least squares shared by the fits: returns the solution, the
+/// condition number and the solution's standard deviations (see [`LinearFit::std`]); `names`
+/// name the columns in the rank error.
 pub(crate) fn solve_weighted(
     a: &DMatrix<f64>,
     b: &DVector<f64>,
@@ -123,7 +141,7 @@ pub(crate) fn solve_weighted(
     weights: &[f64],
     names: &[String],
     source: &str,
-) -> Result<(DVector<f64>, f64), IdentifyError> {
+) -> Result<(DVector<f64>, f64, DVector<f64>), IdentifyError> {
     let (rows, cols) = a.shape();
     if rows < cols {
         return Err(IdentifyError::Data {
@@ -166,7 +184,20 @@ pub(crate) fn solve_weighted(
         .solve(&c, 0.0)
         .map_err(|e| IdentifyError::Solver(e.to_string()))?;
     let x = DVector::from_fn(cols, |i, _| y[i] / scale[i]);
-    Ok((x, condition))
+    // Q^T b below the first `cols` rows is the residual's part orthogonal to the columns.
+    let dof = rows - cols;
+    let sigma2 = if dof > 0 {
+        rhs.rows(cols, rows - cols).norm_squared() / dof as f64
+    } else {
+        f64::NAN
+    };
+    // (M^T M)^-1 = V S^-2 V^T for M = Q R, R = U S V^T; x_i = y_i / scale_i.
+    let v_t = svd.v_t.as_ref().expect("requested");
+    let std = DVector::from_fn(cols, |i, _| {
+        let var: f64 = (0..s.len()).map(|k| (v_t[(k, i)] / s[k]).powi(2)).sum();
+        (sigma2 * var).sqrt() / scale[i]
+    });
+    Ok((x, condition, std))
 }
 
 fn rank_error(source: &str, name: &str, condition: f64) -> IdentifyError {

@@ -26,7 +26,9 @@ pub use filter::{Butterworth, derivative};
 pub use fit::{LinearFit, MAX_CONDITION, Stacked, least_squares, wls_weights};
 pub use parallel::stack;
 pub use pipeline::{Identification, Method, Options, identify};
-pub use report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary, relative_rms};
+pub use report::{
+    DataSummary, MethodReport, NamedValue, Report, SolverSummary, normalised_rms, relative_rms,
+};
 
 use crate::dynamics::{DynamicModel, DynamicsError};
 

@@ -2,7 +2,7 @@
 
 use nalgebra::DVector;
 
-use super::report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary};
+use super::report::{DataSummary, MethodReport, NamedValue, Report, SolverSummary, normalised_rms};
 use super::{
     Bound, ConsistentOptions, IdentifyError, Preprocess, Recording, Stacked, consistent_fit,
     least_squares, relative_rms, stack, wls_weights,
@@ -135,6 +135,9 @@ pub fn identify(
                         parameters,
                         train_rms: Vec::new(),
                         validation_rms: None,
+                        train_nrmse: Vec::new(),
+                        validation_nrmse: None,
+                        relative_std: Some(fit.relative_std()),
                         condition: Some(fit.condition),
                         solver: None,
                         verification: None,
@@ -161,6 +164,9 @@ pub fn identify(
                         parameters,
                         train_rms: Vec::new(),
                         validation_rms: None,
+                        train_nrmse: Vec::new(),
+                        validation_nrmse: None,
+                        relative_std: None,
                         condition: None,
                         solver: Some(SolverSummary {
                             solver: "Clarabel (SOC cones, 2x2 eigenvector cuts)".to_string(),
@@ -180,17 +186,18 @@ pub fn identify(
         };
         let mut report = report;
         report.train_rms = relative_rms(&tr.tau, &pt, n);
-        report.validation_rms = match (&va, &pv) {
-            (Some(v), Some(p)) => Some(match window {
-                Some((a, b)) => relative_rms(
-                    &v.tau.rows(a * n, (b - a) * n).into_owned(),
-                    &p.rows(a * n, (b - a) * n).into_owned(),
-                    n,
+        report.train_nrmse = normalised_rms(&tr.tau, &pt, n);
+        if let (Some(v), Some(p)) = (&va, &pv) {
+            let (tau, p) = match window {
+                Some((a, b)) => (
+                    v.tau.rows(a * n, (b - a) * n).into_owned(),
+                    p.rows(a * n, (b - a) * n).into_owned(),
                 ),
-                None => relative_rms(&v.tau, p, n),
-            }),
-            _ => None,
-        };
+                None => (v.tau.clone(), p.clone()),
+            };
+            report.validation_rms = Some(relative_rms(&tau, &p, n));
+            report.validation_nrmse = Some(normalised_rms(&tau, &p, n));
+        }
         methods.push(report);
         predictions.push((pt, pv));
     }

@@ -21,6 +21,28 @@ pub fn relative_rms(measured: &DVector<f64>, predicted: &DVector<f64>, n: usize)
         .collect()
 }
 
+/// The RMS torque error per joint divided by the range of the measured torque of that joint
+/// (`max - min`), the normalised RMS error of the literature; `measured` and `predicted`
+/// sample-major with `n` joints.
+pub fn normalised_rms(measured: &DVector<f64>, predicted: &DVector<f64>, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let (mut e, mut lo, mut hi, mut k) = (0.0, f64::INFINITY, f64::NEG_INFINITY, 0);
+            for r in (i..measured.len()).step_by(n) {
+                e += (measured[r] - predicted[r]).powi(2);
+                lo = lo.min(measured[r]);
+                hi = hi.max(measured[r]);
+                k += 1;
+            }
+            if e == 0.0 {
+                0.0
+            } else {
+                (e / k as f64).sqrt() / (hi - lo)
+            }
+        })
+        .collect()
+}
+
 /// One parameter's value.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NamedValue {
@@ -54,6 +76,14 @@ pub struct MethodReport {
     pub train_rms: Vec<f64>,
     /// The same on the validation data.
     pub validation_rms: Option<Vec<f64>>,
+    /// RMS torque error per joint over the range of the measured torque, training data.
+    pub train_nrmse: Vec<f64>,
+    /// The same on the validation data.
+    pub validation_nrmse: Option<Vec<f64>>,
+    /// Relative standard deviation (`std / |value|`, a fraction) of each parameter, for the
+    /// least-squares methods (from the residual's covariance).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relative_std: Option<Vec<f64>>,
     /// Condition number of the equilibrated base regressor (OLS, WLS).
     pub condition: Option<f64>,
     /// Cutting-plane rounds, cuts and interior-point iterations (consistent).

@@ -36,6 +36,7 @@ mod generated;
 mod generated_deep;
 mod generated_dynamics;
 mod identify;
+mod identify_statistics;
 mod ik;
 mod ik_accuracy;
 mod ik_general_axes;

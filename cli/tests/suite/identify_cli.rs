@@ -83,6 +83,25 @@ fn identify_reports_every_method_with_validation_json_and_plot() {
     }
     assert_eq!(methods[0]["parameters"].as_array().unwrap().len(), 49);
     assert_eq!(methods[2]["parameters"].as_array().unwrap().len(), 115);
+    // Relative standard deviations for the least-squares methods, one per base parameter;
+    // NRMSE per joint for every method on both data sets.
+    for m in &methods[..2] {
+        let rs = m["relative_std"].as_array().unwrap();
+        assert_eq!(rs.len(), 49);
+        assert!(rs.iter().all(|x| x.as_f64().is_some_and(|x| x >= 0.0)));
+    }
+    assert!(methods[2].get("relative_std").is_none());
+    for m in methods {
+        for key in ["train_nrmse", "validation_nrmse"] {
+            let e = m[key].as_array().unwrap();
+            assert_eq!(e.len(), 7);
+            assert!(
+                e.iter()
+                    .all(|x| x.as_f64().is_some_and(|x| (0.0..1e-3).contains(&x))),
+                "{key}"
+            );
+        }
+    }
     let ver = &methods[2]["verification"];
     assert_eq!(ver["feasible"], true);
     assert_eq!(ver["bodies"].as_array().unwrap().len(), 8);
