@@ -74,8 +74,10 @@ pub(crate) struct DynamicsArgs {
     /// Joint accelerations with --q (rad/s^2, m/s^2).
     #[arg(long, allow_hyphen_values = true, requires = "q")]
     pub qdd: Option<String>,
-    /// Print the joints (order, units), the measured coordinates of [dynamics.coupling] and
-    /// the standard and base parameter names as one JSON object, and stop.
+    /// Print the joints (order, units), the measured coordinates of [dynamics.coupling], the
+    /// standard and base parameter names and the map from the standard parameters to the base
+    /// ones (each base parameter as a sum of standard ones with full-precision coefficients)
+    /// as one JSON object, and stop.
     #[arg(long, conflicts_with_all = ["q", "qd", "qdd", "csv"])]
     pub describe: bool,
     /// A whole trajectory: a CSV whose header names the columns t (optional), q.<joint>,
@@ -251,11 +253,30 @@ fn describe(model: &poekin::Model, d: &DynamicModel, base: &BaseParameters) -> V
             "note": "the joints are the model's (for the PSM the wrist motors); measured = matrix x joints, tau_joints = matrix^T tau_measured",
         })
     });
+    // pi_b[k] = pi[independent[k]] + sum_d beta[k, d] pi[dependent[d]], every coefficient in
+    // full precision (the names round them to six digits).
+    let names = d.parameter_names();
+    let base_map: Vec<Value> = base
+        .independent
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let mut terms = vec![json!({ "parameter": names[i], "coefficient": 1.0 })];
+            for (c, &j) in base.dependent.iter().enumerate() {
+                let b = base.beta[(k, c)];
+                if b != 0.0 {
+                    terms.push(json!({ "parameter": names[j], "coefficient": b }));
+                }
+            }
+            json!({ "name": base.names[k], "terms": terms })
+        })
+        .collect();
     json!({
         "robot": model.robot,
         "joints": joints,
         "coupling": coupling,
-        "parameters": d.parameter_names(),
+        "parameters": names,
         "base_parameters": base.names,
+        "base_map": base_map,
     })
 }
