@@ -47,6 +47,11 @@ pub(crate) struct ExciteArgs {
     /// COBYLA objective evaluations after the random search (0: random search only).
     #[arg(long, default_value_t = 300, value_parser = super::bounded(0, super::MAX_ITERATIONS))]
     pub iterations: usize,
+    /// Start and end at rest: zero velocity and acceleration of every joint at t = 0 and at
+    /// the end of every period, so that the robot can run it from standstill (needs 2 or more
+    /// harmonics).
+    #[arg(long)]
+    pub at_rest: bool,
     /// Random feasible candidates for the start.
     #[arg(long, default_value_t = 16, value_parser = super::bounded(1, 100_000))]
     pub starts: usize,
@@ -136,6 +141,7 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
             seed: args.seed,
             random_starts: args.starts,
             evaluations: args.iterations,
+            at_rest: args.at_rest,
         },
         velocity: args
             .velocity

@@ -187,6 +187,7 @@ def excite(
     velocity: Optional[Union[float, ArrayLike]] = None,
     acceleration: Optional[Union[float, ArrayLike]] = None,
     coefficients: Optional[Dict[str, Any]] = None,
+    at_rest: bool = False,
 ) -> Dict[str, Any]:
     """An optimised Fourier excitation trajectory: the report of ``poekin excite --json``."""
 

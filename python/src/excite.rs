@@ -16,7 +16,8 @@ use crate::robot::Robot;
 /// joint, rad/s or m/s; default 1.5 rad/s revolute, 0.2 m/s prismatic) where the spec has
 /// none, and `acceleration` limits (rad/s^2, m/s^2; default none). `seed`, `starts` (random
 /// candidates for the start), `iterations` (COBYLA evaluations) and `samples` (regressor
-/// instants per period, default 12 per harmonic) as `poekin excite`'s options. With
+/// instants per period, default 12 per harmonic) and `at_rest` (zero velocity and
+/// acceleration at t = 0 and at every period's end) as `poekin excite`'s options. With
 /// `coefficients` (a dict `{f0, q0, a, b}`, as this function returns under "coefficients"),
 /// nothing is optimised: those are evaluated.
 ///
@@ -24,7 +25,7 @@ use crate::robot::Robot;
 /// status, the sampled limit check per joint ("joints") and "within_limits", and the
 /// coefficients. The GIL is released while it runs.
 #[pyfunction]
-#[pyo3(signature = (robot, *, harmonics=6, f0=0.18, seed=1, iterations=300, starts=16, samples=None, velocity=None, acceleration=None, coefficients=None))]
+#[pyo3(signature = (robot, *, harmonics=6, f0=0.18, seed=1, iterations=300, starts=16, samples=None, velocity=None, acceleration=None, coefficients=None, at_rest=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn excite<'py>(
     py: Python<'py>,
@@ -38,6 +39,7 @@ pub(crate) fn excite<'py>(
     velocity: Option<&Bound<'py, PyAny>>,
     acceleration: Option<&Bound<'py, PyAny>>,
     coefficients: Option<&Bound<'py, PyAny>>,
+    at_rest: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::dynamics::model(robot)?;
     let model = robot.robot().model();
@@ -53,6 +55,7 @@ pub(crate) fn excite<'py>(
             seed,
             random_starts: starts,
             evaluations: iterations,
+            at_rest,
         },
         velocity: velocity.map(|v| per_joint(v, n, "velocity")).transpose()?,
         acceleration: acceleration

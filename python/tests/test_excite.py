@@ -123,3 +123,15 @@ def test_bad_excitation_arguments(wang):
         poekin.excitation_samples(wang, c, [0.0, np.inf])
     with pytest.raises(ValueError, match='space: expected "measured" or "model"'):
         poekin.excitation_samples(wang, c, [0.0], space="joint")
+
+
+def test_at_rest_starts_and_ends_at_rest(wang):
+    report = poekin.excite(wang, harmonics=3, iterations=20, starts=2, at_rest=True)
+    assert report["at_rest"] is True
+    c = report["coefficients"]
+    t = np.array([0.0, 1.0 / c["f0"]])
+    for space in ("model", "measured"):
+        _, qd, qdd = poekin.excitation_samples(wang, c, t, space=space)
+        assert np.abs(qd).max() < 1e-12 and np.abs(qdd).max() < 1e-12
+    with pytest.raises(ValueError, match="at least 2 harmonics"):
+        poekin.excite(wang, harmonics=1, at_rest=True)

@@ -198,6 +198,8 @@ pub struct Report {
     pub seed: u64,
     /// Random starts drawn.
     pub random_starts: usize,
+    /// Whether the trajectory starts and ends at rest (zero velocity and acceleration).
+    pub at_rest: bool,
     /// Instants of one period at which the limits were checked.
     pub limits_checked_at: usize,
     /// Whether every limit holds at those instants.
@@ -228,6 +230,7 @@ impl Design {
             evaluations: self.evaluations,
             seed: request.options.seed,
             random_starts: request.options.random_starts,
+            at_rest: request.options.at_rest,
             limits_checked_at: self.checked_at,
             within_limits: self.within_limits,
             seconds: self.seconds,

@@ -25,6 +25,11 @@ pub struct Options {
     pub random_starts: usize,
     /// Budget of COBYLA objective evaluations after the random search (0: random search only).
     pub evaluations: usize,
+    /// Start and end at rest: zero velocity and acceleration of every joint at `t = 0` (and,
+    /// the series being periodic, at every period's end), so that a robot can run the
+    /// trajectory from standstill. Kept by construction: each joint's first harmonic is the
+    /// one that cancels the others' velocity and acceleration at 0 (needs 2 harmonics or more).
+    pub at_rest: bool,
 }
 
 impl Default for Options {
@@ -37,6 +42,7 @@ impl Default for Options {
             seed: 1,
             random_starts: 16,
             evaluations: 300,
+            at_rest: false,
         }
     }
 }
@@ -74,6 +80,14 @@ impl Options {
             }
         };
         range("harmonics", self.harmonics, 1, MAX_HARMONICS)?;
+        if self.at_rest && self.harmonics < 2 {
+            return Err(ExcitationError::Option {
+                option: "at_rest",
+                problem: "starting and ending at rest needs at least 2 harmonics (with one, \
+                          zero velocity and acceleration at 0 leave no motion)"
+                    .into(),
+            });
+        }
         range("samples", self.samples_per_period(), 1, MAX_SAMPLES)?;
         range("random_starts", self.random_starts, 1, MAX_STARTS)?;
         range("evaluations", self.evaluations, 0, MAX_EVALUATIONS)
@@ -214,6 +228,23 @@ struct Space<'a> {
     limits: &'a Limits,
     harmonics: usize,
     f0: f64,
+    at_rest: bool,
+}
+
+/// One joint's sine and cosine amplitudes with the first harmonic replaced, when `at_rest`,
+/// by the one that makes `qd(0) = sum a_k = 0` and `qdd(0) = sum b_k w_k = 0` (`w_k = k w_1`).
+fn joint_coefficients(xi: &[f64], h: usize, v: f64, at_rest: bool) -> (Vec<f64>, Vec<f64>) {
+    let mut a: Vec<f64> = xi[1..=h].iter().map(|s| s * v).collect();
+    let mut b: Vec<f64> = xi[1 + h..].iter().map(|s| s * v).collect();
+    if at_rest && h >= 2 {
+        a[0] = -a[1..].iter().sum::<f64>();
+        b[0] = -b[1..]
+            .iter()
+            .enumerate()
+            .map(|(k, x)| x * (k + 2) as f64)
+            .sum::<f64>();
+    }
+    (a, b)
 }
 
 impl Space<'_> {
@@ -239,8 +270,9 @@ impl Space<'_> {
             let v = self.limits.velocity[i];
             let xi = &x[i * w..(i + 1) * w];
             q0.push(mid + half * xi[0]);
-            a.push(xi[1..=h].iter().map(|s| s * v).collect());
-            b.push(xi[1 + h..].iter().map(|s| s * v).collect());
+            let (ai, bi) = joint_coefficients(xi, h, v, self.at_rest);
+            a.push(ai);
+            b.push(bi);
         }
         Fourier::new(self.f0, q0, a, b).expect("decoded coefficients are finite and well shaped")
     }
@@ -270,13 +302,9 @@ impl Space<'_> {
         let (mid, half) = self.mid_half(i);
         let v = self.limits.velocity[i];
         let xi = &x[i * w..(i + 1) * w];
-        Fourier::new(
-            self.f0,
-            vec![mid + half * xi[0]],
-            vec![xi[1..=h].iter().map(|s| s * v).collect()],
-            vec![xi[1 + h..].iter().map(|s| s * v).collect()],
-        )
-        .expect("decoded coefficients are finite and well shaped")
+        let (a, b) = joint_coefficients(xi, h, v, self.at_rest);
+        Fourier::new(self.f0, vec![mid + half * xi[0]], vec![a], vec![b])
+            .expect("decoded coefficients are finite and well shaped")
     }
 
     fn feasible(&self, x: &[f64]) -> bool {
@@ -382,6 +410,7 @@ pub fn optimise(
         limits,
         harmonics: options.harmonics,
         f0,
+        at_rest: options.at_rest,
     };
     let eval = |x: &[f64]| objective(condition_number(model, base, &space.decode(x), samples));
     // The first evaluation also reports a bad `samples` or model.

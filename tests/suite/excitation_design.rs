@@ -172,3 +172,64 @@ fn samples_in_the_measured_space_are_the_coupling_applied_to_the_model_space() {
         }
     }
 }
+
+/// `at_rest`: every joint at zero velocity and acceleration at t = 0 and at the period's end,
+/// by construction, while the optimiser still improves the conditioning within the limits.
+#[test]
+fn at_rest_trajectories_start_and_end_at_rest() {
+    let r = robot(PSM);
+    let model = r.model();
+    let request = Request {
+        options: Options {
+            harmonics: 3,
+            evaluations: 40,
+            random_starts: 3,
+            at_rest: true,
+            ..Options::default()
+        },
+        ..Request::default()
+    };
+    let got = design(model, &request).unwrap();
+    let f = &got.trajectory;
+    for t in [0.0, f.period(), 3.0 * f.period()] {
+        let (_, qd, qdd) = f.state(t);
+        for i in 0..f.dof() {
+            assert!(
+                qd[i].abs() < 1e-12 && qdd[i].abs() < 1e-12,
+                "joint {i} at {t}: {} {}",
+                qd[i],
+                qdd[i]
+            );
+        }
+    }
+    // It moves, and the positions at both ends agree.
+    let (q0, _, _) = f.state(0.0);
+    let (q1, _, _) = f.state(f.period());
+    for i in 0..f.dof() {
+        assert!((q0[i] - q1[i]).abs() < 1e-12);
+    }
+    assert!(
+        got.checks.iter().all(|c| c.max_speed > 1e-3),
+        "every joint moves"
+    );
+    assert!(got.within_limits);
+    assert!(got.condition <= got.condition_start.unwrap());
+    assert!(got.report(model, &request).at_rest);
+    let one = Request {
+        options: Options {
+            harmonics: 1,
+            at_rest: true,
+            ..Options::default()
+        },
+        ..Request::default()
+    };
+    match design(model, &one) {
+        Err(ExcitationError::Option {
+            option: "at_rest",
+            problem,
+        }) => {
+            assert!(problem.contains("at least 2 harmonics"), "{problem}")
+        }
+        other => panic!("expected the at_rest option error, got {other:?}"),
+    }
+}
