@@ -160,15 +160,17 @@ pub fn jacobian_space_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_1`: maps qdot to the twist `[omega; v]` in frame `L_1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -178,15 +180,17 @@ pub fn jacobian_body_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -217,15 +221,17 @@ pub fn fk_jacobian_l_1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_20` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -266,15 +272,17 @@ pub fn jacobian_space_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_20`: maps qdot to the twist `[omega; v]` in frame `L_20` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -285,15 +293,17 @@ pub fn jacobian_body_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [c_pitch, -s_pitch, zero, zero, zero, zero],
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [c_pitch, -s_pitch, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_20` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -327,15 +337,17 @@ pub fn fk_jacobian_l_20<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t1, zero, t0, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t1, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_21` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -379,15 +391,17 @@ pub fn jacobian_space_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_21`: maps qdot to the twist `[omega; v]` in frame `L_21` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -399,15 +413,17 @@ pub fn jacobian_body_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [-s_pitch, -c_pitch, zero, zero, zero, k_0_04009 * s_pitch],
-        [zero, zero, one, k_0_04009, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-s_pitch, -c_pitch, zero, zero, zero, k_0_04009 * s_pitch],
+            [zero, zero, one, k_0_04009, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_21` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -444,15 +460,17 @@ pub fn fk_jacobian_l_21<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t3, zero, t0, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t3, zero, t0, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_22` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -503,22 +521,24 @@ pub fn jacobian_space_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
     let [s_yaw, s_pitch] = sines;
     let [c_yaw, c_pitch] = cosines;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
-            c_pitch * k_0_14454 + s_pitch * k_0_04009,
-            -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_14454),
+                c_pitch * k_0_14454 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_14454 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_22`: maps qdot to the twist `[omega; v]` in frame `L_22` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -532,22 +552,17 @@ pub fn jacobian_body_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_14454 * c_pitch + k_0_04009 * s_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [minus_one, zero, zero, zero, zero, t0],
-        [
-            zero,
-            zero,
-            zero,
-            t0,
-            k_0_14454 * s_pitch - k_0_04009 * c_pitch,
-            zero,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_14454 * s_pitch - k_0_04009 * c_pitch, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_22` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -591,22 +606,24 @@ pub fn fk_jacobian_l_22<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                zero,
-                zero,
-                zero,
-                -(t1 * k_0_04009 - t0 * k_0_14454),
-                t5 + t6,
-                -(t2 * k_0_14454 - t3 * k_0_04009),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
+                    zero,
+                    zero,
+                    zero,
+                    -(t1 * k_0_04009 - t0 * k_0_14454),
+                    t5 + t6,
+                    -(t2 * k_0_14454 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_23` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -657,22 +674,24 @@ pub fn jacobian_space_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
     let [s_yaw, s_pitch] = sines;
     let [c_yaw, c_pitch] = cosines;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
-            c_pitch * k_0_18262 + s_pitch * k_0_04009,
-            -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [
+                zero,
+                zero,
+                zero,
+                -(s_yaw * c_pitch * k_0_04009 - s_yaw * s_pitch * k_0_18262),
+                c_pitch * k_0_18262 + s_pitch * k_0_04009,
+                -(c_yaw * s_pitch * k_0_18262 - c_yaw * c_pitch * k_0_04009),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_23`: maps qdot to the twist `[omega; v]` in frame `L_23` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -686,22 +705,17 @@ pub fn jacobian_body_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_18262: T = ::nalgebra::convert::<f64, T>(0.18262);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
     let t0 = k_0_18262 * c_pitch + k_0_04009 * s_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [minus_one, zero, zero, zero, zero, t0],
-        [
-            zero,
-            zero,
-            zero,
-            t0,
-            k_0_18262 * s_pitch - k_0_04009 * c_pitch,
-            zero,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [minus_one, zero, zero, zero, zero, t0],
+            [zero, zero, zero, t0, k_0_18262 * s_pitch - k_0_04009 * c_pitch, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_23` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -745,22 +759,24 @@ pub fn fk_jacobian_l_23<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                zero,
-                zero,
-                zero,
-                -(t1 * k_0_04009 - t0 * k_0_18262),
-                t5 + t6,
-                -(t2 * k_0_18262 - t3 * k_0_04009),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [
+                    zero,
+                    zero,
+                    zero,
+                    -(t1 * k_0_04009 - t0 * k_0_18262),
+                    t5 + t6,
+                    -(t2 * k_0_18262 - t3 * k_0_04009),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_24` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -809,22 +825,17 @@ pub fn jacobian_space_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_516),
-            zero,
-            c_yaw * k_0_516,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_24`: maps qdot to the twist `[omega; v]` in frame `L_24` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -835,25 +846,30 @@ pub fn jacobian_body_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_040090000000000015: T = ::nalgebra::convert::<f64, T>(0.040090000000000015);
-    let k_m0_040090000000000015: T = ::nalgebra::convert::<f64, T>(-0.040090000000000015);
+    let k_m0_040090000000000015: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(-0.040090000000000015);
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -c_pitch,
-            s_pitch,
-            zero,
-            zero,
-            zero,
-            k_0_040090000000000015 * s_pitch + k_0_14454 * c_pitch,
-        ],
-        [zero, zero, one, k_0_14454, k_m0_040090000000000015, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -c_pitch,
+                s_pitch,
+                zero,
+                zero,
+                zero,
+                k_0_040090000000000015 * s_pitch + k_0_14454 * c_pitch,
+            ],
+            [zero, zero, one, k_0_14454, k_m0_040090000000000015, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_24` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -894,15 +910,17 @@ pub fn fk_jacobian_l_24<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_25` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -951,22 +969,17 @@ pub fn jacobian_space_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_096: T = ::nalgebra::convert::<f64, T>(0.096);
     let (s_yaw, c_yaw) = ::poekin_math::SinCos::sin_cos_fast(q_yaw);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_096),
-            zero,
-            c_yaw * k_0_096,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_25`: maps qdot to the twist `[omega; v]` in frame `L_25` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -980,22 +993,24 @@ pub fn jacobian_body_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_14454: T = ::nalgebra::convert::<f64, T>(0.14454);
     let k_m0_14454: T = ::nalgebra::convert::<f64, T>(-0.14454);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            c_pitch,
-            -s_pitch,
-            zero,
-            zero,
-            zero,
-            k_0_04009 * s_pitch + k_0_14454 * c_pitch,
-        ],
-        [zero, zero, one, k_m0_14454, k_0_04009, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                c_pitch,
+                -s_pitch,
+                zero,
+                zero,
+                zero,
+                k_0_04009 * s_pitch + k_0_14454 * c_pitch,
+            ],
+            [zero, zero, one, k_m0_14454, k_0_04009, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_25` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1036,15 +1051,17 @@ pub fn fk_jacobian_l_25<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [t5, zero, t0, -(s_yaw * k_0_096), zero, c_yaw * k_0_096],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_30` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1092,29 +1109,17 @@ pub fn jacobian_space_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
     let [s_yaw, s_pitch] = sines;
     let [c_yaw, c_pitch] = cosines;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [
-            -c_yaw,
-            zero,
-            -s_yaw,
-            -(s_yaw * k_0_516),
-            zero,
-            c_yaw * k_0_516,
-        ],
-        [
-            zero,
-            zero,
-            zero,
-            s_yaw * c_pitch,
-            -s_pitch,
-            -(c_yaw * c_pitch),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+            [zero, zero, zero, s_yaw * c_pitch, -s_pitch, -(c_yaw * c_pitch)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_30`: maps qdot to the twist `[omega; v]` in frame `L_30` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1128,15 +1133,17 @@ pub fn jacobian_body_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_4318: T = ::nalgebra::convert::<f64, T>(0.4318);
     let t0 = k_0_4318 - q_insertion;
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [-c_pitch, zero, s_pitch, zero, -(t0 * c_pitch), zero],
-        [zero, minus_one, zero, t0, zero, zero],
-        [zero, zero, zero, zero, zero, one],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [-c_pitch, zero, s_pitch, zero, -(t0 * c_pitch), zero],
+            [zero, minus_one, zero, t0, zero, zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_30` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1174,22 +1181,17 @@ pub fn fk_jacobian_l_30<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [
-                -c_yaw,
-                zero,
-                -s_yaw,
-                -(s_yaw * k_0_516),
-                zero,
-                c_yaw * k_0_516,
-            ],
-            [zero, zero, zero, t1, t0, t3],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -(s_yaw * k_0_516), zero, c_yaw * k_0_516],
+                [zero, zero, zero, t1, t0, t3],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_31` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -1237,22 +1239,17 @@ pub fn jacobian_space_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch]);
     let [s_yaw, s_pitch] = sines;
     let [c_yaw, c_pitch] = cosines;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, zero, zero, zero],
-        [
-            zero,
-            zero,
-            zero,
-            -(s_yaw * c_pitch),
-            s_pitch,
-            c_yaw * c_pitch,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, zero, zero, zero],
+            [zero, zero, zero, -(s_yaw * c_pitch), s_pitch, c_yaw * c_pitch],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_31`: maps qdot to the twist `[omega; v]` in frame `L_31` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -1265,22 +1262,24 @@ pub fn jacobian_body_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_04009: T = ::nalgebra::convert::<f64, T>(0.04009);
     let (s_pitch, c_pitch) = ::poekin_math::SinCos::sin_cos_fast(q_pitch);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            c_pitch,
-            zero,
-            -s_pitch,
-            zero,
-            -(k_0_04009 * s_pitch + q_insertion * c_pitch),
-            zero,
-        ],
-        [zero, minus_one, zero, -q_insertion, zero, k_0_04009],
-        [zero, zero, zero, zero, zero, one],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                c_pitch,
+                zero,
+                -s_pitch,
+                zero,
+                -(k_0_04009 * s_pitch + q_insertion * c_pitch),
+                zero,
+            ],
+            [zero, minus_one, zero, -q_insertion, zero, k_0_04009],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_31` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -1318,15 +1317,17 @@ pub fn fk_jacobian_l_31<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, zero, zero, zero],
-            [zero, zero, zero, t2, s_pitch, t4],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, zero, zero, zero],
+                [zero, zero, zero, t2, s_pitch, t4],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_4` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1337,7 +1338,11 @@ pub fn fk_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+    ]);
     let [s_yaw, s_pitch, s_roll] = sines;
     let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = s_yaw * s_pitch;
@@ -1380,15 +1385,17 @@ pub fn jacobian_space_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t2 = -(c_yaw * c_pitch);
     let t3 = s_yaw * k_0_516;
     let t4 = c_yaw * k_0_516;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t3, zero, t4],
-        [zero, zero, zero, t1, t0, t2],
-        [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t3, zero, t4],
+            [zero, zero, zero, t1, t0, t2],
+            [t1, t0, t2, -(c_pitch * t4), zero, -(c_pitch * t3)],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_4`: maps qdot to the twist `[omega; v]` in frame `L_4` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1399,27 +1406,32 @@ pub fn jacobian_body_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_roll, q_pitch]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_roll,
+        q_pitch,
+    ]);
     let [s_roll, s_pitch] = sines;
     let [c_roll, c_pitch] = cosines;
     let t0 = k_0_015600000000000003 - q_insertion;
     let t1 = t0 * c_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            -(c_roll * c_pitch),
-            s_roll * c_pitch,
-            s_pitch,
-            -(s_roll * t1),
-            -(c_roll * t1),
-            zero,
-        ],
-        [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
-        [zero, zero, zero, zero, zero, one],
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                -(c_roll * c_pitch),
+                s_roll * c_pitch,
+                s_pitch,
+                -(s_roll * t1),
+                -(c_roll * t1),
+                zero,
+            ],
+            [-s_roll, -c_roll, zero, c_roll * t0, -(s_roll * t0), zero],
+            [zero, zero, zero, zero, zero, one],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_4` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1431,7 +1443,11 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let minus_one: T = ::nalgebra::convert::<f64, T>(-1.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+    ]);
     let [s_yaw, s_pitch, s_roll] = sines;
     let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
@@ -1461,15 +1477,17 @@ pub fn fk_jacobian_l_4<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t6, zero, t7],
-            [zero, zero, zero, t2, t0, t5],
-            [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t6, zero, t7],
+                [zero, zero, zero, t2, t0, t5],
+                [t2, t0, t5, -(c_pitch * t7), zero, -(c_pitch * t6)],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `L_5` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1482,8 +1500,12 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
     let t1 = s_yaw * s_pitch;
@@ -1506,7 +1528,8 @@ pub fn fk_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         -t11,
         -(t6 * c_l_5 - s_pitch * s_l_5),
         c_pitch * s_roll,
-        s_pitch * t9 - t6 * t8 - s_pitch * q_insertion + k_0_015600000000000003 * t11 + k_0_516,
+        s_pitch * t9 - t6 * t8 - s_pitch * q_insertion + k_0_015600000000000003 * t11
+            + k_0_516,
         -t12,
         -(t7 * c_l_5 - t4 * s_l_5),
         -(s_yaw * c_roll + t3 * s_roll),
@@ -1528,7 +1551,11 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_1_0186: T = ::nalgebra::convert::<f64, T>(1.0186);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+    ]);
     let [s_yaw, s_pitch, s_roll] = sines;
     let [c_yaw, c_pitch, c_roll] = cosines;
     let t0 = -s_pitch;
@@ -1543,28 +1570,30 @@ pub fn jacobian_space_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t9 = c_yaw * k_0_516;
     let t10 = -t4;
     let t11 = k_0_516 - s_pitch * q_insertion;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t8, zero, t9],
-        [zero, zero, zero, t2, t0, t10],
-        [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
-        [
-            -(t5 * k_1_0186),
-            t6 * k_1_0186,
-            -(t7 * k_1_0186),
-            k_1_0186
-                * (t4 * q_insertion * t6
-                    - t7 * t11
-                    - (c_yaw * s_roll + t1 * c_roll) * k_0_015600000000000003),
-            k_1_0186
-                * (c_roll * (c_pitch * q_insertion) - c_pitch * c_roll * k_0_015600000000000003),
-            k_1_0186
-                * (t2 * q_insertion * t6 + t5 * t11
-                    - (s_yaw * s_roll - t3 * c_roll) * k_0_015600000000000003),
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t8, zero, t9],
+            [zero, zero, zero, t2, t0, t10],
+            [t2, t0, t10, -(c_pitch * t9), zero, -(c_pitch * t8)],
+            [
+                -(t5 * k_1_0186),
+                t6 * k_1_0186,
+                -(t7 * k_1_0186),
+                k_1_0186
+                    * (t4 * q_insertion * t6 - t7 * t11
+                        - (c_yaw * s_roll + t1 * c_roll) * k_0_015600000000000003),
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion)
+                        - c_pitch * c_roll * k_0_015600000000000003),
+                k_1_0186
+                    * (t2 * q_insertion * t6 + t5 * t11
+                        - (s_yaw * s_roll - t3 * c_roll) * k_0_015600000000000003),
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `L_5`: maps qdot to the twist `[omega; v]` in frame `L_5` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1576,7 +1605,11 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let t0 = k_1_0186 * q_motor_5;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([t0, q_roll, q_pitch]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        q_roll,
+        q_pitch,
+    ]);
     let [s_l_5, s_roll, s_pitch] = sines;
     let [c_l_5, c_roll, c_pitch] = cosines;
     let t1 = -s_l_5;
@@ -1586,22 +1619,24 @@ pub fn jacobian_body_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Si
     let t5 = c_l_5 * c_roll;
     let t6 = k_0_015600000000000003 - q_insertion;
     let t7 = t6 * c_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t4 * c_pitch + c_l_5 * s_pitch,
-            -(s_l_5 * s_pitch - t5 * c_pitch),
-            -(s_roll * c_pitch),
-            t2 * t7,
-            t3 * t7,
-            c_roll * t7,
-        ],
-        [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
-        [zero, zero, zero, c_l_5, t1, zero],
-        [c_l_5, t1, zero, zero, zero, zero],
-        [zero, zero, k_1_0186, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t4 * c_pitch + c_l_5 * s_pitch,
+                -(s_l_5 * s_pitch - t5 * c_pitch),
+                -(s_roll * c_pitch),
+                t2 * t7,
+                t3 * t7,
+                c_roll * t7,
+            ],
+            [t2, t3, c_roll, -(t4 * t6), -(t5 * t6), s_roll * t6],
+            [zero, zero, zero, c_l_5, t1, zero],
+            [c_l_5, t1, zero, zero, zero, zero],
+            [zero, zero, k_1_0186, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `L_5` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1615,8 +1650,12 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
     let k_0_015600000000000003: T = ::nalgebra::convert::<f64, T>(0.015600000000000003);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
     let t1 = -s_pitch;
@@ -1661,22 +1700,26 @@ pub fn fk_jacobian_l_5<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t20, zero, t21],
-            [zero, zero, zero, t3, t1, t22],
-            [t3, t1, t22, -(c_pitch * t21), zero, -(c_pitch * t20)],
-            [
-                -(t9 * k_1_0186),
-                t11 * k_1_0186,
-                -(t13 * k_1_0186),
-                k_1_0186 * (t8 * t11 - t13 * t23 - t10 * k_0_015600000000000003),
-                k_1_0186 * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003),
-                k_1_0186 * (t6 * t11 + t9 * t23 - t14 * k_0_015600000000000003),
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t20, zero, t21],
+                [zero, zero, zero, t3, t1, t22],
+                [t3, t1, t22, -(c_pitch * t21), zero, -(c_pitch * t20)],
+                [
+                    -(t9 * k_1_0186),
+                    t11 * k_1_0186,
+                    -(t13 * k_1_0186),
+                    k_1_0186 * (t8 * t11 - t13 * t23 - t10 * k_0_015600000000000003),
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t12 * k_0_015600000000000003),
+                    k_1_0186 * (t6 * t11 + t9 * t23 - t14 * k_0_015600000000000003),
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw1` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -1693,8 +1736,13 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
     let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0, t1]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
     let t2 = s_yaw * s_pitch;
@@ -1721,21 +1769,17 @@ pub fn fk_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         t6 * c_jaw1 - t14 * s_jaw1,
         t19,
         -(t7 * c_l_5 + t3 * s_l_5),
-        t3 * q_insertion - (t7 * t12 + t3 * t13)
-            + (t14 * t18 - t6 * t17)
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
             + k_0_006500000000000002 * t19,
         -(t8 * c_jaw1 + t15 * s_jaw1),
         t20,
         -(t9 * c_l_5 - s_pitch * s_l_5),
-        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion
-            + (t8 * t17 + t15 * t18)
-            + k_0_006500000000000002 * t20
-            + k_0_516,
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
+            + k_0_006500000000000002 * t20 + k_0_516,
         t10 * c_jaw1 - t16 * s_jaw1,
         t21,
         -(t11 * c_l_5 - t5 * s_l_5),
-        t5 * t13 - t11 * t12 - t5 * q_insertion
-            + (t16 * t18 - t10 * t17)
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
             + k_0_006500000000000002 * t21,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -1758,8 +1802,12 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
     let t1 = -s_pitch;
@@ -1791,30 +1839,35 @@ pub fn jacobian_space_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
     let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
     let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t22, zero, t23],
-        [zero, zero, zero, t3, t1, t24],
-        [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
-        [
-            t17 * k_0_8306 - t9 * k_1_0186,
-            t11 * k_1_0186 + t18 * k_0_8306,
-            t19 * k_0_8306 - t13 * k_1_0186,
-            k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003) - k_0_8306 * t27,
-            k_1_0186 * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
-                - k_0_8306 * t28,
-            k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003) - k_0_8306 * t29,
-        ],
-        [
-            -(t17 * k_1_2178),
-            -(t18 * k_1_2178),
-            -(t19 * k_1_2178),
-            k_1_2178 * t27,
-            k_1_2178 * t28,
-            k_1_2178 * t29,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
+            [
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
+                    - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
+            ],
+            [
+                -(t17 * k_1_2178),
+                -(t18 * k_1_2178),
+                -(t19 * k_1_2178),
+                k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `jaw1`: maps qdot to the twist `[omega; v]` in frame `jaw1` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1832,7 +1885,12 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_6;
     let t1 = q_motor_5 * k_1_0186;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([t0, t1, q_roll, q_pitch]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
     let [s_jaw1, s_l_5, s_roll, s_pitch] = sines;
     let [c_jaw1, c_l_5, c_roll, c_pitch] = cosines;
     let t2 = -s_l_5;
@@ -1852,36 +1910,38 @@ pub fn jacobian_body_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t16 = t7 * c_roll;
     let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
     let t18 = t16 * s_pitch + t17 * c_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t12 * c_pitch + t5 * s_pitch,
-            -(t13 * c_pitch + t6 * s_pitch),
-            -(s_l_5 * s_pitch - t14 * c_pitch),
-            -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
-            -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
-            t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
-        ],
-        [
-            -t9,
-            -t10,
-            t11,
-            -(t12 * t17 + t5 * t16),
-            t13 * t17 + t6 * t16,
-            s_l_5 * t16 - t14 * t17,
-        ],
-        [zero, zero, zero, t5, t8, t2],
-        [t5, t8, t2, -(c_jaw1 * t7), -(s_jaw1 * t7), zero],
-        [
-            -(c_jaw1 * k_1_0186),
-            -(s_jaw1 * k_1_0186),
-            k_m0_8306,
-            zero,
-            zero,
-            k_0_00926926,
-        ],
-        [zero, zero, k_1_2178, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
+            ],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw1 * t7), -(s_jaw1 * t7), zero],
+            [
+                -(c_jaw1 * k_1_0186),
+                -(s_jaw1 * k_1_0186),
+                k_m0_8306,
+                zero,
+                zero,
+                k_0_00926926,
+            ],
+            [zero, zero, k_1_2178, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `jaw1` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -1899,8 +1959,13 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
     let t1 = q_motor_5 * k_0_8306 - q_motor_6 * k_1_2178;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0, t1]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw1] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw1] = cosines;
     let t2 = -s_pitch;
@@ -1960,30 +2025,35 @@ pub fn fk_jacobian_jaw1<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t32, zero, t33],
-            [zero, zero, zero, t4, t2, t34],
-            [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
-            [
-                t18 * k_0_8306 - t10 * k_1_0186,
-                t12 * k_1_0186 + t20 * k_0_8306,
-                t22 * k_0_8306 - t14 * k_1_0186,
-                k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003) - k_0_8306 * t37,
-                k_1_0186 * (c_roll * (c_pitch * q_insertion) - t13 * k_0_015600000000000003)
-                    - k_0_8306 * t38,
-                k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003) - k_0_8306 * t39,
-            ],
-            [
-                -(t18 * k_1_2178),
-                -(t20 * k_1_2178),
-                -(t22 * k_1_2178),
-                k_1_2178 * t37,
-                k_1_2178 * t38,
-                k_1_2178 * t39,
-            ],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
+                [
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
+                        - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
+                ],
+                [
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
+                    k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw2` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
@@ -2000,8 +2070,13 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
     let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0, t1]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
     let t2 = s_yaw * s_pitch;
@@ -2028,21 +2103,17 @@ pub fn fk_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
         t6 * c_jaw2 - t14 * s_jaw2,
         t19,
         -(t7 * c_l_5 + t3 * s_l_5),
-        t3 * q_insertion - (t7 * t12 + t3 * t13)
-            + (t14 * t18 - t6 * t17)
+        t3 * q_insertion - (t7 * t12 + t3 * t13) + (t14 * t18 - t6 * t17)
             + k_0_006500000000000002 * t19,
         -(t8 * c_jaw2 + t15 * s_jaw2),
         t20,
         -(t9 * c_l_5 - s_pitch * s_l_5),
-        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion
-            + (t8 * t17 + t15 * t18)
-            + k_0_006500000000000002 * t20
-            + k_0_516,
+        s_pitch * t13 - t9 * t12 - s_pitch * q_insertion + (t8 * t17 + t15 * t18)
+            + k_0_006500000000000002 * t20 + k_0_516,
         t10 * c_jaw2 - t16 * s_jaw2,
         t21,
         -(t11 * c_l_5 - t5 * s_l_5),
-        t5 * t13 - t11 * t12 - t5 * q_insertion
-            + (t16 * t18 - t10 * t17)
+        t5 * t13 - t11 * t12 - t5 * q_insertion + (t16 * t18 - t10 * t17)
             + k_0_006500000000000002 * t21,
         ::nalgebra::zero::<T>(),
         ::nalgebra::zero::<T>(),
@@ -2065,8 +2136,12 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let k_0_006500000000000002: T = ::nalgebra::convert::<f64, T>(0.006500000000000002);
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5] = cosines;
     let t1 = -s_pitch;
@@ -2098,30 +2173,35 @@ pub fn jacobian_space_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t27 = t9 * k_0_006500000000000002 + (t18 * t21 - t19 * t26);
     let t28 = t19 * t20 - t17 * t21 - t11 * k_0_006500000000000002;
     let t29 = t13 * k_0_006500000000000002 + (t17 * t26 - t18 * t20);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, minus_one, zero, zero, zero, zero],
-        [-c_yaw, zero, -s_yaw, -t22, zero, t23],
-        [zero, zero, zero, t3, t1, t24],
-        [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
-        [
-            t17 * k_0_8306 - t9 * k_1_0186,
-            t11 * k_1_0186 + t18 * k_0_8306,
-            t19 * k_0_8306 - t13 * k_1_0186,
-            k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003) - k_0_8306 * t27,
-            k_1_0186 * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
-                - k_0_8306 * t28,
-            k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003) - k_0_8306 * t29,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [
-            -(t17 * k_1_2178),
-            -(t18 * k_1_2178),
-            -(t19 * k_1_2178),
-            k_1_2178 * t27,
-            k_1_2178 * t28,
-            k_1_2178 * t29,
-        ],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, minus_one, zero, zero, zero, zero],
+            [-c_yaw, zero, -s_yaw, -t22, zero, t23],
+            [zero, zero, zero, t3, t1, t24],
+            [t3, t1, t24, -(c_pitch * t23), zero, -(c_pitch * t22)],
+            [
+                t17 * k_0_8306 - t9 * k_1_0186,
+                t11 * k_1_0186 + t18 * k_0_8306,
+                t19 * k_0_8306 - t13 * k_1_0186,
+                k_1_0186 * (t8 * t11 - t13 * t25 - t10 * k_0_015600000000000003)
+                    - k_0_8306 * t27,
+                k_1_0186
+                    * (c_roll * (c_pitch * q_insertion) - t12 * k_0_015600000000000003)
+                    - k_0_8306 * t28,
+                k_1_0186 * (t6 * t11 + t9 * t25 - t14 * k_0_015600000000000003)
+                    - k_0_8306 * t29,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [
+                -(t17 * k_1_2178),
+                -(t18 * k_1_2178),
+                -(t19 * k_1_2178),
+                k_1_2178 * t27,
+                k_1_2178 * t28,
+                k_1_2178 * t29,
+            ],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `jaw2`: maps qdot to the twist `[omega; v]` in frame `jaw2` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -2139,7 +2219,12 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let k_0_00926926: T = ::nalgebra::convert::<f64, T>(0.00926926);
     let t0 = k_0_8306 * q_motor_5 - k_1_2178 * q_motor_7;
     let t1 = q_motor_5 * k_1_0186;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([t0, t1, q_roll, q_pitch]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        t0,
+        t1,
+        q_roll,
+        q_pitch,
+    ]);
     let [s_jaw2, s_l_5, s_roll, s_pitch] = sines;
     let [c_jaw2, c_l_5, c_roll, c_pitch] = cosines;
     let t2 = -s_l_5;
@@ -2159,36 +2244,38 @@ pub fn jacobian_body_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::S
     let t16 = t7 * c_roll;
     let t17 = k_0_015600000000000003 - k_0_0091 * c_l_5 - q_insertion;
     let t18 = t16 * s_pitch + t17 * c_pitch;
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [
-            t12 * c_pitch + t5 * s_pitch,
-            -(t13 * c_pitch + t6 * s_pitch),
-            -(s_l_5 * s_pitch - t14 * c_pitch),
-            -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
-            -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
-            t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
-        ],
-        [
-            -t9,
-            -t10,
-            t11,
-            -(t12 * t17 + t5 * t16),
-            t13 * t17 + t6 * t16,
-            s_l_5 * t16 - t14 * t17,
-        ],
-        [zero, zero, zero, t5, t8, t2],
-        [t5, t8, t2, -(c_jaw2 * t7), -(s_jaw2 * t7), zero],
-        [
-            -(c_jaw2 * k_1_0186),
-            -(s_jaw2 * k_1_0186),
-            k_m0_8306,
-            zero,
-            zero,
-            k_0_00926926,
-        ],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, k_1_2178, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [
+                t12 * c_pitch + t5 * s_pitch,
+                -(t13 * c_pitch + t6 * s_pitch),
+                -(s_l_5 * s_pitch - t14 * c_pitch),
+                -(t9 * t18 + t15 * (t12 * s_pitch - t5 * c_pitch)),
+                -(t10 * t18 + t15 * (t6 * c_pitch - t13 * s_pitch)),
+                t11 * t18 - t15 * (t14 * s_pitch + s_l_5 * c_pitch),
+            ],
+            [
+                -t9,
+                -t10,
+                t11,
+                -(t12 * t17 + t5 * t16),
+                t13 * t17 + t6 * t16,
+                s_l_5 * t16 - t14 * t17,
+            ],
+            [zero, zero, zero, t5, t8, t2],
+            [t5, t8, t2, -(c_jaw2 * t7), -(s_jaw2 * t7), zero],
+            [
+                -(c_jaw2 * k_1_0186),
+                -(s_jaw2 * k_1_0186),
+                k_m0_8306,
+                zero,
+                zero,
+                k_0_00926926,
+            ],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, k_1_2178, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `jaw2` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad). 1 planar joint group(s) on this path are folded into single screws (exact).
 #[inline(always)]
@@ -2206,8 +2293,13 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_516: T = ::nalgebra::convert::<f64, T>(0.516);
     let t0 = q_motor_5 * k_1_0186;
     let t1 = q_motor_5 * k_0_8306 - q_motor_7 * k_1_2178;
-    let (sines, cosines) =
-        <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, q_roll, t0, t1]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        q_roll,
+        t0,
+        t1,
+    ]);
     let [s_yaw, s_pitch, s_roll, s_l_5, s_jaw2] = sines;
     let [c_yaw, c_pitch, c_roll, c_l_5, c_jaw2] = cosines;
     let t2 = -s_pitch;
@@ -2267,30 +2359,35 @@ pub fn fk_jacobian_jaw2<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, minus_one, zero, zero, zero, zero],
-            [-c_yaw, zero, -s_yaw, -t32, zero, t33],
-            [zero, zero, zero, t4, t2, t34],
-            [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
-            [
-                t18 * k_0_8306 - t10 * k_1_0186,
-                t12 * k_1_0186 + t20 * k_0_8306,
-                t22 * k_0_8306 - t14 * k_1_0186,
-                k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003) - k_0_8306 * t37,
-                k_1_0186 * (c_roll * (c_pitch * q_insertion) - t13 * k_0_015600000000000003)
-                    - k_0_8306 * t38,
-                k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003) - k_0_8306 * t39,
-            ],
-            [zero, zero, zero, zero, zero, zero],
-            [
-                -(t18 * k_1_2178),
-                -(t20 * k_1_2178),
-                -(t22 * k_1_2178),
-                k_1_2178 * t37,
-                k_1_2178 * t38,
-                k_1_2178 * t39,
-            ],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, minus_one, zero, zero, zero, zero],
+                [-c_yaw, zero, -s_yaw, -t32, zero, t33],
+                [zero, zero, zero, t4, t2, t34],
+                [t4, t2, t34, -(c_pitch * t33), zero, -(c_pitch * t32)],
+                [
+                    t18 * k_0_8306 - t10 * k_1_0186,
+                    t12 * k_1_0186 + t20 * k_0_8306,
+                    t22 * k_0_8306 - t14 * k_1_0186,
+                    k_1_0186 * (t9 * t12 - t14 * t35 - t11 * k_0_015600000000000003)
+                        - k_0_8306 * t37,
+                    k_1_0186
+                        * (c_roll * (c_pitch * q_insertion)
+                            - t13 * k_0_015600000000000003) - k_0_8306 * t38,
+                    k_1_0186 * (t7 * t12 + t10 * t35 - t15 * k_0_015600000000000003)
+                        - k_0_8306 * t39,
+                ],
+                [zero, zero, zero, zero, zero, zero],
+                [
+                    -(t18 * k_1_2178),
+                    -(t20 * k_1_2178),
+                    -(t22 * k_1_2178),
+                    k_1_2178 * t37,
+                    k_1_2178 * t38,
+                    k_1_2178 * t39,
+                ],
+            ]),
+        ),
     )
 }
 /// Pose of frame `rotor_6` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -2323,39 +2420,43 @@ pub fn fk_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 }
 /// Space Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_space_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_rotor_6<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `rotor_6`: maps qdot to the twist `[omega; v]` in frame `rotor_6` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_body_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_rotor_6<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, one, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `rotor_6` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -2385,15 +2486,17 @@ pub fn fk_jacobian_rotor_6<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, one, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, one, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `rotor_7` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -2426,39 +2529,43 @@ pub fn fk_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
 }
 /// Space Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_space_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_rotor_7<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, one, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `rotor_7`: maps qdot to the twist `[omega; v]` in frame `rotor_7` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_body_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_rotor_7<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, one, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, one, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `rotor_7` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
@@ -2488,15 +2595,17 @@ pub fn fk_jacobian_rotor_7<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, one, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, one, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose of frame `jaw_coupling` in the base frame: 4x4 homogeneous transform, translation in m. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
@@ -2531,47 +2640,51 @@ pub fn fk_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinC
 }
 /// Space Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in the base frame, `[V_s] = Tdot T^-1`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_space_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_space_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, k_m1_2178, zero, zero, zero],
-        [zero, zero, k_1_2178, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, k_m1_2178, zero, zero, zero],
+            [zero, zero, k_1_2178, zero, zero, zero],
+        ]),
+    )
 }
 /// Body Jacobian (6 x N) of frame `jaw_coupling`: maps qdot to the twist `[omega; v]` in frame `jaw_coupling` itself, `[V_b] = T^-1 Tdot`. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn jacobian_body_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> Jacobian<T> {
+pub fn jacobian_body_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> Jacobian<T> {
     let [_, _, _, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
-    Jacobian::from_data(::nalgebra::ArrayStorage([
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, zero, zero, zero, zero],
-        [zero, zero, k_m1_2178, zero, zero, zero],
-        [zero, zero, k_1_2178, zero, zero, zero],
-    ]))
+    Jacobian::from_data(
+        ::nalgebra::ArrayStorage([
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, zero, zero, zero, zero],
+            [zero, zero, k_m1_2178, zero, zero, zero],
+            [zero, zero, k_1_2178, zero, zero, zero],
+        ]),
+    )
 }
 /// Pose of frame `jaw_coupling` in the base frame (m) and its space Jacobian (6 x N, `[omega; v]` in the base frame), sharing one evaluation of the trigonometry. Joint values `q` are, in order: `yaw` (rad), `pitch` (rad), `insertion` (m), `roll` (rad), `motor_5` (rad), `motor_6` (rad), `motor_7` (rad).
 #[inline(always)]
-pub fn fk_jacobian_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
-    q: &[T; N],
-) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
+pub fn fk_jacobian_jaw_coupling<
+    T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos,
+>(q: &[T; N]) -> (::nalgebra::Matrix4<T>, Jacobian<T>) {
     let [_, _, _, _, _, q_motor_6, q_motor_7] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_1_2178: T = ::nalgebra::convert::<f64, T>(1.2178);
@@ -2598,15 +2711,17 @@ pub fn fk_jacobian_jaw_coupling<T: ::nalgebra::SimdRealField + Copy + ::poekin_m
             ::nalgebra::zero::<T>(),
             ::nalgebra::one::<T>(),
         ),
-        Jacobian::from_data(::nalgebra::ArrayStorage([
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, zero, zero, zero, zero],
-            [zero, zero, k_m1_2178, zero, zero, zero],
-            [zero, zero, k_1_2178, zero, zero, zero],
-        ])),
+        Jacobian::from_data(
+            ::nalgebra::ArrayStorage([
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, zero, zero, zero, zero],
+                [zero, zero, k_m1_2178, zero, zero, zero],
+                [zero, zero, k_1_2178, zero, zero, zero],
+            ]),
+        ),
     )
 }
 /// Pose (base frame, m) of frame number `frame` of [`FRAMES`]; `None` if there is no such frame.
@@ -2955,9 +3070,9 @@ pub const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 pub const NUM_BASE_PARAMETERS: usize = 49;
 /// Indices into [`PARAMETER_NAMES`] of the independent regressor columns (ascending): the runtime's `base_parameters(BASE_SAMPLES, BASE_SEED).independent`.
 pub const BASE_PARAMETERS: [usize; NUM_BASE_PARAMETERS] = [
-    1, 9, 15, 16, 17, 18, 19, 22, 32, 60, 61, 62, 63, 70, 71, 72, 73, 80, 81, 82, 83, 84, 85, 86,
-    87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 101, 102, 104, 105, 106, 107, 108, 109,
-    110, 111, 112, 113,
+    1, 9, 15, 16, 17, 18, 19, 22, 32, 60, 61, 62, 63, 70, 71, 72, 73, 80, 81, 82, 83, 84,
+    85, 86, 87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 101, 102, 104, 105, 106,
+    107, 108, 109, 110, 111, 112, 113,
 ];
 /// Each base parameter as the combination of full parameters it stands for (coefficients to 6 significant digits), the runtime's `BaseParameters::names`.
 pub const BASE_PARAMETER_NAMES: [&str; NUM_BASE_PARAMETERS] = [
@@ -3023,29 +3138,17 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     qdd: &[T; N],
 ) -> [T; N] {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-    let [
-        q_yaw_dot,
-        q_pitch_dot,
-        q_insertion_dot,
-        q_roll_dot,
-        q_motor_5_dot,
-        q_motor_6_dot,
-        q_motor_7_dot,
-    ] = *qd;
-    let [
-        q_yaw_ddot,
-        q_pitch_ddot,
-        q_insertion_ddot,
-        q_roll_ddot,
-        q_motor_5_ddot,
-        q_motor_6_ddot,
-        q_motor_7_ddot,
-    ] = *qdd;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
     let q_sign_l_1 = friction_sign(q_yaw_dot);
     let q_sign_l_20 = friction_sign(q_pitch_dot);
     let q_sign_l_30 = friction_sign(q_insertion_dot);
     let q_sign_l_4 = friction_sign(q_roll_dot);
-    let q_sign_l_5 = friction_sign(q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186));
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
     let q_sign_jaw1 = friction_sign(
         q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
             + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
@@ -3078,26 +3181,47 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_024: T = ::nalgebra::convert::<f64, T>(0.024);
     let k_0_009000000000000001: T = ::nalgebra::convert::<f64, T>(0.009000000000000001);
     let k_0_0012: T = ::nalgebra::convert::<f64, T>(0.0012);
-    let k_0_0034800000000000005: T = ::nalgebra::convert::<f64, T>(0.0034800000000000005);
+    let k_0_0034800000000000005: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0034800000000000005);
     let k_0_0002: T = ::nalgebra::convert::<f64, T>(0.0002);
     let k_0_009980000000000001: T = ::nalgebra::convert::<f64, T>(0.009980000000000001);
     let k_0_6: T = ::nalgebra::convert::<f64, T>(0.6);
     let k_0_1548: T = ::nalgebra::convert::<f64, T>(0.1548);
     let k_0_0024: T = ::nalgebra::convert::<f64, T>(0.0024);
-    let k_7_960000000000127e_5: T = ::nalgebra::convert::<f64, T>(0.00007960000000000127);
-    let k_0_0006192000000000001: T = ::nalgebra::convert::<f64, T>(0.0006192000000000001);
+    let k_7_960000000000127e_5: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00007960000000000127);
+    let k_0_0006192000000000001: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0006192000000000001);
     let k_0_0532384: T = ::nalgebra::convert::<f64, T>(0.0532384);
     let k_0_25: T = ::nalgebra::convert::<f64, T>(0.25);
     let k_0_0125: T = ::nalgebra::convert::<f64, T>(0.0125);
-    let k_2_1000000000000026e_5: T = ::nalgebra::convert::<f64, T>(0.000021000000000000026);
-    let k_0_0009260000000000002: T = ::nalgebra::convert::<f64, T>(0.0009260000000000002);
+    let k_2_1000000000000026e_5: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.000021000000000000026);
+    let k_0_0009260000000000002: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0009260000000000002);
     let k_2_5e_5: T = ::nalgebra::convert::<f64, T>(0.000025);
     let k_0_8: T = ::nalgebra::convert::<f64, T>(0.8);
     let k_0_016: T = ::nalgebra::convert::<f64, T>(0.016);
     let k_0_12: T = ::nalgebra::convert::<f64, T>(0.12);
     let k_0_026: T = ::nalgebra::convert::<f64, T>(0.026);
-    let k_0_0021000000000000003: T = ::nalgebra::convert::<f64, T>(0.0021000000000000003);
-    let k_0_0013200000000000009: T = ::nalgebra::convert::<f64, T>(0.0013200000000000009);
+    let k_0_0021000000000000003: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0021000000000000003);
+    let k_0_0013200000000000009: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0013200000000000009);
     let k_0_02682: T = ::nalgebra::convert::<f64, T>(0.02682);
     let k_0_2: T = ::nalgebra::convert::<f64, T>(0.2);
     let k_0_009600000000000001: T = ::nalgebra::convert::<f64, T>(0.009600000000000001);
@@ -3109,10 +3233,22 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_0001: T = ::nalgebra::convert::<f64, T>(0.0001);
     let k_0_9: T = ::nalgebra::convert::<f64, T>(0.9);
     let k_0_045000000000000005: T = ::nalgebra::convert::<f64, T>(0.045000000000000005);
-    let k_0_0033400000000000005: T = ::nalgebra::convert::<f64, T>(0.0033400000000000005);
-    let k_0_0032500000000000007: T = ::nalgebra::convert::<f64, T>(0.0032500000000000007);
-    let k_0_00045000000000000004: T = ::nalgebra::convert::<f64, T>(0.00045000000000000004);
-    let k_0_0005899999999999998: T = ::nalgebra::convert::<f64, T>(0.0005899999999999998);
+    let k_0_0033400000000000005: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0033400000000000005);
+    let k_0_0032500000000000007: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0032500000000000007);
+    let k_0_00045000000000000004: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00045000000000000004);
+    let k_0_0005899999999999998: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.0005899999999999998);
     let k_0_02: T = ::nalgebra::convert::<f64, T>(0.02);
     let k_0_3: T = ::nalgebra::convert::<f64, T>(0.3);
     let k_0_05: T = ::nalgebra::convert::<f64, T>(0.05);
@@ -3127,12 +3263,19 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let k_0_00025: T = ::nalgebra::convert::<f64, T>(0.00025);
     let k_0_01: T = ::nalgebra::convert::<f64, T>(0.01);
     let k_0_003: T = ::nalgebra::convert::<f64, T>(0.003);
-    let k_0_00016612000000000002: T = ::nalgebra::convert::<f64, T>(0.00016612000000000002);
+    let k_0_00016612000000000002: T = ::nalgebra::convert::<
+        f64,
+        T,
+    >(0.00016612000000000002);
     let k_0_00024356: T = ::nalgebra::convert::<f64, T>(0.00024356);
     let k_0_002: T = ::nalgebra::convert::<f64, T>(0.002);
     let k_0_00015: T = ::nalgebra::convert::<f64, T>(0.00015);
     let t0 = -q_pitch;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+    ]);
     let [s_l_1, s_l_20, s_l_22] = sines;
     let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
@@ -3190,8 +3333,7 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t53 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t41);
     let t54 = q_pitch_dot * q_insertion_dot;
     let t55 = t45 + q_pitch_ddot * k_0_28726 - t52 - t54;
-    let t56 = t42 - (t43 * k_0_28726 + t44 * k_0_040090000000000015)
-        + q_insertion * t43
+    let t56 = t42 - (t43 * k_0_28726 + t44 * k_0_040090000000000015) + q_insertion * t43
         + q_insertion_dot * t38;
     let t57 = t11 + q_insertion * t3;
     let t58 = q_insertion_dot + t10;
@@ -3214,9 +3356,11 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t75 = t31 * k_0_25 + t14 * k_0_0005;
     let t76 = t32 * k_0_25 + t13 * k_0_0005;
     let t77 = t30 * k_0_25 - t14 * k_0_0125;
-    let t78 = t30 * t76 - t32 * t77 + (t25 * k_2_1000000000000026e_5 - t36 * k_0_0005 - t14 * t74);
+    let t78 = t30 * t76 - t32 * t77
+        + (t25 * k_2_1000000000000026e_5 - t36 * k_0_0005 - t14 * t74);
     let t79 = t30 * t75 - t31 * t77
-        + (t26 * k_0_0009260000000000002 + (t35 * k_0_0005 - t34 * k_0_0125) + t13 * t74);
+        + (t26 * k_0_0009260000000000002 + (t35 * k_0_0005 - t34 * k_0_0125)
+            + t13 * t74);
     let t80 = t32 * t75 - t31 * t76
         + (t36 * k_0_0125 - t25 * k_2_5e_5
             + (t13 * (t14 * k_0_0009260000000000002 + (t31 * k_0_0005 - t30 * k_0_0125))
@@ -3225,7 +3369,8 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t82 = t36 * k_0_25 - t25 * k_0_0005 - t13 * t77;
     let t83 = t34 * k_0_25 - t26 * k_0_0125 - (t13 * t76 + t14 * t75);
     let t84 = t38 * k_0_026 + t39 * k_0_0021000000000000003 - t37 * k_0_12;
-    let t85 = t38 * k_0_0021000000000000003 + t39 * k_0_0013200000000000009 - t37 * k_0_016;
+    let t85 = t38 * k_0_0021000000000000003 + t39 * k_0_0013200000000000009
+        - t37 * k_0_016;
     let t86 = q_pitch_dot * k_0_02682 + (t40 * k_0_12 - t41 * k_0_016);
     let t87 = t40 * k_0_8 + q_pitch_dot * k_0_12;
     let t88 = q_pitch_dot * k_0_016 - t41 * k_0_8;
@@ -3238,12 +3383,14 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t95 = t47 * k_0_2 + t39 * k_0_009600000000000001;
     let t96 = t41 * t95 - t47 * t94 + (q_pitch_dot * t91 - t39 * t92 - t43 * k_1e_5);
     let t97 = t40 * t95 - t47 * t93
-        + (t38 * t92 - q_pitch_dot * t90 - (t44 * k_0_0006208 + t48 * k_0_009600000000000001));
+        + (t38 * t92 - q_pitch_dot * t90
+            - (t44 * k_0_0006208 + t48 * k_0_009600000000000001));
     let t98 = t41 * t93 - t40 * t94
-        + (q_pitch_ddot * k_0_0006208 - t46 * k_0_009600000000000001 + (t38 * t91 - t39 * t90));
+        + (q_pitch_ddot * k_0_0006208 - t46 * k_0_009600000000000001
+            + (t38 * t91 - t39 * t90));
     let t99 = t45 * k_0_2 + (t39 * t95 + q_pitch_dot * t94);
-    let t100 =
-        q_pitch_ddot * k_0_009600000000000001 - t46 * k_0_2 + (t38 * t95 - q_pitch_dot * t93);
+    let t100 = q_pitch_ddot * k_0_009600000000000001 - t46 * k_0_2
+        + (t38 * t95 - q_pitch_dot * t93);
     let t101 = t48 * k_0_2 + t44 * k_0_009600000000000001 - (t38 * t94 + t39 * t93);
     let t102 = t39 * k_0_0001;
     let t103 = t38 * k_0_024000000000000007 + t51 * k_0_09000000000000001;
@@ -3251,72 +3398,72 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t105 = t53 * k_0_45;
     let t106 = t50 * k_0_45 - q_pitch_dot * k_0_09000000000000001;
     let t107 = t51 * k_0_45 + t38 * k_0_09000000000000001;
-    let t108 =
-        t55 * k_0_45 - q_pitch_ddot * k_0_09000000000000001 + (t39 * t107 - q_pitch_dot * t105);
+    let t108 = t55 * k_0_45 - q_pitch_ddot * k_0_09000000000000001
+        + (t39 * t107 - q_pitch_dot * t105);
     let t109 = t39 * t106 - t38 * t105 - (t56 * k_0_45 + t43 * k_0_09000000000000001);
-    let t110 = (q_insertion_ddot + (t46 + q_pitch_ddot * k_0_040090000000000015)) * k_0_45
-        + (q_pitch_dot * t106 - t38 * t107);
+    let t110 = (q_insertion_ddot + (t46 + q_pitch_ddot * k_0_040090000000000015))
+        * k_0_45 + (q_pitch_dot * t106 - t38 * t107);
     let t111 = t3 * k_0_0033400000000000005
         + (t58 * k_0_009000000000000001 - t57 * k_0_045000000000000005);
     let t112 = t49 * k_0_045000000000000005
         - (q_pitch_dot * k_0_0032500000000000007 + t4 * k_0_00045000000000000004);
     let t113 = t49 * k_0_009000000000000001
         - (q_pitch_dot * k_0_00045000000000000004 + t4 * k_0_0005899999999999998);
-    let t114 = t4 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005 - t49 * k_0_9;
+    let t114 = t4 * k_0_009000000000000001 + q_pitch_dot * k_0_045000000000000005
+        - t49 * k_0_9;
     let t115 = t3 * k_0_045000000000000005 - t57 * k_0_9;
     let t116 = t66 + t58 * k_0_9;
     let t117 = t7 * k_0_045000000000000005 - t60 * k_0_9 - (t4 * t114 + t3 * t116);
     let t118 = t65 + t61 * k_0_9 + (t3 * t115 + q_pitch_dot * t114);
     let t119 = t43 * k_0_026 + t44 * k_0_0021000000000000003 - t42 * k_0_12
-        + (t39 * t86 - q_pitch_dot * t85)
-        - (t41 * t89 + t37 * t88)
+        + (t39 * t86 - q_pitch_dot * t85) - (t41 * t89 + t37 * t88)
         + (t53 * t107 - t51 * t105
             + (t43 * k_0_024000000000000007 + t56 * k_0_09000000000000001
-                - (q_pitch_dot * t102 + t39 * t104))
-            - q_insertion * t109
+                - (q_pitch_dot * t102 + t39 * t104)) - q_insertion * t109
             + k_0_28726 * t109);
     let t120 = t37 * t87 - t40 * t89
         + (t43 * k_0_0021000000000000003 + t44 * k_0_0013200000000000009 - t42 * k_0_016
             + (q_pitch_dot * t84 - t38 * t86))
-        + (t51 * t106 - t50 * t107
-            + (t44 * k_0_0001 + (t38 * t104 + q_pitch_dot * t103))
+        + (t51 * t106 - t50 * t107 + (t44 * k_0_0001 + (t38 * t104 + q_pitch_dot * t103))
             + k_0_040090000000000015 * t109);
-    let t121 = t40 * t88
-        + t41 * t87
-        + (q_pitch_ddot * k_0_02682 + (t46 * k_0_016 + t45 * k_0_12) + (t38 * t85 - t39 * t84))
+    let t121 = t40 * t88 + t41 * t87
+        + (q_pitch_ddot * k_0_02682 + (t46 * k_0_016 + t45 * k_0_12)
+            + (t38 * t85 - t39 * t84))
         + (k_0_28726 * t108
             + (k_0_040090000000000015 * t110
                 - (t53 * t106 - t50 * t105
-                    + (t55 * k_0_09000000000000001 - q_pitch_ddot * k_0_024000000000000007
-                        + (t39 * t103 - t38 * t102))
-                    + q_insertion * t108)));
-    let t122 = t45 * k_0_8 + q_pitch_ddot * k_0_12 + (t39 * t89 - q_pitch_dot * t88) + t108;
-    let t123 = t46 * k_0_8 + q_pitch_ddot * k_0_016 + (q_pitch_dot * t87 - t38 * t89) + t110;
-    let t124 = t42 * k_0_8 - (t44 * k_0_016 + t43 * k_0_12) + (t38 * t88 - t39 * t87) - t109;
+                    + (t55 * k_0_09000000000000001
+                        - q_pitch_ddot * k_0_024000000000000007
+                        + (t39 * t103 - t38 * t102)) + q_insertion * t108)));
+    let t122 = t45 * k_0_8 + q_pitch_ddot * k_0_12 + (t39 * t89 - q_pitch_dot * t88)
+        + t108;
+    let t123 = t46 * k_0_8 + q_pitch_ddot * k_0_016 + (q_pitch_dot * t87 - t38 * t89)
+        + t110;
+    let t124 = t42 * k_0_8 - (t44 * k_0_016 + t43 * k_0_12) + (t38 * t88 - t39 * t87)
+        - t109;
     let t125 = c_l_20 * t100 - s_l_20 * t99;
     let t126 = s_l_20 * t122 + c_l_20 * t123;
     let t127 = t12 * t72 - t18 * t73
         + (t25 * k_7_960000000000127e_5 - t26 * k_0_0006192000000000001 + t22 * k_0_0024
-            - t14 * t70)
-        - (c_l_20 * t96 - s_l_20 * t97)
+            - t14 * t70) - (c_l_20 * t96 - s_l_20 * t97)
         + (c_l_20 * t119 - s_l_20 * t120);
     let t128 = t12 * t71 - t16 * t73
-        + (t26 * k_0_0532384 - t25 * k_0_0006192000000000001 - t22 * k_0_1548 + t13 * t70)
-        - (s_l_20 * t96 + c_l_20 * t97 + k_0_096 * t101)
+        + (t26 * k_0_0532384 - t25 * k_0_0006192000000000001 - t22 * k_0_1548
+            + t13 * t70) - (s_l_20 * t96 + c_l_20 * t97 + k_0_096 * t101)
         + (s_l_20 * t119 + c_l_20 * t120 - k_0_516 * t124);
     let t129 = t18 * t71 - t16 * t72
         + (t28 * k_0_1548 - t27 * k_0_0024
             + (t13 * (t14 * k_0_0532384 - t13 * k_0_0006192000000000001 - t12 * k_0_1548)
                 - t14
                     * (t13 * k_7_960000000000127e_5 - t14 * k_0_0006192000000000001
-                        + t12 * k_0_0024)))
-        + (t98 - k_0_096 * t125)
+                        + t12 * k_0_0024))) + (t98 - k_0_096 * t125)
         + (t121 + k_0_516 * t126);
-    let t130 =
-        t27 * k_0_6 + t14 * t73 + (c_l_20 * t99 + s_l_20 * t100) + (c_l_20 * t122 - s_l_20 * t123);
+    let t130 = t27 * k_0_6 + t14 * t73 + (c_l_20 * t99 + s_l_20 * t100)
+        + (c_l_20 * t122 - s_l_20 * t123);
     let t131 = t28 * k_0_6 - t13 * t73 - t125 + t126;
-    let t132 =
-        t124 + (t22 * k_0_6 - (t26 * k_0_1548 - t25 * k_0_0024) - (t13 * t72 + t14 * t71) + t101);
+    let t132 = t124
+        + (t22 * k_0_6 - (t26 * k_0_1548 - t25 * k_0_0024) - (t13 * t72 + t14 * t71)
+            + t101);
     let t133 = q_sign_jaw1 * k_0_01;
     let t134 = (t63 - t62) * k_0_003;
     let t135 = k_0_01 * q_sign_jaw2;
@@ -3324,44 +3471,35 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
     let t137 = k_1_2178 * (k_0_02 * q_sign_jaw_coupling);
     let t138 = k_1_2178 * ((t64 - t63) * k_0_002);
     [
-        q_yaw_ddot * k_0_0078
-            + t1 * k_0_06
+        q_yaw_ddot * k_0_0078 + t1 * k_0_06
             + (c_l_20
                 * (t65 - t8 * k_0_0012 + q_pitch_ddot * k_0_0002 + t2 * k_0_06
                     - (t4 * t69 + q_pitch_dot * t68)
                     + (t7 * k_0_0033400000000000005
                         + (t61 * k_0_009000000000000001 - t60 * k_0_045000000000000005)
-                        + (t4 * t112 - q_pitch_dot * t113)
-                        - (t57 * t116 + t58 * t115)
+                        + (t4 * t112 - q_pitch_dot * t113) - (t57 * t116 + t58 * t115)
                         - q_insertion * t117)
                     + (k_0_18262 * t83 - (c_l_22 * t78 - s_l_22 * t79))
                     + (k_0_14454 * t132 - (c_l_22 * t127 - s_l_22 * t128)))
                 - s_l_20
-                    * (t7 * k_0_0012 - t8 * k_0_0034800000000000005
-                        + t2 * k_0_024
+                    * (t7 * k_0_0012 - t8 * k_0_0034800000000000005 + t2 * k_0_024
                         + (q_pitch_dot * t67 - t3 * t69)
                         + (t57 * t114 - t49 * t115
                             + (t3 * t112 + q_pitch_dot * t111
                                 - (q_pitch_ddot * k_0_00045000000000000004
                                     + t8 * k_0_0005899999999999998
-                                    + t59 * k_0_009000000000000001))
-                            + k_0_04009 * t117)
+                                    + t59 * k_0_009000000000000001)) + k_0_04009 * t117)
                         - (s_l_22 * t78 + c_l_22 * t79 + k_0_04009 * t83)
                         - (s_l_22 * t127 + c_l_22 * t128 + k_0_04009 * t132)))
-            + k_0_25 * q_sign_l_1
-            + q_yaw_dot * k_0_2
-            + k_0_02,
+            + k_0_25 * q_sign_l_1 + q_yaw_dot * k_0_2 + k_0_02,
         t98 + t121 - t80 - t129
-            + (t7 * k_0_0002
-                + q_pitch_ddot * k_0_009980000000000001
-                + (t6 * k_0_024 + t5 * k_0_06)
-                + (t3 * t68 + t4 * t67)
+            + (t7 * k_0_0002 + q_pitch_ddot * k_0_009980000000000001
+                + (t6 * k_0_024 + t5 * k_0_06) + (t3 * t68 + t4 * t67)
                 + (k_0_04009 * t118
                     - (t58 * t114 + t49 * t116
                         - (q_pitch_ddot * k_0_0032500000000000007
                             + t8 * k_0_00045000000000000004
-                            + t59 * k_0_045000000000000005
-                            + (t4 * t111 + t3 * t113))
+                            + t59 * k_0_045000000000000005 + (t4 * t111 + t3 * t113))
                         + q_insertion
                             * (t59 * k_0_9
                                 + (t8 * k_0_009000000000000001
@@ -3372,38 +3510,21 @@ pub fn inverse_dynamics<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::Sin
                         - k_0_04009 * (s_l_22 * t81 + c_l_22 * t82)))
                 + (k_0_14454 * (c_l_22 * t130 - s_l_22 * t131)
                     + (t129 - k_0_04009 * (s_l_22 * t130 + c_l_22 * t131))))
-            + q_sign_l_20 * k_0_3
-            + q_pitch_dot * k_0_25
-            - k_0_05,
+            + q_sign_l_20 * k_0_3 + q_pitch_dot * k_0_25 - k_0_05,
         t110 + t118 + k_1_2 * q_sign_l_30 + q_insertion_dot * k_3_0 + k_0_4,
-        k_0_02 * q_sign_l_4
-            + q_roll_dot * k_0_005
-            + k_0_001
-            + q_roll_ddot * k_0_0004
+        k_0_02 * q_sign_l_4 + q_roll_dot * k_0_005 + k_0_001 + q_roll_ddot * k_0_0004
             + q_roll * k_0_015,
         k_1_0186 * (k_0_015 * q_sign_l_5)
-            + k_1_0186 * (q_motor_5_dot * k_1_0186 * k_0_004)
-            + k_0_0005093
-            + k_1_0186 * (q_motor_5_ddot * k_1_0186 * k_0_00025)
-            - k_0_8306 * t133
-            - k_0_8306 * t134
-            - k_0_8306 * t135
-            - k_0_8306 * t136
+            + k_1_0186 * (q_motor_5_dot * k_1_0186 * k_0_004) + k_0_0005093
+            + k_1_0186 * (q_motor_5_ddot * k_1_0186 * k_0_00025) - k_0_8306 * t133
+            - k_0_8306 * t134 - k_0_8306 * t135 - k_0_8306 * t136
             + k_0_00016612000000000002,
-        k_1_2178 * t133
-            + k_1_2178 * t134
-            + k_0_005 * q_sign_rotor_6
-            + q_motor_6_dot * k_0_002
-            + q_motor_6_ddot * k_0_00015
-            - t137
-            - t138,
+        k_1_2178 * t133 + k_1_2178 * t134 + k_0_005 * q_sign_rotor_6
+            + q_motor_6_dot * k_0_002 + q_motor_6_ddot * k_0_00015 - t137 - t138,
         k_0_0001
             + (k_1_2178 * t135 + k_1_2178 * t136 - k_0_00024356
-                + k_0_005 * q_sign_rotor_7
-                + q_motor_7_dot * k_0_002)
-            + q_motor_7_ddot * k_0_00015
-            + t137
-            + t138,
+                + k_0_005 * q_sign_rotor_7 + q_motor_7_dot * k_0_002)
+            + q_motor_7_ddot * k_0_00015 + t137 + t138,
     ]
 }
 /// [`regressor`] written into `y`. Writes only the entries that are not structurally zero (zero at every state) and leaves the others as they are: `y` must hold zeros there, as a matrix created zeroed (`[[T::zero(); _]; N]`) does; every call keeps them zero, so one matrix serves a whole loop. Skipping those stores is what makes it faster than the by-value form. Inputs `q`, `qd`, `qdd` in the order of [`JOINT_NAMES`] (rad or m, per s, per s^2). Coulomb friction uses `sign(xdot)` with `sign(0) = 0` (one `friction_sign` per term, not in the operation counts).
@@ -3415,29 +3536,17 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     y: &mut [[T; NUM_PARAMETERS]; N],
 ) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-    let [
-        q_yaw_dot,
-        q_pitch_dot,
-        q_insertion_dot,
-        q_roll_dot,
-        q_motor_5_dot,
-        q_motor_6_dot,
-        q_motor_7_dot,
-    ] = *qd;
-    let [
-        q_yaw_ddot,
-        q_pitch_ddot,
-        q_insertion_ddot,
-        q_roll_ddot,
-        q_motor_5_ddot,
-        q_motor_6_ddot,
-        q_motor_7_ddot,
-    ] = *qdd;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
     let q_sign_l_1 = friction_sign(q_yaw_dot);
     let q_sign_l_20 = friction_sign(q_pitch_dot);
     let q_sign_l_30 = friction_sign(q_insertion_dot);
     let q_sign_l_4 = friction_sign(q_roll_dot);
-    let q_sign_l_5 = friction_sign(q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186));
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
     let q_sign_jaw1 = friction_sign(
         q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
             + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
@@ -3509,7 +3618,11 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let k_m1_2178: T = ::nalgebra::convert::<f64, T>(-1.2178);
     y[5][114] = k_m1_2178;
     let t0 = -q_pitch;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+    ]);
     let [s_l_1, s_l_20, s_l_22] = sines;
     let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
@@ -3773,18 +3886,16 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     let t154 = -t149;
     y[0][58] = t154;
     y[0][68] = t154;
-    let t155 = t63 + q_pitch_ddot * k_0_28726 - t77 - t79 + (t51 * t76 - q_pitch_dot * t78);
+    let t155 = t63 + q_pitch_ddot * k_0_28726 - t77 - t79
+        + (t51 * t76 - q_pitch_dot * t78);
     y[1][63] = t82 * t139 - t155 - t81 * t138;
-    let t156 = t51 * t75
-        - t50 * t78
-        - (t54 - (t59 * k_0_28726 + t60 * k_0_040090000000000015)
-            + q_insertion * t59
+    let t156 = t51 * t75 - t50 * t78
+        - (t54 - (t59 * k_0_28726 + t60 * k_0_040090000000000015) + q_insertion * t59
             + q_insertion_dot * t50);
     y[0][60] = -(t80 * t156);
     y[0][61] = t67 * t156 + t80 * t134;
     y[0][63] = t80 * t140 - t66 * t156;
-    let t157 = q_insertion_ddot
-        + (t64 + q_pitch_ddot * k_0_040090000000000015)
+    let t157 = q_insertion_ddot + (t64 + q_pitch_ddot * k_0_040090000000000015)
         + (q_pitch_dot * t75 - t50 * t76);
     y[0][62] = t66 * t157 - t67 * t155 + t80 * t91;
     y[1][60] = t82 * t155 + t81 * t157;
@@ -3792,7 +3903,8 @@ pub fn regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
     y[2][60] = t157;
     let t158 = t7 - t77 - t79 - (q_pitch_dot * t84 + t4 * t83);
     y[1][73] = q_insertion * t101 - t158 - k_0_04009 * t100;
-    let t159 = t4 * t74 - t3 * t84 - (t23 - t2 + q_insertion * t11 + q_insertion_dot * t3);
+    let t159 = t4 * t74 - t3 * t84
+        - (t23 - t2 + q_insertion * t11 + q_insertion_dot * t3);
     y[0][70] = -(t85 * t159);
     y[0][71] = t85 * t98 - s_l_20 * t159;
     y[0][73] = t85 * t102 - c_l_20 * t159;
@@ -3854,29 +3966,17 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     y: &mut [[T; NUM_BASE_PARAMETERS]; N],
 ) {
     let [q_yaw, q_pitch, q_insertion, q_roll, _, _, _] = *q;
-    let [
-        q_yaw_dot,
-        q_pitch_dot,
-        q_insertion_dot,
-        q_roll_dot,
-        q_motor_5_dot,
-        q_motor_6_dot,
-        q_motor_7_dot,
-    ] = *qd;
-    let [
-        q_yaw_ddot,
-        q_pitch_ddot,
-        q_insertion_ddot,
-        q_roll_ddot,
-        q_motor_5_ddot,
-        q_motor_6_ddot,
-        q_motor_7_ddot,
-    ] = *qdd;
+    let [q_yaw_dot, q_pitch_dot, q_insertion_dot, q_roll_dot, q_motor_5_dot,
+    q_motor_6_dot, q_motor_7_dot] = *qd;
+    let [q_yaw_ddot, q_pitch_ddot, q_insertion_ddot, q_roll_ddot, q_motor_5_ddot,
+    q_motor_6_ddot, q_motor_7_ddot] = *qdd;
     let q_sign_l_1 = friction_sign(q_yaw_dot);
     let q_sign_l_20 = friction_sign(q_pitch_dot);
     let q_sign_l_30 = friction_sign(q_insertion_dot);
     let q_sign_l_4 = friction_sign(q_roll_dot);
-    let q_sign_l_5 = friction_sign(q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186));
+    let q_sign_l_5 = friction_sign(
+        q_motor_5_dot * ::nalgebra::convert::<f64, T>(1.0186),
+    );
     let q_sign_jaw1 = friction_sign(
         q_motor_5_dot * ::nalgebra::convert::<f64, T>(-0.8306)
             + q_motor_6_dot * ::nalgebra::convert::<f64, T>(1.2178),
@@ -3935,7 +4035,11 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     y[5][35] = k_1_2178 * q_sign_jaw1;
     y[6][37] = k_1_2178 * q_sign_jaw2;
     let t0 = -q_pitch;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+    ]);
     let [s_l_1, s_l_20, s_l_22] = sines;
     let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
@@ -3983,7 +4087,8 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t36 = s_l_22 * k_0_14454 + t35;
     let t37 = q_pitch_dot * k_0_18262;
     y[0][8] = t31
-        * (t21 + t10 * k_0_18262 - t2 - (t15 * (t19 + s_l_22 * t37) + t16 * (c_l_22 * t37 - t17)))
+        * (t21 + t10 * k_0_18262 - t2
+            - (t15 * (t19 + s_l_22 * t37) + t16 * (c_l_22 * t37 - t17)))
         + t25 * (t29 + c_l_20 * k_0_18262);
     let t38 = c_l_20 * t15 + s_l_20 * t16;
     let t39 = c_l_20 * t16 - s_l_20 * t15;
@@ -4000,14 +4105,13 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     let t49 = c_l_20 * t32 - s_l_20 * t31;
     let t50 = q_insertion * q_pitch_dot;
     let t51 = t40 + q_pitch_dot * k_0_28726 - t50;
-    let t52 =
-        t3 * k_0_14454 + t14 - t16 * k_0_516 - (t38 * k_0_28726 + t39 * k_0_040090000000000015)
-            + q_insertion * t38;
+    let t52 = t3 * k_0_14454 + t14 - t16 * k_0_516
+        - (t38 * k_0_28726 + t39 * k_0_040090000000000015) + q_insertion * t38;
     let t53 = q_insertion * q_pitch_ddot;
     let t54 = q_insertion_dot + (q_pitch_dot * k_0_040090000000000015 - t41);
     let t55 = q_pitch_dot * q_insertion_dot;
-    let t56 =
-        t30 - t32 * k_0_516 - (t48 * k_0_28726 + t49 * k_0_040090000000000015) + q_insertion * t48;
+    let t56 = t30 - t32 * k_0_516 - (t48 * k_0_28726 + t49 * k_0_040090000000000015)
+        + q_insertion * t48;
     let t57 = k_0_040090000000000015 - (s_l_20 * t34 + c_l_20 * t36);
     let t58 = c_l_20 * t34 - s_l_20 * t36 + k_0_28726 - q_insertion;
     y[1][11] = t42 * t57 - t43 * t58;
@@ -4049,28 +4153,26 @@ pub fn base_regressor_into<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::
     y[2][10] = t80;
     let t81 = t69 + t38 * t38;
     y[2][12] = -t81;
-    let t82 =
-        c_l_20 * t27 + s_l_20 * t28 - q_pitch_dot * t41 + q_pitch_ddot * k_0_28726 - t53 - t55
-            + (t39 * t52 - q_pitch_dot * t54);
+    let t82 = c_l_20 * t27 + s_l_20 * t28 - q_pitch_dot * t41 + q_pitch_ddot * k_0_28726
+        - t53 - t55 + (t39 * t52 - q_pitch_dot * t54);
     y[1][12] = t58 * (t79 - q_pitch_ddot) - t82 - t57 * t81;
-    let t83 = t39 * t51
-        - t38 * t54
+    let t83 = t39 * t51 - t38 * t54
         - (t24 - t26 * k_0_516 - (t46 * k_0_28726 + t47 * k_0_040090000000000015)
-            + q_insertion * t46
-            + q_insertion_dot * t38);
+            + q_insertion * t46 + q_insertion_dot * t38);
     y[0][9] = -(t56 * t83);
     y[0][10] = t49 * t83 + t56 * (t45 - t47);
     y[0][12] = t56 * (t44 + t46) - t48 * t83;
     let t84 = q_insertion_ddot
-        + (c_l_20 * t28 - s_l_20 * t27 - q_pitch_dot * t40 + q_pitch_ddot * k_0_040090000000000015)
-        + (q_pitch_dot * t51 - t38 * t52);
+        + (c_l_20 * t28 - s_l_20 * t27 - q_pitch_dot * t40
+            + q_pitch_ddot * k_0_040090000000000015) + (q_pitch_dot * t51 - t38 * t52);
     y[0][11] = t48 * t84 - t49 * t82 + t56 * t67;
     y[1][9] = t58 * t82 + t57 * t84;
     y[1][10] = t84 - t58 * (t69 + t39 * t39) + t57 * t80;
     y[2][9] = t84;
     let t85 = t7 - t53 - t55 - (q_pitch_dot * t60 + t4 * t59);
     y[1][16] = q_insertion * t75 - t85 - k_0_04009 * t74;
-    let t86 = t4 * t50 - t3 * t60 - (t21 - t2 + q_insertion * t10 + q_insertion_dot * t3);
+    let t86 = t4 * t50 - t3 * t60
+        - (t21 - t2 + q_insertion * t10 + q_insertion_dot * t3);
     y[0][13] = -(t61 * t86);
     y[0][14] = t61 * t72 - s_l_20 * t86;
     y[0][16] = t61 * t76 - c_l_20 * t86;
@@ -4125,7 +4227,9 @@ pub fn base_regressor<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCo
 }
 /// Generalized gravity forces `g(q)` (N m or N per joint): the gradient of the bodies' potential energy (springs excluded). Input `q` in the order of [`JOINT_NAMES`].
 #[inline]
-pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &[T; N]) -> [T; N] {
+pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(
+    q: &[T; N],
+) -> [T; N] {
     let [q_yaw, q_pitch, q_insertion, _, _, _, _] = *q;
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let k_9_81: T = ::nalgebra::convert::<f64, T>(9.81);
@@ -4155,7 +4259,11 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &
     let k_0_9: T = ::nalgebra::convert::<f64, T>(0.9);
     let k_0_045000000000000005: T = ::nalgebra::convert::<f64, T>(0.045000000000000005);
     let t0 = -q_pitch;
-    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([q_yaw, q_pitch, t0]);
+    let (sines, cosines) = <T as ::poekin_math::SinCos>::sin_cos_array([
+        q_yaw,
+        q_pitch,
+        t0,
+    ]);
     let [s_l_1, s_l_20, s_l_22] = sines;
     let [c_l_1, c_l_20, c_l_22] = cosines;
     let t1 = k_9_81 * c_l_1;
@@ -4180,10 +4288,10 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &
     let t20 = t8 * k_0_45;
     let t21 = t2 * k_0_9;
     let t22 = t4 * k_0_9;
-    let t23 = t2 * k_0_12 + (k_0_28726 * t19 - (t2 * k_0_09000000000000001 + q_insertion * t19));
+    let t23 = t2 * k_0_12
+        + (k_0_28726 * t19 - (t2 * k_0_09000000000000001 + q_insertion * t19));
     let t24 = t2 * k_0_016 + k_0_040090000000000015 * t19;
-    let t25 = t8 * k_0_016
-        + t7 * k_0_12
+    let t25 = t8 * k_0_016 + t7 * k_0_12
         + (k_0_040090000000000015 * t20 + k_0_28726 * t18
             - (t7 * k_0_09000000000000001 + q_insertion * t18));
     let t26 = t7 * k_0_8 + t18;
@@ -4192,10 +4300,10 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &
     let t29 = s_l_20 * t15 + c_l_20 * t16;
     let t30 = s_l_20 * t26 + c_l_20 * t27;
     let t31 = s_l_20 * t13 - t2 * k_0_0024 + (c_l_20 * t23 - s_l_20 * t24);
-    let t32 = t2 * k_0_1548
-        + (k_0_096 * t17 - c_l_20 * t13)
+    let t32 = t2 * k_0_1548 + (k_0_096 * t17 - c_l_20 * t13)
         + (s_l_20 * t23 + c_l_20 * t24 + k_0_516 * t28);
-    let t33 = t6 * k_0_1548 + t5 * k_0_0024 + (k_0_096 * t29 - t14) + (t25 + k_0_516 * t30);
+    let t33 = t6 * k_0_1548 + t5 * k_0_0024 + (k_0_096 * t29 - t14)
+        + (t25 + k_0_516 * t30);
     let t34 = c_l_20 * t26 - s_l_20 * t27 - (t5 * k_0_6 + (s_l_20 * t16 - c_l_20 * t15));
     let t35 = t6 * k_0_6 + t29 + t30;
     let t36 = t28 + (t2 * k_0_6 + t17);
@@ -4209,14 +4317,13 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &
                     + (c_l_22 * t9 + s_l_22 * t10 - k_0_18262 * t12)
                     - (c_l_22 * t31 - s_l_22 * t32 + k_0_14454 * t36))
                 - s_l_20
-                    * (t2 * k_0_024
-                        + (k_0_04009 * t21 - t3 * k_0_009000000000000001)
+                    * (t2 * k_0_024 + (k_0_04009 * t21 - t3 * k_0_009000000000000001)
                         + (k_0_04009 * t12 - (c_l_22 * t10 - s_l_22 * t9))
                         + (k_0_04009 * t36 - (s_l_22 * t31 + c_l_22 * t32)))),
         t25 - t14 - t11 - t33
-            + (t4 * k_0_024
-                + t3 * k_0_06
-                + (k_0_04009 * t22 - (q_insertion * (t3 * k_0_9) - t3 * k_0_045000000000000005))
+            + (t4 * k_0_024 + t3 * k_0_06
+                + (k_0_04009 * t22
+                    - (q_insertion * (t3 * k_0_9) - t3 * k_0_045000000000000005))
                 + (t11 + (k_0_04009 * (c_l_20 * t37) - k_0_18262 * (s_l_20 * t37)))
                 + (t33
                     + (k_0_14454 * (c_l_22 * t34 - s_l_22 * t35)
@@ -4233,6 +4340,14 @@ pub fn gravity<T: ::nalgebra::SimdRealField + Copy + ::poekin_math::SinCos>(q: &
 fn friction_sign<T: ::nalgebra::SimdRealField + Copy>(x: T) -> T {
     let zero: T = ::nalgebra::convert::<f64, T>(0.0);
     let one: T = ::nalgebra::convert::<f64, T>(1.0);
-    ::nalgebra::SimdValue::select(one, ::nalgebra::SimdPartialOrd::simd_gt(x, zero), zero)
-        - ::nalgebra::SimdValue::select(one, ::nalgebra::SimdPartialOrd::simd_lt(x, zero), zero)
+    ::nalgebra::SimdValue::select(
+        one,
+        ::nalgebra::SimdPartialOrd::simd_gt(x, zero),
+        zero,
+    )
+        - ::nalgebra::SimdValue::select(
+            one,
+            ::nalgebra::SimdPartialOrd::simd_lt(x, zero),
+            zero,
+        )
 }

@@ -11,6 +11,8 @@ mod identify_json;
 mod identify_support;
 // The committed generated dynamics of the reference paper's PSM, a second implementation to
 // check `poekin dynamics` against.
+// (Not rustfmt's: the committed file is the generator's output, kept fresh byte for byte.)
+#[rustfmt::skip]
 #[deny(warnings)]
 #[allow(dead_code)]
 #[path = "../../../generated/psm_dynamics.rs"]
