@@ -325,13 +325,13 @@ fn all_finite(values: &[f64]) -> bool {
 fn write_rows(transposed: &[Matrix4<f64>], out: &mut [f64]) {
     // Fixed-size copies, which compile to four vector moves; a slice copy calls memmove.
     for (t, row) in transposed.iter().zip(out.as_chunks_mut::<16>().0) {
-        *row = bytes_of(t);
+        *row = storage_of(t);
     }
 }
 
 /// The 16 values of a matrix in its storage order (column-major).
 #[inline(always)]
-fn bytes_of(t: &Matrix4<f64>) -> [f64; 16] {
+fn storage_of(t: &Matrix4<f64>) -> [f64; 16] {
     let c = &t.data.0;
     std::array::from_fn(|k| c[k / 4][k % 4])
 }

@@ -177,7 +177,7 @@ pub(crate) fn run(args: ExciteArgs) -> Result<ExitCode, String> {
     let times: Vec<f64> = (0..(rows as usize).max(1))
         .map(|k| k as f64 / args.rate)
         .collect();
-    let report = design.report(model, &request);
+    let report = design.report();
     if let Some(file) = &args.csv {
         let coupling = match args.csv_space {
             CsvSpace::Measured => dynamics.coupling(),

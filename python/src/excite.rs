@@ -66,7 +66,7 @@ pub(crate) fn excite<'py>(
     let json = py
         .detach(|| -> Result<String, String> {
             let design = poekin::excitation::design(model, &request).map_err(|e| e.to_string())?;
-            serde_json::to_string(&design.report(model, &request)).map_err(|e| e.to_string())
+            serde_json::to_string(&design.report()).map_err(|e| e.to_string())
         })
         .map_err(PyValueError::new_err)?;
     py.import("json")?

@@ -44,6 +44,10 @@ pub struct Request {
 /// A designed (or evaluated) excitation with its checks: everything `poekin excite` reports.
 #[derive(Debug, Clone)]
 pub struct Design {
+    /// Robot name.
+    pub robot: String,
+    /// The options it was designed with.
+    pub options: Options,
     /// The trajectory.
     pub trajectory: Fourier,
     /// The limits it was designed and checked against.
@@ -133,6 +137,8 @@ pub fn design(model: &Model, request: &Request) -> Result<Design, ExcitationErro
                 .all(|(c, lim)| c.max_acceleration <= *lim)
         });
     Ok(Design {
+        robot: model.robot.clone(),
+        options: request.options.clone(),
         trajectory,
         limits,
         condition_start,
@@ -213,12 +219,12 @@ pub struct Report {
 }
 
 impl Design {
-    /// The report, for the design of `request` on `model`.
-    pub fn report(&self, model: &Model, request: &Request) -> Report {
+    /// The report (what `poekin excite --json` prints).
+    pub fn report(&self) -> Report {
         let f = &self.trajectory;
         let l = &self.limits;
         Report {
-            robot: model.robot.clone(),
+            robot: self.robot.clone(),
             harmonics: f.harmonics(),
             f0: f.base_frequency(),
             period: f.period(),
@@ -228,9 +234,9 @@ impl Design {
             condition: self.condition,
             optimiser: self.status.clone(),
             evaluations: self.evaluations,
-            seed: request.options.seed,
-            random_starts: request.options.random_starts,
-            at_rest: request.options.at_rest,
+            seed: self.options.seed,
+            random_starts: self.options.random_starts,
+            at_rest: self.options.at_rest,
             limits_checked_at: self.checked_at,
             within_limits: self.within_limits,
             seconds: self.seconds,

@@ -59,7 +59,7 @@ fn design_is_the_optimiser_with_the_commands_defaults() {
         .iter()
         .all(|c| c.position_margin >= 0.0 && c.velocity_margin >= 0.0);
     assert_eq!(got.within_limits, within);
-    let report = got.report(model, &request);
+    let report = got.report();
     assert_eq!(report.joints.len(), model.joints.len());
     for (j, (c, joint)) in report
         .joints
@@ -214,7 +214,7 @@ fn at_rest_trajectories_start_and_end_at_rest() {
     );
     assert!(got.within_limits);
     assert!(got.condition <= got.condition_start.unwrap());
-    assert!(got.report(model, &request).at_rest);
+    assert!(got.report().at_rest);
     let one = Request {
         options: Options {
             harmonics: 1,

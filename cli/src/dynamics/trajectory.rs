@@ -17,15 +17,8 @@ use crate::csv_out::Table;
 /// Most rows of one file (the output is built in memory).
 const MAX_ROWS: usize = 1_000_000;
 
-/// Where a joint's value of one prefix comes from.
-#[derive(Clone, Copy, PartialEq)]
-enum Source {
-    Model(usize),
-    Measured(usize),
-}
-
 /// The columns of one prefix (`q`, `qd` or `qdd`): per model joint, its column and whether it
-/// is the measured coordinate.
+/// holds the joint's measured coordinate; `measured` when the coupled joints are so given.
 struct Prefix {
     columns: Vec<(usize, bool)>,
     measured: bool,
@@ -60,7 +53,8 @@ pub(crate) fn run(
     let n = joints.len();
     let coupling = d.coupling();
     let mut time = None;
-    let mut found: Vec<Vec<Option<(usize, Source)>>> = vec![vec![None; n]; 3];
+    // Per prefix and model joint: (column, whether it is the measured coordinate).
+    let mut found: Vec<Vec<Option<(usize, bool)>>> = vec![vec![None; n]; 3];
     let prefixes = ["q", "qd", "qdd"];
     let mut unknown = Vec::new();
     for (col, field) in header.iter().enumerate() {
@@ -77,19 +71,21 @@ pub(crate) fn run(
             unknown.push(field.to_string());
             continue;
         };
-        let source = if let Some(j) = joints.iter().position(|x| *x == joint) {
-            (j, Source::Model(col))
+        let (j, measured) = if let Some(j) = joints.iter().position(|x| *x == joint) {
+            (j, false)
         } else if let Some(k) = coupling.and_then(|c| c.measured.iter().position(|m| m == joint)) {
-            let c = coupling.expect("found a measured name in it");
-            (c.joints[k], Source::Measured(col))
+            (
+                coupling.expect("found a measured name in it").joints[k],
+                true,
+            )
         } else {
             unknown.push(field.to_string());
             continue;
         };
-        if found[p][source.0].replace(source).is_some() {
+        if found[p][j].replace((col, measured)).is_some() {
             return Err(format!(
                 "{file}: line 1: joint {} has two {prefix} columns (give the model joint or its measured coordinate, once)",
-                joints[source.0]
+                joints[j]
             ));
         }
     }
@@ -116,19 +112,16 @@ pub(crate) fn run(
     for &p in &needed {
         let mut columns = Vec::with_capacity(n);
         for (j, slot) in found[p].iter().enumerate() {
-            match slot {
-                Some((_, Source::Model(c))) => columns.push((*c, false)),
-                Some((_, Source::Measured(c))) => columns.push((*c, true)),
-                None => {
-                    return Err(format!(
-                        "{file}: line 1: no column {}.{} (--what {} takes {})",
-                        prefixes[p],
-                        joints[j],
-                        what.key().replace('_', "-"),
-                        what.inputs().join(", ")
-                    ));
-                }
-            }
+            let Some(column) = slot else {
+                return Err(format!(
+                    "{file}: line 1: no column {}.{} (--what {} takes {})",
+                    prefixes[p],
+                    joints[j],
+                    what.key().replace('_', "-"),
+                    what.inputs().join(", ")
+                ));
+            };
+            columns.push(*column);
         }
         let measured = columns.iter().filter(|c| c.1).count();
         let coupled = coupling.map_or(0, |c| c.joints.len());
